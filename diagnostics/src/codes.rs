@@ -1,0 +1,284 @@
+//! The registry of diagnostic codes: the only place a code is defined.
+//!
+//! Codes are stable: a code is never renamed, reused or given another
+//! meaning; a retired code stays here, marked retired. Ranges (after ruff's
+//! `codes.rs`): `M01xx` lexical and syntax, `M02xx` names and fields, `M03xx`
+//! shapes and values, `M04xx` the MITL fragment, `M05xx` limits and
+//! feasibility. Each code has a one-line title, a long explanation printed by
+//! `missionc explain`, and (where a small file can show it) an example in
+//! `examples/errors/CODE.mission`, which the tests check produces the code.
+
+use crate::Severity;
+
+macro_rules! registry {
+    ($( $(#[$doc:meta])* $name:ident = $code:literal, $sev:ident, $title:literal, $example:expr, $explain:literal; )*) => {
+        /// A stable diagnostic code.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Code {
+            $( $(#[$doc])* #[doc = $title] $name, )*
+        }
+
+        impl Code {
+            /// Every code, in registry order.
+            pub const ALL: &'static [Code] = &[ $( Code::$name, )* ];
+
+            /// The code as printed, `M0203`.
+            pub fn as_str(self) -> &'static str {
+                match self { $( Code::$name => $code, )* }
+            }
+
+            /// One-line title.
+            pub fn title(self) -> &'static str {
+                match self { $( Code::$name => $title, )* }
+            }
+
+            /// The long explanation (`missionc explain`).
+            pub fn explanation(self) -> &'static str {
+                match self { $( Code::$name => $explain, )* }
+            }
+
+            /// The example file that triggers the code, if a small file can.
+            pub fn example(self) -> Option<&'static str> {
+                match self { $( Code::$name => $example, )* }
+            }
+
+            /// Error unless the code is a warning.
+            pub fn default_severity(self) -> Severity {
+                match self { $( Code::$name => Severity::$sev, )* }
+            }
+
+            /// Looks a code up by its text (case-insensitive, `m203` and `M0203` alike).
+            pub fn parse(text: &str) -> Option<Code> {
+                let t = text.trim().to_ascii_uppercase();
+                let digits = t.strip_prefix('M').unwrap_or(&t);
+                let n: u32 = digits.parse().ok()?;
+                let wanted = format!("M{n:04}");
+                Code::ALL.iter().copied().find(|c| c.as_str() == wanted)
+            }
+        }
+    };
+}
+
+macro_rules! example {
+    ($file:literal) => {
+        Some(include_str!(concat!("../../examples/errors/", $file, ".mission")))
+    };
+}
+
+registry! {
+    UnexpectedCharacter = "M0101", Error, "unexpected character", example!("M0101"),
+"A character that cannot start any token of the `.mission` language (for
+example `$`, `#` or `%`). Identifiers are `[A-Za-z_][A-Za-z0-9_]*`; the only
+non-ASCII symbols are the paper's operator aliases `□ ◇ ¬ ∧ ∨ →` (and `≤`, `∞`).";
+
+    UnterminatedComment = "M0102", Error, "unterminated block comment", example!("M0102"),
+"A `/*` comment was not closed before the end of the file. Block comments nest:
+every `/*` inside a comment needs its own `*/`.";
+
+    UnterminatedString = "M0103", Error, "unterminated string", example!("M0103"),
+"A string literal `\"…\"` was not closed on its line. Strings cannot span lines;
+write `\\\"` for a quote inside a string.";
+
+    InvalidEscape = "M0104", Error, "invalid escape in a string", example!("M0104"),
+"Strings support exactly two escapes: `\\\"` (a quote) and `\\\\` (a backslash).
+Any other backslash sequence is an error; in file paths use `/`.";
+
+    MalformedNumber = "M0105", Error, "malformed number", example!("M0105"),
+"Numbers are written `12`, `0.5`, `1e-3` or `-2.0`. A number must start with a
+digit (write `0.5`, not `.5`) and a fraction needs digits after the point.";
+
+    UnexpectedToken = "M0106", Error, "syntax error", example!("M0106"),
+"The parser found a token where the grammar does not allow it. The message
+lists what it expected there. Parsing continues after the error, so every
+syntax error of the file is reported at once.";
+
+    UnexpectedEof = "M0107", Error, "unexpected end of file", example!("M0107"),
+"The file ended in the middle of an item: usually a missing `;` or `}`.";
+
+    ReservedWord = "M0108", Error, "reserved word used as a name", example!("M0108"),
+"Item words (`mission region grid label transition adjacency overapprox
+dynamics agent operator simulation box divide auto explicit hard soft`) and
+formula words (`G F U always eventually until true false inf`) cannot name a
+region, label, dynamics or agent. Rename it, for example `G_zone` for `G`.";
+
+    InvalidUtf8 = "M0109", Error, "file is not valid UTF-8", None,
+"Mission files are UTF-8 text. The file contains a byte sequence that is not
+UTF-8; the span points at the first such byte. Example: a file saved as
+Latin-1 with `région` in a comment (`examples/errors/M0109.mission`).";
+
+    DuplicateName = "M0201", Error, "name declared twice", example!("M0201"),
+"Names are unique within their kind, and region and label names share one
+namespace because both are propositions. A `grid` declares one region per cell
+(`cell_1_1` …), and those names count too. Labels are the exception: `label X
+= …` may be repeated, and the lists are joined.";
+
+    UnknownName = "M0202", Error, "unknown proposition in a formula", example!("M0202"),
+"A formula names a proposition that is neither a region nor a label. Names may
+be used before they are declared, so the name is missing from the whole file.";
+
+    UnknownRegion = "M0203", Error, "unknown region", example!("M0203"),
+"Where a region is expected (`start`, `transition`, label lists) the name must
+be a declared region or grid cell.";
+
+    LabelNotRegion = "M0204", Error, "label used where a region is expected", example!("M0204"),
+"`start`, transitions and label lists take regions. A label is a proposition
+over several regions, so it cannot be a place to start or a transition end;
+name one of its regions instead.";
+
+    UnknownDynamics = "M0205", Error, "unknown dynamics", example!("M0205"),
+"An agent's `dynamics NAME;` must name a `dynamics NAME { … }` item.";
+
+    UnknownAgent = "M0206", Error, "unknown agent", example!("M0206"),
+"`operator NAME { … }` describes the human who steers agent `NAME`; the agent
+must be declared.";
+
+    UnknownField = "M0207", Error, "unknown field", example!("M0207"),
+"Each block (`dynamics`, `agent`, `preference`, `kappa`, `human`, `operator`,
+`simulation`) has a fixed set of fields. The help suggests the closest one.";
+
+    RepeatedField = "M0208", Error, "field given twice", example!("M0208"),
+"A field may appear once per block. Remove one of the two.";
+
+    MissingField = "M0209", Error, "missing required field", example!("M0209"),
+"Required fields: `A`, `B`, `u_max` in `dynamics`; `dynamics`, `start` in
+`agent`; one of `true_h` or `script` in `operator`.";
+
+    RepeatedItem = "M0210", Error, "item given twice", example!("M0210"),
+"`mission`, `adjacency`, `overapprox` and `simulation` may each appear at most
+once in a file.";
+
+    UnknownValue = "M0211", Error, "unknown value", example!("M0211"),
+"A field that takes a name got one it does not know, such as a `prior` other
+than `uniform` or `beta(α, β)`.";
+
+    DimensionMismatch = "M0301", Error, "dimension mismatch", example!("M0301"),
+"All boxes of a mission have one dimension, the length of their corners; the
+first region sets it. Both corners of a box, and a grid's `divide`, must have
+that length.";
+
+    EmptyExtent = "M0302", Error, "box without positive extent", example!("M0302"),
+"A box `[min] .. [max]` needs `min < max` on every axis; a flat or inverted
+box has no interior and cannot hold an agent.";
+
+    OverlappingRegions = "M0303", Error, "overlapping regions", example!("M0303"),
+"Regions partition the workspace: two boxes may touch along a facet or a
+corner but must not share interior points, or the region of a point would be
+ambiguous.";
+
+    MatrixShape = "M0304", Error, "matrix has the wrong shape", example!("M0304"),
+"`A` is `n × n` and `B` is `n × m` with `n` the regions' dimension and
+`m ≥ 1`. Matrices are lists of rows, `[[1, 1], [0, 2]]`, and every row has the
+same length.";
+
+    OutOfRange = "M0305", Error, "value out of range", example!("M0305"),
+"Durations, `dt`, `human_period`, `horizon`, `wait_step`, `wait_max`, `u_max`
+and `gain` are positive; `margin` and `epsilon` are non-negative and
+`epsilon > 0`; `h` and `true_h` lie in [0, 1]; `step` in (0, 1] with
+`1/step ≤ 10⁶`; `overapprox ≥ 1`; `beta(α, β)` has `α, β > 0`.";
+
+    NonFinite = "M0306", Error, "number is not finite", example!("M0306"),
+"A number overflowed to infinity (such as `1e999`), or `inf` was used outside
+an interval's upper end, the only place where it means something.";
+
+    WrongValueKind = "M0307", Error, "wrong kind of value", example!("M0307"),
+"A field got a value of the wrong kind: a matrix where a number is expected, a
+number where a name is expected, a formula field written with `=` instead of
+`:`, and so on.";
+
+    BadInterval = "M0308", Error, "invalid interval", example!("M0308"),
+"An interval `[a, b]` needs `0 ≤ a ≤ b`; `b` may be `inf`, `a` may not.";
+
+    BadGridDivide = "M0309", Error, "invalid grid division", example!("M0309"),
+"`divide [k1, k2, …]` gives the number of cells along each axis: one positive
+integer per axis of the box.";
+
+    SelfTransition = "M0310", Error, "transition from a region to itself", example!("M0310"),
+"The weighted transition system has no self-loops: an agent cannot stand
+still while planning.";
+
+    NotAnInteger = "M0311", Error, "number must be a whole number", example!("M0311"),
+"`seed` is a non-negative whole number below 2⁶⁴.";
+
+    OperatorKind = "M0312", Error, "operator needs exactly one of `true_h` and `script`", example!("M0312"),
+"A simulated operator either wants a preference (`true_h = 0.8;`) or replays
+a file of inputs (`script \"inputs.csv\";`), not both.";
+
+    NestedTemporal = "M0401", Error, "temporal operator nested under another", example!("M0401"),
+"The supported fragment (SEMANTICS.md §2) is a conjunction of subformulas
+`F[a,b] β`, `G[a,b] β`, `β1 U[a,b] β2` and propositional `β`, where `β`, `β1`,
+`β2` contain no temporal operator. A temporal operator inside another one
+(`G F a`, `F (a U b)`) is outside it.";
+
+    TemporalUnderConnective = "M0402", Error, "temporal operator under `||`, `->` or `!`", example!("M0402"),
+"Subformulas are joined by `&&` only. `F a || F b`, `a -> F b` or `!(F a && F b)`
+cannot be split into the fragment's conjuncts (SEMANTICS.md §2). Negations in
+front of `F`/`G` are pushed inwards (`!F a` is `G !a`), and `!(… || …)` becomes
+a conjunction, so only what cannot be rewritten is rejected.";
+
+    HardFalse = "M0403", Error, "hard specification is false", example!("M0403"),
+"A hard subformula without temporal operators is decided by the start
+region at time 0. One that is `false` there can never be met.";
+
+    SoftFalse = "M0404", Warning, "soft subformula is always false", example!("M0404"),
+"A soft subformula without temporal operators that is false at the start can
+never be met and costs nothing (SEMANTICS.md §2); it is dropped.";
+
+    StartViolatesHard = "M0405", Error, "start region violates the hard specification", example!("M0405"),
+"At time 0 the agent is in its start region, and reading that region's labels
+already violates a hard subformula (for example `G !red` with a red start).";
+
+    FileTooLarge = "M0501", Error, "file too large", None,
+"Mission files are limited to 16 MiB (`MAX_FILE_BYTES`). The file is refused
+before it is read. Example: a generated file of 20 MiB. Use a `grid` item for
+regular partitions instead of writing every cell out.";
+
+    TooManyRegions = "M0502", Error, "too many regions", example!("M0502"),
+"A mission has at most 262,144 regions (`MAX_REGIONS`), counting every grid
+cell. The count is checked before any cell is created.";
+
+    TooManySubformulas = "M0503", Error, "too many subformulas", example!("M0503"),
+"An agent has at most 32 subformulas, hard and soft together
+(`MAX_SUBFORMULAS`).";
+
+    FormulaTooDeep = "M0504", Error, "formula nested too deeply", example!("M0504"),
+"Formulas nest at most 128 operators deep (`MAX_FORMULA_DEPTH`); chains of
+`&&` and `||` are flat and count once.";
+
+    NestingTooDeep = "M0505", Error, "brackets nested too deeply", example!("M0505"),
+"`(`, `[` and `{` nest at most 128 deep (`MAX_NESTING_DEPTH`). The rest of the
+file is not read.";
+
+    TooManyLocations = "M0506", Error, "timed automaton would be too large", example!("M0506"),
+"The TAhd of an agent has at most 4,194,304 locations (`MAX_TAHD_LOCATIONS`).
+The bound is the product of each subformula's evaluation count (3 for a soft
+deadline, 2 for a hard one, 5 for a soft `U` …), checked before construction.
+Split the mission or make some deadlines hard.";
+
+    DimensionTooLarge = "M0507", Error, "dimension too large", example!("M0507"),
+"The workspace has at most 16 dimensions (`MAX_DIMENSION`).";
+
+    FormulaTooLarge = "M0508", Error, "formula too large", example!("M0508"),
+"A formula has at most 10,000 operators (`MAX_FORMULA_OPERATORS`). The rest of
+the file is not read.";
+
+    TooManyDiagnostics = "M0509", Warning, "too many diagnostics", None,
+"At most 200 diagnostics are shown per file (`MAX_DIAGNOSTICS`); this one
+says how many more there were. Fix the first ones and check again.";
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codes_are_unique_and_parse_back() {
+        let mut seen = std::collections::HashSet::new();
+        for &c in Code::ALL {
+            assert!(seen.insert(c.as_str()), "duplicate {}", c.as_str());
+            assert_eq!(Code::parse(c.as_str()), Some(c));
+            assert!(!c.explanation().is_empty());
+        }
+        assert_eq!(Code::parse("m203"), Some(Code::UnknownRegion));
+        assert_eq!(Code::parse("X9"), None);
+    }
+}

@@ -1,0 +1,274 @@
+//! Diagnostics shared by every stage of `missionc`.
+//!
+//! One [`Diagnostic`] type for all stages keeps the CLI, the JSON output and
+//! (later) the language server uniform: a stable [`Code`] from the registry in
+//! [`codes`], a primary span, secondary labels and an optional help line.
+//! Resource limits of the whole pipeline live in [`limits`], so that they are
+//! documented in one place.
+//!
+//! This crate does no IO and no terminal rendering: it implements
+//! [`miette::Diagnostic`] through [`WithSource`]; the CLI picks a handler.
+
+pub mod codes;
+pub mod limits;
+mod lines;
+
+pub use codes::Code;
+pub use lines::LineIndex;
+
+use std::fmt;
+
+/// A byte range `[start, end)` in a source text.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+pub struct Span {
+    /// First byte.
+    pub start: usize,
+    /// One past the last byte.
+    pub end: usize,
+}
+
+impl Span {
+    /// A span from `start` to `end` (swapped if given backwards).
+    pub fn new(start: usize, end: usize) -> Span {
+        if start <= end {
+            Span { start, end }
+        } else {
+            Span { start: end, end: start }
+        }
+    }
+
+    /// Length in bytes.
+    pub fn len(&self) -> usize {
+        self.end - self.start
+    }
+
+    /// Whether the span covers no byte.
+    pub fn is_empty(&self) -> bool {
+        self.start == self.end
+    }
+
+    /// The smallest span covering both.
+    pub fn to(self, other: Span) -> Span {
+        Span { start: self.start.min(other.start), end: self.end.max(other.end) }
+    }
+}
+
+impl From<std::ops::Range<usize>> for Span {
+    fn from(r: std::ops::Range<usize>) -> Span {
+        Span::new(r.start, r.end)
+    }
+}
+
+/// How bad a diagnostic is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Severity {
+    /// The input cannot be used; commands stop with exit code 1.
+    Error,
+    /// The input is usable but probably not what was meant.
+    Warning,
+}
+
+impl Severity {
+    /// `"error"` or `"warning"`, as in the JSON output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        }
+    }
+}
+
+/// A message attached to a span.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Label {
+    /// Where.
+    pub span: Span,
+    /// What to say there (may be empty).
+    pub message: String,
+}
+
+/// One problem found in a mission file.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct Diagnostic {
+    /// Stable code from the registry.
+    pub code: Code,
+    /// Error or warning (the code's default unless overridden).
+    pub severity: Severity,
+    /// One line, lowercase, no final period, user input in backticks.
+    pub message: String,
+    /// The primary span and its label.
+    pub primary: Label,
+    /// Further labelled spans (the earlier declaration, the other region…).
+    pub secondary: Vec<Label>,
+    /// What to do about it.
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    /// A diagnostic with the code's default severity and an empty primary label.
+    pub fn new(code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            code,
+            severity: code.default_severity(),
+            message: message.into(),
+            primary: Label { span, message: String::new() },
+            secondary: Vec::new(),
+            help: None,
+        }
+    }
+
+    /// Sets the primary label's message.
+    pub fn label(mut self, message: impl Into<String>) -> Diagnostic {
+        self.primary.message = message.into();
+        self
+    }
+
+    /// Adds a secondary label.
+    pub fn with(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
+        self.secondary.push(Label { span, message: message.into() });
+        self
+    }
+
+    /// Sets the help line.
+    pub fn help(mut self, help: impl Into<String>) -> Diagnostic {
+        self.help = Some(help.into());
+        self
+    }
+
+    /// Sets the help line if there is one.
+    pub fn maybe_help(mut self, help: Option<String>) -> Diagnostic {
+        self.help = help;
+        self
+    }
+
+    /// Whether this is an error (as opposed to a warning).
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+
+    /// Clamps every span into `text` and onto character boundaries, so that a
+    /// renderer can never slice outside the source.
+    pub fn clamp_to(&mut self, text: &str) {
+        let fix = |s: &mut Span| {
+            let mut start = s.start.min(text.len());
+            while !text.is_char_boundary(start) {
+                start -= 1;
+            }
+            let mut end = s.end.clamp(start, text.len());
+            while !text.is_char_boundary(end) {
+                end += 1;
+            }
+            *s = Span { start, end };
+        };
+        fix(&mut self.primary.span);
+        for l in &mut self.secondary {
+            fix(&mut l.span);
+        }
+    }
+
+    /// The JSON object of `INTERFACES.md` (one per line on stderr).
+    pub fn to_json(&self, file: &str, index: &LineIndex) -> serde_json::Value {
+        let span = |s: Span| {
+            let (line, column) = index.line_column(s.start);
+            serde_json::json!({"offset": s.start, "length": s.len(), "line": line, "column": column})
+        };
+        let mut labels = Vec::with_capacity(1 + self.secondary.len());
+        labels.push(serde_json::json!({"message": self.primary.message, "span": span(self.primary.span)}));
+        for l in &self.secondary {
+            labels.push(serde_json::json!({"message": l.message, "span": span(l.span)}));
+        }
+        serde_json::json!({
+            "severity": self.severity.as_str(),
+            "code": self.code.as_str(),
+            "message": self.message,
+            "file": file,
+            "span": span(self.primary.span),
+            "labels": labels,
+            "help": self.help,
+        })
+    }
+}
+
+/// Sorts diagnostics by position (then code), errors and warnings mixed, and
+/// caps them at [`limits::MAX_DIAGNOSTICS`] with a final note.
+pub fn finish(mut diags: Vec<Diagnostic>, text: &str) -> Vec<Diagnostic> {
+    for d in &mut diags {
+        d.clamp_to(text);
+    }
+    diags.sort_by(|a, b| {
+        (a.primary.span.start, a.primary.span.end, a.code).cmp(&(b.primary.span.start, b.primary.span.end, b.code))
+    });
+    diags.dedup_by(|a, b| a.code == b.code && a.primary.span == b.primary.span && a.message == b.message);
+    if diags.len() > limits::MAX_DIAGNOSTICS {
+        let omitted = diags.len() - limits::MAX_DIAGNOSTICS;
+        diags.truncate(limits::MAX_DIAGNOSTICS);
+        let end = text.len();
+        diags.push(
+            Diagnostic::new(
+                Code::TooManyDiagnostics,
+                Span::new(end, end),
+                format!("{omitted} more diagnostics were not shown"),
+            )
+            .help("fix the problems above and check again"),
+        );
+    }
+    diags
+}
+
+/// A diagnostic together with its source text, for miette's handlers.
+pub struct WithSource<'a> {
+    /// The diagnostic.
+    pub diagnostic: &'a Diagnostic,
+    /// The named source it points into.
+    pub source: &'a miette::NamedSource<String>,
+}
+
+impl fmt::Debug for WithSource<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self.diagnostic, f)
+    }
+}
+
+impl fmt::Display for WithSource<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.diagnostic.message)
+    }
+}
+
+impl std::error::Error for WithSource<'_> {}
+
+impl miette::Diagnostic for WithSource<'_> {
+    fn code<'b>(&'b self) -> Option<Box<dyn fmt::Display + 'b>> {
+        Some(Box::new(self.diagnostic.code.as_str()))
+    }
+
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(match self.diagnostic.severity {
+            Severity::Error => miette::Severity::Error,
+            Severity::Warning => miette::Severity::Warning,
+        })
+    }
+
+    fn help<'b>(&'b self) -> Option<Box<dyn fmt::Display + 'b>> {
+        self.diagnostic.help.as_ref().map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        Some(self.source)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        let d = self.diagnostic;
+        let text = |m: &str| if m.is_empty() { None } else { Some(m.to_string()) };
+        let primary = miette::LabeledSpan::new_primary_with_span(
+            text(&d.primary.message),
+            (d.primary.span.start, d.primary.span.len()),
+        );
+        let rest = d
+            .secondary
+            .iter()
+            .map(move |l| miette::LabeledSpan::new_with_span(text(&l.message), (l.span.start, l.span.len())));
+        Some(Box::new(std::iter::once(primary).chain(rest)))
+    }
+}

@@ -1,0 +1,64 @@
+//! Byte offsets to 1-based lines and columns.
+
+/// Line starts of a text, for turning byte offsets into positions.
+///
+/// Lines end at `\n` (a `\r` before it belongs to the line, so CRLF files
+/// count lines like LF files). Columns count Unicode scalar values, as
+/// `INTERFACES.md` requires.
+#[derive(Clone, Debug)]
+pub struct LineIndex {
+    starts: Vec<usize>,
+    text: String,
+}
+
+impl LineIndex {
+    /// Indexes `text`.
+    pub fn new(text: &str) -> LineIndex {
+        let mut starts = vec![0];
+        starts.extend(text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i + 1));
+        LineIndex { starts, text: text.to_string() }
+    }
+
+    /// 1-based line and column (in Unicode scalar values) of a byte offset.
+    /// Offsets past the end or inside a character are clamped.
+    pub fn line_column(&self, offset: usize) -> (usize, usize) {
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let line = self.starts.partition_point(|&s| s <= offset).saturating_sub(1);
+        let start = self.starts[line.min(self.starts.len() - 1)];
+        let column = self.text[start..offset].chars().count() + 1;
+        (line + 1, column)
+    }
+
+    /// 0-based line and UTF-16 column of a byte offset (for editors).
+    pub fn line_utf16(&self, offset: usize) -> (usize, usize) {
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let line = self.starts.partition_point(|&s| s <= offset).saturating_sub(1);
+        let start = self.starts[line.min(self.starts.len() - 1)];
+        let column = self.text[start..offset].encode_utf16().count();
+        (line, column)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_count_scalar_values_and_crlf_lines() {
+        let text = "ab\r\n□ ¬x\nz";
+        let idx = LineIndex::new(text);
+        assert_eq!(idx.line_column(0), (1, 1));
+        assert_eq!(idx.line_column(4), (2, 1));
+        let x = text.find('x').unwrap_or(0);
+        assert_eq!(idx.line_column(x), (2, 5));
+        assert_eq!(idx.line_column(text.len()), (3, 2));
+        // inside the multi-byte `□`: clamped back to its start
+        assert_eq!(idx.line_column(5), (2, 1));
+    }
+}
