@@ -1,1 +1,16 @@
-//! placeholder
+//! From AST to plans: name resolution and checks ([`check`]), the checked
+//! mission ([`model`]), MITL normalisation and classification ([`mitl`]), and
+//! the printers of every artefact ([`emit`]).
+//!
+//! The compiler is pure: it takes text and returns values and diagnostics.
+//! Only the `missionc` binary reads files and chooses exit codes.
+
+pub mod check;
+pub mod emit;
+pub mod mitl;
+pub mod model;
+pub mod overlap;
+pub mod suggest;
+
+pub use check::{check, Checked};
+pub use model::CheckedMission;

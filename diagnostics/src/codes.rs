@@ -61,7 +61,11 @@ macro_rules! registry {
 
 macro_rules! example {
     ($file:literal) => {
-        Some(include_str!(concat!("../../examples/errors/", $file, ".mission")))
+        Some(include_str!(concat!(
+            "../../examples/errors/",
+            $file,
+            ".mission"
+        )))
     };
 }
 

@@ -33,7 +33,10 @@ impl Span {
         if start <= end {
             Span { start, end }
         } else {
-            Span { start: end, end: start }
+            Span {
+                start: end,
+                end: start,
+            }
         }
     }
 
@@ -49,7 +52,10 @@ impl Span {
 
     /// The smallest span covering both.
     pub fn to(self, other: Span) -> Span {
-        Span { start: self.start.min(other.start), end: self.end.max(other.end) }
+        Span {
+            start: self.start.min(other.start),
+            end: self.end.max(other.end),
+        }
     }
 }
 
@@ -112,7 +118,10 @@ impl Diagnostic {
             code,
             severity: code.default_severity(),
             message: message.into(),
-            primary: Label { span, message: String::new() },
+            primary: Label {
+                span,
+                message: String::new(),
+            },
             secondary: Vec::new(),
             help: None,
         }
@@ -126,7 +135,10 @@ impl Diagnostic {
 
     /// Adds a secondary label.
     pub fn with(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
-        self.secondary.push(Label { span, message: message.into() });
+        self.secondary.push(Label {
+            span,
+            message: message.into(),
+        });
         self
     }
 
@@ -174,7 +186,9 @@ impl Diagnostic {
             serde_json::json!({"offset": s.start, "length": s.len(), "line": line, "column": column})
         };
         let mut labels = Vec::with_capacity(1 + self.secondary.len());
-        labels.push(serde_json::json!({"message": self.primary.message, "span": span(self.primary.span)}));
+        labels.push(
+            serde_json::json!({"message": self.primary.message, "span": span(self.primary.span)}),
+        );
         for l in &self.secondary {
             labels.push(serde_json::json!({"message": l.message, "span": span(l.span)}));
         }
@@ -197,9 +211,15 @@ pub fn finish(mut diags: Vec<Diagnostic>, text: &str) -> Vec<Diagnostic> {
         d.clamp_to(text);
     }
     diags.sort_by(|a, b| {
-        (a.primary.span.start, a.primary.span.end, a.code).cmp(&(b.primary.span.start, b.primary.span.end, b.code))
+        (a.primary.span.start, a.primary.span.end, a.code).cmp(&(
+            b.primary.span.start,
+            b.primary.span.end,
+            b.code,
+        ))
     });
-    diags.dedup_by(|a, b| a.code == b.code && a.primary.span == b.primary.span && a.message == b.message);
+    diags.dedup_by(|a, b| {
+        a.code == b.code && a.primary.span == b.primary.span && a.message == b.message
+    });
     if diags.len() > limits::MAX_DIAGNOSTICS {
         let omitted = diags.len() - limits::MAX_DIAGNOSTICS;
         diags.truncate(limits::MAX_DIAGNOSTICS);
@@ -251,7 +271,10 @@ impl miette::Diagnostic for WithSource<'_> {
     }
 
     fn help<'b>(&'b self) -> Option<Box<dyn fmt::Display + 'b>> {
-        self.diagnostic.help.as_ref().map(|h| Box::new(h) as Box<dyn fmt::Display>)
+        self.diagnostic
+            .help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
@@ -260,15 +283,20 @@ impl miette::Diagnostic for WithSource<'_> {
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
         let d = self.diagnostic;
-        let text = |m: &str| if m.is_empty() { None } else { Some(m.to_string()) };
+        let text = |m: &str| {
+            if m.is_empty() {
+                None
+            } else {
+                Some(m.to_string())
+            }
+        };
         let primary = miette::LabeledSpan::new_primary_with_span(
             text(&d.primary.message),
             (d.primary.span.start, d.primary.span.len()),
         );
-        let rest = d
-            .secondary
-            .iter()
-            .map(move |l| miette::LabeledSpan::new_with_span(text(&l.message), (l.span.start, l.span.len())));
+        let rest = d.secondary.iter().map(move |l| {
+            miette::LabeledSpan::new_with_span(text(&l.message), (l.span.start, l.span.len()))
+        });
         Some(Box::new(std::iter::once(primary).chain(rest)))
     }
 }

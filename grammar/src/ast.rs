@@ -27,7 +27,10 @@ impl<T: Serialize> Serialize for Node<T> {
 impl<T> Node<T> {
     /// A node over `[start, end)`.
     pub fn new(node: T, start: usize, end: usize) -> Node<T> {
-        Node { node, span: Span::new(start, end) }
+        Node {
+            node,
+            span: Span::new(start, end),
+        }
     }
 }
 

@@ -265,7 +265,14 @@ pub struct Lexer<'s> {
 impl<'s> Lexer<'s> {
     /// A lexer over `source`.
     pub fn new(source: &'s str) -> Lexer<'s> {
-        Lexer { inner: Token::lexer(source), source, diagnostics: Vec::new(), depth: 0, operators: 0, done: false }
+        Lexer {
+            inner: Token::lexer(source),
+            source,
+            diagnostics: Vec::new(),
+            depth: 0,
+            operators: 0,
+            done: false,
+        }
     }
 
     fn report(&mut self, code: Code, span: Span, message: impl Into<String>) -> &mut Diagnostic {
@@ -295,7 +302,11 @@ impl<'s> Lexer<'s> {
             }
         }
         self.inner.bump(rest.len());
-        let d = self.report(Code::UnterminatedComment, open, "unterminated block comment");
+        let d = self.report(
+            Code::UnterminatedComment,
+            open,
+            "unterminated block comment",
+        );
         d.primary.message = "this comment is never closed".into();
         d.help = Some(if depth > 1 {
             format!("comments nest: add {depth} `*/` to close it and the comments inside it")
@@ -320,8 +331,13 @@ impl<'s> Lexer<'s> {
                     Some((_, e)) if e != '\n' && e != '\r' => {
                         let at = start + 1 + i;
                         let len = 1 + e.len_utf8();
-                        self.report(Code::InvalidEscape, Span::new(at, at + len), format!("invalid escape `\\{e}`"))
-                            .help = Some("only `\\\"` and `\\\\` are escapes; write paths with `/`".into());
+                        self.report(
+                            Code::InvalidEscape,
+                            Span::new(at, at + len),
+                            format!("invalid escape `\\{e}`"),
+                        )
+                        .help =
+                            Some("only `\\\"` and `\\\\` are escapes; write paths with `/`".into());
                     }
                     _ => break,
                 },
@@ -332,7 +348,11 @@ impl<'s> Lexer<'s> {
         let len = rest.find(['\n', '\r']).unwrap_or(rest.len());
         self.inner.bump(len);
         let span = Span::new(start, start + 1 + len);
-        let d = self.report(Code::UnterminatedString, Span::new(start, start + 1), "unterminated string");
+        let d = self.report(
+            Code::UnterminatedString,
+            Span::new(start, start + 1),
+            "unterminated string",
+        );
         d.primary.message = "this string is never closed".into();
         d.help = Some("add a closing `\"` on the same line".into());
         span
@@ -364,7 +384,11 @@ impl<'s> Iterator for Lexer<'s> {
                 }
                 Ok(Token::Quote) => {
                     let s = self.string(span.start);
-                    return Some(Ok((s.start, Token::Str(&self.source[s.start..s.end]), s.end)));
+                    return Some(Ok((
+                        s.start,
+                        Token::Str(&self.source[s.start..s.end]),
+                        s.end,
+                    )));
                 }
                 Ok(Token::CommentEnd) => {
                     self.report(Code::UnexpectedCharacter, span, "`*/` outside a comment")
@@ -377,23 +401,43 @@ impl<'s> Iterator for Lexer<'s> {
                     } else {
                         "an exponent needs digits, as in `1e-3`".to_string()
                     };
-                    self.report(Code::MalformedNumber, span, format!("malformed number `{text}`")).help = Some(help);
+                    self.report(
+                        Code::MalformedNumber,
+                        span,
+                        format!("malformed number `{text}`"),
+                    )
+                    .help = Some(help);
                     Token::Number(text)
                 }
                 Ok(t) => t,
                 Err(()) => {
                     let text = &self.source[span.start..span.end];
-                    let shown = text.chars().next().map(|c| c.escape_debug().to_string()).unwrap_or_default();
+                    let shown = text
+                        .chars()
+                        .next()
+                        .map(|c| c.escape_debug().to_string())
+                        .unwrap_or_default();
                     let help = match text.chars().next() {
-                        Some('.') => Some("a number must start with a digit; ranges are written `..`".to_string()),
+                        Some('.') => Some(
+                            "a number must start with a digit; ranges are written `..`".to_string(),
+                        ),
                         Some('&') => Some("conjunction is `&&` (or `∧`)".to_string()),
                         Some('|') => Some("disjunction is `||` (or `∨`)".to_string()),
-                        Some('-') => Some("implication is `->`; a negative number is written `-2.0`".to_string()),
+                        Some('-') => Some(
+                            "implication is `->`; a negative number is written `-2.0`".to_string(),
+                        ),
                         Some('#') => Some("comments start with `//`".to_string()),
-                        Some('<') => Some("write `<=` for an upper bound, `<->` for a two-way transition".to_string()),
+                        Some('<') => Some(
+                            "write `<=` for an upper bound, `<->` for a two-way transition"
+                                .to_string(),
+                        ),
                         _ => None,
                     };
-                    let d = self.report(Code::UnexpectedCharacter, span, format!("unexpected character `{shown}`"));
+                    let d = self.report(
+                        Code::UnexpectedCharacter,
+                        span,
+                        format!("unexpected character `{shown}`"),
+                    );
                     d.help = help;
                     Token::Invalid
                 }
@@ -410,7 +454,9 @@ impl<'s> Iterator for Lexer<'s> {
                         )));
                     }
                 }
-                Token::RParen | Token::RBracket | Token::RBrace => self.depth = self.depth.saturating_sub(1),
+                Token::RParen | Token::RBracket | Token::RBrace => {
+                    self.depth = self.depth.saturating_sub(1)
+                }
                 _ => {}
             }
             if matches!(tok, Token::Semi | Token::LBrace | Token::RBrace) {

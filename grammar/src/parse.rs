@@ -39,12 +39,20 @@ const CUT: u32 = MAX_FORMULA_DEPTH as u32 + 1;
 
 impl<'s> State<'s> {
     fn new() -> State<'s> {
-        State { recovered: Vec::new(), diagnostics: Vec::new() }
+        State {
+            recovered: Vec::new(),
+            diagnostics: Vec::new(),
+        }
     }
 
     /// An atom (depth 1).
     pub fn atom(kind: FormulaKind, span: Span) -> Formula {
-        Formula { kind, span, op: span, depth: 1 }
+        Formula {
+            kind,
+            span,
+            op: span,
+            depth: 1,
+        }
     }
 
     /// Builds a node of the given height, or cuts it (reporting once) if it
@@ -65,9 +73,19 @@ impl<'s> State<'s> {
             }
             // Children are dropped here, each at most the limit deep.
             drop(kind);
-            return Formula { kind: FormulaKind::Error, span, op, depth: CUT + 1 };
+            return Formula {
+                kind: FormulaKind::Error,
+                span,
+                op,
+                depth: CUT + 1,
+            };
         }
-        Formula { kind, span, op, depth }
+        Formula {
+            kind,
+            span,
+            op,
+            depth,
+        }
     }
 
     /// `( f )`: widens the span to the parentheses.
@@ -88,25 +106,75 @@ impl<'s> State<'s> {
     /// `G I f`
     pub fn always(&mut self, op: Span, interval: Option<Node<Interval>>, f: Formula) -> Formula {
         let (span, depth) = (op.to(f.span), f.depth.saturating_add(1));
-        self.node(FormulaKind::Always { interval, f: Box::new(f) }, span, op, depth)
+        self.node(
+            FormulaKind::Always {
+                interval,
+                f: Box::new(f),
+            },
+            span,
+            op,
+            depth,
+        )
     }
 
     /// `F I f`
-    pub fn eventually(&mut self, op: Span, interval: Option<Node<Interval>>, f: Formula) -> Formula {
+    pub fn eventually(
+        &mut self,
+        op: Span,
+        interval: Option<Node<Interval>>,
+        f: Formula,
+    ) -> Formula {
         let (span, depth) = (op.to(f.span), f.depth.saturating_add(1));
-        self.node(FormulaKind::Eventually { interval, f: Box::new(f) }, span, op, depth)
+        self.node(
+            FormulaKind::Eventually {
+                interval,
+                f: Box::new(f),
+            },
+            span,
+            op,
+            depth,
+        )
     }
 
     /// `f U I g`
-    pub fn until(&mut self, lhs: Formula, op: Span, interval: Option<Node<Interval>>, rhs: Formula) -> Formula {
-        let (span, depth) = (lhs.span.to(rhs.span), lhs.depth.max(rhs.depth).saturating_add(1));
-        self.node(FormulaKind::Until { interval, lhs: Box::new(lhs), rhs: Box::new(rhs) }, span, op, depth)
+    pub fn until(
+        &mut self,
+        lhs: Formula,
+        op: Span,
+        interval: Option<Node<Interval>>,
+        rhs: Formula,
+    ) -> Formula {
+        let (span, depth) = (
+            lhs.span.to(rhs.span),
+            lhs.depth.max(rhs.depth).saturating_add(1),
+        );
+        self.node(
+            FormulaKind::Until {
+                interval,
+                lhs: Box::new(lhs),
+                rhs: Box::new(rhs),
+            },
+            span,
+            op,
+            depth,
+        )
     }
 
     /// `f -> g`
     pub fn implies(&mut self, lhs: Formula, op: Span, rhs: Formula) -> Formula {
-        let (span, depth) = (lhs.span.to(rhs.span), lhs.depth.max(rhs.depth).saturating_add(1));
-        self.node(FormulaKind::Implies { lhs: Box::new(lhs), rhs: Box::new(rhs) }, span, op, depth)
+        let (span, depth) = (
+            lhs.span.to(rhs.span),
+            lhs.depth.max(rhs.depth).saturating_add(1),
+        );
+        self.node(
+            FormulaKind::Implies {
+                lhs: Box::new(lhs),
+                rhs: Box::new(rhs),
+            },
+            span,
+            op,
+            depth,
+        )
     }
 
     /// `f && g`, appended to `f` when `f` is already a conjunction.
@@ -136,7 +204,11 @@ impl<'s> State<'s> {
                 let lhs = Formula { kind, ..lhs };
                 let depth = lhs.depth.max(rhs.depth).saturating_add(1);
                 let fs = vec![lhs, rhs];
-                let kind = if and { FormulaKind::And { fs } } else { FormulaKind::Or { fs } };
+                let kind = if and {
+                    FormulaKind::And { fs }
+                } else {
+                    FormulaKind::Or { fs }
+                };
                 self.node(kind, span, op, depth)
             }
         }
@@ -146,7 +218,9 @@ impl<'s> State<'s> {
 /// The value of a number token (malformed ones, already reported, read as
 /// well as they can be, else 0).
 pub fn number(text: &str) -> f64 {
-    text.parse().or_else(|_| text.trim_end_matches(['e', 'E', '+', '-']).parse()).unwrap_or(0.0)
+    text.parse()
+        .or_else(|_| text.trim_end_matches(['e', 'E', '+', '-']).parse())
+        .unwrap_or(0.0)
 }
 
 /// The content of a string token, quotes removed and escapes resolved
@@ -176,7 +250,10 @@ pub fn unescape(token: &str) -> String {
 /// Parses a whole mission file.
 pub fn parse(source: &str) -> Parsed {
     if source.len() > MAX_FILE_BYTES {
-        return Parsed { mission: None, diagnostics: vec![file_too_large(source.len())] };
+        return Parsed {
+            mission: None,
+            diagnostics: vec![file_too_large(source.len())],
+        };
     }
     let mut lexer = Lexer::new(source);
     let mut state = State::new();
@@ -224,7 +301,10 @@ fn finish<'s, T>(
             None
         }
     };
-    ParsedOf { mission: value, diagnostics: missionc_diagnostics::finish(diagnostics, source) }
+    ParsedOf {
+        mission: value,
+        diagnostics: missionc_diagnostics::finish(diagnostics, source),
+    }
 }
 
 /// [`Parsed`] over any start symbol.
@@ -238,7 +318,10 @@ pub struct ParsedOf<T> {
 
 impl From<ParsedOf<Mission>> for Parsed {
     fn from(p: ParsedOf<Mission>) -> Parsed {
-        Parsed { mission: p.mission, diagnostics: p.diagnostics }
+        Parsed {
+            mission: p.mission,
+            diagnostics: p.diagnostics,
+        }
     }
 }
 
@@ -253,7 +336,15 @@ fn friendly(terminal: &str) -> String {
     }
 }
 
-const FORMULA_START: &[&str] = &["\"(\"", "\"!\"", "\"G\"", "\"F\"", "\"true\"", "\"false\"", "\"name\""];
+const FORMULA_START: &[&str] = &[
+    "\"(\"",
+    "\"!\"",
+    "\"G\"",
+    "\"F\"",
+    "\"true\"",
+    "\"false\"",
+    "\"name\"",
+];
 const ITEM_START: &[&str] = &[
     "\"mission\"",
     "\"region\"",
@@ -317,22 +408,33 @@ fn describe(token: &Token<'_>, text: &str) -> String {
 
 /// The one conversion from a parse error to diagnostics (none for errors at a
 /// token the lexer already reported).
-pub fn syntax_error(source: &str, error: ParseError<usize, Token<'_>, Fatal>) -> Option<Diagnostic> {
+pub fn syntax_error(
+    source: &str,
+    error: ParseError<usize, Token<'_>, Fatal>,
+) -> Option<Diagnostic> {
     match error {
         ParseError::User { error } => Some(error.0),
-        ParseError::InvalidToken { location } => Some(
-            Diagnostic::new(Code::UnexpectedCharacter, Span::new(location, location + 1), "invalid token"),
-        ),
+        ParseError::InvalidToken { location } => Some(Diagnostic::new(
+            Code::UnexpectedCharacter,
+            Span::new(location, location + 1),
+            "invalid token",
+        )),
         ParseError::UnrecognizedEof { location, expected } => Some(
             Diagnostic::new(
                 Code::UnexpectedEof,
                 Span::new(location, location),
-                format!("unexpected end of file, expected {}", expected_list(&expected)),
+                format!(
+                    "unexpected end of file, expected {}",
+                    expected_list(&expected)
+                ),
             )
             .label("the file ends here")
             .help(eof_help(&expected)),
         ),
-        ParseError::UnrecognizedToken { token: (l, tok, r), expected } => {
+        ParseError::UnrecognizedToken {
+            token: (l, tok, r),
+            expected,
+        } => {
             if tok == Token::Invalid {
                 return None;
             }
@@ -342,15 +444,23 @@ pub fn syntax_error(source: &str, error: ParseError<usize, Token<'_>, Fatal>) ->
             let in_formula = expected.iter().any(|e| e == "\"(\"");
             if tok.is_keyword() && wants_name && !in_formula {
                 return Some(
-                    Diagnostic::new(Code::ReservedWord, span, format!("`{text}` is a reserved word"))
-                        .label("reserved words cannot be names")
-                        .help(format!("rename it, for example `{text}_1`")),
+                    Diagnostic::new(
+                        Code::ReservedWord,
+                        span,
+                        format!("`{text}` is a reserved word"),
+                    )
+                    .label("reserved words cannot be names")
+                    .help(format!("rename it, for example `{text}_1`")),
                 );
             }
             let mut d = Diagnostic::new(
                 Code::UnexpectedToken,
                 span,
-                format!("unexpected {}, expected {}", describe(&tok, text), expected_list(&expected)),
+                format!(
+                    "unexpected {}, expected {}",
+                    describe(&tok, text),
+                    expected_list(&expected)
+                ),
             )
             .label("unexpected here");
             d.help = token_help(&tok, text, &expected);
@@ -362,8 +472,12 @@ pub fn syntax_error(source: &str, error: ParseError<usize, Token<'_>, Fatal>) ->
             }
             let text = source.get(l..r).unwrap_or("");
             Some(
-                Diagnostic::new(Code::UnexpectedToken, Span::new(l, r), format!("unexpected {}", describe(&tok, text)))
-                    .label("nothing more was expected"),
+                Diagnostic::new(
+                    Code::UnexpectedToken,
+                    Span::new(l, r),
+                    format!("unexpected {}", describe(&tok, text)),
+                )
+                .label("nothing more was expected"),
             )
         }
     }

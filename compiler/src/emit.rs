@@ -1,0 +1,241 @@
+//! Printers for `missionc compile --emit …`: pure functions from artefacts
+//! to text or JSON values.
+
+use crate::mitl::{num, Spec};
+use crate::model::CheckedMission;
+use missionc_grammar::ast::{
+    Field, FieldValue, Formula, FormulaKind, Interval, Item, Mission, Node, Value,
+};
+use serde_json::{json, Value as Json};
+use std::fmt::Write;
+
+/// The AST as an indented outline; formulas as s-expressions, which show
+/// precedence and associativity exactly.
+pub fn ast_text(m: &Mission) -> String {
+    let mut out = String::new();
+    for item in &m.items {
+        let at = format!("@{}..{}", item.span.start, item.span.end);
+        let v = |xs: &[Node<f64>]| {
+            xs.iter()
+                .map(|x| num(x.node))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let names = |xs: &[Node<String>]| {
+            xs.iter()
+                .map(|x| x.node.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = match &item.node {
+            Item::Mission { name } => writeln!(out, "mission {} {at}", name.node),
+            Item::Region(r) => {
+                let labels = if r.labels.is_empty() {
+                    String::new()
+                } else {
+                    format!(" label {}", names(&r.labels))
+                };
+                writeln!(
+                    out,
+                    "region {} = box [{}] .. [{}]{labels} {at}",
+                    r.name.node,
+                    v(&r.min.node),
+                    v(&r.max.node)
+                )
+            }
+            Item::Grid(g) => {
+                let labels = if g.labels.is_empty() {
+                    String::new()
+                } else {
+                    format!(" label {}", names(&g.labels))
+                };
+                writeln!(
+                    out,
+                    "grid {} = box [{}] .. [{}] divide [{}]{labels} {at}",
+                    g.name.node,
+                    v(&g.min.node),
+                    v(&g.max.node),
+                    v(&g.divide.node)
+                )
+            }
+            Item::Label { name, regions } => {
+                writeln!(out, "label {} = {} {at}", name.node, names(regions))
+            }
+            Item::Transition {
+                from,
+                to,
+                both_ways,
+                duration,
+            } => writeln!(
+                out,
+                "transition {} {} {} : {} {at}",
+                from.node,
+                if *both_ways { "<->" } else { "->" },
+                to.node,
+                num(duration.node)
+            ),
+            Item::Adjacency { auto } => writeln!(
+                out,
+                "adjacency {} {at}",
+                if *auto { "auto" } else { "explicit" }
+            ),
+            Item::Overapprox { factor } => writeln!(out, "overapprox {} {at}", num(factor.node)),
+            Item::Dynamics(b) | Item::Agent(b) | Item::Operator(b) | Item::Simulation(b) => {
+                let kw = match &item.node {
+                    Item::Dynamics(_) => "dynamics",
+                    Item::Agent(_) => "agent",
+                    Item::Operator(_) => "operator",
+                    _ => "simulation",
+                };
+                let name = b
+                    .name
+                    .as_ref()
+                    .map(|n| format!(" {}", n.node))
+                    .unwrap_or_default();
+                let _ = writeln!(out, "{kw}{name} {at}");
+                fields_text(&mut out, &b.fields, 1);
+                Ok(())
+            }
+            Item::Error => writeln!(out, "<error> {at}"),
+        };
+    }
+    out
+}
+
+fn fields_text(out: &mut String, fields: &[Node<Field>], depth: usize) {
+    let pad = "  ".repeat(depth);
+    for f in fields {
+        let name = &f.node.name.node;
+        let _ = match &f.node.value {
+            FieldValue::Assign(v) => writeln!(out, "{pad}{name} = {}", value_text(&v.node)),
+            FieldValue::Bare(v) => writeln!(out, "{pad}{name} {}", value_text(&v.node)),
+            FieldValue::Formula(fm) => writeln!(out, "{pad}{name}: {}", sexp(fm)),
+            FieldValue::Block(fs) => {
+                let _ = writeln!(out, "{pad}{name}");
+                fields_text(out, fs, depth + 1);
+                Ok(())
+            }
+            FieldValue::Error => writeln!(out, "{pad}<error>"),
+        };
+    }
+}
+
+fn value_text(v: &Value) -> String {
+    match v {
+        Value::Number(x) => num(*x),
+        Value::Name(n) => n.clone(),
+        Value::Str(s) => format!("{s:?}"),
+        Value::List(vs) => format!(
+            "[{}]",
+            vs.iter()
+                .map(|v| value_text(&v.node))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Value::Call { name, args } => {
+            format!(
+                "{}({})",
+                name.node,
+                args.iter()
+                    .map(|v| value_text(&v.node))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
+    }
+}
+
+fn interval_text(i: &Option<Node<Interval>>) -> String {
+    match i {
+        None => String::new(),
+        Some(i) => format!(" [{}, {}]", num(i.node.lower.node), num(i.node.upper.node)),
+    }
+}
+
+/// A formula as an s-expression: `(and (G (not a)) (F [0, 0.5] c))`.
+pub fn sexp(f: &Formula) -> String {
+    match &f.kind {
+        FormulaKind::True => "true".into(),
+        FormulaKind::False => "false".into(),
+        FormulaKind::Prop { name } => name.clone(),
+        FormulaKind::Not { f } => format!("(not {})", sexp(f)),
+        FormulaKind::And { fs } => format!(
+            "(and {})",
+            fs.iter().map(sexp).collect::<Vec<_>>().join(" ")
+        ),
+        FormulaKind::Or { fs } => {
+            format!("(or {})", fs.iter().map(sexp).collect::<Vec<_>>().join(" "))
+        }
+        FormulaKind::Implies { lhs, rhs } => format!("(implies {} {})", sexp(lhs), sexp(rhs)),
+        FormulaKind::Eventually { interval, f } => {
+            format!("(F{} {})", interval_text(interval), sexp(f))
+        }
+        FormulaKind::Always { interval, f } => {
+            format!("(G{} {})", interval_text(interval), sexp(f))
+        }
+        FormulaKind::Until { interval, lhs, rhs } => {
+            format!("(U{} {} {})", interval_text(interval), sexp(lhs), sexp(rhs))
+        }
+        FormulaKind::Error => "<error>".into(),
+    }
+}
+
+/// The AST as JSON (numbers as written; `inf` as the string `"inf"` would
+/// need a custom encoder, so it is `null`, as serde_json writes infinities).
+pub fn ast_json(m: &Mission) -> Json {
+    serde_json::to_value(m).unwrap_or(Json::Null)
+}
+
+fn spec_parts(agent: &crate::model::Agent) -> impl Iterator<Item = (&'static str, &Spec)> {
+    [("hard", &agent.hard), ("soft", &agent.soft)].into_iter()
+}
+
+/// `--emit mitl` text: each agent's subformulas, numbered across hard and
+/// soft, with their class and the rewrites that produced them.
+pub fn mitl_text(m: &CheckedMission, agent: Option<&str>) -> String {
+    let mut out = String::new();
+    for a in m
+        .agents
+        .iter()
+        .filter(|a| agent.is_none_or(|n| n == a.name))
+    {
+        let _ = writeln!(out, "agent {}", a.name);
+        let mut id = 0;
+        for (part, spec) in spec_parts(a) {
+            let _ = writeln!(out, "  {part}");
+            if spec.subformulas.is_empty() {
+                let _ = writeln!(out, "    (true)");
+            }
+            crate::mitl::write_spec(&mut out, id, spec);
+            id += spec.subformulas.len();
+        }
+    }
+    out
+}
+
+/// `--emit mitl` JSON.
+pub fn mitl_json(m: &CheckedMission, agent: Option<&str>) -> Json {
+    let agents: Vec<Json> = m
+        .agents
+        .iter()
+        .filter(|a| agent.is_none_or(|n| n == a.name))
+        .map(|a| {
+            let subs: Vec<Json> = spec_parts(a)
+                .flat_map(|(_, s)| s.subformulas.iter())
+                .enumerate()
+                .map(|(id, s)| {
+                    json!({
+                        "id": id,
+                        "text": s.text,
+                        "part": s.part.as_str(),
+                        "class": s.class.as_str(),
+                        "interval": [s.a, if s.b.is_finite() { json!(s.b) } else { json!("inf") }],
+                        "rewrites": s.rewrites,
+                    })
+                })
+                .collect();
+            json!({"agent": a.name, "subformulas": subs})
+        })
+        .collect();
+    json!({"mission": m.name, "agents": agents})
+}

@@ -1,0 +1,717 @@
+//! MITL normalisation and classification (SEMANTICS.md §2).
+//!
+//! A formula is first put in negation normal form with the documented
+//! rewrites (`¬F_I β → G_I ¬β`, `¬G_I β → F_I ¬β`, De Morgan, `a -> b` as
+//! `¬a ∨ b`), then split at `&&` into subformulas. Each subformula must be
+//! `F_I β`, `G_I β`, `β1 U_I β2` or a propositional `β`; anything else is a
+//! diagnostic that points at the offending operator. Unbounded `G` over a
+//! conjunction is split, `F_[0,b] true` and `G_I true` are dropped, `true U_I β`
+//! is `F_I β`, and duplicates are removed (by canonical text).
+
+use crate::model::Prop;
+use missionc_diagnostics::limits::MAX_TAHD_LOCATIONS;
+use missionc_diagnostics::{Code, Diagnostic, Span};
+use missionc_grammar::ast::{Formula, FormulaKind, Interval, Node};
+use std::fmt::Write;
+
+/// Times within this of a bound count as equal to it (SEMANTICS.md §5).
+pub const TIME_EPS: f64 = 1e-9;
+
+/// A propositional formula over the mission's propositions.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Beta {
+    /// `true`
+    True,
+    /// `false`
+    False,
+    /// A region or label.
+    Atom(Prop),
+    /// `!β`
+    Not(Box<Beta>),
+    /// `β && …`
+    And(Vec<Beta>),
+    /// `β || …`
+    Or(Vec<Beta>),
+}
+
+impl Beta {
+    /// Evaluates the formula in a region, given which propositions hold there.
+    pub fn eval(&self, holds: &dyn Fn(Prop) -> bool) -> bool {
+        match self {
+            Beta::True => true,
+            Beta::False => false,
+            Beta::Atom(p) => holds(*p),
+            Beta::Not(b) => !b.eval(holds),
+            Beta::And(bs) => bs.iter().all(|b| b.eval(holds)),
+            Beta::Or(bs) => bs.iter().any(|b| b.eval(holds)),
+        }
+    }
+
+    /// Canonical text, with the fewest parentheses (`!` binds tightest, then
+    /// `&&`, then `||`).
+    pub fn text(&self, name: &dyn Fn(Prop) -> String) -> String {
+        let mut s = String::new();
+        self.write(&mut s, name, 0);
+        s
+    }
+
+    fn write(&self, s: &mut String, name: &dyn Fn(Prop) -> String, ctx: u8) {
+        // ctx: 0 top, 1 inside ||, 2 inside &&, 3 under !
+        match self {
+            Beta::True => s.push_str("true"),
+            Beta::False => s.push_str("false"),
+            Beta::Atom(p) => s.push_str(&name(*p)),
+            Beta::Not(b) => {
+                s.push('!');
+                b.write(s, name, 3);
+            }
+            Beta::And(bs) | Beta::Or(bs) => {
+                let (op, level) = if matches!(self, Beta::And(_)) {
+                    (" && ", 2)
+                } else {
+                    (" || ", 1)
+                };
+                let paren = ctx > level || (ctx == 3);
+                if paren {
+                    s.push('(');
+                }
+                for (i, b) in bs.iter().enumerate() {
+                    if i > 0 {
+                        s.push_str(op);
+                    }
+                    b.write(s, name, level);
+                }
+                if paren {
+                    s.push(')');
+                }
+            }
+        }
+    }
+}
+
+/// Which part of the specification a subformula belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Part {
+    /// Must hold.
+    Hard,
+    /// Violate as little as possible.
+    Soft,
+}
+
+impl Part {
+    /// `"hard"` or `"soft"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Part::Hard => "hard",
+            Part::Soft => "soft",
+        }
+    }
+}
+
+/// The class of a subformula (SEMANTICS.md §2, Table I).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Class {
+    /// `b < ∞`.
+    TemporallyBounded,
+    /// `F`/`U` with `b = ∞`: never concluded violated, only satisfied.
+    TypeI,
+    /// `G` with `b = ∞`: never concluded satisfied, only violated.
+    TypeII,
+    /// Propositional: decided at τ_0.
+    Initial,
+}
+
+impl Class {
+    /// The name used in JSON and text output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Class::TemporallyBounded => "temporally_bounded",
+            Class::TypeI => "type_i",
+            Class::TypeII => "type_ii",
+            Class::Initial => "initial",
+        }
+    }
+}
+
+/// The shape of a subformula of the fragment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Form {
+    /// `F_[a,b] β`
+    Eventually(Beta),
+    /// `G_[a,b] β`
+    Always(Beta),
+    /// `β1 U_[a,b] β2`
+    Until(Beta, Beta),
+    /// `β`, decided at τ_0.
+    Initial(Beta),
+}
+
+/// One conjunct of a normalised specification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Subformula {
+    /// Its shape.
+    pub form: Form,
+    /// Interval lower end `a` (0 for `Initial`).
+    pub a: f64,
+    /// Interval upper end `b` (`f64::INFINITY` when unbounded).
+    pub b: f64,
+    /// Its class.
+    pub class: Class,
+    /// Hard or soft.
+    pub part: Part,
+    /// Canonical text, as `--emit mitl` prints it (`F[0, 0.5] c`).
+    pub text: String,
+    /// The source formula it came from.
+    pub span: Span,
+    /// The rewrites applied to get it, for `--emit mitl`.
+    pub rewrites: Vec<&'static str>,
+}
+
+impl Subformula {
+    /// How many evaluations the subformula's monitor has (SEMANTICS.md §3):
+    /// the factor it contributes to the TAhd's location bound.
+    pub fn evaluation_count(&self) -> u64 {
+        let soft = self.part == Part::Soft;
+        match (&self.form, self.class) {
+            (Form::Initial(_), _) => 1,
+            // unc, sat (+ vio when soft and bounded)
+            (Form::Eventually(_), Class::TemporallyBounded) => 2 + u64::from(soft),
+            (Form::Eventually(_), _) => 2,
+            // bounded: unc, sat (+ vio); type II: unc (+ vio)
+            (Form::Always(_), Class::TemporallyBounded) => 2 + u64::from(soft),
+            (Form::Always(_), _) => 1 + u64::from(soft),
+            // soft: unc, vio_β1, vio_deadline, both, sat; type I: unc, vio_β1, sat
+            (Form::Until(..), Class::TemporallyBounded) => {
+                if soft {
+                    5
+                } else {
+                    2
+                }
+            }
+            (Form::Until(..), _) => {
+                if soft {
+                    3
+                } else {
+                    2
+                }
+            }
+        }
+    }
+}
+
+/// A normalised specification part: its subformulas, in source order.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Spec {
+    /// The conjuncts (empty means `true`).
+    pub subformulas: Vec<Subformula>,
+    /// The `hard:`/`soft:` field, if given.
+    pub span: Option<Span>,
+}
+
+/// Formats a number the way the language writes it.
+pub fn num(x: f64) -> String {
+    if x == f64::INFINITY {
+        "inf".into()
+    } else {
+        format!("{x}")
+    }
+}
+
+fn interval_text(a: f64, b: f64) -> String {
+    if a == 0.0 && b == f64::INFINITY {
+        String::new()
+    } else {
+        format!("[{}, {}]", num(a), num(b))
+    }
+}
+
+/// Negation normal form, still possibly outside the fragment.
+#[derive(Clone, Debug)]
+enum N {
+    True,
+    False,
+    Atom(Prop, bool),
+    And(Vec<Nn>),
+    Or(Vec<Nn>),
+    F(f64, f64, Box<Nn>),
+    G(f64, f64, Box<Nn>),
+    U(f64, f64, Box<Nn>, Box<Nn>),
+}
+
+#[derive(Clone, Debug)]
+struct Nn {
+    n: N,
+    span: Span,
+    /// The operator that produced the node (for diagnostics).
+    op: Span,
+    rewrites: Vec<&'static str>,
+}
+
+impl Nn {
+    fn temporal_op(&self) -> Option<Span> {
+        match &self.n {
+            N::F(..) | N::G(..) | N::U(..) => Some(self.op),
+            N::And(ns) | N::Or(ns) => ns.iter().find_map(Nn::temporal_op),
+            _ => None,
+        }
+    }
+
+    fn beta(&self) -> Beta {
+        match &self.n {
+            N::True => Beta::True,
+            N::False => Beta::False,
+            N::Atom(p, true) => Beta::Atom(*p),
+            N::Atom(p, false) => Beta::Not(Box::new(Beta::Atom(*p))),
+            N::And(ns) => Beta::And(ns.iter().map(Nn::beta).collect()),
+            N::Or(ns) => Beta::Or(ns.iter().map(Nn::beta).collect()),
+            // Only called on propositional nodes.
+            N::F(..) | N::G(..) | N::U(..) => Beta::False,
+        }
+    }
+}
+
+/// Normalises and classifies the formulas of one agent.
+pub struct Normaliser<'a> {
+    /// Resolves a proposition name (unknown names were reported before).
+    pub resolve: &'a dyn Fn(&str) -> Option<Prop>,
+    /// Prints a proposition.
+    pub name: &'a dyn Fn(Prop) -> String,
+    /// The source text (operators are quoted from it).
+    pub source: &'a str,
+    /// Diagnostics found.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Normaliser<'_> {
+    fn op_text(&self, op: Span) -> &str {
+        self.source.get(op.start..op.end).unwrap_or("?")
+    }
+
+    fn interval(&mut self, i: &Option<Node<Interval>>) -> Option<(f64, f64)> {
+        let Some(i) = i else {
+            return Some((0.0, f64::INFINITY));
+        };
+        let (a, b) = (i.node.lower.node, i.node.upper.node);
+        let bad = |d: &mut Vec<Diagnostic>, span: Span, msg: String, help: &str| {
+            d.push(Diagnostic::new(Code::BadInterval, span, msg).help(help));
+        };
+        if !a.is_finite() {
+            bad(
+                &mut self.diagnostics,
+                i.node.lower.span,
+                "an interval's lower end must be finite".into(),
+                "only the upper end may be `inf`",
+            );
+            return None;
+        }
+        if a < 0.0 {
+            bad(
+                &mut self.diagnostics,
+                i.node.lower.span,
+                format!("interval starts at {}, before time 0", num(a)),
+                "intervals need `0 <= a <= b`",
+            );
+            return None;
+        }
+        if b.is_nan() || b < a {
+            let msg = if i.node.le {
+                format!("interval `<= {}` ends before time 0", num(b))
+            } else {
+                format!("interval [{}, {}] ends before it starts", num(a), num(b))
+            };
+            bad(
+                &mut self.diagnostics,
+                i.span,
+                msg,
+                "intervals need `0 <= a <= b`",
+            );
+            return None;
+        }
+        Some((a, b))
+    }
+
+    /// NNF with the rewrites; `neg` is the `!` being pushed inwards, if any.
+    fn nnf(&mut self, f: &Formula, neg: Option<Span>) -> Option<Nn> {
+        let mk = |n: N, op: Span, rewrites: Vec<&'static str>| Nn {
+            n,
+            span: f.span,
+            op,
+            rewrites,
+        };
+        Some(match &f.kind {
+            FormulaKind::True => mk(if neg.is_some() { N::False } else { N::True }, f.op, vec![]),
+            FormulaKind::False => mk(if neg.is_some() { N::True } else { N::False }, f.op, vec![]),
+            FormulaKind::Prop { name } => {
+                mk(N::Atom((self.resolve)(name)?, neg.is_none()), f.op, vec![])
+            }
+            FormulaKind::Not { f: g } => {
+                let inner = if neg.is_some() { None } else { Some(f.op) };
+                let mut n = self.nnf(g, inner)?;
+                if neg.is_some() {
+                    n.rewrites.push("!!f → f");
+                }
+                n
+            }
+            FormulaKind::And { fs } | FormulaKind::Or { fs } => {
+                let is_and = matches!(f.kind, FormulaKind::And { .. });
+                let ns = fs
+                    .iter()
+                    .map(|g| self.nnf(g, neg))
+                    .collect::<Option<Vec<_>>>()?;
+                let (n, rw) = match (is_and, neg.is_some()) {
+                    (true, false) => (N::And(ns), vec![]),
+                    (false, false) => (N::Or(ns), vec![]),
+                    (true, true) => (N::Or(ns), vec!["!(f && g) → !f || !g"]),
+                    (false, true) => (N::And(ns), vec!["!(f || g) → !f && !g"]),
+                };
+                mk(n, neg.unwrap_or(f.op), rw)
+            }
+            FormulaKind::Implies { lhs, rhs } => {
+                if let Some(negop) = neg {
+                    let a = self.nnf(lhs, None)?;
+                    let b = self.nnf(rhs, Some(negop))?;
+                    mk(N::And(vec![a, b]), negop, vec!["!(f -> g) → f && !g"])
+                } else {
+                    let a = self.nnf(lhs, Some(f.op))?;
+                    let b = self.nnf(rhs, None)?;
+                    mk(N::Or(vec![a, b]), f.op, vec!["f -> g → !f || g"])
+                }
+            }
+            FormulaKind::Eventually { interval, f: g } => {
+                let (a, b) = self.interval(interval)?;
+                let body = self.nnf(g, neg)?;
+                match neg {
+                    None => mk(N::F(a, b, Box::new(body)), f.op, vec![]),
+                    Some(_) => mk(N::G(a, b, Box::new(body)), f.op, vec!["!F_I f → G_I !f"]),
+                }
+            }
+            FormulaKind::Always { interval, f: g } => {
+                let (a, b) = self.interval(interval)?;
+                let body = self.nnf(g, neg)?;
+                match neg {
+                    None => mk(N::G(a, b, Box::new(body)), f.op, vec![]),
+                    Some(_) => mk(N::F(a, b, Box::new(body)), f.op, vec!["!G_I f → F_I !f"]),
+                }
+            }
+            FormulaKind::Until { interval, lhs, rhs } => {
+                if let Some(negop) = neg {
+                    self.diagnostics.push(
+                        Diagnostic::new(
+                            Code::TemporalUnderConnective,
+                            negop,
+                            format!(
+                                "`{}` over `{}` cannot be rewritten into the fragment",
+                                self.op_text(negop),
+                                self.op_text(f.op)
+                            ),
+                        )
+                        .label("negation here")
+                        .with(f.op, "of this `U`")
+                        .help(FRAGMENT_HELP),
+                    );
+                    return None;
+                }
+                let (a, b) = self.interval(interval)?;
+                let l = self.nnf(lhs, None)?;
+                let r = self.nnf(rhs, None)?;
+                mk(N::U(a, b, Box::new(l), Box::new(r)), f.op, vec![])
+            }
+            FormulaKind::Error => return None,
+        })
+    }
+
+    fn propositional(&mut self, n: &Nn, outer: Span) -> Option<Beta> {
+        match n.temporal_op() {
+            None => Some(n.beta()),
+            Some(inner) => {
+                self.diagnostics.push(
+                    Diagnostic::new(
+                        Code::NestedTemporal,
+                        inner,
+                        format!(
+                            "`{}` nested under `{}` is outside the supported MITL fragment",
+                            self.op_text(inner),
+                            self.op_text(outer)
+                        ),
+                    )
+                    .label("temporal operator inside another")
+                    .with(outer, "the outer operator")
+                    .help(FRAGMENT_HELP),
+                );
+                None
+            }
+        }
+    }
+
+    fn split(&mut self, n: Nn, part: Part, out: &mut Vec<Subformula>) {
+        let name = self.name;
+        let sub = |form: Form,
+                   a: f64,
+                   b: f64,
+                   class: Class,
+                   text: String,
+                   span: Span,
+                   rewrites: Vec<&'static str>| {
+            Subformula {
+                form,
+                a,
+                b,
+                class,
+                part,
+                text,
+                span,
+                rewrites,
+            }
+        };
+        let bounded = |b: f64| {
+            if b.is_finite() {
+                Class::TemporallyBounded
+            } else {
+                Class::TypeI
+            }
+        };
+        match n.n {
+            N::And(ns) => {
+                for mut m in ns {
+                    m.rewrites.extend(n.rewrites.iter().copied());
+                    self.split(m, part, out);
+                }
+            }
+            N::True => {}
+            N::F(a, b, ref body) => {
+                let Some(beta) = self.propositional(body, n.op) else {
+                    return;
+                };
+                if beta == Beta::True && a == 0.0 {
+                    return; // F_[0,b] true holds at τ_0
+                }
+                let text = format!("F{} {}", interval_text(a, b), wrap(&beta, name));
+                let mut rw = n.rewrites.clone();
+                rw.extend(body.rewrites.iter().copied());
+                out.push(sub(
+                    Form::Eventually(beta),
+                    a,
+                    b,
+                    bounded(b),
+                    text,
+                    n.span,
+                    rw,
+                ));
+            }
+            N::G(a, b, ref body) => {
+                let Some(beta) = self.propositional(body, n.op) else {
+                    return;
+                };
+                let mut rw = n.rewrites.clone();
+                rw.extend(body.rewrites.iter().copied());
+                let parts = match beta {
+                    Beta::True => return,
+                    Beta::And(bs) if b == f64::INFINITY => {
+                        rw.push("G (f && g) → G f && G g");
+                        bs
+                    }
+                    beta => vec![beta],
+                };
+                for beta in parts {
+                    if beta == Beta::True {
+                        continue;
+                    }
+                    let class = if b.is_finite() {
+                        Class::TemporallyBounded
+                    } else {
+                        Class::TypeII
+                    };
+                    let text = format!("G{} {}", interval_text(a, b), wrap(&beta, name));
+                    out.push(sub(
+                        Form::Always(beta),
+                        a,
+                        b,
+                        class,
+                        text,
+                        n.span,
+                        rw.clone(),
+                    ));
+                }
+            }
+            N::U(a, b, ref l, ref r) => {
+                let (Some(bl), Some(br)) =
+                    (self.propositional(l, n.op), self.propositional(r, n.op))
+                else {
+                    return;
+                };
+                let mut rw = n.rewrites.clone();
+                if bl == Beta::True {
+                    if br == Beta::True && a == 0.0 {
+                        return;
+                    }
+                    rw.push("true U_I f → F_I f");
+                    let text = format!("F{} {}", interval_text(a, b), wrap(&br, name));
+                    out.push(sub(
+                        Form::Eventually(br),
+                        a,
+                        b,
+                        bounded(b),
+                        text,
+                        n.span,
+                        rw,
+                    ));
+                    return;
+                }
+                let text = format!(
+                    "{} U{} {}",
+                    wrap(&bl, name),
+                    interval_text(a, b),
+                    wrap(&br, name)
+                );
+                out.push(sub(Form::Until(bl, br), a, b, bounded(b), text, n.span, rw));
+            }
+            N::Or(ref ns) => {
+                if let Some(inner) = ns.iter().find_map(Nn::temporal_op) {
+                    self.diagnostics.push(
+                        Diagnostic::new(
+                            Code::TemporalUnderConnective,
+                            n.op,
+                            format!(
+                                "temporal operator `{}` under `{}` is outside the supported MITL fragment",
+                                self.op_text(inner),
+                                self.op_text(n.op)
+                            ),
+                        )
+                        .label("subformulas can only be joined by `&&`")
+                        .with(inner, "temporal operator")
+                        .help(FRAGMENT_HELP),
+                    );
+                    return;
+                }
+                let beta = n.beta();
+                let text = beta.text(name);
+                out.push(sub(
+                    Form::Initial(beta),
+                    0.0,
+                    0.0,
+                    Class::Initial,
+                    text,
+                    n.span,
+                    n.rewrites.clone(),
+                ));
+            }
+            N::False | N::Atom(..) => {
+                let beta = n.beta();
+                let text = beta.text(name);
+                out.push(sub(
+                    Form::Initial(beta),
+                    0.0,
+                    0.0,
+                    Class::Initial,
+                    text,
+                    n.span,
+                    n.rewrites.clone(),
+                ));
+            }
+        }
+    }
+
+    /// Normalises one `hard:`/`soft:` formula into its subformulas.
+    pub fn normalise(&mut self, f: &Formula, part: Part) -> Option<Vec<Subformula>> {
+        let before = self.diagnostics.len();
+        let n = self.nnf(f, None)?;
+        let mut out = Vec::new();
+        self.split(n, part, &mut out);
+        if self.diagnostics.len() > before {
+            return None;
+        }
+        let mut seen = std::collections::HashSet::new();
+        out.retain(|s| seen.insert(s.text.clone()));
+        Some(out)
+    }
+}
+
+/// Parenthesises a propositional formula unless it is an atom or a negation.
+fn wrap(b: &Beta, name: &dyn Fn(Prop) -> String) -> String {
+    let t = b.text(name);
+    match b {
+        Beta::And(_) | Beta::Or(_) => format!("({t})"),
+        _ => t,
+    }
+}
+
+/// The help line of every fragment diagnostic.
+pub const FRAGMENT_HELP: &str =
+    "the supported fragment is a conjunction (`&&`) of `F[a,b] β`, `G[a,b] β`, \
+`β1 U[a,b] β2` and propositional `β`, where `β`, `β1`, `β2` have no temporal operator";
+
+/// The TAhd location bound of an agent: the product of the evaluation counts
+/// of its subformulas, saturating above [`MAX_TAHD_LOCATIONS`].
+pub fn location_bound<'a>(subs: impl IntoIterator<Item = &'a Subformula>) -> u64 {
+    subs.into_iter().fold(1u64, |acc, s| {
+        acc.saturating_mul(s.evaluation_count())
+            .min(MAX_TAHD_LOCATIONS + 1)
+    })
+}
+
+/// How a hard subformula fares on the start region's labels at time 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StartVerdict {
+    /// Not decided yet, or satisfied.
+    Fine,
+    /// Violated by reading `L(π_0)` at τ_0.
+    Violated,
+    /// A deadline of 0 that `L(π_0)` does not meet: no later observation can.
+    DeadlineZero,
+}
+
+/// Evaluates one subformula on the start region at τ_0 (SEMANTICS.md §3: the
+/// product starts with the location reached by reading `L(π_0)` at time 0).
+pub fn at_start(s: &Subformula, holds: &dyn Fn(Prop) -> bool) -> StartVerdict {
+    let at0 = s.a <= TIME_EPS;
+    match &s.form {
+        Form::Initial(b) => {
+            if b.eval(holds) {
+                StartVerdict::Fine
+            } else {
+                StartVerdict::Violated
+            }
+        }
+        Form::Always(b) => {
+            if at0 && !b.eval(holds) {
+                StartVerdict::Violated
+            } else {
+                StartVerdict::Fine
+            }
+        }
+        Form::Eventually(b) => {
+            if s.b <= TIME_EPS && !(at0 && b.eval(holds)) {
+                StartVerdict::DeadlineZero
+            } else {
+                StartVerdict::Fine
+            }
+        }
+        Form::Until(b1, b2) => {
+            if at0 && b2.eval(holds) {
+                StartVerdict::Fine
+            } else if !b1.eval(holds) {
+                StartVerdict::Violated
+            } else if s.b <= TIME_EPS {
+                StartVerdict::DeadlineZero
+            } else {
+                StartVerdict::Fine
+            }
+        }
+    }
+}
+
+/// A human-readable list of subformulas (`--emit mitl` text).
+pub fn write_spec(out: &mut String, first_id: usize, spec: &Spec) {
+    for (i, s) in spec.subformulas.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "    [{}] {:<40} {}",
+            first_id + i,
+            s.text,
+            s.class.as_str()
+        );
+        for r in &s.rewrites {
+            let _ = writeln!(out, "          rewrite: {r}");
+        }
+    }
+}

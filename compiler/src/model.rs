@@ -1,0 +1,240 @@
+//! The checked mission: what `check` guarantees, as data.
+//!
+//! Every name is resolved to an id, every number is finite where it must be,
+//! boxes have the mission's dimension and positive extent and do not overlap,
+//! and every formula is split into classified subformulas of the fragment
+//! (SEMANTICS.md §2). Later stages take a [`CheckedMission`] and never re-check.
+
+use crate::mitl::Spec;
+use missionc_diagnostics::Span;
+use nalgebra::DMatrix;
+
+/// Index of a region (a WTS state) in [`CheckedMission::regions`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct RegionId(pub u32);
+
+/// Index of a label in [`CheckedMission::labels`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LabelId(pub u32);
+
+/// An atomic proposition: a region's own name or a label.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Prop {
+    /// True exactly in the region.
+    Region(RegionId),
+    /// True in the label's regions.
+    Label(LabelId),
+}
+
+/// An axis-aligned box region.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Region {
+    /// Its name (`cell_2_3` for grid cells).
+    pub name: String,
+    /// Minimum corner.
+    pub min: Vec<f64>,
+    /// Maximum corner.
+    pub max: Vec<f64>,
+    /// Labels that hold in it, sorted.
+    pub labels: Vec<LabelId>,
+    /// Where it was declared (the grid item for cells).
+    pub span: Span,
+}
+
+/// A label and the regions it holds in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    /// Its name.
+    pub name: String,
+    /// Regions, sorted and without duplicates.
+    pub regions: Vec<RegionId>,
+    /// First declaration (or inline use).
+    pub span: Span,
+}
+
+/// An explicit WTS transition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transition {
+    /// Source.
+    pub from: RegionId,
+    /// Target.
+    pub to: RegionId,
+    /// Duration (positive, finite).
+    pub duration: f64,
+    /// The `transition` item.
+    pub span: Span,
+}
+
+/// Linear dynamics `ẋ = A x + B u`, `|u|_∞ ≤ u_max`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dynamics {
+    /// Its name.
+    pub name: String,
+    /// `n × n`.
+    pub a: DMatrix<f64>,
+    /// `n × m`.
+    pub b: DMatrix<f64>,
+    /// Input bound (positive).
+    pub u_max: f64,
+    /// Gain `k` of the nominal controller (positive, default 1).
+    pub gain: f64,
+    /// The item.
+    pub span: Span,
+}
+
+/// The human-preference prior.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Prior {
+    /// Uniform on [0, 1].
+    Uniform,
+    /// Beta(α, β), α, β > 0.
+    Beta(f64, f64),
+}
+
+impl Prior {
+    /// The prior's mean.
+    pub fn mean(self) -> f64 {
+        match self {
+            Prior::Uniform => 0.5,
+            Prior::Beta(a, b) => a / (a + b),
+        }
+    }
+}
+
+/// `preference { … }` (Algorithm 2's inputs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Preference {
+    /// Current estimate of h, in [0, 1].
+    pub h: f64,
+    /// δ of the grid learner, in (0, 1].
+    pub step: f64,
+    /// The prior.
+    pub prior: Prior,
+}
+
+/// `kappa { … }`: d_s and ε of eq. 6.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kappa {
+    /// d_s ≥ 0.
+    pub margin: f64,
+    /// ε > 0.
+    pub epsilon: f64,
+}
+
+/// An agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Agent {
+    /// Its name.
+    pub name: String,
+    /// Index into [`CheckedMission::dynamics`].
+    pub dynamics: usize,
+    /// Start region.
+    pub start: RegionId,
+    /// `hard:` (absent: true).
+    pub hard: Spec,
+    /// `soft:` (absent: true).
+    pub soft: Spec,
+    /// Preference.
+    pub preference: Preference,
+    /// Mixed-initiative parameters.
+    pub kappa: Kappa,
+    /// Bound on the human input (default: the plant's `u_max`).
+    pub human_u_max: f64,
+    /// The item.
+    pub span: Span,
+}
+
+/// What a simulated operator does.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OperatorKind {
+    /// A human who wants this h.
+    TrueH(f64),
+    /// Replays this CSV file (path as written, relative to the mission).
+    Script(String),
+}
+
+/// A simulated human steering an agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Operator {
+    /// Index into [`CheckedMission::agents`].
+    pub agent: usize,
+    /// What the human does.
+    pub kind: OperatorKind,
+    /// The item.
+    pub span: Span,
+}
+
+/// `simulation { … }` with defaults filled in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Simulation {
+    /// Integration step.
+    pub dt: f64,
+    /// The human may act every this long.
+    pub human_period: f64,
+    /// The run stops here at the latest.
+    pub horizon: f64,
+    /// ΔT of Algorithm 3.
+    pub wait_step: f64,
+    /// T_wait^max of Algorithm 3.
+    pub wait_max: f64,
+    /// Seed for anything random.
+    pub seed: u64,
+}
+
+impl Default for Simulation {
+    fn default() -> Simulation {
+        Simulation {
+            dt: 0.001,
+            human_period: 0.015,
+            horizon: 10.0,
+            wait_step: 0.015,
+            wait_max: 0.06,
+            seed: 0,
+        }
+    }
+}
+
+/// A mission that passed every check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckedMission {
+    /// `mission NAME;` if given.
+    pub name: Option<String>,
+    /// Dimension of every box (0 when there are no regions).
+    pub dimension: usize,
+    /// Regions, in declaration order (grid cells in `i, j, …` order).
+    pub regions: Vec<Region>,
+    /// Labels, in order of first declaration.
+    pub labels: Vec<Label>,
+    /// Explicit transitions (`<->` gives two).
+    pub transitions: Vec<Transition>,
+    /// `adjacency auto;` (the default) adds facet-sharing pairs.
+    pub adjacency_auto: bool,
+    /// Factor on automatic durations (≥ 1).
+    pub overapprox: f64,
+    /// Dynamics items.
+    pub dynamics: Vec<Dynamics>,
+    /// Agents, in declaration order.
+    pub agents: Vec<Agent>,
+    /// Simulated operators.
+    pub operators: Vec<Operator>,
+    /// Simulation settings.
+    pub simulation: Simulation,
+}
+
+impl CheckedMission {
+    /// The name of a proposition.
+    pub fn prop_name(&self, p: Prop) -> &str {
+        match p {
+            Prop::Region(r) => &self.regions[r.0 as usize].name,
+            Prop::Label(l) => &self.labels[l.0 as usize].name,
+        }
+    }
+
+    /// Whether proposition `p` holds in region `r` (`r ∈ L⁻¹(p)`).
+    pub fn holds(&self, p: Prop, r: RegionId) -> bool {
+        match p {
+            Prop::Region(q) => q == r,
+            Prop::Label(l) => self.regions[r.0 as usize].labels.binary_search(&l).is_ok(),
+        }
+    }
+}

@@ -1,0 +1,43 @@
+//! "Did you mean …": the closest known name.
+
+/// The candidate closest to `wanted` by edit distance, if it is close enough
+/// to be a plausible typo (at most a third of the longer name's length, and
+/// at least one edit allowed).
+pub fn closest<'a>(wanted: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (wanted.chars().count() / 3).max(1);
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        if c == wanted {
+            continue;
+        }
+        // Cheap reject before the quadratic distance.
+        if c.len().abs_diff(wanted.len()) > limit {
+            continue;
+        }
+        let d = strsim::levenshtein(wanted, c);
+        if d <= limit && best.is_none_or(|(bd, bc)| (d, c) < (bd, bc)) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+/// "did you mean `x`?" for [`closest`].
+pub fn did_you_mean<'a>(
+    wanted: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<String> {
+    closest(wanted, candidates).map(|c| format!("did you mean `{c}`?"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggests_close_names_only() {
+        assert_eq!(closest("r99", ["r9", "r1", "plant"]), Some("r9"));
+        assert_eq!(closest("umax", ["u_max", "gain"]), Some("u_max"));
+        assert_eq!(closest("zzzzzz", ["u_max", "gain"]), None);
+    }
+}

@@ -1,0 +1,343 @@
+//! The `missionc` command line: reads files, runs the pipeline, prints
+//! artefacts and diagnostics, and chooses exit codes (INTERFACES.md). The
+//! library crates do no IO; everything that touches files or terminals is
+//! here.
+
+pub mod render;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use missionc_compiler::{check, emit};
+use missionc_diagnostics::limits::MAX_FILE_BYTES;
+use missionc_diagnostics::{Code, Diagnostic, Severity, Span};
+use render::MessageFormat;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+/// Exit code: success.
+pub const EXIT_OK: i32 = 0;
+/// Exit code: the input has errors.
+pub const EXIT_INPUT: i32 = 1;
+/// Exit code: usage error (unknown flag, missing file).
+pub const EXIT_USAGE: i32 = 2;
+
+/// missionc: compiler, verifier and runtime for human-in-the-loop planning of
+/// multi-agent robot missions under hard and soft MITL specifications.
+#[derive(Parser, Debug)]
+#[command(name = "missionc", version, about, max_term_width = 100)]
+pub struct Cli {
+    /// How diagnostics are printed on stderr.
+    #[arg(long, global = true, value_enum, default_value_t = MessageFormat::Human)]
+    pub message_format: MessageFormat,
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Parse and check mission files; print diagnostics.
+    Check {
+        /// Mission files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Print an artefact of the pipeline.
+    Compile {
+        /// Mission file.
+        file: PathBuf,
+        /// What to print.
+        #[arg(long, value_enum)]
+        emit: Emit,
+        /// Only this agent.
+        #[arg(long)]
+        agent: Option<String>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+        /// Write to this file instead of stdout.
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
+    /// Print the long explanation of a diagnostic code, with an example.
+    Explain {
+        /// A code such as `M0203`.
+        code: String,
+    },
+}
+
+/// Artefacts of `compile --emit`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Emit {
+    /// The syntax tree.
+    Ast,
+    /// The normalised MITL subformulas and their classes.
+    Mitl,
+    /// The weighted transition system.
+    Wts,
+    /// The timed automata with hybrid distance.
+    Tahd,
+    /// The product automaton.
+    Product,
+}
+
+/// Output formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Human-readable text.
+    Text,
+    /// Graphviz DOT.
+    Dot,
+    /// JSON.
+    Json,
+}
+
+/// A mission file as read: its display name and its text (lossy if it was
+/// not UTF-8, in which case `encoding` holds the diagnostic).
+struct Source {
+    name: String,
+    text: String,
+    encoding: Option<Diagnostic>,
+}
+
+fn usage_error(msg: &str) -> i32 {
+    eprintln!("error: {msg}");
+    EXIT_USAGE
+}
+
+fn read_source(path: &Path) -> Result<Source, i32> {
+    let name = path.display().to_string();
+    let meta =
+        std::fs::metadata(path).map_err(|e| usage_error(&format!("cannot read `{name}`: {e}")))?;
+    if meta.is_dir() {
+        return Err(usage_error(&format!(
+            "`{name}` is a directory, not a mission file"
+        )));
+    }
+    if meta.len() > MAX_FILE_BYTES as u64 {
+        let d = missionc_grammar::parse::file_too_large(meta.len() as usize);
+        return Ok(Source {
+            name,
+            text: String::new(),
+            encoding: Some(d),
+        });
+    }
+    // Read at most the limit even if the file grew since `metadata`.
+    let mut bytes = Vec::new();
+    let file = std::fs::File::open(path)
+        .map_err(|e| usage_error(&format!("cannot read `{name}`: {e}")))?;
+    use std::io::Read;
+    file.take(MAX_FILE_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| usage_error(&format!("cannot read `{name}`: {e}")))?;
+    if bytes.len() > MAX_FILE_BYTES {
+        let d = missionc_grammar::parse::file_too_large(bytes.len());
+        return Ok(Source {
+            name,
+            text: String::new(),
+            encoding: Some(d),
+        });
+    }
+    match String::from_utf8(bytes) {
+        Ok(text) => Ok(Source {
+            name,
+            text,
+            encoding: None,
+        }),
+        Err(e) => {
+            let at = e.utf8_error().valid_up_to();
+            let bytes = e.into_bytes();
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            // In the lossy text the bad byte became U+FFFD (3 bytes) at the same offset.
+            let d = Diagnostic::new(
+                Code::InvalidUtf8,
+                Span::new(at, at + 3),
+                "file is not valid UTF-8",
+            )
+            .label("this byte is not UTF-8")
+            .help("save the file as UTF-8");
+            Ok(Source {
+                name,
+                text,
+                encoding: Some(d),
+            })
+        }
+    }
+}
+
+/// Prints diagnostics in the chosen format; returns whether any is an error.
+fn print_diagnostics(fmt: MessageFormat, src: &Source, diags: &[Diagnostic]) -> bool {
+    let mut err = std::io::stderr().lock();
+    let text = match fmt {
+        MessageFormat::Json => render::json(diags, &src.name, &src.text),
+        MessageFormat::Human => {
+            let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+            let width = if color { 100 } else { 80 };
+            render::human(diags, &src.name, &src.text, color, width)
+        }
+    };
+    let _ = err.write_all(text.as_bytes());
+    diags.iter().any(|d| d.severity == Severity::Error)
+}
+
+/// Reads and checks one file, printing its diagnostics.
+fn load(fmt: MessageFormat, path: &Path) -> Result<(Source, missionc_compiler::Checked), i32> {
+    let src = read_source(path)?;
+    if let Some(d) = &src.encoding {
+        print_diagnostics(fmt, &src, std::slice::from_ref(d));
+        return Err(EXIT_INPUT);
+    }
+    let checked = check(&src.text);
+    print_diagnostics(fmt, &src, &checked.diagnostics);
+    Ok((src, checked))
+}
+
+fn write_output(output: &Option<PathBuf>, text: &str) -> i32 {
+    match output {
+        None => {
+            let mut out = std::io::stdout().lock();
+            let _ = out.write_all(text.as_bytes());
+            EXIT_OK
+        }
+        Some(p) => match std::fs::write(p, text) {
+            Ok(()) => EXIT_OK,
+            Err(e) => usage_error(&format!("cannot write `{}`: {e}", p.display())),
+        },
+    }
+}
+
+fn explain(code: &str) -> i32 {
+    let Some(c) = Code::parse(code) else {
+        return usage_error(&format!(
+            "unknown diagnostic code `{code}`; codes look like `M0203`"
+        ));
+    };
+    let mut s = format!("{}: {}\n\n{}\n", c.as_str(), c.title(), c.explanation());
+    if let Some(ex) = c.example() {
+        s.push_str("\nExample:\n\n");
+        for line in ex.lines() {
+            s.push_str("    ");
+            s.push_str(line);
+            s.push('\n');
+        }
+    }
+    write_output(&None, &s)
+}
+
+fn compile(
+    fmt: MessageFormat,
+    file: &Path,
+    emit_kind: Emit,
+    agent: Option<&str>,
+    format: Format,
+    output: &Option<PathBuf>,
+) -> i32 {
+    let (_, checked) = match load(fmt, file) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if emit_kind == Emit::Ast {
+        // The AST is printable even when later checks fail, but not after
+        // syntax errors.
+        let Some(ast) = checked.ast.as_ref().filter(|_| {
+            !checked
+                .diagnostics
+                .iter()
+                .any(|d| d.is_error() && d.code.as_str() < "M0200")
+        }) else {
+            return EXIT_INPUT;
+        };
+        let text = match format {
+            Format::Text => emit::ast_text(ast),
+            Format::Json => format!("{:#}\n", emit::ast_json(ast)),
+            Format::Dot => {
+                return usage_error("`--emit ast` has no DOT format; use `text` or `json`")
+            }
+        };
+        let code = write_output(output, &text);
+        return if checked.has_errors() {
+            EXIT_INPUT
+        } else {
+            code
+        };
+    }
+    let Some(mission) = checked.mission else {
+        return EXIT_INPUT;
+    };
+    if let Some(a) = agent {
+        if !mission.agents.iter().any(|x| x.name == a) {
+            let known: Vec<&str> = mission.agents.iter().map(|x| x.name.as_str()).collect();
+            return usage_error(&format!(
+                "no agent `{a}`; the mission's agents are: {}",
+                known.join(", ")
+            ));
+        }
+    }
+    let text = match (emit_kind, format) {
+        (Emit::Mitl, Format::Text) => emit::mitl_text(&mission, agent),
+        (Emit::Mitl, Format::Json) => format!("{:#}\n", emit::mitl_json(&mission, agent)),
+        (Emit::Mitl, Format::Dot) => {
+            return usage_error("`--emit mitl` has no DOT format; use `text` or `json`")
+        }
+        (Emit::Wts | Emit::Tahd | Emit::Product, _) => {
+            return usage_error(
+                "`--emit wts`, `tahd` and `product` are not implemented yet (issues 3 and 4)",
+            )
+        }
+        (Emit::Ast, _) => String::new(),
+    };
+    write_output(output, &text)
+}
+
+fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {
+    let mut worst = EXIT_OK;
+    let mut summary = Vec::new();
+    for f in files {
+        match load(fmt, f) {
+            Ok((src, checked)) => {
+                let errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
+                let warnings = checked.diagnostics.len() - errors;
+                if errors > 0 {
+                    worst = worst.max(EXIT_INPUT);
+                }
+                summary.push(match &checked.mission {
+                    Some(m) => format!(
+                        "{}: ok ({} regions, {} agents{})",
+                        src.name,
+                        m.regions.len(),
+                        m.agents.len(),
+                        if warnings > 0 {
+                            format!(", {warnings} warnings")
+                        } else {
+                            String::new()
+                        }
+                    ),
+                    None => format!("{}: {errors} errors, {warnings} warnings", src.name),
+                });
+            }
+            Err(code) => worst = worst.max(code),
+        }
+    }
+    if fmt == MessageFormat::Human {
+        for s in summary {
+            eprintln!("{s}");
+        }
+    }
+    worst
+}
+
+/// Runs a parsed command line; returns the exit code.
+pub fn run(cli: Cli) -> i32 {
+    let fmt = cli.message_format;
+    match cli.command {
+        Command::Check { files } => check_files(fmt, &files),
+        Command::Compile {
+            file,
+            emit,
+            agent,
+            format,
+            output,
+        } => compile(fmt, &file, emit, agent.as_deref(), format, &output),
+        Command::Explain { code } => explain(&code),
+    }
+}
