@@ -1,0 +1,135 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! Hostile and random input: `check` never panics, never hangs, and every
+//! diagnostic it gives has a code and a span inside the text on character
+//! boundaries. The stack of a test thread is 2 MiB, smaller than the CLI's,
+//! so these also show the depth limits are low enough.
+
+use missionc_compiler::check;
+use missionc_diagnostics::Diagnostic;
+use proptest::prelude::*;
+
+fn assert_well_formed(text: &str, diags: &[Diagnostic]) {
+    for d in diags {
+        for span in std::iter::once(d.primary.span).chain(d.secondary.iter().map(|l| l.span)) {
+            assert!(span.start <= span.end && span.end <= text.len(), "{d:?} outside {}", text.len());
+            assert!(text.is_char_boundary(span.start) && text.is_char_boundary(span.end), "{d:?}");
+        }
+        assert!(!d.message.is_empty());
+        assert!(d.code.as_str().starts_with('M'));
+    }
+}
+
+fn errors_with_spans(text: &str) {
+    let c = check(text);
+    assert!(c.has_errors(), "accepted: {}", &text[..text.len().min(200)]);
+    assert_well_formed(text, &c.diagnostics);
+}
+
+const TOKENS: &[&str] = &[
+    "mission", "region", "grid", "label", "transition", "adjacency", "overapprox", "dynamics", "agent", "operator",
+    "simulation", "box", "divide", "auto", "explicit", "hard", "soft", "G", "F", "U", "always", "eventually", "until",
+    "true", "false", "inf", "r1", "r2", "red", "A", "B", "u_max", "h", "start", "0", "1.5", "-2", "1e-3", ".5", "1e",
+    "\"s\"", "\"unterminated", ";", ":", ",", "=", "..", "(", ")", "[", "]", "{", "}", "->", "<->", "||", "&&", "!",
+    "<=", "□", "◇", "¬", "∧", "∨", "→", "≤", "∞", "/*", "*/", "//", "\n", "\r\n", "$", "é", "\u{FEFF}",
+];
+
+fn case_study() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/case_study.mission")).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn token_soup_never_panics(tokens in prop::collection::vec(prop::sample::select(TOKENS), 0..80)) {
+        let text = tokens.join(" ");
+        let c = check(&text);
+        assert_well_formed(&text, &c.diagnostics);
+    }
+
+    #[test]
+    fn mutations_of_the_case_study_never_panic(
+        edits in prop::collection::vec((any::<prop::sample::Index>(), 0usize..4, prop::sample::select(TOKENS)), 1..6)
+    ) {
+        let mut text = case_study();
+        for (at, kind, tok) in edits {
+            let mut i = at.index(text.len() + 1).min(text.len());
+            while !text.is_char_boundary(i) { i -= 1; }
+            match kind {
+                0 => text.insert_str(i, tok),
+                1 => { let mut j = (i + 5).min(text.len()); while !text.is_char_boundary(j) { j += 1; } text.replace_range(i..j, ""); }
+                2 => { let mut j = (i + 3).min(text.len()); while !text.is_char_boundary(j) { j += 1; } text.replace_range(i..j, tok); }
+                _ => { let mut j = (i + 40).min(text.len()); while !text.is_char_boundary(j) { j += 1; } let dup = text[i..j].to_string(); text.insert_str(j, &dup); }
+            }
+        }
+        let c = check(&text);
+        assert_well_formed(&text, &c.diagnostics);
+        if c.mission.is_none() {
+            prop_assert!(c.has_errors(), "no mission but no error");
+        }
+    }
+}
+
+const AGENT: &str = "region s = box [0] .. [1];\ndynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\n";
+
+#[test]
+fn deep_parentheses() {
+    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; hard: {}s{}; }}", "(".repeat(100_000), ")".repeat(100_000)));
+}
+
+#[test]
+fn long_negation_chain() {
+    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; hard: {}s; }}", "!".repeat(9_999)));
+    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; hard: {}s; }}", "!".repeat(1_000_000)));
+}
+
+#[test]
+fn long_right_associative_chains() {
+    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "s -> ".repeat(5_000)));
+    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "s U ".repeat(5_000)));
+    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "G ".repeat(5_000)));
+}
+
+#[test]
+fn a_long_flat_conjunction_is_fine_until_the_subformula_limit() {
+    // 4,000 `F s     // 9,000 `&&` of one proposition: flat, deduplicated to one subformula.    // 9,000 `&&` of one proposition: flat, deduplicated to one subformula.`: 8,000 operators, one flat conjunction, deduplicated to one subformula.
+    let text = format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "F s && ".repeat(4_000));
+    let c = check(&text);
+    assert!(!c.has_errors(), "{:?}", c.diagnostics.first());
+}
+
+#[test]
+fn deep_matrices_and_blocks() {
+    errors_with_spans(&format!("dynamics p {{ A = {}0{}; }}", "[".repeat(50_000), "]".repeat(50_000)));
+    errors_with_spans(&format!("agent x {{ {} }}", "preference { ".repeat(50_000)));
+}
+
+#[test]
+fn huge_grids_and_numbers() {
+    errors_with_spans("grid g = box [0, 0] .. [1, 1] divide [1e9, 1e9];");
+    errors_with_spans("grid g = box [0, 0] .. [1, 1] divide [18446744073709551616, 18446744073709551616];");
+    errors_with_spans("grid g = box [0, 0, 0] .. [1, 1, 1] divide [100, 100, 100];");
+    errors_with_spans("region r = box [0, 0] .. [1e999, 1];");
+    errors_with_spans(&format!("region r = box [{}] .. [1];", "9".repeat(100_000)));
+}
+
+#[test]
+fn unterminated_things_at_the_end() {
+    for t in ["/*", "/* /* */", "region r = box [0", "\"", "agent x {", "region r = box [0] .. [1]; /* a"] {
+        errors_with_spans(t);
+    }
+}
+
+#[test]
+fn many_unknown_names_stay_fast() {
+    // Suggestions are capped, so 20,000 misspellings against 10,000 regions
+    // do not cost 2·10⁸ edit distances.
+    let mut text = String::new();
+    for i in 0..10_000 {
+        text.push_str(&format!("region r{i} = box [{i}] .. [{}];\n", i + 1));
+    }
+    for i in 0..20_000 {
+        text.push_str(&format!("label l{i} = q{i};\n"));
+    }
+    errors_with_spans(&text);
+}
