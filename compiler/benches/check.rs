@@ -1,0 +1,55 @@
+//! Benchmark: parse + check time of large generated missions (issue 2's speed target:
+//! linear growth, under 1 s for a 250×250 grid in a release build).
+//!
+//! Each mission writes its grid out as explicit `region` items (so the parser
+//! does the work, not the `grid` expander) plus 1,000 `label` declarations
+//! and two agents. Run with `cargo bench -p missionc-compiler --bench check`.
+
+use std::time::Instant;
+
+fn mission(side: usize, labels: usize) -> String {
+    let mut s = String::with_capacity(side * side * 64);
+    s.push_str("mission bench;\n");
+    let w = 1.0 / side as f64;
+    for i in 0..side {
+        for j in 0..side {
+            let (x0, y0) = (i as f64 * w, j as f64 * w);
+            s.push_str(&format!("region c_{i}_{j} = box [{x0}, {y0}] .. [{}, {}];\n", (i + 1) as f64 * w, (j + 1) as f64 * w));
+        }
+    }
+    for l in 0..labels {
+        let i = (l * 7919) % side;
+        let j = (l * 104_729) % side;
+        s.push_str(&format!("label l{l} = c_{i}_{j}, c_{}_{};\n", (i + 1) % side, j));
+    }
+    s.push_str("dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; }\n");
+    s.push_str("agent a { dynamics p; start c_0_0; hard: G !l1; soft: G !l2 && F <= 1 l3 && F <= 2 l4; }\n");
+    s.push_str("agent b { dynamics p; start c_0_1; hard: G !l1; soft: F <= 1 l5; }\n");
+    s
+}
+
+fn main() {
+    println!("{:>8} {:>10} {:>12} {:>14} {:>12}", "regions", "MiB", "total ms", "ns per region", "diagnostics");
+    for side in [100usize, 200, 250] {
+        let text = mission(side, 1_000);
+        // best of 3
+        let mut best = f64::INFINITY;
+        let mut diags = 0;
+        for _ in 0..3 {
+            let t = Instant::now();
+            let c = missionc_compiler::check(&text);
+            best = best.min(t.elapsed().as_secs_f64());
+            diags = c.diagnostics.len();
+            assert!(c.mission.is_some(), "{:?}", c.diagnostics.first());
+        }
+        let n = side * side;
+        println!(
+            "{:>8} {:>10.1} {:>12.1} {:>14.0} {:>12}",
+            n,
+            text.len() as f64 / (1024.0 * 1024.0),
+            best * 1e3,
+            best * 1e9 / n as f64,
+            diags
+        );
+    }
+}
