@@ -25,24 +25,58 @@ fn stderr(a: &assert_cmd::assert::Assert) -> String {
 
 #[test]
 fn case_study_checks_clean() {
-    let a = missionc().args(["check", "examples/case_study.mission"]).assert().success();
-    assert!(stderr(&a).contains("ok (16 regions, 2 agents)"), "{}", stderr(&a));
-    let a = missionc().args(["--message-format", "json", "check", "examples/case_study.mission"]).assert().success();
+    let a = missionc()
+        .args(["check", "examples/case_study.mission"])
+        .assert()
+        .success();
+    assert!(
+        stderr(&a).contains("ok (16 regions, 2 agents)"),
+        "{}",
+        stderr(&a)
+    );
+    let a = missionc()
+        .args([
+            "--message-format",
+            "json",
+            "check",
+            "examples/case_study.mission",
+        ])
+        .assert()
+        .success();
     assert_eq!(stderr(&a), "", "json mode prints diagnostics only");
 }
 
 #[test]
 fn exit_codes() {
-    missionc().args(["check", "examples/errors/M0203.mission"]).assert().code(1);
-    missionc().args(["check", "examples/errors/M0404.mission"]).assert().code(0); // warning only
-    missionc().args(["check", "does/not/exist.mission"]).assert().code(2);
+    missionc()
+        .args(["check", "examples/errors/M0203.mission"])
+        .assert()
+        .code(1);
+    missionc()
+        .args(["check", "examples/errors/M0404.mission"])
+        .assert()
+        .code(0); // warning only
+    missionc()
+        .args(["check", "does/not/exist.mission"])
+        .assert()
+        .code(2);
     missionc().args(["check"]).assert().code(2);
-    missionc().args(["check", "--bogus", "examples/case_study.mission"]).assert().code(2);
+    missionc()
+        .args(["check", "--bogus", "examples/case_study.mission"])
+        .assert()
+        .code(2);
     missionc().args(["frobnicate"]).assert().code(2);
     missionc().args(["check", "examples"]).assert().code(2);
     missionc().args(["--help"]).assert().code(0);
     // one bad file among good ones still fails
-    missionc().args(["check", "examples/case_study.mission", "examples/errors/M0303.mission"]).assert().code(1);
+    missionc()
+        .args([
+            "check",
+            "examples/case_study.mission",
+            "examples/errors/M0303.mission",
+        ])
+        .assert()
+        .code(1);
 }
 
 #[test]
@@ -51,7 +85,10 @@ fn json_columns_count_unicode_scalar_values() {
     let p = dir.join("u.mission");
     // `□ ¬` are multi-byte: the unknown name is at column 20 of line 3 (byte 24 of it).
     std::fs::write(&p, "region s = box [0] .. [1];\ndynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\nagent x { hard: □ ¬zz; dynamics p; start s; }\n").unwrap();
-    let a = missionc().args(["--message-format", "json", "check", p.to_str().unwrap()]).assert().code(1);
+    let a = missionc()
+        .args(["--message-format", "json", "check", p.to_str().unwrap()])
+        .assert()
+        .code(1);
     let d: serde_json::Value = serde_json::from_str(stderr(&a).lines().next().unwrap()).unwrap();
     assert_eq!(d["code"], "M0202");
     assert_eq!(d["span"]["line"], 3);
@@ -62,13 +99,20 @@ fn json_columns_count_unicode_scalar_values() {
 }
 
 fn tempdir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("missionc-test-{}-{}", std::process::id(), rand_suffix()));
+    let d = std::env::temp_dir().join(format!(
+        "missionc-test-{}-{}",
+        std::process::id(),
+        rand_suffix()
+    ));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
 fn rand_suffix() -> u128 {
-    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos()
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos()
 }
 
 #[test]
@@ -76,8 +120,12 @@ fn a_file_over_the_size_limit_is_refused_before_reading() {
     let dir = tempdir();
     let p = dir.join("big.mission");
     let f = std::fs::File::create(&p).unwrap();
-    f.set_len(missionc_diagnostics::limits::MAX_FILE_BYTES as u64 + 1).unwrap();
-    let a = missionc().args(["--message-format", "json", "check", p.to_str().unwrap()]).assert().code(1);
+    f.set_len(missionc_diagnostics::limits::MAX_FILE_BYTES as u64 + 1)
+        .unwrap();
+    let a = missionc()
+        .args(["--message-format", "json", "check", p.to_str().unwrap()])
+        .assert()
+        .code(1);
     assert!(stderr(&a).contains("\"M0501\""), "{}", stderr(&a));
 }
 
@@ -85,26 +133,53 @@ fn a_file_over_the_size_limit_is_refused_before_reading() {
 fn many_errors_are_capped_with_a_summary() {
     let dir = tempdir();
     let p = dir.join("many.mission");
-    let body: String = (0..300).map(|i| format!("transition a{i} -> b{i} : 1;\n")).collect();
+    let body: String = (0..300)
+        .map(|i| format!("transition a{i} -> b{i} : 1;\n"))
+        .collect();
     std::fs::write(&p, body).unwrap();
-    let a = missionc().args(["--message-format", "json", "check", p.to_str().unwrap()]).assert().code(1);
-    let lines: Vec<serde_json::Value> = stderr(&a).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    assert_eq!(lines.len(), missionc_diagnostics::limits::MAX_DIAGNOSTICS + 1);
+    let a = missionc()
+        .args(["--message-format", "json", "check", p.to_str().unwrap()])
+        .assert()
+        .code(1);
+    let lines: Vec<serde_json::Value> = stderr(&a)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(
+        lines.len(),
+        missionc_diagnostics::limits::MAX_DIAGNOSTICS + 1
+    );
     assert_eq!(lines.last().unwrap()["code"], "M0509");
 }
 
 #[test]
 fn compile_emits_ast_and_mitl_for_the_case_study() {
-    let ast = missionc().args(["compile", "examples/case_study.mission", "--emit", "ast"]).assert().success();
+    let ast = missionc()
+        .args(["compile", "examples/case_study.mission", "--emit", "ast"])
+        .assert()
+        .success();
     insta::assert_snapshot!("case_study_ast", stdout(&ast));
-    let mitl = missionc().args(["compile", "examples/case_study.mission", "--emit", "mitl"]).assert().success();
+    let mitl = missionc()
+        .args(["compile", "examples/case_study.mission", "--emit", "mitl"])
+        .assert()
+        .success();
     insta::assert_snapshot!("case_study_mitl", stdout(&mitl));
     let json = missionc()
-        .args(["compile", "examples/case_study.mission", "--emit", "mitl", "--format", "json"])
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "mitl",
+            "--format",
+            "json",
+        ])
         .assert()
         .success();
     let v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
-    insta::assert_snapshot!("case_study_mitl_json", serde_json::to_string_pretty(&v).unwrap());
+    insta::assert_snapshot!(
+        "case_study_mitl_json",
+        serde_json::to_string_pretty(&v).unwrap()
+    );
     // Structural checks beside the snapshots.
     let ag1 = &v["agents"][0];
     assert_eq!(ag1["agent"], "ag1");
@@ -112,11 +187,23 @@ fn compile_emits_ast_and_mitl_for_the_case_study() {
     let texts: Vec<&str> = subs.iter().map(|s| s["text"].as_str().unwrap()).collect();
     assert_eq!(texts, ["G !a", "G !b", "F[0, 0.5] c", "F[0, 0.9] d"]);
     let classes: Vec<&str> = subs.iter().map(|s| s["class"].as_str().unwrap()).collect();
-    assert_eq!(classes, ["type_ii", "type_ii", "temporally_bounded", "temporally_bounded"]);
+    assert_eq!(
+        classes,
+        [
+            "type_ii",
+            "type_ii",
+            "temporally_bounded",
+            "temporally_bounded"
+        ]
+    );
     assert_eq!(subs[0]["part"], "hard");
     assert_eq!(subs[1]["part"], "soft");
-    let ag2: Vec<&str> =
-        v["agents"][1]["subformulas"].as_array().unwrap().iter().map(|s| s["text"].as_str().unwrap()).collect();
+    let ag2: Vec<&str> = v["agents"][1]["subformulas"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["text"].as_str().unwrap())
+        .collect();
     assert_eq!(ag2, ["G !a", "G !b", "F[0, 0.01] e", "F[0, 0.03] f"]);
 }
 
@@ -125,14 +212,43 @@ fn compile_of_one_agent_and_to_a_file() {
     let dir = tempdir();
     let out = dir.join("mitl.txt");
     missionc()
-        .args(["compile", "examples/case_study.mission", "--emit", "mitl", "--agent", "ag2", "-o", out.to_str().unwrap()])
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "mitl",
+            "--agent",
+            "ag2",
+            "-o",
+            out.to_str().unwrap(),
+        ])
         .assert()
         .success();
     let text = std::fs::read_to_string(&out).unwrap();
-    assert!(text.contains("agent ag2") && !text.contains("agent ag1"), "{text}");
-    missionc().args(["compile", "examples/case_study.mission", "--emit", "mitl", "--agent", "nobody"]).assert().code(2);
+    assert!(
+        text.contains("agent ag2") && !text.contains("agent ag1"),
+        "{text}"
+    );
+    missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "mitl",
+            "--agent",
+            "nobody",
+        ])
+        .assert()
+        .code(2);
     let ast = missionc()
-        .args(["compile", "examples/case_study.mission", "--emit", "ast", "--format", "json"])
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "ast",
+            "--format",
+            "json",
+        ])
         .assert()
         .success();
     let v: serde_json::Value = serde_json::from_str(&stdout(&ast)).unwrap();
@@ -141,6 +257,12 @@ fn compile_of_one_agent_and_to_a_file() {
 
 #[test]
 fn compile_stops_on_errors() {
-    missionc().args(["compile", "examples/errors/M0106.mission", "--emit", "ast"]).assert().code(1);
-    missionc().args(["compile", "examples/errors/M0203.mission", "--emit", "mitl"]).assert().code(1);
+    missionc()
+        .args(["compile", "examples/errors/M0106.mission", "--emit", "ast"])
+        .assert()
+        .code(1);
+    missionc()
+        .args(["compile", "examples/errors/M0203.mission", "--emit", "mitl"])
+        .assert()
+        .code(1);
 }

@@ -26,7 +26,12 @@ fn code_of(p: &Path) -> Code {
 }
 
 fn missionc(args: &[&str]) -> assert_cmd::assert::Assert {
-    Command::cargo_bin("missionc").unwrap().current_dir(root()).env("NO_COLOR", "1").args(args).assert()
+    Command::cargo_bin("missionc")
+        .unwrap()
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .args(args)
+        .assert()
 }
 
 /// 1-based line and column (in chars) of a byte offset, computed here
@@ -51,13 +56,23 @@ fn every_code_has_a_fixture_except_the_unshowable_ones() {
 fn each_fixture_reports_its_code_in_human_form() {
     for p in fixtures() {
         let code = code_of(&p);
-        let rel = format!("examples/errors/{}", p.file_name().unwrap().to_str().unwrap());
-        let expected_exit = if code.default_severity() == missionc_diagnostics::Severity::Error { 1 } else { 0 };
+        let rel = format!(
+            "examples/errors/{}",
+            p.file_name().unwrap().to_str().unwrap()
+        );
+        let expected_exit = if code.default_severity() == missionc_diagnostics::Severity::Error {
+            1
+        } else {
+            0
+        };
         let out = missionc(&["check", &rel]).code(expected_exit);
         let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
         assert!(stderr.contains(code.as_str()), "{rel}:\n{stderr}");
         // Long fixtures (M0508) would make unreadable snapshots: only their first lines.
-        let shown: String = stderr.lines().map(|l| l.chars().take(200).collect::<String>() + "\n").collect();
+        let shown: String = stderr
+            .lines()
+            .map(|l| l.chars().take(200).collect::<String>() + "\n")
+            .collect();
         insta::assert_snapshot!(format!("report_{}", code.as_str()), shown);
     }
 }
@@ -66,21 +81,42 @@ fn each_fixture_reports_its_code_in_human_form() {
 fn each_fixture_reports_its_code_in_json_with_correct_positions() {
     for p in fixtures() {
         let code = code_of(&p);
-        let rel = format!("examples/errors/{}", p.file_name().unwrap().to_str().unwrap());
+        let rel = format!(
+            "examples/errors/{}",
+            p.file_name().unwrap().to_str().unwrap()
+        );
         let bytes = std::fs::read(&p).unwrap();
         let out = missionc(&["--message-format", "json", "check", &rel]);
         let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-        let diags: Vec<serde_json::Value> = stderr.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-        assert!(diags.iter().any(|d| d["code"] == code.as_str()), "{rel}: {stderr}");
+        let diags: Vec<serde_json::Value> = stderr
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert!(
+            diags.iter().any(|d| d["code"] == code.as_str()),
+            "{rel}: {stderr}"
+        );
         for d in &diags {
             assert_eq!(d["file"], rel.as_str());
             assert!(d["message"].as_str().is_some_and(|m| !m.is_empty()));
-            for span in std::iter::once(&d["span"]).chain(d["labels"].as_array().unwrap().iter().map(|l| &l["span"])) {
+            for span in std::iter::once(&d["span"])
+                .chain(d["labels"].as_array().unwrap().iter().map(|l| &l["span"]))
+            {
                 let off = span["offset"].as_u64().unwrap() as usize;
                 let len = span["length"].as_u64().unwrap() as usize;
-                assert!(off + len <= bytes.len().max(off + len).min(bytes.len() + 3), "{rel}: span past the end");
+                assert!(
+                    off + len <= bytes.len().max(off + len).min(bytes.len() + 3),
+                    "{rel}: span past the end"
+                );
                 let (line, col) = position(&bytes, off);
-                assert_eq!((span["line"].as_u64().unwrap() as usize, span["column"].as_u64().unwrap() as usize), (line, col), "{rel}");
+                assert_eq!(
+                    (
+                        span["line"].as_u64().unwrap() as usize,
+                        span["column"].as_u64().unwrap() as usize
+                    ),
+                    (line, col),
+                    "{rel}"
+                );
             }
         }
     }
@@ -108,8 +144,11 @@ fn primary_spans_cover_the_offending_text() {
         let src = std::fs::read_to_string(root().join(&rel)).unwrap();
         let out = missionc(&["--message-format", "json", "check", &rel]);
         let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-        let d: serde_json::Value =
-            stderr.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()).find(|d| d["code"] == code).unwrap();
+        let d: serde_json::Value = stderr
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .find(|d| d["code"] == code)
+            .unwrap();
         let off = d["span"]["offset"].as_u64().unwrap() as usize;
         let len = d["span"]["length"].as_u64().unwrap() as usize;
         assert_eq!(&src[off..off + len], text, "{code}");

@@ -11,8 +11,15 @@ use proptest::prelude::*;
 fn assert_well_formed(text: &str, diags: &[Diagnostic]) {
     for d in diags {
         for span in std::iter::once(d.primary.span).chain(d.secondary.iter().map(|l| l.span)) {
-            assert!(span.start <= span.end && span.end <= text.len(), "{d:?} outside {}", text.len());
-            assert!(text.is_char_boundary(span.start) && text.is_char_boundary(span.end), "{d:?}");
+            assert!(
+                span.start <= span.end && span.end <= text.len(),
+                "{d:?} outside {}",
+                text.len()
+            );
+            assert!(
+                text.is_char_boundary(span.start) && text.is_char_boundary(span.end),
+                "{d:?}"
+            );
         }
         assert!(!d.message.is_empty());
         assert!(d.code.as_str().starts_with('M'));
@@ -26,15 +33,89 @@ fn errors_with_spans(text: &str) {
 }
 
 const TOKENS: &[&str] = &[
-    "mission", "region", "grid", "label", "transition", "adjacency", "overapprox", "dynamics", "agent", "operator",
-    "simulation", "box", "divide", "auto", "explicit", "hard", "soft", "G", "F", "U", "always", "eventually", "until",
-    "true", "false", "inf", "r1", "r2", "red", "A", "B", "u_max", "h", "start", "0", "1.5", "-2", "1e-3", ".5", "1e",
-    "\"s\"", "\"unterminated", ";", ":", ",", "=", "..", "(", ")", "[", "]", "{", "}", "->", "<->", "||", "&&", "!",
-    "<=", "□", "◇", "¬", "∧", "∨", "→", "≤", "∞", "/*", "*/", "//", "\n", "\r\n", "$", "é", "\u{FEFF}",
+    "mission",
+    "region",
+    "grid",
+    "label",
+    "transition",
+    "adjacency",
+    "overapprox",
+    "dynamics",
+    "agent",
+    "operator",
+    "simulation",
+    "box",
+    "divide",
+    "auto",
+    "explicit",
+    "hard",
+    "soft",
+    "G",
+    "F",
+    "U",
+    "always",
+    "eventually",
+    "until",
+    "true",
+    "false",
+    "inf",
+    "r1",
+    "r2",
+    "red",
+    "A",
+    "B",
+    "u_max",
+    "h",
+    "start",
+    "0",
+    "1.5",
+    "-2",
+    "1e-3",
+    ".5",
+    "1e",
+    "\"s\"",
+    "\"unterminated",
+    ";",
+    ":",
+    ",",
+    "=",
+    "..",
+    "(",
+    ")",
+    "[",
+    "]",
+    "{",
+    "}",
+    "->",
+    "<->",
+    "||",
+    "&&",
+    "!",
+    "<=",
+    "□",
+    "◇",
+    "¬",
+    "∧",
+    "∨",
+    "→",
+    "≤",
+    "∞",
+    "/*",
+    "*/",
+    "//",
+    "\n",
+    "\r\n",
+    "$",
+    "é",
+    "\u{FEFF}",
 ];
 
 fn case_study() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/case_study.mission")).unwrap()
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/case_study.mission"
+    ))
+    .unwrap()
 }
 
 proptest! {
@@ -74,40 +155,68 @@ const AGENT: &str = "region s = box [0] .. [1];\ndynamics p { A = [[0]]; B = [[1
 
 #[test]
 fn deep_parentheses() {
-    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; hard: {}s{}; }}", "(".repeat(100_000), ")".repeat(100_000)));
+    errors_with_spans(&format!(
+        "{AGENT}agent x {{ dynamics p; start s; hard: {}s{}; }}",
+        "(".repeat(100_000),
+        ")".repeat(100_000)
+    ));
 }
 
 #[test]
 fn long_negation_chain() {
-    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; hard: {}s; }}", "!".repeat(9_999)));
-    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; hard: {}s; }}", "!".repeat(1_000_000)));
+    errors_with_spans(&format!(
+        "{AGENT}agent x {{ dynamics p; start s; hard: {}s; }}",
+        "!".repeat(9_999)
+    ));
+    errors_with_spans(&format!(
+        "{AGENT}agent x {{ dynamics p; start s; hard: {}s; }}",
+        "!".repeat(1_000_000)
+    ));
 }
 
 #[test]
 fn long_right_associative_chains() {
-    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "s -> ".repeat(5_000)));
-    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "s U ".repeat(5_000)));
-    errors_with_spans(&format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "G ".repeat(5_000)));
+    errors_with_spans(&format!(
+        "{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}",
+        "s -> ".repeat(5_000)
+    ));
+    errors_with_spans(&format!(
+        "{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}",
+        "s U ".repeat(5_000)
+    ));
+    errors_with_spans(&format!(
+        "{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}",
+        "G ".repeat(5_000)
+    ));
 }
 
 #[test]
 fn a_long_flat_conjunction_is_fine_until_the_subformula_limit() {
     // 4,000 `F s     // 9,000 `&&` of one proposition: flat, deduplicated to one subformula.    // 9,000 `&&` of one proposition: flat, deduplicated to one subformula.`: 8,000 operators, one flat conjunction, deduplicated to one subformula.
-    let text = format!("{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}", "F s && ".repeat(4_000));
+    let text = format!(
+        "{AGENT}agent x {{ dynamics p; start s; soft: {}s; }}",
+        "F s && ".repeat(4_000)
+    );
     let c = check(&text);
     assert!(!c.has_errors(), "{:?}", c.diagnostics.first());
 }
 
 #[test]
 fn deep_matrices_and_blocks() {
-    errors_with_spans(&format!("dynamics p {{ A = {}0{}; }}", "[".repeat(50_000), "]".repeat(50_000)));
+    errors_with_spans(&format!(
+        "dynamics p {{ A = {}0{}; }}",
+        "[".repeat(50_000),
+        "]".repeat(50_000)
+    ));
     errors_with_spans(&format!("agent x {{ {} }}", "preference { ".repeat(50_000)));
 }
 
 #[test]
 fn huge_grids_and_numbers() {
     errors_with_spans("grid g = box [0, 0] .. [1, 1] divide [1e9, 1e9];");
-    errors_with_spans("grid g = box [0, 0] .. [1, 1] divide [18446744073709551616, 18446744073709551616];");
+    errors_with_spans(
+        "grid g = box [0, 0] .. [1, 1] divide [18446744073709551616, 18446744073709551616];",
+    );
     errors_with_spans("grid g = box [0, 0, 0] .. [1, 1, 1] divide [100, 100, 100];");
     errors_with_spans("region r = box [0, 0] .. [1e999, 1];");
     errors_with_spans(&format!("region r = box [{}] .. [1];", "9".repeat(100_000)));
@@ -115,7 +224,14 @@ fn huge_grids_and_numbers() {
 
 #[test]
 fn unterminated_things_at_the_end() {
-    for t in ["/*", "/* /* */", "region r = box [0", "\"", "agent x {", "region r = box [0] .. [1]; /* a"] {
+    for t in [
+        "/*",
+        "/* /* */",
+        "region r = box [0",
+        "\"",
+        "agent x {",
+        "region r = box [0] .. [1]; /* a",
+    ] {
         errors_with_spans(t);
     }
 }

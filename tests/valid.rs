@@ -21,7 +21,9 @@ fn empty_and_comment_only_files() {
 
 #[test]
 fn crlf_and_no_trailing_newline() {
-    let m = ok("region a = box [0, 0] .. [1, 1];\r\nregion b = box [1, 0] .. [2, 1];\r\nlabel l = a, b;");
+    let m = ok(
+        "region a = box [0, 0] .. [1, 1];\r\nregion b = box [1, 0] .. [2, 1];\r\nlabel l = a, b;",
+    );
     assert_eq!(m.labels[0].regions.len(), 2);
 }
 
@@ -50,7 +52,10 @@ fn grids_name_their_cells_and_carry_labels() {
     let m = ok(&format!("grid cell = box [0, 0] .. [1, 1] divide [4, 2] label floor;\n{PLANT}agent x {{ dynamics p; start cell_4_2; hard: G floor; }}"));
     assert_eq!(m.regions.len(), 8);
     let c = m.regions.iter().find(|r| r.name == "cell_2_1").unwrap();
-    assert_eq!((c.min.clone(), c.max.clone()), (vec![0.25, 0.0], vec![0.5, 0.5]));
+    assert_eq!(
+        (c.min.clone(), c.max.clone()),
+        (vec![0.25, 0.0], vec![0.5, 0.5])
+    );
     assert_eq!(m.labels[0].regions.len(), 8);
 }
 
@@ -84,7 +89,11 @@ fn agent_with_defaults_and_beta_prior() {
 
 #[test]
 fn the_case_study() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/case_study.mission")).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/case_study.mission"
+    ))
+    .unwrap();
     let m = ok(&text);
     assert_eq!(m.regions.len(), 16);
     assert_eq!(m.agents.len(), 2);

@@ -14,13 +14,21 @@ fn mission(side: usize, labels: usize) -> String {
     for i in 0..side {
         for j in 0..side {
             let (x0, y0) = (i as f64 * w, j as f64 * w);
-            s.push_str(&format!("region c_{i}_{j} = box [{x0}, {y0}] .. [{}, {}];\n", (i + 1) as f64 * w, (j + 1) as f64 * w));
+            s.push_str(&format!(
+                "region c_{i}_{j} = box [{x0}, {y0}] .. [{}, {}];\n",
+                (i + 1) as f64 * w,
+                (j + 1) as f64 * w
+            ));
         }
     }
     for l in 0..labels {
         let i = (l * 7919) % side;
         let j = (l * 104_729) % side;
-        s.push_str(&format!("label l{l} = c_{i}_{j}, c_{}_{};\n", (i + 1) % side, j));
+        s.push_str(&format!(
+            "label l{l} = c_{i}_{j}, c_{}_{};\n",
+            (i + 1) % side,
+            j
+        ));
     }
     s.push_str("dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; }\n");
     s.push_str("agent a { dynamics p; start c_0_0; hard: G !l1; soft: G !l2 && F <= 1 l3 && F <= 2 l4; }\n");
@@ -29,7 +37,10 @@ fn mission(side: usize, labels: usize) -> String {
 }
 
 fn main() {
-    println!("{:>8} {:>10} {:>12} {:>14} {:>12}", "regions", "MiB", "total ms", "ns per region", "diagnostics");
+    println!(
+        "{:>8} {:>10} {:>12} {:>14} {:>12}",
+        "regions", "MiB", "total ms", "ns per region", "diagnostics"
+    );
     for side in [100usize, 200, 250] {
         let text = mission(side, 1_000);
         // best of 3

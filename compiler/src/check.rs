@@ -432,7 +432,9 @@ impl<'s> Checker<'s> {
 
     fn declare_labels(&mut self, ast: &ast::Mission, inline: &[(Ident, RegionId)]) {
         // Label declarations, in order of first appearance (items and inline uses).
-        let mut order: Vec<(usize, &Ident, Option<&[Ident]>, Option<RegionId>)> = Vec::new();
+        /// (position, label, listed regions, inline region)
+        type Decl<'b> = (usize, &'b Ident, Option<&'b [Ident]>, Option<RegionId>);
+        let mut order: Vec<Decl<'_>> = Vec::new();
         for item in &ast.items {
             if let Item::Label { name, regions } = &item.node {
                 order.push((name.span.start, name, Some(regions), None));

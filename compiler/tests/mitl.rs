@@ -20,14 +20,26 @@ fn normalised(soft: &str) -> Vec<(String, &'static str)> {
     let c = check(&mission(soft));
     assert!(!c.has_errors(), "{soft}: {:#?}", c.diagnostics);
     let m = c.mission.unwrap();
-    m.agents[0].soft.subformulas.iter().map(|s| (s.text.clone(), s.class.as_str())).collect()
+    m.agents[0]
+        .soft
+        .subformulas
+        .iter()
+        .map(|s| (s.text.clone(), s.class.as_str()))
+        .collect()
 }
 
 fn rejected(soft: &str) -> (Code, String) {
     let src = mission(soft);
     let c = check(&src);
-    let d = c.diagnostics.iter().find(|d| d.is_error()).unwrap_or_else(|| panic!("{soft} was accepted"));
-    (d.code, src[d.primary.span.start..d.primary.span.end].to_string())
+    let d = c
+        .diagnostics
+        .iter()
+        .find(|d| d.is_error())
+        .unwrap_or_else(|| panic!("{soft} was accepted"));
+    (
+        d.code,
+        src[d.primary.span.start..d.primary.span.end].to_string(),
+    )
 }
 
 fn pairs(xs: &[(&str, &'static str)]) -> Vec<(String, &'static str)> {
@@ -37,12 +49,27 @@ fn pairs(xs: &[(&str, &'static str)]) -> Vec<(String, &'static str)> {
 #[test]
 fn forms_of_the_fragment_are_classified() {
     assert_eq!(normalised("G !a"), pairs(&[("G !a", "type_ii")]));
-    assert_eq!(normalised("F[0, 0.5] c"), pairs(&[("F[0, 0.5] c", "temporally_bounded")]));
-    assert_eq!(normalised("F <= 0.5 c"), pairs(&[("F[0, 0.5] c", "temporally_bounded")]));
+    assert_eq!(
+        normalised("F[0, 0.5] c"),
+        pairs(&[("F[0, 0.5] c", "temporally_bounded")])
+    );
+    assert_eq!(
+        normalised("F <= 0.5 c"),
+        pairs(&[("F[0, 0.5] c", "temporally_bounded")])
+    );
     assert_eq!(normalised("F c"), pairs(&[("F c", "type_i")]));
-    assert_eq!(normalised("F[2, inf] c"), pairs(&[("F[2, inf] c", "type_i")]));
-    assert_eq!(normalised("G[1, 2] !b"), pairs(&[("G[1, 2] !b", "temporally_bounded")]));
-    assert_eq!(normalised("!a U[0, 3] c"), pairs(&[("!a U[0, 3] c", "temporally_bounded")]));
+    assert_eq!(
+        normalised("F[2, inf] c"),
+        pairs(&[("F[2, inf] c", "type_i")])
+    );
+    assert_eq!(
+        normalised("G[1, 2] !b"),
+        pairs(&[("G[1, 2] !b", "temporally_bounded")])
+    );
+    assert_eq!(
+        normalised("!a U[0, 3] c"),
+        pairs(&[("!a U[0, 3] c", "temporally_bounded")])
+    );
     assert_eq!(normalised("!a until c"), pairs(&[("!a U c", "type_i")]));
     assert_eq!(normalised("s || a"), pairs(&[("s || a", "initial")]));
 }
@@ -54,42 +81,82 @@ fn paper_syntax_and_aliases_agree() {
     assert_eq!(paper, ascii);
     assert_eq!(
         paper,
-        pairs(&[("G !b", "type_ii"), ("F[0, 0.5] c", "temporally_bounded"), ("F[0, 0.9] a", "temporally_bounded")])
+        pairs(&[
+            ("G !b", "type_ii"),
+            ("F[0, 0.5] c", "temporally_bounded"),
+            ("F[0, 0.9] a", "temporally_bounded")
+        ])
     );
 }
 
 #[test]
 fn negations_are_pushed_through_temporal_operators() {
-    assert_eq!(normalised("!F[0, 1] a"), pairs(&[("G[0, 1] !a", "temporally_bounded")]));
+    assert_eq!(
+        normalised("!F[0, 1] a"),
+        pairs(&[("G[0, 1] !a", "temporally_bounded")])
+    );
     assert_eq!(normalised("!G a"), pairs(&[("F !a", "type_i")]));
-    assert_eq!(normalised("!(F a || G !b)"), pairs(&[("G !a", "type_ii"), ("F b", "type_i")]));
+    assert_eq!(
+        normalised("!(F a || G !b)"),
+        pairs(&[("G !a", "type_ii"), ("F b", "type_i")])
+    );
     assert_eq!(normalised("!!G !a"), pairs(&[("G !a", "type_ii")]));
-    assert_eq!(normalised("!(s -> G a)"), pairs(&[("s", "initial"), ("F !a", "type_i")]));
+    assert_eq!(
+        normalised("!(s -> G a)"),
+        pairs(&[("s", "initial"), ("F !a", "type_i")])
+    );
 }
 
 #[test]
 fn unbounded_always_over_a_conjunction_is_split_but_bounded_is_not() {
-    assert_eq!(normalised("G (!a && !b)"), pairs(&[("G !a", "type_ii"), ("G !b", "type_ii")]));
-    assert_eq!(normalised("G[0, 1] (!a && !b)"), pairs(&[("G[0, 1] (!a && !b)", "temporally_bounded")]));
+    assert_eq!(
+        normalised("G (!a && !b)"),
+        pairs(&[("G !a", "type_ii"), ("G !b", "type_ii")])
+    );
+    assert_eq!(
+        normalised("G[0, 1] (!a && !b)"),
+        pairs(&[("G[0, 1] (!a && !b)", "temporally_bounded")])
+    );
 }
 
 #[test]
 fn trivial_subformulas_are_dropped_and_duplicates_removed() {
     assert_eq!(normalised("F <= 2 true && G true && true"), pairs(&[]));
-    assert_eq!(normalised("true U <= 3 c"), pairs(&[("F[0, 3] c", "temporally_bounded")]));
-    assert_eq!(normalised("F c && F c && G !a && G !a"), pairs(&[("F c", "type_i"), ("G !a", "type_ii")]));
+    assert_eq!(
+        normalised("true U <= 3 c"),
+        pairs(&[("F[0, 3] c", "temporally_bounded")])
+    );
+    assert_eq!(
+        normalised("F c && F c && G !a && G !a"),
+        pairs(&[("F c", "type_i"), ("G !a", "type_ii")])
+    );
     // A bounded F of `true` away from 0 is not trivially true: it needs an observation in the window.
-    assert_eq!(normalised("F[1, 2] true"), pairs(&[("F[1, 2] true", "temporally_bounded")]));
+    assert_eq!(
+        normalised("F[1, 2] true"),
+        pairs(&[("F[1, 2] true", "temporally_bounded")])
+    );
 }
 
 #[test]
 fn formulas_outside_the_fragment_point_at_the_operator() {
     assert_eq!(rejected("G F a"), (Code::NestedTemporal, "F".into()));
     assert_eq!(rejected("F (a U b)"), (Code::NestedTemporal, "U".into()));
-    assert_eq!(rejected("F a || F b"), (Code::TemporalUnderConnective, "||".into()));
-    assert_eq!(rejected("s -> F b"), (Code::TemporalUnderConnective, "->".into()));
-    assert_eq!(rejected("!(a U b)"), (Code::TemporalUnderConnective, "!".into()));
-    assert_eq!(rejected("!(F a && F b)"), (Code::TemporalUnderConnective, "!".into()));
+    assert_eq!(
+        rejected("F a || F b"),
+        (Code::TemporalUnderConnective, "||".into())
+    );
+    assert_eq!(
+        rejected("s -> F b"),
+        (Code::TemporalUnderConnective, "->".into())
+    );
+    assert_eq!(
+        rejected("!(a U b)"),
+        (Code::TemporalUnderConnective, "!".into())
+    );
+    assert_eq!(
+        rejected("!(F a && F b)"),
+        (Code::TemporalUnderConnective, "!".into())
+    );
     assert_eq!(rejected("F[2, 1] a"), (Code::BadInterval, "[2, 1]".into()));
     assert_eq!(rejected("F[inf, inf] a"), (Code::BadInterval, "inf".into()));
 }
@@ -98,9 +165,15 @@ fn formulas_outside_the_fragment_point_at_the_operator() {
 fn the_hard_part_is_checked_at_the_start() {
     let src = mission("true").replace("soft: true;", "hard: G !s;");
     let c = check(&src);
-    assert!(c.diagnostics.iter().any(|d| d.code == Code::StartViolatesHard));
+    assert!(c
+        .diagnostics
+        .iter()
+        .any(|d| d.code == Code::StartViolatesHard));
     let src = mission("true").replace("soft: true;", "hard: F[0, 0] a;");
-    assert!(check(&src).diagnostics.iter().any(|d| d.code == Code::StartViolatesHard));
+    assert!(check(&src)
+        .diagnostics
+        .iter()
+        .any(|d| d.code == Code::StartViolatesHard));
     // A window that opens later is not violated at time 0.
     let src = mission("true").replace("soft: true;", "hard: G[1, 2] !s && F[0, 0] s && !a U b;");
     let c = check(&src);
