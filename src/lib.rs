@@ -301,18 +301,24 @@ fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {
                     worst = worst.max(EXIT_INPUT);
                 }
                 summary.push(match &checked.mission {
-                    Some(m) => format!(
-                        "{}: ok ({} regions, {} agents{})",
-                        src.name,
-                        m.regions.len(),
-                        m.agents.len(),
-                        if warnings > 0 {
-                            format!(", {warnings} warnings")
+                    Some(m) => {
+                        let warn = if warnings > 0 {
+                            format!(", {}", plural(warnings, "warning"))
                         } else {
                             String::new()
-                        }
+                        };
+                        let (r, a) = (
+                            plural(m.regions.len(), "region"),
+                            plural(m.agents.len(), "agent"),
+                        );
+                        format!("{}: ok ({r}, {a}{warn})", src.name)
+                    }
+                    None => format!(
+                        "{}: {}, {}",
+                        src.name,
+                        plural(errors, "error"),
+                        plural(warnings, "warning")
                     ),
-                    None => format!("{}: {errors} errors, {warnings} warnings", src.name),
                 });
             }
             Err(code) => worst = worst.max(code),
@@ -324,6 +330,14 @@ fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {
         }
     }
     worst
+}
+
+fn plural(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
+    }
 }
 
 /// Runs a parsed command line; returns the exit code.

@@ -262,12 +262,25 @@ impl Nn {
             N::False => Beta::False,
             N::Atom(p, true) => Beta::Atom(*p),
             N::Atom(p, false) => Beta::Not(Box::new(Beta::Atom(*p))),
-            N::And(ns) => Beta::And(ns.iter().map(Nn::beta).collect()),
-            N::Or(ns) => Beta::Or(ns.iter().map(Nn::beta).collect()),
+            N::And(ns) => Beta::And(flatten(ns, true)),
+            N::Or(ns) => Beta::Or(flatten(ns, false)),
             // Only called on propositional nodes.
             N::F(..) | N::G(..) | N::U(..) => Beta::False,
         }
     }
+}
+
+/// The operands of an n-ary `&&` (or `||`), with nested ones of the same kind
+/// spliced in, so that `G (a && (b && c))` splits into three.
+fn flatten(ns: &[Nn], and: bool) -> Vec<Beta> {
+    let mut out = Vec::with_capacity(ns.len());
+    for n in ns {
+        match (n.beta(), and) {
+            (Beta::And(bs), true) | (Beta::Or(bs), false) => out.extend(bs),
+            (b, _) => out.push(b),
+        }
+    }
+    out
 }
 
 /// Normalises and classifies the formulas of one agent.

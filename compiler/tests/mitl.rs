@@ -179,3 +179,19 @@ fn the_hard_part_is_checked_at_the_start() {
     let c = check(&src);
     assert!(!c.has_errors(), "{:#?}", c.diagnostics);
 }
+
+#[test]
+fn nested_conjunctions_under_unbounded_always_split_fully() {
+    assert_eq!(
+        normalised("G !(s && c -> a)"),
+        pairs(&[("G s", "type_ii"), ("G c", "type_ii"), ("G !a", "type_ii")])
+    );
+    assert_eq!(
+        normalised("G (!a && (!b && !c))"),
+        pairs(&[
+            ("G !a", "type_ii"),
+            ("G !b", "type_ii"),
+            ("G !c", "type_ii")
+        ])
+    );
+}

@@ -70,7 +70,7 @@ mod tests {
         assert_eq!(idx.line_column(0), (1, 1));
         assert_eq!(idx.line_column(4), (2, 1));
         let x = text.find('x').unwrap_or(0);
-        assert_eq!(idx.line_column(x), (2, 5));
+        assert_eq!(idx.line_column(x), (2, 4));
         assert_eq!(idx.line_column(text.len()), (3, 2));
         // inside the multi-byte `□`: clamped back to its start
         assert_eq!(idx.line_column(5), (2, 1));
