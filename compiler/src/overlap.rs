@@ -8,7 +8,9 @@
 //! candidate for a new box is its predecessor on axis 1 (a `BTreeMap`
 //! lookup), which makes the sweep O(n log n). A box found to overlap is
 //! reported and not inserted, keeping that invariant. In three or more
-//! dimensions the active set is scanned (O(n · active)).
+//! dimensions the active boxes are kept by their lower end on axis 1 and only
+//! those starting within the largest axis-1 extent below the new box are
+//! tested: for grid-like partitions a few rows of the slab, not all of it.
 
 use std::cmp::Ordering;
 use std::collections::{BTreeMap, BinaryHeap};
@@ -44,7 +46,12 @@ pub fn find_overlaps(mins: &[&[f64]], maxs: &[&[f64]], limit: usize) -> Vec<(usi
     // Expiry queue: (−max0, index), so the smallest max0 pops first.
     let mut expiry: BinaryHeap<(std::cmp::Reverse<Key>, usize)> = BinaryHeap::new();
     let mut by_axis1: BTreeMap<Key, usize> = BTreeMap::new();
-    let mut active: Vec<usize> = Vec::new();
+    // dim != 2: active boxes by lower end on axis 1 (axis 0 when dim == 1).
+    let axis = if dim >= 3 { 1 } else { 0 };
+    let reach = (0..n)
+        .map(|i| maxs[i][axis] - mins[i][axis])
+        .fold(0.0, f64::max);
+    let mut active: BTreeMap<Key, Vec<usize>> = BTreeMap::new();
     for &i in &order {
         let x = mins[i][0];
         while let Some(&(std::cmp::Reverse(Key(m)), j)) = expiry.peek() {
@@ -54,8 +61,11 @@ pub fn find_overlaps(mins: &[&[f64]], maxs: &[&[f64]], limit: usize) -> Vec<(usi
             expiry.pop();
             if dim == 2 {
                 by_axis1.remove(&Key(mins[j][1]));
-            } else {
-                active.retain(|&k| k != j);
+            } else if let Some(v) = active.get_mut(&Key(mins[j][axis])) {
+                v.retain(|&k| k != j);
+                if v.is_empty() {
+                    active.remove(&Key(mins[j][axis]));
+                }
             }
         }
         let hit = if dim == 2 {
@@ -66,8 +76,8 @@ pub fn find_overlaps(mins: &[&[f64]], maxs: &[&[f64]], limit: usize) -> Vec<(usi
                 .filter(|&j| overlaps(mins[i], maxs[i], mins[j], maxs[j]))
         } else {
             active
-                .iter()
-                .copied()
+                .range(Key(mins[i][axis] - reach)..Key(maxs[i][axis]))
+                .flat_map(|(_, v)| v.iter().copied())
                 .find(|&j| overlaps(mins[i], maxs[i], mins[j], maxs[j]))
         };
         match hit {
@@ -82,7 +92,7 @@ pub fn find_overlaps(mins: &[&[f64]], maxs: &[&[f64]], limit: usize) -> Vec<(usi
                 if dim == 2 {
                     by_axis1.insert(Key(mins[i][1]), i);
                 } else {
-                    active.push(i);
+                    active.entry(Key(mins[i][axis])).or_default().push(i);
                 }
             }
         }
