@@ -132,6 +132,7 @@ fn value_text(v: &Value) -> String {
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
+        Value::Error => "<error>".into(),
         Value::Call { name, args } => {
             format!(
                 "{}({})",

@@ -187,6 +187,8 @@ pub enum Value {
         /// Its arguments.
         args: Vec<Node<Value>>,
     },
+    /// A value that did not parse (already reported).
+    Error,
 }
 
 /// A formula node. Serialises as its kind.

@@ -210,6 +210,30 @@ impl Token<'_> {
         )
     }
 
+    /// Whether the token starts a top-level item.
+    pub fn is_item_keyword(&self) -> bool {
+        use Token::*;
+        matches!(
+            self,
+            Mission
+                | Region
+                | Grid
+                | Label
+                | Transition
+                | Adjacency
+                | Overapprox
+                | Agent
+                | Operator
+                | Simulation
+        )
+    }
+
+    /// Whether the token can only start a formula (not a value).
+    pub fn starts_formula(&self) -> bool {
+        use Token::*;
+        matches!(self, Always | Eventually | Not | True | False | LParen)
+    }
+
     fn is_operator(&self) -> bool {
         use Token::*;
         matches!(self, Always | Eventually | Until | Implies | Or | And | Not)

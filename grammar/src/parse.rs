@@ -440,9 +440,8 @@ pub fn syntax_error(
             }
             let text = source.get(l..r).unwrap_or("");
             let span = Span::new(l, r);
-            let wants_name = expected.iter().any(|e| e == "\"name\"");
-            let in_formula = expected.iter().any(|e| e == "\"(\"");
-            if tok.is_keyword() && wants_name && !in_formula {
+            let only_names = !expected.is_empty() && expected.iter().all(|e| e == "\"name\"");
+            if tok.is_keyword() && only_names {
                 return Some(
                     Diagnostic::new(
                         Code::ReservedWord,
@@ -495,6 +494,15 @@ fn eof_help(expected: &[String]) -> String {
 
 fn token_help(tok: &Token<'_>, text: &str, expected: &[String]) -> Option<String> {
     let expects = |t: &str| expected.iter().any(|e| e.trim_matches('"') == t);
+    if tok.is_item_keyword() && expects("}") {
+        return Some(format!("is a `}}` missing before this `{text}`?"));
+    }
+    if tok.starts_formula() && expects("number") && !expects("(") {
+        return Some("formula fields are written with a colon, as in `hard: G !red;`".into());
+    }
+    if expects(",") && matches!(tok, Token::Ident(_) | Token::Number(_)) {
+        return Some("separate the items of a list with `,`".into());
+    }
     if expects(";") && !matches!(tok, Token::Semi) && expected.len() <= 4 {
         return Some("add `;` at the end of the previous item or field".into());
     }
