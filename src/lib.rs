@@ -232,7 +232,7 @@ fn compile(
     format: Format,
     output: &Option<PathBuf>,
 ) -> i32 {
-    let (_, checked) = match load(fmt, file) {
+    let (src, checked) = match load(fmt, file) {
         Ok(x) => x,
         Err(code) => return code,
     };
@@ -279,14 +279,61 @@ fn compile(
         (Emit::Mitl, Format::Dot) => {
             return usage_error("`--emit mitl` has no DOT format; use `text` or `json`")
         }
-        (Emit::Wts | Emit::Tahd | Emit::Product, _) => {
+        (Emit::Tahd, _) => match tahd_output(fmt, &src, &mission, agent, format) {
+            Ok(text) => text,
+            Err(code) => return code,
+        },
+        (Emit::Wts | Emit::Product, _) => {
             return usage_error(
-                "`--emit wts`, `tahd` and `product` are not implemented yet (issues 3 and 4)",
+                "`--emit wts` and `--emit product` are not implemented yet (issue 4)",
             )
         }
         (Emit::Ast, _) => String::new(),
     };
     write_output(output, &text)
+}
+
+/// `--emit tahd`: one automaton per selected agent. With one agent the JSON
+/// is the object of INTERFACES.md; with several, `{"agents": [...]}`.
+fn tahd_output(
+    fmt: MessageFormat,
+    src: &Source,
+    mission: &missionc_compiler::CheckedMission,
+    agent: Option<&str>,
+    format: Format,
+) -> Result<String, i32> {
+    use missionc_compiler::tahd::Tahd;
+    use missionc_diagnostics::limits::MAX_TAHD_EXPORT_EDGES;
+    let mut texts = Vec::new();
+    let mut jsons = Vec::new();
+    for a in mission
+        .agents
+        .iter()
+        .filter(|a| agent.is_none_or(|n| n == a.name))
+    {
+        let t = Tahd::build(mission, a);
+        let Some(edges) = emit::tahd_edges(&t, MAX_TAHD_EXPORT_EDGES) else {
+            let d = Diagnostic::new(
+                Code::TooManyExportEdges,
+                a.span,
+                format!("the timed automaton of agent `{}` has more than {MAX_TAHD_EXPORT_EDGES} edges to export", a.name),
+            )
+            .label(format!("{} locations", t.len()))
+            .help("export an agent with fewer subformulas, or use `--emit mitl`");
+            print_diagnostics(fmt, src, &[d]);
+            return Err(EXIT_INPUT);
+        };
+        match format {
+            Format::Text => texts.push(emit::tahd_text(&t, &edges)),
+            Format::Dot => texts.push(emit::tahd_dot(&t, &edges)),
+            Format::Json => jsons.push(emit::tahd_json(&t, &edges)),
+        }
+    }
+    Ok(match format {
+        Format::Json if jsons.len() == 1 => format!("{:#}\n", jsons[0]),
+        Format::Json => format!("{:#}\n", serde_json::json!({ "agents": jsons })),
+        _ => texts.join("\n"),
+    })
 }
 
 fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {

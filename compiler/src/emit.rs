@@ -3,6 +3,7 @@
 
 use crate::mitl::{num, Spec};
 use crate::model::CheckedMission;
+use crate::tahd::{constraint_text, Edge, LocationId, Tahd};
 use missionc_grammar::ast::{
     Field, FieldValue, Formula, FormulaKind, Interval, Item, Mission, Node, Value,
 };
@@ -239,4 +240,185 @@ pub fn mitl_json(m: &CheckedMission, agent: Option<&str>) -> Json {
         })
         .collect();
     json!({"mission": m.name, "agents": agents})
+}
+
+/// All edges of a TAhd, or `None` when there are more than `limit`.
+pub fn tahd_edges(t: &Tahd, limit: usize) -> Option<Vec<Edge>> {
+    let mut all = Vec::new();
+    for l in 0..t.len() {
+        let left = limit + 1 - all.len().min(limit + 1);
+        let es = t.edges(LocationId(l as u32), left);
+        all.extend(es);
+        if all.len() > limit {
+            return None;
+        }
+    }
+    Some(all)
+}
+
+fn guard_text(g: &[crate::tahd::ClockConstraint]) -> String {
+    if g.is_empty() {
+        "true".into()
+    } else {
+        g.iter()
+            .map(constraint_text)
+            .collect::<Vec<_>>()
+            .join(" && ")
+    }
+}
+
+fn eval_text(t: &Tahd, l: LocationId) -> String {
+    t.eval(l)
+        .iter()
+        .map(|e| e.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn clocks_text(m: &crate::tahd::Monitor) -> String {
+    let c = m.clocks();
+    if c.is_empty() {
+        "-".into()
+    } else {
+        c.join(", ")
+    }
+}
+
+/// `--emit tahd` text: subformulas with their clocks, locations with their
+/// evaluation, flags and derivatives, then edges.
+pub fn tahd_text(t: &Tahd, edges: &[Edge]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "tahd {}: {} subformulas, {} locations, {} edges",
+        t.agent,
+        t.width(),
+        t.len(),
+        edges.len()
+    );
+    let _ = writeln!(out, "subformulas");
+    for (i, m) in t.monitors.iter().enumerate() {
+        let s = &m.sub;
+        let _ = writeln!(
+            out,
+            "  [{i}] {} {:<32} {:<18} clocks: {}",
+            s.part.as_str(),
+            s.text,
+            s.class.as_str(),
+            clocks_text(m)
+        );
+    }
+    let _ = writeln!(out, "locations");
+    for l in (0..t.len()).map(|l| LocationId(l as u32)) {
+        let mut flags = Vec::new();
+        if l == t.initial() {
+            flags.push("initial");
+        }
+        if t.accepting(l) {
+            flags.push("accepting");
+        }
+        let _ = writeln!(
+            out,
+            "  L{} ({}) dc={} dd={}{}",
+            l.0,
+            eval_text(t, l),
+            t.dc(l),
+            t.dd(l),
+            if flags.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", flags.join(" "))
+            }
+        );
+    }
+    let _ = writeln!(out, "edges");
+    for e in edges {
+        let _ = writeln!(
+            out,
+            "  L{} -> L{} [{}] {}",
+            e.from.0,
+            e.to.0,
+            guard_text(&e.guard),
+            e.action
+        );
+    }
+    out
+}
+
+fn dot_escape(s: &str) -> String {
+    s.replace('\\', "\\\\").replace('"', "\\\"")
+}
+
+/// `--emit tahd` DOT: each node is named by its evaluation and derivatives,
+/// each edge by guard and action; accepting nodes are double circles.
+pub fn tahd_dot(t: &Tahd, edges: &[Edge]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "digraph \"tahd_{}\" {{", dot_escape(&t.agent));
+    let _ = writeln!(
+        out,
+        "  rankdir=LR;\n  node [shape=ellipse, fontname=\"monospace\"];"
+    );
+    let _ = writeln!(out, "  init [shape=point];");
+    for l in (0..t.len()).map(|l| LocationId(l as u32)) {
+        let shape = if t.accepting(l) {
+            ", shape=doublecircle"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "  L{} [label=\"L{}\\n({})\\ndc={} dd={}\"{shape}];",
+            l.0,
+            l.0,
+            dot_escape(&eval_text(t, l)),
+            t.dc(l),
+            t.dd(l)
+        );
+    }
+    let _ = writeln!(out, "  init -> L{};", t.initial().0);
+    for e in edges {
+        let _ = writeln!(
+            out,
+            "  L{} -> L{} [label=\"{}\\n{}\"];",
+            e.from.0,
+            e.to.0,
+            dot_escape(&guard_text(&e.guard)),
+            dot_escape(&e.action)
+        );
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// `--emit tahd` JSON, as INTERFACES.md shows.
+pub fn tahd_json(t: &Tahd, edges: &[Edge]) -> Json {
+    let subs: Vec<Json> = t
+        .monitors
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            json!({"id": i, "text": m.sub.text, "part": m.sub.part.as_str(), "class": m.sub.class.as_str(),
+                   "clocks": m.clocks(),
+                   "interval": [m.sub.a, if m.sub.b.is_finite() { json!(m.sub.b) } else { json!("inf") }]})
+        })
+        .collect();
+    let locs: Vec<Json> = (0..t.len())
+        .map(|l| {
+            let id = LocationId(l as u32);
+            json!({"id": l, "eval": t.eval(id).iter().map(|e| e.as_str()).collect::<Vec<_>>(),
+                   "initial": id == t.initial(), "accepting": t.accepting(id), "dc": t.dc(id), "dd": t.dd(id)})
+        })
+        .collect();
+    let es: Vec<Json> = edges
+        .iter()
+        .map(|e| {
+            let guard: Vec<Json> = e
+                .guard
+                .iter()
+                .map(|c| json!({"clock": c.clock, "op": c.op, "bound": c.bound}))
+                .collect();
+            json!({"from": e.from.0, "to": e.to.0, "guard": guard, "action": e.action})
+        })
+        .collect();
+    json!({"agent": t.agent, "subformulas": subs, "locations": locs, "edges": es})
 }

@@ -11,6 +11,7 @@ pub mod mitl;
 pub mod model;
 pub mod overlap;
 pub mod suggest;
+pub mod tahd;
 
 pub use check::{check, Checked};
 pub use model::CheckedMission;

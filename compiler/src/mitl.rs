@@ -173,7 +173,8 @@ impl Subformula {
     pub fn evaluation_count(&self) -> u64 {
         let soft = self.part == Part::Soft;
         match (&self.form, self.class) {
-            (Form::Initial(_), _) => 1,
+            // unc, sat (+ vio when soft)
+            (Form::Initial(_), _) => 2 + u64::from(soft),
             // unc, sat (+ vio when soft and bounded)
             (Form::Eventually(_), Class::TemporallyBounded) => 2 + u64::from(soft),
             (Form::Eventually(_), _) => 2,

@@ -265,6 +265,14 @@ Split the mission or make some deadlines hard.";
 "A formula has at most 10,000 operators (`MAX_FORMULA_OPERATORS`). The rest of
 the file is not read.";
 
+    TooManyExportEdges = "M0510", Error, "automaton too large to export", None,
+"`compile --emit tahd` writes every edge of the timed automaton, and the edges
+are the product of the subformulas' monitor edges: exponential in their number.
+More than 200,000 (`MAX_TAHD_EXPORT_EDGES`) are not written. Planning is not
+affected: it steps the monitors and never lists edges. Example: an agent with
+ten soft deadlines, exported with `--emit tahd`. Export fewer subformulas, or
+use `--emit mitl`.";
+
     TooManyDiagnostics = "M0509", Warning, "too many diagnostics", None,
 "At most 200 diagnostics are shown per file (`MAX_DIAGNOSTICS`); this one
 says how many more there were. Fix the first ones and check again.";

@@ -37,3 +37,8 @@ pub const MAX_DIAGNOSTICS: usize = 200;
 /// Most "did you mean" searches per file (each compares one name with every
 /// declared name), so a file full of misspellings stays fast.
 pub const MAX_SUGGESTION_SEARCHES: usize = 64;
+
+/// Most TAhd edges `compile --emit tahd` writes out. Edges are the product
+/// of the monitors' local edges, exponential in the subformula count; the
+/// planner never enumerates them (it steps the monitors), only exports do.
+pub const MAX_TAHD_EXPORT_EDGES: usize = 200_000;

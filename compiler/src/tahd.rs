@@ -1,0 +1,1040 @@
+//! The timed automaton with hybrid distance of an agent (SEMANTICS.md §3,
+//! the paper's Definitions 7, 11-13 and edge construction steps i-iv).
+//!
+//! One monitor per subformula ([`Monitor`]); a location is a tuple of their
+//! evaluations. The automaton is their synchronous product, restricted to
+//! the locations reachable from the all-`unc` initial location.
+//!
+//! Construction. All clocks equal mission time (every subformula is top
+//! level and no clock is reset), so time is cut into *regions* by the
+//! specification's constants (`{0}`, `(0, c1)`, `{c1}`, …, `(ck, ∞)`); inside
+//! a region every guard has one truth value. Monitors that share no atomic
+//! proposition cannot constrain each other except through time, so they are
+//! grouped into *components* by shared atoms. For each component an exact
+//! search over (component evaluations, region of the last observation) finds
+//! what it can reach; a location is reachable iff, for some region, each
+//! component's part of it is reachable with the last observation in that
+//! region (a monitor can always stutter through another component's
+//! observations, or take a forced step earlier). The locations are the union
+//! over regions of the products, so construction costs about
+//! `locations × regions × subformulas`, not the exponential number of edges.
+//! Edges are only enumerated for export ([`Tahd::edges`]).
+//!
+//! The product and planner use [`Tahd::step`]: given a location, the labels
+//! of a region and the time, the successor in O(subformulas).
+
+use crate::mitl::{num, Beta, Class, Form, Part, Subformula, TIME_EPS};
+use crate::model::{Agent, CheckedMission, Prop};
+use std::collections::{HashMap, HashSet};
+
+/// The evaluation of one subformula in a location (Definitions 11-12).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Eval {
+    /// Not yet decided.
+    Unc,
+    /// Satisfied.
+    Sat,
+    /// Violated (soft only).
+    Vio,
+    /// Soft `U`: the `β1` part is violated.
+    VioB1,
+    /// Soft `U`: the deadline has passed.
+    VioDeadline,
+    /// Soft `U`: both.
+    VioBoth,
+}
+
+impl Eval {
+    /// The name used in exports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Eval::Unc => "unc",
+            Eval::Sat => "sat",
+            Eval::Vio => "vio",
+            Eval::VioB1 => "vio_b1",
+            Eval::VioDeadline => "vio_deadline",
+            Eval::VioBoth => "vio_both",
+        }
+    }
+}
+
+/// Index of a location in a [`Tahd`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LocationId(pub u32);
+
+/// What reading a label set at a time does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step {
+    /// The successor location.
+    To(LocationId),
+    /// The step would violate this hard subformula (no edge of the TAhd).
+    Hard(usize),
+    /// The successor is not a reachable location: the time went backwards
+    /// relative to when the location can be reached. Never returned for the
+    /// increasing times of a run.
+    Unreachable,
+}
+
+/// Time relative to a subformula's interval.
+#[derive(Clone, Copy, Debug)]
+struct Times {
+    ge_a: bool,
+    le_b: bool,
+}
+
+fn times(s: &Subformula, tau: f64) -> Times {
+    Times {
+        ge_a: tau >= s.a - TIME_EPS,
+        le_b: tau <= s.b + TIME_EPS,
+    }
+}
+
+/// One subformula's monitor: its evaluations, clocks and step.
+#[derive(Clone, Debug)]
+pub struct Monitor {
+    /// The subformula.
+    pub sub: Subformula,
+    /// Clock of the upper bound `b` (`x{i}`), when `b < ∞`.
+    pub upper_clock: Option<String>,
+    /// Clock of the lower bound `a` (`y{i}`), when `a > 0`.
+    pub lower_clock: Option<String>,
+}
+
+impl Monitor {
+    fn new(id: usize, sub: Subformula) -> Monitor {
+        let timed = !matches!(sub.form, Form::Initial(_));
+        let upper_clock = (timed && sub.b.is_finite()).then(|| format!("x{id}"));
+        let lower_clock = (timed && sub.a > 0.0).then(|| format!("y{id}"));
+        Monitor {
+            sub,
+            upper_clock,
+            lower_clock,
+        }
+    }
+
+    /// The clocks, upper first.
+    pub fn clocks(&self) -> Vec<&str> {
+        self.upper_clock
+            .iter()
+            .chain(self.lower_clock.iter())
+            .map(String::as_str)
+            .collect()
+    }
+
+    /// The propositional inputs: `[β]`, or `[β1, β2]` for `U`.
+    pub fn inputs(&self) -> Vec<&Beta> {
+        match &self.sub.form {
+            Form::Eventually(b) | Form::Always(b) | Form::Initial(b) => vec![b],
+            Form::Until(b1, b2) => vec![b1, b2],
+        }
+    }
+
+    fn soft(&self) -> bool {
+        self.sub.part == Part::Soft
+    }
+
+    /// One monitor step (SEMANTICS.md §3) on the truth values of the
+    /// inputs at time `tau`; `None` is a hard violation.
+    pub fn step(&self, e: Eval, inputs: &[bool], tau: f64) -> Option<Eval> {
+        use Eval::*;
+        let t = times(&self.sub, tau);
+        let soft = self.soft();
+        let b = inputs.first().copied().unwrap_or(true);
+        Some(match &self.sub.form {
+            Form::Initial(_) => match e {
+                Unc if b => Sat,
+                Unc if soft => Vio,
+                Unc => return None,
+                other => other,
+            },
+            Form::Eventually(_) => match e {
+                Sat => Sat,
+                Vio => {
+                    if b {
+                        Sat
+                    } else {
+                        Vio
+                    }
+                }
+                _ if b && t.ge_a && (t.le_b || soft) => Sat,
+                _ if !t.le_b && soft => Vio,
+                _ if !t.le_b => return None,
+                _ => Unc,
+            },
+            Form::Always(_) => match e {
+                Sat => Sat,
+                _ if !t.le_b => Sat,
+                _ if !b && t.ge_a && soft => Vio,
+                _ if !b && t.ge_a => return None,
+                // unc stays unc; vio recovers when β holds again.
+                Vio if !b => Vio,
+                _ => Unc,
+            },
+            Form::Until(..) => {
+                let b2 = inputs.get(1).copied().unwrap_or(true);
+                let b1 = b;
+                match e {
+                    Sat => Sat,
+                    _ if b2 && t.ge_a && (t.le_b || soft) => Sat,
+                    _ if !soft && (!b1 || !t.le_b) => return None,
+                    _ => match (!b1, !t.le_b) {
+                        (false, false) => Unc,
+                        (true, false) => VioB1,
+                        (false, true) => VioDeadline,
+                        (true, true) => VioBoth,
+                    },
+                }
+            }
+        })
+    }
+
+    /// Every evaluation the monitor has (the factor of the location bound).
+    pub fn evaluations(&self) -> Vec<Eval> {
+        use Eval::*;
+        let soft = self.soft();
+        let bounded = self.sub.b.is_finite();
+        match &self.sub.form {
+            Form::Initial(_) if soft => vec![Unc, Sat, Vio],
+            Form::Initial(_) => vec![Unc, Sat],
+            Form::Eventually(_) if soft && bounded => vec![Unc, Sat, Vio],
+            Form::Eventually(_) => vec![Unc, Sat],
+            Form::Always(_) => match (soft, bounded) {
+                (true, true) => vec![Unc, Sat, Vio],
+                (false, true) => vec![Unc, Sat],
+                (true, false) => vec![Unc, Vio],
+                (false, false) => vec![Unc],
+            },
+            Form::Until(..) => match (soft, bounded) {
+                (true, true) => vec![Unc, Sat, VioB1, VioDeadline, VioBoth],
+                (true, false) => vec![Unc, Sat, VioB1],
+                (false, _) => vec![Unc, Sat],
+            },
+        }
+    }
+
+    /// Contribution to `ḋc` (a soft temporally bounded subformula in `vio`).
+    fn dc(&self, e: Eval) -> u32 {
+        let counted = self.soft() && self.sub.class == Class::TemporallyBounded;
+        u32::from(counted && matches!(e, Eval::Vio | Eval::VioDeadline | Eval::VioBoth))
+    }
+
+    /// Whether it makes `ḋd = 1` (a soft non-temporally bounded part in `vio`).
+    fn dd(&self, e: Eval) -> bool {
+        self.soft()
+            && match self.sub.form {
+                Form::Always(_) => self.sub.class == Class::TypeII && e == Eval::Vio,
+                Form::Until(..) => matches!(e, Eval::VioB1 | Eval::VioBoth),
+                _ => false,
+            }
+    }
+
+    /// Whether the evaluation is acceptable in an accepting location.
+    fn accepts(&self, e: Eval) -> bool {
+        match (&self.sub.form, self.sub.class) {
+            (Form::Initial(_), _) => e != Eval::Unc,
+            (_, Class::TypeII) => e == Eval::Unc,
+            _ => e == Eval::Sat,
+        }
+    }
+
+    /// The monitor's own time classes, in order: `(lo, lo_closed, hi,
+    /// hi_closed)` intervals cut at `a` and `b`.
+    fn time_classes(&self) -> Vec<Interval> {
+        let (a, b) = (self.sub.a, self.sub.b);
+        let mut v = Vec::new();
+        if matches!(self.sub.form, Form::Initial(_)) {
+            return vec![Interval::ALL];
+        }
+        if a > 0.0 {
+            v.push(Interval {
+                lo: 0.0,
+                lo_closed: true,
+                hi: a,
+                hi_closed: false,
+            });
+        }
+        if b.is_finite() {
+            v.push(Interval {
+                lo: a,
+                lo_closed: true,
+                hi: b,
+                hi_closed: true,
+            });
+            v.push(Interval {
+                lo: b,
+                lo_closed: false,
+                hi: f64::INFINITY,
+                hi_closed: false,
+            });
+        } else {
+            v.push(Interval {
+                lo: a,
+                lo_closed: true,
+                hi: f64::INFINITY,
+                hi_closed: false,
+            });
+        }
+        v
+    }
+
+    /// The monitor's local edges from `e`: each a target, a time interval
+    /// and one cube over the inputs (`None` = either value).
+    fn local_edges(&self, e: Eval) -> Vec<LocalEdge> {
+        let q = self.inputs().len();
+        let classes = self.time_classes();
+        // (target, merged interval) -> input vectors
+        let mut groups: Vec<(Eval, Interval, Vec<Vec<bool>>)> = Vec::new();
+        for bits in 0..(1u32 << q) {
+            let v: Vec<bool> = (0..q).map(|i| bits & (1 << i) != 0).collect();
+            // Merge consecutive time classes with the same outcome.
+            let mut run: Option<(Option<Eval>, Interval)> = None;
+            let mut runs = Vec::new();
+            for c in &classes {
+                let out = self.step(e, &v, c.representative());
+                match &mut run {
+                    Some((o, iv)) if *o == out => {
+                        iv.hi = c.hi;
+                        iv.hi_closed = c.hi_closed;
+                    }
+                    _ => {
+                        if let Some(r) = run.take() {
+                            runs.push(r);
+                        }
+                        run = Some((out, *c));
+                    }
+                }
+            }
+            runs.extend(run);
+            for (out, iv) in runs {
+                let Some(target) = out else { continue };
+                match groups.iter_mut().find(|g| g.0 == target && g.1 == iv) {
+                    Some(g) => g.2.push(v.clone()),
+                    None => groups.push((target, iv, vec![v.clone()])),
+                }
+            }
+        }
+        let mut edges = Vec::new();
+        for (target, interval, vs) in groups {
+            for cube in cover(q, &vs) {
+                edges.push(LocalEdge {
+                    target,
+                    interval,
+                    cube,
+                });
+            }
+        }
+        edges
+    }
+}
+
+/// A time interval on mission time (all clocks equal it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Interval {
+    lo: f64,
+    lo_closed: bool,
+    hi: f64,
+    hi_closed: bool,
+}
+
+impl Interval {
+    const ALL: Interval = Interval {
+        lo: 0.0,
+        lo_closed: true,
+        hi: f64::INFINITY,
+        hi_closed: false,
+    };
+
+    fn representative(&self) -> f64 {
+        if self.hi.is_infinite() {
+            self.lo + 1.0
+        } else if self.lo == self.hi {
+            self.lo
+        } else {
+            (self.lo + self.hi) / 2.0
+        }
+    }
+
+    fn intersect(&self, o: &Interval) -> Option<Interval> {
+        let (lo, lo_closed) = if self.lo > o.lo {
+            (self.lo, self.lo_closed)
+        } else if o.lo > self.lo {
+            (o.lo, o.lo_closed)
+        } else {
+            (self.lo, self.lo_closed && o.lo_closed)
+        };
+        let (hi, hi_closed) = if self.hi < o.hi {
+            (self.hi, self.hi_closed)
+        } else if o.hi < self.hi {
+            (o.hi, o.hi_closed)
+        } else {
+            (self.hi, self.hi_closed && o.hi_closed)
+        };
+        let nonempty = lo < hi || (lo == hi && lo_closed && hi_closed);
+        nonempty.then_some(Interval {
+            lo,
+            lo_closed,
+            hi,
+            hi_closed,
+        })
+    }
+}
+
+/// A disjoint cover of a set of input vectors by cubes (≤ 2 inputs).
+fn cover(q: usize, vs: &[Vec<bool>]) -> Vec<Vec<Option<bool>>> {
+    let mut left: Vec<Vec<bool>> = vs.to_vec();
+    let mut cubes = Vec::new();
+    let all: Vec<Vec<Option<bool>>> = {
+        // Candidate cubes, largest first.
+        let mut c = vec![vec![None; q]];
+        for i in 0..q {
+            for val in [true, false] {
+                let mut cube = vec![None; q];
+                cube[i] = Some(val);
+                c.push(cube);
+            }
+        }
+        c
+    };
+    let members = |cube: &[Option<bool>]| -> Vec<Vec<bool>> {
+        (0..(1u32 << q))
+            .map(|bits| (0..q).map(|i| bits & (1 << i) != 0).collect::<Vec<bool>>())
+            .filter(|v| cube.iter().zip(v).all(|(c, b)| c.is_none_or(|c| c == *b)))
+            .collect()
+    };
+    for cube in all {
+        let m = members(&cube);
+        if m.len() > 1 && m.iter().all(|v| left.contains(v)) {
+            left.retain(|v| !m.contains(v));
+            cubes.push(cube);
+        }
+    }
+    for v in left {
+        cubes.push(v.into_iter().map(Some).collect());
+    }
+    cubes
+}
+
+#[derive(Clone, Debug)]
+struct LocalEdge {
+    target: Eval,
+    interval: Interval,
+    cube: Vec<Option<bool>>,
+}
+
+/// A clock constraint `clock op bound` (Definition 8).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClockConstraint {
+    /// The clock.
+    pub clock: String,
+    /// `<`, `<=`, `>` or `>=`.
+    pub op: &'static str,
+    /// The constant.
+    pub bound: f64,
+}
+
+/// An edge of the TAhd: a guard and an action (a propositional constraint
+/// over AP, as text).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Edge {
+    /// Source.
+    pub from: LocationId,
+    /// Target.
+    pub to: LocationId,
+    /// Conjunction of clock constraints (empty: `true`).
+    pub guard: Vec<ClockConstraint>,
+    /// The propositional constraint on the label set read.
+    pub action: String,
+}
+
+/// A time region: a point `{c}` or an open interval.
+#[derive(Clone, Copy, Debug)]
+struct Region {
+    lo: f64,
+    hi: f64,
+    point: bool,
+}
+
+impl Region {
+    fn representative(&self) -> f64 {
+        if self.point {
+            self.lo
+        } else if self.hi.is_infinite() {
+            self.lo + 1.0
+        } else {
+            (self.lo + self.hi) / 2.0
+        }
+    }
+}
+
+fn regions(subs: &[Subformula]) -> Vec<Region> {
+    let mut cs: Vec<f64> = vec![0.0];
+    for s in subs {
+        for c in [s.a, s.b] {
+            if c.is_finite() {
+                cs.push(c);
+            }
+        }
+    }
+    cs.sort_by(f64::total_cmp);
+    cs.dedup_by(|x, y| (*x - *y).abs() <= TIME_EPS);
+    let mut rs = Vec::with_capacity(2 * cs.len());
+    for (i, &c) in cs.iter().enumerate() {
+        rs.push(Region {
+            lo: c,
+            hi: c,
+            point: true,
+        });
+        let next = cs.get(i + 1).copied().unwrap_or(f64::INFINITY);
+        rs.push(Region {
+            lo: c,
+            hi: next,
+            point: false,
+        });
+    }
+    rs
+}
+
+/// The TAhd of one agent.
+#[derive(Clone, Debug)]
+pub struct Tahd {
+    /// The agent's name.
+    pub agent: String,
+    /// One monitor per subformula, hard ones first (ids as `--emit mitl`).
+    pub monitors: Vec<Monitor>,
+    evals: Vec<Eval>,
+    index: HashMap<Box<[Eval]>, u32>,
+    /// Earliest region index at which each location is reached (−1: `S_0`).
+    earliest: Vec<i32>,
+    regions: Vec<Region>,
+    dc: Vec<u32>,
+    dd: Vec<bool>,
+    accepting: Vec<bool>,
+    names: HashMap<Prop, String>,
+}
+
+/// Most atoms a component of monitors may share before it is split into
+/// independent monitors (its inputs are enumerated over 2^atoms assignments).
+pub const MAX_COMPONENT_ATOMS: usize = 12;
+
+/// Most monitors in one exactly-searched component.
+pub const MAX_COMPONENT_MONITORS: usize = 6;
+
+fn atoms(b: &Beta, out: &mut Vec<Prop>) {
+    match b {
+        Beta::Atom(p) => out.push(*p),
+        Beta::Not(x) => atoms(x, out),
+        Beta::And(xs) | Beta::Or(xs) => xs.iter().for_each(|x| atoms(x, out)),
+        Beta::True | Beta::False => {}
+    }
+}
+
+/// A group of monitors searched together.
+struct Component {
+    monitors: Vec<usize>,
+    /// Possible truth vectors of all inputs of the component, in monitor order.
+    outcomes: Vec<Vec<bool>>,
+}
+
+fn components(monitors: &[Monitor]) -> Vec<Component> {
+    let n = monitors.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], i: usize) -> usize {
+        let mut r = i;
+        while p[r] != r {
+            r = p[r];
+        }
+        let mut i = i;
+        while p[i] != r {
+            let next = p[i];
+            p[i] = r;
+            i = next;
+        }
+        r
+    }
+    let atom_lists: Vec<Vec<Prop>> = monitors
+        .iter()
+        .map(|m| {
+            let mut v = Vec::new();
+            m.inputs().iter().for_each(|b| atoms(b, &mut v));
+            v.sort_unstable();
+            v.dedup();
+            v
+        })
+        .collect();
+    let mut owner: HashMap<Prop, usize> = HashMap::new();
+    for (i, atoms) in atom_lists.iter().enumerate() {
+        for p in atoms {
+            match owner.get(p) {
+                Some(&j) => {
+                    let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+                    parent[a] = b;
+                }
+                None => {
+                    owner.insert(*p, i);
+                }
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut root_of: HashMap<usize, usize> = HashMap::new();
+    for i in 0..n {
+        let r = find(&mut parent, i);
+        let g = *root_of.entry(r).or_insert_with(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[g].push(i);
+    }
+    let mut out = Vec::new();
+    for g in groups {
+        let mut all: Vec<Prop> = g
+            .iter()
+            .flat_map(|&i| atom_lists[i].iter().copied())
+            .collect();
+        all.sort_unstable();
+        all.dedup();
+        let split = all.len() > MAX_COMPONENT_ATOMS || g.len() > MAX_COMPONENT_MONITORS;
+        let parts: Vec<Vec<usize>> = if split {
+            g.iter().map(|&i| vec![i]).collect()
+        } else {
+            vec![g]
+        };
+        for part in parts {
+            let mut atoms: Vec<Prop> = part
+                .iter()
+                .flat_map(|&i| atom_lists[i].iter().copied())
+                .collect();
+            atoms.sort_unstable();
+            atoms.dedup();
+            let inputs: Vec<&Beta> = part.iter().flat_map(|&i| monitors[i].inputs()).collect();
+            let outcomes = if atoms.len() <= MAX_COMPONENT_ATOMS {
+                let mut set: Vec<Vec<bool>> = Vec::new();
+                let mut seen = HashSet::new();
+                for bits in 0..(1u64 << atoms.len()) {
+                    let val = |p: Prop| atoms.binary_search(&p).is_ok_and(|k| bits & (1 << k) != 0);
+                    let v: Vec<bool> = inputs.iter().map(|b| b.eval(&val)).collect();
+                    if seen.insert(v.clone()) {
+                        set.push(v);
+                    }
+                }
+                set
+            } else {
+                // One monitor over too many atoms: every input vector is assumed possible.
+                let q = inputs.len();
+                (0..(1u32 << q))
+                    .map(|bits| (0..q).map(|i| bits & (1 << i) != 0).collect())
+                    .collect()
+            };
+            out.push(Component {
+                monitors: part,
+                outcomes,
+            });
+        }
+    }
+    out
+}
+
+impl Tahd {
+    /// Builds the TAhd of an agent. The location count was bounded by
+    /// `check` (`MAX_TAHD_LOCATIONS`), so this allocates within that bound.
+    pub fn build(mission: &CheckedMission, agent: &Agent) -> Tahd {
+        let subs: Vec<Subformula> = agent
+            .hard
+            .subformulas
+            .iter()
+            .chain(&agent.soft.subformulas)
+            .cloned()
+            .collect();
+        let regions = regions(&subs);
+        let monitors: Vec<Monitor> = subs
+            .into_iter()
+            .enumerate()
+            .map(|(i, s)| Monitor::new(i, s))
+            .collect();
+        let k = monitors.len();
+        let comps = components(&monitors);
+        let mut names = HashMap::new();
+        for m in &monitors {
+            let mut ps = Vec::new();
+            m.inputs().iter().for_each(|b| atoms(b, &mut ps));
+            for p in ps {
+                names
+                    .entry(p)
+                    .or_insert_with(|| mission.prop_name(p).to_string());
+            }
+        }
+        // Per component: reachable tuples by region of the last observation.
+        let mut reach: Vec<Vec<Vec<Vec<Eval>>>> = Vec::with_capacity(comps.len());
+        for c in &comps {
+            reach.push(search_component(&monitors, c, &regions));
+        }
+        let mut t = Tahd {
+            agent: agent.name.clone(),
+            monitors,
+            evals: Vec::new(),
+            index: HashMap::new(),
+            earliest: Vec::new(),
+            regions,
+            dc: Vec::new(),
+            dd: Vec::new(),
+            accepting: Vec::new(),
+            names,
+        };
+        t.insert(&vec![Eval::Unc; k], -1);
+        let mut full = vec![Eval::Unc; k];
+        for r in 0..t.regions.len() {
+            let sets: Vec<&Vec<Vec<Eval>>> = reach.iter().map(|per| &per[r]).collect();
+            if sets.iter().any(|s| s.is_empty()) {
+                continue;
+            }
+            let mut odo = vec![0usize; sets.len()];
+            loop {
+                for (ci, c) in comps.iter().enumerate() {
+                    for (j, &m) in c.monitors.iter().enumerate() {
+                        full[m] = sets[ci][odo[ci]][j];
+                    }
+                }
+                t.insert(&full, r as i32);
+                let mut i = 0;
+                loop {
+                    if i == odo.len() {
+                        break;
+                    }
+                    odo[i] += 1;
+                    if odo[i] < sets[i].len() {
+                        break;
+                    }
+                    odo[i] = 0;
+                    i += 1;
+                }
+                if i == odo.len() {
+                    break;
+                }
+            }
+        }
+        t
+    }
+
+    fn insert(&mut self, v: &[Eval], region: i32) {
+        if self.index.contains_key(v) {
+            return;
+        }
+        let id = self.earliest.len() as u32;
+        self.index.insert(v.into(), id);
+        self.evals.extend_from_slice(v);
+        self.earliest.push(region);
+        self.dc
+            .push(self.monitors.iter().zip(v).map(|(m, &e)| m.dc(e)).sum());
+        self.dd
+            .push(self.monitors.iter().zip(v).any(|(m, &e)| m.dd(e)));
+        self.accepting
+            .push(self.monitors.iter().zip(v).all(|(m, &e)| m.accepts(e)));
+    }
+
+    /// Number of subformulas (the length of every evaluation tuple).
+    pub fn width(&self) -> usize {
+        self.monitors.len()
+    }
+
+    /// Number of locations.
+    pub fn len(&self) -> usize {
+        self.earliest.len()
+    }
+
+    /// Whether there are no locations (never: `S_0` always exists).
+    pub fn is_empty(&self) -> bool {
+        self.earliest.is_empty()
+    }
+
+    /// `S_0`, the all-`unc` location.
+    pub fn initial(&self) -> LocationId {
+        LocationId(0)
+    }
+
+    /// The evaluation tuple of a location.
+    pub fn eval(&self, l: LocationId) -> &[Eval] {
+        let k = self.width();
+        &self.evals[l.0 as usize * k..(l.0 as usize + 1) * k]
+    }
+
+    /// `ḋc(s)`: soft temporally bounded subformulas in `vio`.
+    pub fn dc(&self, l: LocationId) -> u32 {
+        self.dc[l.0 as usize]
+    }
+
+    /// `ḋd(s)`: 1 if a soft non-temporally bounded part is in `vio`.
+    pub fn dd(&self, l: LocationId) -> u32 {
+        u32::from(self.dd[l.0 as usize])
+    }
+
+    /// Whether the location is accepting (SEMANTICS.md §3).
+    pub fn accepting(&self, l: LocationId) -> bool {
+        self.accepting[l.0 as usize]
+    }
+
+    /// The location with this evaluation tuple, if it is reachable.
+    pub fn find(&self, v: &[Eval]) -> Option<LocationId> {
+        self.index.get(v).map(|&i| LocationId(i))
+    }
+
+    /// Reads a label set (`holds`) at time `tau` in location `l`.
+    pub fn step(&self, l: LocationId, holds: &dyn Fn(Prop) -> bool, tau: f64) -> Step {
+        let mut next = Vec::with_capacity(self.width());
+        let mut inputs = [false; 2];
+        for (m, &e) in self.monitors.iter().zip(self.eval(l)) {
+            let ins = m.inputs();
+            for (slot, b) in inputs.iter_mut().zip(&ins) {
+                *slot = b.eval(holds);
+            }
+            match m.step(e, &inputs[..ins.len()], tau) {
+                Some(e2) => next.push(e2),
+                None => return Step::Hard(next.len()),
+            }
+        }
+        match self.find(&next) {
+            Some(id) => Step::To(id),
+            None => Step::Unreachable,
+        }
+    }
+
+    /// Text of `β` (or of `¬β` when `v` is false), double negation removed.
+    pub fn literal_text(&self, b: &Beta, v: bool) -> String {
+        let lit = match (v, b) {
+            (true, _) => b.clone(),
+            (false, Beta::Not(x)) => (**x).clone(),
+            (false, Beta::True) => Beta::False,
+            (false, Beta::False) => Beta::True,
+            (false, other) => Beta::Not(Box::new(other.clone())),
+        };
+        let t = lit.text(&|p| self.names.get(&p).cloned().unwrap_or_default());
+        match lit {
+            Beta::And(_) | Beta::Or(_) => format!("({t})"),
+            _ => t,
+        }
+    }
+
+    /// The times at which a location can be left: `{0}` for `S_0`, after
+    /// the start of its earliest region otherwise.
+    fn leave_times(&self, l: LocationId) -> Interval {
+        match self.earliest[l.0 as usize] {
+            r if r < 0 => Interval {
+                lo: 0.0,
+                lo_closed: true,
+                hi: 0.0,
+                hi_closed: true,
+            },
+            r => {
+                let reg = self.regions[r as usize];
+                Interval {
+                    lo: reg.lo,
+                    lo_closed: false,
+                    hi: f64::INFINITY,
+                    hi_closed: false,
+                }
+            }
+        }
+    }
+
+    /// The edges leaving a location: the synchronous product of the
+    /// monitors' local edges whose guards can hold together (all clocks equal
+    /// mission time) after the location is reached, whose action is
+    /// satisfiable, and whose target is a location. Stops after `limit`.
+    pub fn edges(&self, l: LocationId, limit: usize) -> Vec<Edge> {
+        let locals: Vec<Vec<LocalEdge>> = self
+            .monitors
+            .iter()
+            .zip(self.eval(l))
+            .map(|(m, &e)| m.local_edges(e))
+            .collect();
+        let mut out = Vec::new();
+        let mut pick = vec![0usize; locals.len()];
+        self.product(
+            l,
+            &locals,
+            0,
+            self.leave_times(l),
+            &mut pick,
+            &mut out,
+            limit,
+        );
+        out
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn product(
+        &self,
+        l: LocationId,
+        locals: &[Vec<LocalEdge>],
+        i: usize,
+        time: Interval,
+        pick: &mut Vec<usize>,
+        out: &mut Vec<Edge>,
+        limit: usize,
+    ) {
+        if out.len() >= limit {
+            return;
+        }
+        if i == locals.len() {
+            if let Some(e) = self.make_edge(l, locals, pick) {
+                out.push(e);
+            }
+            return;
+        }
+        for (j, le) in locals[i].iter().enumerate() {
+            if let Some(t) = time.intersect(&le.interval) {
+                pick[i] = j;
+                self.product(l, locals, i + 1, t, pick, out, limit);
+            }
+        }
+    }
+
+    fn make_edge(&self, l: LocationId, locals: &[Vec<LocalEdge>], pick: &[usize]) -> Option<Edge> {
+        let chosen: Vec<&LocalEdge> = pick.iter().zip(locals).map(|(&j, ls)| &ls[j]).collect();
+        // Action: satisfiable over the atoms it mentions?
+        let mut lits: Vec<(&Beta, bool)> = Vec::new();
+        for (m, le) in self.monitors.iter().zip(&chosen) {
+            for (b, c) in m.inputs().into_iter().zip(&le.cube) {
+                if let Some(v) = c {
+                    lits.push((b, *v));
+                }
+            }
+        }
+        if !satisfiable(&lits) {
+            return None;
+        }
+        let target: Vec<Eval> = chosen.iter().map(|le| le.target).collect();
+        let to = self.find(&target)?;
+        let mut guard = Vec::new();
+        for (m, le) in self.monitors.iter().zip(&chosen) {
+            guard.extend(constraints(m, &le.interval));
+        }
+        let mut parts: Vec<String> = Vec::new();
+        for (b, v) in &lits {
+            let t = self.literal_text(b, *v);
+            if !parts.contains(&t) {
+                parts.push(t);
+            }
+        }
+        let action = if parts.is_empty() {
+            "true".to_string()
+        } else {
+            parts.join(" && ")
+        };
+        Some(Edge {
+            from: l,
+            to,
+            guard,
+            action,
+        })
+    }
+}
+
+/// Whether a conjunction of `β = v` literals can hold, by enumerating the
+/// atoms it mentions (beyond [`MAX_COMPONENT_ATOMS`] atoms it is assumed to).
+fn satisfiable(lits: &[(&Beta, bool)]) -> bool {
+    let mut ps = Vec::new();
+    for (b, _) in lits {
+        atoms(b, &mut ps);
+    }
+    ps.sort_unstable();
+    ps.dedup();
+    if ps.len() > MAX_COMPONENT_ATOMS {
+        return true;
+    }
+    (0..(1u64 << ps.len())).any(|bits| {
+        let val = |p: Prop| ps.binary_search(&p).is_ok_and(|k| bits & (1 << k) != 0);
+        lits.iter().all(|(b, v)| b.eval(&val) == *v)
+    })
+}
+
+/// The clock constraints of a monitor's local time interval. Its ends come
+/// from the monitor's own classes `[0, a)`, `[a, b]`, `(b, ∞)`: a closed lower
+/// end or an open upper end is `a` (the lower-bound clock `y`), an open lower
+/// end or a closed upper end is `b` (the upper-bound clock `x`).
+fn constraints(m: &Monitor, iv: &Interval) -> Vec<ClockConstraint> {
+    let mut v = Vec::new();
+    let mut push = |clock: Option<&String>, op: &'static str, bound: f64| {
+        if let Some(c) = clock {
+            v.push(ClockConstraint {
+                clock: c.clone(),
+                op,
+                bound,
+            });
+        }
+    };
+    if !(iv.lo == 0.0 && iv.lo_closed) {
+        if iv.lo_closed {
+            push(m.lower_clock.as_ref(), ">=", iv.lo);
+        } else {
+            push(m.upper_clock.as_ref(), ">", iv.lo);
+        }
+    }
+    if iv.hi.is_finite() {
+        if iv.hi_closed {
+            push(m.upper_clock.as_ref(), "<=", iv.hi);
+        } else {
+            push(m.lower_clock.as_ref(), "<", iv.hi);
+        }
+    }
+    v
+}
+
+/// Search of one component over (evaluations, region of the last
+/// observation); returns, per region, the sorted reachable tuples.
+fn search_component(
+    monitors: &[Monitor],
+    c: &Component,
+    regions: &[Region],
+) -> Vec<Vec<Vec<Eval>>> {
+    let n = regions.len();
+    let mut per: Vec<HashSet<Vec<Eval>>> = vec![HashSet::new(); n];
+    let start = vec![Eval::Unc; c.monitors.len()];
+    let mut queue: Vec<(Vec<Eval>, i32)> = vec![(start, -1)];
+    let mut seen: HashSet<(Vec<Eval>, i32)> = HashSet::new();
+    let widths: Vec<usize> = c
+        .monitors
+        .iter()
+        .map(|&m| monitors[m].inputs().len())
+        .collect();
+    while let Some((tuple, r)) = queue.pop() {
+        let next_regions: Vec<usize> = if r < 0 {
+            vec![0]
+        } else if regions[r as usize].point {
+            (r as usize + 1..n).collect()
+        } else {
+            (r as usize..n).collect()
+        };
+        for r2 in next_regions {
+            let tau = regions[r2].representative();
+            'outcome: for o in &c.outcomes {
+                let mut next = Vec::with_capacity(tuple.len());
+                let mut at = 0;
+                for (j, &m) in c.monitors.iter().enumerate() {
+                    let ins = &o[at..at + widths[j]];
+                    at += widths[j];
+                    match monitors[m].step(tuple[j], ins, tau) {
+                        Some(e) => next.push(e),
+                        None => continue 'outcome,
+                    }
+                }
+                let key = (next, r2 as i32);
+                if seen.insert(key.clone()) {
+                    per[r2].insert(key.0.clone());
+                    queue.push(key);
+                }
+            }
+        }
+    }
+    per.into_iter()
+        .map(|s| {
+            let mut v: Vec<Vec<Eval>> = s.into_iter().collect();
+            v.sort();
+            v
+        })
+        .collect()
+}
+
+/// Text of a clock constraint.
+pub fn constraint_text(c: &ClockConstraint) -> String {
+    format!("{} {} {}", c.clock, c.op, num(c.bound))
+}
