@@ -266,3 +266,23 @@ fn compile_stops_on_errors() {
         .assert()
         .code(1);
 }
+
+#[test]
+fn tahd_export_is_refused_beyond_the_edge_limit() {
+    let dir = tempdir();
+    let p = dir.join("wide.mission");
+    let mut text = String::from("dynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\nregion s = box [0] .. [1];\n");
+    let mut soft = Vec::new();
+    for i in 0..10 {
+        text.push_str(&format!("region t{i} = box [{}] .. [{}];\n", i + 1, i + 2));
+        soft.push(format!("F <= {} t{i}", i + 1));
+    }
+    text.push_str(&format!("agent x {{ dynamics p; start s; soft: {}; }}\n", soft.join(" && ")));
+    std::fs::write(&p, text).unwrap();
+    missionc().args(["check", p.to_str().unwrap()]).assert().success();
+    let a = missionc()
+        .args(["--message-format", "json", "compile", p.to_str().unwrap(), "--emit", "tahd"])
+        .assert()
+        .code(1);
+    assert!(stderr(&a).contains("\"M0510\""), "{}", stderr(&a));
+}
