@@ -271,18 +271,169 @@ fn compile_stops_on_errors() {
 fn tahd_export_is_refused_beyond_the_edge_limit() {
     let dir = tempdir();
     let p = dir.join("wide.mission");
-    let mut text = String::from("dynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\nregion s = box [0] .. [1];\n");
+    let mut text = String::from(
+        "dynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\nregion s = box [0] .. [1];\n",
+    );
     let mut soft = Vec::new();
     for i in 0..10 {
         text.push_str(&format!("region t{i} = box [{}] .. [{}];\n", i + 1, i + 2));
         soft.push(format!("F <= {} t{i}", i + 1));
     }
-    text.push_str(&format!("agent x {{ dynamics p; start s; soft: {}; }}\n", soft.join(" && ")));
+    text.push_str(&format!(
+        "agent x {{ dynamics p; start s; soft: {}; }}\n",
+        soft.join(" && ")
+    ));
     std::fs::write(&p, text).unwrap();
-    missionc().args(["check", p.to_str().unwrap()]).assert().success();
+    missionc()
+        .args(["check", p.to_str().unwrap()])
+        .assert()
+        .success();
     let a = missionc()
-        .args(["--message-format", "json", "compile", p.to_str().unwrap(), "--emit", "tahd"])
+        .args([
+            "--message-format",
+            "json",
+            "compile",
+            p.to_str().unwrap(),
+            "--emit",
+            "tahd",
+        ])
         .assert()
         .code(1);
     assert!(stderr(&a).contains("\"M0510\""), "{}", stderr(&a));
+}
+
+#[test]
+fn compile_emits_the_tahd_of_each_case_study_agent() {
+    for agent in ["ag1", "ag2"] {
+        for format in ["text", "dot"] {
+            let a = missionc()
+                .args([
+                    "compile",
+                    "examples/case_study.mission",
+                    "--emit",
+                    "tahd",
+                    "--agent",
+                    agent,
+                    "--format",
+                    format,
+                ])
+                .assert()
+                .success();
+            insta::assert_snapshot!(format!("case_study_tahd_{agent}_{format}"), stdout(&a));
+        }
+    }
+}
+
+#[test]
+fn tahd_json_has_the_interfaces_shape() {
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "tahd",
+            "--agent",
+            "ag1",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    assert_eq!(v["agent"], "ag1");
+    let subs = v["subformulas"].as_array().unwrap();
+    assert_eq!(subs[2]["text"], "F[0, 0.5] c");
+    assert_eq!(subs[2]["clocks"], serde_json::json!(["x2"]));
+    assert_eq!(subs[0]["clocks"], serde_json::json!([]));
+    let locs = v["locations"].as_array().unwrap();
+    // hard G (unc) × soft G (unc, vio) × two soft deadlines (unc, sat, vio) = 18 tuples, less
+    // the two where `F[0, 0.5] c` is still unc while `F[0, 0.9] d` is already late.
+    assert_eq!(locs.len(), 18 - 2, "{locs:#?}");
+    assert_eq!(
+        locs[0]["eval"],
+        serde_json::json!(["unc", "unc", "unc", "unc"])
+    );
+    assert_eq!(locs[0]["initial"], true);
+    for l in locs {
+        let e: Vec<&str> = l["eval"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_str().unwrap())
+            .collect();
+        let dc = e[2..].iter().filter(|x| **x == "vio").count();
+        assert_eq!(l["dc"], dc, "{l}");
+        assert_eq!(l["dd"], u32::from(e[1] == "vio"), "{l}");
+        assert_eq!(
+            l["accepting"],
+            e[1] == "unc" && e[2] == "sat" && e[3] == "sat",
+            "{l}"
+        );
+    }
+    for e in v["edges"].as_array().unwrap() {
+        assert!(
+            e["action"].as_str().unwrap().contains("!a"),
+            "the hard `G !a` is on every edge: {e}"
+        );
+        for g in e["guard"].as_array().unwrap() {
+            assert!(["x2", "x3"].contains(&g["clock"].as_str().unwrap()));
+        }
+    }
+    // Without --agent and with two agents: {"agents": [...]}.
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "tahd",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    assert_eq!(v["agents"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn tahd_dot_renders_with_graphviz() {
+    let Ok(status) = std::process::Command::new("dot").arg("-V").output() else {
+        eprintln!("graphviz `dot` is not installed; skipping the render check");
+        return;
+    };
+    assert!(status.status.success());
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "tahd",
+            "--agent",
+            "ag2",
+            "--format",
+            "dot",
+        ])
+        .assert()
+        .success();
+    let mut child = std::process::Command::new("dot")
+        .arg("-Tsvg")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdout(&a).as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("<svg"));
 }

@@ -47,7 +47,10 @@ fn position(bytes: &[u8], offset: usize) -> (usize, usize) {
 fn every_code_has_a_fixture_except_the_unshowable_ones() {
     let have: Vec<Code> = fixtures().iter().map(|p| code_of(p)).collect();
     for &c in Code::ALL {
-        let unshowable = matches!(c, Code::FileTooLarge | Code::TooManyDiagnostics | Code::TooManyExportEdges);
+        let unshowable = matches!(
+            c,
+            Code::FileTooLarge | Code::TooManyDiagnostics | Code::TooManyExportEdges
+        );
         assert_eq!(have.contains(&c), !unshowable, "fixture for {}", c.as_str());
     }
 }

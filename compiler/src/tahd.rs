@@ -503,7 +503,8 @@ pub struct Tahd {
     pub monitors: Vec<Monitor>,
     evals: Vec<Eval>,
     index: HashMap<Box<[Eval]>, u32>,
-    /// Earliest region index at which each location is reached (−1: `S_0`).
+    /// Earliest region index at which each location is reached after an
+    /// observation (`i32::MAX`: never, only `S_0` before the first one).
     earliest: Vec<i32>,
     regions: Vec<Region>,
     dc: Vec<u32>,
@@ -680,7 +681,7 @@ impl Tahd {
             accepting: Vec::new(),
             names,
         };
-        t.insert(&vec![Eval::Unc; k], -1);
+        t.insert(&vec![Eval::Unc; k], i32::MAX);
         let mut full = vec![Eval::Unc; k];
         for r in 0..t.regions.len() {
             let sets: Vec<&Vec<Vec<Eval>>> = reach.iter().map(|per| &per[r]).collect();
@@ -716,7 +717,9 @@ impl Tahd {
     }
 
     fn insert(&mut self, v: &[Eval], region: i32) {
-        if self.index.contains_key(v) {
+        if let Some(&id) = self.index.get(v) {
+            let e = &mut self.earliest[id as usize];
+            *e = (*e).min(region);
             return;
         }
         let id = self.earliest.len() as u32;
@@ -813,26 +816,28 @@ impl Tahd {
         }
     }
 
-    /// The times at which a location can be left: `{0}` for `S_0`, after
-    /// the start of its earliest region otherwise.
-    fn leave_times(&self, l: LocationId) -> Interval {
-        match self.earliest[l.0 as usize] {
-            r if r < 0 => Interval {
+    /// The times at which a location can be left: `{0}` for `S_0` (the
+    /// first observation is at τ_0 = 0), and after the start of the earliest
+    /// region in which the location is reached.
+    fn leave_times(&self, l: LocationId) -> Vec<Interval> {
+        let mut v = Vec::new();
+        if l == self.initial() {
+            v.push(Interval {
                 lo: 0.0,
                 lo_closed: true,
                 hi: 0.0,
                 hi_closed: true,
-            },
-            r => {
-                let reg = self.regions[r as usize];
-                Interval {
-                    lo: reg.lo,
-                    lo_closed: false,
-                    hi: f64::INFINITY,
-                    hi_closed: false,
-                }
-            }
+            });
         }
+        if let Some(reg) = self.regions.get(self.earliest[l.0 as usize] as usize) {
+            v.push(Interval {
+                lo: reg.lo,
+                lo_closed: false,
+                hi: f64::INFINITY,
+                hi_closed: false,
+            });
+        }
+        v
     }
 
     /// The edges leaving a location: the synchronous product of the
@@ -846,17 +851,23 @@ impl Tahd {
             .zip(self.eval(l))
             .map(|(m, &e)| m.local_edges(e))
             .collect();
-        let mut out = Vec::new();
+        let mut out: Vec<Edge> = Vec::new();
         let mut pick = vec![0usize; locals.len()];
-        self.product(
-            l,
-            &locals,
-            0,
-            self.leave_times(l),
-            &mut pick,
-            &mut out,
-            limit,
-        );
+        let times = self.leave_times(l);
+        for (i, &time) in times.iter().enumerate() {
+            let mut found = Vec::new();
+            self.product(l, &locals, 0, time, &mut pick, &mut found, limit);
+            if i == 0 {
+                out = found;
+            } else {
+                // Only `S_0` has two intervals; its few edges are de-duplicated.
+                for e in found {
+                    if !out.contains(&e) && out.len() < limit {
+                        out.push(e);
+                    }
+                }
+            }
+        }
         out
     }
 
