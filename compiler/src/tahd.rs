@@ -664,11 +664,11 @@ impl Tahd {
                     .or_insert_with(|| mission.prop_name(p).to_string());
             }
         }
-        // Per component: reachable tuples by region of the last observation.
-        let mut reach: Vec<Vec<Vec<Vec<Eval>>>> = Vec::with_capacity(comps.len());
-        for c in &comps {
-            reach.push(search_component(&monitors, c, &regions));
-        }
+        // Per component: reachable tuples and the regions they are reached in.
+        let reach: Vec<Vec<(Vec<Eval>, RegionSet)>> = comps
+            .iter()
+            .map(|c| search_component(&monitors, c, &regions))
+            .collect();
         let mut t = Tahd {
             agent: agent.name.clone(),
             monitors,
@@ -682,38 +682,38 @@ impl Tahd {
             names,
         };
         t.insert(&vec![Eval::Unc; k], i32::MAX);
+        // A location is reachable iff its components' tuples share a region:
+        // a depth-first walk over the components, pruned as soon as the
+        // shared regions are empty, visits each location once.
         let mut full = vec![Eval::Unc; k];
-        for r in 0..t.regions.len() {
-            let sets: Vec<&Vec<Vec<Eval>>> = reach.iter().map(|per| &per[r]).collect();
-            if sets.iter().any(|s| s.is_empty()) {
+        t.combine(&comps, &reach, 0, RegionSet::ALL, &mut full);
+        t
+    }
+
+    fn combine(
+        &mut self,
+        comps: &[Component],
+        reach: &[Vec<(Vec<Eval>, RegionSet)>],
+        i: usize,
+        shared: RegionSet,
+        full: &mut Vec<Eval>,
+    ) {
+        if i == comps.len() {
+            if let Some(r) = shared.first() {
+                self.insert(full, r as i32);
+            }
+            return;
+        }
+        for (tuple, mask) in &reach[i] {
+            let s = shared.and(*mask);
+            if s.first().is_none() {
                 continue;
             }
-            let mut odo = vec![0usize; sets.len()];
-            loop {
-                for (ci, c) in comps.iter().enumerate() {
-                    for (j, &m) in c.monitors.iter().enumerate() {
-                        full[m] = sets[ci][odo[ci]][j];
-                    }
-                }
-                t.insert(&full, r as i32);
-                let mut i = 0;
-                loop {
-                    if i == odo.len() {
-                        break;
-                    }
-                    odo[i] += 1;
-                    if odo[i] < sets[i].len() {
-                        break;
-                    }
-                    odo[i] = 0;
-                    i += 1;
-                }
-                if i == odo.len() {
-                    break;
-                }
+            for (j, &m) in comps[i].monitors.iter().enumerate() {
+                full[m] = tuple[j];
             }
+            self.combine(comps, reach, i + 1, s, full);
         }
-        t
     }
 
     fn insert(&mut self, v: &[Eval], region: i32) {
@@ -990,13 +990,37 @@ fn constraints(m: &Monitor, iv: &Interval) -> Vec<ClockConstraint> {
     v
 }
 
+/// A set of region indices (at most `2 · (2 · MAX_SUBFORMULAS + 1)` regions).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct RegionSet([u64; 3]);
+
+impl RegionSet {
+    fn insert(&mut self, r: usize) {
+        if r < 192 {
+            self.0[r / 64] |= 1 << (r % 64);
+        }
+    }
+    fn and(self, o: RegionSet) -> RegionSet {
+        RegionSet([self.0[0] & o.0[0], self.0[1] & o.0[1], self.0[2] & o.0[2]])
+    }
+    fn first(self) -> Option<usize> {
+        self.0
+            .iter()
+            .enumerate()
+            .find(|(_, w)| **w != 0)
+            .map(|(i, w)| i * 64 + w.trailing_zeros() as usize)
+    }
+    const ALL: RegionSet = RegionSet([u64::MAX; 3]);
+}
+
 /// Search of one component over (evaluations, region of the last
-/// observation); returns, per region, the sorted reachable tuples.
+/// observation); returns the reachable tuples, sorted, each with the
+/// regions in which it is reached.
 fn search_component(
     monitors: &[Monitor],
     c: &Component,
     regions: &[Region],
-) -> Vec<Vec<Vec<Eval>>> {
+) -> Vec<(Vec<Eval>, RegionSet)> {
     let n = regions.len();
     let mut per: Vec<HashSet<Vec<Eval>>> = vec![HashSet::new(); n];
     let start = vec![Eval::Unc; c.monitors.len()];
@@ -1036,13 +1060,16 @@ fn search_component(
             }
         }
     }
-    per.into_iter()
-        .map(|s| {
-            let mut v: Vec<Vec<Eval>> = s.into_iter().collect();
-            v.sort();
-            v
-        })
-        .collect()
+    // Each tuple with the set of regions it is reached in.
+    let mut masks: HashMap<Vec<Eval>, RegionSet> = HashMap::new();
+    for (r, set) in per.into_iter().enumerate() {
+        for t in set {
+            masks.entry(t).or_default().insert(r);
+        }
+    }
+    let mut v: Vec<(Vec<Eval>, RegionSet)> = masks.into_iter().collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
 }
 
 /// Text of a clock constraint.
