@@ -9,19 +9,27 @@ use missionc_compiler::tahd::Tahd;
 use std::time::Instant;
 
 fn mission(n: usize) -> String {
-    let mut s = String::from("dynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\nregion s = box [0] .. [1];\n");
+    let mut s = String::from(
+        "dynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\nregion s = box [0] .. [1];\n",
+    );
     s.push_str("region red = box [-1] .. [0];\nregion wet = box [-2] .. [-1];\nregion dust = box [-3] .. [-2];\n");
     let mut soft = vec!["G !wet".to_string(), "G !dust".to_string()];
     for i in 0..n {
         s.push_str(&format!("region t{i} = box [{}] .. [{}];\n", i + 1, i + 2));
         soft.push(format!("F <= {} t{i}", (i + 1) as f64 * 0.5));
     }
-    s.push_str(&format!("agent a {{ dynamics p; start s; hard: G !red; soft: {}; }}\n", soft.join(" && ")));
+    s.push_str(&format!(
+        "agent a {{ dynamics p; start s; hard: G !red; soft: {}; }}\n",
+        soft.join(" && ")
+    ));
     s
 }
 
 fn main() {
-    println!("{:>9} {:>12} {:>12} {:>14} {:>18}", "deadlines", "locations", "build ms", "ns/location", "ns/(loc·subf)");
+    println!(
+        "{:>9} {:>12} {:>12} {:>14} {:>18}",
+        "deadlines", "locations", "build ms", "ns/location", "ns/(loc·subf)"
+    );
     for n in 2..=12 {
         let text = mission(n);
         let c = missionc_compiler::check(&text);

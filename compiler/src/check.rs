@@ -60,7 +60,11 @@ pub fn check(source: &str) -> Checked {
     let mut cx = Checker::new(source);
     let mission = cx.run(&ast);
     let mut diagnostics = parsed.diagnostics;
+    let no_errors = !cx.diags.iter().any(Diagnostic::is_error);
     diagnostics.append(&mut cx.diags);
+    if let (Some(m), true) = (&mission, no_errors) {
+        diagnostics.extend(transition_system_diagnostics(m));
+    }
     let diagnostics = missionc_diagnostics::finish(diagnostics, source);
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Checked {
@@ -68,6 +72,18 @@ pub fn check(source: &str) -> Checked {
         mission: if ok { mission } else { None },
         diagnostics,
     }
+}
+
+/// Builds the transition system of every plant an agent uses, for its
+/// diagnostics (rank of `B`, closed loops that leave their regions or never
+/// arrive).
+fn transition_system_diagnostics(m: &CheckedMission) -> Vec<Diagnostic> {
+    let mut used: Vec<usize> = m.agents.iter().map(|a| a.dynamics).collect();
+    used.sort_unstable();
+    used.dedup();
+    used.into_iter()
+        .flat_map(|d| crate::wts::Wts::build(m, &m.dynamics[d]).1)
+        .collect()
 }
 
 struct Checker<'s> {

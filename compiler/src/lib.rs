@@ -12,6 +12,7 @@ pub mod model;
 pub mod overlap;
 pub mod suggest;
 pub mod tahd;
+pub mod wts;
 
 pub use check::{check, Checked};
 pub use model::CheckedMission;

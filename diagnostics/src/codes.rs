@@ -207,6 +207,25 @@ still while planning.";
 "A simulated operator either wants a preference (`true_h = 0.8;`) or replays
 a file of inputs (`script \"inputs.csv\";`), not both.";
 
+    RankDeficientInput = "M0313", Error, "input matrix without full row rank", example!("M0313"),
+"Automatic transitions get their durations from the nominal controller
+`u = sat(B⁺(−A x + k (c_g − x)))` with `B⁺ = Bᵀ(B Bᵀ)⁻¹` (SEMANTICS.md §9),
+which needs `B` of full row rank: every direction of the state must be
+actuated. With an under-actuated plant, give every transition explicitly and
+write `adjacency explicit;`.";
+
+    LeavesCorridor = "M0314", Warning, "closed loop leaves the two regions", example!("M0314"),
+"The nominal closed loop of an automatic transition from `π_s` to `π_g` passes
+outside `π_s ∪ π_g` (for example between boxes of very different sizes that
+share only part of a facet). The transition is kept, but the agent crosses
+other space on the way; `missionc verify` checks this formally.";
+
+    TransitionUnreachable = "M0315", Warning, "nominal controller cannot reach the next region", example!("M0315"),
+"Integrating the saturated closed loop from the centre of `π_s` never came
+within the arrival tolerance of the centre of `π_g`: the input bound `u_max`
+cannot overcome the drift `A x` there. The automatic transition is left out of
+the transition system.";
+
     NestedTemporal = "M0401", Error, "temporal operator nested under another", example!("M0401"),
 "The supported fragment (SEMANTICS.md §2) is a conjunction of subformulas
 `F[a,b] β`, `G[a,b] β`, `β1 U[a,b] β2` and propositional `β`, where `β`, `β1`,
