@@ -249,3 +249,21 @@ fn many_unknown_names_stay_fast() {
     }
     errors_with_spans(&text);
 }
+
+#[test]
+fn saturated_dynamics_on_a_large_partition_hit_the_integration_budget() {
+    // u_max far below what the gain asks: every automatic transition is integrated,
+    // and none arrives within its step limit; the budget turns that into M0511.
+    let text = "grid g = box [0, 0] .. [1, 1] divide [20, 20];\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 0.0001; }\n\
+                agent x { dynamics p; start g_1_1; }\n";
+    let c = check(text);
+    assert!(
+        c.diagnostics
+            .iter()
+            .any(|d| d.code == missionc_diagnostics::Code::IntegrationBudget),
+        "{:?}",
+        c.diagnostics.first()
+    );
+    assert_well_formed(text, &c.diagnostics);
+}

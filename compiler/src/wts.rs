@@ -64,7 +64,11 @@ pub struct Wts {
 pub const ARRIVAL_TOLERANCE: f64 = 0.1;
 
 /// Most RK4 steps spent on one saturated transition.
-pub const MAX_INTEGRATION_STEPS: usize = 200_000;
+pub const MAX_INTEGRATION_STEPS: usize = 50_000;
+
+/// Most RK4 steps spent on one transition system; past it the remaining
+/// saturated transitions are a diagnostic, not a hang.
+pub const MAX_INTEGRATION_BUDGET: usize = 2_000_000;
 
 impl Wts {
     /// Transitions leaving a region.
@@ -93,9 +97,24 @@ impl Wts {
                         .help("give durations with `transition A -> B : d;` and `adjacency explicit;`"),
                     ),
                     Some(ctl) => {
-                        for (a, b) in pairs {
+                        let mut budget = MAX_INTEGRATION_BUDGET;
+                        'pairs: for (a, b) in pairs {
                             for (s, g) in [(a, b), (b, a)] {
-                                match ctl.duration(m, s, g) {
+                                if budget == 0 {
+                                    diags.push(
+                                        Diagnostic::new(
+                                            Code::IntegrationBudget,
+                                            plant.span,
+                                            format!(
+                                                "computing the transition durations of dynamics `{}` needs more than {MAX_INTEGRATION_BUDGET} integration steps",
+                                                plant.name
+                                            ),
+                                        )
+                                        .help("raise `u_max` so the nominal controller is not saturated, or give the transitions explicitly"),
+                                    );
+                                    break 'pairs;
+                                }
+                                match ctl.duration(m, s, g, &mut budget) {
                                     Ok((d, leaves)) => {
                                         if leaves {
                                             diags.push(corridor_warning(m, s, g, plant));
@@ -289,7 +308,13 @@ impl<'a> Controller<'a> {
 
     /// Duration from `c_s` until within the tolerance of `c_g`, and whether
     /// the closed loop leaves `π_s ∪ π_g`; `Err` if it never arrives.
-    fn duration(&self, m: &CheckedMission, s: RegionId, g: RegionId) -> Result<(f64, bool), ()> {
+    fn duration(
+        &self,
+        m: &CheckedMission,
+        s: RegionId,
+        g: RegionId,
+        budget: &mut usize,
+    ) -> Result<(f64, bool), ()> {
         let (cs, cg) = (center(m, s), center(m, g));
         let rg = &m.regions[g.0 as usize];
         let half = rg
@@ -309,7 +334,7 @@ impl<'a> Controller<'a> {
             let t = (dist / tol).ln() / self.plant.gain;
             return Ok((t, !segment_inside(m, s, g, &cs, &cg)));
         }
-        self.integrate(m, s, g, &cs, &cg, tol)
+        self.integrate(m, s, g, &cs, &cg, tol, budget)
     }
 
     fn integrate(
@@ -320,6 +345,7 @@ impl<'a> Controller<'a> {
         cs: &DVector<f64>,
         cg: &DVector<f64>,
         tol: f64,
+        budget: &mut usize,
     ) -> Result<(f64, bool), ()> {
         let p = self.plant;
         let f = |x: &DVector<f64>| -> DVector<f64> {
@@ -329,13 +355,17 @@ impl<'a> Controller<'a> {
         let dt = (0.01 / p.gain).min(1e-3);
         let mut x = cs.clone();
         let mut leaves = false;
+        let start = (cs - cg).amax();
         for step in 0..MAX_INTEGRATION_STEPS {
-            if (&x - cg).amax() <= tol {
+            let d = (&x - cg).amax();
+            if d <= tol {
                 return Ok((step as f64 * dt, leaves));
             }
-            if !x.iter().all(|v| v.is_finite()) {
+            // Diverging (the drift wins) or out of budget: no arrival.
+            if !d.is_finite() || d > 10.0 * start || *budget == 0 {
                 return Err(());
             }
+            *budget -= 1;
             let k1 = f(&x);
             let k2 = f(&(&x + &k1 * (dt / 2.0)));
             let k3 = f(&(&x + &k2 * (dt / 2.0)));

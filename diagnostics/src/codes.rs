@@ -292,6 +292,14 @@ affected: it steps the monitors and never lists edges. Example: an agent with
 ten soft deadlines, exported with `--emit tahd`. Export fewer subformulas, or
 use `--emit mitl`.";
 
+    IntegrationBudget = "M0511", Error, "transition durations need too much integration", None,
+"Automatic transition durations whose nominal controller saturates are found by
+integrating the closed loop (RK4). A transition system may spend at most
+2,000,000 steps on that (`MAX_INTEGRATION_BUDGET`), and one transition 50,000
+(`MAX_INTEGRATION_STEPS`), so that a large partition with a weak input does not
+hang `check`. Example: thousands of regions with `u_max` far below what the
+drift needs. Raise `u_max` or give the transitions explicitly.";
+
     TooManyDiagnostics = "M0509", Warning, "too many diagnostics", None,
 "At most 200 diagnostics are shown per file (`MAX_DIAGNOSTICS`); this one
 says how many more there were. Fix the first ones and check again.";
