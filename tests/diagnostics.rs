@@ -49,7 +49,10 @@ fn every_code_has_a_fixture_except_the_unshowable_ones() {
     for &c in Code::ALL {
         let unshowable = matches!(
             c,
-            Code::FileTooLarge | Code::TooManyDiagnostics | Code::TooManyExportEdges
+            Code::FileTooLarge
+                | Code::TooManyDiagnostics
+                | Code::TooManyExportEdges
+                | Code::IntegrationBudget
         );
         assert_eq!(have.contains(&c), !unshowable, "fixture for {}", c.as_str());
     }

@@ -334,16 +334,14 @@ impl<'a> Controller<'a> {
             let t = (dist / tol).ln() / self.plant.gain;
             return Ok((t, !segment_inside(m, s, g, &cs, &cg)));
         }
-        self.integrate(m, s, g, &cs, &cg, tol, budget)
+        self.integrate(m, (s, g), (&cs, &cg), tol, budget)
     }
 
     fn integrate(
         &self,
         m: &CheckedMission,
-        s: RegionId,
-        g: RegionId,
-        cs: &DVector<f64>,
-        cg: &DVector<f64>,
+        (s, g): (RegionId, RegionId),
+        (cs, cg): (&DVector<f64>, &DVector<f64>),
         tol: f64,
         budget: &mut usize,
     ) -> Result<(f64, bool), ()> {
