@@ -283,14 +283,61 @@ fn compile(
             Ok(text) => text,
             Err(code) => return code,
         },
-        (Emit::Wts | Emit::Product, _) => {
-            return usage_error(
-                "`--emit wts` and `--emit product` are not implemented yet (issue 4)",
-            )
+        (Emit::Wts, _) => wts_output(&mission, agent, format),
+        (Emit::Product, _) => {
+            return usage_error("`--emit product` is not implemented yet (issue 4)")
         }
         (Emit::Ast, _) => String::new(),
     };
     write_output(output, &text)
+}
+
+/// `--emit wts`: the transition system of the selected agent's plant (the
+/// first agent's, or the first plant's when there is no agent).
+fn wts_output(
+    mission: &missionc_compiler::CheckedMission,
+    agent: Option<&str>,
+    format: Format,
+) -> String {
+    use missionc_compiler::wts::Wts;
+    let plant = mission
+        .agents
+        .iter()
+        .find(|a| agent.is_none_or(|n| n == a.name))
+        .map(|a| &mission.dynamics[a.dynamics])
+        .or(mission.dynamics.first());
+    let Some(plant) = plant else {
+        // No dynamics: only explicit transitions, which need none.
+        let none = missionc_compiler::model::Dynamics {
+            name: String::new(),
+            a: nalgebra::DMatrix::zeros(0, 0),
+            b: nalgebra::DMatrix::zeros(0, 0),
+            u_max: 1.0,
+            gain: 1.0,
+            span: Default::default(),
+        };
+        let explicit = missionc_compiler::CheckedMission {
+            adjacency_auto: false,
+            ..mission.clone()
+        };
+        let (w, _) = Wts::build(&explicit, &none);
+        return wts_format(&explicit, &w, "(none)", format);
+    };
+    let (w, _) = Wts::build(mission, plant);
+    wts_format(mission, &w, &plant.name, format)
+}
+
+fn wts_format(
+    mission: &missionc_compiler::CheckedMission,
+    w: &missionc_compiler::wts::Wts,
+    plant: &str,
+    format: Format,
+) -> String {
+    match format {
+        Format::Text => emit::wts_text(mission, w, plant),
+        Format::Dot => emit::wts_dot(mission, w),
+        Format::Json => format!("{:#}\n", emit::wts_json(mission, w)),
+    }
 }
 
 /// `--emit tahd`: one automaton per selected agent. With one agent the JSON

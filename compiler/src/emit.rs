@@ -4,6 +4,7 @@
 use crate::mitl::{num, Spec};
 use crate::model::CheckedMission;
 use crate::tahd::{constraint_text, Edge, LocationId, Tahd};
+use crate::wts::Wts;
 use missionc_grammar::ast::{
     Field, FieldValue, Formula, FormulaKind, Interval, Item, Mission, Node, Value,
 };
@@ -421,4 +422,91 @@ pub fn tahd_json(t: &Tahd, edges: &[Edge]) -> Json {
         })
         .collect();
     json!({"agent": t.agent, "subformulas": subs, "locations": locs, "edges": es})
+}
+
+fn region_labels(m: &CheckedMission, r: &crate::model::Region) -> Vec<String> {
+    std::iter::once(r.name.clone())
+        .chain(r.labels.iter().map(|l| m.labels[l.0 as usize].name.clone()))
+        .collect()
+}
+
+/// `--emit wts` text: the states with their labels and boxes, then the
+/// transitions with durations and sources.
+pub fn wts_text(m: &CheckedMission, w: &Wts, plant: &str) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "wts for dynamics {plant}: {} states, {} transitions, dimension {}",
+        m.regions.len(),
+        w.transitions.len(),
+        m.dimension
+    );
+    let _ = writeln!(out, "states");
+    for r in &m.regions {
+        let v = |x: &[f64]| x.iter().map(|c| num(*c)).collect::<Vec<_>>().join(", ");
+        let _ = writeln!(
+            out,
+            "  {} {{{}}} [{}] .. [{}]",
+            r.name,
+            region_labels(m, r).join(", "),
+            v(&r.min),
+            v(&r.max)
+        );
+    }
+    let _ = writeln!(out, "transitions");
+    for t in &w.transitions {
+        let _ = writeln!(
+            out,
+            "  {} -> {} : {:.6} ({})",
+            m.regions[t.from.0 as usize].name,
+            m.regions[t.to.0 as usize].name,
+            t.duration,
+            t.source.as_str()
+        );
+    }
+    out
+}
+
+/// `--emit wts` DOT.
+pub fn wts_dot(m: &CheckedMission, w: &Wts) -> String {
+    let mut out = String::from("digraph wts {\n  node [shape=box, fontname=\"monospace\"];\n");
+    for (i, r) in m.regions.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  s{i} [label=\"{}\"];",
+            dot_escape(&region_labels(m, r).join("\\n"))
+        );
+    }
+    for t in &w.transitions {
+        let style = if t.source == crate::wts::Source::Explicit {
+            ", style=bold"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "  s{} -> s{} [label=\"{:.4}\"{style}];",
+            t.from.0, t.to.0, t.duration
+        );
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// `--emit wts` JSON, as INTERFACES.md shows.
+pub fn wts_json(m: &CheckedMission, w: &Wts) -> Json {
+    let states: Vec<Json> = m
+        .regions
+        .iter()
+        .map(|r| json!({"name": r.name, "labels": region_labels(m, r), "box": {"min": r.min, "max": r.max}}))
+        .collect();
+    let transitions: Vec<Json> = w
+        .transitions
+        .iter()
+        .map(|t| {
+            json!({"from": m.regions[t.from.0 as usize].name, "to": m.regions[t.to.0 as usize].name,
+                   "duration": t.duration, "source": t.source.as_str()})
+        })
+        .collect();
+    json!({"dimension": m.dimension, "states": states, "transitions": transitions})
 }
