@@ -59,6 +59,23 @@ pub enum Command {
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
     },
+    /// The least-violating plan of each agent (Problem 1).
+    Plan {
+        /// Mission file.
+        file: PathBuf,
+        /// Only this agent.
+        #[arg(long)]
+        agent: Option<String>,
+        /// Preference h in [0, 1] (default: the agent's).
+        #[arg(long)]
+        h: Option<f64>,
+        /// Which search.
+        #[arg(long, value_enum, default_value_t = SearchArg::Exact)]
+        search: SearchArg,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
     /// Print the long explanation of a diagnostic code, with an example.
     Explain {
         /// A code such as `M0203`.
@@ -79,6 +96,15 @@ pub enum Emit {
     Tahd,
     /// The product automaton.
     Product,
+}
+
+/// `--search`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SearchArg {
+    /// The exact search of SEMANTICS.md §5.
+    Exact,
+    /// The paper's dijkstraHD (Algorithm 1).
+    Paper,
 }
 
 /// Output formats.
@@ -383,6 +409,125 @@ fn tahd_output(
     })
 }
 
+fn plan(
+    fmt: MessageFormat,
+    file: &Path,
+    agent: Option<&str>,
+    h: Option<f64>,
+    search: SearchArg,
+    format: Format,
+) -> i32 {
+    use missionc_compiler::plan::{plan_agent, Search};
+    if let Some(h) = h {
+        if !(0.0..=1.0).contains(&h) {
+            return usage_error(&format!("--h must lie in [0, 1], got {h}"));
+        }
+    }
+    if format == Format::Dot {
+        return usage_error("`plan` prints text or json");
+    }
+    let (src, checked) = match load(fmt, file) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let Some(m) = checked.mission else {
+        return EXIT_INPUT;
+    };
+    if let Some(a) = agent {
+        if !m.agents.iter().any(|x| x.name == a) {
+            return usage_error(&format!("no agent `{a}` in the mission"));
+        }
+    }
+    let search = match search {
+        SearchArg::Exact => Search::Exact,
+        SearchArg::Paper => Search::Paper,
+    };
+    let mut code = EXIT_OK;
+    let mut agents_json = Vec::new();
+    let mut text = String::new();
+    for a in m
+        .agents
+        .iter()
+        .filter(|a| agent.is_none_or(|n| n == a.name))
+    {
+        let h = h.unwrap_or(a.preference.h);
+        let t0 = std::time::Instant::now();
+        let result = plan_agent(&m, a, h, search);
+        let micros = t0.elapsed().as_micros() as u64;
+        match result {
+            Ok(p) => {
+                let run: Vec<serde_json::Value> = p
+                    .steps
+                    .iter()
+                    .map(|s| serde_json::json!({"region": m.regions[s.state.region.0 as usize].name, "time": s.time}))
+                    .collect();
+                agents_json.push(serde_json::json!({
+                    "agent": a.name, "h": h, "search": search.as_str(), "feasible": true, "run": run,
+                    "dc": p.dc, "dd": p.dd, "dh": p.dh,
+                    "stats": {"product_states": p.stats.product_states, "labels_created": p.stats.labels_created,
+                              "labels_expanded": p.stats.labels_expanded, "micros": micros},
+                }));
+                text.push_str(&plan_table(&m, a, h, search.as_str(), &p));
+            }
+            Err(d) => {
+                print_diagnostics(fmt, &src, std::slice::from_ref(&d));
+                code = EXIT_INPUT;
+                agents_json.push(serde_json::json!({
+                    "agent": a.name, "h": h, "search": search.as_str(), "feasible": false, "reason": d.message,
+                }));
+                text.push_str(&format!("agent {}: no plan ({})\n", a.name, d.message));
+            }
+        }
+    }
+    let out = match format {
+        Format::Json => format!(
+            "{:#}\n",
+            serde_json::json!({"mission": m.name, "agents": agents_json})
+        ),
+        _ => text,
+    };
+    let written = write_output(&None, &out);
+    if code == EXIT_OK {
+        written
+    } else {
+        code
+    }
+}
+
+/// The readable table of a plan: each step with its time and accrued costs.
+fn plan_table(
+    m: &missionc_compiler::CheckedMission,
+    a: &missionc_compiler::model::Agent,
+    h: f64,
+    search: &str,
+    p: &missionc_compiler::plan::Plan,
+) -> String {
+    let mut s = format!(
+        "agent {} (h = {h}, {search} search): dc = {:.4}, dd = {:.4}, dh = {:.4}\n",
+        a.name, p.dc, p.dd, p.dh
+    );
+    s.push_str(&format!(
+        "  {:>4}  {:<12} {:>9} {:>9} {:>9} {:>9}\n",
+        "step", "region", "time", "dc", "dd", "dh"
+    ));
+    for (i, st) in p.steps.iter().enumerate() {
+        s.push_str(&format!(
+            "  {:>4}  {:<12} {:>9.4} {:>9.4} {:>9.4} {:>9.4}\n",
+            i,
+            m.regions[st.state.region.0 as usize].name,
+            st.time,
+            st.dc,
+            st.dd,
+            h * st.dc + (1.0 - h) * st.dd
+        ));
+    }
+    s.push_str(&format!(
+        "  {} product states, {} labels created, {} expanded\n",
+        p.stats.product_states, p.stats.labels_created, p.stats.labels_expanded
+    ));
+    s
+}
+
 fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {
     let mut worst = EXIT_OK;
     let mut summary = Vec::new();
@@ -446,6 +591,13 @@ pub fn run(cli: Cli) -> i32 {
             format,
             output,
         } => compile(fmt, &file, emit, agent.as_deref(), format, &output),
+        Command::Plan {
+            file,
+            agent,
+            h,
+            search,
+            format,
+        } => plan(fmt, &file, agent.as_deref(), h, search, format),
         Command::Explain { code } => explain(&code),
     }
 }

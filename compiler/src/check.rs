@@ -63,7 +63,17 @@ pub fn check(source: &str) -> Checked {
     let no_errors = !cx.diags.iter().any(Diagnostic::is_error);
     diagnostics.append(&mut cx.diags);
     if let (Some(m), true) = (&mission, no_errors) {
-        diagnostics.extend(transition_system_diagnostics(m));
+        let wts = transition_system_diagnostics(m);
+        let wts_ok = !wts.iter().any(Diagnostic::is_error);
+        diagnostics.extend(wts);
+        if wts_ok {
+            // Infeasibility is an input error too (INTERFACES.md, exit code 1).
+            diagnostics.extend(
+                m.agents
+                    .iter()
+                    .filter_map(|a| crate::plan::feasibility(m, a)),
+            );
+        }
     }
     let diagnostics = missionc_diagnostics::finish(diagnostics, source);
     let ok = !diagnostics.iter().any(Diagnostic::is_error);

@@ -10,6 +10,7 @@ pub mod emit;
 pub mod mitl;
 pub mod model;
 pub mod overlap;
+pub mod plan;
 pub mod suggest;
 pub mod tahd;
 pub mod wts;

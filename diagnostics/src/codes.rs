@@ -250,6 +250,34 @@ never be met and costs nothing (SEMANTICS.md §2); it is dropped.";
 "At time 0 the agent is in its start region, and reading that region's labels
 already violates a hard subformula (for example `G !red` with a red start).";
 
+    HardInfeasible = "M0520", Error, "hard specification cannot be met", example!("M0520"),
+"No run of the transition system satisfies the hard specification: a hard
+deadline is out of reach in time, or a hard target can only be reached
+through regions the hard part forbids. The diagnostic names the subformula
+that fails on its own, where one does. Make it soft, or change the mission.";
+
+    SoftTargetUnreachable = "M0521", Error, "soft target unreachable", example!("M0521"),
+"A soft `F` or `U` needs its target at some point, late or not, and no region
+where it holds can be reached from the start (without entering a region an
+unbounded hard `G` forbids). The paper assumes a plan exists; this is where
+that assumption fails.";
+
+    NoAcceptingState = "M0522", Error, "no accepting state is reachable", example!("M0522"),
+"Every subformula can be met on its own, but no run ends in an accepting
+location: for example every region where the run could end violates a soft
+`G`, or the targets of two subformulas exclude each other.";
+
+    PaperSearchMissed = "M0523", Error, "the paper's search found no plan", None,
+"`plan --search paper` keeps one label per product state (Algorithm 1), and
+can drop the only label that meets a hard deadline. The exact search (the
+default) finds a plan. Example: a hard deadline reachable only by a route that
+is worse early on.";
+
+    SearchBudget = "M0524", Error, "plan search too large", None,
+"A search created more than 20,000,000 labels (`MAX_SEARCH_LABELS`) without
+reaching an accepting state. Use `--search paper`, coarsen the partition, or
+simplify the specification.";
+
     FileTooLarge = "M0501", Error, "file too large", None,
 "Mission files are limited to 16 MiB (`MAX_FILE_BYTES`). The file is refused
 before it is read. Example: a generated file of 20 MiB. Use a `grid` item for

@@ -1,0 +1,560 @@
+//! The product `P = T ⊗ A_H` (Definition 10), built on the fly, and the
+//! least-violating plan (Problem 1, SEMANTICS.md §4-§5).
+//!
+//! A product state is a region and a TAhd location; a search label carries
+//! the time and the accrued `dc`, `dd` (guards depend on time). Two
+//! searches: the paper's `dijkstraHD` (Algorithm 1: one label per state,
+//! replaced when `(dh, τ)` is lexicographically smaller) and the exact
+//! search (every label no other label of its state dominates). Both pop in
+//! `(dh, τ, state)` order, start from any product state with any `(τ, dc,
+//! dd)` so that re-planning mid-mission reuses them, and stop at the first
+//! accepting label.
+
+use crate::mitl::{Class, Form, Part, TIME_EPS};
+use crate::model::{Agent, CheckedMission, RegionId};
+use crate::tahd::{Eval, LocationId, Step, Tahd};
+use crate::wts::Wts;
+use missionc_diagnostics::{Code, Diagnostic};
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+/// Which search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Search {
+    /// The exact search of §5 (default).
+    Exact,
+    /// The paper's `dijkstraHD`.
+    Paper,
+}
+
+impl Search {
+    /// `"exact"` or `"paper"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Search::Exact => "exact",
+            Search::Paper => "paper",
+        }
+    }
+}
+
+/// A product state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct State {
+    /// The region (WTS state).
+    pub region: RegionId,
+    /// The TAhd location.
+    pub location: LocationId,
+}
+
+impl State {
+    fn key(self) -> u64 {
+        (u64::from(self.region.0) << 32) | u64::from(self.location.0)
+    }
+}
+
+/// Where a search starts: a product state and the accrued time and costs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Start {
+    /// The product state.
+    pub state: State,
+    /// Time now.
+    pub tau: f64,
+    /// `dc` accrued so far.
+    pub dc: f64,
+    /// `dd` accrued so far.
+    pub dd: f64,
+}
+
+/// One step of a plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanStep {
+    /// The product state entered.
+    pub state: State,
+    /// Arrival time.
+    pub time: f64,
+    /// `dc` accrued up to here.
+    pub dc: f64,
+    /// `dd` accrued up to here.
+    pub dd: f64,
+}
+
+/// Search statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Distinct product states reached.
+    pub product_states: usize,
+    /// Labels created.
+    pub labels_created: usize,
+    /// Labels expanded (popped and not dominated).
+    pub labels_expanded: usize,
+}
+
+/// A least-violating plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The timed run, from the start state.
+    pub steps: Vec<PlanStep>,
+    /// Total `dc`.
+    pub dc: f64,
+    /// Total `dd`.
+    pub dd: f64,
+    /// `h·dc + (1−h)·dd`.
+    pub dh: f64,
+    /// Search statistics.
+    pub stats: Stats,
+}
+
+/// Most labels one search may create before it gives up (a diagnostic, not
+/// an exhausted memory).
+pub const MAX_SEARCH_LABELS: usize = 20_000_000;
+
+/// Why no plan was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoPlan {
+    /// No accepting state is reachable.
+    Infeasible,
+    /// [`MAX_SEARCH_LABELS`] was reached.
+    Budget,
+}
+
+/// The product of an agent's WTS and TAhd, and the searches over it.
+pub struct Product<'a> {
+    /// The mission.
+    pub mission: &'a CheckedMission,
+    /// The agent.
+    pub agent: &'a Agent,
+    /// Its transition system.
+    pub wts: &'a Wts,
+    /// Its automaton.
+    pub tahd: &'a Tahd,
+    /// `T*`: the largest lower bound and `G` window end (§5).
+    pub t_star: f64,
+    /// Region pairs to avoid (collision avoidance sets their cost to ∞).
+    pub blocked: Vec<RegionId>,
+}
+
+/// Cost increments of one step charged by the source location (§4).
+pub fn step_cost(tahd: &Tahd, loc: LocationId, t0: f64, t1: f64) -> (f64, f64) {
+    let dd = (t1 - t0) * f64::from(tahd.dd(loc));
+    let mut dc = 0.0;
+    for (m, &e) in tahd.monitors.iter().zip(tahd.eval(loc)) {
+        let s = &m.sub;
+        if s.part != Part::Soft || s.class != Class::TemporallyBounded || e == Eval::Sat {
+            continue;
+        }
+        dc += match s.form {
+            // W = (b, ∞) for deadlines.
+            Form::Eventually(_) | Form::Until(..) => (t1 - t0.max(s.b)).max(0.0),
+            // W = [a, b] for a G in vio.
+            Form::Always(_) if e == Eval::Vio => (t1.min(s.b) - t0.max(s.a)).max(0.0),
+            _ => 0.0,
+        };
+    }
+    (dc, dd)
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Label {
+    state: State,
+    tau: f64,
+    dc: f64,
+    dd: f64,
+    dh: f64,
+    parent: u32,
+    alive: bool,
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Entry {
+    dh: f64,
+    tau: f64,
+    key: u64,
+    label: u32,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // BinaryHeap is a max-heap: reverse for (dh, τ, state) ascending.
+        o.dh.total_cmp(&self.dh)
+            .then(o.tau.total_cmp(&self.tau))
+            .then(o.key.cmp(&self.key))
+            .then(o.label.cmp(&self.label))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl<'a> Product<'a> {
+    /// The product of an agent's transition system and automaton.
+    pub fn new(
+        mission: &'a CheckedMission,
+        agent: &'a Agent,
+        wts: &'a Wts,
+        tahd: &'a Tahd,
+    ) -> Product<'a> {
+        let t_star = tahd
+            .monitors
+            .iter()
+            .flat_map(|m| {
+                let s = &m.sub;
+                let window_end = matches!(s.form, Form::Always(_))
+                    .then_some(s.b)
+                    .filter(|b| b.is_finite());
+                [Some(s.a), window_end]
+            })
+            .flatten()
+            .fold(0.0, f64::max);
+        Product {
+            mission,
+            agent,
+            wts,
+            tahd,
+            t_star,
+            blocked: Vec::new(),
+        }
+    }
+
+    /// The product state at the start of the mission: the agent's start
+    /// region with the location reached by reading its labels at time 0.
+    pub fn initial(&self) -> Option<Start> {
+        let r = self.agent.start;
+        match self
+            .tahd
+            .step(self.tahd.initial(), &|p| self.mission.holds(p, r), 0.0)
+        {
+            Step::To(location) => Some(Start {
+                state: State {
+                    region: r,
+                    location,
+                },
+                tau: 0.0,
+                dc: 0.0,
+                dd: 0.0,
+            }),
+            _ => None,
+        }
+    }
+
+    /// Successors of a product state at time `tau`: `(state, arrival time)`.
+    fn successors(&self, s: State, tau: f64, out: &mut Vec<(State, f64)>) {
+        out.clear();
+        for t in self.wts.outgoing(s.region) {
+            if self.blocked.contains(&t.to) {
+                continue;
+            }
+            let arrive = tau + t.duration;
+            let to = t.to;
+            if let Step::To(location) =
+                self.tahd
+                    .step(s.location, &|p| self.mission.holds(p, to), arrive)
+            {
+                out.push((
+                    State {
+                        region: to,
+                        location,
+                    },
+                    arrive,
+                ));
+            }
+        }
+    }
+
+    /// `A` dominates `B` (§5): `dh_A ≤ dh_B` and either the same time, or an
+    /// earlier time no earlier than `T*`.
+    fn dominates(&self, a: &Label, b: &Label) -> bool {
+        a.dh <= b.dh + TIME_EPS
+            && ((a.tau - b.tau).abs() <= TIME_EPS
+                || (a.tau <= b.tau && a.tau >= self.t_star - TIME_EPS))
+    }
+
+    /// The least-violating plan from `start` for preference `h`.
+    pub fn plan(&self, start: Start, h: f64, search: Search) -> Result<Plan, (NoPlan, Stats)> {
+        let dh = |dc: f64, dd: f64| h * dc + (1.0 - h) * dd;
+        let mut labels: Vec<Label> = Vec::new();
+        let mut per_state: HashMap<u64, Vec<u32>> = HashMap::new();
+        let mut heap = BinaryHeap::new();
+        let mut stats = Stats::default();
+        let first = Label {
+            state: start.state,
+            tau: start.tau,
+            dc: start.dc,
+            dd: start.dd,
+            dh: dh(start.dc, start.dd),
+            parent: NO_PARENT,
+            alive: true,
+        };
+        labels.push(first);
+        per_state.insert(start.state.key(), vec![0]);
+        heap.push(Entry {
+            dh: first.dh,
+            tau: first.tau,
+            key: start.state.key(),
+            label: 0,
+        });
+        stats.labels_created = 1;
+        let mut succ = Vec::new();
+        while let Some(e) = heap.pop() {
+            let cur = labels[e.label as usize];
+            if !cur.alive {
+                continue;
+            }
+            stats.labels_expanded += 1;
+            if self.tahd.accepting(cur.state.location) {
+                stats.product_states = per_state.len();
+                return Ok(self.reconstruct(&labels, e.label, h, stats));
+            }
+            self.successors(cur.state, cur.tau, &mut succ);
+            for &(next, arrive) in &succ {
+                let (ddc, ddd) = step_cost(self.tahd, cur.state.location, cur.tau, arrive);
+                let cand = Label {
+                    state: next,
+                    tau: arrive,
+                    dc: cur.dc + ddc,
+                    dd: cur.dd + ddd,
+                    dh: dh(cur.dc + ddc, cur.dd + ddd),
+                    parent: e.label,
+                    alive: true,
+                };
+                let key = next.key();
+                let existing = per_state.entry(key).or_default();
+                match search {
+                    Search::Paper => {
+                        if let Some(&old) = existing.first() {
+                            let o = &labels[old as usize];
+                            let better = (cand.dh, cand.tau) < (o.dh, o.tau)
+                                && (o.dh - cand.dh > TIME_EPS || o.tau - cand.tau > TIME_EPS);
+                            if !better {
+                                continue;
+                            }
+                            labels[old as usize].alive = false;
+                            existing.clear();
+                        }
+                    }
+                    Search::Exact => {
+                        if existing
+                            .iter()
+                            .any(|&i| self.dominates(&labels[i as usize], &cand))
+                        {
+                            continue;
+                        }
+                        existing.retain(|&i| {
+                            let dominated = self.dominates(&cand, &labels[i as usize]);
+                            if dominated {
+                                labels[i as usize].alive = false;
+                            }
+                            !dominated
+                        });
+                    }
+                }
+                if labels.len() >= MAX_SEARCH_LABELS {
+                    stats.product_states = per_state.len();
+                    return Err((NoPlan::Budget, stats));
+                }
+                let id = labels.len() as u32;
+                labels.push(cand);
+                per_state.entry(key).or_default().push(id);
+                heap.push(Entry {
+                    dh: cand.dh,
+                    tau: cand.tau,
+                    key,
+                    label: id,
+                });
+                stats.labels_created += 1;
+            }
+        }
+        stats.product_states = per_state.len();
+        Err((NoPlan::Infeasible, stats))
+    }
+
+    fn reconstruct(&self, labels: &[Label], last: u32, h: f64, stats: Stats) -> Plan {
+        let mut steps = Vec::new();
+        let mut i = last;
+        while i != NO_PARENT {
+            let l = &labels[i as usize];
+            steps.push(PlanStep {
+                state: l.state,
+                time: l.tau,
+                dc: l.dc,
+                dd: l.dd,
+            });
+            i = l.parent;
+        }
+        steps.reverse();
+        let end = &labels[last as usize];
+        Plan {
+            steps,
+            dc: end.dc,
+            dd: end.dd,
+            dh: h * end.dc + (1.0 - h) * end.dd,
+            stats,
+        }
+    }
+}
+
+/// Plans for one agent of a checked mission from its start: builds the WTS,
+/// the TAhd and the product, searches, and on failure explains why.
+pub fn plan_agent(
+    m: &CheckedMission,
+    agent: &Agent,
+    h: f64,
+    search: Search,
+) -> Result<Plan, Diagnostic> {
+    let (wts, _) = Wts::build(m, &m.dynamics[agent.dynamics]);
+    let tahd = Tahd::build(m, agent);
+    let product = Product::new(m, agent, &wts, &tahd);
+    let Some(start) = product.initial() else {
+        return Err(Diagnostic::new(
+            Code::HardInfeasible,
+            agent.span,
+            "the start region violates the hard specification",
+        ));
+    };
+    match product.plan(start, h, search) {
+        Ok(p) => Ok(p),
+        Err((NoPlan::Budget, _)) => Err(Diagnostic::new(
+            Code::SearchBudget,
+            agent.span,
+            format!(
+                "the plan search of agent `{}` created more than {MAX_SEARCH_LABELS} labels",
+                agent.name
+            ),
+        )
+        .help("coarsen the partition or simplify the specification")),
+        Err((NoPlan::Infeasible, _)) => {
+            if search == Search::Paper && product.plan(start, h, Search::Exact).is_ok() {
+                return Err(Diagnostic::new(
+                    Code::PaperSearchMissed,
+                    agent.span,
+                    format!("the paper's search finds no plan for agent `{}`, but one exists", agent.name),
+                )
+                .help("use `--search exact` (the default), which keeps every label that may lead to the optimum"));
+            }
+            Err(diagnose(m, agent, &wts))
+        }
+    }
+}
+
+/// Whether an agent has a plan at all; the diagnostic says why not
+/// (SEMANTICS.md §5, "Infeasibility").
+pub fn feasibility(m: &CheckedMission, agent: &Agent) -> Option<Diagnostic> {
+    plan_agent(m, agent, agent.preference.h, Search::Exact).err()
+}
+
+fn reachable(m: &CheckedMission, wts: &Wts, start: RegionId, forbidden: &[bool]) -> Vec<bool> {
+    let mut seen = vec![false; m.regions.len()];
+    let mut stack = vec![start];
+    seen[start.0 as usize] = true;
+    while let Some(r) = stack.pop() {
+        for t in wts.outgoing(r) {
+            let i = t.to.0 as usize;
+            if !seen[i] && !forbidden[i] {
+                seen[i] = true;
+                stack.push(t.to);
+            }
+        }
+    }
+    seen
+}
+
+fn diagnose(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Diagnostic {
+    let n = m.regions.len();
+    let holds_in = |b: &crate::mitl::Beta, r: usize| b.eval(&|p| m.holds(p, RegionId(r as u32)));
+    // Regions an unbounded hard G forbids from time 0 on.
+    let mut forbidden = vec![false; n];
+    for s in &agent.hard.subformulas {
+        if let Form::Always(b) = &s.form {
+            if s.a <= TIME_EPS && s.b.is_infinite() {
+                for (r, f) in forbidden.iter_mut().enumerate() {
+                    *f |= !holds_in(b, r);
+                }
+            }
+        }
+    }
+    let open = reachable(m, wts, agent.start, &forbidden);
+    let any = reachable(m, wts, agent.start, &vec![false; n]);
+    let start = &m.regions[agent.start.0 as usize].name;
+    for s in agent.hard.subformulas.iter().chain(&agent.soft.subformulas) {
+        let target = match &s.form {
+            Form::Eventually(b) | Form::Until(_, b) => b,
+            _ => continue,
+        };
+        if (0..n).any(|r| open[r] && holds_in(target, r)) {
+            continue;
+        }
+        let help = if (0..n).any(|r| any[r] && holds_in(target, r)) {
+            "the regions where it holds are reachable only through regions that a hard `G` forbids"
+                .to_string()
+        } else {
+            "no region where it holds is connected to the start by transitions".to_string()
+        };
+        let code = if s.part == Part::Hard {
+            Code::HardInfeasible
+        } else {
+            Code::SoftTargetUnreachable
+        };
+        return Diagnostic::new(
+            code,
+            s.span,
+            format!(
+                "{} subformula `{}` can never be met from `{start}`",
+                s.part.as_str(),
+                s.text
+            ),
+        )
+        .label("its target is unreachable")
+        .with(agent.span, "for this agent")
+        .help(help);
+    }
+    // The hard part alone, then each hard subformula alone.
+    let alone = |hard: Vec<crate::mitl::Subformula>| -> bool {
+        let mut a = agent.clone();
+        a.hard.subformulas = hard;
+        a.soft.subformulas.clear();
+        let t = Tahd::build(m, &a);
+        let p = Product::new(m, &a, wts, &t);
+        p.initial()
+            .is_some_and(|st| p.plan(st, 0.5, Search::Exact).is_ok())
+    };
+    if !alone(agent.hard.subformulas.clone()) {
+        let culprit = agent
+            .hard
+            .subformulas
+            .iter()
+            .find(|s| !alone(vec![(*s).clone()]));
+        let (span, what) = match culprit {
+            Some(s) => (
+                s.span,
+                format!("hard subformula `{}` cannot be met", s.text),
+            ),
+            None => (
+                agent.hard.span.unwrap_or(agent.span),
+                "the hard subformulas cannot be met together".to_string(),
+            ),
+        };
+        return Diagnostic::new(
+            Code::HardInfeasible,
+            span,
+            format!("{what} by agent `{}`", agent.name),
+        )
+        .label("no run of the transition system satisfies it")
+        .help("make it soft, relax its interval, or add transitions");
+    }
+    Diagnostic::new(
+        Code::NoAcceptingState,
+        agent.soft.span.unwrap_or(agent.span),
+        format!(
+            "no run of agent `{}` ends in an accepting state",
+            agent.name
+        ),
+    )
+    .label("these subformulas cannot all be settled at the end of a run")
+    .help("every run must end where each deadline is met and no unbounded `G` is violated")
+}
