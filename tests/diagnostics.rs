@@ -47,14 +47,11 @@ fn position(bytes: &[u8], offset: usize) -> (usize, usize) {
 fn every_code_has_a_fixture_except_the_unshowable_ones() {
     let have: Vec<Code> = fixtures().iter().map(|p| code_of(p)).collect();
     for &c in Code::ALL {
-        let unshowable = matches!(
-            c,
-            Code::FileTooLarge
-                | Code::TooManyDiagnostics
-                | Code::TooManyExportEdges
-                | Code::IntegrationBudget
-        );
-        assert_eq!(have.contains(&c), !unshowable, "fixture for {}", c.as_str());
+        // Codes whose registry entry has no example need a huge file or a
+        // command other than `check`; M0109's fixture is not UTF-8, so it
+        // cannot be an example.
+        let expected = c.example().is_some() || c == Code::InvalidUtf8;
+        assert_eq!(have.contains(&c), expected, "fixture for {}", c.as_str());
     }
 }
 
