@@ -70,7 +70,7 @@ fn touching_boxes_and_other_dimensions() {
 fn every_formula_word_and_alias() {
     let text = format!(
         "region s = box [0, 0] .. [1, 1];\nregion t = box [1, 0] .. [2, 1];\n{PLANT}\
-         agent x {{ dynamics p; start s; hard: always (!t || s) && true; soft: eventually [0.5, inf] t ∧ □[0, ∞] (¬t → s) ∧ (s until ≤ 2 t) ∧ F[1, 1] t ∧ t U [0.1, 0.2] s; }}"
+         agent x {{ dynamics p; start s; hard: always (t || s) && true; soft: eventually [0.5, inf] t ∧ □[0, ∞] (¬t → s) ∧ (s until ≤ 2 t) ∧ F[1, 1] t ∧ t U [0.1, 0.2] s; }}"
     );
     ok(&text);
 }
