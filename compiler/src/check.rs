@@ -37,8 +37,27 @@ impl Checked {
     }
 }
 
-/// Parses and checks a mission file's text.
+/// What `check` runs beyond the language's own checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// Search for a plan of every agent and report infeasibility (M052x).
+    /// On for `missionc`; tests of earlier stages turn it off.
+    pub feasibility: bool,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options { feasibility: true }
+    }
+}
+
+/// Parses and checks a mission file's text, feasibility included.
 pub fn check(source: &str) -> Checked {
+    check_with(source, Options::default())
+}
+
+/// Parses and checks with the given options.
+pub fn check_with(source: &str, options: Options) -> Checked {
     let parsed = missionc_grammar::parse(source);
     let has_errors = parsed.has_errors();
     let Some(ast) = parsed.mission else {
@@ -66,7 +85,7 @@ pub fn check(source: &str) -> Checked {
         let wts = transition_system_diagnostics(m);
         let wts_ok = !wts.iter().any(Diagnostic::is_error);
         diagnostics.extend(wts);
-        if wts_ok {
+        if wts_ok && options.feasibility {
             // Infeasibility is an input error too (INTERFACES.md, exit code 1).
             diagnostics.extend(
                 m.agents

@@ -15,5 +15,5 @@ pub mod suggest;
 pub mod tahd;
 pub mod wts;
 
-pub use check::{check, Checked};
+pub use check::{check, check_with, Checked, Options};
 pub use model::CheckedMission;

@@ -2,7 +2,12 @@
 //! Normalisation and classification of formulas (SEMANTICS.md §2), against
 //! hand-written expectations.
 
-use missionc_compiler::check;
+use missionc_compiler::{check_with, Options};
+
+/// Normalisation does not depend on feasibility (that is the planner's test).
+fn check(text: &str) -> missionc_compiler::Checked {
+    check_with(text, Options { feasibility: false })
+}
 use missionc_diagnostics::Code;
 
 fn mission(soft: &str) -> String {

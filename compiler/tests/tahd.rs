@@ -3,11 +3,11 @@
 //! covering every form, and a property test against a direct evaluation of
 //! the semantics over timed words.
 
-use missionc_compiler::check;
 use missionc_compiler::emit::{tahd_dot, tahd_edges, tahd_text};
 use missionc_compiler::mitl::location_bound;
 use missionc_compiler::model::{CheckedMission, Prop, RegionId};
 use missionc_compiler::tahd::{Eval, LocationId, Step, Tahd};
+use missionc_compiler::{check_with, Options};
 use proptest::prelude::*;
 
 /// Eight regions `r0 … r7` on a line; label `p` holds where bit 0 of the
@@ -27,7 +27,8 @@ fn mission(hard: &str, soft: &str) -> Option<CheckedMission> {
     text.push_str(&format!(
         "agent x {{ dynamics d; start r0; hard: {hard}; soft: {soft}; }}\n"
     ));
-    let c = check(&text);
+    // The automaton does not depend on whether a plan exists.
+    let c = check_with(&text, Options { feasibility: false });
     c.mission
 }
 
