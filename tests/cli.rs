@@ -437,3 +437,52 @@ fn tahd_dot_renders_with_graphviz() {
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("<svg"));
 }
+
+#[test]
+fn plan_of_the_case_study() {
+    let text = missionc()
+        .args(["plan", "examples/case_study.mission"])
+        .assert()
+        .success();
+    insta::assert_snapshot!("case_study_plan", stdout(&text));
+    let json = missionc()
+        .args(["plan", "examples/case_study.mission", "--format", "json"])
+        .assert()
+        .success();
+    let mut v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
+    for a in v["agents"].as_array_mut().unwrap() {
+        assert!(a["stats"]["micros"].is_u64());
+        a["stats"]["micros"] = serde_json::json!(0); // timing is not pinned
+    }
+    insta::assert_snapshot!(
+        "case_study_plan_json",
+        serde_json::to_string_pretty(&v).unwrap()
+    );
+    assert_eq!(v["mission"], "case_study");
+    let ag1 = &v["agents"][0];
+    assert_eq!(ag1["feasible"], true);
+    let run = ag1["run"].as_array().unwrap();
+    assert_eq!(run[0]["region"], "r1");
+    assert_eq!(run[0]["time"], 0.0);
+    // Never the hard-forbidden red regions.
+    assert!(run
+        .iter()
+        .all(|s| !["r9", "r11", "r12"].contains(&s["region"].as_str().unwrap())));
+}
+
+#[test]
+fn plan_reports_infeasibility_with_exit_1() {
+    let a = missionc()
+        .args(["plan", "examples/errors/M0520.mission", "--format", "json"])
+        .assert()
+        .code(1);
+    assert!(stderr(&a).contains("M0520"));
+    missionc()
+        .args(["plan", "examples/case_study.mission", "--h", "2"])
+        .assert()
+        .code(2);
+    missionc()
+        .args(["plan", "examples/case_study.mission", "--agent", "zz"])
+        .assert()
+        .code(2);
+}
