@@ -6,7 +6,7 @@
 pub mod render;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use missionc_compiler::{check, emit};
+use missionc_compiler::emit;
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use missionc_diagnostics::{Code, Diagnostic, Severity, Span};
 use render::MessageFormat;
@@ -208,12 +208,21 @@ fn print_diagnostics(fmt: MessageFormat, src: &Source, diags: &[Diagnostic]) -> 
 
 /// Reads and checks one file, printing its diagnostics.
 fn load(fmt: MessageFormat, path: &Path) -> Result<(Source, missionc_compiler::Checked), i32> {
+    load_with(fmt, path, missionc_compiler::Options::default())
+}
+
+/// [`load`] with check options (`plan` explains infeasibility itself).
+fn load_with(
+    fmt: MessageFormat,
+    path: &Path,
+    options: missionc_compiler::Options,
+) -> Result<(Source, missionc_compiler::Checked), i32> {
     let src = read_source(path)?;
     if let Some(d) = &src.encoding {
         print_diagnostics(fmt, &src, std::slice::from_ref(d));
         return Err(EXIT_INPUT);
     }
-    let checked = check(&src.text);
+    let checked = missionc_compiler::check_with(&src.text, options);
     print_diagnostics(fmt, &src, &checked.diagnostics);
     Ok((src, checked))
 }
@@ -426,10 +435,11 @@ fn plan(
     if format == Format::Dot {
         return usage_error("`plan` prints text or json");
     }
-    let (src, checked) = match load(fmt, file) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    let (src, checked) =
+        match load_with(fmt, file, missionc_compiler::Options { feasibility: false }) {
+            Ok(x) => x,
+            Err(code) => return code,
+        };
     let Some(m) = checked.mission else {
         return EXIT_INPUT;
     };
