@@ -319,9 +319,10 @@ fn compile(
             Err(code) => return code,
         },
         (Emit::Wts, _) => wts_output(&mission, agent, format),
-        (Emit::Product, _) => {
-            return usage_error("`--emit product` is not implemented yet (issue 4)")
-        }
+        (Emit::Product, _) => match product_output(fmt, &src, &mission, agent, format) {
+            Ok(text) => text,
+            Err(code) => return code,
+        },
         (Emit::Ast, _) => String::new(),
     };
     write_output(output, &text)
@@ -373,6 +374,50 @@ fn wts_format(
         Format::Dot => emit::wts_dot(mission, w),
         Format::Json => format!("{:#}\n", emit::wts_json(mission, w)),
     }
+}
+
+/// `--emit product`: the materialised product of each selected agent, at
+/// its preference `h`.
+fn product_output(
+    fmt: MessageFormat,
+    src: &Source,
+    mission: &missionc_compiler::CheckedMission,
+    agent: Option<&str>,
+    format: Format,
+) -> Result<String, i32> {
+    use missionc_compiler::plan::{Product, MAX_PRODUCT_STATES};
+    use missionc_compiler::tahd::Tahd;
+    use missionc_compiler::wts::Wts;
+    let mut out = Vec::new();
+    for a in mission
+        .agents
+        .iter()
+        .filter(|a| agent.is_none_or(|n| n == a.name))
+    {
+        let (w, _) = Wts::build(mission, &mission.dynamics[a.dynamics]);
+        let t = Tahd::build(mission, a);
+        let p = Product::new(mission, a, &w, &t);
+        let graph = p.initial().and_then(|s| p.materialise(s, a.preference.h));
+        let Some(graph) = graph else {
+            let d = Diagnostic::new(
+                Code::TooManyExportEdges,
+                a.span,
+                format!(
+                    "the product of agent `{}` has more than {MAX_PRODUCT_STATES} states to export",
+                    a.name
+                ),
+            );
+            print_diagnostics(fmt, src, &[d]);
+            return Err(EXIT_INPUT);
+        };
+        let f = match format {
+            Format::Text => "text",
+            Format::Dot => "dot",
+            Format::Json => "json",
+        };
+        out.push(emit::product_output(mission, &t, &graph, f));
+    }
+    Ok(out.join("\n"))
 }
 
 /// `--emit tahd`: one automaton per selected agent. With one agent the JSON

@@ -486,3 +486,46 @@ fn plan_reports_infeasibility_with_exit_1() {
         .assert()
         .code(2);
 }
+
+#[test]
+fn compile_emits_the_product_with_counts_and_safe_sets() {
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "product",
+            "--agent",
+            "ag1",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let states = v["states"].as_array().unwrap();
+    assert_eq!(v["state_count"].as_u64().unwrap() as usize, states.len());
+    assert_eq!(
+        v["edge_count"].as_u64().unwrap() as usize,
+        v["edges"].as_array().unwrap().len()
+    );
+    assert_eq!(states[0]["region"], "r1");
+    assert_eq!(states[0]["earliest"], 0.0);
+    // No product state lies in a red region: those steps violate the hard part.
+    assert!(states
+        .iter()
+        .all(|s| !["r9", "r11", "r12"].contains(&s["region"].as_str().unwrap())));
+    assert!(states.iter().any(|s| s["accepting"] == true));
+    let text = missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "product",
+            "--agent",
+            "ag1",
+        ])
+        .assert()
+        .success();
+    assert!(stdout(&text).starts_with(&format!("product ag1: {} states", states.len())));
+}

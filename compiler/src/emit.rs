@@ -3,6 +3,7 @@
 
 use crate::mitl::{num, Spec};
 use crate::model::CheckedMission;
+use crate::plan::{ProductGraph, State};
 use crate::tahd::{constraint_text, Edge, LocationId, Tahd};
 use crate::wts::Wts;
 use missionc_grammar::ast::{
@@ -509,4 +510,122 @@ pub fn wts_json(m: &CheckedMission, w: &Wts) -> Json {
         })
         .collect();
     json!({"dimension": m.dimension, "states": states, "transitions": transitions})
+}
+
+/// `--emit product` in text, DOT or JSON: states (region, location,
+/// earliest arrival, accepting, in `Q_T`) and edges with duration and `dh`
+/// increment, with the counts.
+pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &str) -> String {
+    let q_t: std::collections::HashSet<State> = g.q_t(t).into_iter().collect();
+    let gr = &g.graph;
+    let name = |s: &State| &m.regions[s.region.0 as usize].name;
+    match format {
+        "json" => {
+            let states: Vec<Json> = gr
+                .node_indices()
+                .map(|n| {
+                    let (s, tau) = &gr[n];
+                    json!({"id": n.index(), "region": name(s), "location": s.location.0, "earliest": tau,
+                           "accepting": t.accepting(s.location), "q_t": q_t.contains(s)})
+                })
+                .collect();
+            let edges: Vec<Json> = gr
+                .edge_indices()
+                .filter_map(|e| {
+                    let (a, b) = gr.edge_endpoints(e)?;
+                    let (d, dh) = gr[e];
+                    Some(json!({"from": a.index(), "to": b.index(), "duration": d, "dh": dh}))
+                })
+                .collect();
+            format!(
+                "{:#}\n",
+                json!({"agent": t.agent, "state_count": gr.node_count(), "edge_count": gr.edge_count(),
+                       "start": g.start.index(), "states": states, "edges": edges})
+            )
+        }
+        "dot" => {
+            let mut out = format!(
+                "digraph \"product_{}\" {{\n  node [fontname=\"monospace\"];\n",
+                dot_escape(&t.agent)
+            );
+            for n in gr.node_indices() {
+                let (s, tau) = &gr[n];
+                let shape = if t.accepting(s.location) {
+                    "doublecircle"
+                } else {
+                    "ellipse"
+                };
+                let style = if q_t.contains(s) {
+                    ", style=dashed"
+                } else {
+                    ""
+                };
+                let _ = writeln!(
+                    out,
+                    "  p{} [label=\"{} L{}\\nt={:.4}\", shape={shape}{style}];",
+                    n.index(),
+                    dot_escape(name(s)),
+                    s.location.0,
+                    tau
+                );
+            }
+            for e in gr.edge_indices() {
+                if let Some((a, b)) = gr.edge_endpoints(e) {
+                    let (d, dh) = gr[e];
+                    let _ = writeln!(
+                        out,
+                        "  p{} -> p{} [label=\"{d:.4} / {dh:.4}\"];",
+                        a.index(),
+                        b.index()
+                    );
+                }
+            }
+            out.push_str("}\n");
+            out
+        }
+        _ => {
+            let mut out = format!(
+                "product {}: {} states, {} edges, {} in Q_T\nstates\n",
+                t.agent,
+                gr.node_count(),
+                gr.edge_count(),
+                q_t.len()
+            );
+            for n in gr.node_indices() {
+                let (s, tau) = &gr[n];
+                let mut flags = Vec::new();
+                if n == g.start {
+                    flags.push("start");
+                }
+                if t.accepting(s.location) {
+                    flags.push("accepting");
+                }
+                if q_t.contains(s) {
+                    flags.push("Q_T");
+                }
+                let _ = writeln!(
+                    out,
+                    "  P{} ({}, L{}) earliest {:.4} {}",
+                    n.index(),
+                    name(s),
+                    s.location.0,
+                    tau,
+                    flags.join(" ")
+                );
+            }
+            out.push_str("edges\n");
+            for e in gr.edge_indices() {
+                if let Some((a, b)) = gr.edge_endpoints(e) {
+                    let (d, dh) = gr[e];
+                    let _ = writeln!(
+                        out,
+                        "  P{} -> P{} duration {d:.4} dh {dh:.4}",
+                        a.index(),
+                        b.index()
+                    );
+                }
+            }
+            out
+        }
+    }
 }
