@@ -383,3 +383,57 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_paper_search_can_miss_a_hard_deadline() {
+    // As `paper_trap`, but the deadline is hard: the paper keeps the late label at x.
+    let m = mission(
+        &[
+            ("s", &[]),
+            ("w", &["wet"]),
+            ("y", &[]),
+            ("x", &[]),
+            ("g", &[]),
+        ],
+        &[
+            ("s", "w", 1.0),
+            ("w", "x", 1.0),
+            ("s", "y", 2.25),
+            ("y", "x", 2.25),
+            ("x", "g", 2.0),
+        ],
+        "s",
+        "F <= 5 g",
+        "G !wet",
+    );
+    let d = plan_agent(&m, &m.agents[0], 0.5, Search::Paper).unwrap_err();
+    assert_eq!(d.code, Code::PaperSearchMissed);
+    let p = plan(&m, 0.5, Search::Exact);
+    assert_eq!(names(&m, &p), ["s", "w", "x", "g"]);
+}
+
+#[test]
+fn q_t_holds_the_states_that_cannot_reach_acceptance() {
+    // From `trap` there is no way out, so no accepting state is reachable from it.
+    let m = mission(
+        &[("s", &[]), ("trap", &[]), ("g", &[])],
+        &[("s", "trap", 1.0), ("s", "g", 1.0)],
+        "s",
+        "true",
+        "F <= 5 g",
+    );
+    let a = &m.agents[0];
+    let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+    let tahd = Tahd::build(&m, a);
+    let product = Product::new(&m, a, &wts, &tahd);
+    let g = product
+        .materialise(product.initial().unwrap(), 0.5)
+        .unwrap();
+    let q_t = g.q_t_timed(&tahd);
+    let regions: Vec<&str> = q_t
+        .iter()
+        .map(|(s, _)| m.regions[s.region.0 as usize].name.as_str())
+        .collect();
+    assert_eq!(regions, ["trap"]);
+    assert!((q_t[0].1 - 1.0).abs() < EPS, "entered at 1 at the earliest");
+}

@@ -1,0 +1,116 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! The weighted transition system (SEMANTICS.md §1, §9).
+
+use missionc_compiler::wts::{Source, Wts, ARRIVAL_TOLERANCE};
+use missionc_compiler::{check_with, CheckedMission, Options};
+
+fn mission(body: &str) -> CheckedMission {
+    let c = check_with(body, Options { feasibility: false });
+    c.mission
+        .unwrap_or_else(|| panic!("{body}\n{:#?}", c.diagnostics))
+}
+
+fn pairs(m: &CheckedMission, w: &Wts) -> Vec<(String, String, Source)> {
+    let name = |r: missionc_compiler::model::RegionId| m.regions[r.0 as usize].name.clone();
+    w.transitions
+        .iter()
+        .map(|t| (name(t.from), name(t.to), t.source))
+        .collect()
+}
+
+const PLANT: &str =
+    "dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100; gain = 2; }\n";
+
+#[test]
+fn facets_of_positive_measure_only() {
+    // a|b share a facet; a and c touch at a corner only; d shares part of b's bottom facet.
+    let m = mission(&format!(
+        "region a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\nregion c = box [1, 1] .. [2, 2];\n\
+         region d = box [1.5, -1] .. [3, 0];\n{PLANT}"
+    ));
+    let (w, _) = Wts::build(&m, &m.dynamics[0]);
+    let mut got: Vec<(String, String)> =
+        pairs(&m, &w).into_iter().map(|(a, b, _)| (a, b)).collect();
+    got.sort();
+    let want: Vec<(String, String)> = [
+        ("a", "b"),
+        ("b", "a"),
+        ("b", "c"),
+        ("b", "d"),
+        ("c", "b"),
+        ("d", "b"),
+    ]
+    .iter()
+    .map(|(x, y)| (x.to_string(), y.to_string()))
+    .collect();
+    assert_eq!(got, want);
+}
+
+#[test]
+fn unsaturated_durations_are_exact_and_scaled() {
+    let m = mission(&format!("overapprox 1.5;\nregion a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\n{PLANT}"));
+    let (w, d) = Wts::build(&m, &m.dynamics[0]);
+    assert!(d.is_empty(), "{d:?}");
+    // ẋ = 2 (c_g − x): distance 1 shrinks to 0.1 × 0.5 in ln(1 / 0.05) / 2.
+    let expected = (1.0f64 / (ARRIVAL_TOLERANCE * 0.5)).ln() / 2.0 * 1.5;
+    for t in &w.transitions {
+        assert!(
+            (t.duration - expected).abs() < 1e-12,
+            "{} vs {expected}",
+            t.duration
+        );
+        assert_eq!(t.source, Source::Auto);
+    }
+}
+
+#[test]
+fn saturated_durations_are_integrated() {
+    // u_max = 0.1 against a gain asking for 2: the agent moves at speed 0.1 until the
+    // feedback falls below the bound (|2 (c_g − x)| = 0.1 at distance 0.05 = the tolerance).
+    let m = mission(
+        "region a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\n\
+         dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 0.1; gain = 2; }\n",
+    );
+    let (w, _) = Wts::build(&m, &m.dynamics[0]);
+    // Saturated all the way from distance 1 to the tolerance 0.05: 0.95 / 0.1 = 9.5.
+    for t in &w.transitions {
+        assert!((t.duration - 9.5).abs() < 2e-3, "{}", t.duration);
+    }
+}
+
+#[test]
+fn explicit_transitions_add_and_override() {
+    let m = mission(&format!(
+        "region a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\nregion far = box [5, 5] .. [6, 6];\n\
+         transition a -> b : 0.25;\ntransition b <-> far : 3;\n{PLANT}"
+    ));
+    let (w, _) = Wts::build(&m, &m.dynamics[0]);
+    let got = pairs(&m, &w);
+    let ab = w
+        .transitions
+        .iter()
+        .find(|t| m.regions[t.from.0 as usize].name == "a")
+        .unwrap();
+    assert_eq!((ab.duration, ab.source), (0.25, Source::Explicit));
+    assert!(got.contains(&("b".into(), "a".into(), Source::Auto)));
+    assert!(got.contains(&("far".into(), "b".into(), Source::Explicit)));
+    assert_eq!(got.len(), 4);
+    // `adjacency explicit` keeps only the explicit ones.
+    let m = mission(&format!(
+        "adjacency explicit;\nregion a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\ntransition a -> b : 0.25;\n{PLANT}"
+    ));
+    let (w, _) = Wts::build(&m, &m.dynamics[0]);
+    assert_eq!(
+        pairs(&m, &w),
+        [("a".to_string(), "b".to_string(), Source::Explicit)]
+    );
+}
+
+#[test]
+fn a_large_grid_abstracts() {
+    let m = mission(&format!(
+        "grid g = box [0, 0] .. [1, 1] divide [100, 100];\n{PLANT}"
+    ));
+    let (w, _) = Wts::build(&m, &m.dynamics[0]);
+    assert_eq!(w.transitions.len(), 4 * 100 * 99);
+}
