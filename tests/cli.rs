@@ -529,3 +529,35 @@ fn compile_emits_the_product_with_counts_and_safe_sets() {
         .success();
     assert!(stdout(&text).starts_with(&format!("product ag1: {} states", states.len())));
 }
+
+#[test]
+fn compile_emits_the_wts_of_the_case_study() {
+    let a = missionc()
+        .args(["compile", "examples/case_study.mission", "--emit", "wts"])
+        .assert()
+        .success();
+    insta::assert_snapshot!("case_study_wts", stdout(&a));
+    let j = missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "wts",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&j)).unwrap();
+    assert_eq!(v["dimension"], 2);
+    let states = v["states"].as_array().unwrap();
+    assert_eq!(states.len(), 16);
+    let r2 = states.iter().find(|s| s["name"] == "r2").unwrap();
+    assert_eq!(r2["labels"], serde_json::json!(["r2", "e"]));
+    assert_eq!(r2["box"]["min"], serde_json::json!([0.5, 0.0]));
+    let ts = v["transitions"].as_array().unwrap();
+    assert_eq!(ts.len(), 48, "4×4 grid: 24 shared facets, both ways");
+    assert!(ts
+        .iter()
+        .all(|t| t["source"] == "auto" && t["duration"].as_f64().unwrap() > 0.0));
+}

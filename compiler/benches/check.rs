@@ -54,13 +54,21 @@ fn main() {
             assert!(c.mission.is_some(), "{:?}", c.diagnostics.first());
         }
         let n = side * side;
+        // The WTS alone (automatic facet adjacency, durations from the dynamics).
+        let m = missionc_compiler::check(&text).mission;
+        let wts_ms = m.map_or(f64::NAN, |m| {
+            let t = Instant::now();
+            let _ = missionc_compiler::wts::Wts::build(&m, &m.dynamics[0]);
+            t.elapsed().as_secs_f64() * 1e3
+        });
         println!(
-            "{:>8} {:>10.1} {:>12.1} {:>14.0} {:>12}",
+            "{:>8} {:>10.1} {:>12.1} {:>14.0} {:>12} {:>10.1}",
             n,
             text.len() as f64 / (1024.0 * 1024.0),
             best * 1e3,
             best * 1e9 / n as f64,
-            diags
+            diags,
+            wts_ms
         );
     }
 }
