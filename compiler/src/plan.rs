@@ -490,8 +490,22 @@ fn diagnose(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Diagnostic {
             continue;
         }
         let help = if (0..n).any(|r| any[r] && holds_in(target, r)) {
-            "the regions where it holds are reachable only through regions that a hard `G` forbids"
-                .to_string()
+            // A forbidden region on the border of what can be reached blocks the way.
+            let blocker = (0..n)
+                .filter(|&r| open[r])
+                .flat_map(|r| {
+                    wts.outgoing(RegionId(r as u32))
+                        .iter()
+                        .map(|t| t.to.0 as usize)
+                })
+                .find(|&r| forbidden[r]);
+            let mut h =
+                "the regions where it holds are reachable only through regions a hard `G` forbids"
+                    .to_string();
+            if let Some(b) = blocker {
+                h.push_str(&format!(", such as `{}`", m.regions[b].name));
+            }
+            h
         } else {
             "no region where it holds is connected to the start by transitions".to_string()
         };
