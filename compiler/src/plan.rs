@@ -105,8 +105,12 @@ pub struct Plan {
 }
 
 /// Most labels one search may create before it gives up (a diagnostic, not
-/// an exhausted memory).
-pub const MAX_SEARCH_LABELS: usize = 20_000_000;
+/// an exhausted memory: a label and its bookkeeping take about 100 bytes).
+pub const MAX_SEARCH_LABELS: usize = 2_000_000;
+
+/// The smaller budget of the feasibility search that `check` runs; past it
+/// feasibility is left to `plan` rather than slowing every check.
+pub const CHECK_SEARCH_LABELS: usize = 250_000;
 
 /// Why no plan was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -131,6 +135,8 @@ pub struct Product<'a> {
     pub t_star: f64,
     /// Region pairs to avoid (collision avoidance sets their cost to ∞).
     pub blocked: Vec<RegionId>,
+    /// Most labels a search may create ([`MAX_SEARCH_LABELS`] by default).
+    pub label_budget: usize,
 }
 
 /// Cost increments of one step charged by the source location (§4).
@@ -219,6 +225,7 @@ impl<'a> Product<'a> {
             tahd,
             t_star,
             blocked: Vec::new(),
+            label_budget: MAX_SEARCH_LABELS,
         }
     }
 
@@ -354,7 +361,7 @@ impl<'a> Product<'a> {
                         });
                     }
                 }
-                if labels.len() >= MAX_SEARCH_LABELS {
+                if labels.len() >= self.label_budget {
                     stats.product_states = per_state.len();
                     return Err((NoPlan::Budget, stats));
                 }
@@ -407,9 +414,20 @@ pub fn plan_agent(
     h: f64,
     search: Search,
 ) -> Result<Plan, Diagnostic> {
+    plan_agent_within(m, agent, h, search, MAX_SEARCH_LABELS)
+}
+
+fn plan_agent_within(
+    m: &CheckedMission,
+    agent: &Agent,
+    h: f64,
+    search: Search,
+    budget: usize,
+) -> Result<Plan, Diagnostic> {
     let (wts, _) = Wts::build(m, &m.dynamics[agent.dynamics]);
     let tahd = Tahd::build(m, agent);
-    let product = Product::new(m, agent, &wts, &tahd);
+    let mut product = Product::new(m, agent, &wts, &tahd);
+    product.label_budget = budget;
     let Some(start) = product.initial() else {
         return Err(Diagnostic::new(
             Code::HardInfeasible,
@@ -444,8 +462,19 @@ pub fn plan_agent(
 
 /// Whether an agent has a plan at all; the diagnostic says why not
 /// (SEMANTICS.md §5, "Infeasibility").
+///
+/// Used by `check` with the smaller [`CHECK_SEARCH_LABELS`] budget: a search
+/// that outgrows it says nothing here (`plan` has the larger budget).
 pub fn feasibility(m: &CheckedMission, agent: &Agent) -> Option<Diagnostic> {
-    plan_agent(m, agent, agent.preference.h, Search::Exact).err()
+    plan_agent_within(
+        m,
+        agent,
+        agent.preference.h,
+        Search::Exact,
+        CHECK_SEARCH_LABELS,
+    )
+    .err()
+    .filter(|d| d.code != Code::SearchBudget)
 }
 
 fn reachable(m: &CheckedMission, wts: &Wts, start: RegionId, forbidden: &[bool]) -> Vec<bool> {

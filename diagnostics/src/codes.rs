@@ -274,7 +274,7 @@ default) finds a plan. Example: a hard deadline reachable only by a route that
 is worse early on.";
 
     SearchBudget = "M0524", Error, "plan search too large", None,
-"A search created more than 20,000,000 labels (`MAX_SEARCH_LABELS`) without
+"A search created more than 2,000,000 labels (`MAX_SEARCH_LABELS`) without
 reaching an accepting state. Use `--search paper`, coarsen the partition, or
 simplify the specification.";
 
