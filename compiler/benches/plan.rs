@@ -82,6 +82,13 @@ fn main() {
         "mission: {SIDE}×{SIDE} grid, {:.1} MiB",
         text.len() as f64 / (1 << 20) as f64
     );
+    // To time the whole `missionc plan` process on the same instance, write
+    // it out: MISSIONC_BENCH_OUT=/tmp/grid.mission cargo bench … --bench plan
+    if let Some(path) = std::env::var_os("MISSIONC_BENCH_OUT") {
+        if let Err(e) = std::fs::write(&path, &text) {
+            println!("cannot write {}: {e}", path.to_string_lossy());
+        }
+    }
     let t = Instant::now();
     let c = missionc_compiler::check(&text);
     let check_s = t.elapsed().as_secs_f64();
