@@ -76,6 +76,23 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// One step of Algorithm 2: learn h from the run a human steered, re-plan.
+    Learn {
+        /// Mission file.
+        file: PathBuf,
+        /// The agent.
+        #[arg(long)]
+        agent: String,
+        /// The regions followed so far, from the start region: `r1,r5,r6`.
+        #[arg(long, value_delimiter = ',', required = true)]
+        followed: Vec<String>,
+        /// Which learner.
+        #[arg(long, value_enum, default_value_t = LearnerArg::Exact)]
+        learner: LearnerArg,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
     /// Print the long explanation of a diagnostic code, with an example.
     Explain {
         /// A code such as `M0203`.
@@ -105,6 +122,15 @@ pub enum SearchArg {
     Exact,
     /// The paper's dijkstraHD (Algorithm 1).
     Paper,
+}
+
+/// `--learner`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LearnerArg {
+    /// Parametric search on the lower envelope of Cost*(h).
+    Exact,
+    /// Algorithm 2 as written: h = 0, δ, …, 1.
+    Grid,
 }
 
 /// Output formats.
@@ -583,6 +609,107 @@ fn plan_table(
     s
 }
 
+fn learn(
+    fmt: MessageFormat,
+    file: &Path,
+    agent: &str,
+    followed: &[String],
+    learner: LearnerArg,
+    format: Format,
+) -> i32 {
+    use missionc_compiler::learn::{learn_from_followed, LearnError, Learner};
+    use missionc_compiler::model::RegionId;
+    if format == Format::Dot {
+        return usage_error("`learn` prints text or json");
+    }
+    let (src, checked) = match load(fmt, file) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let Some(m) = checked.mission else {
+        return EXIT_INPUT;
+    };
+    let Some(a) = m.agents.iter().find(|a| a.name == agent) else {
+        return usage_error(&format!("no agent `{agent}` in the mission"));
+    };
+    let mut regions = Vec::new();
+    for r in followed {
+        match m.regions.iter().position(|x| x.name == r.trim()) {
+            Some(i) => regions.push(RegionId(i as u32)),
+            None => {
+                return usage_error(&format!(
+                    "--followed names `{r}`, which is not a region of the mission"
+                ))
+            }
+        }
+    }
+    let learner = match learner {
+        LearnerArg::Exact => Learner::Exact,
+        LearnerArg::Grid => Learner::Grid,
+    };
+    let (l, run) = match learn_from_followed(&m, a, &regions, learner) {
+        Ok(x) => x,
+        Err(LearnError::Followed(msg)) => return usage_error(&format!("--followed: {msg}")),
+        Err(LearnError::NoPlan(d)) => {
+            print_diagnostics(fmt, &src, std::slice::from_ref(&d));
+            return EXIT_INPUT;
+        }
+    };
+    let name = |r: RegionId| m.regions[r.0 as usize].name.clone();
+    let out = match format {
+        Format::Json => {
+            let envelope: Vec<serde_json::Value> = l
+                .envelope
+                .iter()
+                .map(|s| serde_json::json!({"h_from": s.h_from, "h_to": s.h_to, "dc": s.line.dc, "dd": s.line.dd}))
+                .collect();
+            let followed: Vec<serde_json::Value> = run
+                .iter()
+                .map(|(r, t)| serde_json::json!({"region": name(*r), "time": t}))
+                .collect();
+            // The plan starts with the followed run.
+            let mut plan_run = followed.clone();
+            plan_run.extend(
+                l.plan
+                    .steps
+                    .iter()
+                    .skip(1)
+                    .map(|s| serde_json::json!({"region": name(s.state.region), "time": s.time})),
+            );
+            let v = serde_json::json!({
+                "agent": a.name, "learner": learner.as_str(), "previous_h": l.previous_h, "h": l.h,
+                "consistent": l.consistent, "searches": l.searches, "envelope": envelope, "followed": followed,
+                "plan": {"run": plan_run, "dc": l.plan.dc, "dd": l.plan.dd, "dh": l.plan.dh},
+            });
+            format!("{v:#}\n")
+        }
+        _ => {
+            let mut s = format!(
+                "agent {}: h = {} (was {}), {}, {} searches ({} learner)\nenvelope of Cost*(h)\n",
+                a.name,
+                l.h,
+                l.previous_h,
+                if l.consistent {
+                    "consistent"
+                } else {
+                    "no h is consistent with the input; estimate kept"
+                },
+                l.searches,
+                learner.as_str()
+            );
+            for seg in &l.envelope {
+                s.push_str(&format!(
+                    "  h in [{:.4}, {:.4}]: dc = {:.4}, dd = {:.4}\n",
+                    seg.h_from, seg.h_to, seg.line.dc, seg.line.dd
+                ));
+            }
+            s.push_str(&plan_table(&m, a, l.h, "exact", &l.plan));
+            s
+        }
+    };
+    write_output(&None, &out)
+}
+
 fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {
     let mut worst = EXIT_OK;
     let mut summary = Vec::new();
@@ -653,6 +780,13 @@ pub fn run(cli: Cli) -> i32 {
             search,
             format,
         } => plan(fmt, &file, agent.as_deref(), h, search, format),
+        Command::Learn {
+            file,
+            agent,
+            followed,
+            learner,
+            format,
+        } => learn(fmt, &file, &agent, &followed, learner, format),
         Command::Explain { code } => explain(&code),
     }
 }

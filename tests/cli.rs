@@ -561,3 +561,89 @@ fn compile_emits_the_wts_of_the_case_study() {
         .iter()
         .all(|t| t["source"] == "auto" && t["duration"].as_f64().unwrap() > 0.0));
 }
+
+#[test]
+fn learn_on_the_case_study_steered_through_yellow() {
+    // §VIII: the human steers agent 1 into the yellow region r5 instead of r3.
+    let a = missionc()
+        .args([
+            "learn",
+            "examples/case_study.mission",
+            "--agent",
+            "ag1",
+            "--followed",
+            "r1,r5",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    assert_eq!(v["agent"], "ag1");
+    assert_eq!(v["learner"], "exact");
+    assert_eq!(v["previous_h"], 0.5);
+    assert_eq!(v["h"], 1.0);
+    assert_eq!(v["consistent"], true);
+    assert!(
+        v["searches"].as_u64().unwrap() <= 2 * v["envelope"].as_array().unwrap().len() as u64 + 1
+    );
+    assert_eq!(v["followed"][1]["region"], "r5");
+    let run = v["plan"]["run"].as_array().unwrap();
+    assert_eq!(run[0]["region"], "r1");
+    assert_eq!(
+        run[1]["region"], "r5",
+        "the new plan starts with the followed run"
+    );
+    let grid = missionc()
+        .args([
+            "learn",
+            "examples/case_study.mission",
+            "--agent",
+            "ag1",
+            "--followed",
+            "r1,r5",
+            "--learner",
+            "grid",
+        ])
+        .assert()
+        .success();
+    assert!(
+        stdout(&grid).contains("h = 1 (was 0.5)"),
+        "{}",
+        stdout(&grid)
+    );
+    // Usage errors: a name that is not a region, a run that is not a run.
+    missionc()
+        .args([
+            "learn",
+            "examples/case_study.mission",
+            "--agent",
+            "ag1",
+            "--followed",
+            "r1,zz",
+        ])
+        .assert()
+        .code(2);
+    missionc()
+        .args([
+            "learn",
+            "examples/case_study.mission",
+            "--agent",
+            "ag1",
+            "--followed",
+            "r1,r16",
+        ])
+        .assert()
+        .code(2);
+    missionc()
+        .args([
+            "learn",
+            "examples/case_study.mission",
+            "--agent",
+            "ag1",
+            "--followed",
+            "r3",
+        ])
+        .assert()
+        .code(2);
+}

@@ -7,6 +7,7 @@
 
 pub mod check;
 pub mod emit;
+pub mod learn;
 pub mod mitl;
 pub mod model;
 pub mod overlap;
