@@ -173,6 +173,19 @@ fn objective(star: f64, earlier: &[Line], h: f64) -> Option<f64> {
     Some(sum)
 }
 
+/// The points of `[lo, hi]` where the tie rule can pick: the prior's mode
+/// (the density of a beta prior is unimodal or monotone there) and the
+/// current estimate, clamped into the interval, and its ends.
+fn tie_points(prior: Prior, current: f64, lo: f64, hi: f64) -> Vec<f64> {
+    let mut v = vec![lo, hi, current.clamp(lo, hi)];
+    if let Prior::Beta(a, b) = prior {
+        if a > 1.0 && b > 1.0 {
+            v.push(((a - 1.0) / (a + b - 2.0)).clamp(lo, hi));
+        }
+    }
+    v
+}
+
 /// Picks among candidate `(h, objective)` pairs: the least objective, then
 /// the highest prior density, then the closest to the current estimate.
 fn choose(cands: &[(f64, f64)], prior: Prior, current: f64) -> Option<f64> {
@@ -289,10 +302,32 @@ pub fn learn(
             }
         }
     }
-    let cands: Vec<(f64, f64)> = points
+    let f = |h: f64| objective(star(h), earlier, h);
+    let mut cands: Vec<(f64, f64)> = points
         .iter()
-        .filter_map(|&h| objective(star(h), earlier, h).map(|f| (h, f)))
+        .filter_map(|&h| f(h).map(|v| (h, v)))
         .collect();
+    if learner == Learner::Exact {
+        // Between consecutive candidate points the objective is linear. Where
+        // it is flat at the minimum, every h there is optimal, and the tie
+        // goes to the prior's highest density, then to the current estimate:
+        // add that point of the interval.
+        let best = cands.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
+        let mut sorted = points.clone();
+        sorted.sort_by(f64::total_cmp);
+        sorted.dedup_by(|a, b| (*a - *b).abs() < EPS);
+        for w in sorted.windows(2) {
+            let (lo, hi) = (w[0], w[1]);
+            let flat = [lo, (lo + hi) / 2.0, hi]
+                .iter()
+                .all(|&h| f(h).is_some_and(|v| (v - best).abs() <= EPS));
+            if flat {
+                for h in tie_points(pref.prior, pref.h, lo, hi) {
+                    cands.push((h, best));
+                }
+            }
+        }
+    }
     let (h, consistent) = match choose(&cands, pref.prior, pref.h) {
         Some(h) => (h, true),
         None => (pref.h, false),

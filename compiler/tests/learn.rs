@@ -175,3 +175,30 @@ fn an_input_no_h_explains_keeps_the_estimate() {
     assert!(!l.consistent);
     assert_eq!(l.h, 0.5);
 }
+
+#[test]
+fn an_interval_of_optimal_h_breaks_ties_towards_the_current_estimate() {
+    // After the human's step the best plan costs 0.5 h (dc 0.5, dd 0); the earlier
+    // suggestion's line is parallel to it, 0.25 + 0.5 h, so eq. 3 is −0.25 for every h:
+    // the whole of [0, 1] is optimal and the estimate 0.4 is kept.
+    let s = Setup {
+        m: workspace(&[(0.5, 0.5, false), (1.0, 1.0, false)], 0.5, 0.4, 0.01),
+    };
+    let m = &s.m;
+    let a = &m.agents[0];
+    let (wts, _) = Wts::build(m, &m.dynamics[0]);
+    let tahd = Tahd::build(m, a);
+    let product = Product::new(m, a, &wts, &tahd);
+    let m0 = m.regions.iter().position(|r| r.name == "m0").unwrap() as u32;
+    let (from, _) = follow(&product, &[a.start, RegionId(m0)]).unwrap();
+    let star0 = product.plan(from, 0.0, Search::Exact).unwrap();
+    let earlier = [Line {
+        dc: star0.dc + 0.25,
+        dd: star0.dd + 0.25,
+    }];
+    let l = learn(&product, from, &earlier, Learner::Exact).unwrap();
+    assert!(l.consistent);
+    assert!((l.h - 0.4).abs() < 1e-12, "learned {}", l.h);
+    let g = learn(&product, from, &earlier, Learner::Grid).unwrap();
+    assert!((g.h - 0.4).abs() < 1e-9, "grid learned {}", g.h);
+}
