@@ -556,7 +556,11 @@ fn compile_emits_the_wts_of_the_case_study() {
     assert_eq!(r2["labels"], serde_json::json!(["r2", "e"]));
     assert_eq!(r2["box"]["min"], serde_json::json!([0.5, 0.0]));
     let ts = v["transitions"].as_array().unwrap();
-    assert_eq!(ts.len(), 46, "23 shared facets (the tall r5 has four neighbours), both ways");
+    assert_eq!(
+        ts.len(),
+        46,
+        "23 shared facets (the tall r5 has four neighbours), both ways"
+    );
     assert!(ts
         .iter()
         .all(|t| t["source"] == "auto" && t["duration"].as_f64().unwrap() > 0.0));

@@ -267,3 +267,25 @@ fn saturated_dynamics_on_a_large_partition_hit_the_integration_budget() {
     );
     assert_well_formed(text, &c.diagnostics);
 }
+
+#[test]
+fn many_agents_with_many_deadlines_on_a_grid_check_quickly() {
+    // 40 agents with 12 soft deadlines each: check bounds every automaton and leaves
+    // the expensive feasibility searches to `plan`.
+    let mut text = String::from("grid g = box [0, 0] .. [1, 1] divide [60, 60];\n");
+    text.push_str(
+        "dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100; gain = 10; }\n",
+    );
+    for a in 0..40 {
+        let soft: Vec<String> = (0..12)
+            .map(|k| format!("F <= {} g_{}_{}", k + 1, (a + k) % 60 + 1, (3 * k) % 60 + 1))
+            .collect();
+        text.push_str(&format!(
+            "agent a{a} {{ dynamics p; start g_1_{}; soft: {}; }}\n",
+            a + 1,
+            soft.join(" && ")
+        ));
+    }
+    let c = check(&text);
+    assert!(!c.has_errors(), "{:?}", c.diagnostics.first());
+}

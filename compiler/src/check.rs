@@ -87,11 +87,7 @@ pub fn check_with(source: &str, options: Options) -> Checked {
         diagnostics.extend(wts);
         if wts_ok && options.feasibility {
             // Infeasibility is an input error too (INTERFACES.md, exit code 1).
-            diagnostics.extend(
-                m.agents
-                    .iter()
-                    .filter_map(|a| crate::plan::feasibility(m, a)),
-            );
+            diagnostics.extend(crate::plan::check_feasibility(m));
         }
     }
     let diagnostics = missionc_diagnostics::finish(diagnostics, source);

@@ -108,10 +108,6 @@ pub struct Plan {
 /// an exhausted memory: a label and its bookkeeping take about 100 bytes).
 pub const MAX_SEARCH_LABELS: usize = 2_000_000;
 
-/// The smaller budget of the feasibility search that `check` runs; past it
-/// feasibility is left to `plan` rather than slowing every check.
-pub const CHECK_SEARCH_LABELS: usize = 250_000;
-
 /// Why no plan was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NoPlan {
@@ -455,26 +451,59 @@ fn plan_agent_within(
                 )
                 .help("use `--search exact` (the default), which keeps every label that may lead to the optimum"));
             }
-            Err(diagnose(m, agent, &wts))
+            Err(diagnose_within(m, agent, &wts, MAX_SEARCH_LABELS))
         }
     }
 }
 
 /// Whether an agent has a plan at all; the diagnostic says why not
 /// (SEMANTICS.md §5, "Infeasibility").
-///
-/// Used by `check` with the smaller [`CHECK_SEARCH_LABELS`] budget: a search
-/// that outgrows it says nothing here (`plan` has the larger budget).
 pub fn feasibility(m: &CheckedMission, agent: &Agent) -> Option<Diagnostic> {
-    plan_agent_within(
-        m,
-        agent,
-        agent.preference.h,
-        Search::Exact,
-        CHECK_SEARCH_LABELS,
-    )
-    .err()
-    .filter(|d| d.code != Code::SearchBudget)
+    plan_agent(m, agent, agent.preference.h, Search::Exact).err()
+}
+
+/// Most labels `check`'s feasibility searches may create, over all agents.
+pub const CHECK_SEARCH_LABELS: usize = 250_000;
+
+/// Agents whose TAhd could have more locations than this are left to `plan`
+/// by `check` (building their automaton is the expensive part).
+pub const CHECK_TAHD_LOCATIONS: u64 = 1 << 16;
+
+/// The feasibility diagnostics `check` reports: every agent within the
+/// check budgets ([`CHECK_SEARCH_LABELS`] over all agents,
+/// [`CHECK_TAHD_LOCATIONS`] per agent) is searched; the others, and any
+/// search that outgrows the budget, are left to `plan`, which has the larger
+/// [`MAX_SEARCH_LABELS`].
+pub fn check_feasibility(m: &CheckedMission) -> Vec<Diagnostic> {
+    let mut out = Vec::new();
+    let mut budget = CHECK_SEARCH_LABELS;
+    let mut plants: HashMap<usize, Wts> = HashMap::new();
+    for agent in &m.agents {
+        let bound = crate::mitl::location_bound(
+            agent.hard.subformulas.iter().chain(&agent.soft.subformulas),
+        );
+        if budget == 0 || bound > CHECK_TAHD_LOCATIONS {
+            continue;
+        }
+        let wts = plants
+            .entry(agent.dynamics)
+            .or_insert_with(|| Wts::build(m, &m.dynamics[agent.dynamics]).0);
+        let tahd = Tahd::build(m, agent);
+        let mut product = Product::new(m, agent, wts, &tahd);
+        product.label_budget = budget;
+        let Some(start) = product.initial() else {
+            continue;
+        };
+        match product.plan(start, agent.preference.h, Search::Exact) {
+            Ok(p) => budget = budget.saturating_sub(p.stats.labels_created),
+            Err((NoPlan::Budget, _)) => budget = 0,
+            Err((NoPlan::Infeasible, stats)) => {
+                budget = budget.saturating_sub(stats.labels_created);
+                out.push(diagnose_within(m, agent, wts, budget.max(1)));
+            }
+        }
+    }
+    out
 }
 
 fn reachable(m: &CheckedMission, wts: &Wts, start: RegionId, forbidden: &[bool]) -> Vec<bool> {
@@ -493,7 +522,7 @@ fn reachable(m: &CheckedMission, wts: &Wts, start: RegionId, forbidden: &[bool])
     seen
 }
 
-fn diagnose(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Diagnostic {
+fn diagnose_within(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> Diagnostic {
     let n = m.regions.len();
     let holds_in = |b: &crate::mitl::Beta, r: usize| b.eval(&|p| m.holds(p, RegionId(r as u32)));
     // Regions an unbounded hard G forbids from time 0 on.
@@ -562,9 +591,12 @@ fn diagnose(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Diagnostic {
         a.hard.subformulas = hard;
         a.soft.subformulas.clear();
         let t = Tahd::build(m, &a);
-        let p = Product::new(m, &a, wts, &t);
-        p.initial()
-            .is_some_and(|st| p.plan(st, 0.5, Search::Exact).is_ok())
+        let mut p = Product::new(m, &a, wts, &t);
+        p.label_budget = budget;
+        // Out of budget counts as feasible: the diagnosis then blames no subformula.
+        p.initial().is_some_and(|st| {
+            !matches!(p.plan(st, 0.5, Search::Exact), Err((NoPlan::Infeasible, _)))
+        })
     };
     if !alone(agent.hard.subformulas.clone()) {
         let culprit = agent
