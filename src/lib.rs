@@ -661,7 +661,11 @@ fn learn(
             let envelope: Vec<serde_json::Value> = l
                 .envelope
                 .iter()
-                .map(|s| serde_json::json!({"h_from": s.h_from, "h_to": s.h_to, "dc": s.line.dc, "dd": s.line.dd}))
+                .map(|s| {
+                    let regions: Vec<String> = s.plan.steps.iter().map(|st| name(st.state.region)).collect();
+                    serde_json::json!({"h_from": s.h_from, "h_to": s.h_to, "dc": s.line.dc, "dd": s.line.dd,
+                                       "regions": regions})
+                })
                 .collect();
             let followed: Vec<serde_json::Value> = run
                 .iter()
@@ -698,9 +702,19 @@ fn learn(
                 learner.as_str()
             );
             for seg in &l.envelope {
+                let regions: Vec<String> = seg
+                    .plan
+                    .steps
+                    .iter()
+                    .map(|st| name(st.state.region))
+                    .collect();
                 s.push_str(&format!(
-                    "  h in [{:.4}, {:.4}]: dc = {:.4}, dd = {:.4}\n",
-                    seg.h_from, seg.h_to, seg.line.dc, seg.line.dd
+                    "  h in [{:.4}, {:.4}]: dc = {:.4}, dd = {:.4}, plan {}\n",
+                    seg.h_from,
+                    seg.h_to,
+                    seg.line.dc,
+                    seg.line.dd,
+                    regions.join(" ")
                 ));
             }
             s.push_str(&plan_table(&m, a, l.h, "exact", &l.plan));
