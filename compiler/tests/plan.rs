@@ -437,3 +437,26 @@ fn q_t_holds_the_states_that_cannot_reach_acceptance() {
     assert_eq!(regions, ["trap"]);
     assert!((q_t[0].1 - 1.0).abs() < EPS, "entered at 1 at the earliest");
 }
+
+#[test]
+fn a_search_beyond_its_label_budget_stops() {
+    let m = mission(
+        &[("s", &[]), ("m", &[]), ("g", &[])],
+        &[("s", "m", 1.0), ("m", "g", 1.0), ("m", "s", 1.0)],
+        "s",
+        "true",
+        "F <= 1.5 g",
+    );
+    let a = &m.agents[0];
+    let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+    let tahd = Tahd::build(&m, a);
+    let mut product = Product::new(&m, a, &wts, &tahd);
+    product.label_budget = 2;
+    let start = product.initial().unwrap();
+    assert!(matches!(
+        product.plan(start, 0.5, Search::Exact),
+        Err((missionc_compiler::plan::NoPlan::Budget, _))
+    ));
+    product.label_budget = 1000;
+    assert!(product.plan(start, 0.5, Search::Exact).is_ok());
+}
