@@ -32,33 +32,8 @@ fn errors_with_spans(text: &str) {
     assert_well_formed(text, &c.diagnostics);
 }
 
+/// Tokens besides the reserved words (`RESERVED_WORDS`, added in `tokens()`).
 const TOKENS: &[&str] = &[
-    "mission",
-    "region",
-    "grid",
-    "label",
-    "transition",
-    "adjacency",
-    "overapprox",
-    "dynamics",
-    "agent",
-    "operator",
-    "simulation",
-    "box",
-    "divide",
-    "auto",
-    "explicit",
-    "hard",
-    "soft",
-    "G",
-    "F",
-    "U",
-    "always",
-    "eventually",
-    "until",
-    "true",
-    "false",
-    "inf",
     "r1",
     "r2",
     "red",
@@ -110,6 +85,14 @@ const TOKENS: &[&str] = &[
     "\u{FEFF}",
 ];
 
+fn tokens() -> Vec<&'static str> {
+    missionc_grammar::lexer::RESERVED_WORDS
+        .iter()
+        .chain(TOKENS)
+        .copied()
+        .collect()
+}
+
 fn case_study() -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -122,7 +105,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
     #[test]
-    fn token_soup_never_panics(tokens in prop::collection::vec(prop::sample::select(TOKENS), 0..80)) {
+    fn token_soup_never_panics(tokens in prop::collection::vec(prop::sample::select(tokens()), 0..80)) {
         let text = tokens.join(" ");
         let c = check(&text);
         assert_well_formed(&text, &c.diagnostics);
@@ -130,7 +113,7 @@ proptest! {
 
     #[test]
     fn mutations_of_the_case_study_never_panic(
-        edits in prop::collection::vec((any::<prop::sample::Index>(), 0usize..4, prop::sample::select(TOKENS)), 1..6)
+        edits in prop::collection::vec((any::<prop::sample::Index>(), 0usize..4, prop::sample::select(tokens())), 1..6)
     ) {
         let mut text = case_study();
         for (at, kind, tok) in edits {

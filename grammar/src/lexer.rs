@@ -500,3 +500,24 @@ impl<'s> Iterator for Lexer<'s> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reserved_word_list_is_the_lexer_keywords() {
+        for w in RESERVED_WORDS {
+            let tok = Lexer::new(w).next();
+            assert!(
+                matches!(&tok, Some(Ok((_, t, _))) if t.is_keyword()),
+                "{w}: {tok:?}"
+            );
+        }
+        // And a name that merely starts like one is a name.
+        assert!(matches!(
+            Lexer::new("Gx").next(),
+            Some(Ok((_, Token::Ident("Gx"), _)))
+        ));
+    }
+}
