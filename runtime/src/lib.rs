@@ -1,5 +1,9 @@
-//! The embedded multi-agent runtime (SEMANTICS.md §7-§10): dynamics,
-//! mixed-initiative control, simulated humans, collision avoidance.
+//! The embedded multi-agent runtime (SEMANTICS.md §7-§10).
 //!
-//! Not built yet: issue 6. The crate exists so that the workspace has the
-//! layout of `ARCHITECTURE.md`; it exports nothing.
+//! So far: the exact zero-order-hold discretisation of the agents' dynamics
+//! ([`dynamics`]) and region membership of a continuous state. The
+//! simulation loop, mixed-initiative control, simulated humans and collision
+//! avoidance are issue 6; the verifier (issue 7) uses the same
+//! discretisation.
+
+pub mod dynamics;
