@@ -93,6 +93,17 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// Run the embedded multi-agent simulation; print the Table-II summary.
+    Simulate {
+        /// Mission file.
+        file: PathBuf,
+        /// Write the trace JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Output format of the summary (json: the trace).
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
     /// Print the long explanation of a diagnostic code, with an example.
     Explain {
         /// A code such as `M0203`.
@@ -724,6 +735,141 @@ fn learn(
     write_output(&None, &out)
 }
 
+fn trace_json(
+    m: &missionc_compiler::CheckedMission,
+    t: &missionc_runtime::sim::Trace,
+) -> serde_json::Value {
+    use missionc_runtime::sim::EventKind;
+    let name = |r: missionc_compiler::model::RegionId| m.regions[r.0 as usize].name.clone();
+    let costs =
+        |c: &missionc_runtime::sim::Costs| serde_json::json!({"dc": c.dc, "dd": c.dd, "dh": c.dh});
+    let agents: Vec<serde_json::Value> = t
+        .agents
+        .iter()
+        .map(|a| {
+            let samples: Vec<serde_json::Value> = a
+                .samples
+                .iter()
+                .map(|s| {
+                    serde_json::json!({"t": s.t, "x": s.x, "region": s.region.map(name), "u_r": s.u_r,
+                                       "u_h": s.u_h, "kappa": s.kappa})
+                })
+                .collect();
+            let events: Vec<serde_json::Value> = a
+                .events
+                .iter()
+                .map(|e| match &e.kind {
+                    EventKind::HumanInput => serde_json::json!({"t": e.t, "kind": "human_input"}),
+                    EventKind::HUpdate(h) => serde_json::json!({"t": e.t, "kind": "h_update", "h": h}),
+                    EventKind::Replan(why) => serde_json::json!({"t": e.t, "kind": "replan", "reason": why}),
+                    EventKind::Wait => serde_json::json!({"t": e.t, "kind": "wait"}),
+                    EventKind::TemporaryTask(r) => {
+                        serde_json::json!({"t": e.t, "kind": "temporary_task", "target": name(*r)})
+                    }
+                    EventKind::Shield => serde_json::json!({"t": e.t, "kind": "shield"}),
+                    EventKind::Done => serde_json::json!({"t": e.t, "kind": "done"}),
+                })
+                .collect();
+            let visited: Vec<serde_json::Value> =
+                a.visited.iter().map(|(r, t)| serde_json::json!({"region": name(*r), "enter": t})).collect();
+            serde_json::json!({
+                "agent": a.agent, "samples": samples, "events": events,
+                "initial_plan": costs(&a.initial_plan), "final_plan": costs(&a.final_plan), "real": costs(&a.real),
+                "visited": visited, "h": a.h, "done": a.done,
+            })
+        })
+        .collect();
+    serde_json::json!({"mission": t.mission, "dt": t.dt, "agents": agents})
+}
+
+fn summary(m: &missionc_compiler::CheckedMission, t: &missionc_runtime::sim::Trace) -> String {
+    use missionc_runtime::sim::EventKind;
+    let name = |r: missionc_compiler::model::RegionId| m.regions[r.0 as usize].name.clone();
+    let mut s = String::new();
+    for (a, agent) in t.agents.iter().zip(&m.agents) {
+        s.push_str(&format!(
+            "agent {} (h {} -> {}{})\n",
+            a.agent,
+            agent.preference.h,
+            a.h,
+            if a.done { "" } else { ", task not completed" }
+        ));
+        s.push_str(&format!(
+            "  {:<4} {:>12} {:>12} {:>12}\n",
+            "", "initial plan", "final plan", "real"
+        ));
+        for (label, f) in [("dc", 0), ("dd", 1), ("dh", 2)] {
+            let v = |c: &missionc_runtime::sim::Costs| [c.dc, c.dd, c.dh][f];
+            s.push_str(&format!(
+                "  {label:<4} {:>12.4} {:>12.4} {:>12.4}\n",
+                v(&a.initial_plan),
+                v(&a.final_plan),
+                v(&a.real)
+            ));
+        }
+        let route: Vec<String> = a.visited.iter().map(|(r, _)| name(*r)).collect();
+        s.push_str(&format!("  visited: {}\n", route.join(" ")));
+        for e in &a.events {
+            let what = match &e.kind {
+                EventKind::HumanInput => "human input".to_string(),
+                EventKind::HUpdate(h) => format!("learned h = {h}"),
+                EventKind::Replan(why) => format!("re-planned ({why})"),
+                EventKind::Wait => "waiting".to_string(),
+                EventKind::TemporaryTask(r) => {
+                    format!("temporary task: out of the way to {}", name(*r))
+                }
+                EventKind::Shield => {
+                    "human input dropped to keep the hard specification".to_string()
+                }
+                EventKind::Done => "task done".to_string(),
+            };
+            s.push_str(&format!("  {:>8.3}  {what}\n", e.t));
+        }
+    }
+    s
+}
+
+fn simulate(fmt: MessageFormat, file: &Path, out: Option<&Path>, format: Format) -> i32 {
+    use missionc_runtime::sim::{simulate as run_sim, Models, SimError};
+    if format == Format::Dot {
+        return usage_error("`simulate` prints text or json");
+    }
+    let (_, checked) = match load(fmt, file) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let Some(m) = checked.mission else {
+        return EXIT_INPUT;
+    };
+    let models = Models::new(&m);
+    let trace = match run_sim(&m, &models) {
+        Ok(t) => t,
+        Err(SimError::TooManySteps(n)) => {
+            eprintln!("error: the simulation would take {n} steps; raise `dt` or lower `horizon`");
+            return EXIT_INPUT;
+        }
+        Err(SimError::NoPlan(a)) => {
+            eprintln!("error: agent `{a}` has no plan");
+            return EXIT_INPUT;
+        }
+        Err(SimError::NoController(a)) => {
+            eprintln!("error: the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)");
+            return EXIT_INPUT;
+        }
+    };
+    let json = trace_json(&m, &trace);
+    if let Some(p) = out {
+        if let Err(e) = std::fs::write(p, format!("{json:#}\n")) {
+            return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+        }
+    }
+    let text = match format {
+        Format::Json => format!("{json:#}\n"),
+        _ => summary(&m, &trace),
+    };
+    write_output(&None, &text)
+}
+
 fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {
     let mut worst = EXIT_OK;
     let mut summary = Vec::new();
@@ -801,6 +947,7 @@ pub fn run(cli: Cli) -> i32 {
             learner,
             format,
         } => learn(fmt, &file, &agent, &followed, learner, format),
+        Command::Simulate { file, out, format } => simulate(fmt, &file, out.as_deref(), format),
         Command::Explain { code } => explain(&code),
     }
 }

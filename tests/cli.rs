@@ -651,3 +651,46 @@ fn learn_on_the_case_study_steered_through_yellow() {
         .assert()
         .code(2);
 }
+
+#[test]
+fn simulate_the_case_study() {
+    let a = missionc()
+        .args(["simulate", "examples/case_study.mission"])
+        .assert()
+        .success();
+    insta::assert_snapshot!("case_study_simulate", stdout(&a));
+    let dir = tempdir();
+    let out = dir.join("trace.json");
+    missionc()
+        .args([
+            "simulate",
+            "examples/case_study.mission",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["mission"], "case_study");
+    assert_eq!(v["dt"], 0.001);
+    let ag1 = &v["agents"][0];
+    for key in ["samples", "events", "visited"] {
+        assert!(ag1[key].as_array().is_some_and(|a| !a.is_empty()), "{key}");
+    }
+    for key in ["initial_plan", "final_plan", "real"] {
+        assert!(ag1[key]["dh"].is_number(), "{key}");
+    }
+    assert_eq!(ag1["visited"][0]["region"], "r1");
+    assert_eq!(ag1["visited"][1]["region"], "r5");
+    assert!(ag1["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|e| e["kind"] == "h_update" && e["h"] == 1.0));
+    // Every sample time is a multiple of dt.
+    for s in ag1["samples"].as_array().unwrap() {
+        let k = s["t"].as_f64().unwrap() / 0.001;
+        assert!((k - k.round()).abs() < 1e-6);
+    }
+}

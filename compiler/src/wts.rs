@@ -268,13 +268,15 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
     pairs
 }
 
-/// The nominal controller of §9 for one plant.
-struct Controller<'a> {
+/// The nominal controller of §9 for one plant (the runtime drives agents
+/// with it too).
+pub struct Controller<'a> {
     plant: &'a Dynamics,
     b_pinv: DMatrix<f64>,
 }
 
-fn center(m: &CheckedMission, r: RegionId) -> DVector<f64> {
+/// The centre of a region's box.
+pub fn center(m: &CheckedMission, r: RegionId) -> DVector<f64> {
     let reg = &m.regions[r.0 as usize];
     DVector::from_iterator(
         reg.min.len(),
@@ -283,7 +285,8 @@ fn center(m: &CheckedMission, r: RegionId) -> DVector<f64> {
 }
 
 impl<'a> Controller<'a> {
-    fn new(plant: &'a Dynamics) -> Option<Controller<'a>> {
+    /// `None` unless `B` has full row rank.
+    pub fn new(plant: &'a Dynamics) -> Option<Controller<'a>> {
         let b = &plant.b;
         let bbt = b * b.transpose();
         let inv = bbt.try_inverse()?;
@@ -299,6 +302,11 @@ impl<'a> Controller<'a> {
     fn raw_input(&self, x: &DVector<f64>, goal: &DVector<f64>) -> DVector<f64> {
         let p = self.plant;
         &self.b_pinv * (-(&p.a * x) + (goal - x) * p.gain)
+    }
+
+    /// `u_r(x)` towards `goal`: `sat(B⁺(−A x + k (goal − x)))`.
+    pub fn input(&self, x: &DVector<f64>, goal: &DVector<f64>) -> DVector<f64> {
+        self.saturate(self.raw_input(x, goal))
     }
 
     fn saturate(&self, u: DVector<f64>) -> DVector<f64> {

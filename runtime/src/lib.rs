@@ -8,3 +8,4 @@
 
 pub mod dynamics;
 pub mod mixed;
+pub mod sim;

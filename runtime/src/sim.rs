@@ -1,0 +1,593 @@
+//! The multi-agent simulation loop (first slice of issue 6).
+//!
+//! Every agent is integrated with the exact zero-order hold at `dt`. Its
+//! nominal controller drives it towards the centre of the next region of its
+//! plan. A simulated human (`operator … { true_h = …; }`) compares, every
+//! `human_period`, the agent's plan with the plan optimal for its own `h` and
+//! pushes towards the region it prefers; the push is weighted by `κ` (eq. 6)
+//! with `d_t` measured to the regions whose entry would violate the hard
+//! specification now. A step that would still enter such a region is taken
+//! without the human's input (a shield), so the hard specification holds
+//! whatever the human does. When the region sequence changes the agent
+//! learns `h` and re-plans. Before entering a region another agent occupies,
+//! an agent holds its position and re-plans around it (Algorithm 3); after
+//! `wait_max` it moves out of the way to a free neighbouring region and then
+//! re-plans its task. Agents act in declaration order, so runs are
+//! deterministic.
+
+use crate::dynamics::{inside, locate, Discretised};
+use crate::mixed::{box_distance, kappa};
+use missionc_compiler::learn::{learn, Learner, Line};
+use missionc_compiler::model::{CheckedMission, OperatorKind, RegionId};
+use missionc_compiler::plan::{step_cost, Plan, Product, Search, Start, State};
+use missionc_compiler::tahd::{LocationId, Step, Tahd};
+use missionc_compiler::wts::{center, Controller, Wts, ARRIVAL_TOLERANCE};
+use nalgebra::DVector;
+
+/// Most integration steps of one simulation (horizon / dt is checked against it).
+pub const MAX_SIM_STEPS: usize = 10_000_000;
+
+/// One recorded sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Time.
+    pub t: f64,
+    /// State.
+    pub x: Vec<f64>,
+    /// Region, if the state is in one.
+    pub region: Option<RegionId>,
+    /// Nominal input.
+    pub u_r: Vec<f64>,
+    /// Human input.
+    pub u_h: Vec<f64>,
+    /// Its weight.
+    pub kappa: f64,
+}
+
+/// What happened.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EventKind {
+    /// The human changed its input.
+    HumanInput,
+    /// A new estimate of h.
+    HUpdate(f64),
+    /// A new plan, and why.
+    Replan(&'static str),
+    /// Holding position before an occupied region.
+    Wait,
+    /// Moving out of the way to this region.
+    TemporaryTask(RegionId),
+    /// The human's input was dropped for one step to keep the hard part.
+    Shield,
+    /// The task is done.
+    Done,
+}
+
+/// A timed event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Time.
+    pub t: f64,
+    /// What.
+    pub kind: EventKind,
+}
+
+/// `(dc, dd, dh)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Costs {
+    /// Deadline part.
+    pub dc: f64,
+    /// Avoidance part.
+    pub dd: f64,
+    /// `h·dc + (1 − h)·dd`.
+    pub dh: f64,
+}
+
+/// The trace of one agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentTrace {
+    /// Its name.
+    pub agent: String,
+    /// Thinned samples.
+    pub samples: Vec<Sample>,
+    /// Events in order.
+    pub events: Vec<Event>,
+    /// Every region entry, in order, with its time.
+    pub visited: Vec<(RegionId, f64)>,
+    /// The first plan's costs.
+    pub initial_plan: Costs,
+    /// The last plan's costs (a whole-run plan: accrued costs included).
+    pub final_plan: Costs,
+    /// §4 cost of `visited` with the real entry times.
+    pub real: Costs,
+    /// The first plan's regions.
+    pub initial_regions: Vec<RegionId>,
+    /// The estimate of h at the end.
+    pub h: f64,
+    /// Whether the task was completed (an accepting state reached).
+    pub done: bool,
+}
+
+/// The whole simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trace {
+    /// The mission's name.
+    pub mission: Option<String>,
+    /// The integration step.
+    pub dt: f64,
+    /// One trace per agent.
+    pub agents: Vec<AgentTrace>,
+}
+
+struct Agent<'a> {
+    index: usize,
+    product: Product<'a>,
+    ctl: Controller<'a>,
+    disc: Discretised,
+    x: DVector<f64>,
+    state: State,
+    tau_dc_dd: (f64, f64),
+    plan: Vec<RegionId>,
+    next: usize,
+    h: f64,
+    earlier: Vec<Line>,
+    trace: AgentTrace,
+    waited: f64,
+    temporary: bool,
+    u_h: DVector<f64>,
+    human_goal: Option<RegionId>,
+}
+
+fn costs(p: &Plan, h: f64) -> Costs {
+    Costs {
+        dc: p.dc,
+        dd: p.dd,
+        dh: h * p.dc + (1.0 - h) * p.dd,
+    }
+}
+
+/// The §4 cost of a timed run of regions, by the agent's TAhd.
+pub fn real_costs(
+    m: &CheckedMission,
+    tahd: &Tahd,
+    visited: &[(RegionId, f64)],
+    h: f64,
+) -> Option<Costs> {
+    let mut loc = tahd.initial();
+    let (mut dc, mut dd) = (0.0, 0.0);
+    for (j, &(r, t)) in visited.iter().enumerate() {
+        loc = match tahd.step(loc, &|p| m.holds(p, r), t) {
+            Step::To(l) => l,
+            _ => return None,
+        };
+        if let Some(&(_, t1)) = visited.get(j + 1) {
+            let (c, d) = step_cost(tahd, loc, t, t1);
+            dc += c;
+            dd += d;
+        }
+    }
+    Some(Costs {
+        dc,
+        dd,
+        dh: h * dc + (1.0 - h) * dd,
+    })
+}
+
+/// Why a simulation could not run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimError {
+    /// `horizon / dt` is over [`MAX_SIM_STEPS`].
+    TooManySteps(usize),
+    /// An agent has no plan from its start.
+    NoPlan(String),
+    /// An agent's plant has no nominal controller (B not of full row rank).
+    NoController(String),
+}
+
+/// The TAhd and WTS of each agent, built once; the simulation borrows them.
+pub struct Models {
+    wts: Vec<Wts>,
+    tahd: Vec<Tahd>,
+}
+
+impl Models {
+    /// Builds the models of every agent.
+    pub fn new(m: &CheckedMission) -> Models {
+        Models {
+            wts: m
+                .agents
+                .iter()
+                .map(|a| Wts::build(m, &m.dynamics[a.dynamics]).0)
+                .collect(),
+            tahd: m.agents.iter().map(|a| Tahd::build(m, a)).collect(),
+        }
+    }
+}
+
+/// Runs the mission's simulation.
+pub fn simulate(m: &CheckedMission, models: &Models) -> Result<Trace, SimError> {
+    let sim = m.simulation;
+    let steps = (sim.horizon / sim.dt).ceil();
+    if steps.is_nan() || steps > MAX_SIM_STEPS as f64 {
+        return Err(SimError::TooManySteps(steps as usize));
+    }
+    let steps = steps as usize;
+    let thin = ((0.005 / sim.dt).round() as usize).max(1);
+    let mut agents: Vec<Agent<'_>> = Vec::new();
+    for (i, a) in m.agents.iter().enumerate() {
+        let product = Product::new(m, a, &models.wts[i], &models.tahd[i]);
+        let plant = &m.dynamics[a.dynamics];
+        let ctl = Controller::new(plant).ok_or_else(|| SimError::NoController(a.name.clone()))?;
+        let start = product
+            .initial()
+            .ok_or_else(|| SimError::NoPlan(a.name.clone()))?;
+        let plan = product
+            .plan(start, a.preference.h, Search::Exact)
+            .map_err(|_| SimError::NoPlan(a.name.clone()))?;
+        let regions: Vec<RegionId> = plan.steps.iter().map(|s| s.state.region).collect();
+        let c = costs(&plan, a.preference.h);
+        let n = plant.b.ncols();
+        agents.push(Agent {
+            index: i,
+            ctl,
+            disc: Discretised::new(plant, sim.dt),
+            x: center(m, a.start),
+            state: start.state,
+            tau_dc_dd: (0.0, 0.0),
+            plan: regions.clone(),
+            next: 1,
+            h: a.preference.h,
+            earlier: vec![Line {
+                dc: plan.dc,
+                dd: plan.dd,
+            }],
+            trace: AgentTrace {
+                agent: a.name.clone(),
+                samples: Vec::new(),
+                events: Vec::new(),
+                visited: vec![(a.start, 0.0)],
+                initial_plan: c,
+                final_plan: c,
+                real: Costs::default(),
+                initial_regions: regions,
+                h: a.preference.h,
+                done: false,
+            },
+            waited: 0.0,
+            temporary: false,
+            u_h: DVector::zeros(n),
+            human_goal: None,
+            product,
+        });
+    }
+    let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
+    for k in 0..=steps {
+        let t = k as f64 * sim.dt;
+        for i in 0..agents.len() {
+            if agents[i].trace.done {
+                continue;
+            }
+            let others: Vec<(RegionId, Vec<RegionId>)> = agents
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, a)| {
+                    (
+                        a.state.region,
+                        a.plan.get(a.next..).unwrap_or_default().to_vec(),
+                    )
+                })
+                .collect();
+            step_agent(
+                m,
+                &mut agents[i],
+                t,
+                k,
+                human_every,
+                k.is_multiple_of(thin),
+                &others,
+            );
+        }
+        if agents.iter().all(|a| a.trace.done) {
+            break;
+        }
+    }
+    let mut out = Vec::new();
+    for a in agents {
+        let mut tr = a.trace;
+        tr.real = real_costs(m, &models.tahd[a.index], &tr.visited, a.h).unwrap_or_default();
+        tr.h = a.h;
+        out.push(tr);
+    }
+    Ok(Trace {
+        mission: m.name.clone(),
+        dt: sim.dt,
+        agents: out,
+    })
+}
+
+/// Regions whose entry at time `t` would violate the hard specification.
+fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<RegionId> {
+    (0..m.regions.len() as u32)
+        .map(RegionId)
+        .filter(|&r| matches!(tahd.step(loc, &|p| m.holds(p, r), t), Step::Hard(_)))
+        .collect()
+}
+
+fn replan(a: &mut Agent<'_>, t: f64, why: &'static str, blocked: Vec<RegionId>) -> bool {
+    let start = Start {
+        state: a.state,
+        tau: t,
+        dc: a.tau_dc_dd.0,
+        dd: a.tau_dc_dd.1,
+    };
+    a.product.blocked = blocked;
+    let result = a.product.plan(start, a.h, Search::Exact);
+    a.product.blocked.clear();
+    match result {
+        Ok(p) => {
+            a.plan = p.steps.iter().map(|s| s.state.region).collect();
+            a.next = 1;
+            a.trace.final_plan = costs(&p, a.h);
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::Replan(why),
+            });
+            true
+        }
+        Err(_) => false,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn step_agent(
+    m: &CheckedMission,
+    a: &mut Agent<'_>,
+    t: f64,
+    k: usize,
+    human_every: usize,
+    record: bool,
+    others: &[(RegionId, Vec<RegionId>)],
+) {
+    let occupied: Vec<RegionId> = others.iter().map(|o| o.0).collect();
+    let occupied = occupied.as_slice();
+    let agent = &m.agents[a.index];
+    let sim = m.simulation;
+    let here = a.state.region;
+    // Finished: the plan is exhausted in an accepting location, near the last centre.
+    let last = *a.plan.last().unwrap_or(&here);
+    if a.next >= a.plan.len() && (a.temporary || a.product.tahd.accepting(a.state.location)) {
+        let tol = arrival_tol(m, last);
+        if (&a.x - center(m, last)).amax() <= tol {
+            if a.temporary {
+                a.temporary = false;
+                if !replan(a, t, "resume", Vec::new()) {
+                    a.trace.done = true;
+                }
+                return;
+            }
+            a.trace.done = true;
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::Done,
+            });
+            return;
+        }
+    }
+    // The next region, unless another agent is in it.
+    let mut goal_region = a.plan.get(a.next).copied().unwrap_or(last);
+    if goal_region != here && occupied.contains(&goal_region) {
+        if a.waited == 0.0 {
+            let blocked: Vec<RegionId> = occupied.to_vec();
+            if replan(a, t, "collision", blocked) {
+                goal_region = a.plan.get(a.next).copied().unwrap_or(here);
+            }
+        }
+        if goal_region != here && occupied.contains(&goal_region) {
+            if a.waited == 0.0 || (a.waited / sim.wait_step).fract() < sim.dt / sim.wait_step {
+                a.trace.events.push(Event {
+                    t,
+                    kind: EventKind::Wait,
+                });
+            }
+            a.waited += sim.dt;
+            let blocked_region = goal_region;
+            goal_region = here;
+            if a.waited >= sim.wait_max {
+                // Temporary task: a free neighbour the hard part allows, off
+                // the way of the agent that blocks us if there is one.
+                let bad = forbidden(m, a.product.tahd, a.state.location, t);
+                let blocker_path: Vec<RegionId> = others
+                    .iter()
+                    .filter(|o| o.0 == blocked_region)
+                    .flat_map(|o| o.1.iter().copied())
+                    .collect();
+                let free: Vec<RegionId> = a
+                    .product
+                    .wts
+                    .outgoing(here)
+                    .iter()
+                    .map(|tr| tr.to)
+                    .filter(|r| !occupied.contains(r) && !bad.contains(r))
+                    .collect();
+                let out = free
+                    .iter()
+                    .copied()
+                    .find(|r| !blocker_path.contains(r))
+                    .or(free.first().copied());
+                if let Some(r) = out {
+                    a.plan = vec![here, r];
+                    a.next = 1;
+                    a.temporary = true;
+                    a.waited = 0.0;
+                    a.trace.events.push(Event {
+                        t,
+                        kind: EventKind::TemporaryTask(r),
+                    });
+                    goal_region = r;
+                }
+            }
+        }
+    } else {
+        a.waited = 0.0;
+    }
+    let goal = center(m, goal_region);
+    let u_r = a.ctl.input(&a.x, &goal);
+    // The human acts every human_period.
+    if let (Some(op), true) = (
+        m.operators.iter().find(|o| o.agent == a.index),
+        k.is_multiple_of(human_every),
+    ) {
+        if let OperatorKind::TrueH(h_star) = op.kind {
+            let start = Start {
+                state: a.state,
+                tau: t,
+                dc: a.tau_dc_dd.0,
+                dd: a.tau_dc_dd.1,
+            };
+            let wanted = a.product.plan(start, h_star, Search::Exact).ok();
+            let pref = wanted.and_then(|p| p.steps.get(1).map(|s| s.state.region));
+            let new_goal = pref.filter(|r| Some(r) != a.plan.get(a.next) && !a.temporary);
+            if new_goal != a.human_goal {
+                a.trace.events.push(Event {
+                    t,
+                    kind: EventKind::HumanInput,
+                });
+            }
+            a.human_goal = new_goal;
+            a.u_h = match new_goal {
+                Some(r) => {
+                    let d = center(m, r) - &a.x;
+                    let scale = agent.human_u_max / d.amax().max(1e-12);
+                    d * scale
+                }
+                None => DVector::zeros(a.u_h.len()),
+            };
+        }
+    }
+    // κ from the distance to the regions the hard part forbids now.
+    let bad = forbidden(m, a.product.tahd, a.state.location, t + sim.dt);
+    let d_t = bad
+        .iter()
+        .map(|&r| box_distance(&m.regions[r.0 as usize], &a.x))
+        .fold(f64::INFINITY, f64::min);
+    let mut kap = kappa(d_t, agent.kappa.margin, agent.kappa.epsilon);
+    let mut x1 = a.disc.step(&a.x, &(&u_r + &a.u_h * kap));
+    let mut r1 = region_of(m, &x1, here, goal_region);
+    let violates = |r: Option<RegionId>| r.is_some_and(|r| bad.contains(&r));
+    let collides = |r: Option<RegionId>| r.is_some_and(|r| r != here && occupied.contains(&r));
+    if kap > 0.0 && (violates(r1) || collides(r1) || r1.is_none()) {
+        kap = 0.0;
+        x1 = a.disc.step(&a.x, &u_r);
+        r1 = region_of(m, &x1, here, goal_region);
+        // One event per stretch of shielded steps.
+        let shielded_just_now = a
+            .trace
+            .events
+            .last()
+            .is_some_and(|e| e.kind == EventKind::Shield && t - e.t <= sim.human_period);
+        if shielded_just_now {
+            if let Some(e) = a.trace.events.last_mut() {
+                e.t = t;
+            }
+        } else {
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::Shield,
+            });
+        }
+    }
+    if violates(r1) || collides(r1) || r1.is_none() {
+        // Even the nominal step would leave safety: hold (the sample period
+        // is too coarse for the closed loop here).
+        x1 = a.x.clone();
+        r1 = Some(here);
+    }
+    if record {
+        a.trace.samples.push(Sample {
+            t,
+            x: a.x.iter().copied().collect(),
+            region: Some(here),
+            u_r: u_r.iter().copied().collect(),
+            u_h: a.u_h.iter().copied().collect(),
+            kappa: kap,
+        });
+    }
+    a.x = x1;
+    let t1 = t + sim.dt;
+    if let Some(r) = r1.filter(|&r| r != here) {
+        // Enter r: step the automaton with the real entry time.
+        if let Step::To(loc) = a
+            .product
+            .tahd
+            .step(a.state.location, &|p| m.holds(p, r), t1)
+        {
+            let (dc, dd) = step_cost(
+                a.product.tahd,
+                a.state.location,
+                a.trace.visited.last().map_or(0.0, |v| v.1),
+                t1,
+            );
+            a.tau_dc_dd = (a.tau_dc_dd.0 + dc, a.tau_dc_dd.1 + dd);
+            a.state = State {
+                region: r,
+                location: loc,
+            };
+            a.trace.visited.push((r, t1));
+            if a.plan.get(a.next) == Some(&r) {
+                a.next += 1;
+            } else if !a.temporary {
+                // The human changed the region sequence: learn h, then re-plan.
+                let start = Start {
+                    state: a.state,
+                    tau: t1,
+                    dc: a.tau_dc_dd.0,
+                    dd: a.tau_dc_dd.1,
+                };
+                let saved = a.h;
+                if let Ok(l) = learn(&a.product, start, &a.earlier, Learner::Exact) {
+                    a.h = l.h;
+                    a.trace.events.push(Event {
+                        t: t1,
+                        kind: EventKind::HUpdate(l.h),
+                    });
+                }
+                if !replan(a, t1, "human", Vec::new()) {
+                    a.h = saved;
+                }
+                // The new plan is one more earlier suggestion for the next learning step.
+                let c = a.trace.final_plan;
+                a.earlier.push(Line { dc: c.dc, dd: c.dd });
+            }
+        }
+    }
+}
+
+fn arrival_tol(m: &CheckedMission, r: RegionId) -> f64 {
+    let reg = &m.regions[r.0 as usize];
+    ARRIVAL_TOLERANCE
+        * reg
+            .min
+            .iter()
+            .zip(&reg.max)
+            .map(|(a, b)| (b - a) / 2.0)
+            .fold(f64::INFINITY, f64::min)
+}
+
+/// The region of `x`, trying the current and goal regions first. On a facet
+/// shared by the two, the current region wins until the state is strictly
+/// past it.
+fn region_of(
+    m: &CheckedMission,
+    x: &DVector<f64>,
+    here: RegionId,
+    goal: RegionId,
+) -> Option<RegionId> {
+    if inside(&m.regions[here.0 as usize], x) {
+        return Some(here);
+    }
+    if inside(&m.regions[goal.0 as usize], x) {
+        return Some(goal);
+    }
+    locate(m, x)
+}

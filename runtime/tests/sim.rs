@@ -1,0 +1,122 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! Simulations audited as a user would: the hard specification holds along
+//! the visited regions, no two agents are ever in one region at once, and
+//! the reported real costs are the §4 costs of `visited`.
+
+use missionc_compiler::model::{CheckedMission, RegionId};
+use missionc_compiler::tahd::{Step, Tahd};
+use missionc_compiler::{check, CheckedMission as M};
+use missionc_runtime::sim::{real_costs, simulate, EventKind, Models, Trace};
+
+fn mission(text: &str) -> M {
+    let c = check(text);
+    c.mission
+        .unwrap_or_else(|| panic!("{text}\n{:#?}", c.diagnostics))
+}
+
+/// Every region an agent entered is allowed by its hard part at that time.
+fn audit_hard(m: &CheckedMission, t: &Trace) {
+    for (a, tr) in m.agents.iter().zip(&t.agents) {
+        let tahd = Tahd::build(m, a);
+        let mut loc = tahd.initial();
+        for &(r, time) in &tr.visited {
+            match tahd.step(loc, &|p| m.holds(p, r), time) {
+                Step::To(l) => loc = l,
+                other => panic!(
+                    "agent {} entered {} at {time}: {other:?}",
+                    a.name, m.regions[r.0 as usize].name
+                ),
+            }
+        }
+    }
+}
+
+/// No two agents occupy a region at the same time (from the entry times).
+fn audit_collisions(m: &CheckedMission, t: &Trace, horizon: f64) {
+    let stays = |tr: &missionc_runtime::sim::AgentTrace| -> Vec<(RegionId, f64, f64)> {
+        tr.visited
+            .iter()
+            .enumerate()
+            .map(|(i, &(r, t0))| (r, t0, tr.visited.get(i + 1).map_or(horizon + 1.0, |v| v.1)))
+            .collect()
+    };
+    for i in 0..t.agents.len() {
+        for j in 0..i {
+            for (r1, a0, a1) in stays(&t.agents[i]) {
+                for (r2, b0, b1) in stays(&t.agents[j]) {
+                    assert!(
+                        r1 != r2 || a1 <= b0 || b1 <= a0,
+                        "{} and {} both in {} around {a0}..{a1} / {b0}..{b1}",
+                        t.agents[i].agent,
+                        t.agents[j].agent,
+                        m.regions[r1.0 as usize].name
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn audit(m: &CheckedMission, t: &Trace) {
+    audit_hard(m, t);
+    audit_collisions(m, t, m.simulation.horizon);
+    for (a, tr) in m.agents.iter().zip(&t.agents) {
+        let tahd = Tahd::build(m, a);
+        let real = real_costs(m, &tahd, &tr.visited, tr.h).unwrap();
+        assert!((real.dc - tr.real.dc).abs() < 1e-9 && (real.dd - tr.real.dd).abs() < 1e-9);
+        assert_eq!(tr.visited[0], (a.start, 0.0));
+    }
+}
+
+#[test]
+fn the_case_study() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/case_study.mission"
+    ))
+    .unwrap();
+    let m = mission(&text);
+    let models = Models::new(&m);
+    let t = simulate(&m, &models).unwrap();
+    audit(&m, &t);
+    let ag1 = &t.agents[0];
+    assert!(ag1.done && t.agents[1].done);
+    // The human steers agent 1 into the yellow r5; it learns h = 1 and its dh falls.
+    let r5 = RegionId(m.regions.iter().position(|r| r.name == "r5").unwrap() as u32);
+    assert_eq!(ag1.visited[1].0, r5);
+    assert!(ag1.events.iter().any(|e| e.kind == EventKind::HUpdate(1.0)));
+    assert_eq!(ag1.h, 1.0);
+    assert!(ag1.final_plan.dh < ag1.initial_plan.dh);
+    // Deterministic.
+    assert_eq!(simulate(&m, &models).unwrap(), t);
+}
+
+#[test]
+fn a_head_on_corridor_is_resolved_by_stepping_aside() {
+    // a ⇄ b through a one-region corridor c with a side pocket p; a and b swap ends.
+    let text = "region west = box [0, 0] .. [1, 1];\nregion c = box [1, 0] .. [2, 1];\n\
+                region east = box [2, 0] .. [3, 1];\nregion pocket = box [1, 1] .. [2, 2];\n\
+                dynamics d { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 5; }\n\
+                agent a { dynamics d; start west; soft: F east; }\n\
+                agent b { dynamics d; start east; soft: F west; }\n\
+                simulation { dt = 0.01; horizon = 20; wait_step = 0.1; wait_max = 0.5; }\n";
+    let m = mission(text);
+    let models = Models::new(&m);
+    let t = simulate(&m, &models).unwrap();
+    audit(&m, &t);
+    assert!(
+        t.agents.iter().all(|a| a.done),
+        "{:#?}",
+        t.agents
+            .iter()
+            .map(|a| (&a.visited, &a.events))
+            .collect::<Vec<_>>()
+    );
+    assert!(
+        t.agents.iter().any(|a| a
+            .events
+            .iter()
+            .any(|e| matches!(e.kind, EventKind::TemporaryTask(_)))),
+        "only the temporary task resolves it"
+    );
+}
