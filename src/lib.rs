@@ -830,7 +830,7 @@ fn summary(m: &missionc_compiler::CheckedMission, t: &missionc_runtime::sim::Tra
 }
 
 fn simulate(fmt: MessageFormat, file: &Path, out: Option<&Path>, format: Format) -> i32 {
-    use missionc_runtime::sim::{simulate as run_sim, Models, SimError};
+    use missionc_runtime::sim::{Models, SimError};
     if format == Format::Dot {
         return usage_error("`simulate` prints text or json");
     }
@@ -842,7 +842,25 @@ fn simulate(fmt: MessageFormat, file: &Path, out: Option<&Path>, format: Format)
         return EXIT_INPUT;
     };
     let models = Models::new(&m);
-    let trace = match run_sim(&m, &models) {
+    // Scripted operators: files relative to the mission file.
+    let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
+    for op in &m.operators {
+        if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
+            let full = file.parent().unwrap_or(Path::new(".")).join(path);
+            let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
+            let parsed = std::fs::read_to_string(&full)
+                .map_err(|e| e.to_string())
+                .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            match parsed {
+                Ok(sc) => scripts[op.agent] = Some(sc),
+                Err(e) => {
+                    eprintln!("error: operator script `{}`: {e}", full.display());
+                    return EXIT_INPUT;
+                }
+            }
+        }
+    }
+    let trace = match missionc_runtime::sim::simulate_with(&m, &models, &scripts) {
         Ok(t) => t,
         Err(SimError::TooManySteps(n)) => {
             eprintln!("error: the simulation would take {n} steps; raise `dt` or lower `horizon`");

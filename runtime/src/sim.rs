@@ -204,8 +204,47 @@ impl Models {
     }
 }
 
-/// Runs the mission's simulation.
+/// Time-stamped human inputs replayed for one agent (`operator … { script
+/// "…"; }`): `(t, u_h)` sorted by `t`, each held until the next.
+pub type Script = Vec<(f64, Vec<f64>)>;
+
+/// Parses a script file's text: lines `t, u1, u2, …`, `#` comments, blank
+/// lines skipped. Errors name the line.
+pub fn parse_script(text: &str, inputs: usize) -> Result<Script, String> {
+    let mut out: Script = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let nums: Result<Vec<f64>, _> = line.split(',').map(|f| f.trim().parse::<f64>()).collect();
+        let nums = nums.map_err(|e| format!("line {}: {e}", i + 1))?;
+        if nums.len() != inputs + 1 || nums.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "line {}: expected `t` and {inputs} finite inputs",
+                i + 1
+            ));
+        }
+        if out.last().is_some_and(|(t, _)| nums[0] < *t) {
+            return Err(format!("line {}: times must not decrease", i + 1));
+        }
+        out.push((nums[0], nums[1..].to_vec()));
+    }
+    Ok(out)
+}
+
+/// Runs the mission's simulation with no scripted humans.
 pub fn simulate(m: &CheckedMission, models: &Models) -> Result<Trace, SimError> {
+    simulate_with(m, models, &[])
+}
+
+/// Runs the mission's simulation; `scripts[i]` replays agent `i`'s
+/// operator script (the CLI reads the files: the runtime does no IO).
+pub fn simulate_with(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
     if steps.is_nan() || steps > MAX_SIM_STEPS as f64 {
@@ -278,6 +317,7 @@ pub fn simulate(m: &CheckedMission, models: &Models) -> Result<Trace, SimError> 
                     )
                 })
                 .collect();
+            let script = scripts.get(i).and_then(|x| x.as_ref());
             step_agent(
                 m,
                 &mut agents[i],
@@ -286,6 +326,7 @@ pub fn simulate(m: &CheckedMission, models: &Models) -> Result<Trace, SimError> 
                 human_every,
                 k.is_multiple_of(thin),
                 &others,
+                script,
             );
         }
         if agents.iter().all(|a| a.trace.done) {
@@ -348,6 +389,7 @@ fn step_agent(
     human_every: usize,
     record: bool,
     others: &[(RegionId, Vec<RegionId>)],
+    script: Option<&Script>,
 ) {
     let occupied: Vec<RegionId> = others.iter().map(|o| o.0).collect();
     let occupied = occupied.as_slice();
@@ -433,6 +475,25 @@ fn step_agent(
     }
     let goal = center(m, goal_region);
     let u_r = a.ctl.input(&a.x, &goal);
+    // A scripted human: the last input at or before t, bounded by the human u_max.
+    if let Some(sc) = script {
+        let i = sc.partition_point(|(ts, _)| *ts <= t + 1e-12);
+        let u = i.checked_sub(1).map(|i| &sc[i].1);
+        let bound = agent.human_u_max;
+        let next = match u {
+            Some(v) if v.len() == a.u_h.len() => {
+                DVector::from_iterator(v.len(), v.iter().map(|x| x.clamp(-bound, bound)))
+            }
+            _ => DVector::zeros(a.u_h.len()),
+        };
+        if next != a.u_h {
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::HumanInput,
+            });
+        }
+        a.u_h = next;
+    }
     // The human acts every human_period.
     if let (Some(op), true) = (
         m.operators.iter().find(|o| o.agent == a.index),

@@ -120,3 +120,50 @@ fn a_head_on_corridor_is_resolved_by_stepping_aside() {
         "only the temporary task resolves it"
     );
 }
+
+use missionc_runtime::sim::{parse_script, simulate_with, Script};
+use proptest::prelude::*;
+
+/// A 3×3 partition with a red centre and a yellow corner; two agents cross.
+const ARENA: &str = "region a1 = box [0, 0] .. [1, 1];\nregion a2 = box [1, 0] .. [2, 1];\nregion a3 = box [2, 0] .. [3, 1];\n\
+    region b1 = box [0, 1] .. [1, 2];\nregion b2 = box [1, 1] .. [2, 2] label red;\nregion b3 = box [2, 1] .. [3, 2];\n\
+    region c1 = box [0, 2] .. [1, 3] label yellow;\nregion c2 = box [1, 2] .. [2, 3];\nregion c3 = box [2, 2] .. [3, 3];\n\
+    dynamics d { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 4; }\n\
+    agent x { dynamics d; start a1; hard: G !red; soft: G !yellow && F <= 3 c3; human { u_max = 8; } }\n\
+    agent y { dynamics d; start c3; hard: G !red; soft: F <= 3 a1; }\n\
+    operator x { script \"unused.csv\"; }\n\
+    simulation { dt = 0.01; horizon = 30; human_period = 0.05; wait_step = 0.05; wait_max = 0.3; }\n";
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_and_adversarial_humans_never_break_the_hard_part_or_collide(
+        pushes in prop::collection::vec((0.0f64..8.0, -1.0f64..1.0, -1.0f64..1.0), 1..12),
+        adversarial in any::<bool>(),
+    ) {
+        let m = mission(ARENA);
+        let models = Models::new(&m);
+        let mut script: Script = Vec::new();
+        let mut ts: Vec<f64> = pushes.iter().map(|p| p.0).collect();
+        ts.sort_by(f64::total_cmp);
+        for (t, p) in ts.iter().zip(&pushes) {
+            // Adversarial: full strength towards the red centre (1.5, 1.5) from wherever x starts.
+            let u = if adversarial { vec![8.0, 8.0] } else { vec![8.0 * p.1, 8.0 * p.2] };
+            script.push((*t, u));
+        }
+        let t = simulate_with(&m, &models, &[Some(script), None]).unwrap();
+        audit(&m, &t);
+    }
+}
+
+#[test]
+fn scripts_parse_with_comments_and_reject_bad_lines() {
+    let s = parse_script("# t, u1, u2\n0, 1, 0\n\n0.5, 0, -1 # turn\n", 2).unwrap();
+    assert_eq!(s, vec![(0.0, vec![1.0, 0.0]), (0.5, vec![0.0, -1.0])]);
+    assert!(parse_script("0, 1\n", 2).unwrap_err().contains("line 1"));
+    assert!(parse_script("1, 0, 0\n0, 0, 0\n", 2)
+        .unwrap_err()
+        .contains("decrease"));
+    assert!(parse_script("0, x, 0\n", 2).is_err());
+}
