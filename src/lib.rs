@@ -3,6 +3,7 @@
 //! library crates do no IO; everything that touches files or terminals is
 //! here.
 
+pub mod plot;
 pub mod render;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -100,6 +101,9 @@ pub enum Command {
         /// Write the trace JSON here.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Draw the workspace, plans and trajectories to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
         /// Output format of the summary (json: the trace).
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
@@ -829,7 +833,13 @@ fn summary(m: &missionc_compiler::CheckedMission, t: &missionc_runtime::sim::Tra
     s
 }
 
-fn simulate(fmt: MessageFormat, file: &Path, out: Option<&Path>, format: Format) -> i32 {
+fn simulate(
+    fmt: MessageFormat,
+    file: &Path,
+    out: Option<&Path>,
+    plot_to: Option<&Path>,
+    format: Format,
+) -> i32 {
     use missionc_runtime::sim::{Models, SimError};
     if format == Format::Dot {
         return usage_error("`simulate` prints text or json");
@@ -879,6 +889,16 @@ fn simulate(fmt: MessageFormat, file: &Path, out: Option<&Path>, format: Format)
     if let Some(p) = out {
         if let Err(e) = std::fs::write(p, format!("{json:#}\n")) {
             return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+        }
+    }
+    if let Some(p) = plot_to {
+        match plot::svg(&m, &trace) {
+            Ok(svg) => {
+                if let Err(e) = std::fs::write(p, svg) {
+                    return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+                }
+            }
+            Err(e) => return usage_error(&format!("cannot plot: {e}")),
         }
     }
     let text = match format {
@@ -965,7 +985,12 @@ pub fn run(cli: Cli) -> i32 {
             learner,
             format,
         } => learn(fmt, &file, &agent, &followed, learner, format),
-        Command::Simulate { file, out, format } => simulate(fmt, &file, out.as_deref(), format),
+        Command::Simulate {
+            file,
+            out,
+            plot,
+            format,
+        } => simulate(fmt, &file, out.as_deref(), plot.as_deref(), format),
         Command::Explain { code } => explain(&code),
     }
 }

@@ -694,3 +694,27 @@ fn simulate_the_case_study() {
         assert!((k - k.round()).abs() < 1e-6);
     }
 }
+
+#[test]
+fn simulate_plots_an_svg_figure() {
+    let dir = tempdir();
+    let fig = dir.join("fig.svg");
+    missionc()
+        .args([
+            "simulate",
+            "examples/case_study.mission",
+            "--plot",
+            fig.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(&fig).unwrap();
+    assert!(svg.starts_with("<svg") || svg.contains("<svg"));
+    for r in ["r1", "r5", "r16"] {
+        assert!(svg.contains(&format!(">{r}<")), "{r} is labelled");
+    }
+    assert!(
+        svg.contains("stroke-dasharray") || svg.matches("<polyline").count() >= 2,
+        "plans and trajectories"
+    );
+}
