@@ -710,11 +710,12 @@ fn simulate_plots_an_svg_figure() {
         .success();
     let svg = std::fs::read_to_string(&fig).unwrap();
     assert!(svg.starts_with("<svg") || svg.contains("<svg"));
-    for r in ["r1", "r5", "r16"] {
-        assert!(svg.contains(&format!(">{r}<")), "{r} is labelled");
+    for r in ["r13", "r5", "r16"] {
+        assert!(svg.lines().any(|l| l.trim() == r), "{r} is labelled");
     }
+    // Dashed plans are drawn as many short segments, beside the trajectories.
     assert!(
-        svg.contains("stroke-dasharray") || svg.matches("<polyline").count() >= 2,
+        svg.matches("<polyline").count() > 20,
         "plans and trajectories"
     );
 }
