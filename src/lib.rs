@@ -870,7 +870,23 @@ fn simulate(
             }
         }
     }
-    let trace = match missionc_runtime::sim::simulate_with(&m, &models, &scripts) {
+    // A progress bar on a terminal, for runs of more than a second or so.
+    let steps = (m.simulation.horizon / m.simulation.dt) as u64;
+    let bar = (std::io::stderr().is_terminal() && steps > 100_000).then(|| {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_message("simulating");
+        b
+    });
+    let mut progress = |f: f64| {
+        if let Some(b) = &bar {
+            b.set_position((f * 1000.0) as u64);
+        }
+    };
+    let result = missionc_runtime::sim::simulate_with(&m, &models, &scripts, &mut progress);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let trace = match result {
         Ok(t) => t,
         Err(SimError::TooManySteps(n)) => {
             eprintln!("error: the simulation would take {n} steps; raise `dt` or lower `horizon`");

@@ -136,6 +136,8 @@ struct Agent<'a> {
     temporary: bool,
     u_h: DVector<f64>,
     human_goal: Option<RegionId>,
+    /// Cached forbidden regions: (location, time computed, regions).
+    bad: (LocationId, f64, Vec<RegionId>),
 }
 
 fn costs(p: &Plan, h: f64) -> Costs {
@@ -235,15 +237,17 @@ pub fn parse_script(text: &str, inputs: usize) -> Result<Script, String> {
 
 /// Runs the mission's simulation with no scripted humans.
 pub fn simulate(m: &CheckedMission, models: &Models) -> Result<Trace, SimError> {
-    simulate_with(m, models, &[])
+    simulate_with(m, models, &[], &mut |_| {})
 }
 
 /// Runs the mission's simulation; `scripts[i]` replays agent `i`'s
-/// operator script (the CLI reads the files: the runtime does no IO).
+/// operator script (the CLI reads the files: the runtime does no IO), and
+/// `progress` is told the fraction of the horizon done, now and then.
 pub fn simulate_with(
     m: &CheckedMission,
     models: &Models,
     scripts: &[Option<Script>],
+    progress: &mut dyn FnMut(f64),
 ) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
@@ -296,12 +300,17 @@ pub fn simulate_with(
             temporary: false,
             u_h: DVector::zeros(n),
             human_goal: None,
+            bad: (LocationId(u32::MAX), f64::NEG_INFINITY, Vec::new()),
             product,
         });
     }
     let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
+    let report_every = (steps / 200).max(1);
     for k in 0..=steps {
         let t = k as f64 * sim.dt;
+        if k % report_every == 0 {
+            progress(k as f64 / steps.max(1) as f64);
+        }
         for i in 0..agents.len() {
             if agents[i].trace.done {
                 continue;
@@ -527,7 +536,19 @@ fn step_agent(
         }
     }
     // κ from the distance to the regions the hard part forbids now.
-    let bad = forbidden(m, a.product.tahd, a.state.location, t + sim.dt);
+    // The regions the hard part forbids, for d_t: recomputed when the
+    // location changes or a human period has passed (a deadline can make
+    // more regions forbidden as time goes on). Safety itself does not rely on
+    // this cache: every region entry is checked exactly below.
+    let stale = a.bad.0 != a.state.location || t - a.bad.1 >= sim.human_period;
+    if stale {
+        a.bad = (
+            a.state.location,
+            t,
+            forbidden(m, a.product.tahd, a.state.location, t + sim.dt),
+        );
+    }
+    let bad = a.bad.2.clone();
     let d_t = bad
         .iter()
         .map(|&r| box_distance(&m.regions[r.0 as usize], &a.x))
@@ -535,7 +556,12 @@ fn step_agent(
     let mut kap = kappa(d_t, agent.kappa.margin, agent.kappa.epsilon);
     let mut x1 = a.disc.step(&a.x, &(&u_r + &a.u_h * kap));
     let mut r1 = region_of(m, &x1, here, goal_region);
-    let violates = |r: Option<RegionId>| r.is_some_and(|r| bad.contains(&r));
+    let (tahd, loc, t1) = (a.product.tahd, a.state.location, t + sim.dt);
+    let violates = |r: Option<RegionId>| {
+        r.is_some_and(|r| {
+            r != here && matches!(tahd.step(loc, &|p| m.holds(p, r), t1), Step::Hard(_))
+        })
+    };
     let collides = |r: Option<RegionId>| r.is_some_and(|r| r != here && occupied.contains(&r));
     if kap > 0.0 && (violates(r1) || collides(r1) || r1.is_none()) {
         kap = 0.0;

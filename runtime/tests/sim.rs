@@ -152,7 +152,7 @@ proptest! {
             let u = if adversarial { vec![8.0, 8.0] } else { vec![8.0 * p.1, 8.0 * p.2] };
             script.push((*t, u));
         }
-        let t = simulate_with(&m, &models, &[Some(script), None]).unwrap();
+        let t = simulate_with(&m, &models, &[Some(script), None], &mut |_| {}).unwrap();
         audit(&m, &t);
     }
 }
