@@ -623,7 +623,7 @@ fn step_agent(
             a.trace.visited.push((r, t1));
             if a.plan.get(a.next) == Some(&r) {
                 a.next += 1;
-            } else if !a.temporary {
+            } else if !a.temporary && kap > 0.0 && a.u_h.amax() > 0.0 {
                 // The human changed the region sequence: learn h, then re-plan.
                 let start = Start {
                     state: a.state,
@@ -645,6 +645,10 @@ fn step_agent(
                 // The new plan is one more earlier suggestion for the next learning step.
                 let c = a.trace.final_plan;
                 a.earlier.push(Line { dc: c.dc, dd: c.dd });
+            } else if !a.temporary {
+                // The closed loop itself took another region (a corner, a
+                // re-planned route): re-plan from here, without learning.
+                replan(a, t1, "deviation", Vec::new());
             }
         }
     }
