@@ -87,6 +87,18 @@ fn the_case_study() {
     assert!(ag1.events.iter().any(|e| e.kind == EventKind::HUpdate(1.0)));
     assert_eq!(ag1.h, 1.0);
     assert!(ag1.final_plan.dh < ag1.initial_plan.dh);
+    // The agents block each other at the corridor; agent 2 steps into the pocket r13.
+    assert!(
+        ag1.events.iter().any(|e| e.kind == EventKind::Wait),
+        "{:?}",
+        ag1.events
+    );
+    let r13 = RegionId(m.regions.iter().position(|r| r.name == "r13").unwrap() as u32);
+    assert!(t.agents[1].visited.iter().any(|v| v.0 == r13));
+    assert!(t.agents[1]
+        .events
+        .iter()
+        .any(|e| e.kind == EventKind::Replan("collision")));
     // Deterministic.
     assert_eq!(simulate(&m, &models).unwrap(), t);
 }
