@@ -175,6 +175,37 @@ pub fn real_costs(
     })
 }
 
+/// The §4 cost of a route of regions timed with the WTS durations, if every
+/// step is a transition and the route ends accepting.
+fn estimate(
+    m: &CheckedMission,
+    wts: &Wts,
+    tahd: &Tahd,
+    visited: &[(RegionId, f64)],
+    h: f64,
+) -> Option<Costs> {
+    let mut timed = Vec::with_capacity(visited.len());
+    let mut t = 0.0;
+    for (i, &(r, _)) in visited.iter().enumerate() {
+        if i > 0 {
+            let prev = visited[i - 1].0;
+            t += wts.outgoing(prev).iter().find(|tr| tr.to == r)?.duration;
+        }
+        timed.push((r, t));
+    }
+    let mut loc = tahd.initial();
+    for &(r, t) in &timed {
+        loc = match tahd.step(loc, &|p| m.holds(p, r), t) {
+            Step::To(l) => l,
+            _ => return None,
+        };
+    }
+    if !tahd.accepting(loc) {
+        return None;
+    }
+    real_costs(m, tahd, &timed, h)
+}
+
 /// Why a simulation could not run.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SimError {
@@ -346,6 +377,21 @@ pub fn simulate_with(
     for a in agents {
         let mut tr = a.trace;
         tr.real = real_costs(m, &models.tahd[a.index], &tr.visited, a.h).unwrap_or_default();
+        // The final plan's estimate, as the paper's Table II has it: the route
+        // actually taken (detours included), timed with the transition
+        // system's over-approximated durations. Kept as the last search's
+        // estimate when the route is not a run of the transition system.
+        if tr.done {
+            if let Some(est) = estimate(
+                m,
+                &models.wts[a.index],
+                &models.tahd[a.index],
+                &tr.visited,
+                a.h,
+            ) {
+                tr.final_plan = est;
+            }
+        }
         tr.h = a.h;
         out.push(tr);
     }
