@@ -99,6 +99,18 @@ fn the_case_study() {
         .events
         .iter()
         .any(|e| e.kind == EventKind::Replan("collision")));
+    // Table II's pattern: agent 2's estimate rises with the detour, and the real
+    // distances are below the estimates.
+    let ag2 = &t.agents[1];
+    assert!(
+        ag2.final_plan.dh > ag2.initial_plan.dh,
+        "{:?} vs {:?}",
+        ag2.final_plan,
+        ag2.initial_plan
+    );
+    for a in &t.agents {
+        assert!(a.real.dh <= a.final_plan.dh + 1e-9);
+    }
     // Deterministic.
     assert_eq!(simulate(&m, &models).unwrap(), t);
 }
