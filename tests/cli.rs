@@ -30,7 +30,7 @@ fn case_study_checks_clean() {
         .assert()
         .success();
     assert!(
-        stderr(&a).contains("ok (15 regions, 2 agents)"),
+        stderr(&a).contains("ok (16 regions, 2 agents)"),
         "{}",
         stderr(&a)
     );
@@ -467,7 +467,7 @@ fn plan_of_the_case_study() {
     // Never the hard-forbidden red regions.
     assert!(run
         .iter()
-        .all(|s| !["r11", "r12"].contains(&s["region"].as_str().unwrap())));
+        .all(|s| !["r9", "r11", "r12"].contains(&s["region"].as_str().unwrap())));
 }
 
 #[test]
@@ -514,7 +514,7 @@ fn compile_emits_the_product_with_counts_and_safe_sets() {
     // No product state lies in a red region: those steps violate the hard part.
     assert!(states
         .iter()
-        .all(|s| !["r11", "r12"].contains(&s["region"].as_str().unwrap())));
+        .all(|s| !["r9", "r11", "r12"].contains(&s["region"].as_str().unwrap())));
     assert!(states.iter().any(|s| s["accepting"] == true));
     let text = missionc()
         .args([
@@ -551,16 +551,12 @@ fn compile_emits_the_wts_of_the_case_study() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&j)).unwrap();
     assert_eq!(v["dimension"], 2);
     let states = v["states"].as_array().unwrap();
-    assert_eq!(states.len(), 15);
+    assert_eq!(states.len(), 16);
     let r2 = states.iter().find(|s| s["name"] == "r2").unwrap();
     assert_eq!(r2["labels"], serde_json::json!(["r2", "e"]));
     assert_eq!(r2["box"]["min"], serde_json::json!([0.5, 0.0]));
     let ts = v["transitions"].as_array().unwrap();
-    assert_eq!(
-        ts.len(),
-        46,
-        "23 shared facets (the tall r5 has four neighbours), both ways"
-    );
+    assert_eq!(ts.len(), 50, "25 shared facets, both ways");
     assert!(ts
         .iter()
         .all(|t| t["source"] == "auto" && t["duration"].as_f64().unwrap() > 0.0));

@@ -95,7 +95,7 @@ fn the_case_study() {
     ))
     .unwrap();
     let m = ok(&text);
-    assert_eq!(m.regions.len(), 15);
+    assert_eq!(m.regions.len(), 16);
     assert_eq!(m.agents.len(), 2);
     assert_eq!(m.dimension, 2);
     assert_eq!(m.dynamics[0].a.as_slice(), &[1.0, 0.0, 1.0, 2.0]); // column-major [[1, 1], [0, 2]]

@@ -12,7 +12,7 @@ fn case_study_parses() {
     assert!(p.diagnostics.is_empty(), "{:#?}", p.diagnostics);
     assert_eq!(
         p.mission.unwrap().items.len(),
-        1 + 15 + 6 + 1 + 1 + 1 + 2 + 1 + 1
+        1 + 16 + 6 + 1 + 1 + 1 + 2 + 1 + 1
     );
 }
 

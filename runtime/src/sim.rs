@@ -119,6 +119,18 @@ pub struct Trace {
     pub agents: Vec<AgentTrace>,
 }
 
+/// What an agent knows of another (positions and plans are broadcast).
+struct Other {
+    region: RegionId,
+    path: Vec<RegionId>,
+    index: usize,
+    waiting_for: Option<RegionId>,
+    /// On a temporary task: it is clearing the way.
+    clearing: bool,
+    /// Whether it has a free neighbouring region to step aside into.
+    can_step_aside: bool,
+}
+
 struct Agent<'a> {
     index: usize,
     product: Product<'a>,
@@ -346,15 +358,27 @@ pub fn simulate_with(
             if agents[i].trace.done {
                 continue;
             }
-            let others: Vec<(RegionId, Vec<RegionId>)> = agents
+            let occupied_all: Vec<RegionId> = agents.iter().map(|a| a.state.region).collect();
+            // Each other agent: its region, the rest of its plan, its index
+            // and the region it is waiting to enter, if any.
+            let others: Vec<Other> = agents
                 .iter()
                 .enumerate()
                 .filter(|(j, _)| *j != i)
-                .map(|(_, a)| {
-                    (
-                        a.state.region,
-                        a.plan.get(a.next..).unwrap_or_default().to_vec(),
-                    )
+                .map(|(j, a)| Other {
+                    region: a.state.region,
+                    path: a.plan.get(a.next..).unwrap_or_default().to_vec(),
+                    index: j,
+                    waiting_for: (a.waited > 0.0)
+                        .then(|| a.plan.get(a.next).copied())
+                        .flatten(),
+                    clearing: a.temporary,
+                    can_step_aside: a
+                        .product
+                        .wts
+                        .outgoing(a.state.region)
+                        .iter()
+                        .any(|tr| occupied_all.iter().all(|&o| o != tr.to)),
                 })
                 .collect();
             let script = scripts.get(i).and_then(|x| x.as_ref());
@@ -443,10 +467,10 @@ fn step_agent(
     k: usize,
     human_every: usize,
     record: bool,
-    others: &[(RegionId, Vec<RegionId>)],
+    others: &[Other],
     script: Option<&Script>,
 ) {
-    let occupied: Vec<RegionId> = others.iter().map(|o| o.0).collect();
+    let occupied: Vec<RegionId> = others.iter().map(|o| o.region).collect();
     let occupied = occupied.as_slice();
     let agent = &m.agents[a.index];
     let sim = m.simulation;
@@ -490,14 +514,23 @@ fn step_agent(
             a.waited += sim.dt;
             let blocked_region = goal_region;
             goal_region = here;
-            if a.waited >= sim.wait_max {
+            // Two agents waiting for each other: the one declared first keeps
+            // its way if the other can step aside (deterministic, so no
+            // livelock); otherwise it steps aside itself.
+            // An agent already stepping aside is clearing the way: wait for it.
+            let has_way = others.iter().any(|o| {
+                o.region == blocked_region
+                    && (o.clearing
+                        || (o.index > a.index && o.waiting_for == Some(here) && o.can_step_aside))
+            });
+            if a.waited >= sim.wait_max && !has_way {
                 // Temporary task: a free neighbour the hard part allows, off
                 // the way of the agent that blocks us if there is one.
                 let bad = forbidden(m, a.product.tahd, a.state.location, t);
                 let blocker_path: Vec<RegionId> = others
                     .iter()
-                    .filter(|o| o.0 == blocked_region)
-                    .flat_map(|o| o.1.iter().copied())
+                    .filter(|o| o.region == blocked_region)
+                    .flat_map(|o| o.path.iter().copied())
                     .collect();
                 let free: Vec<RegionId> = a
                     .product

@@ -95,10 +95,12 @@ fn the_case_study() {
     );
     let r13 = RegionId(m.regions.iter().position(|r| r.name == "r13").unwrap() as u32);
     assert!(t.agents[1].visited.iter().any(|v| v.0 == r13));
+    // Agent 2 cannot re-plan around the corridor: it waits, then steps aside.
+    assert!(t.agents[1].events.iter().any(|e| e.kind == EventKind::Wait));
     assert!(t.agents[1]
         .events
         .iter()
-        .any(|e| e.kind == EventKind::Replan("collision")));
+        .any(|e| e.kind == EventKind::TemporaryTask(r13)));
     // Table II's pattern: agent 2's estimate rises with the detour, and the real
     // distances are below the estimates.
     let ag2 = &t.agents[1];
