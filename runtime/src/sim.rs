@@ -150,6 +150,9 @@ struct Agent<'a> {
     human_goal: Option<RegionId>,
     /// Cached forbidden regions: (location, time computed, regions).
     bad: (LocationId, f64, Vec<RegionId>),
+    /// `Q_T` of the current plan's product (§7): states from which no
+    /// accepting state is reachable.
+    q_t: std::collections::HashSet<State>,
 }
 
 fn costs(p: &Plan, h: f64) -> Costs {
@@ -344,6 +347,7 @@ pub fn simulate_with(
             u_h: DVector::zeros(n),
             human_goal: None,
             bad: (LocationId(u32::MAX), f64::NEG_INFINITY, Vec::new()),
+            q_t: dead_ends(&product, start, a.preference.h),
             product,
         });
     }
@@ -434,6 +438,36 @@ fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<Re
         .collect()
 }
 
+/// The regions a step may not enter for the human's sake: those whose entry
+/// at `t` violates the hard part, or leads to a `Q_T` state (§7, §10), from
+/// which the task can no longer be completed.
+fn dangerous(
+    m: &CheckedMission,
+    tahd: &Tahd,
+    q_t: &std::collections::HashSet<State>,
+    loc: LocationId,
+    t: f64,
+) -> Vec<RegionId> {
+    (0..m.regions.len() as u32)
+        .map(RegionId)
+        .filter(|&r| match tahd.step(loc, &|p| m.holds(p, r), t) {
+            Step::To(l) => q_t.contains(&State {
+                region: r,
+                location: l,
+            }),
+            _ => true,
+        })
+        .collect()
+}
+
+/// `Q_T` of the product materialised from `start` (empty if it is too large).
+fn dead_ends(product: &Product<'_>, start: Start, h: f64) -> std::collections::HashSet<State> {
+    product
+        .materialise(start, h)
+        .map(|g| g.q_t(product.tahd).into_iter().collect())
+        .unwrap_or_default()
+}
+
 fn replan(a: &mut Agent<'_>, t: f64, why: &'static str, blocked: Vec<RegionId>) -> bool {
     let start = Start {
         state: a.state,
@@ -446,6 +480,8 @@ fn replan(a: &mut Agent<'_>, t: f64, why: &'static str, blocked: Vec<RegionId>) 
     a.product.blocked.clear();
     match result {
         Ok(p) => {
+            a.q_t = dead_ends(&a.product, start, a.h);
+            a.bad.0 = LocationId(u32::MAX);
             a.plan = p.steps.iter().map(|s| s.state.region).collect();
             a.next = 1;
             a.trace.final_plan = costs(&p, a.h);
@@ -624,7 +660,7 @@ fn step_agent(
         a.bad = (
             a.state.location,
             t,
-            forbidden(m, a.product.tahd, a.state.location, t + sim.dt),
+            dangerous(m, a.product.tahd, &a.q_t, a.state.location, t + sim.dt),
         );
     }
     let bad = a.bad.2.clone();
@@ -642,7 +678,8 @@ fn step_agent(
         })
     };
     let collides = |r: Option<RegionId>| r.is_some_and(|r| r != here && occupied.contains(&r));
-    if kap > 0.0 && (violates(r1) || collides(r1) || r1.is_none()) {
+    let dead_end = |r: Option<RegionId>| r.is_some_and(|r| r != here && bad.contains(&r));
+    if kap > 0.0 && (violates(r1) || dead_end(r1) || collides(r1) || r1.is_none()) {
         kap = 0.0;
         x1 = a.disc.step(&a.x, &u_r);
         r1 = region_of(m, &x1, here, goal_region);

@@ -193,3 +193,29 @@ fn scripts_parse_with_comments_and_reject_bad_lines() {
         .contains("decrease"));
     assert!(parse_script("0, x, 0\n", 2).is_err());
 }
+
+#[test]
+fn a_human_cannot_push_an_agent_into_a_dead_end() {
+    // `trap` has no way out, so from it the task cannot be completed (it is in Q_T);
+    // the human pushes towards it at full strength the whole time.
+    let text = "adjacency explicit;\n\
+                region s = box [0, 0] .. [1, 1];\nregion trap = box [0, 1] .. [1, 2];\nregion g = box [1, 0] .. [2, 1];\n\
+                transition s -> trap : 0.5;\ntransition s <-> g : 0.5;\n\
+                dynamics d { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 2; gain = 2; }\n\
+                agent x { dynamics d; start s; soft: F g; human { u_max = 2; } kappa { margin = 0.05; epsilon = 0.02; } }\n\
+                operator x { script \"unused.csv\"; }\n\
+                simulation { dt = 0.01; horizon = 20; human_period = 0.05; }\n";
+    let m = mission(text);
+    let models = Models::new(&m);
+    let push: Script = vec![(0.0, vec![0.0, 2.0])];
+    let t = simulate_with(&m, &models, &[Some(push)], &mut |_| {}).unwrap();
+    audit(&m, &t);
+    let trap = RegionId(1);
+    assert!(
+        t.agents[0].visited.iter().all(|v| v.0 != trap),
+        "{:?}",
+        t.agents[0].visited
+    );
+    // It still reaches the goal region (the push, never relaxed, may keep it off the centre).
+    assert!(t.agents[0].visited.iter().any(|v| v.0 == RegionId(2)));
+}
