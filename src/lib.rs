@@ -779,6 +779,7 @@ fn trace_json(
             serde_json::json!({
                 "agent": a.agent, "samples": samples, "events": events,
                 "initial_plan": costs(&a.initial_plan), "final_plan": costs(&a.final_plan), "real": costs(&a.real),
+                "initial_real": costs(&a.initial_real),
                 "visited": visited, "h": a.h, "done": a.done,
             })
         })
@@ -798,15 +799,14 @@ fn summary(m: &missionc_compiler::CheckedMission, t: &missionc_runtime::sim::Tra
             a.h,
             if a.done { "" } else { ", task not completed" }
         ));
-        s.push_str(&format!(
-            "  {:<4} {:>12} {:>12} {:>12}\n",
-            "", "initial plan", "final plan", "real"
-        ));
+        s.push_str("        initial plan/trajectory    final plan/trajectory\n");
+        s.push_str("         estimate      real        estimate      real\n");
         for (label, f) in [("dc", 0), ("dd", 1), ("dh", 2)] {
             let v = |c: &missionc_runtime::sim::Costs| [c.dc, c.dd, c.dh][f];
             s.push_str(&format!(
-                "  {label:<4} {:>12.4} {:>12.4} {:>12.4}\n",
+                "  {label:<4} {:>9.4} {:>9.4}       {:>9.4} {:>9.4}\n",
                 v(&a.initial_plan),
+                v(&a.initial_real),
                 v(&a.final_plan),
                 v(&a.real)
             ));

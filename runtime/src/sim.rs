@@ -100,6 +100,9 @@ pub struct AgentTrace {
     pub final_plan: Costs,
     /// §4 cost of `visited` with the real entry times.
     pub real: Costs,
+    /// The real cost of the initial trajectory: the same mission simulated
+    /// without human input (Table II's "initial plan, real").
+    pub initial_real: Costs,
     /// The first plan's regions.
     pub initial_regions: Vec<RegionId>,
     /// The estimate of h at the end.
@@ -295,6 +298,31 @@ pub fn simulate_with(
     scripts: &[Option<Script>],
     progress: &mut dyn FnMut(f64),
 ) -> Result<Trace, SimError> {
+    let mut trace = run(m, models, scripts, progress)?;
+    if !m.operators.is_empty() {
+        // The initial trajectory: the same mission with nobody steering.
+        let alone = CheckedMission {
+            operators: Vec::new(),
+            ..m.clone()
+        };
+        let plain = run(&alone, models, &[], &mut |_| {})?;
+        for (a, p) in trace.agents.iter_mut().zip(plain.agents) {
+            a.initial_real = p.real;
+        }
+    } else {
+        for a in &mut trace.agents {
+            a.initial_real = a.real;
+        }
+    }
+    Ok(trace)
+}
+
+fn run(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+    progress: &mut dyn FnMut(f64),
+) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
     if steps.is_nan() || steps > MAX_SIM_STEPS as f64 {
@@ -338,6 +366,7 @@ pub fn simulate_with(
                 initial_plan: c,
                 final_plan: c,
                 real: Costs::default(),
+                initial_real: Costs::default(),
                 initial_regions: regions,
                 h: a.preference.h,
                 done: false,
