@@ -889,7 +889,7 @@ fn simulate(
     let trace = match result {
         Ok(t) => t,
         Err(SimError::TooManySteps(n)) => {
-            eprintln!("error: the simulation would take {n} steps; raise `dt` or lower `horizon`");
+            eprintln!("error: the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`", missionc_runtime::sim::MAX_SIM_STEPS);
             return EXIT_INPUT;
         }
         Err(SimError::NoPlan(a)) => {

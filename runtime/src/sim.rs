@@ -24,8 +24,10 @@ use missionc_compiler::tahd::{LocationId, Step, Tahd};
 use missionc_compiler::wts::{center, Controller, Wts, ARRIVAL_TOLERANCE};
 use nalgebra::DVector;
 
-/// Most integration steps of one simulation (horizon / dt is checked against it).
-pub const MAX_SIM_STEPS: usize = 10_000_000;
+/// Most agent-steps of one simulation: `agents × horizon / dt` is checked
+/// against it before anything runs, so a huge horizon or a tiny `dt` is an
+/// error, not a hang.
+pub const MAX_SIM_STEPS: usize = 20_000_000;
 
 /// One recorded sample.
 #[derive(Clone, Debug, PartialEq)]
@@ -227,7 +229,7 @@ fn estimate(
 /// Why a simulation could not run.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SimError {
-    /// `horizon / dt` is over [`MAX_SIM_STEPS`].
+    /// `agents × horizon / dt` is over [`MAX_SIM_STEPS`].
     TooManySteps(usize),
     /// An agent has no plan from its start.
     NoPlan(String),
@@ -325,8 +327,11 @@ fn run(
 ) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
-    if steps.is_nan() || steps > MAX_SIM_STEPS as f64 {
-        return Err(SimError::TooManySteps(steps as usize));
+    let agent_steps = steps * m.agents.len().max(1) as f64;
+    if steps.is_nan() || agent_steps > MAX_SIM_STEPS as f64 {
+        return Err(SimError::TooManySteps(
+            agent_steps.min(usize::MAX as f64) as usize
+        ));
     }
     let steps = steps as usize;
     let thin = ((0.005 / sim.dt).round() as usize).max(1);

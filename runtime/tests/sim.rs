@@ -219,3 +219,15 @@ fn a_human_cannot_push_an_agent_into_a_dead_end() {
     // It still reaches the goal region (the push, never relaxed, may keep it off the centre).
     assert!(t.agents[0].visited.iter().any(|v| v.0 == RegionId(2)));
 }
+
+#[test]
+fn a_huge_horizon_is_refused_before_running() {
+    let text = "region s = box [0] .. [1];\ndynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n\
+                agent x { dynamics d; start s; }\nsimulation { dt = 0.000001; horizon = 1000000; }\n";
+    let m = mission(text);
+    let models = Models::new(&m);
+    assert!(matches!(
+        simulate(&m, &models),
+        Err(missionc_runtime::sim::SimError::TooManySteps(_))
+    ));
+}
