@@ -268,6 +268,17 @@ fn load_with(
     Ok((src, checked))
 }
 
+/// [`load_with`], then stops with the input-error code unless the file
+/// checked into a mission.
+fn load_mission(
+    fmt: MessageFormat,
+    path: &Path,
+    options: missionc_compiler::Options,
+) -> Result<(Source, missionc_compiler::CheckedMission), i32> {
+    let (src, checked) = load_with(fmt, path, options)?;
+    checked.mission.map(|m| (src, m)).ok_or(EXIT_INPUT)
+}
+
 fn write_output(output: &Option<PathBuf>, text: &str) -> i32 {
     match output {
         None => {
@@ -521,13 +532,11 @@ fn plan(
     if format == Format::Dot {
         return usage_error("`plan` prints text or json");
     }
-    let (src, checked) =
-        match load_with(fmt, file, missionc_compiler::Options { feasibility: false }) {
-            Ok(x) => x,
-            Err(code) => return code,
-        };
-    let Some(m) = checked.mission else {
-        return EXIT_INPUT;
+    // Feasibility is explained per agent below, with `feasible: false`.
+    let (src, m) = match load_mission(fmt, file, missionc_compiler::Options { feasibility: false })
+    {
+        Ok(x) => x,
+        Err(code) => return code,
     };
     if let Some(a) = agent {
         if !m.agents.iter().any(|x| x.name == a) {
@@ -637,12 +646,9 @@ fn learn(
     if format == Format::Dot {
         return usage_error("`learn` prints text or json");
     }
-    let (src, checked) = match load(fmt, file) {
+    let (src, m) = match load_mission(fmt, file, missionc_compiler::Options::default()) {
         Ok(x) => x,
         Err(code) => return code,
-    };
-    let Some(m) = checked.mission else {
-        return EXIT_INPUT;
     };
     let Some(a) = m.agents.iter().find(|a| a.name == agent) else {
         return usage_error(&format!("no agent `{agent}` in the mission"));
@@ -844,12 +850,9 @@ fn simulate(
     if format == Format::Dot {
         return usage_error("`simulate` prints text or json");
     }
-    let (_, checked) = match load(fmt, file) {
+    let (_, m) = match load_mission(fmt, file, missionc_compiler::Options::default()) {
         Ok(x) => x,
         Err(code) => return code,
-    };
-    let Some(m) = checked.mission else {
-        return EXIT_INPUT;
     };
     let models = Models::new(&m);
     // Scripted operators: files relative to the mission file.

@@ -410,20 +410,9 @@ pub fn plan_agent(
     h: f64,
     search: Search,
 ) -> Result<Plan, Diagnostic> {
-    plan_agent_within(m, agent, h, search, MAX_SEARCH_LABELS)
-}
-
-fn plan_agent_within(
-    m: &CheckedMission,
-    agent: &Agent,
-    h: f64,
-    search: Search,
-    budget: usize,
-) -> Result<Plan, Diagnostic> {
     let (wts, _) = Wts::build(m, &m.dynamics[agent.dynamics]);
     let tahd = Tahd::build(m, agent);
-    let mut product = Product::new(m, agent, &wts, &tahd);
-    product.label_budget = budget;
+    let product = Product::new(m, agent, &wts, &tahd);
     let Some(start) = product.initial() else {
         return Err(Diagnostic::new(
             Code::HardInfeasible,
@@ -454,12 +443,6 @@ fn plan_agent_within(
             Err(diagnose_within(m, agent, &wts, MAX_SEARCH_LABELS))
         }
     }
-}
-
-/// Whether an agent has a plan at all; the diagnostic says why not
-/// (SEMANTICS.md §5, "Infeasibility").
-pub fn feasibility(m: &CheckedMission, agent: &Agent) -> Option<Diagnostic> {
-    plan_agent(m, agent, agent.preference.h, Search::Exact).err()
 }
 
 /// Most labels `check`'s feasibility searches may create, over all agents.
