@@ -5,6 +5,7 @@
 
 pub mod plot;
 pub mod render;
+pub mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use missionc_compiler::emit;
@@ -90,6 +91,37 @@ pub enum Command {
         /// Which learner.
         #[arg(long, value_enum, default_value_t = LearnerArg::Exact)]
         learner: LearnerArg,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+    /// Prove with z3 that no bounded human input breaks the hard
+    /// specification (SEMANTICS.md §11), or give a counterexample.
+    Verify {
+        /// Mission file.
+        file: PathBuf,
+        /// Only this agent.
+        #[arg(long)]
+        agent: Option<String>,
+        /// Check every transition of the transition system, not only the plan's.
+        #[arg(long)]
+        all: bool,
+        /// Sample period of the controller (default: the simulation's `dt`).
+        #[arg(long)]
+        dt: Option<f64>,
+        /// Samples of bounded model checking (default: 1.5 × the plan's time
+        /// to the transition's end, at most 2000).
+        #[arg(long)]
+        bmc_steps: Option<usize>,
+        /// An inconclusive check fails (exit 3).
+        #[arg(long)]
+        strict: bool,
+        /// z3's time limit per problem, in milliseconds.
+        #[arg(long, default_value_t = missionc_verifier::solver::DEFAULT_TIMEOUT_MS)]
+        timeout_ms: u32,
+        /// Write every SMT-LIB problem posed to this directory.
+        #[arg(long)]
+        smt_dir: Option<PathBuf>,
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
@@ -997,6 +1029,30 @@ pub fn run(cli: Cli) -> i32 {
             search,
             format,
         } => plan(fmt, &file, agent.as_deref(), h, search, format),
+        Command::Verify {
+            file,
+            agent,
+            all,
+            dt,
+            bmc_steps,
+            strict,
+            timeout_ms,
+            smt_dir,
+            format,
+        } => verify::run(
+            fmt,
+            verify::Args {
+                file: &file,
+                agent: agent.as_deref(),
+                all,
+                dt,
+                bmc_steps,
+                strict,
+                timeout_ms,
+                smt_dir: smt_dir.as_ref(),
+                format,
+            },
+        ),
         Command::Learn {
             file,
             agent,

@@ -955,6 +955,7 @@ impl<'s> Checker<'s> {
         let soft = self.spec(set.get("soft"), Part::Soft);
 
         let preference = self.preference(set.get("preference"));
+        let kappa_span = set.get("kappa").map(|f| f.span);
         let kappa = self
             .block_of(set.get("kappa"), "`kappa`", &["margin", "epsilon"])
             .and_then(|k| {
@@ -964,7 +965,11 @@ impl<'s> Checker<'s> {
                 let epsilon = self
                     .ranged(&k, "epsilon", |x| x > 0.0, "positive")?
                     .unwrap_or(0.02);
-                Some(Kappa { margin, epsilon })
+                Some(Kappa {
+                    margin,
+                    epsilon,
+                    span: kappa_span,
+                })
             });
         let human = self
             .block_of(set.get("human"), "`human`", &["u_max"])

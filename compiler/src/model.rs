@@ -119,6 +119,8 @@ pub struct Kappa {
     pub margin: f64,
     /// ε > 0.
     pub epsilon: f64,
+    /// The `kappa { … }` field, if given (the verifier points at it).
+    pub span: Option<Span>,
 }
 
 /// An agent.

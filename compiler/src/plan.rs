@@ -727,3 +727,25 @@ impl ProductGraph {
             .collect()
     }
 }
+
+/// The regions a step may not enter for the human's sake: those whose entry
+/// at `t` violates the hard part, or leads to a `Q_T` state (§7, §10), from
+/// which the task can no longer be completed.
+pub fn dangerous(
+    m: &CheckedMission,
+    tahd: &Tahd,
+    q_t: &std::collections::HashSet<State>,
+    loc: LocationId,
+    t: f64,
+) -> Vec<RegionId> {
+    (0..m.regions.len() as u32)
+        .map(RegionId)
+        .filter(|&r| match tahd.step(loc, &|p| m.holds(p, r), t) {
+            Step::To(l) => q_t.contains(&State {
+                region: r,
+                location: l,
+            }),
+            _ => true,
+        })
+        .collect()
+}

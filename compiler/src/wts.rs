@@ -299,6 +299,11 @@ impl<'a> Controller<'a> {
         ok.then_some(Controller { plant, b_pinv })
     }
 
+    /// `B⁺ = Bᵀ(BBᵀ)⁻¹`.
+    pub fn b_pinv(&self) -> &DMatrix<f64> {
+        &self.b_pinv
+    }
+
     fn raw_input(&self, x: &DVector<f64>, goal: &DVector<f64>) -> DVector<f64> {
         let p = self.plant;
         &self.b_pinv * (-(&p.a * x) + (goal - x) * p.gain)

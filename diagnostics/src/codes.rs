@@ -4,7 +4,7 @@
 //! meaning; a retired code stays here, marked retired. Ranges (after ruff's
 //! `codes.rs`): `M01xx` lexical and syntax, `M02xx` names and fields, `M03xx`
 //! shapes and values, `M04xx` the MITL fragment, `M05xx` limits and
-//! feasibility. Each code has a one-line title, a long explanation printed by
+//! feasibility, `M06xx` the verifier. Each code has a one-line title, a long explanation printed by
 //! `missionc explain`, and (where a small file can show it) an example in
 //! `examples/errors/CODE.mission`, which the tests check produces the code.
 
@@ -331,6 +331,36 @@ drift needs. Raise `u_max` or give the transitions explicitly.";
     TooManyDiagnostics = "M0509", Warning, "too many diagnostics", None,
 "At most 200 diagnostics are shown per file (`MAX_DIAGNOSTICS`); this one
 says how many more there were. Fix the first ones and check again.";
+
+    KappaCounterexample = "M0601", Error, "the human can break the hard specification", None,
+"`missionc verify` found a state of a planned transition, an admissible κ and a
+human input within `human { u_max }` whose next sample (at `--dt`, exact
+zero-order hold) enters a region the hard specification forbids, and bounded
+model checking reached that state from the start: the mixed-initiative
+controller `u = u_r + κ u_h` gives the human too much authority too close to
+the forbidden set. The help line gives a margin `d_s` that z3 proves safe (the
+largest distance from which one step can still be broken, found with z3's
+optimiser). Raise `kappa { margin }`, lower `human { u_max }`, or sample
+faster. Example: `examples/unsafe_margin.mission`.";
+
+    KappaInconclusive = "M0602", Warning, "κ-safety not proved", None,
+"The one-step check of a transition found a counterexample to induction (a
+state from which the human can break the hard specification), but bounded
+model checking did not reach that state from the start within its samples,
+or a solver gave up. The controller may still be safe; the proof does not
+show it. `--strict` makes this an error (exit 3).";
+
+    CorridorLeft = "M0603", Warning, "the nominal closed loop leaves its regions", None,
+"Sampled at `--dt`, the nominal controller driving the agent from the centre of
+the source region to the target region passes through a third region. The
+transition system assumes it does not (SEMANTICS.md §9). Give the transition
+explicitly, subdivide the regions, or lower the gain.";
+
+    CertificateFailed = "M0604", Error, "plan certificate failed", None,
+"The plan's timed run, encoded from the semantics of SEMANTICS.md §2 and §4
+without the timed automaton, either violates the hard specification or has
+costs other than the planner reported. This is a bug in missionc; please
+report it with the mission.";
 }
 
 #[cfg(test)]

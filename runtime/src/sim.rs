@@ -19,7 +19,7 @@ use crate::dynamics::{inside, locate, Discretised};
 use crate::mixed::{box_distance, kappa};
 use missionc_compiler::learn::{learn, Learner, Line};
 use missionc_compiler::model::{CheckedMission, OperatorKind, RegionId};
-use missionc_compiler::plan::{step_cost, Plan, Product, Search, Start, State};
+use missionc_compiler::plan::{dangerous, step_cost, Plan, Product, Search, Start, State};
 use missionc_compiler::tahd::{LocationId, Step, Tahd};
 use missionc_compiler::wts::{center, Controller, Wts, ARRIVAL_TOLERANCE};
 use nalgebra::DVector;
@@ -469,28 +469,6 @@ fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<Re
     (0..m.regions.len() as u32)
         .map(RegionId)
         .filter(|&r| matches!(tahd.step(loc, &|p| m.holds(p, r), t), Step::Hard(_)))
-        .collect()
-}
-
-/// The regions a step may not enter for the human's sake: those whose entry
-/// at `t` violates the hard part, or leads to a `Q_T` state (§7, §10), from
-/// which the task can no longer be completed.
-fn dangerous(
-    m: &CheckedMission,
-    tahd: &Tahd,
-    q_t: &std::collections::HashSet<State>,
-    loc: LocationId,
-    t: f64,
-) -> Vec<RegionId> {
-    (0..m.regions.len() as u32)
-        .map(RegionId)
-        .filter(|&r| match tahd.step(loc, &|p| m.holds(p, r), t) {
-            Step::To(l) => q_t.contains(&State {
-                region: r,
-                location: l,
-            }),
-            _ => true,
-        })
         .collect()
 }
 

@@ -1,5 +1,857 @@
 //! The z3 verifier (SEMANTICS.md §11): κ-safety of the mixed-initiative
-//! controller, reachability of counterexamples, plan certificates.
+//! controller along each agent's plan (or every WTS transition), bounded
+//! model checking that tells a reachable counterexample from an
+//! inconclusive induction step, the nominal controller's corridor, and a
+//! certificate of the plan's timed run written without the TAhd.
 //!
-//! Not built yet: issue 7. The crate exists so that the workspace has the
-//! layout of `ARCHITECTURE.md`; it exports nothing.
+//! The checks are [`smt::Problem`]s built by [`encode`] and
+//! [`certificate`]; any [`solver::Solver`] answers them ([`solver::Z3`] in
+//! the binary). Nothing here does IO.
+
+pub mod certificate;
+pub mod encode;
+pub mod smt;
+pub mod solver;
+
+use encode::{Bx, Loop, Mode, Step, Target};
+use missionc_compiler::model::{Agent, CheckedMission, RegionId};
+use missionc_compiler::plan::{dangerous, Plan, Product, Search, State};
+use missionc_compiler::tahd::{Step as TStep, Tahd};
+use missionc_compiler::wts::{center, Controller, Wts};
+use missionc_runtime::dynamics::{locate, Discretised};
+use nalgebra::{DMatrix, DVector};
+use smt::Problem;
+use solver::{Answer, Solver};
+use std::collections::HashSet;
+use std::time::Instant;
+
+/// Most forbidden boxes one step check takes (after dropping those one
+/// step cannot reach); beyond it the check is `unknown`.
+pub const MAX_CHECK_BOXES: usize = 4096;
+/// Most samples bounded model checking unrolls.
+pub const MAX_BMC_STEPS: usize = 2000;
+/// Most samples of a nominal closed loop the corridor check unrolls.
+pub const MAX_CORRIDOR_STEPS: usize = 20_000;
+/// Most transitions `--all` checks per agent; the rest are reported as one
+/// `unknown`.
+pub const MAX_ALL_TRANSITIONS: usize = 20_000;
+
+/// What to verify.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Options {
+    /// Only this agent.
+    pub agent: Option<String>,
+    /// Every WTS transition, not only the plan's.
+    pub all: bool,
+    /// The sample period (default: the simulation's `dt`, the period at
+    /// which the runtime recomputes `u = u_r + κ u_h`).
+    pub dt: Option<f64>,
+    /// Samples of bounded model checking (default: 1.5 × the plan's time to
+    /// the end of the transition, over `dt`, at most [`MAX_BMC_STEPS`]).
+    pub bmc_steps: Option<usize>,
+}
+
+/// Which check.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// One step of `u = u_r + κ u_h` cannot enter the forbidden set.
+    KappaSafety,
+    /// The nominal closed loop stays in `π_s ∪ π_g`.
+    Corridor,
+    /// The plan's run satisfies `φ_hard` and has the reported costs.
+    PlanCertificate,
+}
+
+impl Kind {
+    /// The name in JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::KappaSafety => "kappa_safety",
+            Kind::Corridor => "corridor",
+            Kind::PlanCertificate => "plan_certificate",
+        }
+    }
+}
+
+/// One sample of a counterexample run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// The state.
+    pub x: Vec<f64>,
+    /// The human input held over the sample.
+    pub u_h: Vec<f64>,
+    /// κ over the sample.
+    pub kappa: f64,
+    /// The plan step (transition) the controller is on.
+    pub plan_step: usize,
+}
+
+/// A concrete step into the forbidden set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepWitness {
+    /// `x`.
+    pub x: Vec<f64>,
+    /// `u_h`, `|u_h|_∞ ≤ ū`.
+    pub u_h: Vec<f64>,
+    /// `κ`.
+    pub kappa: f64,
+    /// `x⁺`.
+    pub next: Vec<f64>,
+    /// The forbidden region `x⁺` is in.
+    pub enters: String,
+    /// `Some(true)`: bounded model checking reached it from the start (and
+    /// `run` is how); `Some(false)`: not within `bmc_steps` samples;
+    /// `None`: not decided.
+    pub reachable: Option<bool>,
+    /// Samples of bounded model checking, when it ran.
+    pub bmc_steps: usize,
+    /// The run from the start that ends with this step, when reachable.
+    pub run: Vec<Sample>,
+    /// The nominal controller alone enters the forbidden set from `x`
+    /// (`κ = 0`, `u_h = 0`): no margin makes the step safe.
+    pub nominal_only: bool,
+    /// The largest `d_t(x)` from which the step can be broken, found by
+    /// optimisation: margins at or above it are safe.
+    pub critical_distance: Option<f64>,
+    /// A margin that the step check proves safe (re-checked).
+    pub safe_margin: Option<f64>,
+    /// The run keeps out of the band `d_s < d_t < d_s + ε`, so each κ is
+    /// exactly what the runtime computes (0 or 1).
+    pub kappa_exact: bool,
+}
+
+/// How a check ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Status {
+    /// Unsat: no counterexample exists.
+    Proved,
+    /// A κ-safety counterexample (reachable, or not decided).
+    Step(Box<StepWitness>),
+    /// The nominal closed loop leaves `π_s ∪ π_g` at this sample.
+    Leaves {
+        /// Sample index.
+        sample: usize,
+        /// Its time from the start of the transition.
+        t: f64,
+        /// The state.
+        x: Vec<f64>,
+        /// The region it is in, if any.
+        region: Option<String>,
+    },
+    /// The certificate fails: these hard subformulas, or these costs.
+    Certificate {
+        /// Hard subformulas the run violates.
+        violated: Vec<String>,
+        /// The encoding's `dc`, `dd`, `dh`.
+        encoded: (f64, f64, f64),
+        /// The planner's.
+        reported: (f64, f64, f64),
+    },
+    /// Not decided, and why (a counterexample to induction that bounded
+    /// model checking did not reach keeps its witness).
+    Unknown(String, Option<Box<StepWitness>>),
+}
+
+impl Status {
+    /// `proved`, `counterexample` or `unknown`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Proved => "proved",
+            Status::Unknown(..) => "unknown",
+            _ => "counterexample",
+        }
+    }
+}
+
+/// One check's result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    /// Which check.
+    pub kind: Kind,
+    /// `(π_s, π_g)` for the per-transition checks.
+    pub transition: Option<(RegionId, RegionId)>,
+    /// The plan step it belongs to, if it is on the plan.
+    pub plan_step: Option<usize>,
+    /// The result.
+    pub status: Status,
+    /// Solver time.
+    pub millis: u64,
+}
+
+/// What was verified for one agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentReport {
+    /// Index into the mission's agents.
+    pub agent: usize,
+    /// The sample period used.
+    pub dt: f64,
+    /// The checks, in order: κ-safety and corridor per transition, then the
+    /// certificate.
+    pub checks: Vec<Check>,
+    /// The plan the checks are about, if there is one.
+    pub plan: Option<Plan>,
+    /// `--all`: transitions skipped because an end is itself forbidden.
+    pub skipped: usize,
+}
+
+/// The κ-safety and corridor inputs of one agent.
+struct Agentctx<'a> {
+    m: &'a CheckedMission,
+    agent: &'a Agent,
+    lp: Loop,
+}
+
+fn bx(m: &CheckedMission, r: RegionId) -> Bx {
+    let reg = &m.regions[r.0 as usize];
+    Bx {
+        name: reg.name.clone(),
+        lo: reg.min.clone(),
+        hi: reg.max.clone(),
+    }
+}
+
+/// The sampled closed loop of a plant, or why there is none.
+pub fn closed_loop(m: &CheckedMission, agent: &Agent, dt: f64) -> Result<Loop, String> {
+    let plant = &m.dynamics[agent.dynamics];
+    let ctl = Controller::new(plant).ok_or_else(|| {
+        format!(
+            "the input matrix B of `{}` has no right inverse, so there is no nominal controller to verify",
+            plant.name
+        )
+    })?;
+    let d = Discretised::new(plant, dt);
+    let n = plant.a.nrows();
+    let kx = ctl.b_pinv() * (-(&plant.a) - DMatrix::identity(n, n) * plant.gain);
+    let kc = ctl.b_pinv() * plant.gain;
+    Ok(Loop {
+        ad: d.ad,
+        bd: d.bd,
+        kx,
+        kc,
+        u_max: plant.u_max,
+        dt,
+    })
+}
+
+impl Agentctx<'_> {
+    /// The forbidden boxes of a step, without those one step cannot reach
+    /// or be influenced by.
+    fn relevant(&self, from: RegionId, to: RegionId, forbidden: &[RegionId]) -> Vec<Bx> {
+        let (a, b) = (bx(self.m, from), bx(self.m, to));
+        let hull = Bx {
+            name: String::new(),
+            lo: a.lo.iter().zip(&b.lo).map(|(x, y)| x.min(*y)).collect(),
+            hi: a.hi.iter().zip(&b.hi).map(|(x, y)| x.max(*y)).collect(),
+        };
+        let r = hull
+            .lo
+            .iter()
+            .chain(&hull.hi)
+            .fold(0.0_f64, |acc, v| acc.max(v.abs()));
+        let reach = self.lp.reach(r, self.agent.human_u_max);
+        let k = &self.agent.kappa;
+        let keep = reach.max(k.margin + k.epsilon) * 1.01 + 1e-9;
+        forbidden
+            .iter()
+            .filter(|&&f| f != from && f != to)
+            .map(|&f| bx(self.m, f))
+            .filter(|f| f.gap(&hull) <= keep)
+            .collect()
+    }
+
+    fn step(&self, from: RegionId, to: RegionId, forbidden: Vec<Bx>, margin: f64) -> Step {
+        Step {
+            lp: self.lp.clone(),
+            from: bx(self.m, from),
+            to: bx(self.m, to),
+            goal: center(self.m, to).iter().copied().collect(),
+            forbidden,
+            margin,
+            epsilon: self.agent.kappa.epsilon,
+            human: self.agent.human_u_max,
+        }
+    }
+}
+
+/// The regions entering which is forbidden while a plan step runs from
+/// `t0` to `t1` at TAhd location `loc`: the union of [`dangerous`] over the
+/// window (it only changes at the subformulas' bounds), except `π_g`, which
+/// the plan enters at `t1`, and which counts only if entering it then is
+/// forbidden.
+#[allow(clippy::too_many_arguments)]
+fn window_forbidden(
+    m: &CheckedMission,
+    agent: &Agent,
+    tahd: &Tahd,
+    q_t: &HashSet<State>,
+    loc: missionc_compiler::tahd::LocationId,
+    t0: f64,
+    t1: f64,
+    to: RegionId,
+) -> Vec<RegionId> {
+    let mut times = vec![t0, t1];
+    let eps = 2.0 * missionc_compiler::mitl::TIME_EPS;
+    for s in agent.hard.subformulas.iter().chain(&agent.soft.subformulas) {
+        for c in [s.a, s.b] {
+            if c.is_finite() && c > t0 && c < t1 {
+                times.extend([c, c + eps, (c - eps).max(t0)]);
+            }
+        }
+    }
+    let mut set: Vec<RegionId> = Vec::new();
+    for &t in &times {
+        for r in dangerous(m, tahd, q_t, loc, t) {
+            if r != to && !set.contains(&r) {
+                set.push(r);
+            }
+        }
+    }
+    if dangerous(m, tahd, q_t, loc, t1).contains(&to) {
+        set.push(to);
+    }
+    set.sort();
+    set
+}
+
+fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> StepWitness {
+    let get = |vs: &[smt::Var]| vs.iter().map(|x| values[x.0]).collect::<Vec<f64>>();
+    let kappa = values[v.kappa.0];
+    let w = get(&v.w);
+    let u_h = if kappa > 0.0 {
+        w.iter()
+            .map(|x| (x / kappa).clamp(-s.human, s.human))
+            .collect()
+    } else {
+        vec![0.0; w.len()]
+    };
+    let next = get(&v.next);
+    let enters = s
+        .forbidden
+        .iter()
+        .find(|b| b.contains(&next, 1e-9))
+        .map(|b| b.name.clone())
+        .unwrap_or_default();
+    StepWitness {
+        x: get(&v.x),
+        u_h,
+        kappa,
+        next,
+        enters,
+        reachable: None,
+        bmc_steps: 0,
+        run: Vec::new(),
+        nominal_only: false,
+        critical_distance: None,
+        safe_margin: None,
+        kappa_exact: false,
+    }
+}
+
+/// Rounds up to three significant digits.
+fn round_up(x: f64) -> f64 {
+    if x <= 0.0 || !x.is_finite() {
+        return x.max(0.0);
+    }
+    let mag = 10f64.powf(x.log10().floor() - 2.0);
+    ((x / mag).ceil() + 1.0) * mag
+}
+
+/// The κ-safety check of one step, with the follow-ups of a counterexample
+/// (a deep one, the nominal-only test, the safe margin). Reachability is
+/// the caller's.
+fn kappa_check(s: &Step, title: &str, solver: &dyn Solver) -> Status {
+    let (p, v, _) = encode::kappa_step(s, title, Target::Any, false);
+    let first = match solver.solve(&p) {
+        Answer::Unsat => return Status::Proved,
+        Answer::Unknown(why) => return Status::Unknown(why, None),
+        Answer::Sat(values) => step_witness(s, &values, &v),
+    };
+    // A counterexample that survives rounding: as deep into the box as it
+    // goes, κ ∈ {0, 1} if possible (the runtime's κ is then the same).
+    let entered = s.forbidden.iter().position(|b| b.name == first.enters);
+    let mut best = first;
+    if let Some(i) = entered {
+        for binary in [true, false] {
+            let (p, v, d) = encode::kappa_step(s, title, Target::Deep(i), binary);
+            if let (Answer::Sat(values), Some(d)) = (solver.solve(&p), d) {
+                if values[d.0] > 0.0 {
+                    best = step_witness(s, &values, &v);
+                    break;
+                }
+            }
+        }
+    }
+    let (p, _) = encode::nominal_step(s, title);
+    best.nominal_only = matches!(solver.solve(&p), Answer::Sat(_));
+    if !best.nominal_only {
+        let (p, _, d) = encode::margin_problem(s, title);
+        if let Answer::Sat(values) = solver.solve(&p) {
+            let crit = values[d.0];
+            best.critical_distance = Some(crit);
+            let proposed = round_up(crit);
+            let mut again = s.clone();
+            again.margin = proposed;
+            let (p, _, _) = encode::kappa_step(&again, title, Target::Any, false);
+            if solver.solve(&p) == Answer::Unsat {
+                best.safe_margin = Some(proposed);
+            }
+        }
+    }
+    Status::Step(Box::new(best))
+}
+
+/// Verifies every selected agent of a checked mission.
+pub fn verify(m: &CheckedMission, opts: &Options, solver: &dyn Solver) -> Vec<AgentReport> {
+    m.agents
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| opts.agent.as_ref().is_none_or(|n| *n == a.name))
+        .map(|(i, _)| verify_agent(m, i, opts, solver))
+        .collect()
+}
+
+fn timed(f: impl FnOnce() -> Status) -> (Status, u64) {
+    let t0 = Instant::now();
+    let s = f();
+    (s, t0.elapsed().as_millis() as u64)
+}
+
+/// Verifies one agent.
+pub fn verify_agent(
+    m: &CheckedMission,
+    index: usize,
+    opts: &Options,
+    solver: &dyn Solver,
+) -> AgentReport {
+    let agent = &m.agents[index];
+    let dt = opts.dt.unwrap_or(m.simulation.dt);
+    let mut report = AgentReport {
+        agent: index,
+        dt,
+        checks: Vec::new(),
+        plan: None,
+        skipped: 0,
+    };
+    let plant = &m.dynamics[agent.dynamics];
+    let (wts, _) = Wts::build(m, plant);
+    let tahd = Tahd::build(m, agent);
+    let product = Product::new(m, agent, &wts, &tahd);
+    let h = agent.preference.h;
+    let start = product.initial();
+    let plan = start.and_then(|s| product.plan(s, h, Search::Exact).ok());
+    let q_t: HashSet<State> = match start {
+        Some(s) => product
+            .materialise(s, h)
+            .map(|g| g.q_t(&tahd).into_iter().collect())
+            .unwrap_or_default(),
+        None => HashSet::new(),
+    };
+    let lp = closed_loop(m, agent, dt);
+    let ctx = lp.as_ref().ok().map(|lp| Agentctx {
+        m,
+        agent,
+        lp: lp.clone(),
+    });
+    let unknown = |why: &str| Status::Unknown(why.to_string(), None);
+    let name = |r: RegionId| m.regions[r.0 as usize].name.as_str();
+    // The plan's transitions, with their forbidden sets.
+    let mut plan_steps: Vec<(RegionId, RegionId, Vec<RegionId>, f64)> = Vec::new();
+    if let Some(p) = &plan {
+        for w in p.steps.windows(2) {
+            let set = window_forbidden(
+                m,
+                agent,
+                &tahd,
+                &q_t,
+                w[0].state.location,
+                w[0].time,
+                w[1].time,
+                w[1].state.region,
+            );
+            plan_steps.push((w[0].state.region, w[1].state.region, set, w[1].time));
+        }
+    }
+    // The transitions to check: the plan's, or with --all every WTS one
+    // against the forbidden set at the start.
+    let mut todo: Vec<(RegionId, RegionId, Vec<RegionId>, Option<usize>)> = Vec::new();
+    if opts.all {
+        let static_set: Vec<RegionId> = match start {
+            Some(s) => dangerous(m, &tahd, &q_t, s.state.location, 0.0),
+            None => Vec::new(),
+        };
+        let mut count = 0;
+        'outer: for r in 0..m.regions.len() as u32 {
+            for tr in wts.outgoing(RegionId(r)) {
+                if static_set.contains(&tr.from) || static_set.contains(&tr.to) {
+                    report.skipped += 1;
+                    continue;
+                }
+                if count == MAX_ALL_TRANSITIONS {
+                    report.checks.push(Check {
+                        kind: Kind::KappaSafety,
+                        transition: None,
+                        plan_step: None,
+                        status: unknown(&format!("more than {MAX_ALL_TRANSITIONS} transitions; check them with the plan (without --all)")),
+                        millis: 0,
+                    });
+                    break 'outer;
+                }
+                count += 1;
+                let on_plan = plan_steps
+                    .iter()
+                    .position(|(f, t, ..)| *f == tr.from && *t == tr.to);
+                todo.push((tr.from, tr.to, static_set.clone(), on_plan));
+            }
+        }
+    } else {
+        for (k, (f, t, set, _)) in plan_steps.iter().enumerate() {
+            todo.push((*f, *t, set.clone(), Some(k)));
+        }
+    }
+    for (from, to, set, on_plan) in todo {
+        let title = format!(
+            "missionc verify: kappa-safety of {} -> {} for agent {} (dt = {dt})",
+            name(from),
+            name(to),
+            agent.name
+        );
+        let (status, millis) = match &ctx {
+            None => (unknown(lp.as_ref().err().map_or("", String::as_str)), 0),
+            Some(c) => timed(|| {
+                let boxes = c.relevant(from, to, &set);
+                if boxes.len() > MAX_CHECK_BOXES {
+                    return unknown(&format!(
+                        "{} forbidden regions are within one step (at most {MAX_CHECK_BOXES})",
+                        boxes.len()
+                    ));
+                }
+                let s = c.step(from, to, boxes, agent.kappa.margin);
+                let status = kappa_check(&s, &title, solver);
+                match status {
+                    Status::Step(mut w) => {
+                        let reach = match on_plan {
+                            Some(k) => reachability(c, &plan_steps[..=k], opts, solver, &mut w),
+                            None => Err("the transition is not on the plan, so bounded model checking from the start does not apply".to_string()),
+                        };
+                        match reach {
+                            Ok(true) => Status::Step(w),
+                            Ok(false) => Status::Unknown(
+                                format!(
+                                    "counterexample to induction, not reachable from the start within {} samples",
+                                    w.bmc_steps
+                                ),
+                                Some(w),
+                            ),
+                            Err(why) => Status::Unknown(format!("counterexample to induction; {why}"), Some(w)),
+                        }
+                    }
+                    other => other,
+                }
+            }),
+        };
+        report.checks.push(Check {
+            kind: Kind::KappaSafety,
+            transition: Some((from, to)),
+            plan_step: on_plan,
+            status,
+            millis,
+        });
+        let (status, millis) = match &ctx {
+            None => (unknown(lp.as_ref().err().map_or("", String::as_str)), 0),
+            Some(c) => timed(|| corridor_check(c, &wts, from, to, solver)),
+        };
+        report.checks.push(Check {
+            kind: Kind::Corridor,
+            transition: Some((from, to)),
+            plan_step: on_plan,
+            status,
+            millis,
+        });
+    }
+    let (status, millis) = match &plan {
+        None => (unknown("there is no plan to certify"), 0),
+        Some(p) => timed(|| plan_certificate(m, agent, p, h, solver)),
+    };
+    report.checks.push(Check {
+        kind: Kind::PlanCertificate,
+        transition: None,
+        plan_step: None,
+        status,
+        millis,
+    });
+    report.plan = plan;
+    report
+}
+
+/// Bounded model checking of the plan's first transitions: fills in
+/// `w.reachable`, `w.bmc_steps` and, when reachable, `w.run` and the final
+/// step as the witness.
+fn reachability(
+    c: &Agentctx<'_>,
+    steps: &[(RegionId, RegionId, Vec<RegionId>, f64)],
+    opts: &Options,
+    solver: &dyn Solver,
+    w: &mut StepWitness,
+) -> Result<bool, String> {
+    let m = c.m;
+    let Some(last) = steps.last() else {
+        return Err("no plan".into());
+    };
+    let budget = opts
+        .bmc_steps
+        .unwrap_or_else(|| ((1.5 * last.3 / c.lp.dt).ceil() as usize).saturating_add(2))
+        .clamp(1, MAX_BMC_STEPS);
+    let modes: Vec<Mode> = steps
+        .iter()
+        .map(|(f, t, set, _)| Mode {
+            from: bx(m, *f),
+            to: bx(m, *t),
+            goal: center(m, *t).iter().copied().collect(),
+            forbidden: c.relevant(*f, *t, set),
+        })
+        .collect();
+    let start: Vec<f64> = center(m, steps[0].0).iter().copied().collect();
+    let k = c.agent.kappa;
+    let title = format!(
+        "missionc verify: bounded model checking of agent {} from {} ({budget} samples)",
+        c.agent.name, m.regions[steps[0].0 .0 as usize].name
+    );
+    w.bmc_steps = budget;
+    // First a run whose κ is exactly the runtime's (outside the band), then any.
+    let mut gave_up = None;
+    for exact in [true, false] {
+        let (p, rv) = encode::bmc(
+            &c.lp,
+            &modes,
+            &start,
+            budget,
+            k.margin,
+            k.epsilon,
+            c.agent.human_u_max,
+            exact,
+            &title,
+        );
+        match solver.solve(&p) {
+            Answer::Unsat => {}
+            Answer::Unknown(why) => gave_up = Some(why),
+            Answer::Sat(values) => {
+                w.kappa_exact = exact;
+                read_run(c, &modes, &rv, &values, budget, w);
+                return Ok(true);
+            }
+        }
+    }
+    match gave_up {
+        Some(why) => Err(format!("bounded model checking gave up: {why}")),
+        None => {
+            w.reachable = Some(false);
+            Ok(false)
+        }
+    }
+}
+
+/// Reads a bounded-model-checking run into the witness: its samples up to
+/// the first that enters a forbidden box, and that last step.
+fn read_run(
+    c: &Agentctx<'_>,
+    modes: &[Mode],
+    rv: &encode::RunVars,
+    values: &[f64],
+    budget: usize,
+    w: &mut StepWitness,
+) {
+    w.reachable = Some(true);
+    let get = |vs: &[smt::Var]| vs.iter().map(|x| values[x.0]).collect::<Vec<f64>>();
+    // The first sample in a forbidden box of its mode ends the run.
+    let mut run = Vec::new();
+    for t in 0..budget {
+        let kappa = values[rv.kappa[t].0];
+        let wv = get(&rv.w[t]);
+        let u_h: Vec<f64> = if kappa > 0.0 {
+            wv.iter()
+                .map(|x| (x / kappa).clamp(-c.agent.human_u_max, c.agent.human_u_max))
+                .collect()
+        } else {
+            vec![0.0; wv.len()]
+        };
+        run.push(Sample {
+            x: get(&rv.x[t]),
+            u_h,
+            kappa,
+            plan_step: values[rv.mode[t].0].round() as usize,
+        });
+        let next = get(&rv.x[t + 1]);
+        let mode = values[rv.mode[t + 1].0].round() as usize;
+        if let Some(b) = modes
+            .get(mode)
+            .and_then(|md| md.forbidden.iter().find(|b| b.contains(&next, 1e-9)))
+        {
+            let lastx = run.last().cloned().unwrap_or(Sample {
+                x: next.clone(),
+                u_h: Vec::new(),
+                kappa: 0.0,
+                plan_step: mode,
+            });
+            w.x = lastx.x;
+            w.u_h = lastx.u_h;
+            w.kappa = lastx.kappa;
+            w.next = next;
+            w.enters = b.name.clone();
+            break;
+        }
+    }
+    w.run = run;
+}
+
+fn corridor_check(
+    c: &Agentctx<'_>,
+    wts: &Wts,
+    from: RegionId,
+    to: RegionId,
+    solver: &dyn Solver,
+) -> Status {
+    let m = c.m;
+    let Some(tr) = wts.outgoing(from).iter().find(|t| t.to == to) else {
+        return Status::Unknown("not a WTS transition".into(), None);
+    };
+    let samples = (tr.duration / c.lp.dt).ceil();
+    if !(samples.is_finite() && samples <= MAX_CORRIDOR_STEPS as f64) {
+        return Status::Unknown(
+            format!(
+                "the transition takes {} samples at dt = {} (at most {MAX_CORRIDOR_STEPS})",
+                samples, c.lp.dt
+            ),
+            None,
+        );
+    }
+    let steps = (samples as usize).max(1);
+    let (a, b) = (bx(m, from), bx(m, to));
+    let goal: Vec<f64> = center(m, to).iter().copied().collect();
+    let start: Vec<f64> = center(m, from).iter().copied().collect();
+    let title = format!(
+        "missionc verify: the nominal closed loop keeps {} and {} invariant",
+        a.name, b.name
+    );
+    match solver.solve(&encode::corridor_step(&c.lp, &a, &b, &goal, &title)) {
+        Answer::Unsat => return Status::Proved,
+        Answer::Sat(_) => {}
+        Answer::Unknown(why) => return Status::Unknown(why, None),
+    }
+    // Not invariant everywhere: follow the closed loop from the centre.
+    let title = format!(
+        "missionc verify: the nominal closed loop {} -> {} stays in both regions ({steps} samples)",
+        a.name, b.name
+    );
+    let (p, xs) = encode::corridor(&c.lp, &a, &b, &goal, &start, steps, &title);
+    match solver.solve(&p) {
+        Answer::Unsat => Status::Proved,
+        Answer::Unknown(why) => Status::Unknown(why, None),
+        Answer::Sat(values) => {
+            let (t, x) = xs
+                .iter()
+                .enumerate()
+                .map(|(t, vs)| (t, vs.iter().map(|v| values[v.0]).collect::<Vec<f64>>()))
+                .find(|(_, x)| !a.contains(x, 0.0) && !b.contains(x, 0.0))
+                .unwrap_or((0, start.clone()));
+            let region = locate(m, &DVector::from_vec(x.clone()))
+                .map(|r| m.regions[r.0 as usize].name.clone());
+            Status::Leaves {
+                sample: t,
+                t: t as f64 * c.lp.dt,
+                x,
+                region,
+            }
+        }
+    }
+}
+
+fn plan_certificate(
+    m: &CheckedMission,
+    agent: &Agent,
+    plan: &Plan,
+    h: f64,
+    solver: &dyn Solver,
+) -> Status {
+    let holds: Vec<certificate::Holds<'_>> = plan
+        .steps
+        .iter()
+        .map(|s| {
+            let r = s.state.region;
+            Box::new(move |b: &missionc_compiler::mitl::Beta| b.eval(&|p| m.holds(p, r)))
+                as certificate::Holds<'_>
+        })
+        .collect();
+    let run: Vec<certificate::Observation<'_>> = plan
+        .steps
+        .iter()
+        .zip(&holds)
+        .map(|(s, f)| certificate::Observation {
+            holds: f.as_ref(),
+            time: s.time,
+        })
+        .collect();
+    let subs: Vec<&missionc_compiler::mitl::Subformula> = agent
+        .hard
+        .subformulas
+        .iter()
+        .chain(&agent.soft.subformulas)
+        .collect();
+    let reported = certificate::Reported {
+        dc: plan.dc,
+        dd: plan.dd,
+        dh: plan.dh,
+        h,
+    };
+    let title = format!(
+        "missionc verify: certificate of the plan of agent {}",
+        agent.name
+    );
+    let (p, v) = certificate::certificate(&subs, &run, reported, &title);
+    match solver.solve(&p) {
+        Answer::Unsat => Status::Proved,
+        Answer::Unknown(why) => Status::Unknown(why, None),
+        Answer::Sat(values) => Status::Certificate {
+            violated: v
+                .hard
+                .iter()
+                .filter(|(_, b)| values[b.0] == 0.0)
+                .map(|(t, _)| t.clone())
+                .collect(),
+            encoded: (values[v.dc.0], values[v.dd.0], values[v.dh.0]),
+            reported: (plan.dc, plan.dd, plan.dh),
+        },
+    }
+}
+
+/// The problems a check of one plan transition poses, for inspection
+/// (`--emit-smt`) and snapshots: the κ-safety step, without a solver run.
+pub fn step_problem(
+    m: &CheckedMission,
+    agent: &Agent,
+    from: RegionId,
+    to: RegionId,
+    forbidden: &[RegionId],
+    dt: f64,
+) -> Result<Problem, String> {
+    let lp = closed_loop(m, agent, dt)?;
+    let c = Agentctx { m, agent, lp };
+    let s = c.step(
+        from,
+        to,
+        c.relevant(from, to, forbidden),
+        agent.kappa.margin,
+    );
+    let title = format!("kappa-safety of {} -> {}", s.from.name, s.to.name);
+    Ok(encode::kappa_step(&s, &title, Target::Any, false).0)
+}
+
+/// Whether entering `r` at time `t` from TAhd location `loc` is a hard violation.
+pub fn hard_violation(
+    m: &CheckedMission,
+    tahd: &Tahd,
+    loc: missionc_compiler::tahd::LocationId,
+    r: RegionId,
+    t: f64,
+) -> bool {
+    matches!(tahd.step(loc, &|p| m.holds(p, r), t), TStep::Hard(_))
+}

@@ -1,0 +1,367 @@
+//! `missionc verify`: runs the z3 checks of SEMANTICS.md §11 and prints
+//! them as text or JSON (INTERFACES.md), counterexamples also as
+//! diagnostics.
+
+use super::{load_mission, print_diagnostics, usage_error, write_output, Format, EXIT_OK};
+use missionc_compiler::model::{CheckedMission, RegionId};
+use missionc_diagnostics::{Code, Diagnostic};
+use missionc_verifier::solver::{Recorder, Z3};
+use missionc_verifier::{verify, AgentReport, Check, Options, Status, StepWitness};
+use std::path::{Path, PathBuf};
+
+/// Exit code: a counterexample (or, with `--strict`, an inconclusive check).
+pub const EXIT_COUNTEREXAMPLE: i32 = 3;
+
+/// `verify`'s flags.
+pub struct Args<'a> {
+    /// The mission file.
+    pub file: &'a Path,
+    /// Only this agent.
+    pub agent: Option<&'a str>,
+    /// Every WTS transition.
+    pub all: bool,
+    /// Sample period.
+    pub dt: Option<f64>,
+    /// Samples of bounded model checking.
+    pub bmc_steps: Option<usize>,
+    /// Inconclusive checks fail.
+    pub strict: bool,
+    /// z3's time limit per problem.
+    pub timeout_ms: u32,
+    /// Write every SMT-LIB problem posed here.
+    pub smt_dir: Option<&'a PathBuf>,
+    /// Output format.
+    pub format: Format,
+}
+
+fn region(m: &CheckedMission, r: RegionId) -> &str {
+    &m.regions[r.0 as usize].name
+}
+
+fn vector(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn transition_name(m: &CheckedMission, t: Option<(RegionId, RegionId)>) -> Option<String> {
+    t.map(|(a, b)| format!("{}->{}", region(m, a), region(m, b)))
+}
+
+fn witness_json(w: &StepWitness) -> serde_json::Value {
+    let mut v = serde_json::json!({
+        "x": w.x, "u_h": w.u_h, "kappa": w.kappa, "next": w.next, "enters": w.enters,
+        "reachable": w.reachable, "nominal_only": w.nominal_only, "kappa_exact": w.kappa_exact,
+    });
+    if w.bmc_steps > 0 {
+        v["bmc_steps"] = serde_json::json!(w.bmc_steps);
+    }
+    if let Some(d) = w.critical_distance {
+        v["critical_distance"] = serde_json::json!(d);
+    }
+    if let Some(d) = w.safe_margin {
+        v["safe_margin"] = serde_json::json!(d);
+    }
+    if !w.run.is_empty() {
+        v["run"] = w
+            .run
+            .iter()
+            .map(|s| serde_json::json!({"x": s.x, "u_h": s.u_h, "kappa": s.kappa, "plan_step": s.plan_step}))
+            .collect();
+    }
+    v
+}
+
+fn check_json(m: &CheckedMission, c: &Check) -> serde_json::Value {
+    let mut v = serde_json::json!({"check": c.kind.as_str(), "status": c.status.as_str(), "millis": c.millis});
+    if let Some(t) = transition_name(m, c.transition) {
+        v["transition"] = serde_json::json!(t);
+    }
+    if let Some(k) = c.plan_step {
+        v["plan_step"] = serde_json::json!(k);
+    }
+    match &c.status {
+        Status::Proved => {}
+        Status::Step(w) => v["counterexample"] = witness_json(w),
+        Status::Unknown(why, w) => {
+            v["reason"] = serde_json::json!(why);
+            if let Some(w) = w {
+                v["counterexample"] = witness_json(w);
+            }
+        }
+        Status::Leaves {
+            sample,
+            t,
+            x,
+            region,
+        } => {
+            v["counterexample"] =
+                serde_json::json!({"sample": sample, "t": t, "x": x, "region": region});
+        }
+        Status::Certificate {
+            violated,
+            encoded,
+            reported,
+        } => {
+            v["counterexample"] = serde_json::json!({
+                "violated": violated,
+                "encoded": {"dc": encoded.0, "dd": encoded.1, "dh": encoded.2},
+                "reported": {"dc": reported.0, "dd": reported.1, "dh": reported.2},
+            });
+        }
+    }
+    v
+}
+
+fn check_text(m: &CheckedMission, c: &Check) -> String {
+    let what = match &c.status {
+        Status::Proved => "proved".to_string(),
+        Status::Step(w) => format!(
+            "COUNTEREXAMPLE x = {}, u_h = {}, kappa = {:.4} enters {} at {}{}",
+            vector(&w.x),
+            vector(&w.u_h),
+            w.kappa,
+            w.enters,
+            vector(&w.next),
+            match w.reachable {
+                Some(true) => format!(" (reachable from the start: {} samples)", w.run.len()),
+                _ => String::new(),
+            }
+        ),
+        Status::Unknown(why, _) => format!("unknown: {why}"),
+        Status::Leaves { sample, t, x, region } => format!(
+            "LEAVES at sample {sample} (t = {t:.4}): x = {}{}",
+            vector(x),
+            region.as_ref().map_or(" (outside every region)".to_string(), |r| format!(" in {r}"))
+        ),
+        Status::Certificate { violated, encoded, reported } => format!(
+            "FAILS: violated {:?}; encoded dc/dd/dh = {:.6}/{:.6}/{:.6}, reported {:.6}/{:.6}/{:.6}",
+            violated, encoded.0, encoded.1, encoded.2, reported.0, reported.1, reported.2
+        ),
+    };
+    format!(
+        "  {:<17} {:<12} {:>7} ms  {what}\n",
+        c.kind.as_str(),
+        transition_name(m, c.transition).unwrap_or_default(),
+        c.millis
+    )
+}
+
+fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
+    let agent = &m.agents[r.agent];
+    let at = agent.kappa.span.unwrap_or(agent.span);
+    let region_span = |name: &str| m.regions.iter().find(|x| x.name == name).map(|x| x.span);
+    let mut out = Vec::new();
+    for c in &r.checks {
+        let tr = transition_name(m, c.transition).unwrap_or_default();
+        match &c.status {
+            Status::Step(w) => {
+                let mut d = Diagnostic::new(
+                    Code::KappaCounterexample,
+                    at,
+                    format!(
+                        "agent `{}`: during {tr} a human input of {} can take the state from {} into `{}` (dt = {})",
+                        agent.name,
+                        vector(&w.u_h),
+                        vector(&w.x),
+                        w.enters,
+                        r.dt
+                    ),
+                )
+                .label(format!("kappa {{ margin = {}; epsilon = {}; }}", agent.kappa.margin, agent.kappa.epsilon));
+                if let Some(s) = region_span(&w.enters) {
+                    d = d.with(s, "the hard specification forbids entering this region");
+                }
+                d = match (w.nominal_only, w.safe_margin, w.critical_distance) {
+                    (true, _, _) => d.help(
+                        "the nominal controller alone enters it from there: no margin helps; sample faster (--dt) or give the transition explicitly",
+                    ),
+                    (_, Some(s), Some(c)) => d.help(format!(
+                        "with `kappa {{ margin = {s}; }}` z3 proves this step safe (one step can be broken from at most {c:.6} away)"
+                    )),
+                    (_, None, Some(c)) => d.help(format!(
+                        "one step can be broken from up to {c:.6} away; a margin above that is needed"
+                    )),
+                    _ => d.help("raise `kappa { margin }` or lower `human { u_max }`"),
+                };
+                out.push(d);
+            }
+            Status::Unknown(why, Some(w)) => {
+                let d = Diagnostic::new(
+                    Code::KappaInconclusive,
+                    at,
+                    format!(
+                        "agent `{}`: κ-safety of {tr} is not proved: {why}",
+                        agent.name
+                    ),
+                )
+                .label("from this kappa block")
+                .help(format!(
+                    "a state such as {} with u_h = {} would enter `{}`; {}",
+                    vector(&w.x),
+                    vector(&w.u_h),
+                    w.enters,
+                    w.safe_margin
+                        .map_or("raise the margin".to_string(), |s| format!(
+                            "`margin = {s}` proves it"
+                        ))
+                ));
+                out.push(d);
+            }
+            Status::Leaves {
+                x, region: inside, ..
+            } => {
+                let (from, to) = c.transition.unwrap_or((RegionId(0), RegionId(0)));
+                let span = m.regions[to.0 as usize].span;
+                let mut d =
+                    Diagnostic::new(
+                        Code::CorridorLeft,
+                        span,
+                        format!(
+                        "the nominal closed loop {tr} of agent `{}` leaves `{}` and `{}` at {}{}",
+                        agent.name,
+                        region(m, from),
+                        region(m, to),
+                        vector(x),
+                        inside.as_ref().map_or(String::new(), |r| format!(", in `{r}`"))
+                    ),
+                    )
+                    .label("the transition's target");
+                if let Some(s) = inside.as_ref().and_then(|r| region_span(r)) {
+                    d = d.with(s, "passes through here");
+                }
+                out.push(d.help(
+                    "give the transition explicitly, subdivide the regions, or lower the gain",
+                ));
+            }
+            Status::Certificate { .. } => out.push(
+                Diagnostic::new(
+                    Code::CertificateFailed,
+                    agent.span,
+                    format!("the plan of agent `{}` fails its certificate", agent.name),
+                )
+                .help("this is a bug in missionc; please report it with the mission"),
+            ),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Runs `verify`.
+pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
+    if let Some(dt) = a.dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return usage_error(&format!("--dt must be a positive number, got {dt}"));
+        }
+    }
+    if a.format == Format::Dot {
+        return usage_error("`verify` prints text or json");
+    }
+    if let Some(dir) = a.smt_dir {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            return usage_error(&format!("cannot create `{}`: {e}", dir.display()));
+        }
+    }
+    let (src, m) = match load_mission(fmt, a.file, missionc_compiler::Options::default()) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if let Some(name) = a.agent {
+        if !m.agents.iter().any(|x| x.name == name) {
+            return usage_error(&format!("no agent `{name}` in the mission"));
+        }
+    }
+    let opts = Options {
+        agent: a.agent.map(str::to_string),
+        all: a.all,
+        dt: a.dt,
+        bmc_steps: a.bmc_steps,
+    };
+    let solver = Recorder::new(Some(Z3 {
+        timeout_ms: a.timeout_ms,
+    }));
+    let t0 = std::time::Instant::now();
+    let reports = verify(&m, &opts, &solver);
+    let total = t0.elapsed();
+    if let Some(dir) = a.smt_dir {
+        for (i, p) in solver.take().iter().enumerate() {
+            let path = dir.join(format!("{i:04}.smt2"));
+            if let Err(e) = std::fs::write(&path, p.to_smtlib()) {
+                return usage_error(&format!("cannot write `{}`: {e}", path.display()));
+            }
+        }
+    }
+    let diags: Vec<Diagnostic> = reports.iter().flat_map(|r| diagnostics(&m, r)).collect();
+    print_diagnostics(fmt, &src, &diags);
+    let checks = || reports.iter().flat_map(|r| &r.checks);
+    let failed = checks().any(|c| {
+        matches!(
+            c.status,
+            Status::Step(_) | Status::Leaves { .. } | Status::Certificate { .. }
+        )
+    });
+    let unknown = checks().any(|c| matches!(c.status, Status::Unknown(..)));
+    let out = match a.format {
+        Format::Json => {
+            let agents: Vec<serde_json::Value> = reports
+                .iter()
+                .map(|r| {
+                    serde_json::json!({
+                        "agent": m.agents[r.agent].name, "dt": r.dt,
+                        "skipped": r.skipped,
+                        "checks": r.checks.iter().map(|c| check_json(&m, c)).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            format!(
+                "{:#}\n",
+                serde_json::json!({"mission": m.name, "agents": agents, "millis": total.as_millis() as u64})
+            )
+        }
+        _ => {
+            let mut s = String::new();
+            for r in &reports {
+                let agent = &m.agents[r.agent];
+                let route = r.plan.as_ref().map_or("no plan".to_string(), |p| {
+                    p.steps
+                        .iter()
+                        .map(|st| region(&m, st.state.region))
+                        .collect::<Vec<_>>()
+                        .join(" -> ")
+                });
+                s.push_str(&format!(
+                    "agent {} (dt = {}, margin = {}, epsilon = {}, human u_max = {}): {route}\n",
+                    agent.name, r.dt, agent.kappa.margin, agent.kappa.epsilon, agent.human_u_max
+                ));
+                for c in &r.checks {
+                    s.push_str(&check_text(&m, c));
+                }
+                if r.skipped > 0 {
+                    s.push_str(&format!(
+                        "  ({} transitions into or out of a forbidden region skipped)\n",
+                        r.skipped
+                    ));
+                }
+            }
+            let count = |f: &dyn Fn(&Status) -> bool| checks().filter(|c| f(&c.status)).count();
+            s.push_str(&format!(
+                "{} checks: {} proved, {} counterexamples, {} unknown ({:.2} s)\n",
+                checks().count(),
+                count(&|s| *s == Status::Proved),
+                count(&|s| matches!(
+                    s,
+                    Status::Step(_) | Status::Leaves { .. } | Status::Certificate { .. }
+                )),
+                count(&|s| matches!(s, Status::Unknown(..))),
+                total.as_secs_f64()
+            ));
+            s
+        }
+    };
+    let written = write_output(&None, &out);
+    if failed || (unknown && a.strict) {
+        EXIT_COUNTEREXAMPLE
+    } else {
+        written.max(EXIT_OK)
+    }
+}

@@ -1,0 +1,486 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! The verifier end to end: proved, counterexample and unknown missions;
+//! every counterexample replayed with the runtime's own dynamics, nominal
+//! controller and κ; a randomised adversarial human against a proved
+//! mission; the certificate against tampered claims; the SMT-LIB of a small
+//! mission (recorded without running a solver).
+
+use missionc_compiler::model::{CheckedMission, RegionId};
+use missionc_compiler::plan::{dangerous, Product, Search, State};
+use missionc_compiler::tahd::Tahd;
+use missionc_compiler::wts::{center, Controller, Wts};
+use missionc_runtime::dynamics::{inside, Discretised};
+use missionc_runtime::mixed::{box_distance, kappa};
+use missionc_verifier::certificate::{certificate, Observation, Reported};
+use missionc_verifier::smt::Problem;
+use missionc_verifier::solver::{Answer, Recorder, Solver, Z3};
+use missionc_verifier::{verify, AgentReport, Kind, Options, Status, StepWitness};
+use nalgebra::DVector;
+use std::collections::HashSet;
+
+fn mission(path: &str) -> CheckedMission {
+    let text =
+        std::fs::read_to_string(format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let c = missionc_compiler::check(&text);
+    c.mission
+        .unwrap_or_else(|| panic!("{path}: {:?}", c.diagnostics))
+}
+
+fn region(m: &CheckedMission, name: &str) -> RegionId {
+    RegionId(m.regions.iter().position(|r| r.name == name).unwrap() as u32)
+}
+
+/// What the runtime knows of an agent: its plan, TAhd and `Q_T`.
+struct Runtime<'a> {
+    m: &'a CheckedMission,
+    agent: usize,
+    disc: Discretised,
+    plan: Vec<(State, f64)>,
+    tahd: Tahd,
+    q_t: HashSet<State>,
+}
+
+impl<'a> Runtime<'a> {
+    fn new(m: &'a CheckedMission, agent: usize, dt: f64) -> Runtime<'a> {
+        let a = &m.agents[agent];
+        let plant = &m.dynamics[a.dynamics];
+        let (wts, _) = Wts::build(m, plant);
+        let tahd = Tahd::build(m, a);
+        let (plan, q_t) = {
+            let product = Product::new(m, a, &wts, &tahd);
+            let start = product.initial().unwrap();
+            let plan = product.plan(start, a.preference.h, Search::Exact).unwrap();
+            let q_t = product
+                .materialise(start, a.preference.h)
+                .unwrap()
+                .q_t(&tahd);
+            (
+                plan.steps
+                    .iter()
+                    .map(|s| (s.state, s.time))
+                    .collect::<Vec<_>>(),
+                q_t.into_iter().collect(),
+            )
+        };
+        Runtime {
+            m,
+            agent,
+            disc: Discretised::new(plant, dt),
+            plan,
+            tahd,
+            q_t,
+        }
+    }
+
+    /// The regions the runtime forbids (and measures κ to) during plan step
+    /// `k`, at time `t`.
+    fn forbidden(&self, k: usize, t: f64) -> Vec<RegionId> {
+        dangerous(self.m, &self.tahd, &self.q_t, self.plan[k].0.location, t)
+    }
+
+    /// One sample of `u = u_r + κ(x) u_h` as the runtime computes it during
+    /// plan step `k` (without the runtime's shield, which is what is under test).
+    fn step(
+        &self,
+        k: usize,
+        x: &DVector<f64>,
+        u_h: &DVector<f64>,
+        bad: &[RegionId],
+    ) -> DVector<f64> {
+        let a = &self.m.agents[self.agent];
+        let ctl = Controller::new(&self.m.dynamics[a.dynamics]).unwrap();
+        let goal = center(self.m, self.plan[k + 1].0.region);
+        let d_t = bad
+            .iter()
+            .map(|r| box_distance(&self.m.regions[r.0 as usize], x))
+            .fold(f64::INFINITY, f64::min);
+        let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
+        self.disc.step(x, &(ctl.input(x, &goal) + u_h * kap))
+    }
+}
+
+fn witnesses(r: &AgentReport) -> Vec<(usize, &StepWitness)> {
+    r.checks
+        .iter()
+        .filter_map(|c| match &c.status {
+            Status::Step(w) => Some((c.plan_step.unwrap(), w.as_ref())),
+            Status::Unknown(_, Some(w)) => Some((c.plan_step.unwrap(), w.as_ref())),
+            _ => None,
+        })
+        .collect()
+}
+
+fn vec(v: &[f64]) -> DVector<f64> {
+    DVector::from_vec(v.to_vec())
+}
+
+/// Replays a witness's last step and, when reachable, its whole run from the
+/// start; both must end in the region it names.
+fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
+    let a = &m.agents[rt.agent];
+    assert!(
+        w.u_h.iter().all(|u| u.abs() <= a.human_u_max + 1e-12),
+        "{w:?}"
+    );
+    let target = region(m, &w.enters);
+    let bad = rt.forbidden(k, rt.plan[k].1);
+    assert!(bad.contains(&target), "{} is not forbidden", w.enters);
+    // κ ∈ {0, 1} is what the runtime's κ gives at x (outside the band).
+    assert!(w.kappa == 0.0 || w.kappa == 1.0, "{w:?}");
+    if w.reachable == Some(true) {
+        assert!(w.kappa_exact, "the exact-κ run should exist: {w:?}");
+        let mut x = center(m, rt.plan[0].0.region);
+        for (i, s) in w.run.iter().enumerate() {
+            for (a, b) in x.iter().zip(&s.x) {
+                assert!(
+                    (a - b).abs() < 1e-6,
+                    "sample {i}: runtime {x} vs verifier {:?}",
+                    s.x
+                );
+            }
+            let bad = rt.forbidden(s.plan_step, rt.plan[s.plan_step].1);
+            x = rt.step(s.plan_step, &x, &vec(&s.u_h), &bad);
+        }
+        assert!(
+            inside(&m.regions[target.0 as usize], &x),
+            "the run ends at {x}, not in {}",
+            w.enters
+        );
+    }
+    // The last step on its own, from the plan step it happens in.
+    let k = w.run.last().map_or(k, |s| s.plan_step);
+    let bad = rt.forbidden(k, rt.plan[k].1);
+    let next = rt.step(k, &vec(&w.x), &vec(&w.u_h), &bad);
+    assert!(
+        inside(&m.regions[target.0 as usize], &next),
+        "replayed x+ = {next} is not in {} (verifier: {:?})",
+        w.enters,
+        w.next
+    );
+}
+
+#[test]
+fn the_case_study_proves() {
+    let m = mission("examples/case_study.mission");
+    let reports = verify(&m, &Options::default(), &Z3::default());
+    assert_eq!(reports.len(), 2);
+    for r in &reports {
+        let plan = r.plan.as_ref().unwrap();
+        let kinds = |k: Kind| r.checks.iter().filter(|c| c.kind == k).count();
+        assert_eq!(kinds(Kind::KappaSafety), plan.steps.len() - 1);
+        assert_eq!(kinds(Kind::Corridor), plan.steps.len() - 1);
+        assert_eq!(kinds(Kind::PlanCertificate), 1);
+        for c in &r.checks {
+            assert_eq!(c.status, Status::Proved, "{:?}", c);
+        }
+    }
+}
+
+#[test]
+fn too_small_a_margin_gives_a_reachable_counterexample_that_replays() {
+    let m = mission("examples/unsafe_margin.mission");
+    let reports = verify(&m, &Options::default(), &Z3::default());
+    let r = &reports[0];
+    let ws = witnesses(r);
+    assert!(!ws.is_empty());
+    let rt = Runtime::new(&m, 0, m.simulation.dt);
+    for (k, w) in &ws {
+        assert_eq!(w.reachable, Some(true), "{w:?}");
+        assert!(!w.nominal_only);
+        replay(&m, &rt, *k, w);
+        // The suggested margin is above the distance z3 found, and proves.
+        let (crit, safe) = (w.critical_distance.unwrap(), w.safe_margin.unwrap());
+        assert!(
+            safe > crit && crit > m.agents[0].kappa.margin,
+            "{crit} {safe}"
+        );
+    }
+    // With that margin the mission proves.
+    let margin = ws
+        .iter()
+        .map(|(_, w)| w.safe_margin.unwrap())
+        .fold(0.0, f64::max);
+    let mut safer = m.clone();
+    safer.agents[0].kappa.margin = margin;
+    let again = verify(&safer, &Options::default(), &Z3::default());
+    for c in &again[0].checks {
+        assert_eq!(c.status, Status::Proved, "{c:?}");
+    }
+}
+
+#[test]
+fn a_counterexample_that_bounded_model_checking_cannot_reach_is_unknown() {
+    // At the human's period (0.015 s) one sample is long enough for agent 1's
+    // human to break several steps; some of those states are not reachable
+    // within the bound.
+    let m = mission("examples/case_study.mission");
+    let opts = Options {
+        agent: Some("ag1".into()),
+        dt: Some(0.015),
+        ..Options::default()
+    };
+    let r = &verify(&m, &opts, &Z3::default())[0];
+    let rt = Runtime::new(&m, 0, 0.015);
+    let mut unknown = 0;
+    let mut reachable = 0;
+    for c in &r.checks {
+        match &c.status {
+            Status::Unknown(why, Some(w)) => {
+                assert!(why.contains("not reachable"), "{why}");
+                assert_eq!(w.reachable, Some(false));
+                unknown += 1;
+            }
+            Status::Step(w) => {
+                assert_eq!(w.reachable, Some(true));
+                reachable += 1;
+            }
+            _ => {}
+        }
+    }
+    assert!(unknown >= 1 && reachable >= 1, "{unknown} {reachable}");
+    for (k, w) in witnesses(r) {
+        replay(&m, &rt, k, w);
+    }
+}
+
+/// A solver that gives up.
+struct GivesUp;
+
+impl Solver for GivesUp {
+    fn solve(&self, _: &Problem) -> Answer {
+        Answer::Unknown("timeout".into())
+    }
+}
+
+#[test]
+fn a_solver_that_gives_up_makes_every_check_unknown() {
+    let m = mission("examples/tour.mission");
+    let r = &verify(&m, &Options::default(), &GivesUp)[0];
+    assert!(!r.checks.is_empty());
+    for c in &r.checks {
+        assert!(
+            matches!(&c.status, Status::Unknown(why, None) if why == "timeout"),
+            "{c:?}"
+        );
+    }
+}
+
+/// A small deterministic generator (xorshift64*).
+struct Rng(u64);
+
+impl Rng {
+    fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn a_randomised_adversarial_human_never_breaks_a_proved_mission() {
+    let m = mission("examples/case_study.mission");
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for agent in 0..m.agents.len() {
+        let rt = Runtime::new(&m, agent, m.simulation.dt);
+        let bound = m.agents[agent].human_u_max;
+        let mut tried = 0;
+        for k in 0..rt.plan.len() - 1 {
+            let bad = rt.forbidden(k, rt.plan[k].1);
+            let (s, g) = (rt.plan[k].0.region, rt.plan[k + 1].0.region);
+            let boxes = [&m.regions[s.0 as usize], &m.regions[g.0 as usize]];
+            for i in 0..4000 {
+                let b = boxes[i % 2];
+                // Points anywhere, biased to the faces (where the danger is).
+                let x = DVector::from_iterator(
+                    b.min.len(),
+                    b.min.iter().zip(&b.max).map(|(lo, hi)| {
+                        let u = rng.unit();
+                        let u = if i % 3 == 0 { u.powi(8) } else { u };
+                        lo + (hi - lo) * if rng.unit() < 0.5 { u } else { 1.0 - u }
+                    }),
+                );
+                if bad.iter().any(|r| inside(&m.regions[r.0 as usize], &x)) {
+                    continue;
+                }
+                // Extreme human inputs (corners of the box) and random ones.
+                let u_h = DVector::from_iterator(
+                    x.len(),
+                    (0..x.len()).map(|_| {
+                        let u = rng.unit();
+                        if i % 2 == 0 {
+                            if u < 0.5 {
+                                -bound
+                            } else {
+                                bound
+                            }
+                        } else {
+                            (2.0 * u - 1.0) * bound
+                        }
+                    }),
+                );
+                let next = rt.step(k, &x, &u_h, &bad);
+                tried += 1;
+                for r in &bad {
+                    assert!(
+                        !inside(&m.regions[r.0 as usize], &next),
+                        "agent {agent}, step {k}: x = {x}, u_h = {u_h} enters {}",
+                        m.regions[r.0 as usize].name
+                    );
+                }
+            }
+        }
+        assert!(tried > 10_000, "{tried}");
+    }
+}
+
+#[test]
+fn the_certificate_rejects_a_wrong_cost_and_a_hard_violation() {
+    let m = mission("examples/case_study.mission");
+    let a = &m.agents[0];
+    let rt = Runtime::new(&m, 0, m.simulation.dt);
+    let subs: Vec<_> = a
+        .hard
+        .subformulas
+        .iter()
+        .chain(&a.soft.subformulas)
+        .collect();
+    let holds: Vec<missionc_verifier::certificate::Holds<'_>> = rt
+        .plan
+        .iter()
+        .map(|(s, _)| {
+            let r = s.region;
+            let m = &m;
+            Box::new(move |b: &missionc_compiler::mitl::Beta| b.eval(&|p| m.holds(p, r)))
+                as missionc_verifier::certificate::Holds<'_>
+        })
+        .collect();
+    let run: Vec<Observation<'_>> = rt
+        .plan
+        .iter()
+        .zip(&holds)
+        .map(|((_, t), f)| Observation {
+            holds: f.as_ref(),
+            time: *t,
+        })
+        .collect();
+    let product_plan = verify(&m, &Options::default(), &Recorder::<Z3>::new(None))[0]
+        .plan
+        .clone()
+        .unwrap();
+    let good = Reported {
+        dc: product_plan.dc,
+        dd: product_plan.dd,
+        dh: product_plan.dh,
+        h: a.preference.h,
+    };
+    let z3 = Z3::default();
+    assert_eq!(
+        z3.solve(&certificate(&subs, &run, good, "good").0),
+        Answer::Unsat
+    );
+    let wrong = Reported {
+        dc: good.dc + 0.001,
+        ..good
+    };
+    let (p, v) = certificate(&subs, &run, wrong, "wrong dc");
+    let Answer::Sat(values) = z3.solve(&p) else {
+        panic!("a wrong dc must be caught")
+    };
+    assert!((values[v.dc.0] - good.dc).abs() < 1e-9);
+    // The same run read as if its second region were red violates the hard part.
+    let red = |b: &missionc_compiler::mitl::Beta| {
+        b.eval(&|p| matches!(p, missionc_compiler::model::Prop::Label(l) if m.labels[l.0 as usize].name == "a"))
+    };
+    let mut run = run;
+    run[1].holds = &red;
+    let (p, v) = certificate(&subs, &run, good, "red");
+    let Answer::Sat(values) = z3.solve(&p) else {
+        panic!("a hard violation must be caught")
+    };
+    assert_eq!(values[v.hard[0].1 .0], 0.0, "{:?}", v.hard);
+}
+
+#[test]
+fn the_kappa_encoding_admits_the_runtime_kappa() {
+    // For points around a box, the runtime's κ satisfies the encoding's
+    // κ rules, and a κ the rules forbid is forbidden for a reason.
+    use missionc_verifier::encode::{kappa_rules, Bx};
+    let b = Bx {
+        name: "o".into(),
+        lo: vec![1.0, 1.0],
+        hi: vec![2.0, 2.0],
+    };
+    let region = missionc_compiler::model::Region {
+        name: "o".into(),
+        min: b.lo.clone(),
+        max: b.hi.clone(),
+        labels: vec![],
+        span: Default::default(),
+    };
+    let (ds, eps) = (0.05, 0.02);
+    let mut p = Problem::new("");
+    let x = p.reals("x", 2);
+    let k = p.real("k");
+    let rules = kappa_rules(&x, k, std::slice::from_ref(&b), ds, eps);
+    let mut rng = Rng(7);
+    for _ in 0..20_000 {
+        let pt = [0.8 + 1.4 * rng.unit(), 0.8 + 1.4 * rng.unit()];
+        let d = box_distance(&region, &vec(&pt));
+        if d == 0.0 {
+            continue;
+        }
+        let kap = kappa(d, ds, eps);
+        assert!(rules.eval(&[pt[0], pt[1], kap]), "{pt:?} d = {d} κ = {kap}");
+        if d <= ds {
+            assert!(!rules.eval(&[pt[0], pt[1], 0.5]));
+        }
+        if d >= ds + eps {
+            assert!(!rules.eval(&[pt[0], pt[1], 0.5]));
+        }
+    }
+}
+
+#[test]
+fn smtlib_of_a_small_mission() {
+    // Recorded without a solver (every problem answered unsat).
+    let m = mission("examples/tour.mission");
+    let rec = Recorder::<Z3>::new(None);
+    let r = &verify(&m, &Options::default(), &rec)[0];
+    assert!(r.checks.iter().all(|c| c.status == Status::Proved));
+    let problems = rec.take();
+    assert_eq!(problems.len(), r.checks.len());
+    let text: Vec<String> = problems.iter().map(Problem::to_smtlib).collect();
+    insta::assert_snapshot!("tour_smtlib", text.join("\n"));
+}
+
+#[test]
+fn the_printed_smtlib_is_the_problem_z3_solves() {
+    // Every problem of a mission with counterexamples, read back by z3's own
+    // SMT-LIB parser, gets the answer the translation got.
+    let m = mission("examples/unsafe_margin.mission");
+    let rec = Recorder::new(Some(Z3::default()));
+    verify(&m, &Options::default(), &rec);
+    let problems = rec.take();
+    assert!(problems.len() > 5);
+    for p in problems.iter().filter(|p| p.objective.is_none()) {
+        let direct = Z3::default().solve(p);
+        let s = z3::Solver::new();
+        s.from_string(
+            p.to_smtlib()
+                .replace("(get-model)\n", "")
+                .replace("(check-sat)\n", ""),
+        );
+        let parsed = match s.check() {
+            z3::SatResult::Sat => "sat",
+            z3::SatResult::Unsat => "unsat",
+            z3::SatResult::Unknown => "unknown",
+        };
+        let expected = match direct {
+            Answer::Sat(_) => "sat",
+            Answer::Unsat => "unsat",
+            Answer::Unknown(_) => "unknown",
+        };
+        assert_eq!(parsed, expected, "{}", p.title);
+    }
+}
