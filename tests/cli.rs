@@ -715,3 +715,174 @@ fn simulate_plots_an_svg_figure() {
         "plans and trajectories"
     );
 }
+
+#[test]
+fn verify_proves_the_case_study() {
+    let a = missionc()
+        .args(["verify", "examples/case_study.mission", "--format", "json"])
+        .assert()
+        .code(0);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let agents = v["agents"].as_array().unwrap();
+    assert_eq!(agents.len(), 2);
+    for ag in agents {
+        let checks = ag["checks"].as_array().unwrap();
+        assert!(checks.len() >= 3);
+        for c in checks {
+            assert_eq!(c["status"], "proved", "{c}");
+            assert!(c["millis"].is_u64());
+            let kind = c["check"].as_str().unwrap();
+            assert!(["kappa_safety", "corridor", "plan_certificate"].contains(&kind));
+            if kind != "plan_certificate" {
+                assert!(c["transition"].as_str().unwrap().contains("->"));
+            }
+        }
+    }
+    // Text: one line per check and a summary.
+    let a = missionc()
+        .args(["verify", "examples/case_study.mission", "--agent", "ag2"])
+        .assert()
+        .code(0);
+    let out = stdout(&a);
+    assert!(
+        out.contains("agent ag2") && !out.contains("agent ag1"),
+        "{out}"
+    );
+    assert!(out.contains("0 counterexamples, 0 unknown"), "{out}");
+}
+
+#[test]
+fn verify_reports_a_reachable_counterexample_with_a_margin() {
+    let a = missionc()
+        .args([
+            "verify",
+            "examples/unsafe_margin.mission",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .code(3);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let checks = v["agents"][0]["checks"].as_array().unwrap();
+    let cex: Vec<&serde_json::Value> = checks
+        .iter()
+        .filter(|c| c["status"] == "counterexample")
+        .collect();
+    assert!(!cex.is_empty());
+    for c in cex {
+        let w = &c["counterexample"];
+        assert_eq!(w["reachable"], true);
+        assert!(w["enters"].as_str().unwrap().starts_with("wall"));
+        assert_eq!(w["x"].as_array().unwrap().len(), 2);
+        assert_eq!(w["u_h"].as_array().unwrap().len(), 2);
+        assert!(w["safe_margin"].as_f64().unwrap() > 0.01);
+    }
+    // The diagnostic points at the kappa block and the region, with the margin.
+    let err = stderr(&a);
+    assert!(err.contains("M0601"), "{err}");
+    assert!(
+        err.contains("kappa { margin = 0.01; epsilon = 0.01; }"),
+        "{err}"
+    );
+    assert!(err.contains("z3 proves this step safe"), "{err}");
+    let a = missionc()
+        .args([
+            "--message-format",
+            "json",
+            "verify",
+            "examples/unsafe_margin.mission",
+        ])
+        .assert()
+        .code(3);
+    let first = stderr(&a);
+    let d: serde_json::Value = serde_json::from_str(first.lines().next().unwrap()).unwrap();
+    assert_eq!(d["code"], "M0601");
+    let text = std::fs::read_to_string(root().join("examples/unsafe_margin.mission")).unwrap();
+    let off = d["span"]["offset"].as_u64().unwrap() as usize;
+    assert!(text[off..].starts_with("kappa"), "{}", &text[off..off + 20]);
+    assert!(d["help"].as_str().unwrap().contains("margin = "));
+}
+
+#[test]
+fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
+    // At the human's period, one of agent 1's induction steps is not reachable.
+    let args = [
+        "verify",
+        "examples/case_study.mission",
+        "--agent",
+        "ag1",
+        "--dt",
+        "0.015",
+        "--format",
+        "json",
+    ];
+    let a = missionc().args(args).assert().code(3);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let unknown: Vec<&serde_json::Value> = v["agents"][0]["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["status"] == "unknown")
+        .collect();
+    assert!(!unknown.is_empty());
+    assert!(unknown[0]["reason"]
+        .as_str()
+        .unwrap()
+        .contains("not reachable"));
+    assert_eq!(unknown[0]["counterexample"]["reachable"], false);
+    // With a bound of one sample no counterexample is reachable: every one
+    // is inconclusive, which passes (exit 0) unless --strict (exit 3).
+    let bounded = [
+        "verify",
+        "examples/case_study.mission",
+        "--agent",
+        "ag1",
+        "--dt",
+        "0.015",
+        "--bmc-steps",
+        "1",
+    ];
+    let a = missionc().args(bounded).assert().code(0);
+    assert!(
+        stdout(&a).contains("0 counterexamples, 5 unknown"),
+        "{}",
+        stdout(&a)
+    );
+    assert!(stderr(&a).contains("M0602"), "{}", stderr(&a));
+    missionc().args(bounded).arg("--strict").assert().code(3);
+    missionc()
+        .args(["verify", "examples/tour.mission", "--strict"])
+        .assert()
+        .code(0);
+    missionc()
+        .args(["verify", "examples/case_study.mission", "--dt", "-1"])
+        .assert()
+        .code(2);
+    missionc()
+        .args(["verify", "examples/case_study.mission", "--agent", "nobody"])
+        .assert()
+        .code(2);
+    missionc()
+        .args(["verify", "examples/errors/M0203.mission"])
+        .assert()
+        .code(1);
+}
+
+#[test]
+fn verify_writes_the_smtlib_it_poses() {
+    let dir = tempdir();
+    missionc()
+        .args(["verify", "examples/tour.mission", "--smt-dir"])
+        .arg(&dir)
+        .assert()
+        .code(0);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 3, "{files:?}");
+    let first = std::fs::read_to_string(&files[0]).unwrap();
+    assert!(first.contains("(set-logic QF_LRA)") && first.contains("(check-sat)"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
