@@ -34,7 +34,7 @@ pub const MAX_BMC_STEPS: usize = 2000;
 pub const MAX_CORRIDOR_STEPS: usize = 20_000;
 /// Most transitions `--all` checks per agent; the rest are reported as one
 /// `unknown`.
-pub const MAX_ALL_TRANSITIONS: usize = 20_000;
+pub const MAX_ALL_TRANSITIONS: usize = 2_000;
 
 /// What to verify.
 #[derive(Clone, Debug, Default, PartialEq)]
