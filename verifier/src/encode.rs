@@ -35,14 +35,6 @@ impl Bx {
             .all(|(v, (lo, hi))| *v >= lo - g && *v <= hi + g)
     }
 
-    /// ∞-norm distance from `x` (0 inside).
-    pub fn distance(&self, x: &[f64]) -> f64 {
-        x.iter()
-            .zip(self.lo.iter().zip(&self.hi))
-            .map(|(v, (lo, hi))| (lo - v).max(v - hi).max(0.0))
-            .fold(0.0, f64::max)
-    }
-
     /// ∞-norm distance between two boxes (0 when they touch).
     pub fn gap(&self, o: &Bx) -> f64 {
         (0..self.lo.len())

@@ -16,11 +16,10 @@ pub mod solver;
 use encode::{Bx, Loop, Mode, Step, Target};
 use missionc_compiler::model::{Agent, CheckedMission, RegionId};
 use missionc_compiler::plan::{dangerous, Plan, Product, Search, State};
-use missionc_compiler::tahd::{Step as TStep, Tahd};
+use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::{center, Controller, Wts};
 use missionc_runtime::dynamics::{locate, Discretised};
 use nalgebra::{DMatrix, DVector};
-use smt::Problem;
 use solver::{Answer, Solver};
 use std::collections::HashSet;
 use std::time::Instant;
@@ -821,37 +820,4 @@ fn plan_certificate(
             reported: (plan.dc, plan.dd, plan.dh),
         },
     }
-}
-
-/// The problems a check of one plan transition poses, for inspection
-/// (`--emit-smt`) and snapshots: the κ-safety step, without a solver run.
-pub fn step_problem(
-    m: &CheckedMission,
-    agent: &Agent,
-    from: RegionId,
-    to: RegionId,
-    forbidden: &[RegionId],
-    dt: f64,
-) -> Result<Problem, String> {
-    let lp = closed_loop(m, agent, dt)?;
-    let c = Agentctx { m, agent, lp };
-    let s = c.step(
-        from,
-        to,
-        c.relevant(from, to, forbidden),
-        agent.kappa.margin,
-    );
-    let title = format!("kappa-safety of {} -> {}", s.from.name, s.to.name);
-    Ok(encode::kappa_step(&s, &title, Target::Any, false).0)
-}
-
-/// Whether entering `r` at time `t` from TAhd location `loc` is a hard violation.
-pub fn hard_violation(
-    m: &CheckedMission,
-    tahd: &Tahd,
-    loc: missionc_compiler::tahd::LocationId,
-    r: RegionId,
-    t: f64,
-) -> bool {
-    matches!(tahd.step(loc, &|p| m.holds(p, r), t), TStep::Hard(_))
 }
