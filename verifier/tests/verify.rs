@@ -484,3 +484,44 @@ fn the_printed_smtlib_is_the_problem_z3_solves() {
         assert_eq!(parsed, expected, "{}", p.title);
     }
 }
+
+#[test]
+fn the_forbidden_set_follows_the_time_window_of_each_plan_step() {
+    // `G[0, 1] !zone` forbids the zone above `b` until time 1 only: the step
+    // a -> b (from 0) must keep out of it, the step b -> c (after 1) need not.
+    let text = "region a = box [0, 0] .. [1, 1];
+        region b = box [1, 0] .. [2, 1];
+        region c = box [2, 0] .. [3, 1];
+        region z = box [1, 1] .. [2, 2] label zone;
+        dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; gain = 2; }
+        agent r { dynamics p; start a; hard: G[0, 1] !zone; soft: F <= 10 c; }";
+    let m = missionc_compiler::check(text).mission.unwrap();
+    let rec = Recorder::<Z3>::new(None);
+    let r = &verify(&m, &Options::default(), &rec)[0];
+    let route: Vec<&str> = r
+        .plan
+        .as_ref()
+        .unwrap()
+        .steps
+        .iter()
+        .map(|s| m.regions[s.state.region.0 as usize].name.as_str())
+        .collect();
+    assert_eq!(route, ["a", "b", "c"]);
+    let problems: Vec<String> = rec.take().iter().map(Problem::to_smtlib).collect();
+    let kappa = |from: &str| {
+        problems
+            .iter()
+            .find(|p| p.contains(&format!("kappa-safety of {from} ->")))
+            .unwrap()
+            .clone()
+    };
+    let target = |p: &str| {
+        let i = p.find("; next is in the forbidden set\n").unwrap();
+        p[i..].lines().nth(1).unwrap().to_string()
+    };
+    assert_eq!(
+        target(&kappa("a")),
+        "(assert (and (>= next0 1.0) (<= next0 2.0) (>= next1 1.0) (<= next1 2.0)))"
+    );
+    assert_eq!(target(&kappa("b")), "(assert false)");
+}
