@@ -294,13 +294,9 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
     let diags: Vec<Diagnostic> = reports.iter().flat_map(|r| diagnostics(&m, r)).collect();
     print_diagnostics(fmt, &src, &diags);
     let checks = || reports.iter().flat_map(|r| &r.checks);
-    let failed = checks().any(|c| {
-        matches!(
-            c.status,
-            Status::Step(_) | Status::Leaves { .. } | Status::Certificate { .. }
-        )
-    });
-    let unknown = checks().any(|c| matches!(c.status, Status::Unknown(..)));
+    // By the status names of the JSON: proved, counterexample, unknown.
+    let count = |status: &str| checks().filter(|c| c.status.as_str() == status).count();
+    let (failed, unknown) = (count("counterexample") > 0, count("unknown") > 0);
     let out = match a.format {
         Format::Json => {
             let agents: Vec<serde_json::Value> = reports
@@ -343,16 +339,12 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
                     ));
                 }
             }
-            let count = |f: &dyn Fn(&Status) -> bool| checks().filter(|c| f(&c.status)).count();
             s.push_str(&format!(
                 "{} checks: {} proved, {} counterexamples, {} unknown ({:.2} s)\n",
                 checks().count(),
-                count(&|s| *s == Status::Proved),
-                count(&|s| matches!(
-                    s,
-                    Status::Step(_) | Status::Leaves { .. } | Status::Certificate { .. }
-                )),
-                count(&|s| matches!(s, Status::Unknown(..))),
+                count("proved"),
+                count("counterexample"),
+                count("unknown"),
                 total.as_secs_f64()
             ));
             s

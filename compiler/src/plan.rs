@@ -690,6 +690,14 @@ impl Product<'_> {
             index,
         })
     }
+
+    /// `Q_T` (§7) of the product materialised from `start`, as a set (empty
+    /// if the product is over [`MAX_PRODUCT_STATES`]).
+    pub fn dead_ends(&self, start: Start, h: f64) -> std::collections::HashSet<State> {
+        self.materialise(start, h)
+            .map(|g| g.q_t(self.tahd).into_iter().collect())
+            .unwrap_or_default()
+    }
 }
 
 impl ProductGraph {

@@ -381,7 +381,7 @@ fn run(
             u_h: DVector::zeros(n),
             human_goal: None,
             bad: (LocationId(u32::MAX), f64::NEG_INFINITY, Vec::new()),
-            q_t: dead_ends(&product, start, a.preference.h),
+            q_t: product.dead_ends(start, a.preference.h),
             product,
         });
     }
@@ -472,14 +472,6 @@ fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<Re
         .collect()
 }
 
-/// `Q_T` of the product materialised from `start` (empty if it is too large).
-fn dead_ends(product: &Product<'_>, start: Start, h: f64) -> std::collections::HashSet<State> {
-    product
-        .materialise(start, h)
-        .map(|g| g.q_t(product.tahd).into_iter().collect())
-        .unwrap_or_default()
-}
-
 fn replan(a: &mut Agent<'_>, t: f64, why: &'static str, blocked: Vec<RegionId>) -> bool {
     let start = Start {
         state: a.state,
@@ -492,7 +484,7 @@ fn replan(a: &mut Agent<'_>, t: f64, why: &'static str, blocked: Vec<RegionId>) 
     a.product.blocked.clear();
     match result {
         Ok(p) => {
-            a.q_t = dead_ends(&a.product, start, a.h);
+            a.q_t = a.product.dead_ends(start, a.h);
             a.bad.0 = LocationId(u32::MAX);
             a.plan = p.steps.iter().map(|s| s.state.region).collect();
             a.next = 1;

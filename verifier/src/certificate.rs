@@ -11,17 +11,6 @@
 use crate::smt::{Formula, Problem, Term, Var};
 use missionc_compiler::mitl::{Beta, Class, Form, Part, Subformula, TIME_EPS};
 
-/// One observation of the run: the truth of a `β` in its region, and its time.
-pub struct Observation<'a> {
-    /// Whether a proposition holds in the region observed.
-    pub holds: &'a dyn Fn(&Beta) -> bool,
-    /// The time of the observation.
-    pub time: f64,
-}
-
-/// A region's truth function for propositional formulas.
-pub type Holds<'a> = Box<dyn Fn(&Beta) -> bool + 'a>;
-
 /// What the planner reported of the run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reported {
@@ -52,25 +41,30 @@ pub struct CertVars {
     pub dh: Var,
 }
 
-/// The certificate problem of a run against `subformulas` (hard and soft).
+/// The certificate problem of a run against `subformulas` (hard and soft):
+/// observation `j` is at `times[j]`, and `holds(β, j)` is the truth of `β`
+/// in the region observed.
 pub fn certificate(
     subformulas: &[&Subformula],
-    run: &[Observation<'_>],
+    times: &[f64],
+    holds: &dyn Fn(&Beta, usize) -> bool,
     reported: Reported,
     title: &str,
 ) -> (Problem, CertVars) {
     let mut p = Problem::new(title);
-    let tau: Vec<Var> = (0..run.len()).map(|j| p.real(format!("tau{j}"))).collect();
+    let tau: Vec<Var> = (0..times.len())
+        .map(|j| p.real(format!("tau{j}")))
+        .collect();
     p.assert(
         "the run's observation times",
         Formula::and(
             tau.iter()
-                .zip(run)
-                .map(|(&v, o)| Term::var(v).eq(Term::num(o.time))),
+                .zip(times)
+                .map(|(&v, &time)| Term::var(v).eq(Term::num(time))),
         ),
     );
     let t = |j: usize| Term::var(tau[j]);
-    let lit = |b: &Beta, j: usize| Formula::constant((run[j].holds)(b));
+    let lit = |b: &Beta, j: usize| Formula::constant(holds(b, j));
     // a − ε ≤ τ_j ≤ b + ε (times within ε of a bound count as on it)
     let window = |j: usize, a: f64, b: f64| {
         let lo = t(j).ge(Term::num(a - TIME_EPS));
@@ -84,7 +78,7 @@ pub fn certificate(
     let mut hard = Vec::new();
     let mut dc_terms = Vec::new();
     // Per step j, the non-temporally bounded parts in violation at s_j.
-    let steps = run.len().saturating_sub(1);
+    let steps = times.len().saturating_sub(1);
     let mut dd_flags: Vec<Vec<Formula>> = vec![Vec::new(); steps];
     for (i, s) in subformulas.iter().enumerate() {
         let (a, b) = (s.a, s.b);
@@ -93,12 +87,12 @@ pub fn certificate(
                 let holds = match &s.form {
                     Form::Initial(beta) => lit(beta, 0),
                     Form::Eventually(beta) => Formula::or(
-                        (0..run.len()).map(|j| Formula::and([window(j, a, b), lit(beta, j)])),
+                        (0..times.len()).map(|j| Formula::and([window(j, a, b), lit(beta, j)])),
                     ),
-                    Form::Always(beta) => {
-                        Formula::and((0..run.len()).map(|j| window(j, a, b).implies(lit(beta, j))))
-                    }
-                    Form::Until(b1, b2) => Formula::or((0..run.len()).map(|j| {
+                    Form::Always(beta) => Formula::and(
+                        (0..times.len()).map(|j| window(j, a, b).implies(lit(beta, j))),
+                    ),
+                    Form::Until(b1, b2) => Formula::or((0..times.len()).map(|j| {
                         Formula::and(
                             [window(j, a, b), lit(b2, j)]
                                 .into_iter()

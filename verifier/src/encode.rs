@@ -14,7 +14,7 @@
 //! (open)": both linear.
 
 use crate::smt::{Formula, Objective, Problem, Term, Var};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 /// An axis-aligned box with the name of its region.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,13 +34,14 @@ impl Bx {
             .zip(self.lo.iter().zip(&self.hi))
             .all(|(v, (lo, hi))| *v >= lo - g && *v <= hi + g)
     }
+}
 
-    /// ∞-norm distance between two boxes (0 when they touch).
-    pub fn gap(&self, o: &Bx) -> f64 {
-        (0..self.lo.len())
-            .map(|i| (o.lo[i] - self.hi[i]).max(self.lo[i] - o.hi[i]).max(0.0))
-            .fold(0.0, f64::max)
-    }
+/// ∞-norm distance between the boxes `[lo1, hi1]` and `[lo2, hi2]` (0 when
+/// they touch or overlap).
+pub fn gap(lo1: &[f64], hi1: &[f64], lo2: &[f64], hi2: &[f64]) -> f64 {
+    (0..lo1.len())
+        .map(|i| (lo2[i] - hi1[i]).max(lo1[i] - hi2[i]).max(0.0))
+        .fold(0.0, f64::max)
 }
 
 /// The closed loop of a plant sampled at `Δt`.
@@ -69,11 +70,6 @@ impl Loop {
     /// Input dimension.
     pub fn m(&self) -> usize {
         self.bd.ncols()
-    }
-
-    /// `u_r(x)` towards `goal`, in floating point (for replays and reports).
-    pub fn nominal(&self, x: &DVector<f64>, goal: &DVector<f64>) -> DVector<f64> {
-        (&self.kx * x + &self.kc * goal).map(|v| v.clamp(-self.u_max, self.u_max))
     }
 
     /// The largest `|x⁺ − x|_∞` of one step from a state with `|x|_∞ ≤ r`
@@ -223,13 +219,20 @@ fn row(lp: &Loop, k: usize, x: &[Var], offset: f64) -> Term {
     Term::lin((0..x.len()).map(|j| (lp.kx[(k, j)], x[j])), offset)
 }
 
+/// `ur = sat(K_x x + K_c c)`, one equation per input.
+fn nominal(lp: &Loop, x: &[Var], ur: &[Var], goal: &[f64]) -> Vec<Formula> {
+    ur.iter()
+        .enumerate()
+        .map(|(k, &u)| {
+            let offset: f64 = (0..lp.n()).map(|j| lp.kc[(k, j)] * goal[j]).sum();
+            Term::var(u).eq(saturate(row(lp, k, x, offset), lp.u_max))
+        })
+        .collect()
+}
+
 /// `ur = sat(K_x x + K_c c)` and `next = A_d x + B_d (ur + w)`.
 fn dynamics(lp: &Loop, x: &[Var], ur: &[Var], w: &[Var], next: &[Var], goal: &[f64]) -> Formula {
-    let mut fs = Vec::new();
-    for (k, &u) in ur.iter().enumerate() {
-        let offset: f64 = (0..lp.n()).map(|j| lp.kc[(k, j)] * goal[j]).sum();
-        fs.push(Term::var(u).eq(saturate(row(lp, k, x, offset), lp.u_max)));
-    }
+    let mut fs = nominal(lp, x, ur, goal);
     fs.extend(successor(lp, x, ur, w, next));
     Formula::and(fs)
 }
@@ -558,9 +561,6 @@ pub fn bmc(
         let mnext = p.real(format!("mode{}", t + 1));
         let mut per_mode = Vec::new();
         for (j, md) in modes.iter().enumerate() {
-            let goal_offsets: Vec<f64> = (0..m)
-                .map(|k| (0..n).map(|i| lp.kc[(k, i)] * md.goal[i]).sum())
-                .collect();
             let mut fs = vec![
                 Formula::or([in_box(&x, &md.from, 0.0), in_box(&x, &md.to, 0.0)]),
                 kappa_rules(&x, kappa, &md.forbidden, margin, epsilon),
@@ -568,9 +568,7 @@ pub fn bmc(
             if exact_kappa {
                 fs.push(outside_band(&x, &md.forbidden, margin, epsilon));
             }
-            for k in 0..m {
-                fs.push(Term::var(ur[k]).eq(saturate(row(lp, k, &x, goal_offsets[k]), lp.u_max)));
-            }
+            fs.extend(nominal(lp, &x, &ur, &md.goal));
             let switch = Formula::and([
                 in_box(&next, &md.to, 0.0),
                 in_box(&next, &md.from, 0.0).not(),

@@ -236,25 +236,26 @@ impl Agentctx<'_> {
     /// The forbidden boxes of a step, without those one step cannot reach
     /// or be influenced by.
     fn relevant(&self, from: RegionId, to: RegionId, forbidden: &[RegionId]) -> Vec<Bx> {
-        let (a, b) = (bx(self.m, from), bx(self.m, to));
-        let hull = Bx {
-            name: String::new(),
-            lo: a.lo.iter().zip(&b.lo).map(|(x, y)| x.min(*y)).collect(),
-            hi: a.hi.iter().zip(&b.hi).map(|(x, y)| x.max(*y)).collect(),
-        };
-        let r = hull
-            .lo
+        let (a, b) = (
+            &self.m.regions[from.0 as usize],
+            &self.m.regions[to.0 as usize],
+        );
+        let lo: Vec<f64> = a.min.iter().zip(&b.min).map(|(x, y)| x.min(*y)).collect();
+        let hi: Vec<f64> = a.max.iter().zip(&b.max).map(|(x, y)| x.max(*y)).collect();
+        let r = lo
             .iter()
-            .chain(&hull.hi)
+            .chain(&hi)
             .fold(0.0_f64, |acc, v| acc.max(v.abs()));
         let reach = self.lp.reach(r, self.agent.human_u_max);
         let k = &self.agent.kappa;
         let keep = reach.max(k.margin + k.epsilon) * 1.01 + 1e-9;
         forbidden
             .iter()
-            .filter(|&&f| f != from && f != to)
+            .filter(|&&f| {
+                let r = &self.m.regions[f.0 as usize];
+                f != from && f != to && encode::gap(&r.min, &r.max, &lo, &hi) <= keep
+            })
             .map(|&f| bx(self.m, f))
-            .filter(|f| f.gap(&hull) <= keep)
             .collect()
     }
 
@@ -299,30 +300,33 @@ fn window_forbidden(
     }
     let mut set: Vec<RegionId> = Vec::new();
     for &t in &times {
-        for r in dangerous(m, tahd, q_t, loc, t) {
-            if r != to && !set.contains(&r) {
-                set.push(r);
-            }
-        }
-    }
-    if dangerous(m, tahd, q_t, loc, t1).contains(&to) {
-        set.push(to);
+        // `to` counts only at the planned arrival.
+        set.extend(
+            dangerous(m, tahd, q_t, loc, t)
+                .into_iter()
+                .filter(|&r| r != to || t == t1),
+        );
     }
     set.sort();
+    set.dedup();
     set
+}
+
+/// `u_h = w / κ` read back from a model (any `u_h` will do when `κ = 0`:
+/// zero), clamped to the bound against rounding.
+fn human_input(w: &[f64], kappa: f64, bound: f64) -> Vec<f64> {
+    if kappa > 0.0 {
+        w.iter().map(|x| (x / kappa).clamp(-bound, bound)).collect()
+    } else {
+        vec![0.0; w.len()]
+    }
 }
 
 fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> StepWitness {
     let get = |vs: &[smt::Var]| vs.iter().map(|x| values[x.0]).collect::<Vec<f64>>();
     let kappa = values[v.kappa.0];
     let w = get(&v.w);
-    let u_h = if kappa > 0.0 {
-        w.iter()
-            .map(|x| (x / kappa).clamp(-s.human, s.human))
-            .collect()
-    } else {
-        vec![0.0; w.len()]
-    };
+    let u_h = human_input(&w, kappa, s.human);
     let next = get(&v.next);
     let enters = s
         .forbidden
@@ -415,6 +419,34 @@ fn timed(f: impl FnOnce() -> Status) -> (Status, u64) {
     (s, t0.elapsed().as_millis() as u64)
 }
 
+/// One transition of the plan, with the regions forbidden while it runs.
+struct Leg {
+    from: RegionId,
+    to: RegionId,
+    forbidden: Vec<RegionId>,
+    /// Planned arrival in `to`.
+    arrival: f64,
+}
+
+fn check(
+    kind: Kind,
+    transition: Option<(RegionId, RegionId)>,
+    plan_step: Option<usize>,
+    (status, millis): (Status, u64),
+) -> Check {
+    Check {
+        kind,
+        transition,
+        plan_step,
+        status,
+        millis,
+    }
+}
+
+fn unknown(why: &str) -> Status {
+    Status::Unknown(why.to_string(), None)
+}
+
 /// Verifies one agent.
 pub fn verify_agent(
     m: &CheckedMission,
@@ -438,148 +470,133 @@ pub fn verify_agent(
     let h = agent.preference.h;
     let start = product.initial();
     let plan = start.and_then(|s| product.plan(s, h, Search::Exact).ok());
-    let q_t: HashSet<State> = match start {
-        Some(s) => product
-            .materialise(s, h)
-            .map(|g| g.q_t(&tahd).into_iter().collect())
-            .unwrap_or_default(),
-        None => HashSet::new(),
-    };
-    let lp = closed_loop(m, agent, dt);
-    let ctx = lp.as_ref().ok().map(|lp| Agentctx {
-        m,
-        agent,
-        lp: lp.clone(),
+    let q_t = start.map(|s| product.dead_ends(s, h)).unwrap_or_default();
+    let ctx = closed_loop(m, agent, dt).map(|lp| Agentctx { m, agent, lp });
+    let legs: Vec<Leg> = plan.as_ref().map_or_else(Vec::new, |p| {
+        p.steps
+            .windows(2)
+            .map(|w| Leg {
+                from: w[0].state.region,
+                to: w[1].state.region,
+                forbidden: window_forbidden(
+                    m,
+                    agent,
+                    &tahd,
+                    &q_t,
+                    w[0].state.location,
+                    w[0].time,
+                    w[1].time,
+                    w[1].state.region,
+                ),
+                arrival: w[1].time,
+            })
+            .collect()
     });
-    let unknown = |why: &str| Status::Unknown(why.to_string(), None);
-    let name = |r: RegionId| m.regions[r.0 as usize].name.as_str();
-    // The plan's transitions, with their forbidden sets.
-    let mut plan_steps: Vec<(RegionId, RegionId, Vec<RegionId>, f64)> = Vec::new();
-    if let Some(p) = &plan {
-        for w in p.steps.windows(2) {
-            let set = window_forbidden(
-                m,
-                agent,
-                &tahd,
-                &q_t,
-                w[0].state.location,
-                w[0].time,
-                w[1].time,
-                w[1].state.region,
-            );
-            plan_steps.push((w[0].state.region, w[1].state.region, set, w[1].time));
-        }
-    }
     // The transitions to check: the plan's, or with --all every WTS one
     // against the forbidden set at the start.
-    let mut todo: Vec<(RegionId, RegionId, Vec<RegionId>, Option<usize>)> = Vec::new();
+    let static_set: Vec<RegionId> = match (opts.all, start) {
+        (true, Some(s)) => dangerous(m, &tahd, &q_t, s.state.location, 0.0),
+        _ => Vec::new(),
+    };
+    let mut todo: Vec<(RegionId, RegionId, &[RegionId], Option<usize>)> = Vec::new();
     if opts.all {
-        let static_set: Vec<RegionId> = match start {
-            Some(s) => dangerous(m, &tahd, &q_t, s.state.location, 0.0),
-            None => Vec::new(),
-        };
-        let mut count = 0;
-        'outer: for r in 0..m.regions.len() as u32 {
-            for tr in wts.outgoing(RegionId(r)) {
-                if static_set.contains(&tr.from) || static_set.contains(&tr.to) {
-                    report.skipped += 1;
-                    continue;
-                }
-                if count == MAX_ALL_TRANSITIONS {
-                    report.checks.push(Check {
-                        kind: Kind::KappaSafety,
-                        transition: None,
-                        plan_step: None,
-                        status: unknown(&format!("more than {MAX_ALL_TRANSITIONS} transitions; check them with the plan (without --all)")),
-                        millis: 0,
-                    });
-                    break 'outer;
-                }
-                count += 1;
-                let on_plan = plan_steps
-                    .iter()
-                    .position(|(f, t, ..)| *f == tr.from && *t == tr.to);
-                todo.push((tr.from, tr.to, static_set.clone(), on_plan));
+        let transitions = (0..m.regions.len() as u32).flat_map(|r| wts.outgoing(RegionId(r)));
+        for tr in transitions {
+            if static_set.contains(&tr.from) || static_set.contains(&tr.to) {
+                report.skipped += 1;
+            } else if todo.len() == MAX_ALL_TRANSITIONS {
+                let why = format!(
+                    "more than {MAX_ALL_TRANSITIONS} transitions; check them with the plan (without --all)"
+                );
+                report
+                    .checks
+                    .push(check(Kind::KappaSafety, None, None, (unknown(&why), 0)));
+                break;
+            } else {
+                let on_plan = legs.iter().position(|l| l.from == tr.from && l.to == tr.to);
+                todo.push((tr.from, tr.to, &static_set, on_plan));
             }
         }
     } else {
-        for (k, (f, t, set, _)) in plan_steps.iter().enumerate() {
-            todo.push((*f, *t, set.clone(), Some(k)));
-        }
+        todo.extend(
+            legs.iter()
+                .enumerate()
+                .map(|(k, l)| (l.from, l.to, l.forbidden.as_slice(), Some(k))),
+        );
     }
     for (from, to, set, on_plan) in todo {
-        let title = format!(
-            "missionc verify: kappa-safety of {} -> {} for agent {} (dt = {dt})",
-            name(from),
-            name(to),
-            agent.name
-        );
-        let (status, millis) = match &ctx {
-            None => (unknown(lp.as_ref().err().map_or("", String::as_str)), 0),
-            Some(c) => timed(|| {
-                let boxes = c.relevant(from, to, &set);
-                if boxes.len() > MAX_CHECK_BOXES {
-                    return unknown(&format!(
-                        "{} forbidden regions are within one step (at most {MAX_CHECK_BOXES})",
-                        boxes.len()
-                    ));
-                }
-                let s = c.step(from, to, boxes, agent.kappa.margin);
-                let status = kappa_check(&s, &title, solver);
-                match status {
-                    Status::Step(mut w) => {
-                        let reach = match on_plan {
-                            Some(k) => reachability(c, &plan_steps[..=k], opts, solver, &mut w),
-                            None => Err("the transition is not on the plan, so bounded model checking from the start does not apply".to_string()),
-                        };
-                        match reach {
-                            Ok(true) => Status::Step(w),
-                            Ok(false) => Status::Unknown(
-                                format!(
-                                    "counterexample to induction, not reachable from the start within {} samples",
-                                    w.bmc_steps
-                                ),
-                                Some(w),
-                            ),
-                            Err(why) => Status::Unknown(format!("counterexample to induction; {why}"), Some(w)),
-                        }
-                    }
-                    other => other,
-                }
-            }),
+        let transition = Some((from, to));
+        let result = match &ctx {
+            Err(why) => (unknown(why), 0),
+            Ok(c) => {
+                timed(|| kappa_safety(c, from, to, set, on_plan.map(|k| &legs[..=k]), opts, solver))
+            }
         };
-        report.checks.push(Check {
-            kind: Kind::KappaSafety,
-            transition: Some((from, to)),
-            plan_step: on_plan,
-            status,
-            millis,
-        });
-        let (status, millis) = match &ctx {
-            None => (unknown(lp.as_ref().err().map_or("", String::as_str)), 0),
-            Some(c) => timed(|| corridor_check(c, &wts, from, to, solver)),
+        report
+            .checks
+            .push(check(Kind::KappaSafety, transition, on_plan, result));
+        let result = match &ctx {
+            Err(why) => (unknown(why), 0),
+            Ok(c) => timed(|| corridor_check(c, &wts, from, to, solver)),
         };
-        report.checks.push(Check {
-            kind: Kind::Corridor,
-            transition: Some((from, to)),
-            plan_step: on_plan,
-            status,
-            millis,
-        });
+        report
+            .checks
+            .push(check(Kind::Corridor, transition, on_plan, result));
     }
-    let (status, millis) = match &plan {
+    let result = match &plan {
         None => (unknown("there is no plan to certify"), 0),
         Some(p) => timed(|| plan_certificate(m, agent, p, h, solver)),
     };
-    report.checks.push(Check {
-        kind: Kind::PlanCertificate,
-        transition: None,
-        plan_step: None,
-        status,
-        millis,
-    });
+    report
+        .checks
+        .push(check(Kind::PlanCertificate, None, None, result));
     report.plan = plan;
     report
+}
+
+/// κ-safety of one transition against `forbidden`, and for a
+/// counterexample, bounded model checking along `legs` (the plan up to and
+/// including this transition, if it is on the plan).
+fn kappa_safety(
+    c: &Agentctx<'_>,
+    from: RegionId,
+    to: RegionId,
+    forbidden: &[RegionId],
+    legs: Option<&[Leg]>,
+    opts: &Options,
+    solver: &dyn Solver,
+) -> Status {
+    let boxes = c.relevant(from, to, forbidden);
+    if boxes.len() > MAX_CHECK_BOXES {
+        return unknown(&format!(
+            "{} forbidden regions are within one step (at most {MAX_CHECK_BOXES})",
+            boxes.len()
+        ));
+    }
+    let title = format!(
+        "missionc verify: kappa-safety of {} -> {} for agent {} (dt = {})",
+        c.m.regions[from.0 as usize].name, c.m.regions[to.0 as usize].name, c.agent.name, c.lp.dt
+    );
+    let s = c.step(from, to, boxes, c.agent.kappa.margin);
+    let mut w = match kappa_check(&s, &title, solver) {
+        Status::Step(w) => w,
+        other => return other,
+    };
+    let reach = match legs {
+        Some(legs) => reachability(c, legs, opts, solver, &mut w),
+        None => Err("the transition is not on the plan, so bounded model checking from the start does not apply".to_string()),
+    };
+    match reach {
+        Ok(true) => Status::Step(w),
+        Ok(false) => Status::Unknown(
+            format!(
+                "counterexample to induction, not reachable from the start within {} samples",
+                w.bmc_steps
+            ),
+            Some(w),
+        ),
+        Err(why) => Status::Unknown(format!("counterexample to induction; {why}"), Some(w)),
+    }
 }
 
 /// Bounded model checking of the plan's first transitions: fills in
@@ -587,33 +604,33 @@ pub fn verify_agent(
 /// step as the witness.
 fn reachability(
     c: &Agentctx<'_>,
-    steps: &[(RegionId, RegionId, Vec<RegionId>, f64)],
+    legs: &[Leg],
     opts: &Options,
     solver: &dyn Solver,
     w: &mut StepWitness,
 ) -> Result<bool, String> {
     let m = c.m;
-    let Some(last) = steps.last() else {
+    let (Some(first), Some(last)) = (legs.first(), legs.last()) else {
         return Err("no plan".into());
     };
     let budget = opts
         .bmc_steps
-        .unwrap_or_else(|| ((1.5 * last.3 / c.lp.dt).ceil() as usize).saturating_add(2))
+        .unwrap_or_else(|| ((1.5 * last.arrival / c.lp.dt).ceil() as usize).saturating_add(2))
         .clamp(1, MAX_BMC_STEPS);
-    let modes: Vec<Mode> = steps
+    let modes: Vec<Mode> = legs
         .iter()
-        .map(|(f, t, set, _)| Mode {
-            from: bx(m, *f),
-            to: bx(m, *t),
-            goal: center(m, *t).iter().copied().collect(),
-            forbidden: c.relevant(*f, *t, set),
+        .map(|l| Mode {
+            from: bx(m, l.from),
+            to: bx(m, l.to),
+            goal: center(m, l.to).iter().copied().collect(),
+            forbidden: c.relevant(l.from, l.to, &l.forbidden),
         })
         .collect();
-    let start: Vec<f64> = center(m, steps[0].0).iter().copied().collect();
+    let start: Vec<f64> = center(m, first.from).iter().copied().collect();
     let k = c.agent.kappa;
     let title = format!(
         "missionc verify: bounded model checking of agent {} from {} ({budget} samples)",
-        c.agent.name, m.regions[steps[0].0 .0 as usize].name
+        c.agent.name, m.regions[first.from.0 as usize].name
     );
     w.bmc_steps = budget;
     // First a run whose κ is exactly the runtime's (outside the band), then any.
@@ -666,13 +683,7 @@ fn read_run(
     for t in 0..budget {
         let kappa = values[rv.kappa[t].0];
         let wv = get(&rv.w[t]);
-        let u_h: Vec<f64> = if kappa > 0.0 {
-            wv.iter()
-                .map(|x| (x / kappa).clamp(-c.agent.human_u_max, c.agent.human_u_max))
-                .collect()
-        } else {
-            vec![0.0; wv.len()]
-        };
+        let u_h = human_input(&wv, kappa, c.agent.human_u_max);
         run.push(Sample {
             x: get(&rv.x[t]),
             u_h,
@@ -771,24 +782,10 @@ fn plan_certificate(
     h: f64,
     solver: &dyn Solver,
 ) -> Status {
-    let holds: Vec<certificate::Holds<'_>> = plan
-        .steps
-        .iter()
-        .map(|s| {
-            let r = s.state.region;
-            Box::new(move |b: &missionc_compiler::mitl::Beta| b.eval(&|p| m.holds(p, r)))
-                as certificate::Holds<'_>
-        })
-        .collect();
-    let run: Vec<certificate::Observation<'_>> = plan
-        .steps
-        .iter()
-        .zip(&holds)
-        .map(|(s, f)| certificate::Observation {
-            holds: f.as_ref(),
-            time: s.time,
-        })
-        .collect();
+    let times: Vec<f64> = plan.steps.iter().map(|s| s.time).collect();
+    let holds = |b: &missionc_compiler::mitl::Beta, j: usize| {
+        b.eval(&|p| m.holds(p, plan.steps[j].state.region))
+    };
     let subs: Vec<&missionc_compiler::mitl::Subformula> = agent
         .hard
         .subformulas
@@ -805,7 +802,7 @@ fn plan_certificate(
         "missionc verify: certificate of the plan of agent {}",
         agent.name
     );
-    let (p, v) = certificate::certificate(&subs, &run, reported, &title);
+    let (p, v) = certificate::certificate(&subs, &times, &holds, reported, &title);
     match solver.solve(&p) {
         Answer::Unsat => Status::Proved,
         Answer::Unknown(why) => Status::Unknown(why, None),

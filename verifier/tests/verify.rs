@@ -11,7 +11,7 @@ use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::{center, Controller, Wts};
 use missionc_runtime::dynamics::{inside, Discretised};
 use missionc_runtime::mixed::{box_distance, kappa};
-use missionc_verifier::certificate::{certificate, Observation, Reported};
+use missionc_verifier::certificate::{certificate, Reported};
 use missionc_verifier::smt::Problem;
 use missionc_verifier::solver::{Answer, Recorder, Solver, Z3};
 use missionc_verifier::{verify, AgentReport, Kind, Options, Status, StepWitness};
@@ -345,25 +345,11 @@ fn the_certificate_rejects_a_wrong_cost_and_a_hard_violation() {
         .iter()
         .chain(&a.soft.subformulas)
         .collect();
-    let holds: Vec<missionc_verifier::certificate::Holds<'_>> = rt
-        .plan
-        .iter()
-        .map(|(s, _)| {
-            let r = s.region;
-            let m = &m;
-            Box::new(move |b: &missionc_compiler::mitl::Beta| b.eval(&|p| m.holds(p, r)))
-                as missionc_verifier::certificate::Holds<'_>
-        })
-        .collect();
-    let run: Vec<Observation<'_>> = rt
-        .plan
-        .iter()
-        .zip(&holds)
-        .map(|((_, t), f)| Observation {
-            holds: f.as_ref(),
-            time: *t,
-        })
-        .collect();
+    let times: Vec<f64> = rt.plan.iter().map(|(_, t)| *t).collect();
+    let holds = |b: &missionc_compiler::mitl::Beta, j: usize| {
+        let r = rt.plan[j].0.region;
+        b.eval(&|p| m.holds(p, r))
+    };
     let product_plan = verify(&m, &Options::default(), &Recorder::<Z3>::new(None))[0]
         .plan
         .clone()
@@ -376,25 +362,27 @@ fn the_certificate_rejects_a_wrong_cost_and_a_hard_violation() {
     };
     let z3 = Z3::default();
     assert_eq!(
-        z3.solve(&certificate(&subs, &run, good, "good").0),
+        z3.solve(&certificate(&subs, &times, &holds, good, "good").0),
         Answer::Unsat
     );
     let wrong = Reported {
         dc: good.dc + 0.001,
         ..good
     };
-    let (p, v) = certificate(&subs, &run, wrong, "wrong dc");
+    let (p, v) = certificate(&subs, &times, &holds, wrong, "wrong dc");
     let Answer::Sat(values) = z3.solve(&p) else {
         panic!("a wrong dc must be caught")
     };
     assert!((values[v.dc.0] - good.dc).abs() < 1e-9);
     // The same run read as if its second region were red violates the hard part.
-    let red = |b: &missionc_compiler::mitl::Beta| {
-        b.eval(&|p| matches!(p, missionc_compiler::model::Prop::Label(l) if m.labels[l.0 as usize].name == "a"))
+    let red = |b: &missionc_compiler::mitl::Beta, j: usize| {
+        if j == 1 {
+            b.eval(&|p| matches!(p, missionc_compiler::model::Prop::Label(l) if m.labels[l.0 as usize].name == "a"))
+        } else {
+            holds(b, j)
+        }
     };
-    let mut run = run;
-    run[1].holds = &red;
-    let (p, v) = certificate(&subs, &run, good, "red");
+    let (p, v) = certificate(&subs, &times, &red, good, "red");
     let Answer::Sat(values) = z3.solve(&p) else {
         panic!("a hard violation must be caught")
     };
