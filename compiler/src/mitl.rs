@@ -579,8 +579,14 @@ impl Normaliser<'_> {
                 );
                 out.push(sub(Form::Until(bl, br), a, b, bounded(b), text, n.span, rw));
             }
-            N::Or(ref ns) => {
-                if let Some(inner) = ns.iter().find_map(Nn::temporal_op) {
+            N::Or(_) | N::False | N::Atom(..) => {
+                // Propositional, decided at τ_0; a disjunction may hide a
+                // temporal operator.
+                let temporal = match &n.n {
+                    N::Or(ns) => ns.iter().find_map(Nn::temporal_op),
+                    _ => None,
+                };
+                if let Some(inner) = temporal {
                     self.diagnostics.push(
                         Diagnostic::new(
                             Code::TemporalUnderConnective,
@@ -597,19 +603,6 @@ impl Normaliser<'_> {
                     );
                     return;
                 }
-                let beta = n.beta();
-                let text = beta.text(name);
-                out.push(sub(
-                    Form::Initial(beta),
-                    0.0,
-                    0.0,
-                    Class::Initial,
-                    text,
-                    n.span,
-                    n.rewrites.clone(),
-                ));
-            }
-            N::False | N::Atom(..) => {
                 let beta = n.beta();
                 let text = beta.text(name);
                 out.push(sub(
