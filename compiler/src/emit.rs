@@ -30,14 +30,17 @@ pub fn ast_text(m: &Mission) -> String {
                 .collect::<Vec<_>>()
                 .join(", ")
         };
+        let label_suffix = |xs: &[Node<String>]| {
+            if xs.is_empty() {
+                String::new()
+            } else {
+                format!(" label {}", names(xs))
+            }
+        };
         let _ = match &item.node {
             Item::Mission { name } => writeln!(out, "mission {} {at}", name.node),
             Item::Region(r) => {
-                let labels = if r.labels.is_empty() {
-                    String::new()
-                } else {
-                    format!(" label {}", names(&r.labels))
-                };
+                let labels = label_suffix(&r.labels);
                 writeln!(
                     out,
                     "region {} = box [{}] .. [{}]{labels} {at}",
@@ -47,11 +50,7 @@ pub fn ast_text(m: &Mission) -> String {
                 )
             }
             Item::Grid(g) => {
-                let labels = if g.labels.is_empty() {
-                    String::new()
-                } else {
-                    format!(" label {}", names(&g.labels))
-                };
+                let labels = label_suffix(&g.labels);
                 writeln!(
                     out,
                     "grid {} = box [{}] .. [{}] divide [{}]{labels} {at}",
