@@ -469,18 +469,15 @@ fn product_output(
     agent: Option<&str>,
     format: Format,
 ) -> Result<String, i32> {
-    use missionc_compiler::plan::{Product, MAX_PRODUCT_STATES};
-    use missionc_compiler::tahd::Tahd;
-    use missionc_compiler::wts::Wts;
+    use missionc_compiler::plan::{AgentModel, MAX_PRODUCT_STATES};
     let mut out = Vec::new();
     for a in mission
         .agents
         .iter()
         .filter(|a| agent.is_none_or(|n| n == a.name))
     {
-        let (w, _) = Wts::build(mission, &mission.dynamics[a.dynamics]);
-        let t = Tahd::build(mission, a);
-        let p = Product::new(mission, a, &w, &t);
+        let model = AgentModel::build(mission, a);
+        let p = model.product(mission, a);
         let graph = p.initial().and_then(|s| p.materialise(s, a.preference.h));
         let Some(graph) = graph else {
             let d = Diagnostic::new(
@@ -499,7 +496,7 @@ fn product_output(
             Format::Dot => "dot",
             Format::Json => "json",
         };
-        out.push(emit::product_output(mission, &t, &graph, f));
+        out.push(emit::product_output(mission, &model.tahd, &graph, f));
     }
     Ok(out.join("\n"))
 }

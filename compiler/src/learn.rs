@@ -437,10 +437,9 @@ pub fn learn_from_followed(
     followed: &[RegionId],
     learner: Learner,
 ) -> Result<(Learned, Vec<(RegionId, f64)>), LearnError> {
-    let (wts, _) = crate::wts::Wts::build(m, &m.dynamics[agent.dynamics]);
-    let tahd = crate::tahd::Tahd::build(m, agent);
-    let product = Product::new(m, agent, &wts, &tahd);
-    let initial = crate::plan::plan_agent(m, agent, agent.preference.h, Search::Exact)
+    let model = crate::plan::AgentModel::build(m, agent);
+    let product = model.product(m, agent);
+    let initial = crate::plan::plan_from_start(&product, agent.preference.h, Search::Exact)
         .map_err(LearnError::NoPlan)?;
     let (from, run) = follow(&product, followed).map_err(LearnError::Followed)?;
     let learned = learn(

@@ -402,6 +402,30 @@ impl<'a> Product<'a> {
     }
 }
 
+/// An agent's transition system and automaton, built once; its products
+/// borrow them.
+pub struct AgentModel {
+    /// The WTS of the agent's plant.
+    pub wts: Wts,
+    /// The agent's TAhd.
+    pub tahd: Tahd,
+}
+
+impl AgentModel {
+    /// Builds the WTS and the TAhd of an agent.
+    pub fn build(m: &CheckedMission, agent: &Agent) -> AgentModel {
+        AgentModel {
+            wts: Wts::build(m, &m.dynamics[agent.dynamics]).0,
+            tahd: Tahd::build(m, agent),
+        }
+    }
+
+    /// The product of the two, for `agent` of `m` (the ones it was built for).
+    pub fn product<'a>(&'a self, m: &'a CheckedMission, agent: &'a Agent) -> Product<'a> {
+        Product::new(m, agent, &self.wts, &self.tahd)
+    }
+}
+
 /// Plans for one agent of a checked mission from its start: builds the WTS,
 /// the TAhd and the product, searches, and on failure explains why.
 pub fn plan_agent(
@@ -410,9 +434,12 @@ pub fn plan_agent(
     h: f64,
     search: Search,
 ) -> Result<Plan, Diagnostic> {
-    let (wts, _) = Wts::build(m, &m.dynamics[agent.dynamics]);
-    let tahd = Tahd::build(m, agent);
-    let product = Product::new(m, agent, &wts, &tahd);
+    plan_from_start(&AgentModel::build(m, agent).product(m, agent), h, search)
+}
+
+/// [`plan_agent`] on a product already built.
+pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<Plan, Diagnostic> {
+    let (m, agent) = (product.mission, product.agent);
     let Some(start) = product.initial() else {
         return Err(Diagnostic::new(
             Code::HardInfeasible,
@@ -440,7 +467,7 @@ pub fn plan_agent(
                 )
                 .help("use `--search exact` (the default), which keeps every label that may lead to the optimum"));
             }
-            Err(diagnose_within(m, agent, &wts, MAX_SEARCH_LABELS))
+            Err(diagnose_within(m, agent, product.wts, MAX_SEARCH_LABELS))
         }
     }
 }

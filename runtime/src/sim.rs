@@ -19,7 +19,9 @@ use crate::dynamics::{inside, locate, Discretised};
 use crate::mixed::{box_distance, kappa};
 use missionc_compiler::learn::{learn, Learner, Line};
 use missionc_compiler::model::{CheckedMission, OperatorKind, RegionId};
-use missionc_compiler::plan::{dangerous, step_cost, Plan, Product, Search, Start, State};
+use missionc_compiler::plan::{
+    dangerous, step_cost, AgentModel, Plan, Product, Search, Start, State,
+};
 use missionc_compiler::tahd::{LocationId, Step, Tahd};
 use missionc_compiler::wts::{center, Controller, Wts, ARRIVAL_TOLERANCE};
 use nalgebra::DVector;
@@ -238,22 +240,12 @@ pub enum SimError {
 }
 
 /// The TAhd and WTS of each agent, built once; the simulation borrows them.
-pub struct Models {
-    wts: Vec<Wts>,
-    tahd: Vec<Tahd>,
-}
+pub struct Models(Vec<AgentModel>);
 
 impl Models {
     /// Builds the models of every agent.
     pub fn new(m: &CheckedMission) -> Models {
-        Models {
-            wts: m
-                .agents
-                .iter()
-                .map(|a| Wts::build(m, &m.dynamics[a.dynamics]).0)
-                .collect(),
-            tahd: m.agents.iter().map(|a| Tahd::build(m, a)).collect(),
-        }
+        Models(m.agents.iter().map(|a| AgentModel::build(m, a)).collect())
     }
 }
 
@@ -337,7 +329,7 @@ fn run(
     let thin = ((0.005 / sim.dt).round() as usize).max(1);
     let mut agents: Vec<Agent<'_>> = Vec::new();
     for (i, a) in m.agents.iter().enumerate() {
-        let product = Product::new(m, a, &models.wts[i], &models.tahd[i]);
+        let product = models.0[i].product(m, a);
         let plant = &m.dynamics[a.dynamics];
         let ctl = Controller::new(plant).ok_or_else(|| SimError::NoController(a.name.clone()))?;
         let start = product
@@ -438,7 +430,7 @@ fn run(
     let mut out = Vec::new();
     for a in agents {
         let mut tr = a.trace;
-        tr.real = real_costs(m, &models.tahd[a.index], &tr.visited, a.h).unwrap_or_default();
+        tr.real = real_costs(m, &models.0[a.index].tahd, &tr.visited, a.h).unwrap_or_default();
         // The final plan's estimate, as the paper's Table II has it: the route
         // actually taken (detours included), timed with the transition
         // system's over-approximated durations. Kept as the last search's
@@ -446,8 +438,8 @@ fn run(
         if tr.done {
             if let Some(est) = estimate(
                 m,
-                &models.wts[a.index],
-                &models.tahd[a.index],
+                &models.0[a.index].wts,
+                &models.0[a.index].tahd,
                 &tr.visited,
                 a.h,
             ) {

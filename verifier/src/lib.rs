@@ -15,7 +15,7 @@ pub mod solver;
 
 use encode::{Bx, Loop, Mode, Step, Target};
 use missionc_compiler::model::{Agent, CheckedMission, RegionId};
-use missionc_compiler::plan::{dangerous, Plan, Product, Search, State};
+use missionc_compiler::plan::{dangerous, AgentModel, Plan, Search, State};
 use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::{center, Controller, Wts};
 use missionc_runtime::dynamics::{locate, Discretised};
@@ -463,10 +463,9 @@ pub fn verify_agent(
         plan: None,
         skipped: 0,
     };
-    let plant = &m.dynamics[agent.dynamics];
-    let (wts, _) = Wts::build(m, plant);
-    let tahd = Tahd::build(m, agent);
-    let product = Product::new(m, agent, &wts, &tahd);
+    let model = AgentModel::build(m, agent);
+    let (wts, tahd) = (&model.wts, &model.tahd);
+    let product = model.product(m, agent);
     let h = agent.preference.h;
     let start = product.initial();
     let plan = start.and_then(|s| product.plan(s, h, Search::Exact).ok());
@@ -481,7 +480,7 @@ pub fn verify_agent(
                 forbidden: window_forbidden(
                     m,
                     agent,
-                    &tahd,
+                    tahd,
                     &q_t,
                     w[0].state.location,
                     w[0].time,
@@ -495,7 +494,7 @@ pub fn verify_agent(
     // The transitions to check: the plan's, or with --all every WTS one
     // against the forbidden set at the start.
     let static_set: Vec<RegionId> = match (opts.all, start) {
-        (true, Some(s)) => dangerous(m, &tahd, &q_t, s.state.location, 0.0),
+        (true, Some(s)) => dangerous(m, tahd, &q_t, s.state.location, 0.0),
         _ => Vec::new(),
     };
     let mut todo: Vec<(RegionId, RegionId, &[RegionId], Option<usize>)> = Vec::new();
@@ -537,7 +536,7 @@ pub fn verify_agent(
             .push(check(Kind::KappaSafety, transition, on_plan, result));
         let result = match &ctx {
             Err(why) => (unknown(why), 0),
-            Ok(c) => timed(|| corridor_check(c, &wts, from, to, solver)),
+            Ok(c) => timed(|| corridor_check(c, wts, from, to, solver)),
         };
         report
             .checks

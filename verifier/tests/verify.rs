@@ -6,9 +6,9 @@
 //! mission (recorded without running a solver).
 
 use missionc_compiler::model::{CheckedMission, RegionId};
-use missionc_compiler::plan::{dangerous, Product, Search, State};
+use missionc_compiler::plan::{dangerous, AgentModel, Search, State};
 use missionc_compiler::tahd::Tahd;
-use missionc_compiler::wts::{center, Controller, Wts};
+use missionc_compiler::wts::{center, Controller};
 use missionc_runtime::dynamics::{inside, Discretised};
 use missionc_runtime::mixed::{box_distance, kappa};
 use missionc_verifier::certificate::{certificate, Reported};
@@ -44,16 +44,15 @@ impl<'a> Runtime<'a> {
     fn new(m: &'a CheckedMission, agent: usize, dt: f64) -> Runtime<'a> {
         let a = &m.agents[agent];
         let plant = &m.dynamics[a.dynamics];
-        let (wts, _) = Wts::build(m, plant);
-        let tahd = Tahd::build(m, a);
+        let model = AgentModel::build(m, a);
         let (plan, q_t) = {
-            let product = Product::new(m, a, &wts, &tahd);
+            let product = model.product(m, a);
             let start = product.initial().unwrap();
             let plan = product.plan(start, a.preference.h, Search::Exact).unwrap();
             let q_t = product
                 .materialise(start, a.preference.h)
                 .unwrap()
-                .q_t(&tahd);
+                .q_t(&model.tahd);
             (
                 plan.steps
                     .iter()
@@ -67,7 +66,7 @@ impl<'a> Runtime<'a> {
             agent,
             disc: Discretised::new(plant, dt),
             plan,
-            tahd,
+            tahd: model.tahd,
             q_t,
         }
     }
