@@ -145,6 +145,13 @@ pub enum Command {
         /// A code such as `M0203`.
         code: String,
     },
+    /// Run the language server (LSP over stdin/stdout) for editors.
+    Lsp {
+        /// Accepted for editor clients that pass it; stdio is the only
+        /// transport.
+        #[arg(long)]
+        stdio: bool,
+    },
 }
 
 /// Artefacts of `compile --emit`.
@@ -1064,5 +1071,18 @@ pub fn run(cli: Cli) -> i32 {
             format,
         } => simulate(fmt, &file, out.as_deref(), plot.as_deref(), format),
         Command::Explain { code } => explain(&code),
+        Command::Lsp { stdio: _ } => lsp(),
+    }
+}
+
+/// `missionc lsp`: serves until the client shuts the server down (exit 0),
+/// or exits 1 when the client leaves without `shutdown` (as LSP asks).
+fn lsp() -> i32 {
+    match missionc_lsp::run_stdio() {
+        Ok(()) => EXIT_OK,
+        Err(e) => {
+            eprintln!("missionc lsp: {e}");
+            EXIT_INPUT
+        }
     }
 }

@@ -58,42 +58,88 @@ pub fn check(source: &str) -> Checked {
 
 /// Parses and checks with the given options.
 pub fn check_with(source: &str, options: Options) -> Checked {
+    let (ast, mission, mut diagnostics) = language(source);
+    if let Some(m) = &mission {
+        diagnostics.extend(check_models(m, options));
+    }
+    seal(ast, mission, diagnostics, source)
+}
+
+/// The first stage of [`check_with`]: parsing and the language's own checks
+/// (names, boxes, overlaps, matrices, formulas), without building any
+/// transition system. Fast enough to run on every keystroke (the language
+/// server does); [`check_models`] is the second stage.
+pub fn check_language(source: &str) -> Checked {
+    let (ast, mission, diagnostics) = language(source);
+    seal(ast, mission, diagnostics, source)
+}
+
+/// The second stage of [`check_with`], on a mission the first stage passed:
+/// the transition-system diagnostics of every plant an agent uses and, with
+/// `options.feasibility`, the plan search of every agent. The diagnostics are
+/// not yet sorted; [`Checked::extend`] merges them.
+pub fn check_models(m: &CheckedMission, options: Options) -> Vec<Diagnostic> {
+    let mut out = transition_system_diagnostics(m);
+    if options.feasibility && !out.iter().any(Diagnostic::is_error) {
+        // Infeasibility is an input error too (INTERFACES.md, exit code 1).
+        out.extend(crate::plan::check_feasibility(m));
+    }
+    out
+}
+
+impl Checked {
+    /// Adds second-stage diagnostics ([`check_models`]) to a first-stage
+    /// result ([`check_language`]) of the same `source`: the result is what
+    /// [`check_with`] gives, up to the count in the "more diagnostics"
+    /// summary when more than the cap were reported.
+    pub fn extend(self, more: Vec<Diagnostic>, source: &str) -> Checked {
+        if more.is_empty() {
+            return self;
+        }
+        let mut diagnostics = self.diagnostics;
+        diagnostics.retain(|d| d.code != Code::TooManyDiagnostics);
+        diagnostics.extend(more);
+        seal(self.ast, self.mission, diagnostics, source)
+    }
+}
+
+/// Parsing and the language checks, with unsorted diagnostics.
+fn language(
+    source: &str,
+) -> (
+    Option<ast::Mission>,
+    Option<CheckedMission>,
+    Vec<Diagnostic>,
+) {
     let parsed = missionc_grammar::parse(source);
     let has_errors = parsed.has_errors();
     let Some(ast) = parsed.mission else {
-        return Checked {
-            ast: None,
-            mission: None,
-            diagnostics: parsed.diagnostics,
-        };
+        return (None, None, parsed.diagnostics);
     };
     if has_errors {
         // Semantic checks on a recovered tree would mostly repeat the
         // syntax errors; fix those first.
-        return Checked {
-            ast: Some(ast),
-            mission: None,
-            diagnostics: parsed.diagnostics,
-        };
+        return (Some(ast), None, parsed.diagnostics);
     }
     let mut cx = Checker::new(source);
     let mission = cx.run(&ast);
     let mut diagnostics = parsed.diagnostics;
-    let no_errors = !cx.diags.iter().any(Diagnostic::is_error);
     diagnostics.append(&mut cx.diags);
-    if let (Some(m), true) = (&mission, no_errors) {
-        let wts = transition_system_diagnostics(m);
-        let wts_ok = !wts.iter().any(Diagnostic::is_error);
-        diagnostics.extend(wts);
-        if wts_ok && options.feasibility {
-            // Infeasibility is an input error too (INTERFACES.md, exit code 1).
-            diagnostics.extend(crate::plan::check_feasibility(m));
-        }
-    }
+    let no_errors = !diagnostics.iter().any(Diagnostic::is_error);
+    (Some(ast), mission.filter(|_| no_errors), diagnostics)
+}
+
+/// Sorts and caps the diagnostics; keeps the mission only without errors.
+fn seal(
+    ast: Option<ast::Mission>,
+    mission: Option<CheckedMission>,
+    diagnostics: Vec<Diagnostic>,
+    source: &str,
+) -> Checked {
     let diagnostics = missionc_diagnostics::finish(diagnostics, source);
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Checked {
-        ast: Some(ast),
+        ast,
         mission: if ok { mission } else { None },
         diagnostics,
     }

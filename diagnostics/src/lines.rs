@@ -57,6 +57,37 @@ impl LineIndex {
         let column = self.text[start..offset].encode_utf16().count();
         (line, column)
     }
+    /// The byte offset of a 0-based line and UTF-16 column (an editor's
+    /// position). A line past the end gives the end of the text; a column
+    /// past the end of its line gives the line's end (before its `\n`); a
+    /// column inside a surrogate pair gives the character's start.
+    pub fn offset_utf16(&self, line: usize, column: usize) -> usize {
+        let Some(&start) = self.starts.get(line) else {
+            return self.text.len();
+        };
+        let end = self
+            .starts
+            .get(line + 1)
+            .map_or(self.text.len(), |&next| next - 1);
+        let mut units = 0;
+        for (i, c) in self.text[start..end].char_indices() {
+            units += c.len_utf16();
+            if units > column {
+                return start + i;
+            }
+        }
+        end
+    }
+
+    /// The text indexed.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    /// Number of lines (a text without `\n` has one).
+    pub fn line_count(&self) -> usize {
+        self.starts.len()
+    }
 }
 
 #[cfg(test)]
@@ -74,5 +105,29 @@ mod tests {
         assert_eq!(idx.line_column(text.len()), (3, 2));
         // inside the multi-byte `□`: clamped back to its start
         assert_eq!(idx.line_column(5), (2, 1));
+    }
+
+    #[test]
+    fn utf16_positions_round_trip() {
+        // `□` is one UTF-16 unit (3 bytes), `𝒢` two (4 bytes).
+        let text = "a□𝒢b\r\nxy\n";
+        let idx = LineIndex::new(text);
+        for (offset, _) in text.char_indices().chain([(text.len(), ' ')]) {
+            let (line, col) = idx.line_utf16(offset);
+            if text[offset..].starts_with('\n')
+                && offset > 0
+                && text.as_bytes()[offset - 1] == b'\r'
+            {
+                continue;
+            }
+            assert_eq!(idx.offset_utf16(line, col), offset, "offset {offset}");
+        }
+        let b = text.find('b').unwrap_or(0);
+        assert_eq!(idx.line_utf16(b), (0, 4));
+        // inside the surrogate pair of `𝒢`: its start
+        assert_eq!(idx.offset_utf16(0, 3), text.find('𝒢').unwrap_or(0));
+        // past the end of a line, and past the last line
+        assert_eq!(idx.offset_utf16(1, 99), text.len() - 1);
+        assert_eq!(idx.offset_utf16(7, 0), text.len());
     }
 }

@@ -1,0 +1,722 @@
+//! The language features, each a pure function of one [`Analysis`]: hover,
+//! definition, references, the outline, completion, semantic tokens, and the
+//! conversion of diagnostics. Positions are LSP's: 0-based lines and UTF-16
+//! columns, converted through the analysis' [`LineIndex`].
+
+use crate::analysis::Analysis;
+use crate::index::{Index, Occurrence, Symbol};
+use lsp_types as lsp;
+use missionc_diagnostics::{Diagnostic, LineIndex, Severity, Span};
+use missionc_grammar::ast::{self, FieldValue, Item, Node};
+use missionc_grammar::lexer::{Lexer, Token};
+
+/// Most uses a hover lists; the rest are counted.
+pub const MAX_HOVER_USES: usize = 20;
+
+/// Most regions a label's hover names; the rest are counted.
+pub const MAX_HOVER_REGIONS: usize = 40;
+
+/// Most completion items returned at once; the list is marked incomplete
+/// beyond, so the editor asks again as the user types.
+pub const MAX_COMPLETION_ITEMS: usize = 500;
+
+/// Most symbols in the outline (a 250 × 250 mission written out has 63,000).
+pub const MAX_OUTLINE_SYMBOLS: usize = 100_000;
+
+/// The semantic token types, in legend order.
+pub const TOKEN_TYPES: [lsp::SemanticTokenType; 5] = [
+    lsp::SemanticTokenType::OPERATOR,
+    lsp::SemanticTokenType::KEYWORD,
+    lsp::SemanticTokenType::NUMBER,
+    lsp::SemanticTokenType::VARIABLE,
+    lsp::SemanticTokenType::ENUM_MEMBER,
+];
+
+/// The semantic token modifiers, in legend order: `temporal` marks the MITL
+/// operators (`G`, `F`, `U` and their aliases).
+pub fn token_modifiers() -> Vec<lsp::SemanticTokenModifier> {
+    vec![lsp::SemanticTokenModifier::new("temporal")]
+}
+
+/// An LSP position as a byte offset.
+pub fn offset(lines: &LineIndex, p: lsp::Position) -> usize {
+    lines.offset_utf16(p.line as usize, p.character as usize)
+}
+
+/// A byte offset as an LSP position.
+pub fn position(lines: &LineIndex, offset: usize) -> lsp::Position {
+    let (line, col) = lines.line_utf16(offset);
+    lsp::Position::new(line as u32, col as u32)
+}
+
+/// A span as an LSP range.
+pub fn range(lines: &LineIndex, span: Span) -> lsp::Range {
+    lsp::Range::new(position(lines, span.start), position(lines, span.end))
+}
+
+fn location(uri: &lsp::Uri, lines: &LineIndex, span: Span) -> lsp::Location {
+    lsp::Location::new(uri.clone(), range(lines, span))
+}
+
+/// A diagnostic as LSP's: the same code, message and spans as the CLI; the
+/// help line is appended to the message (LSP has no field for it) and also
+/// kept in `data.help`; labels become related information.
+pub fn diagnostic(uri: &lsp::Uri, lines: &LineIndex, d: &Diagnostic) -> lsp::Diagnostic {
+    let mut message = d.message.clone();
+    if let Some(help) = &d.help {
+        message.push_str("\nhelp: ");
+        message.push_str(help);
+    }
+    let mut related = Vec::with_capacity(1 + d.secondary.len());
+    if !d.primary.message.is_empty() {
+        related.push(lsp::DiagnosticRelatedInformation {
+            location: location(uri, lines, d.primary.span),
+            message: d.primary.message.clone(),
+        });
+    }
+    for l in &d.secondary {
+        related.push(lsp::DiagnosticRelatedInformation {
+            location: location(uri, lines, l.span),
+            message: if l.message.is_empty() {
+                "related".to_string()
+            } else {
+                l.message.clone()
+            },
+        });
+    }
+    lsp::Diagnostic {
+        range: range(lines, d.primary.span),
+        severity: Some(match d.severity {
+            Severity::Error => lsp::DiagnosticSeverity::ERROR,
+            Severity::Warning => lsp::DiagnosticSeverity::WARNING,
+        }),
+        code: Some(lsp::NumberOrString::String(d.code.as_str().to_string())),
+        code_description: None,
+        source: Some("missionc".to_string()),
+        message,
+        related_information: (!related.is_empty()).then_some(related),
+        tags: None,
+        data: Some(serde_json::json!({
+            "help": d.help,
+            "label": d.primary.message,
+            "title": d.code.title(),
+        })),
+    }
+}
+
+fn text(a: &Analysis, span: Span) -> &str {
+    a.lines.text().get(span.start..span.end).unwrap_or("")
+}
+
+fn line_of(a: &Analysis, offset: usize) -> usize {
+    a.lines.line_column(offset).0
+}
+
+fn coords(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn names(ix: &Index, labels: &[u32]) -> String {
+    if labels.is_empty() {
+        return "none".to_string();
+    }
+    let parts: Vec<String> = labels
+        .iter()
+        .map(|&l| format!("`{}`", ix.labels[l as usize].name))
+        .collect();
+    parts.join(", ")
+}
+
+/// "used N times" with the first uses listed by line and context.
+fn uses(a: &Analysis, s: Symbol) -> String {
+    let refs = a.index.occurrences_of(s, false);
+    if refs.is_empty() {
+        return "not used".to_string();
+    }
+    let mut out = format!(
+        "used {} time{}:",
+        refs.len(),
+        if refs.len() == 1 { "" } else { "s" }
+    );
+    for o in refs.iter().take(MAX_HOVER_USES) {
+        out.push_str(&format!(
+            "\n- line {}: {}",
+            line_of(a, o.span.start),
+            a.index.contexts[o.context as usize]
+        ));
+    }
+    if refs.len() > MAX_HOVER_USES {
+        out.push_str(&format!("\n- … and {} more", refs.len() - MAX_HOVER_USES));
+    }
+    out
+}
+
+fn block_text(a: &Analysis, item: Span) -> String {
+    let t = text(a, item);
+    let lines: Vec<&str> = t.lines().collect();
+    if lines.len() <= 12 {
+        t.to_string()
+    } else {
+        format!("{}\n  …\n}}", lines[..10].join("\n"))
+    }
+}
+
+fn hover_markdown(a: &Analysis, s: Symbol) -> String {
+    let ix = &a.index;
+    let fence = |code: &str| format!("```mission\n{code}\n```");
+    match s {
+        Symbol::Region(i) => {
+            let r = &ix.regions[i as usize];
+            format!(
+                "{}\n\nregion, box {} .. {}\n\nlabels: {}\n\n{}",
+                fence(&format!("region {} = {}", r.name, text(a, r.corners))),
+                coords(&r.min),
+                coords(&r.max),
+                names(ix, &ix.labels_of(s)),
+                uses(a, s)
+            )
+        }
+        Symbol::Cell { grid, .. } => {
+            let g = &ix.grids[grid as usize].region;
+            let (lo, hi) = ix.bounds(s).unwrap_or_default();
+            format!(
+                "{}\n\ncell of grid `{}` (line {})\n\nlabels: {}\n\n{}",
+                fence(&format!(
+                    "region {} = box {} .. {}",
+                    ix.name(s),
+                    coords(&lo),
+                    coords(&hi)
+                )),
+                g.name,
+                line_of(a, g.name_span.start),
+                names(ix, &ix.labels_of(s)),
+                uses(a, s)
+            )
+        }
+        Symbol::Grid(i) => {
+            let g = &ix.grids[i as usize];
+            let cells = match &g.counts {
+                Some(c) => {
+                    let total: usize = c.iter().product();
+                    let last: Vec<String> = c.iter().map(|n| n.to_string()).collect();
+                    format!(
+                        "{total} cells, `{0}_{1}` … `{0}_{2}`",
+                        g.region.name,
+                        vec!["1"; c.len()].join("_"),
+                        last.join("_")
+                    )
+                }
+                None => "cells: the `divide` counts are invalid".to_string(),
+            };
+            format!(
+                "{}\n\n{cells}\n\nlabels of every cell: {}\n\n{}",
+                fence(&format!(
+                    "grid {}",
+                    text(a, g.region.item).trim_start_matches("grid ")
+                )),
+                names(ix, &g.region.labels),
+                uses(a, s)
+            )
+        }
+        Symbol::Label(i) => {
+            let l = &ix.labels[i as usize];
+            let mut held: Vec<String> = Vec::new();
+            let mut seen = std::collections::HashSet::new();
+            for &h in &l.holds_in {
+                if seen.insert(h) {
+                    held.push(match h {
+                        Symbol::Grid(_) => format!("every cell of grid `{}`", ix.name(h)),
+                        _ => format!("`{}`", ix.name(h)),
+                    });
+                }
+            }
+            let count = held.len();
+            let mut regions = held
+                .iter()
+                .take(MAX_HOVER_REGIONS)
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", ");
+            if count > MAX_HOVER_REGIONS {
+                regions.push_str(&format!(", … and {} more", count - MAX_HOVER_REGIONS));
+            }
+            if count == 0 {
+                regions = "no region".to_string();
+            }
+            let lines: Vec<String> = l
+                .declarations
+                .iter()
+                .take(MAX_HOVER_USES)
+                .map(|d| line_of(a, d.start).to_string())
+                .collect();
+            format!(
+                "{}\n\nholds in {regions}\n\ndeclared on line{} {}{}\n\n{}",
+                fence(&format!("label {}", l.name)),
+                if l.declarations.len() == 1 { "" } else { "s" },
+                lines.join(", "),
+                if l.declarations.len() > MAX_HOVER_USES {
+                    ", …"
+                } else {
+                    ""
+                },
+                uses(a, s)
+            )
+        }
+        Symbol::Dynamics(i) => {
+            let d = &ix.dynamics[i as usize];
+            format!("{}\n\n{}", fence(&block_text(a, d.item)), uses(a, s))
+        }
+        Symbol::Agent(i) => {
+            let d = &ix.agents[i as usize];
+            format!("{}\n\n{}", fence(&block_text(a, d.item)), uses(a, s))
+        }
+    }
+}
+
+/// Hover on a name: a region's box and labels, a label's regions, a block's
+/// text, and where the symbol is used.
+pub fn hover(a: &Analysis, p: lsp::Position) -> Option<lsp::Hover> {
+    let o = a.index.at(offset(&a.lines, p))?;
+    Some(lsp::Hover {
+        contents: lsp::HoverContents::Markup(lsp::MarkupContent {
+            kind: lsp::MarkupKind::Markdown,
+            value: hover_markdown(a, o.symbol),
+        }),
+        range: Some(range(&a.lines, o.span)),
+    })
+}
+
+fn occurrence(a: &Analysis, p: lsp::Position) -> Option<&Occurrence> {
+    a.index.at(offset(&a.lines, p))
+}
+
+/// Where the name under the cursor is declared (every declaration of a
+/// label; a grid cell's grid).
+pub fn definition(a: &Analysis, uri: &lsp::Uri, p: lsp::Position) -> Option<Vec<lsp::Location>> {
+    let o = occurrence(a, p)?;
+    Some(
+        a.index
+            .declarations(o.symbol)
+            .into_iter()
+            .map(|s| location(uri, &a.lines, s))
+            .collect(),
+    )
+}
+
+/// Every use of the name under the cursor (a grid's include its cells').
+pub fn references(
+    a: &Analysis,
+    uri: &lsp::Uri,
+    p: lsp::Position,
+    declarations: bool,
+) -> Option<Vec<lsp::Location>> {
+    let o = occurrence(a, p)?;
+    Some(
+        a.index
+            .occurrences_of(o.symbol, declarations)
+            .into_iter()
+            .map(|o| location(uri, &a.lines, o.span))
+            .collect(),
+    )
+}
+
+#[allow(deprecated)] // `DocumentSymbol::deprecated` must be written out
+fn symbol(
+    a: &Analysis,
+    name: String,
+    detail: Option<String>,
+    kind: lsp::SymbolKind,
+    item: Span,
+    selection: Span,
+    children: Option<Vec<lsp::DocumentSymbol>>,
+) -> lsp::DocumentSymbol {
+    let item = item.to(selection);
+    lsp::DocumentSymbol {
+        name,
+        detail,
+        kind,
+        tags: None,
+        deprecated: None,
+        range: range(&a.lines, item),
+        selection_range: range(&a.lines, selection),
+        children,
+    }
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn fields(a: &Analysis, list: &[Node<ast::Field>]) -> Vec<lsp::DocumentSymbol> {
+    list.iter()
+        .map(|f| {
+            let (detail, kind, children) = match &f.node.value {
+                FieldValue::Formula(formula) => (
+                    Some(one_line(text(a, formula.span))),
+                    lsp::SymbolKind::PROPERTY,
+                    None,
+                ),
+                FieldValue::Block(inner) => {
+                    (None, lsp::SymbolKind::NAMESPACE, Some(fields(a, inner)))
+                }
+                FieldValue::Assign(v) | FieldValue::Bare(v) => (
+                    Some(one_line(text(a, v.span))),
+                    lsp::SymbolKind::FIELD,
+                    None,
+                ),
+                FieldValue::Error => (None, lsp::SymbolKind::FIELD, None),
+            };
+            symbol(
+                a,
+                f.node.name.node.clone(),
+                detail,
+                kind,
+                f.span,
+                f.node.name.span,
+                children,
+            )
+        })
+        .collect()
+}
+
+/// The outline: one symbol per item, with a block's fields as children.
+pub fn document_symbols(a: &Analysis) -> Vec<lsp::DocumentSymbol> {
+    let Some(m) = &a.ast else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for item in m.items.iter().take(MAX_OUTLINE_SYMBOLS) {
+        let s = item.span;
+        let sym = match &item.node {
+            Item::Mission { name } => symbol(
+                a,
+                name.node.clone(),
+                Some("mission".into()),
+                lsp::SymbolKind::MODULE,
+                s,
+                name.span,
+                None,
+            ),
+            Item::Region(r) => {
+                let mut detail = one_line(text(a, r.min.span.to(r.max.span)));
+                if !r.labels.is_empty() {
+                    let ls: Vec<&str> = r.labels.iter().map(|l| l.node.as_str()).collect();
+                    detail.push_str(&format!(" label {}", ls.join(", ")));
+                }
+                symbol(
+                    a,
+                    r.name.node.clone(),
+                    Some(detail),
+                    lsp::SymbolKind::STRUCT,
+                    s,
+                    r.name.span,
+                    None,
+                )
+            }
+            Item::Grid(g) => symbol(
+                a,
+                g.name.node.clone(),
+                Some(format!(
+                    "grid {}",
+                    one_line(text(a, g.min.span.to(g.divide.span)))
+                )),
+                lsp::SymbolKind::ARRAY,
+                s,
+                g.name.span,
+                None,
+            ),
+            Item::Label { name, regions } => {
+                let rs: Vec<&str> = regions.iter().map(|r| r.node.as_str()).collect();
+                symbol(
+                    a,
+                    name.node.clone(),
+                    Some(format!("label = {}", rs.join(", "))),
+                    lsp::SymbolKind::ENUM_MEMBER,
+                    s,
+                    name.span,
+                    None,
+                )
+            }
+            Item::Transition {
+                from,
+                to,
+                both_ways,
+                ..
+            } => symbol(
+                a,
+                format!(
+                    "{} {} {}",
+                    from.node,
+                    if *both_ways { "<->" } else { "->" },
+                    to.node
+                ),
+                Some("transition".into()),
+                lsp::SymbolKind::EVENT,
+                s,
+                from.span.to(to.span),
+                None,
+            ),
+            Item::Adjacency { .. } | Item::Overapprox { .. } => {
+                let t = one_line(text(a, s));
+                let head = t.split(' ').next().unwrap_or("").to_string();
+                let at = Span::new(s.start, s.start + head.len());
+                symbol(
+                    a,
+                    t.trim_end_matches(';').to_string(),
+                    None,
+                    lsp::SymbolKind::PROPERTY,
+                    s,
+                    at,
+                    None,
+                )
+            }
+            Item::Dynamics(b) | Item::Agent(b) | Item::Operator(b) | Item::Simulation(b) => {
+                let (what, kind) = match &item.node {
+                    Item::Dynamics(_) => ("dynamics", lsp::SymbolKind::CLASS),
+                    Item::Agent(_) => ("agent", lsp::SymbolKind::OBJECT),
+                    Item::Operator(_) => ("operator", lsp::SymbolKind::INTERFACE),
+                    _ => ("simulation", lsp::SymbolKind::NAMESPACE),
+                };
+                let (name, at) = match &b.name {
+                    Some(n) => (n.node.clone(), n.span),
+                    None => (what.to_string(), Span::new(s.start, s.start + what.len())),
+                };
+                symbol(
+                    a,
+                    name,
+                    Some(what.to_string()),
+                    kind,
+                    s,
+                    at,
+                    Some(fields(a, &b.fields)),
+                )
+            }
+            Item::Error => continue,
+        };
+        out.push(sym);
+    }
+    out
+}
+
+/// What the cursor's statement expects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Wanted {
+    /// Inside `hard:`/`soft:`: regions, cells, labels and formula words.
+    Formula,
+    /// `start`, transitions, label lists: regions and cells.
+    Region,
+    /// After `label` in a region or grid item.
+    Label,
+    /// The `dynamics` field of an agent.
+    Dynamics,
+    /// The name of an `operator` item.
+    Agent,
+}
+
+/// Reads the statement around `offset` with the lexer: the tokens since the
+/// last `;`, `{` or `}`, and the kind of block it is in.
+fn wanted(text: &str, prefix_start: usize) -> Option<Wanted> {
+    let mut stmt: Vec<Token<'_>> = Vec::new();
+    let mut blocks: Vec<Option<Token<'_>>> = Vec::new();
+    for t in Lexer::new(&text[..prefix_start]).flatten() {
+        let (_, tok, _) = t;
+        match tok {
+            Token::Semi => stmt.clear(),
+            Token::LBrace => {
+                blocks.push(stmt.first().cloned());
+                stmt.clear();
+            }
+            Token::RBrace => {
+                blocks.pop();
+                stmt.clear();
+            }
+            t => stmt.push(t),
+        }
+    }
+    let in_agent = matches!(blocks.last(), Some(Some(Token::Agent)));
+    let first = stmt.first().cloned();
+    match first? {
+        Token::Hard | Token::Soft if stmt.contains(&Token::Colon) => Some(Wanted::Formula),
+        Token::Ident("start") if in_agent => Some(Wanted::Region),
+        Token::Dynamics if in_agent => Some(Wanted::Dynamics),
+        Token::Transition => Some(Wanted::Region),
+        Token::Label if blocks.is_empty() && stmt.contains(&Token::Eq) => Some(Wanted::Region),
+        Token::Region | Token::Grid if stmt.contains(&Token::Label) => Some(Wanted::Label),
+        Token::Operator if blocks.is_empty() && stmt.len() == 1 => Some(Wanted::Agent),
+        _ => None,
+    }
+}
+
+/// The formula words offered in formulas.
+const FORMULA_WORDS: [(&str, &str); 8] = [
+    ("G", "always"),
+    ("F", "eventually"),
+    ("U", "until"),
+    ("always", "G"),
+    ("eventually", "F"),
+    ("until", "U"),
+    ("true", "the formula that always holds"),
+    ("false", "the formula that never holds"),
+];
+
+/// Completion of names where the statement expects them: regions, grid
+/// cells and labels in formulas, regions in `start`, transitions and label
+/// lists, labels after `label`, dynamics and agents by name.
+pub fn completion(a: &Analysis, p: lsp::Position) -> lsp::CompletionList {
+    let text = a.lines.text();
+    let at = offset(&a.lines, p);
+    let start = text[..at]
+        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .map_or(0, |i| i + 1);
+    let prefix = &text[start..at];
+    let mut list = lsp::CompletionList {
+        is_incomplete: false,
+        items: Vec::new(),
+    };
+    let Some(want) = wanted(text, start) else {
+        return list;
+    };
+    let ix = &a.index;
+    let push = |list: &mut lsp::CompletionList,
+                label: &str,
+                kind: lsp::CompletionItemKind,
+                detail: String| {
+        if !label.starts_with(prefix) {
+            return true;
+        }
+        if list.items.len() >= MAX_COMPLETION_ITEMS {
+            list.is_incomplete = true;
+            return false;
+        }
+        list.items.push(lsp::CompletionItem {
+            label: label.to_string(),
+            kind: Some(kind),
+            detail: Some(detail),
+            ..Default::default()
+        });
+        true
+    };
+    let regions = matches!(want, Wanted::Formula | Wanted::Region);
+    let labels = matches!(want, Wanted::Formula | Wanted::Label);
+    if want == Wanted::Formula {
+        for (w, d) in FORMULA_WORDS {
+            push(
+                &mut list,
+                w,
+                lsp::CompletionItemKind::KEYWORD,
+                d.to_string(),
+            );
+        }
+    }
+    if labels {
+        for l in &ix.labels {
+            let detail = format!("label, {} declaration(s)", l.declarations.len());
+            if !push(
+                &mut list,
+                &l.name,
+                lsp::CompletionItemKind::ENUM_MEMBER,
+                detail,
+            ) {
+                return list;
+            }
+        }
+    }
+    if regions {
+        for r in &ix.regions {
+            let detail = format!("region {} .. {}", coords(&r.min), coords(&r.max));
+            if !push(&mut list, &r.name, lsp::CompletionItemKind::STRUCT, detail) {
+                return list;
+            }
+        }
+        for (g, grid) in ix.grids.iter().enumerate() {
+            let name = &grid.region.name;
+            // Only grids whose cells can start with what was typed.
+            if !(name.starts_with(prefix) || prefix.starts_with(name.as_str())) {
+                continue;
+            }
+            let total: usize = grid.counts.as_ref().map_or(0, |c| c.iter().product());
+            for index in 0..total {
+                let s = Symbol::Cell {
+                    grid: g as u32,
+                    index: index as u32,
+                };
+                let label = ix.name(s);
+                if !push(
+                    &mut list,
+                    &label,
+                    lsp::CompletionItemKind::STRUCT,
+                    format!("cell of grid `{name}`"),
+                ) {
+                    return list;
+                }
+            }
+        }
+    }
+    if want == Wanted::Dynamics {
+        for d in &ix.dynamics {
+            push(
+                &mut list,
+                &d.name,
+                lsp::CompletionItemKind::CLASS,
+                "dynamics".into(),
+            );
+        }
+    }
+    if want == Wanted::Agent {
+        for d in &ix.agents {
+            push(
+                &mut list,
+                &d.name,
+                lsp::CompletionItemKind::CLASS,
+                "agent".into(),
+            );
+        }
+    }
+    list
+}
+
+/// Semantic tokens of the formulas: boolean and temporal operators (the
+/// latter with the `temporal` modifier), `true`/`false`/`inf`, interval
+/// numbers, and propositions as regions or labels.
+pub fn semantic_tokens(a: &Analysis) -> lsp::SemanticTokens {
+    let text = a.lines.text();
+    let mut data = Vec::new();
+    let (mut line, mut col) = (0u32, 0u32);
+    for f in &a.index.formulas {
+        let Some(src) = text.get(f.start..f.end) else {
+            continue;
+        };
+        for (s, tok, e) in Lexer::new(src).flatten() {
+            let (ty, modifiers) = match tok {
+                Token::Always | Token::Eventually | Token::Until => (0, 1),
+                Token::Not | Token::And | Token::Or | Token::Implies | Token::Le => (0, 0),
+                Token::True | Token::False | Token::Inf => (1, 0),
+                Token::Number(_) => (2, 0),
+                Token::Ident(_) => match a.index.at(f.start + s).map(|o| o.symbol) {
+                    Some(Symbol::Label(_)) => (4, 0),
+                    Some(_) => (3, 0),
+                    None => continue,
+                },
+                _ => continue,
+            };
+            let (l, c) = a.lines.line_utf16(f.start + s);
+            let (l, c) = (l as u32, c as u32);
+            let length = src[s..e].encode_utf16().count() as u32;
+            let delta_line = l - line;
+            let delta_start = if delta_line == 0 { c - col } else { c };
+            data.push(lsp::SemanticToken {
+                delta_line,
+                delta_start,
+                length,
+                token_type: ty,
+                token_modifiers_bitset: modifiers,
+            });
+            (line, col) = (l, c);
+        }
+    }
+    lsp::SemanticTokens {
+        result_id: None,
+        data,
+    }
+}
