@@ -170,7 +170,7 @@ fn hover_markdown(a: &Analysis, s: Symbol) -> String {
             let r = &ix.regions[i as usize];
             format!(
                 "{}\n\nregion, box {} .. {}\n\nlabels: {}\n\n{}",
-                fence(&format!("region {} = {}", r.name, text(a, r.corners))),
+                fence(&format!("region {} = box {}", r.name, text(a, r.corners))),
                 coords(&r.min),
                 coords(&r.max),
                 names(ix, &ix.labels_of(s)),
@@ -567,8 +567,10 @@ pub fn completion(a: &Analysis, p: lsp::Position) -> lsp::CompletionList {
     let text = a.lines.text();
     let at = offset(&a.lines, p);
     let start = text[..at]
-        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-        .map_or(0, |i| i + 1);
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !(c.is_ascii_alphanumeric() || c == '_'))
+        .map_or(0, |(i, c)| i + c.len_utf8());
     let prefix = &text[start..at];
     let mut list = lsp::CompletionList {
         is_incomplete: false,

@@ -26,6 +26,10 @@ use missionc_diagnostics::{Diagnostic, LineIndex};
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+/// The notification sent after the complete diagnostics of a version were
+/// published: `{"uri": …, "version": …}`.
+pub const CHECKED: &str = "$/missionc/checked";
+
 /// Runs the server on stdin/stdout until the client shuts it down.
 pub fn run_stdio() -> Result<(), String> {
     let (connection, io) = Connection::stdio();
@@ -323,6 +327,9 @@ impl Server {
                     return; // a newer version is queued
                 }
                 self.publish(&uri, &analysis);
+                if analysis.complete {
+                    self.checked(&uri, analysis.version);
+                }
                 self.analyses.insert(uri.clone(), *analysis);
                 let (now, later): (Vec<_>, Vec<_>) = std::mem::take(&mut self.waiting)
                     .into_iter()
@@ -348,7 +355,20 @@ impl Server {
                 if let Some(a) = self.analyses.get(&uri) {
                     self.publish(&uri, a);
                 }
+                self.checked(&uri, version);
             }
+        }
+    }
+
+    /// Tells the client that the diagnostics just published for `version`
+    /// are complete (both stages ran). `$/` notifications may be ignored by
+    /// clients (LSP 3.17 "$ Notifications"); tests and benchmarks wait for it.
+    fn checked(&self, key: &str, version: i32) {
+        if let Some(doc) = self.docs.get(key) {
+            self.send(Notification::new(
+                CHECKED.to_string(),
+                serde_json::json!({"uri": doc.uri, "version": version}),
+            ));
         }
     }
 
@@ -394,7 +414,14 @@ impl Server {
     }
 
     fn answer(&self, req: Request) {
-        let result = self.result(&req);
+        // A bug in one feature answers that request with an error; the
+        // server goes on.
+        let result = catch_unwind(AssertUnwindSafe(|| self.result(&req))).unwrap_or_else(|_| {
+            Err((
+                ErrorCode::InternalError,
+                format!("internal error answering `{}`", req.method),
+            ))
+        });
         let response = match result {
             Ok(v) => Response::new_ok(req.id, v),
             Err((code, message)) => Response::new_err(req.id, code as i32, message),

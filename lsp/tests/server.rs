@@ -1,0 +1,511 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! The language server driven with JSON-RPC messages, in-process.
+
+mod client;
+
+use client::Client;
+use serde_json::{json, Value};
+
+const CASE_STUDY: &str = include_str!("../../examples/case_study.mission");
+const URI: &str = "file:///work/case_study.mission";
+
+/// The LSP position (0-based line, UTF-16 column) of the `nth` (0-based)
+/// occurrence of `needle` in `text`, plus `shift` bytes; computed here, not
+/// by the server's line index.
+fn pos(text: &str, needle: &str, nth: usize, shift: usize) -> (u32, u32) {
+    let at = text
+        .match_indices(needle)
+        .nth(nth)
+        .unwrap_or_else(|| panic!("`{needle}` #{nth} in the text"))
+        .0
+        + shift;
+    utf16(text, at)
+}
+
+fn utf16(text: &str, at: usize) -> (u32, u32) {
+    let before = &text[..at];
+    let line = before.matches('\n').count();
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line as u32, text[start..at].encode_utf16().count() as u32)
+}
+
+fn started() -> Client {
+    let mut c = Client::memory();
+    c.initialize();
+    c
+}
+
+fn opened(text: &str) -> Client {
+    let mut c = started();
+    c.open(URI, 1, text);
+    c
+}
+
+fn hover(c: &mut Client, (line, ch): (u32, u32)) -> Value {
+    c.call("textDocument/hover", Client::at(URI, line, ch))
+}
+
+fn hover_text(c: &mut Client, at: (u32, u32)) -> String {
+    let h = hover(c, at);
+    h["contents"]["value"]
+        .as_str()
+        .unwrap_or_else(|| panic!("hover at {at:?}: {h}"))
+        .to_string()
+}
+
+fn range_start(v: &Value) -> (u32, u32) {
+    (
+        v["range"]["start"]["line"].as_u64().unwrap() as u32,
+        v["range"]["start"]["character"].as_u64().unwrap() as u32,
+    )
+}
+
+#[test]
+fn initialize_announces_the_features() {
+    let mut c = Client::memory();
+    let r = c.initialize();
+    let caps = &r["capabilities"];
+    assert_eq!(caps["positionEncoding"], "utf-16");
+    assert_eq!(caps["textDocumentSync"]["change"], 2, "incremental sync");
+    for f in [
+        "hoverProvider",
+        "definitionProvider",
+        "referencesProvider",
+        "documentSymbolProvider",
+    ] {
+        assert_eq!(caps[f], true, "{f}");
+    }
+    assert!(caps["completionProvider"].is_object());
+    let legend = &caps["semanticTokensProvider"]["legend"];
+    assert_eq!(legend["tokenTypes"][0], "operator");
+    assert_eq!(legend["tokenModifiers"][0], "temporal");
+    assert_eq!(r["serverInfo"]["name"], "missionc");
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn case_study_is_clean_and_navigable() {
+    let mut c = opened(CASE_STUDY);
+    assert_eq!(c.checked(URI, 1), Vec::<Value>::new());
+
+    // hover on the label `a` in `hard: □ ¬a;` (after two non-ASCII operators)
+    let a = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: □ ¬".len());
+    let h = hover(&mut c, a);
+    assert_eq!(range_start(&h), a);
+    assert_eq!(h["range"]["end"]["character"], a.1 + 1);
+    let text = h["contents"]["value"].as_str().unwrap();
+    assert!(text.contains("label a"), "{text}");
+    assert!(text.contains("holds in `r9`, `r11`, `r12`"), "{text}");
+    assert!(text.contains("used 2 times"), "{text}");
+    assert!(text.contains("agent `ag2`, hard"), "{text}");
+
+    // hover on a region: its box as written and as numbers, its labels, its uses
+    let r5 = pos(CASE_STUDY, "r5,", 0, 0);
+    let text = hover_text(&mut c, r5);
+    assert!(
+        text.contains("region r5 = box [0.00, 0.25] .. [0.25, 0.625]"),
+        "{text}"
+    );
+    assert!(text.contains("box [0, 0.25] .. [0.25, 0.625]"), "{text}");
+    assert!(text.contains("labels: `b`"), "{text}");
+    assert!(text.contains("line 46: label `b`"), "{text}");
+
+    // definition of the dynamics an agent names, and of the agent an operator names
+    let plant_use = pos(CASE_STUDY, "dynamics plant;", 0, "dynamics ".len());
+    let d = c.call(
+        "textDocument/definition",
+        Client::at(URI, plant_use.0, plant_use.1),
+    );
+    assert_eq!(d.as_array().unwrap().len(), 1);
+    assert_eq!(range_start(&d[0]), pos(CASE_STUDY, "plant {", 0, 0));
+    assert_eq!(d[0]["uri"], URI);
+    let op = pos(CASE_STUDY, "operator ag1", 0, "operator ".len());
+    let d = c.call("textDocument/definition", Client::at(URI, op.0, op.1 + 2));
+    assert_eq!(
+        range_start(&d[0]),
+        pos(CASE_STUDY, "agent ag1", 0, "agent ".len())
+    );
+
+    // definition of a region used as a start
+    let start = pos(CASE_STUDY, "start r16", 0, "start ".len());
+    let d = c.call("textDocument/definition", Client::at(URI, start.0, start.1));
+    assert_eq!(
+        range_start(&d[0]),
+        pos(CASE_STUDY, "region r16", 0, "region ".len())
+    );
+
+    // references of the label `b`: its declaration and the two soft uses
+    let b = pos(CASE_STUDY, "label b", 0, "label ".len());
+    let mut params = Client::at(URI, b.0, b.1);
+    params["context"] = json!({"includeDeclaration": true});
+    let refs = c.call("textDocument/references", params.clone());
+    let starts: Vec<(u32, u32)> = refs.as_array().unwrap().iter().map(range_start).collect();
+    assert_eq!(
+        starts,
+        vec![
+            b,
+            pos(CASE_STUDY, "□ ¬b", 0, "□ ¬".len()),
+            pos(CASE_STUDY, "□ ¬b", 1, "□ ¬".len()),
+        ]
+    );
+    params["context"] = json!({"includeDeclaration": false});
+    let refs = c.call("textDocument/references", params);
+    assert_eq!(refs.as_array().unwrap().len(), 2);
+
+    // nothing under the cursor: null
+    let comment = pos(CASE_STUDY, "The case study", 0, 0);
+    assert_eq!(hover(&mut c, comment), Value::Null);
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn positions_are_utf16_with_non_ascii_text_on_the_line() {
+    // `🚀` is 4 bytes and 2 UTF-16 units; `□`, `¬` and `◇` are 3 or 2 bytes
+    // and 1 unit: byte or scalar columns would be off on these lines.
+    let text = "region r1 = box [0] .. [1]; /* 🚀 */ region r2 = box [1] .. [2] label goal;\n\
+                dynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\n\
+                agent a { dynamics p; start r1; hard: /* 🚀🚀 */ □ ¬r2 ∧ ◇ goal; soft: /* é */ ◇ nowhere; }\n";
+    let mut c = opened(text);
+    let diags = c.checked(URI, 1);
+    assert_eq!(diags.len(), 1, "{diags:?}");
+    let d = &diags[0];
+    assert_eq!(d["code"], "M0202");
+    let at = pos(text, "nowhere", 0, 0);
+    assert_eq!(range_start(d), at);
+    assert_eq!(
+        d["range"]["end"]["character"],
+        at.1 + "nowhere".len() as u32
+    );
+    assert_eq!(
+        at.1,
+        text.lines().nth(2).unwrap()[..text.lines().nth(2).unwrap().find("nowhere").unwrap()]
+            .encode_utf16()
+            .count() as u32
+    );
+
+    // hover at UTF-16 columns after astral characters
+    let r2 = pos(text, "r2 ∧", 0, 0);
+    assert!(hover_text(&mut c, r2).contains("region r2 = box [1] .. [2]"));
+    let goal = pos(text, "goal;", 0, 0);
+    let h = hover(&mut c, goal);
+    assert_eq!(range_start(&h), goal);
+    assert!(h["contents"]["value"]
+        .as_str()
+        .unwrap()
+        .contains("label goal"));
+    // the declaration after `🚀` on line 0
+    let r2_decl = pos(text, "r2 = box", 0, 0);
+    let d = c.call("textDocument/definition", Client::at(URI, goal.0, goal.1));
+    assert_eq!(range_start(&d[0]), pos(text, "goal;", 0, 0));
+    let d = c.call("textDocument/definition", Client::at(URI, r2.0, r2.1));
+    assert_eq!(range_start(&d[0]), r2_decl);
+    // a column inside the surrogate pair of `🚀`, and past the end of a line
+    let rocket = pos(text, "🚀", 0, 0);
+    assert_eq!(hover(&mut c, (rocket.0, rocket.1 + 1)), Value::Null);
+    assert_eq!(hover(&mut c, (0, 10_000)), Value::Null);
+    assert_eq!(hover(&mut c, (99, 0)), Value::Null);
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn changes_are_applied_and_rechecked() {
+    let mut c = opened(CASE_STUDY);
+    assert!(c.checked(URI, 1).is_empty());
+    // `¬a` → `¬zz` in the hard specification of ag1
+    let a = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: □ ¬".len());
+    c.change(URI, 2, a, (a.0, a.1 + 1), "zz");
+    let diags = c.checked(URI, 2);
+    assert_eq!(diags.len(), 1, "{diags:?}");
+    assert_eq!(diags[0]["code"], "M0202");
+    assert_eq!(range_start(&diags[0]), a);
+    assert!(diags[0]["message"].as_str().unwrap().contains("`zz`"));
+    // hover answers on the changed text at once (the request waits for it)
+    c.change(URI, 3, (0, 0), (0, 0), "// a new first line\n");
+    let r1 = pos(CASE_STUDY, "start r1", 0, "start ".len());
+    let text = hover_text(&mut c, (r1.0 + 1, r1.1));
+    assert!(text.contains("region r1"), "{text}");
+    assert!(text.contains("line 67: agent `ag1`, start"), "{text}");
+    // undo both edits: clean again
+    c.change(URI, 4, (0, 0), (1, 0), "");
+    c.change(URI, 5, a, (a.0, a.1 + 2), "a");
+    assert!(c.checked(URI, 5).is_empty());
+    // a whole-text change
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": URI, "version": 6}, "contentChanges": [{"text": "region r1 = box [0] .. ;"}]}),
+    );
+    let diags = c.checked(URI, 6);
+    assert_eq!(diags[0]["code"], "M0106", "{diags:?}");
+    // closing clears the diagnostics
+    c.notify(
+        "textDocument/didClose",
+        json!({"textDocument": {"uri": URI}}),
+    );
+    let r = c.request("textDocument/hover", Client::at(URI, 0, 8));
+    assert_eq!(r["result"], Value::Null);
+    let last = c
+        .notifications
+        .iter()
+        .rev()
+        .find(|m| m["method"] == "textDocument/publishDiagnostics")
+        .unwrap();
+    assert_eq!(last["params"]["diagnostics"], json!([]));
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn feasibility_diagnostics_arrive_with_the_model_stage() {
+    // parses and checks, but the goal region is walled off: the plan search
+    // (the model stage) reports it, as `missionc check` does
+    let text = include_str!("../../examples/errors/M0520.mission");
+    let mut c = opened(text);
+    let diags = c.checked(URI, 1);
+    let cli = missionc_compiler::check(text).diagnostics;
+    assert!(cli.iter().any(|d| d.code.as_str() == "M0520"));
+    let codes: Vec<&str> = diags.iter().map(|d| d["code"].as_str().unwrap()).collect();
+    let cli_codes: Vec<&str> = cli.iter().map(|d| d.code.as_str()).collect();
+    assert_eq!(codes, cli_codes);
+    c.shutdown().unwrap();
+}
+
+fn labels(items: &Value) -> Vec<String> {
+    items["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["label"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn completion_offers_the_names_the_statement_expects() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    // in a formula, before `a` of `hard: □ ¬a`: labels, regions and formula words
+    let a = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: □ ¬".len());
+    let got = labels(&c.call("textDocument/completion", Client::at(URI, a.0, a.1)));
+    for want in ["a", "f", "r1", "r16", "G", "eventually"] {
+        assert!(got.contains(&want.to_string()), "{want} in {got:?}");
+    }
+    // after `start r`: regions starting with `r` only
+    let r = pos(CASE_STUDY, "start r1", 0, "start r".len());
+    let got = labels(&c.call("textDocument/completion", Client::at(URI, r.0, r.1)));
+    assert_eq!(got.len(), 16, "{got:?}");
+    assert!(got.iter().all(|l| l.starts_with('r')));
+    // after `dynamics ` in an agent: the dynamics
+    let d = pos(CASE_STUDY, "dynamics plant;", 0, "dynamics ".len());
+    let got = labels(&c.call("textDocument/completion", Client::at(URI, d.0, d.1)));
+    assert_eq!(got, vec!["plant"]);
+    // in a comment, nothing
+    let got = labels(&c.call("textDocument/completion", Client::at(URI, 0, 5)));
+    assert!(got.is_empty(), "{got:?}");
+    c.shutdown().unwrap();
+
+    // an unfinished formula in a file with a syntax error, and grid cells
+    let text = "grid cell = box [0, 0] .. [1, 1] divide [3, 3];\nlabel goal = cell_3_3;\n\
+                agent a { start cell_1_1; hard: G !cell_2";
+    let mut c = opened(text);
+    c.checked(URI, 1);
+    let end = utf16(text, text.len());
+    let got = labels(&c.call("textDocument/completion", Client::at(URI, end.0, end.1)));
+    assert_eq!(got, vec!["cell_2_1", "cell_2_2", "cell_2_3"]);
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn semantic_tokens_mark_formula_operators() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    let data = c.call(
+        "textDocument/semanticTokens/full",
+        json!({"textDocument": {"uri": URI}}),
+    );
+    let data: Vec<u64> = data["data"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(data.len() % 5, 0);
+    // decode (line, start, length, type, modifiers)
+    let mut tokens = Vec::new();
+    let (mut line, mut col) = (0, 0);
+    for t in data.chunks(5) {
+        line += t[0];
+        col = if t[0] == 0 { col + t[1] } else { t[1] };
+        tokens.push((line as u32, col as u32, t[2], t[3], t[4]));
+    }
+    let at = |p: (u32, u32)| {
+        tokens
+            .iter()
+            .find(|t| (t.0, t.1) == p)
+            .copied()
+            .unwrap_or_else(|| panic!("a token at {p:?} in {tokens:?}"))
+    };
+    // `□` temporal operator, `¬` operator, `a` label; one UTF-16 unit each
+    let hard = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: ".len());
+    assert_eq!(at(hard), (hard.0, hard.1, 1, 0, 1));
+    assert_eq!(at((hard.0, hard.1 + 2)), (hard.0, hard.1 + 2, 1, 0, 0));
+    assert_eq!(at((hard.0, hard.1 + 3)), (hard.0, hard.1 + 3, 1, 4, 0));
+    // `◇≤0.5 c`: temporal, `≤` operator, number
+    let ev = pos(CASE_STUDY, "soft: □ ¬b ∧ ◇≤0.5 c", 0, "soft: □ ¬b ∧ ".len());
+    assert_eq!(at(ev).4, 1);
+    assert_eq!(at((ev.0, ev.1 + 1)).3, 0);
+    assert_eq!(at((ev.0, ev.1 + 2)), (ev.0, ev.1 + 2, 3, 2, 0));
+    // only formulas are tokenised: nothing on the region lines
+    let r1 = pos(CASE_STUDY, "region r1 ", 0, 0);
+    assert!(tokens.iter().all(|t| t.0 != r1.0));
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn the_outline_lists_items_and_fields() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    let syms = c.call(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": URI}}),
+    );
+    let syms = syms.as_array().unwrap();
+    let names: Vec<&str> = syms.iter().map(|s| s["name"].as_str().unwrap()).collect();
+    assert_eq!(names.iter().filter(|n| n.starts_with('r')).count(), 16);
+    for n in [
+        "case_study",
+        "a",
+        "f",
+        "plant",
+        "ag1",
+        "ag2",
+        "simulation",
+        "adjacency auto",
+    ] {
+        assert!(names.contains(&n), "{n} in {names:?}");
+    }
+    let plant = syms.iter().find(|s| s["name"] == "plant").unwrap();
+    let fields: Vec<&str> = plant["children"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(fields, vec!["A", "B", "u_max", "gain"]);
+    let ag1 = syms.iter().find(|s| s["name"] == "ag1").unwrap();
+    let hard = ag1["children"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["name"] == "hard")
+        .unwrap();
+    assert_eq!(hard["detail"], "□ ¬a");
+    // selection inside range
+    let r1 = syms.iter().find(|s| s["name"] == "r1").unwrap();
+    assert_eq!(
+        range_start(&json!({"range": r1["selectionRange"]})),
+        pos(CASE_STUDY, "region r1 ", 0, "region ".len())
+    );
+    assert_eq!(r1["detail"], "[0.00, 0.00] .. [0.25, 0.25]");
+    c.shutdown().unwrap();
+}
+
+/// Every error example: the published diagnostics are the CLI's (same
+/// codes, spans and help), and are pinned by a snapshot.
+#[test]
+fn error_examples_publish_the_cli_diagnostics() {
+    let mut files: Vec<_> =
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/errors"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "mission"))
+            .collect();
+    files.sort();
+    assert!(files.len() >= 40, "{} examples", files.len());
+    let mut c = started();
+    for (n, path) in files.iter().enumerate() {
+        let name = path.file_stem().unwrap().to_str().unwrap().to_string();
+        // An editor decodes the file before it sends it: the invalid UTF-8
+        // of M0109 never reaches a language server.
+        let Ok(text) = String::from_utf8(std::fs::read(path).unwrap()) else {
+            continue;
+        };
+        let uri = format!("file:///examples/errors/{name}.mission");
+        c.open(&uri, 1, &text);
+        let published = c.checked(&uri, 1);
+        let cli = missionc_compiler::check(&text).diagnostics;
+        assert_eq!(published.len(), cli.len(), "{name}: {published:?}");
+        assert!(
+            cli.iter().any(|d| d.code.as_str() == name),
+            "{name} shows its own code"
+        );
+        for (p, d) in published.iter().zip(&cli) {
+            assert_eq!(p["code"], d.code.as_str(), "{name}");
+            assert_eq!(p["source"], "missionc");
+            assert_eq!(range_start(p), utf16(&text, d.primary.span.start), "{name}");
+            let message = p["message"].as_str().unwrap();
+            assert!(message.starts_with(&d.message), "{name}");
+            if let Some(help) = &d.help {
+                assert!(message.ends_with(&format!("help: {help}")), "{name}");
+            }
+            let related = p["relatedInformation"].as_array().map_or(0, Vec::len);
+            let labels = d.secondary.len() + usize::from(!d.primary.message.is_empty());
+            assert_eq!(related, labels, "{name}");
+        }
+        insta::assert_json_snapshot!(format!("published_{name}"), published);
+        c.notify(
+            "textDocument/didClose",
+            json!({"textDocument": {"uri": uri}}),
+        );
+        assert!(n < 1000);
+    }
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn requests_wait_for_the_version_they_ask_about() {
+    let mut c = started();
+    // no waiting for `checked`: the hover is queued until the text is analysed
+    c.open(URI, 1, CASE_STUDY);
+    let a = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: □ ¬".len());
+    assert!(hover_text(&mut c, a).contains("label a"));
+    c.change(URI, 2, a, (a.0, a.1 + 1), "b");
+    assert!(hover_text(&mut c, a).contains("label b"));
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn bad_messages_get_answers_not_crashes() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    // an unsupported method
+    let r = c.request(
+        "textDocument/formatting",
+        json!({"textDocument": {"uri": URI}, "options": {}}),
+    );
+    assert_eq!(r["error"]["code"], -32601);
+    // malformed parameters
+    let r = c.request(
+        "textDocument/hover",
+        json!({"textDocument": {"uri": URI}, "position": "here"}),
+    );
+    assert_eq!(r["error"]["code"], -32602);
+    // a change far outside the text, and to an unopened document
+    c.change(URI, 2, (10_000, 5), (20_000, 0), "// appended\n");
+    c.change("file:///nowhere.mission", 1, (0, 0), (0, 0), "x");
+    assert!(c.checked(URI, 2).is_empty());
+    // a request on a document that is not open
+    let r = c.call(
+        "textDocument/hover",
+        Client::at("file:///nowhere.mission", 0, 0),
+    );
+    assert_eq!(r, Value::Null);
+    // a change whose end is before its start
+    c.change(URI, 3, (5, 0), (2, 0), "");
+    c.checked(URI, 3);
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn exit_without_shutdown_is_an_error() {
+    let mut c = started();
+    c.notify("exit", Value::Null);
+    assert!(c.finish().is_err());
+}
