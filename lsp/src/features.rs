@@ -20,8 +20,11 @@ pub const MAX_HOVER_REGIONS: usize = 40;
 /// beyond, so the editor asks again as the user types.
 pub const MAX_COMPLETION_ITEMS: usize = 500;
 
-/// Most symbols in the outline (a 250 × 250 mission written out has 63,000).
-pub const MAX_OUTLINE_SYMBOLS: usize = 100_000;
+/// Most items in the outline. Past it, regions and transitions (the bulk of
+/// a large partition written out) are left out first and counted in a last
+/// entry; agents, dynamics, labels and the rest stay listed. A 60,000-region
+/// outline would be 18 MB of JSON that no editor can use.
+pub const MAX_OUTLINE_SYMBOLS: usize = 5_000;
 
 /// The semantic token types, in legend order.
 pub const TOKEN_TYPES: [lsp::SemanticTokenType; 5] = [
@@ -385,9 +388,25 @@ pub fn document_symbols(a: &Analysis) -> Vec<lsp::DocumentSymbol> {
     let Some(m) = &a.ast else {
         return Vec::new();
     };
+    let bulk = |i: &Item| matches!(i, Item::Region(_) | Item::Transition { .. });
+    let others = m.items.iter().filter(|i| !bulk(&i.node)).count();
+    let mut room = MAX_OUTLINE_SYMBOLS.saturating_sub(others);
+    let mut left_out: Option<(usize, Span)> = None;
     let mut out = Vec::new();
-    for item in m.items.iter().take(MAX_OUTLINE_SYMBOLS) {
+    for item in &m.items {
         let s = item.span;
+        let keep = if bulk(&item.node) {
+            let fits = room > 0;
+            room = room.saturating_sub(1);
+            fits
+        } else {
+            out.len() < MAX_OUTLINE_SYMBOLS
+        };
+        if !keep {
+            let (n, _) = left_out.get_or_insert((0, s));
+            *n += 1;
+            continue;
+        }
         let sym = match &item.node {
             Item::Mission { name } => symbol(
                 a,
@@ -495,6 +514,20 @@ pub fn document_symbols(a: &Analysis) -> Vec<lsp::DocumentSymbol> {
             Item::Error => continue,
         };
         out.push(sym);
+    }
+    if let Some((n, at)) = left_out {
+        let head = Span::new(at.start, at.start);
+        out.push(symbol(
+            a,
+            format!("… {n} more items not listed"),
+            Some(format!(
+                "the outline lists at most {MAX_OUTLINE_SYMBOLS} items"
+            )),
+            lsp::SymbolKind::NULL,
+            head,
+            head,
+            None,
+        ));
     }
     out
 }

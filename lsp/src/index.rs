@@ -35,6 +35,9 @@ pub enum Symbol {
     Agent(u32),
 }
 
+/// The context of a declaration (only uses are described).
+pub const NO_CONTEXT: u32 = u32::MAX;
+
 /// One written occurrence of a name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Occurrence {
@@ -44,7 +47,8 @@ pub struct Occurrence {
     pub symbol: Symbol,
     /// Whether it declares the symbol (a label may be declared many times).
     pub declaration: bool,
-    /// Where it is written, an index into [`Index::contexts`].
+    /// Where it is written, an index into [`Index::contexts`]
+    /// ([`NO_CONTEXT`] for declarations).
     pub context: u32,
 }
 
@@ -178,13 +182,13 @@ impl Index {
     }
 
     /// Declares a label occurrence (item name or inline use).
-    fn declare_label(&mut self, name: &Ident, context: u32) -> Option<u32> {
+    fn declare_label(&mut self, name: &Ident) -> Option<u32> {
         match self.props.get(&name.node) {
             Some(Symbol::Region(_) | Symbol::Cell { .. } | Symbol::Grid(_)) => None,
             _ => {
                 let id = self.label_id(&name.node);
                 self.labels[id as usize].declarations.push(name.span);
-                self.occur(name.span, Symbol::Label(id), true, context);
+                self.occur(name.span, Symbol::Label(id), true, NO_CONTEXT);
                 Some(id)
             }
         }
@@ -215,8 +219,7 @@ impl Index {
                     let id = self.regions.len() as u32;
                     self.regions.push(Index::region_def(r, item.span));
                     self.props.insert(r.name.node.clone(), Symbol::Region(id));
-                    let cx = self.context(format!("region `{}`", r.name.node));
-                    self.occur(r.name.span, Symbol::Region(id), true, cx);
+                    self.occur(r.name.span, Symbol::Region(id), true, NO_CONTEXT);
                 }
                 Item::Grid(g) => {
                     if self.grid_names.contains_key(&g.name.node) {
@@ -251,8 +254,7 @@ impl Index {
                         counts,
                     });
                     self.grid_names.insert(g.name.node.clone(), id);
-                    let cx = self.context(format!("grid `{}`", g.name.node));
-                    self.occur(g.name.span, Symbol::Grid(id), true, cx);
+                    self.occur(g.name.span, Symbol::Grid(id), true, NO_CONTEXT);
                 }
                 Item::Dynamics(b) | Item::Agent(b) => {
                     let Some(name) = &b.name else { continue };
@@ -272,13 +274,12 @@ impl Index {
                         item: item.span,
                     });
                     names.insert(name.node.clone(), id);
-                    let (symbol, what) = if dynamics {
-                        (Symbol::Dynamics(id), "dynamics")
+                    let symbol = if dynamics {
+                        Symbol::Dynamics(id)
                     } else {
-                        (Symbol::Agent(id), "agent")
+                        Symbol::Agent(id)
                     };
-                    let cx = self.context(format!("{what} `{}`", name.node));
-                    self.occur(name.span, symbol, true, cx);
+                    self.occur(name.span, symbol, true, NO_CONTEXT);
                 }
                 _ => {}
             }
@@ -287,11 +288,9 @@ impl Index {
         for item in &m.items {
             match &item.node {
                 Item::Label { name, .. } => {
-                    let cx = self.context(format!("label `{}`", name.node));
-                    self.declare_label(name, cx);
+                    self.declare_label(name);
                 }
-                Item::Region(r) => {
-                    let cx = self.context(format!("region `{}`", r.name.node));
+                Item::Region(r) if !r.labels.is_empty() => {
                     let own = match self.props.get(&r.name.node) {
                         Some(&Symbol::Region(id))
                             if self.regions[id as usize].name_span == r.name.span =>
@@ -301,7 +300,7 @@ impl Index {
                         _ => None,
                     };
                     for l in &r.labels {
-                        if let Some(id) = self.declare_label(l, cx) {
+                        if let Some(id) = self.declare_label(l) {
                             if let Some(s) = own {
                                 self.labels[id as usize].holds_in.push(s);
                                 if let Symbol::Region(rid) = s {
@@ -311,15 +310,14 @@ impl Index {
                         }
                     }
                 }
-                Item::Grid(g) => {
-                    let cx = self.context(format!("grid `{}`", g.name.node));
+                Item::Grid(g) if !g.labels.is_empty() => {
                     let own = self
                         .grid_names
                         .get(&g.name.node)
                         .copied()
                         .filter(|&id| self.grids[id as usize].region.name_span == g.name.span);
                     for l in &g.labels {
-                        if let Some(id) = self.declare_label(l, cx) {
+                        if let Some(id) = self.declare_label(l) {
                             if let Some(gid) = own {
                                 self.labels[id as usize].holds_in.push(Symbol::Grid(gid));
                                 self.grids[gid as usize].region.labels.push(id);

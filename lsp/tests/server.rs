@@ -509,3 +509,29 @@ fn exit_without_shutdown_is_an_error() {
     c.notify("exit", Value::Null);
     assert!(c.finish().is_err());
 }
+
+#[test]
+fn a_large_outline_keeps_agents_and_labels_and_counts_the_rest() {
+    let mut text = String::new();
+    let n = missionc_lsp::features::MAX_OUTLINE_SYMBOLS + 100;
+    for i in 0..n {
+        text.push_str(&format!("region r{i} = box [{i}] .. [{}];\n", i + 1));
+    }
+    text.push_str("label goal = r7;\ndynamics p { A = [[0]]; B = [[1]]; u_max = 1; }\n");
+    text.push_str("agent a { dynamics p; start r0; hard: F goal; }\n");
+    let mut c = opened(&text);
+    c.checked(URI, 1);
+    let syms = c.call(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": URI}}),
+    );
+    let syms = syms.as_array().unwrap();
+    assert_eq!(syms.len(), missionc_lsp::features::MAX_OUTLINE_SYMBOLS + 1);
+    let names: Vec<&str> = syms.iter().map(|s| s["name"].as_str().unwrap()).collect();
+    for want in ["goal", "p", "a", "r0"] {
+        assert!(names.contains(&want), "{want}");
+    }
+    // 3 other items, so 4,997 regions are listed and 103 left out
+    assert_eq!(names.last().unwrap(), &"… 103 more items not listed");
+    c.shutdown().unwrap();
+}

@@ -205,6 +205,23 @@ impl Client {
             .unwrap_or_default()
     }
 
+    /// Waits for the first diagnostics published for `uri` at `version`
+    /// (the language stage's) and returns how many there were.
+    pub fn published(&mut self, uri: &str, version: i64) -> usize {
+        let is_it = |m: &Value| {
+            m["method"] == "textDocument/publishDiagnostics"
+                && m["params"]["uri"] == uri
+                && m["params"]["version"] == version
+        };
+        loop {
+            if let Some(m) = self.notifications.iter().find(|m| is_it(m)) {
+                return m["params"]["diagnostics"].as_array().map_or(0, Vec::len);
+            }
+            let m = self.recv();
+            self.notifications.push(m);
+        }
+    }
+
     /// Position arguments of a text-document request.
     pub fn at(uri: &str, line: u32, character: u32) -> Value {
         json!({"textDocument": {"uri": uri}, "position": {"line": line, "character": character}})
