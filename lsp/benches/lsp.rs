@@ -7,8 +7,9 @@
 //!   transition systems and the plan search). Target: complete within 50 ms.
 //! - A 60,025-region mission (a 245 × 245 partition written out as `region`
 //!   items, 1,000 labels, two agents): open, an edit, and requests (hover,
-//!   definition, references, completion, outline, semantic tokens), both on a
-//!   current analysis and sent right after an edit.
+//!   definition, references, completion, outline, semantic tokens) on a
+//!   current analysis, and hovers sent right after an edit, away from it
+//!   (answered from the previous analysis) and on it (waits for the new one).
 
 #[path = "../tests/client/mod.rs"]
 mod client;
@@ -208,6 +209,7 @@ fn big() {
     let at = line_col(&text, &text[semi..semi + 2]);
     let added = " label l7";
     let (mut first, mut complete, mut hover) = (Vec::new(), Vec::new(), Vec::new());
+    let mut waited = Vec::new();
     for v in 2..=11 {
         let t = Instant::now();
         if v % 2 == 0 {
@@ -215,16 +217,27 @@ fn big() {
         } else {
             c.change(URI, v, at, (at.0, at.1 + added.len() as u32), "");
         }
-        // a hover sent at once waits for this version's language stage
+        // a hover sent at once, away from the edit: answered from the
+        // previous analysis through the edit
         let h = Instant::now();
-        c.call("textDocument/hover", Client::at(URI, used.0, used.1));
+        let r = c.call("textDocument/hover", Client::at(URI, used.0, used.1));
+        assert!(r["contents"]["value"]
+            .as_str()
+            .is_some_and(|m| m.contains("c_0_0")));
         hover.push(ms(h));
+        // on the edited text: waits for this version's language stage
+        if v % 2 == 0 {
+            let h = Instant::now();
+            c.call("textDocument/hover", Client::at(URI, at.0, at.1 + 8));
+            waited.push(ms(h));
+        }
         c.published(URI, v);
         first.push(ms(t));
         c.checked(URI, v);
         complete.push(ms(t));
     }
-    stats("large: change -> hover answered", hover);
+    stats("large: change -> hover away from the edit", hover);
+    stats("large: change -> hover on the edit (waits)", waited);
     stats("large: change -> language-stage diagnostics", first);
     stats("large: change -> complete diagnostics", complete);
     let _ = c.shutdown();

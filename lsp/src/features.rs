@@ -4,7 +4,8 @@
 //! columns, converted through the analysis' [`LineIndex`].
 
 use crate::analysis::Analysis;
-use crate::index::{Index, Occurrence, Symbol};
+use crate::index::{Index, Symbol};
+use crate::view::{Stale, View};
 use lsp_types as lsp;
 use missionc_diagnostics::{Diagnostic, LineIndex, Severity, Span};
 use missionc_grammar::ast::{self, FieldValue, Item, Node};
@@ -111,10 +112,6 @@ fn text(a: &Analysis, span: Span) -> &str {
     a.lines.text().get(span.start..span.end).unwrap_or("")
 }
 
-fn line_of(a: &Analysis, offset: usize) -> usize {
-    a.lines.line_column(offset).0
-}
-
 fn coords(v: &[f64]) -> String {
     let parts: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
     format!("[{}]", parts.join(", "))
@@ -132,7 +129,8 @@ fn names(ix: &Index, labels: &[u32]) -> String {
 }
 
 /// "used N times" with the first uses listed by line and context.
-fn uses(a: &Analysis, s: Symbol) -> String {
+fn uses(v: &View<'_>, s: Symbol) -> String {
+    let a = v.analysis;
     let refs = a.index.occurrences_of(s, false);
     if refs.is_empty() {
         return "not used".to_string();
@@ -145,7 +143,7 @@ fn uses(a: &Analysis, s: Symbol) -> String {
     for o in refs.iter().take(MAX_HOVER_USES) {
         out.push_str(&format!(
             "\n- line {}: {}",
-            line_of(a, o.span.start),
+            v.line(o.span.start),
             a.index.contexts[o.context as usize]
         ));
     }
@@ -165,7 +163,8 @@ fn block_text(a: &Analysis, item: Span) -> String {
     }
 }
 
-fn hover_markdown(a: &Analysis, s: Symbol) -> String {
+fn hover_markdown(v: &View<'_>, s: Symbol) -> String {
+    let a = v.analysis;
     let ix = &a.index;
     let fence = |code: &str| format!("```mission\n{code}\n```");
     match s {
@@ -177,7 +176,7 @@ fn hover_markdown(a: &Analysis, s: Symbol) -> String {
                 coords(&r.min),
                 coords(&r.max),
                 names(ix, &ix.labels_of(s)),
-                uses(a, s)
+                uses(v, s)
             )
         }
         Symbol::Cell { grid, .. } => {
@@ -192,9 +191,9 @@ fn hover_markdown(a: &Analysis, s: Symbol) -> String {
                     coords(&hi)
                 )),
                 g.name,
-                line_of(a, g.name_span.start),
+                v.line(g.name_span.start),
                 names(ix, &ix.labels_of(s)),
-                uses(a, s)
+                uses(v, s)
             )
         }
         Symbol::Grid(i) => {
@@ -219,7 +218,7 @@ fn hover_markdown(a: &Analysis, s: Symbol) -> String {
                     text(a, g.region.item).trim_start_matches("grid ")
                 )),
                 names(ix, &g.region.labels),
-                uses(a, s)
+                uses(v, s)
             )
         }
         Symbol::Label(i) => {
@@ -251,7 +250,7 @@ fn hover_markdown(a: &Analysis, s: Symbol) -> String {
                 .declarations
                 .iter()
                 .take(MAX_HOVER_USES)
-                .map(|d| line_of(a, d.start).to_string())
+                .map(|d| v.line(d.start).to_string())
                 .collect();
             format!(
                 "{}\n\nholds in {regions}\n\ndeclared on line{} {}{}\n\n{}",
@@ -263,65 +262,78 @@ fn hover_markdown(a: &Analysis, s: Symbol) -> String {
                 } else {
                     ""
                 },
-                uses(a, s)
+                uses(v, s)
             )
         }
         Symbol::Dynamics(i) => {
             let d = &ix.dynamics[i as usize];
-            format!("{}\n\n{}", fence(&block_text(a, d.item)), uses(a, s))
+            format!("{}\n\n{}", fence(&block_text(a, d.item)), uses(v, s))
         }
         Symbol::Agent(i) => {
             let d = &ix.agents[i as usize];
-            format!("{}\n\n{}", fence(&block_text(a, d.item)), uses(a, s))
+            format!("{}\n\n{}", fence(&block_text(a, d.item)), uses(v, s))
         }
     }
 }
 
 /// Hover on a name: a region's box and labels, a label's regions, a block's
 /// text, and where the symbol is used.
-pub fn hover(a: &Analysis, p: lsp::Position) -> Option<lsp::Hover> {
-    let o = a.index.at(offset(&a.lines, p))?;
-    Some(lsp::Hover {
+pub fn hover(v: &View<'_>, p: lsp::Position) -> Result<Option<lsp::Hover>, Stale> {
+    let Some(o) = v.analysis.index.at(v.offset(p)?) else {
+        return Ok(None);
+    };
+    Ok(Some(lsp::Hover {
+        range: Some(v.range(o.span)?),
         contents: lsp::HoverContents::Markup(lsp::MarkupContent {
             kind: lsp::MarkupKind::Markdown,
-            value: hover_markdown(a, o.symbol),
+            value: hover_markdown(v, o.symbol),
         }),
-        range: Some(range(&a.lines, o.span)),
-    })
+    }))
 }
 
-fn occurrence(a: &Analysis, p: lsp::Position) -> Option<&Occurrence> {
-    a.index.at(offset(&a.lines, p))
+fn locations(
+    v: &View<'_>,
+    uri: &lsp::Uri,
+    spans: impl IntoIterator<Item = Span>,
+) -> Result<Vec<lsp::Location>, Stale> {
+    spans
+        .into_iter()
+        .map(|s| Ok(lsp::Location::new(uri.clone(), v.range(s)?)))
+        .collect()
 }
 
 /// Where the name under the cursor is declared (every declaration of a
 /// label; a grid cell's grid).
-pub fn definition(a: &Analysis, uri: &lsp::Uri, p: lsp::Position) -> Option<Vec<lsp::Location>> {
-    let o = occurrence(a, p)?;
-    Some(
-        a.index
-            .declarations(o.symbol)
-            .into_iter()
-            .map(|s| location(uri, &a.lines, s))
-            .collect(),
-    )
+pub fn definition(
+    v: &View<'_>,
+    uri: &lsp::Uri,
+    p: lsp::Position,
+) -> Result<Option<Vec<lsp::Location>>, Stale> {
+    let ix = &v.analysis.index;
+    let Some(o) = ix.at(v.offset(p)?) else {
+        return Ok(None);
+    };
+    v.range(o.span)?;
+    locations(v, uri, ix.declarations(o.symbol)).map(Some)
 }
 
 /// Every use of the name under the cursor (a grid's include its cells').
 pub fn references(
-    a: &Analysis,
+    v: &View<'_>,
     uri: &lsp::Uri,
     p: lsp::Position,
     declarations: bool,
-) -> Option<Vec<lsp::Location>> {
-    let o = occurrence(a, p)?;
-    Some(
-        a.index
-            .occurrences_of(o.symbol, declarations)
-            .into_iter()
-            .map(|o| location(uri, &a.lines, o.span))
-            .collect(),
-    )
+) -> Result<Option<Vec<lsp::Location>>, Stale> {
+    let ix = &v.analysis.index;
+    let Some(o) = ix.at(v.offset(p)?) else {
+        return Ok(None);
+    };
+    v.range(o.span)?;
+    let spans = ix
+        .occurrences_of(o.symbol, declarations)
+        .into_iter()
+        .map(|o| o.span);
+    locations(v, uri, spans).map(Some)
 }
 
 #[allow(deprecated)] // `DocumentSymbol::deprecated` must be written out
@@ -596,9 +608,13 @@ const FORMULA_WORDS: [(&str, &str); 8] = [
 /// Completion of names where the statement expects them: regions, grid
 /// cells and labels in formulas, regions in `start`, transitions and label
 /// lists, labels after `label`, dynamics and agents by name.
-pub fn completion(a: &Analysis, p: lsp::Position) -> lsp::CompletionList {
-    let text = a.lines.text();
-    let at = offset(&a.lines, p);
+///
+/// The statement is read from the current text; the names come from the
+/// view's analysis (names declared since it are missing until the next).
+pub fn completion(v: &View<'_>, p: lsp::Position) -> lsp::CompletionList {
+    let a = v.analysis;
+    let text = v.current.text();
+    let at = offset(v.current, p);
     let start = text[..at]
         .char_indices()
         .rev()

@@ -1,0 +1,411 @@
+//! The main loop's state: open documents, their latest analyses, and the
+//! requests waiting for an analysis.
+
+use crate::analysis::Analysis;
+use crate::features;
+use crate::view::{self, Edit, View};
+use crate::worker::{Done, Job};
+use crate::CHECKED;
+use crossbeam_channel::Sender;
+use lsp_server::{ErrorCode, Message, Notification, Request, Response};
+use lsp_types as lsp;
+use lsp_types::notification::Notification as _;
+use missionc_diagnostics::LineIndex;
+use std::collections::HashMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// The requests answered from a previous analysis through the edits made
+/// since, when that is exact (the others wait for the current one).
+const MAPPED: [&str; 4] = [
+    "textDocument/hover",
+    "textDocument/definition",
+    "textDocument/references",
+    "textDocument/completion",
+];
+
+/// An open document as the client has it.
+struct Doc {
+    uri: lsp::Uri,
+    version: i32,
+    text: String,
+    /// Line starts of `text`.
+    lines: LineIndex,
+    /// The edits since the text of the document's analysis, oldest first,
+    /// with the version each produced.
+    edits: Vec<(i32, Edit)>,
+}
+
+/// Why a request has no answer yet, or an error one.
+enum Failure {
+    /// The view's analysis cannot answer exactly: wait for the current one.
+    Stale,
+    /// The error response to send.
+    Error(ErrorCode, String),
+}
+
+impl From<view::Stale> for Failure {
+    fn from(_: view::Stale) -> Failure {
+        Failure::Stale
+    }
+}
+
+pub(crate) struct Server {
+    out: Sender<Message>,
+    jobs: Sender<Job>,
+    docs: HashMap<String, Doc>,
+    analyses: HashMap<String, Analysis>,
+    /// Requests waiting for the language stage of their document's version.
+    waiting: Vec<(String, Request)>,
+}
+
+fn params<P: serde::de::DeserializeOwned>(v: &serde_json::Value) -> Option<P> {
+    serde_json::from_value(v.clone()).ok()
+}
+
+/// The document a request is about.
+fn request_uri(req: &Request) -> Option<String> {
+    req.params
+        .get("textDocument")
+        .and_then(|t| t.get("uri"))
+        .and_then(|u| u.as_str())
+        .map(str::to_string)
+}
+
+/// Applies one change event (a range in UTF-16 positions of `lines`, the
+/// line index of `text`, or the whole text) and returns it as an [`Edit`].
+fn apply(
+    text: &mut String,
+    lines: &LineIndex,
+    change: lsp::TextDocumentContentChangeEvent,
+) -> Edit {
+    let (start, end) = match change.range {
+        Some(r) => {
+            let start = features::offset(lines, r.start);
+            (start, features::offset(lines, r.end).max(start))
+        }
+        None => (0, text.len()),
+    };
+    text.replace_range(start..end, &change.text);
+    Edit {
+        start,
+        end,
+        len: change.text.len(),
+    }
+}
+
+impl Server {
+    pub(crate) fn new(out: Sender<Message>, jobs: Sender<Job>) -> Server {
+        Server {
+            out,
+            jobs,
+            docs: HashMap::new(),
+            analyses: HashMap::new(),
+            waiting: Vec::new(),
+        }
+    }
+
+    fn send(&self, m: impl Into<Message>) {
+        // A closed channel means the client is gone; the main loop sees it.
+        let _ = self.out.send(m.into());
+    }
+
+    pub(crate) fn notification(&mut self, n: Notification) {
+        use lsp::notification::{DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument};
+        match n.method.as_str() {
+            DidOpenTextDocument::METHOD => {
+                let Some(p) = params::<lsp::DidOpenTextDocumentParams>(&n.params) else {
+                    return;
+                };
+                let key = p.text_document.uri.as_str().to_string();
+                let doc = Doc {
+                    uri: p.text_document.uri,
+                    version: p.text_document.version,
+                    lines: LineIndex::new(&p.text_document.text),
+                    text: p.text_document.text,
+                    edits: Vec::new(),
+                };
+                self.docs.insert(key.clone(), doc);
+                // A reopened document starts afresh.
+                self.analyses.remove(&key);
+                self.analyse(&key);
+            }
+            DidChangeTextDocument::METHOD => {
+                let Some(p) = params::<lsp::DidChangeTextDocumentParams>(&n.params) else {
+                    return;
+                };
+                let key = p.text_document.uri.as_str().to_string();
+                let Some(doc) = self.docs.get_mut(&key) else {
+                    return;
+                };
+                let version = p.text_document.version;
+                for change in p.content_changes {
+                    let edit = apply(&mut doc.text, &doc.lines, change);
+                    doc.lines = LineIndex::new(&doc.text);
+                    doc.edits.push((version, edit));
+                }
+                doc.version = version;
+                self.analyse(&key);
+            }
+            DidCloseTextDocument::METHOD => {
+                let Some(p) = params::<lsp::DidCloseTextDocumentParams>(&n.params) else {
+                    return;
+                };
+                let key = p.text_document.uri.as_str().to_string();
+                self.docs.remove(&key);
+                self.analyses.remove(&key);
+                self.publish_raw(p.text_document.uri, Vec::new(), None);
+                for req in self.take_waiting(&key) {
+                    self.send(Response::new_ok(req.id, serde_json::Value::Null));
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn take_waiting(&mut self, key: &str) -> Vec<Request> {
+        let (now, later): (Vec<_>, Vec<_>) = std::mem::take(&mut self.waiting)
+            .into_iter()
+            .partition(|(u, _)| u == key);
+        self.waiting = later;
+        now.into_iter().map(|(_, r)| r).collect()
+    }
+
+    fn analyse(&self, key: &str) {
+        if let Some(doc) = self.docs.get(key) {
+            let _ = self.jobs.send(Job {
+                uri: key.to_string(),
+                version: doc.version,
+                text: doc.text.clone(),
+            });
+        }
+    }
+
+    pub(crate) fn done(&mut self, d: Done) {
+        match d {
+            Done::Language { uri, analysis } => {
+                let Some(doc) = self.docs.get_mut(&uri) else {
+                    return;
+                };
+                let newer = self
+                    .analyses
+                    .get(&uri)
+                    .is_none_or(|a| a.version < analysis.version);
+                if !newer {
+                    return;
+                }
+                // Kept even if the document moved on: requests are answered
+                // from it through the edits made since.
+                doc.edits.retain(|(v, _)| *v > analysis.version);
+                let current = doc.version == analysis.version;
+                if current {
+                    self.publish(&uri, &analysis);
+                    if analysis.complete {
+                        self.checked(&uri, analysis.version);
+                    }
+                }
+                self.analyses.insert(uri.clone(), *analysis);
+                if current {
+                    for req in self.take_waiting(&uri) {
+                        self.answer(req);
+                    }
+                }
+            }
+            Done::Models {
+                uri,
+                version,
+                diagnostics,
+            } => {
+                let Some(a) = self.analyses.get_mut(&uri) else {
+                    return;
+                };
+                if a.version != version {
+                    return;
+                }
+                a.diagnostics = diagnostics;
+                a.complete = true;
+                let current = self.docs.get(&uri).is_some_and(|d| d.version == version);
+                if let (Some(a), true) = (self.analyses.get(&uri), current) {
+                    self.publish(&uri, a);
+                    self.checked(&uri, version);
+                }
+            }
+        }
+    }
+
+    /// Tells the client that the diagnostics just published for `version`
+    /// are complete (both stages ran). `$/` notifications may be ignored by
+    /// clients (LSP 3.17 "$ Notifications"); tests and benchmarks wait for it.
+    fn checked(&self, key: &str, version: i32) {
+        if let Some(doc) = self.docs.get(key) {
+            self.send(Notification::new(
+                CHECKED.to_string(),
+                serde_json::json!({"uri": doc.uri, "version": version}),
+            ));
+        }
+    }
+
+    fn publish(&self, key: &str, a: &Analysis) {
+        let Some(doc) = self.docs.get(key) else {
+            return;
+        };
+        let diagnostics = a
+            .diagnostics
+            .iter()
+            .map(|d| features::diagnostic(&doc.uri, &a.lines, d))
+            .collect();
+        self.publish_raw(doc.uri.clone(), diagnostics, Some(a.version));
+    }
+
+    fn publish_raw(&self, uri: lsp::Uri, diagnostics: Vec<lsp::Diagnostic>, version: Option<i32>) {
+        let p = lsp::PublishDiagnosticsParams {
+            uri,
+            diagnostics,
+            version,
+        };
+        self.send(Notification::new(
+            lsp::notification::PublishDiagnostics::METHOD.to_string(),
+            p,
+        ));
+    }
+
+    /// Answers at once when the document's analysis is current, or when the
+    /// answer maps exactly from the last analysis through the edits since
+    /// ([`MAPPED`] requests); otherwise the request waits for the language
+    /// stage of the current version.
+    pub(crate) fn request(&mut self, req: Request) {
+        let Some(uri) = request_uri(&req) else {
+            self.answer(req);
+            return;
+        };
+        let Some(doc) = self.docs.get(&uri) else {
+            self.answer(req); // not open: answered with nothing
+            return;
+        };
+        let Some(a) = self.analyses.get(&uri) else {
+            self.waiting.push((uri, req));
+            return;
+        };
+        if doc.version == a.version {
+            self.answer(req);
+            return;
+        }
+        if !MAPPED.contains(&req.method.as_str()) {
+            self.waiting.push((uri, req));
+            return;
+        }
+        let edits: Vec<Edit> = doc.edits.iter().map(|(_, e)| *e).collect();
+        let view = View {
+            analysis: a,
+            current: &doc.lines,
+            edits: &edits,
+        };
+        match self.attempt(&req, Some(&view)) {
+            Err(Failure::Stale) => self.waiting.push((uri, req)),
+            result => self.respond(req, result),
+        }
+    }
+
+    /// Answers from the document's current analysis (with nothing for a
+    /// document that is not open).
+    fn answer(&self, req: Request) {
+        let a = request_uri(&req).and_then(|u| self.analyses.get(&u));
+        let view = a.map(View::current);
+        let result = self.attempt(&req, view.as_ref());
+        self.respond(req, result);
+    }
+
+    fn attempt(
+        &self,
+        req: &Request,
+        view: Option<&View<'_>>,
+    ) -> Result<serde_json::Value, Failure> {
+        // A bug in one feature answers that request with an error; the
+        // server goes on.
+        catch_unwind(AssertUnwindSafe(|| self.result(req, view))).unwrap_or_else(|_| {
+            Err(Failure::Error(
+                ErrorCode::InternalError,
+                format!("internal error answering `{}`", req.method),
+            ))
+        })
+    }
+
+    fn respond(&self, req: Request, result: Result<serde_json::Value, Failure>) {
+        let response = match result {
+            Ok(v) => Response::new_ok(req.id, v),
+            Err(Failure::Error(code, message)) => Response::new_err(req.id, code as i32, message),
+            // A current view is never stale; nothing to say.
+            Err(Failure::Stale) => Response::new_ok(req.id, serde_json::Value::Null),
+        };
+        self.send(response);
+    }
+
+    fn result(&self, req: &Request, view: Option<&View<'_>>) -> Result<serde_json::Value, Failure> {
+        use lsp::request::*;
+        let bad = |e: serde_json::Error| Failure::Error(ErrorCode::InvalidParams, e.to_string());
+        let value = |v: serde_json::Result<serde_json::Value>| {
+            v.map_err(|e| Failure::Error(ErrorCode::InternalError, e.to_string()))
+        };
+        let doc_uri = request_uri(req)
+            .and_then(|u| self.docs.get(&u))
+            .map(|d| &d.uri);
+        let with_uri = view.zip(doc_uri);
+        match req.method.as_str() {
+            HoverRequest::METHOD => {
+                let p: lsp::HoverParams =
+                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let pos = p.text_document_position_params.position;
+                let r = match view {
+                    Some(v) => features::hover(v, pos)?,
+                    None => None,
+                };
+                value(serde_json::to_value(r))
+            }
+            GotoDefinition::METHOD => {
+                let p: lsp::GotoDefinitionParams =
+                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let pos = p.text_document_position_params.position;
+                let r = match with_uri {
+                    Some((v, u)) => features::definition(v, u, pos)?,
+                    None => None,
+                };
+                value(serde_json::to_value(
+                    r.map(lsp::GotoDefinitionResponse::Array),
+                ))
+            }
+            References::METHOD => {
+                let p: lsp::ReferenceParams =
+                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let pos = p.text_document_position.position;
+                let decl = p.context.include_declaration;
+                let r = match with_uri {
+                    Some((v, u)) => features::references(v, u, pos, decl)?,
+                    None => None,
+                };
+                value(serde_json::to_value(r))
+            }
+            Completion::METHOD => {
+                let p: lsp::CompletionParams =
+                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let pos = p.text_document_position.position;
+                let r = view.map(|v| lsp::CompletionResponse::List(features::completion(v, pos)));
+                value(serde_json::to_value(r))
+            }
+            DocumentSymbolRequest::METHOD => {
+                let r = view.map(|v| {
+                    lsp::DocumentSymbolResponse::Nested(features::document_symbols(v.analysis))
+                });
+                value(serde_json::to_value(r))
+            }
+            SemanticTokensFullRequest::METHOD => {
+                let r = view.map(|v| {
+                    lsp::SemanticTokensResult::Tokens(features::semantic_tokens(v.analysis))
+                });
+                value(serde_json::to_value(r))
+            }
+            m => Err(Failure::Error(
+                ErrorCode::MethodNotFound,
+                format!("`{m}` is not supported"),
+            )),
+        }
+    }
+}
