@@ -35,6 +35,10 @@ use server::Server;
 /// published: `{"uri": …, "version": …}`.
 pub const CHECKED: &str = "$/missionc/checked";
 
+/// Stack of the analysis thread, as the CLI's pipeline thread (trees are
+/// depth-limited, so this is a margin, not a requirement).
+const ANALYSIS_STACK_BYTES: usize = 64 * 1024 * 1024;
+
 /// Runs the server on stdin/stdout until the client shuts it down.
 pub fn run_stdio() -> Result<(), String> {
     let (connection, io) = Connection::stdio();
@@ -94,6 +98,7 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
     let (done_tx, done) = crossbeam_channel::unbounded();
     std::thread::Builder::new()
         .name("missionc-analysis".into())
+        .stack_size(ANALYSIS_STACK_BYTES)
         .spawn(move || worker::worker(&job_rx, &done_tx))
         .map_err(|e| format!("cannot start the analysis thread: {e}"))?;
     let mut server = Server::new(connection.sender.clone(), jobs);

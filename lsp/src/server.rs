@@ -158,6 +158,22 @@ impl Server {
                     self.send(Response::new_ok(req.id, serde_json::Value::Null));
                 }
             }
+            "$/cancelRequest" => {
+                let Some(id) = n.params.get("id").cloned() else {
+                    return;
+                };
+                let (cancelled, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut self.waiting)
+                    .into_iter()
+                    .partition(|(_, r)| serde_json::to_value(&r.id).ok().as_ref() == Some(&id));
+                self.waiting = kept;
+                for (_, req) in cancelled {
+                    self.send(Response::new_err(
+                        req.id,
+                        ErrorCode::RequestCanceled as i32,
+                        "cancelled".to_string(),
+                    ));
+                }
+            }
             _ => {}
         }
     }

@@ -535,3 +535,105 @@ fn a_large_outline_keeps_agents_and_labels_and_counts_the_rest() {
     assert_eq!(names.last().unwrap(), &"… 103 more items not listed");
     c.shutdown().unwrap();
 }
+
+/// Random edits (token soup at random places, random deletions) and
+/// requests at random positions: every request gets an answer that is not an
+/// internal error, and every published range lies inside the document.
+#[test]
+fn random_edits_and_requests_never_break_the_server() {
+    const SOUP: [&str; 24] = [
+        "region",
+        " r1",
+        " = box [0, 0] .. [1, 1]",
+        ";",
+        "{",
+        "}",
+        "(",
+        ")",
+        "hard:",
+        " G",
+        " F[0, 1]",
+        " !",
+        " ∧ ",
+        " 🚀",
+        "é",
+        "\n",
+        "/*",
+        "*/",
+        "\"",
+        " label a",
+        " -> ",
+        "1e",
+        "[",
+        "agent x {",
+    ];
+    let mut seed = 0x5eed_u64;
+    let mut next = |n: usize| {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((seed >> 33) as usize) % n.max(1)
+    };
+    let mut text = CASE_STUDY.to_string();
+    let mut c = opened(&text);
+    c.checked(URI, 1);
+    let methods = [
+        "textDocument/hover",
+        "textDocument/definition",
+        "textDocument/references",
+        "textDocument/completion",
+        "textDocument/documentSymbol",
+        "textDocument/semanticTokens/full",
+    ];
+    for v in 2..=120i64 {
+        // an edit on char boundaries, as an editor sends it
+        let bounds: Vec<usize> = text
+            .char_indices()
+            .map(|(i, _)| i)
+            .chain([text.len()])
+            .collect();
+        let start = bounds[next(bounds.len())];
+        let end = bounds
+            .iter()
+            .copied()
+            .find(|&b| b >= start + next(12))
+            .unwrap_or(text.len());
+        let insert: String = (0..next(3)).map(|_| SOUP[next(SOUP.len())]).collect();
+        let (s, e) = (utf16(&text, start), utf16(&text, end));
+        text.replace_range(start..end, &insert);
+        c.change(URI, v, s, e, &insert);
+        let bounds: Vec<usize> = text
+            .char_indices()
+            .map(|(i, _)| i)
+            .chain([text.len()])
+            .collect();
+        for _ in 0..3 {
+            let at = utf16(&text, bounds[next(bounds.len())]);
+            let method = methods[next(methods.len())];
+            let mut params = Client::at(URI, at.0, at.1);
+            if method == "textDocument/references" {
+                params["context"] = json!({"includeDeclaration": true});
+            }
+            let r = c.request(method, params);
+            assert!(r.get("error").is_none(), "{method} after edit {v}: {r}");
+        }
+        if v % 10 == 0 {
+            let diags = c.checked(URI, v);
+            let lines = text.split('\n').count() as u64;
+            for d in &diags {
+                for end in ["start", "end"] {
+                    assert!(d["range"][end]["line"].as_u64().unwrap() < lines, "{d}");
+                }
+            }
+        }
+    }
+    // the server's text is the test's: the final diagnostics are the CLI's
+    let last = c.checked(URI, 120);
+    let cli = missionc_compiler::check(&text).diagnostics;
+    assert_eq!(last.len(), cli.len());
+    for (p, d) in last.iter().zip(&cli) {
+        assert_eq!(p["code"], d.code.as_str());
+        assert_eq!(range_start(p), utf16(&text, d.primary.span.start));
+    }
+    c.shutdown().unwrap();
+}
