@@ -26,6 +26,8 @@ const MAPPED: [&str; 4] = [
 /// An open document as the client has it.
 struct Doc {
     uri: lsp::Uri,
+    /// Which opening of the document this is.
+    generation: u64,
     version: i32,
     text: String,
     /// Line starts of `text`.
@@ -56,6 +58,8 @@ pub(crate) struct Server {
     analyses: HashMap<String, Analysis>,
     /// Requests waiting for the language stage of their document's version.
     waiting: Vec<(String, Request)>,
+    /// Documents opened so far (the next generation).
+    opened: u64,
 }
 
 fn params<P: serde::de::DeserializeOwned>(v: &serde_json::Value) -> Option<P> {
@@ -101,6 +105,7 @@ impl Server {
             docs: HashMap::new(),
             analyses: HashMap::new(),
             waiting: Vec::new(),
+            opened: 0,
         }
     }
 
@@ -117,8 +122,10 @@ impl Server {
                     return;
                 };
                 let key = p.text_document.uri.as_str().to_string();
+                self.opened += 1;
                 let doc = Doc {
                     uri: p.text_document.uri,
+                    generation: self.opened,
                     version: p.text_document.version,
                     lines: LineIndex::new(&p.text_document.text),
                     text: p.text_document.text,
@@ -190,6 +197,7 @@ impl Server {
         if let Some(doc) = self.docs.get(key) {
             let _ = self.jobs.send(Job {
                 uri: key.to_string(),
+                generation: doc.generation,
                 version: doc.version,
                 text: doc.text.clone(),
             });
@@ -198,8 +206,16 @@ impl Server {
 
     pub(crate) fn done(&mut self, d: Done) {
         match d {
-            Done::Language { uri, analysis } => {
-                let Some(doc) = self.docs.get_mut(&uri) else {
+            Done::Language {
+                uri,
+                generation,
+                analysis,
+            } => {
+                let Some(doc) = self
+                    .docs
+                    .get_mut(&uri)
+                    .filter(|d| d.generation == generation)
+                else {
                     return;
                 };
                 let newer = self
@@ -228,9 +244,17 @@ impl Server {
             }
             Done::Models {
                 uri,
+                generation,
                 version,
                 diagnostics,
             } => {
+                if self
+                    .docs
+                    .get(&uri)
+                    .is_none_or(|d| d.generation != generation)
+                {
+                    return;
+                }
                 let Some(a) = self.analyses.get_mut(&uri) else {
                     return;
                 };

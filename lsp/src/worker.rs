@@ -11,6 +11,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// A version to analyse.
 pub(crate) struct Job {
     pub(crate) uri: String,
+    /// Which opening of the document (a reopened document restarts its
+    /// versions).
+    pub(crate) generation: u64,
     pub(crate) version: i32,
     pub(crate) text: String,
 }
@@ -20,11 +23,13 @@ pub(crate) enum Done {
     /// The language stage of a version.
     Language {
         uri: String,
+        generation: u64,
         analysis: Box<Analysis>,
     },
     /// The complete diagnostics of a version.
     Models {
         uri: String,
+        generation: u64,
         version: i32,
         diagnostics: Vec<Diagnostic>,
     },
@@ -59,6 +64,7 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
         if done
             .send(Done::Language {
                 uri: job.uri.clone(),
+                generation: job.generation,
                 analysis: Box::new(analysis),
             })
             .is_err()
@@ -78,6 +84,7 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
         .unwrap_or(first);
         let sent = done.send(Done::Models {
             uri: job.uri,
+            generation: job.generation,
             version: job.version,
             diagnostics,
         });

@@ -637,3 +637,24 @@ fn random_edits_and_requests_never_break_the_server() {
     }
     c.shutdown().unwrap();
 }
+
+#[test]
+fn a_reopened_document_is_analysed_afresh() {
+    let mut c = started();
+    c.open(URI, 1, CASE_STUDY);
+    c.notify(
+        "textDocument/didClose",
+        json!({"textDocument": {"uri": URI}}),
+    );
+    // the same URI and version, another text: only its analysis counts
+    let text = "region only = box [0] .. [1];\nagent a { start nowhere; }\n";
+    c.open(URI, 1, text);
+    let diags = c.checked(URI, 1);
+    let codes: Vec<&str> = diags.iter().map(|d| d["code"].as_str().unwrap()).collect();
+    let cli = missionc_compiler::check(text).diagnostics;
+    let cli: Vec<&str> = cli.iter().map(|d| d.code.as_str()).collect();
+    assert_eq!(codes, cli);
+    let at = pos(text, "only", 0, 0);
+    assert!(hover_text(&mut c, at).contains("region only"));
+    c.shutdown().unwrap();
+}
