@@ -67,3 +67,12 @@ fn exit_without_shutdown_exits_with_status_1() {
     let e = c.finish().unwrap_err();
     assert!(e.contains("exit status: 1"), "{e}");
 }
+
+#[test]
+fn closing_the_input_after_shutdown_exits_with_status_0() {
+    let mut c = Client::stdio(env!("CARGO_BIN_EXE_missionc"));
+    c.initialize();
+    let r = c.request("shutdown", Value::Null);
+    assert_eq!(r["result"], Value::Null);
+    c.finish().unwrap();
+}

@@ -148,6 +148,7 @@ impl Index {
         ix.declare(m);
         ix.resolve(m);
         ix.occurrences.sort_by_key(|o| (o.span.start, o.span.end));
+        ix.formulas.sort_by_key(|s| (s.start, s.end));
         ix
     }
 

@@ -26,9 +26,10 @@ mod worker;
 
 pub use analysis::Analysis;
 use crossbeam_channel::select;
-use lsp_server::{Connection, Message, ProtocolError};
+use lsp_server::{Connection, ErrorCode, Message, ProtocolError, Response};
 use lsp_types as lsp;
 use lsp_types::notification::Notification as _;
+use lsp_types::request::Request as _;
 use server::Server;
 
 /// The notification sent after the complete diagnostics of a version were
@@ -102,21 +103,39 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
         .spawn(move || worker::worker(&job_rx, &done_tx))
         .map_err(|e| format!("cannot start the analysis thread: {e}"))?;
     let mut server = Server::new(connection.sender.clone(), jobs);
+    // After `shutdown`, only `exit` (or the end of the input) is expected;
+    // other requests get InvalidRequest, as LSP asks.
+    let mut shut_down = false;
     loop {
         select! {
             recv(connection.receiver) -> msg => {
                 let Ok(msg) = msg else {
-                    return Err("the client disconnected without exit".to_string());
+                    return if shut_down {
+                        Ok(())
+                    } else {
+                        Err("the client disconnected without shutdown".to_string())
+                    };
                 };
                 match msg {
-                    Message::Request(req) => {
-                        if connection.handle_shutdown(&req).map_err(protocol)? {
-                            return Ok(());
-                        }
-                        server.request(req);
+                    Message::Request(req) if req.method == lsp::request::Shutdown::METHOD => {
+                        shut_down = true;
+                        let _ = connection.sender.send(Response::new_ok(req.id, ()).into());
                     }
+                    Message::Request(req) if shut_down => {
+                        let refused = Response::new_err(
+                            req.id,
+                            ErrorCode::InvalidRequest as i32,
+                            "the server is shutting down".to_string(),
+                        );
+                        let _ = connection.sender.send(refused.into());
+                    }
+                    Message::Request(req) => server.request(req),
                     Message::Notification(n) if n.method == lsp::notification::Exit::METHOD => {
-                        return Err("exit before shutdown".to_string());
+                        return if shut_down {
+                            Ok(())
+                        } else {
+                            Err("exit before shutdown".to_string())
+                        };
                     }
                     Message::Notification(n) => server.notification(n),
                     Message::Response(_) => {}

@@ -152,6 +152,22 @@ fn case_study_is_clean_and_navigable() {
     let refs = c.call("textDocument/references", params);
     assert_eq!(refs.as_array().unwrap().len(), 2);
 
+    // references of the dynamics and of an agent
+    let plant = pos(CASE_STUDY, "plant {", 0, 0);
+    let mut params = Client::at(URI, plant.0, plant.1);
+    params["context"] = json!({"includeDeclaration": true});
+    let refs = c.call("textDocument/references", params);
+    assert_eq!(refs.as_array().unwrap().len(), 3, "{refs}");
+    let ag1 = pos(CASE_STUDY, "agent ag1", 0, "agent ".len());
+    let mut params = Client::at(URI, ag1.0, ag1.1);
+    params["context"] = json!({"includeDeclaration": false});
+    let refs = c.call("textDocument/references", params);
+    let starts: Vec<(u32, u32)> = refs.as_array().unwrap().iter().map(range_start).collect();
+    assert_eq!(
+        starts,
+        vec![pos(CASE_STUDY, "operator ag1", 0, "operator ".len())]
+    );
+
     // nothing under the cursor: null
     let comment = pos(CASE_STUDY, "The case study", 0, 0);
     assert_eq!(hover(&mut c, comment), Value::Null);
@@ -657,4 +673,16 @@ fn a_reopened_document_is_analysed_afresh() {
     let at = pos(text, "only", 0, 0);
     assert!(hover_text(&mut c, at).contains("region only"));
     c.shutdown().unwrap();
+}
+
+#[test]
+fn after_shutdown_requests_are_refused_and_the_end_of_input_is_a_clean_exit() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    let r = c.request("shutdown", Value::Null);
+    assert_eq!(r["result"], Value::Null);
+    let r = c.request("textDocument/hover", Client::at(URI, 0, 0));
+    assert_eq!(r["error"]["code"], -32600, "{r}");
+    // no `exit`: the client just goes away
+    c.finish().unwrap();
 }
