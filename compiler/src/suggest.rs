@@ -1,8 +1,9 @@
 //! "Did you mean …": the closest known name.
 
-/// The candidate closest to `wanted` by edit distance, if it is close enough
-/// to be a plausible typo (at most a third of the longer name's length, and
-/// at least one edit allowed).
+/// The candidate closest to `wanted` by edit distance (optimal string
+/// alignment: a swap of two neighbouring characters is one edit, as in
+/// `lba` for `lab`), if it is close enough to be a plausible typo (at most a
+/// third of the name's length, and at least one edit allowed).
 pub fn closest<'a>(wanted: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let limit = (wanted.chars().count() / 3).max(1);
     let mut best: Option<(usize, &str)> = None;
@@ -14,7 +15,7 @@ pub fn closest<'a>(wanted: &str, candidates: impl IntoIterator<Item = &'a str>) 
         if c.len().abs_diff(wanted.len()) > limit {
             continue;
         }
-        let d = strsim::levenshtein(wanted, c);
+        let d = strsim::osa_distance(wanted, c);
         if d <= limit && best.is_none_or(|(bd, bc)| (d, c) < (bd, bc)) {
             best = Some((d, c));
         }
@@ -39,5 +40,8 @@ mod tests {
         assert_eq!(closest("r99", ["r9", "r1", "plant"]), Some("r9"));
         assert_eq!(closest("umax", ["u_max", "gain"]), Some("u_max"));
         assert_eq!(closest("zzzzzz", ["u_max", "gain"]), None);
+        // a transposition is one edit
+        assert_eq!(closest("lba", ["lab", "hall"]), Some("lab"));
+        assert_eq!(closest("gian", ["gain", "u_max"]), Some("gain"));
     }
 }
