@@ -104,10 +104,17 @@ fn big() {
     let lines = best(&|| drop(missionc_diagnostics::LineIndex::new(&text)));
     let (analysis, _) = missionc_lsp::analysis::language(&text, 1);
     let outline = best(&|| drop(missionc_lsp::features::document_symbols(&analysis)));
+    let whole = best(&|| drop(missionc_lsp::analysis::language(&text, 1)));
+    let t = Instant::now();
+    drop(analysis);
+    let dropped = ms(t);
+    let (analysis, _) = missionc_lsp::analysis::language(&text, 1);
     println!(
-        "language stage: parse {parse:.1} ms, parse + check {check:.1} ms, index {index:.1} ms, \
-         line index {lines:.1} ms; outline (server side) {outline:.1} ms"
+        "language stage {whole:.1} ms: parse {parse:.1} ms, parse + check {check:.1} ms, \
+         index {index:.1} ms, line index {lines:.1} ms; dropping an analysis {dropped:.1} ms; \
+         outline (server side) {outline:.1} ms"
     );
+    drop(analysis);
     let mut c = Client::memory();
     c.initialize();
     let t = Instant::now();

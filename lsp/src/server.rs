@@ -60,6 +60,9 @@ pub(crate) struct Server {
     waiting: Vec<(String, Request)>,
     /// Documents opened so far (the next generation).
     opened: u64,
+    /// Where replaced analyses go to be dropped: freeing the tree of a
+    /// 60,000-region mission takes 20 ms, which the main loop does not wait for.
+    janitor: Sender<Analysis>,
 }
 
 fn params<P: serde::de::DeserializeOwned>(v: &serde_json::Value) -> Option<P> {
@@ -99,6 +102,11 @@ fn apply(
 
 impl Server {
     pub(crate) fn new(out: Sender<Message>, jobs: Sender<Job>) -> Server {
+        let (janitor, garbage) = crossbeam_channel::unbounded::<Analysis>();
+        // If the thread cannot start, analyses are dropped where they are.
+        let _ = std::thread::Builder::new()
+            .name("missionc-janitor".into())
+            .spawn(move || garbage.into_iter().for_each(drop));
         Server {
             out,
             jobs,
@@ -106,6 +114,7 @@ impl Server {
             analyses: HashMap::new(),
             waiting: Vec::new(),
             opened: 0,
+            janitor,
         }
     }
 
@@ -133,7 +142,7 @@ impl Server {
                 };
                 self.docs.insert(key.clone(), doc);
                 // A reopened document starts afresh.
-                self.analyses.remove(&key);
+                self.discard(&key);
                 self.analyse(&key);
             }
             DidChangeTextDocument::METHOD => {
@@ -159,7 +168,7 @@ impl Server {
                 };
                 let key = p.text_document.uri.as_str().to_string();
                 self.docs.remove(&key);
-                self.analyses.remove(&key);
+                self.discard(&key);
                 self.publish_raw(p.text_document.uri, Vec::new(), None);
                 for req in self.take_waiting(&key) {
                     self.send(Response::new_ok(req.id, serde_json::Value::Null));
@@ -182,6 +191,12 @@ impl Server {
                 }
             }
             _ => {}
+        }
+    }
+
+    fn discard(&mut self, key: &str) {
+        if let Some(old) = self.analyses.remove(key) {
+            let _ = self.janitor.send(old);
         }
     }
 
@@ -235,7 +250,9 @@ impl Server {
                         self.checked(&uri, analysis.version);
                     }
                 }
-                self.analyses.insert(uri.clone(), *analysis);
+                if let Some(old) = self.analyses.insert(uri.clone(), *analysis) {
+                    let _ = self.janitor.send(old);
+                }
                 if current {
                     for req in self.take_waiting(&uri) {
                         self.answer(req);
