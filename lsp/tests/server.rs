@@ -686,3 +686,35 @@ fn after_shutdown_requests_are_refused_and_the_end_of_input_is_a_clean_exit() {
     // no `exit`: the client just goes away
     c.finish().unwrap();
 }
+
+#[test]
+fn grid_cells_resolve_to_their_grid() {
+    let text = "grid cell = box [0, 0] .. [1, 1] divide [2, 4] label floor;\n\
+                label goal = cell_2_4;\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; }\n\
+                agent a { dynamics p; start cell_1_1; hard: G !cell_1_2; soft: F goal; }\n";
+    let mut c = opened(text);
+    assert_eq!(c.checked(URI, 1), Vec::<Value>::new());
+    // a cell: its box computed from the grid, the grid's labels and the label lists
+    let cell = pos(text, "cell_2_4;", 0, 0);
+    let md = hover_text(&mut c, cell);
+    assert!(md.contains("region cell_2_4 = box [0.5, 0.75] .. [1, 1]"), "{md}");
+    assert!(md.contains("cell of grid `cell`"), "{md}");
+    assert!(md.contains("labels: `floor`, `goal`"), "{md}");
+    // its definition is the grid's name
+    let d = c.call("textDocument/definition", Client::at(URI, cell.0, cell.1));
+    assert_eq!(range_start(&d[0]), pos(text, "cell =", 0, 0));
+    // the grid's references are its cells' uses
+    let grid = pos(text, "cell =", 0, 0);
+    let mut params = Client::at(URI, grid.0, grid.1);
+    params["context"] = json!({"includeDeclaration": false});
+    let refs = c.call("textDocument/references", params);
+    assert_eq!(refs.as_array().unwrap().len(), 3, "{refs}");
+    let md = hover_text(&mut c, grid);
+    assert!(md.contains("8 cells, `cell_1_1` … `cell_2_4`"), "{md}");
+    // a label that holds in every cell of a grid
+    let floor = pos(text, "floor", 0, 0);
+    let md = hover_text(&mut c, floor);
+    assert!(md.contains("holds in every cell of grid `cell`"), "{md}");
+    c.shutdown().unwrap();
+}
