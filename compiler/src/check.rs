@@ -8,7 +8,7 @@
 use crate::mitl::{self, at_start, location_bound, Normaliser, Part, Spec, StartVerdict};
 use crate::model::*;
 use crate::overlap::find_overlaps;
-use crate::suggest::did_you_mean;
+use crate::suggest::closest;
 use missionc_diagnostics::limits::{
     MAX_DIMENSION, MAX_REGIONS, MAX_SUBFORMULAS, MAX_SUGGESTION_SEARCHES, MAX_TAHD_LOCATIONS,
 };
@@ -211,6 +211,7 @@ impl<'s> Checker<'s> {
         ok
     }
 
+    /// The closest candidate to a misspelt name, if a search is left.
     fn suggest<'a>(
         &mut self,
         wanted: &str,
@@ -219,7 +220,7 @@ impl<'s> Checker<'s> {
         if !self.may_suggest() {
             return None;
         }
-        did_you_mean(wanted, candidates)
+        closest(wanted, candidates).map(str::to_string)
     }
 
     // ----- declarations -------------------------------------------------
@@ -498,8 +499,9 @@ impl<'s> Checker<'s> {
                 None
             }
             None => {
-                let help = if self.may_suggest() {
-                    did_you_mean(&r.node, self.regions.iter().map(|r| r.name.as_str()))
+                let fix = if self.may_suggest() {
+                    closest(&r.node, self.regions.iter().map(|r| r.name.as_str()))
+                        .map(str::to_string)
                 } else {
                     None
                 };
@@ -510,7 +512,7 @@ impl<'s> Checker<'s> {
                         format!("unknown region `{}`", r.node),
                     )
                     .label("not declared")
-                    .maybe_help(help),
+                    .did_you_mean(fix),
                 );
                 None
             }
@@ -615,9 +617,7 @@ impl<'s> Checker<'s> {
             }
             let name = field_name(f);
             if !known.contains(&name) {
-                let help = self
-                    .suggest(name, known.iter().copied())
-                    .unwrap_or_else(|| format!("the fields of {what} are {}", list(known)));
+                let fix = self.suggest(name, known.iter().copied());
                 self.push(
                     Diagnostic::new(
                         Code::UnknownField,
@@ -625,7 +625,8 @@ impl<'s> Checker<'s> {
                         format!("unknown field `{name}` in {what}"),
                     )
                     .label("not a field here")
-                    .help(help),
+                    .help(format!("the fields of {what} are {}", list(known)))
+                    .did_you_mean(fix),
                 );
                 continue;
             }
@@ -881,8 +882,8 @@ impl<'s> Checker<'s> {
         match &f.kind {
             FormulaKind::Prop { name } => {
                 if !self.names.contains_key(name) {
-                    let help = if self.may_suggest() {
-                        did_you_mean(name, self.names.keys().map(String::as_str))
+                    let fix = if self.may_suggest() {
+                        closest(name, self.names.keys().map(String::as_str)).map(str::to_string)
                     } else {
                         None
                     };
@@ -893,7 +894,7 @@ impl<'s> Checker<'s> {
                             format!("unknown region or label `{name}`"),
                         )
                         .label("not declared")
-                        .maybe_help(help),
+                        .did_you_mean(fix),
                     );
                 }
             }
@@ -977,7 +978,7 @@ impl<'s> Checker<'s> {
                 Some(&(i, _)) => Some(i),
                 None => {
                     let names: Vec<&str> = dynamics.keys().map(String::as_str).collect();
-                    let help = self.suggest(&d.node, names.iter().copied());
+                    let fix = self.suggest(&d.node, names.iter().copied());
                     self.push(
                         Diagnostic::new(
                             Code::UnknownDynamics,
@@ -985,12 +986,8 @@ impl<'s> Checker<'s> {
                             format!("unknown dynamics `{}`", d.node),
                         )
                         .label("not declared")
-                        .maybe_help(help.or_else(|| {
-                            Some(
-                                "declare it with `dynamics NAME { A = …; B = …; u_max = …; }`"
-                                    .into(),
-                            )
-                        })),
+                        .help("declare it with `dynamics NAME { A = …; B = …; u_max = …; }`")
+                        .did_you_mean(fix),
                     );
                     None
                 }
@@ -1250,7 +1247,7 @@ impl<'s> Checker<'s> {
             Some(&(i, _)) => Some(i),
             None => {
                 let names: Vec<&str> = agents.keys().map(String::as_str).collect();
-                let help = self.suggest(&name.node, names.iter().copied());
+                let fix = self.suggest(&name.node, names.iter().copied());
                 self.push(
                     Diagnostic::new(
                         Code::UnknownAgent,
@@ -1258,7 +1255,7 @@ impl<'s> Checker<'s> {
                         format!("unknown agent `{}`", name.node),
                     )
                     .label("no agent of this name")
-                    .maybe_help(help),
+                    .did_you_mean(fix),
                 );
                 None
             }

@@ -106,9 +106,15 @@ pub struct Diagnostic {
     /// The primary span and its label.
     pub primary: Label,
     /// Further labelled spans (the earlier declaration, the other region…).
-    pub secondary: Vec<Label>,
+    /// (A boxed slice, not a `Vec`, to keep `Diagnostic` under clippy's
+    /// `result_large_err` bound: `Result<_, Diagnostic>` is common.)
+    pub secondary: Box<[Label]>,
     /// What to do about it.
     pub help: Option<String>,
+    /// A replacement for the primary span's text that fixes the problem
+    /// (the name a "did you mean" names): an editor's quick fix. (Boxed
+    /// twice, a thin pointer, for the size bound noted at `secondary`.)
+    pub suggestion: Option<Box<String>>,
 }
 
 impl Diagnostic {
@@ -122,8 +128,9 @@ impl Diagnostic {
                 span,
                 message: String::new(),
             },
-            secondary: Vec::new(),
+            secondary: Box::default(),
             help: None,
+            suggestion: None,
         }
     }
 
@@ -135,10 +142,12 @@ impl Diagnostic {
 
     /// Adds a secondary label.
     pub fn with(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
-        self.secondary.push(Label {
+        let mut labels = std::mem::take(&mut self.secondary).into_vec();
+        labels.push(Label {
             span,
             message: message.into(),
         });
+        self.secondary = labels.into_boxed_slice();
         self
     }
 
@@ -151,6 +160,16 @@ impl Diagnostic {
     /// Sets the help line if there is one.
     pub fn maybe_help(mut self, help: Option<String>) -> Diagnostic {
         self.help = help;
+        self
+    }
+
+    /// Offers `name` as the fix for the primary span, if there is one: the
+    /// help becomes "did you mean `name`?" and `name` the suggestion.
+    pub fn did_you_mean(mut self, name: Option<String>) -> Diagnostic {
+        if let Some(name) = name {
+            self.help = Some(format!("did you mean `{name}`?"));
+            self.suggestion = Some(Box::new(name));
+        }
         self
     }
 

@@ -104,8 +104,45 @@ pub fn diagnostic(uri: &lsp::Uri, lines: &LineIndex, d: &Diagnostic) -> lsp::Dia
             "help": d.help,
             "label": d.primary.message,
             "title": d.code.title(),
+            "suggestion": d.suggestion.as_deref(),
         })),
     }
+}
+
+/// Quick fixes for the diagnostics whose primary span meets `range`: the
+/// "did you mean" replacements (a misspelt region, label, field, dynamics or
+/// agent name).
+pub fn code_actions(a: &Analysis, uri: &lsp::Uri, r: lsp::Range) -> Vec<lsp::CodeActionOrCommand> {
+    let (lo, hi) = (offset(&a.lines, r.start), offset(&a.lines, r.end));
+    a.diagnostics
+        .iter()
+        .filter_map(|d| {
+            let fix = d.suggestion.as_deref()?;
+            let s = d.primary.span;
+            if s.end < lo || s.start > hi {
+                return None;
+            }
+            let edit = lsp::TextEdit {
+                range: range(&a.lines, s),
+                new_text: fix.to_string(),
+            };
+            // `WorkspaceEdit::changes` is keyed by `Uri`, which clippy thinks
+            // mutable (it holds a cell); its hash is the URI's text.
+            #[allow(clippy::mutable_key_type)]
+            let changes = std::collections::HashMap::from([(uri.clone(), vec![edit])]);
+            Some(lsp::CodeActionOrCommand::CodeAction(lsp::CodeAction {
+                title: format!("Replace `{}` with `{fix}`", text(a, s)),
+                kind: Some(lsp::CodeActionKind::QUICKFIX),
+                diagnostics: Some(vec![diagnostic(uri, &a.lines, d)]),
+                edit: Some(lsp::WorkspaceEdit {
+                    changes: Some(changes),
+                    ..Default::default()
+                }),
+                is_preferred: Some(true),
+                ..Default::default()
+            }))
+        })
+        .collect()
 }
 
 fn text(a: &Analysis, span: Span) -> &str {

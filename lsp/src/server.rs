@@ -453,6 +453,12 @@ impl Server {
                 });
                 value(serde_json::to_value(r))
             }
+            CodeActionRequest::METHOD => {
+                let p: lsp::CodeActionParams =
+                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let r = with_uri.map(|(v, u)| features::code_actions(v.analysis, u, p.range));
+                value(serde_json::to_value(r))
+            }
             SemanticTokensFullRequest::METHOD => {
                 let r = view.map(|v| {
                     lsp::SemanticTokensResult::Tokens(features::semantic_tokens(v.analysis))

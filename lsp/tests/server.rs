@@ -698,7 +698,10 @@ fn grid_cells_resolve_to_their_grid() {
     // a cell: its box computed from the grid, the grid's labels and the label lists
     let cell = pos(text, "cell_2_4;", 0, 0);
     let md = hover_text(&mut c, cell);
-    assert!(md.contains("region cell_2_4 = box [0.5, 0.75] .. [1, 1]"), "{md}");
+    assert!(
+        md.contains("region cell_2_4 = box [0.5, 0.75] .. [1, 1]"),
+        "{md}"
+    );
     assert!(md.contains("cell of grid `cell`"), "{md}");
     assert!(md.contains("labels: `floor`, `goal`"), "{md}");
     // its definition is the grid's name
@@ -716,5 +719,84 @@ fn grid_cells_resolve_to_their_grid() {
     let floor = pos(text, "floor", 0, 0);
     let md = hover_text(&mut c, floor);
     assert!(md.contains("holds in every cell of grid `cell`"), "{md}");
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn did_you_mean_is_a_quick_fix() {
+    let tour = include_str!("../../examples/tour.mission");
+    let text = tour
+        .replace("◇≤1.5 lab", "◇≤1.5 lba")
+        .replace("gain = 4", "gian = 4");
+    let mut c = opened(&text);
+    let diags = c.checked(URI, 1);
+    let codes: Vec<&str> = diags.iter().map(|d| d["code"].as_str().unwrap()).collect();
+    assert_eq!(codes, vec!["M0207", "M0202"], "{diags:?}");
+    // the fixes, for a range that covers the whole file
+    let end = utf16(&text, text.len());
+    let actions = c.call(
+        "textDocument/codeAction",
+        json!({"textDocument": {"uri": URI},
+               "range": {"start": {"line": 0, "character": 0}, "end": {"line": end.0, "character": end.1}},
+               "context": {"diagnostics": []}}),
+    );
+    let actions = actions.as_array().unwrap();
+    let titles: Vec<&str> = actions
+        .iter()
+        .map(|a| a["title"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        titles,
+        vec!["Replace `gian` with `gain`", "Replace `lba` with `lab`"]
+    );
+    assert_eq!(actions[1]["kind"], "quickfix");
+    assert_eq!(actions[1]["diagnostics"][0]["code"], "M0202");
+    // applying the edits the server gives (last first) fixes the file
+    let mut fixed = text.clone();
+    let mut version = 1;
+    for a in actions.iter().rev() {
+        let edit = &a["edit"]["changes"][URI][0];
+        let r = &edit["range"];
+        let (s, e) = (
+            (
+                r["start"]["line"].as_u64().unwrap() as u32,
+                r["start"]["character"].as_u64().unwrap() as u32,
+            ),
+            (
+                r["end"]["line"].as_u64().unwrap() as u32,
+                r["end"]["character"].as_u64().unwrap() as u32,
+            ),
+        );
+        let new_text = edit["newText"].as_str().unwrap();
+        version += 1;
+        c.change(URI, version, s, e, new_text);
+        let line = fixed.split('\n').nth(s.0 as usize).unwrap().to_string();
+        let cut = |col: u32| -> usize {
+            let mut units = 0;
+            for (i, ch) in line.char_indices() {
+                if units >= col as usize {
+                    return i;
+                }
+                units += ch.len_utf16();
+            }
+            line.len()
+        };
+        let start = fixed
+            .split('\n')
+            .take(s.0 as usize)
+            .map(|l| l.len() + 1)
+            .sum::<usize>();
+        fixed.replace_range(start + cut(s.1)..start + cut(e.1), new_text);
+    }
+    assert_eq!(fixed, tour);
+    assert!(c.checked(URI, version).is_empty());
+    // a range away from the problems: nothing
+    let none = c.call(
+        "textDocument/codeAction",
+        json!({"textDocument": {"uri": URI},
+               "range": {"start": {"line": 0, "character": 0}, "end": {"line": 0, "character": 3}},
+               "context": {"diagnostics": []}}),
+    );
+    assert_eq!(none, json!([]));
     c.shutdown().unwrap();
 }
