@@ -2,9 +2,10 @@
 //! Benchmark: the language server's latency, driven in-process with JSON-RPC
 //! messages (`cargo bench -p missionc-lsp --bench lsp`).
 //!
-//! - The case study: time from `didChange` to the language stage's
-//!   diagnostics and to the complete ones (`$/missionc/checked`, after the
-//!   transition systems and the plan search). Target: complete within 50 ms.
+//! - The case study: time from `didChange` to the first diagnostics and to
+//!   the complete ones (`$/missionc/checked`, after the transition systems
+//!   and the plan search; they are the same publication when the model stage
+//!   takes less than `EARLY_DIAGNOSTICS`). Target: complete within 50 ms.
 //! - A 60,025-region mission (a 245 × 245 partition written out as `region`
 //!   items, 1,000 labels, two agents): open, an edit, and requests (hover,
 //!   definition, references, completion, outline, semantic tokens) on a
@@ -68,7 +69,7 @@ fn case_study() {
         c.checked(URI, v);
         complete.push(ms(t));
     }
-    stats("case study: change -> language-stage diagnostics", first);
+    stats("case study: change -> first diagnostics", first);
     stats("case study: change -> complete diagnostics", complete);
     let mut hover = Vec::new();
     for _ in 0..100 {
@@ -120,7 +121,10 @@ fn big() {
     let t = Instant::now();
     c.open(URI, 1, &text);
     let n = c.published(URI, 1);
-    println!("open -> language-stage diagnostics ({n}): {:.1} ms", ms(t));
+    println!(
+        "open -> first (language-stage) diagnostics ({n}): {:.1} ms",
+        ms(t)
+    );
     c.checked(URI, 1);
     println!("open -> complete diagnostics: {:.1} ms", ms(t));
 
@@ -218,7 +222,7 @@ fn big() {
     }
     stats("large: change -> hover away from the edit", hover);
     stats("large: change -> hover on the edit (waits)", waited);
-    stats("large: change -> language-stage diagnostics", first);
+    stats("large: change -> first (language-stage) diagnostics", first);
     stats("large: change -> complete diagnostics", complete);
     let _ = c.shutdown();
 }

@@ -6,10 +6,12 @@
 //! ([`worker`]) analyses. On every change the main loop applies the edit
 //! (UTF-16 ranges, incremental sync), records it, and queues the new text;
 //! the worker coalesces queued versions of a document to the newest, runs
-//! the language stage and sends it back (the main loop publishes its
-//! diagnostics and answers the requests that waited for it), then runs the
-//! model stage (transition systems and the feasibility search) unless a
-//! newer version is already queued, and sends the complete diagnostics.
+//! the language stage and sends it back (the main loop answers the requests
+//! that waited for it, and publishes its diagnostics at once if they have
+//! errors, else after [`EARLY_DIAGNOSTICS`] if the model stage is not done
+//! by then), then runs the model stage (transition systems and the
+//! feasibility search) unless a newer version is already queued, and sends
+//! the complete diagnostics, which are published.
 //!
 //! Requests never wait for the model stage. Hover, definition, references
 //! and completion on a document whose current version is not analysed yet
@@ -35,6 +37,13 @@ use server::Server;
 /// The notification sent after the complete diagnostics of a version were
 /// published: `{"uri": …, "version": …}`.
 pub const CHECKED: &str = "$/missionc/checked";
+
+/// How long the model stage of a version may take before the language
+/// stage's diagnostics are published on their own (they are published at
+/// once when they have errors, since no model stage follows). Within it a
+/// version gets one, complete, publication. The client may set it with
+/// `initializationOptions.earlyDiagnosticsMs`.
+pub const EARLY_DIAGNOSTICS: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// Stack of the analysis thread, as the CLI's pipeline thread (trees are
 /// depth-limited, so this is a margin, not a requirement).
@@ -99,7 +108,12 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
         "capabilities": capabilities(),
         "serverInfo": {"name": "missionc", "version": env!("CARGO_PKG_VERSION")},
     });
-    let (id, _params) = connection.initialize_start().map_err(protocol)?;
+    let (id, params) = connection.initialize_start().map_err(protocol)?;
+    let grace = params
+        .get("initializationOptions")
+        .and_then(|o| o.get("earlyDiagnosticsMs"))
+        .and_then(serde_json::Value::as_u64)
+        .map_or(EARLY_DIAGNOSTICS, std::time::Duration::from_millis);
     connection.initialize_finish(id, init).map_err(protocol)?;
     let (jobs, job_rx) = crossbeam_channel::unbounded();
     let (done_tx, done) = crossbeam_channel::unbounded();
@@ -108,11 +122,15 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
         .stack_size(ANALYSIS_STACK_BYTES)
         .spawn(move || worker::worker(&job_rx, &done_tx))
         .map_err(|e| format!("cannot start the analysis thread: {e}"))?;
-    let mut server = Server::new(connection.sender.clone(), jobs);
+    let mut server = Server::new(connection.sender.clone(), jobs, grace);
     // After `shutdown`, only `exit` (or the end of the input) is expected;
     // other requests get InvalidRequest, as LSP asks.
     let mut shut_down = false;
     loop {
+        let timer = match server.next_deadline() {
+            Some(at) => crossbeam_channel::at(at),
+            None => crossbeam_channel::never(),
+        };
         select! {
             recv(connection.receiver) -> msg => {
                 let Ok(msg) = msg else {
@@ -152,6 +170,7 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
                     server.done(d);
                 }
             }
+            recv(timer) -> _ => server.expire(),
         }
     }
 }

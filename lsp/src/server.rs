@@ -13,6 +13,7 @@ use lsp_types::notification::Notification as _;
 use missionc_diagnostics::LineIndex;
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::{Duration, Instant};
 
 /// The requests answered from a previous analysis through the edits made
 /// since, when that is exact (the others wait for the current one).
@@ -63,6 +64,11 @@ pub(crate) struct Server {
     /// Where replaced analyses go to be dropped: freeing the tree of a
     /// 60,000-region mission takes 20 ms, which the main loop does not wait for.
     janitor: Sender<Analysis>,
+    /// How long a model stage may take before the language stage's
+    /// diagnostics are published alone.
+    grace: Duration,
+    /// Versions whose language-stage diagnostics are held back, and until when.
+    held: Vec<(String, i32, Instant)>,
 }
 
 fn params<P: serde::de::DeserializeOwned>(v: &serde_json::Value) -> Option<P> {
@@ -101,7 +107,7 @@ fn apply(
 }
 
 impl Server {
-    pub(crate) fn new(out: Sender<Message>, jobs: Sender<Job>) -> Server {
+    pub(crate) fn new(out: Sender<Message>, jobs: Sender<Job>, grace: Duration) -> Server {
         let (janitor, garbage) = crossbeam_channel::unbounded::<Analysis>();
         // If the thread cannot start, analyses are dropped where they are.
         let _ = std::thread::Builder::new()
@@ -115,6 +121,8 @@ impl Server {
             waiting: Vec::new(),
             opened: 0,
             janitor,
+            grace,
+            held: Vec::new(),
         }
     }
 
@@ -169,6 +177,7 @@ impl Server {
                 let key = p.text_document.uri.as_str().to_string();
                 self.docs.remove(&key);
                 self.discard(&key);
+                self.held.retain(|(u, _, _)| *u != key);
                 self.publish_raw(p.text_document.uri, Vec::new(), None);
                 for req in self.take_waiting(&key) {
                     self.send(Response::new_ok(req.id, serde_json::Value::Null));
@@ -244,11 +253,13 @@ impl Server {
                 // from it through the edits made since.
                 doc.edits.retain(|(v, _)| *v > analysis.version);
                 let current = doc.version == analysis.version;
-                if current {
+                self.held.retain(|(u, _, _)| *u != uri);
+                if current && analysis.complete {
                     self.publish(&uri, &analysis);
-                    if analysis.complete {
-                        self.checked(&uri, analysis.version);
-                    }
+                    self.checked(&uri, analysis.version);
+                } else if current {
+                    let until = Instant::now() + self.grace;
+                    self.held.push((uri.clone(), analysis.version, until));
                 }
                 if let Some(old) = self.analyses.insert(uri.clone(), *analysis) {
                     let _ = self.janitor.send(old);
@@ -281,9 +292,32 @@ impl Server {
                 a.diagnostics = diagnostics;
                 a.complete = true;
                 let current = self.docs.get(&uri).is_some_and(|d| d.version == version);
+                self.held.retain(|(u, _, _)| *u != uri);
                 if let (Some(a), true) = (self.analyses.get(&uri), current) {
                     self.publish(&uri, a);
                     self.checked(&uri, version);
+                }
+            }
+        }
+    }
+
+    /// When the next held-back publication is due.
+    pub(crate) fn next_deadline(&self) -> Option<Instant> {
+        self.held.iter().map(|(_, _, at)| *at).min()
+    }
+
+    /// Publishes the language-stage diagnostics whose model stage is late.
+    pub(crate) fn expire(&mut self) {
+        let now = Instant::now();
+        let (due, later): (Vec<_>, Vec<_>) = std::mem::take(&mut self.held)
+            .into_iter()
+            .partition(|(_, _, at)| *at <= now);
+        self.held = later;
+        for (uri, version, _) in due {
+            let current = self.docs.get(&uri).is_some_and(|d| d.version == version);
+            if let (Some(a), true) = (self.analyses.get(&uri), current) {
+                if a.version == version && !a.complete {
+                    self.publish(&uri, a);
                 }
             }
         }

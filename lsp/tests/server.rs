@@ -800,3 +800,36 @@ fn did_you_mean_is_a_quick_fix() {
     assert_eq!(none, json!([]));
     c.shutdown().unwrap();
 }
+
+#[test]
+fn a_version_is_published_once_unless_its_model_stage_is_late() {
+    // M0520 comes from the model stage (the plan search)
+    let text = include_str!("../../examples/errors/M0520.mission");
+    // a grace far beyond the model stage: one publication, complete
+    let mut c = Client::memory();
+    c.initialize_with(json!({"earlyDiagnosticsMs": 600_000}));
+    c.open(URI, 1, text);
+    c.checked(URI, 1);
+    let published = c.publications(URI, 1);
+    assert_eq!(published.len(), 1, "{published:?}");
+    assert_eq!(published[0][0]["code"], "M0520");
+    c.shutdown().unwrap();
+
+    // no grace: the language stage's (empty) diagnostics may come first; the
+    // last publication is the complete one
+    let mut c = Client::memory();
+    c.initialize_with(json!({"earlyDiagnosticsMs": 0}));
+    c.open(URI, 1, text);
+    let last = c.checked(URI, 1);
+    assert_eq!(last[0]["code"], "M0520");
+    let published = c.publications(URI, 1);
+    assert!((1..=2).contains(&published.len()));
+    if published.len() == 2 {
+        assert_eq!(published[0], json!([]));
+    }
+    // a language-stage error is published at once (no model stage follows)
+    c.change(URI, 2, (0, 0), (0, 0), "region ;\n");
+    assert_eq!(c.checked(URI, 2)[0]["code"], "M0106");
+    assert_eq!(c.publications(URI, 2).len(), 1);
+    c.shutdown().unwrap();
+}

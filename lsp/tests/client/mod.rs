@@ -140,12 +140,31 @@ impl Client {
 
     /// `initialize` and `initialized`; returns the server's result.
     pub fn initialize(&mut self) -> Value {
+        self.initialize_with(Value::Null)
+    }
+
+    /// `initialize` with `initializationOptions`, and `initialized`.
+    pub fn initialize_with(&mut self, options: Value) -> Value {
         let r = self.call(
             "initialize",
-            json!({"processId": null, "rootUri": null, "capabilities": {}}),
+            json!({"processId": null, "rootUri": null, "capabilities": {},
+                   "initializationOptions": options}),
         );
         self.notify("initialized", json!({}));
         r
+    }
+
+    /// The diagnostics publications received so far for `uri` at `version`.
+    pub fn publications(&self, uri: &str, version: i64) -> Vec<Value> {
+        self.notifications
+            .iter()
+            .filter(|m| {
+                m["method"] == "textDocument/publishDiagnostics"
+                    && m["params"]["uri"] == uri
+                    && m["params"]["version"] == version
+            })
+            .map(|m| m["params"]["diagnostics"].clone())
+            .collect()
     }
 
     pub fn open(&mut self, uri: &str, version: i64, text: &str) {
