@@ -474,6 +474,22 @@ impl Index {
         None
     }
 
+    /// Whether `name` is taken in the namespace of `s`'s kind: regions,
+    /// cells and labels share one (LANGUAGE.md "Items"); a grid's new name
+    /// must not make any of its cells' names taken.
+    pub fn taken(&self, s: Symbol, name: &str) -> bool {
+        match s {
+            Symbol::Dynamics(_) => self.dynamics_names.contains_key(name),
+            Symbol::Agent(_) => self.agent_names.contains_key(name),
+            Symbol::Grid(_) => {
+                let prefix = format!("{name}_");
+                self.grid_names.contains_key(name)
+                    || self.props.keys().any(|k| k.starts_with(&prefix))
+            }
+            _ => self.props.contains_key(name) || self.cell(name).is_some(),
+        }
+    }
+
     /// The 1-based indices of a grid cell.
     pub fn cell_indices(&self, grid: u32, index: u32) -> Vec<usize> {
         let counts = self.grids[grid as usize]

@@ -46,6 +46,10 @@ enum Failure {
     Error(ErrorCode, String),
 }
 
+fn refused(r: features::Refused) -> Failure {
+    Failure::Error(ErrorCode::InvalidParams, r.0)
+}
+
 impl From<view::Stale> for Failure {
     fn from(_: view::Stale) -> Failure {
         Failure::Stale
@@ -485,6 +489,27 @@ impl Server {
                 let r = view.map(|v| {
                     lsp::DocumentSymbolResponse::Nested(features::document_symbols(v.analysis))
                 });
+                value(serde_json::to_value(r))
+            }
+            PrepareRenameRequest::METHOD => {
+                let p: lsp::TextDocumentPositionParams =
+                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let r = match view {
+                    Some(v) => features::prepare_rename(v.analysis, p.position).map_err(refused)?,
+                    None => None,
+                };
+                value(serde_json::to_value(r))
+            }
+            Rename::METHOD => {
+                let p: lsp::RenameParams =
+                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let pos = p.text_document_position.position;
+                let r = match with_uri {
+                    Some((v, u)) => {
+                        features::rename(v.analysis, u, pos, &p.new_name).map_err(refused)?
+                    }
+                    None => None,
+                };
                 value(serde_json::to_value(r))
             }
             CodeActionRequest::METHOD => {

@@ -751,45 +751,18 @@ fn did_you_mean_is_a_quick_fix() {
     );
     assert_eq!(actions[1]["kind"], "quickfix");
     assert_eq!(actions[1]["diagnostics"][0]["code"], "M0202");
-    // applying the edits the server gives (last first) fixes the file
-    let mut fixed = text.clone();
-    let mut version = 1;
-    for a in actions.iter().rev() {
-        let edit = &a["edit"]["changes"][URI][0];
-        let r = &edit["range"];
-        let (s, e) = (
-            (
-                r["start"]["line"].as_u64().unwrap() as u32,
-                r["start"]["character"].as_u64().unwrap() as u32,
-            ),
-            (
-                r["end"]["line"].as_u64().unwrap() as u32,
-                r["end"]["character"].as_u64().unwrap() as u32,
-            ),
-        );
-        let new_text = edit["newText"].as_str().unwrap();
-        version += 1;
-        c.change(URI, version, s, e, new_text);
-        let line = fixed.split('\n').nth(s.0 as usize).unwrap().to_string();
-        let cut = |col: u32| -> usize {
-            let mut units = 0;
-            for (i, ch) in line.char_indices() {
-                if units >= col as usize {
-                    return i;
-                }
-                units += ch.len_utf16();
-            }
-            line.len()
-        };
-        let start = fixed
-            .split('\n')
-            .take(s.0 as usize)
-            .map(|l| l.len() + 1)
-            .sum::<usize>();
-        fixed.replace_range(start + cut(s.1)..start + cut(e.1), new_text);
-    }
+    // applying the edits the server gives fixes the file
+    let edits: Vec<Value> = actions
+        .iter()
+        .flat_map(|a| a["edit"]["changes"][URI].as_array().unwrap().clone())
+        .collect();
+    let fixed = apply_edits(&text, &Value::Array(edits));
     assert_eq!(fixed, tour);
-    assert!(c.checked(URI, version).is_empty());
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": URI, "version": 2}, "contentChanges": [{"text": fixed}]}),
+    );
+    assert!(c.checked(URI, 2).is_empty());
     // a range away from the problems: nothing
     let none = c.call(
         "textDocument/codeAction",
@@ -831,5 +804,117 @@ fn a_version_is_published_once_unless_its_model_stage_is_late() {
     c.change(URI, 2, (0, 0), (0, 0), "region ;\n");
     assert_eq!(c.checked(URI, 2)[0]["code"], "M0106");
     assert_eq!(c.publications(URI, 2).len(), 1);
+    c.shutdown().unwrap();
+}
+
+/// The byte offset of an LSP position (computed here, independently).
+fn byte_offset(text: &str, line: u64, character: u64) -> usize {
+    let start: usize = text
+        .split('\n')
+        .take(line as usize)
+        .map(|l| l.len() + 1)
+        .sum();
+    let mut units = 0u64;
+    for (i, ch) in text[start..].char_indices() {
+        if units >= character || ch == '\n' {
+            return start + i;
+        }
+        units += ch.len_utf16() as u64;
+    }
+    text.len()
+}
+
+/// Applies a list of LSP text edits (non-overlapping) to `text`.
+fn apply_edits(text: &str, edits: &Value) -> String {
+    let mut spans: Vec<(usize, usize, String)> = edits
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            let r = &e["range"];
+            let at = |p: &Value| {
+                byte_offset(
+                    text,
+                    p["line"].as_u64().unwrap(),
+                    p["character"].as_u64().unwrap(),
+                )
+            };
+            (
+                at(&r["start"]),
+                at(&r["end"]),
+                e["newText"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    spans.sort_by_key(|s| std::cmp::Reverse(s.0));
+    let mut out = text.to_string();
+    for (s, e, t) in spans {
+        out.replace_range(s..e, &t);
+    }
+    out
+}
+
+fn rename(c: &mut Client, at: (u32, u32), new_name: &str) -> Value {
+    let mut p = Client::at(URI, at.0, at.1);
+    p["newName"] = json!(new_name);
+    c.request("textDocument/rename", p)
+}
+
+#[test]
+fn rename_changes_every_declaration_and_use() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    // the label `b`: its declaration and both soft uses
+    let b = pos(CASE_STUDY, "□ ¬b", 0, "□ ¬".len());
+    let prepared = c.call("textDocument/prepareRename", Client::at(URI, b.0, b.1));
+    assert_eq!(range_start(&json!({"range": prepared})), b);
+    let r = rename(&mut c, b, "yellow");
+    let edits = &r["result"]["changes"][URI];
+    assert_eq!(edits.as_array().unwrap().len(), 3, "{r}");
+    let renamed = apply_edits(CASE_STUDY, edits);
+    assert!(renamed.contains("label yellow = r5, r7;"));
+    assert_eq!(renamed.matches("¬yellow").count(), 2);
+    assert!(missionc_compiler::check(&renamed).diagnostics.is_empty());
+    // the dynamics, from a use
+    let plant = pos(CASE_STUDY, "dynamics plant;", 0, "dynamics ".len());
+    let r = rename(&mut c, plant, "unicycle");
+    let renamed = apply_edits(CASE_STUDY, &r["result"]["changes"][URI]);
+    assert_eq!(renamed.matches("unicycle").count(), 3);
+    assert!(missionc_compiler::check(&renamed).diagnostics.is_empty());
+    // refused: a reserved word, a taken name (regions and labels share one
+    // namespace), not a name
+    for bad in ["G", "r2", "c", "9x", "a-b", ""] {
+        let r = rename(&mut c, b, bad);
+        assert_eq!(r["error"]["code"], -32602, "{bad}: {r}");
+    }
+    c.shutdown().unwrap();
+}
+
+#[test]
+fn renaming_a_grid_renames_its_cells() {
+    let text = "grid cell = box [0, 0] .. [1, 1] divide [2, 4] label floor;\n\
+                label goal = cell_2_4;\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; }\n\
+                agent a { dynamics p; start cell_1_1; hard: G !cell_1_2; soft: F goal; }\n";
+    let mut c = opened(text);
+    c.checked(URI, 1);
+    let grid = pos(text, "cell =", 0, 0);
+    let r = rename(&mut c, grid, "tile");
+    let renamed = apply_edits(text, &r["result"]["changes"][URI]);
+    assert!(renamed.contains("grid tile = box"));
+    assert!(renamed.contains("label goal = tile_2_4;"));
+    assert!(renamed.contains("start tile_1_1; hard: G !tile_1_2;"));
+    assert!(missionc_compiler::check(&renamed).diagnostics.is_empty());
+    // a single cell cannot be renamed
+    let cell = pos(text, "cell_2_4", 0, 0);
+    let r = c.request(
+        "textDocument/prepareRename",
+        Client::at(URI, cell.0, cell.1),
+    );
+    assert_eq!(r["error"]["code"], -32602, "{r}");
+    assert!(r["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("rename the grid"));
     c.shutdown().unwrap();
 }
