@@ -1075,10 +1075,15 @@ pub fn run(cli: Cli) -> i32 {
     }
 }
 
-/// `missionc lsp`: serves until the client shuts the server down (exit 0),
-/// or exits 1 when the client leaves without `shutdown` (as LSP asks).
+/// `missionc lsp`: serves on stdin/stdout until the client shuts the server
+/// down (exit 0), or exits 1 when the client leaves without `shutdown` (as
+/// LSP asks).
 fn lsp() -> i32 {
-    match missionc_lsp::run_stdio() {
+    let (connection, io) = lsp_server::Connection::stdio();
+    let served = missionc_lsp::serve(&connection);
+    drop(connection);
+    let joined = io.join().map_err(|e| e.to_string());
+    match served.and(joined) {
         Ok(()) => EXIT_OK,
         Err(e) => {
             eprintln!("missionc lsp: {e}");

@@ -1,5 +1,7 @@
-//! The `.mission` language server (`missionc lsp`): LSP over stdio with
-//! `lsp-server` (rust-analyzer's synchronous scaffold).
+//! The `.mission` language server (`missionc lsp`), on `lsp-server`
+//! (rust-analyzer's synchronous scaffold). [`serve`] speaks to a
+//! `Connection`, a pair of message channels; this crate does no IO (the
+//! binary connects it to stdin/stdout, tests to memory channels).
 //!
 //! Threads: the main loop ([`server`]) owns the documents and the latest
 //! [`Analysis`] of each, and answers every request; one worker thread
@@ -48,15 +50,6 @@ pub const EARLY_DIAGNOSTICS: std::time::Duration = std::time::Duration::from_mil
 /// Stack of the analysis thread, as the CLI's pipeline thread (trees are
 /// depth-limited, so this is a margin, not a requirement).
 const ANALYSIS_STACK_BYTES: usize = 64 * 1024 * 1024;
-
-/// Runs the server on stdin/stdout until the client shuts it down.
-pub fn run_stdio() -> Result<(), String> {
-    let (connection, io) = Connection::stdio();
-    let served = serve(&connection);
-    drop(connection);
-    io.join().map_err(|e| e.to_string())?;
-    served
-}
 
 /// The capabilities the server announces.
 pub fn capabilities() -> lsp::ServerCapabilities {

@@ -76,6 +76,8 @@ fn initialize_announces_the_features() {
         assert_eq!(caps[f], true, "{f}");
     }
     assert!(caps["completionProvider"].is_object());
+    assert_eq!(caps["renameProvider"]["prepareProvider"], true);
+    assert_eq!(caps["codeActionProvider"]["codeActionKinds"][0], "quickfix");
     let legend = &caps["semanticTokensProvider"]["legend"];
     assert_eq!(legend["tokenTypes"][0], "operator");
     assert_eq!(legend["tokenModifiers"][0], "temporal");
