@@ -70,7 +70,14 @@ pub fn check_with(source: &str, options: Options) -> Checked {
 /// transition system. Fast enough to run on every keystroke (the language
 /// server does); [`check_models`] is the second stage.
 pub fn check_language(source: &str) -> Checked {
-    let (ast, mission, diagnostics) = language(source);
+    check_parsed(source, missionc_grammar::parse(source))
+}
+
+/// [`check_language`] of a text the caller parsed itself (the language
+/// server re-parses only the items an edit touched and splices them in).
+/// `parsed` must be what [`missionc_grammar::parse`] gives for `source`.
+pub fn check_parsed(source: &str, parsed: missionc_grammar::Parsed) -> Checked {
+    let (ast, mission, diagnostics) = language_of(source, parsed);
     seal(ast, mission, diagnostics, source)
 }
 
@@ -111,7 +118,18 @@ fn language(
     Option<CheckedMission>,
     Vec<Diagnostic>,
 ) {
-    let parsed = missionc_grammar::parse(source);
+    language_of(source, missionc_grammar::parse(source))
+}
+
+/// The language checks of a parse of `source`, with unsorted diagnostics.
+fn language_of(
+    source: &str,
+    parsed: missionc_grammar::Parsed,
+) -> (
+    Option<ast::Mission>,
+    Option<CheckedMission>,
+    Vec<Diagnostic>,
+) {
     let has_errors = parsed.has_errors();
     let Some(ast) = parsed.mission else {
         return (None, None, parsed.diagnostics);

@@ -16,5 +16,5 @@ pub mod suggest;
 pub mod tahd;
 pub mod wts;
 
-pub use check::{check, check_language, check_models, check_with, Checked, Options};
+pub use check::{check, check_language, check_models, check_parsed, check_with, Checked, Options};
 pub use model::CheckedMission;

@@ -288,3 +288,161 @@ pub struct Interval {
     /// Written as `<= b`.
     pub le: bool,
 }
+
+/// Moving a subtree's spans, for splicing a re-parsed item into a tree
+/// (the language server re-parses only the items an edit touches).
+pub trait Shift {
+    /// Adds `by` to every span (offsets stay non-negative: the caller moves
+    /// nodes that lie after an edit by the edit's growth).
+    fn shift(&mut self, by: isize);
+}
+
+fn moved(s: &mut Span, by: isize) {
+    let m = |x: usize| x.saturating_add_signed(by);
+    *s = Span::new(m(s.start), m(s.end));
+}
+
+impl<T: Shift> Shift for Node<T> {
+    fn shift(&mut self, by: isize) {
+        moved(&mut self.span, by);
+        self.node.shift(by);
+    }
+}
+
+impl<T: Shift> Shift for Vec<T> {
+    fn shift(&mut self, by: isize) {
+        for x in self {
+            x.shift(by);
+        }
+    }
+}
+
+impl<T: Shift> Shift for Option<T> {
+    fn shift(&mut self, by: isize) {
+        if let Some(x) = self {
+            x.shift(by);
+        }
+    }
+}
+
+impl<T: Shift> Shift for Box<T> {
+    fn shift(&mut self, by: isize) {
+        (**self).shift(by);
+    }
+}
+
+impl Shift for String {
+    fn shift(&mut self, _: isize) {}
+}
+
+impl Shift for f64 {
+    fn shift(&mut self, _: isize) {}
+}
+
+impl Shift for Item {
+    fn shift(&mut self, by: isize) {
+        match self {
+            Item::Mission { name } => name.shift(by),
+            Item::Region(r) => r.shift(by),
+            Item::Grid(g) => {
+                g.name.shift(by);
+                g.min.shift(by);
+                g.max.shift(by);
+                g.divide.shift(by);
+                g.labels.shift(by);
+            }
+            Item::Label { name, regions } => {
+                name.shift(by);
+                regions.shift(by);
+            }
+            Item::Transition {
+                from, to, duration, ..
+            } => {
+                from.shift(by);
+                to.shift(by);
+                duration.shift(by);
+            }
+            Item::Adjacency { .. } | Item::Error => {}
+            Item::Overapprox { factor } => factor.shift(by),
+            Item::Dynamics(b) | Item::Agent(b) | Item::Operator(b) | Item::Simulation(b) => {
+                b.shift(by)
+            }
+        }
+    }
+}
+
+impl Shift for Region {
+    fn shift(&mut self, by: isize) {
+        self.name.shift(by);
+        self.min.shift(by);
+        self.max.shift(by);
+        self.labels.shift(by);
+    }
+}
+
+impl Shift for Block {
+    fn shift(&mut self, by: isize) {
+        self.name.shift(by);
+        self.fields.shift(by);
+    }
+}
+
+impl Shift for Field {
+    fn shift(&mut self, by: isize) {
+        self.name.shift(by);
+        match &mut self.value {
+            FieldValue::Assign(v) | FieldValue::Bare(v) => v.shift(by),
+            FieldValue::Formula(f) => f.shift(by),
+            FieldValue::Block(fields) => fields.shift(by),
+            FieldValue::Error => {}
+        }
+    }
+}
+
+impl Shift for Value {
+    fn shift(&mut self, by: isize) {
+        match self {
+            Value::List(vs) => vs.shift(by),
+            Value::Call { name, args } => {
+                name.shift(by);
+                args.shift(by);
+            }
+            Value::Number(_) | Value::Name(_) | Value::Str(_) | Value::Error => {}
+        }
+    }
+}
+
+impl Shift for Interval {
+    fn shift(&mut self, by: isize) {
+        self.lower.shift(by);
+        self.upper.shift(by);
+    }
+}
+
+impl Shift for Formula {
+    fn shift(&mut self, by: isize) {
+        moved(&mut self.span, by);
+        moved(&mut self.op, by);
+        match &mut self.kind {
+            FormulaKind::Not { f } => f.shift(by),
+            FormulaKind::And { fs } | FormulaKind::Or { fs } => fs.shift(by),
+            FormulaKind::Implies { lhs, rhs } => {
+                lhs.shift(by);
+                rhs.shift(by);
+            }
+            FormulaKind::Eventually { interval, f } | FormulaKind::Always { interval, f } => {
+                interval.shift(by);
+                f.shift(by);
+            }
+            FormulaKind::Until { interval, lhs, rhs } => {
+                interval.shift(by);
+                lhs.shift(by);
+                rhs.shift(by);
+            }
+            FormulaKind::True
+            | FormulaKind::False
+            | FormulaKind::Prop { .. }
+            | FormulaKind::Error => {}
+        }
+    }
+}

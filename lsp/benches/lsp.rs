@@ -103,19 +103,43 @@ fn big() {
     let parsed = missionc_grammar::parse(&text);
     let index = best(&|| drop(missionc_lsp::index::Index::build(parsed.mission.as_ref())));
     let lines = best(&|| drop(missionc_diagnostics::LineIndex::new(&text)));
-    let (analysis, _) = missionc_lsp::analysis::language(&text, 1);
-    let outline = best(&|| drop(missionc_lsp::features::document_symbols(&analysis)));
+    let line_index = missionc_diagnostics::LineIndex::new(&text);
+    let outline = best(&|| {
+        drop(missionc_lsp::outline::outline(
+            parsed.mission.as_ref(),
+            &line_index,
+        ))
+    });
     let whole = best(&|| drop(missionc_lsp::analysis::language(&text, 1)));
+    let (analysis, _) = missionc_lsp::analysis::language(&text, 1);
     let t = Instant::now();
     drop(analysis);
     let dropped = ms(t);
-    let (analysis, _) = missionc_lsp::analysis::language(&text, 1);
+    // the re-parse of one edited item, spliced into the tree
+    let mut ast = parsed.mission.clone().expect("parses");
+    let edited = text.replacen("region c_100_100 = box", "region c_100_100  = box", 1);
+    let t = Instant::now();
+    let spliced = missionc_lsp::reparse::reparse(&text, &mut ast, &edited);
+    let reparse = ms(t);
+    assert!(spliced);
+    // the whole language stage of the edited text, with that re-parse
+    let t = Instant::now();
+    let parsed_edit = missionc_grammar::Parsed {
+        mission: Some(ast),
+        diagnostics: Vec::new(),
+    };
+    drop(missionc_lsp::analysis::language_parsed(
+        &edited,
+        2,
+        parsed_edit,
+    ));
+    let incremental = ms(t) + reparse;
     println!(
         "language stage {whole:.1} ms: parse {parse:.1} ms, parse + check {check:.1} ms, \
-         index {index:.1} ms, line index {lines:.1} ms; dropping an analysis {dropped:.1} ms; \
-         outline (server side) {outline:.1} ms"
+         index {index:.1} ms, line index {lines:.1} ms, outline {outline:.1} ms; \
+         re-parse of one edited item {reparse:.1} ms; dropping an analysis {dropped:.1} ms"
     );
-    drop(analysis);
+    println!("language stage after an edit of one item, with the re-parse: {incremental:.1} ms");
     let mut c = Client::memory();
     c.initialize();
     let t = Instant::now();

@@ -1,5 +1,5 @@
-//! One document version, analysed: its text and line index, the recovered
-//! AST, the symbol index and the diagnostics.
+//! One document version, analysed: its text and line index, the symbol
+//! index, the outline and the diagnostics.
 //!
 //! Analysis has two stages, as the compiler's check does
 //! ([`missionc_compiler::check_language`] and
@@ -10,9 +10,10 @@
 //! `missionc check`.
 
 use crate::index::Index;
-use missionc_compiler::{check_language, check_models, Checked, CheckedMission, Options};
+use lsp_types as lsp;
+use missionc_compiler::{check_models, check_parsed, Checked, CheckedMission, Options};
 use missionc_diagnostics::{Diagnostic, LineIndex};
-use missionc_grammar::ast;
+use missionc_grammar::{ast, Parsed};
 
 /// A document version after the language stage (and perhaps the model stage).
 #[derive(Debug)]
@@ -21,34 +22,56 @@ pub struct Analysis {
     pub version: i32,
     /// The text and its line starts.
     pub lines: LineIndex,
-    /// The AST the parser recovered.
-    pub ast: Option<ast::Mission>,
     /// Declarations and uses.
     pub index: Index,
+    /// The outline.
+    pub outline: Vec<lsp::DocumentSymbol>,
     /// The diagnostics so far, sorted and capped as the CLI's.
     pub diagnostics: Vec<Diagnostic>,
     /// Whether the model stage has run (or had nothing to do).
     pub complete: bool,
 }
 
-/// The language stage: the analysis, and the checked mission when the model
-/// stage has work to do.
+/// What the language stage gives beyond the analysis.
+pub struct Stage {
+    /// The checked mission, when the model stage has work to do.
+    pub mission: Option<CheckedMission>,
+    /// The AST, when the text had no syntax diagnostic (so that the next
+    /// version can re-parse only what changed).
+    pub ast: Option<ast::Mission>,
+}
+
+/// The language stage of `text`.
 pub fn language(text: &str, version: i32) -> (Analysis, Option<CheckedMission>) {
+    let (a, stage) = language_parsed(text, version, missionc_grammar::parse(text));
+    (a, stage.mission)
+}
+
+/// The language stage of `text`, given its parse (`parsed` must be what
+/// [`missionc_grammar::parse`] gives for `text`).
+pub fn language_parsed(text: &str, version: i32, parsed: Parsed) -> (Analysis, Stage) {
+    let clean = parsed.diagnostics.is_empty();
     let Checked {
         ast,
         mission,
         diagnostics,
-    } = check_language(text);
+    } = check_parsed(text, parsed);
+    let lines = LineIndex::new(text);
     let index = Index::build(ast.as_ref());
+    let outline = crate::outline::outline(ast.as_ref(), &lines);
     let analysis = Analysis {
         version,
-        lines: LineIndex::new(text),
-        ast,
+        lines,
         index,
+        outline,
         diagnostics,
         complete: mission.is_none(),
     };
-    (analysis, mission)
+    let stage = Stage {
+        mission,
+        ast: ast.filter(|_| clean),
+    };
+    (analysis, stage)
 }
 
 /// The model stage: the language stage's diagnostics of `text` with the

@@ -24,6 +24,8 @@
 pub mod analysis;
 pub mod features;
 pub mod index;
+pub mod outline;
+pub mod reparse;
 mod server;
 pub mod view;
 mod worker;

@@ -486,9 +486,8 @@ impl Server {
                 value(serde_json::to_value(r))
             }
             DocumentSymbolRequest::METHOD => {
-                let r = view.map(|v| {
-                    lsp::DocumentSymbolResponse::Nested(features::document_symbols(v.analysis))
-                });
+                let r =
+                    view.map(|v| lsp::DocumentSymbolResponse::Nested(v.analysis.outline.clone()));
                 value(serde_json::to_value(r))
             }
             PrepareRenameRequest::METHOD => {

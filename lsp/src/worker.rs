@@ -3,9 +3,11 @@
 //! unless a newer version of the document is already queued.
 
 use crate::analysis::{self, Analysis};
-use crate::index;
+use crate::{index, reparse};
 use crossbeam_channel::{Receiver, Sender};
 use missionc_diagnostics::{Diagnostic, LineIndex};
+use missionc_grammar::{ast, Parsed};
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// A version to analyse.
@@ -35,9 +37,32 @@ pub(crate) enum Done {
     },
 }
 
+/// A document's last text whose parse had no diagnostic, and that parse.
+struct Base {
+    generation: u64,
+    text: String,
+    ast: ast::Mission,
+}
+
+/// The language stage of a job: the base's AST with the changed items
+/// re-parsed when that is exact ([`crate::reparse`]), else a whole parse.
+fn language(base: Option<Base>, job: &Job) -> (Analysis, analysis::Stage) {
+    let spliced =
+        base.and_then(|mut b| reparse::reparse(&b.text, &mut b.ast, &job.text).then_some(b.ast));
+    let parsed = match spliced {
+        Some(ast) => Parsed {
+            mission: Some(ast),
+            diagnostics: Vec::new(),
+        },
+        None => missionc_grammar::parse(&job.text),
+    };
+    analysis::language_parsed(&job.text, job.version, parsed)
+}
+
 /// Analyses queued versions until the job channel closes.
 pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
     let mut queue: Vec<Job> = Vec::new();
+    let mut bases: HashMap<String, Base> = HashMap::new();
     let take = |queue: &mut Vec<Job>, job: Job| {
         queue.retain(|q| q.uri != job.uri);
         queue.push(job);
@@ -53,11 +78,23 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
             take(&mut queue, j);
         }
         let job = queue.remove(0);
-        let stage = catch_unwind(AssertUnwindSafe(|| {
-            analysis::language(&job.text, job.version)
-        }));
+        // The last clean parse of this opening of the document, if any.
+        let base = bases
+            .remove(&job.uri)
+            .filter(|b| b.generation == job.generation);
+        let stage = catch_unwind(AssertUnwindSafe(|| language(base, &job)));
         let (analysis, mission) = match stage {
-            Ok(s) => s,
+            Ok((analysis, stage)) => {
+                if let Some(ast) = stage.ast {
+                    let base = Base {
+                        generation: job.generation,
+                        text: job.text.clone(),
+                        ast,
+                    };
+                    bases.insert(job.uri.clone(), base);
+                }
+                (analysis, stage.mission)
+            }
             Err(_) => (empty(&job), None),
         };
         let first = analysis.diagnostics.clone();
@@ -100,8 +137,8 @@ fn empty(job: &Job) -> Analysis {
     Analysis {
         version: job.version,
         lines: LineIndex::new(&job.text),
-        ast: None,
         index: index::Index::default(),
+        outline: Vec::new(),
         diagnostics: Vec::new(),
         complete: true,
     }

@@ -531,7 +531,7 @@ fn exit_without_shutdown_is_an_error() {
 #[test]
 fn a_large_outline_keeps_agents_and_labels_and_counts_the_rest() {
     let mut text = String::new();
-    let n = missionc_lsp::features::MAX_OUTLINE_SYMBOLS + 100;
+    let n = missionc_lsp::outline::MAX_OUTLINE_SYMBOLS + 100;
     for i in 0..n {
         text.push_str(&format!("region r{i} = box [{i}] .. [{}];\n", i + 1));
     }
@@ -544,7 +544,7 @@ fn a_large_outline_keeps_agents_and_labels_and_counts_the_rest() {
         json!({"textDocument": {"uri": URI}}),
     );
     let syms = syms.as_array().unwrap();
-    assert_eq!(syms.len(), missionc_lsp::features::MAX_OUTLINE_SYMBOLS + 1);
+    assert_eq!(syms.len(), missionc_lsp::outline::MAX_OUTLINE_SYMBOLS + 1);
     let names: Vec<&str> = syms.iter().map(|s| s["name"].as_str().unwrap()).collect();
     for want in ["goal", "p", "a", "r0"] {
         assert!(names.contains(&want), "{want}");
