@@ -1,7 +1,8 @@
-//! The language features, each a pure function of one [`Analysis`]: hover,
-//! definition, references, the outline, completion, semantic tokens, and the
-//! conversion of diagnostics. Positions are LSP's: 0-based lines and UTF-16
-//! columns, converted through the analysis' [`LineIndex`].
+//! The language features, each a pure function of a [`View`] or an
+//! [`Analysis`]: hover, definition, references, rename, completion, semantic
+//! tokens, quick fixes, and the conversion of diagnostics (the outline is in
+//! [`crate::outline`]). Positions are LSP's: 0-based lines and UTF-16
+//! columns, converted through a [`LineIndex`].
 
 use crate::analysis::Analysis;
 use crate::index::{Index, Symbol};
@@ -19,6 +20,11 @@ pub const MAX_HOVER_REGIONS: usize = 40;
 /// Most completion items returned at once; the list is marked incomplete
 /// beyond, so the editor asks again as the user types.
 pub const MAX_COMPLETION_ITEMS: usize = 500;
+
+/// How far before the cursor completion reads to learn what the statement
+/// expects (64 KiB, far more than any item; the rest of a large file is not
+/// lexed on every keystroke).
+pub const COMPLETION_CONTEXT: usize = 64 * 1024;
 
 /// The semantic token types, in legend order.
 pub const TOKEN_TYPES: [lsp::SemanticTokenType; 5] = [
@@ -465,7 +471,17 @@ enum Wanted {
 fn wanted(text: &str, prefix_start: usize) -> Option<Wanted> {
     let mut stmt: Vec<Token<'_>> = Vec::new();
     let mut blocks: Vec<Option<Token<'_>>> = Vec::new();
-    for t in Lexer::new(&text[..prefix_start]).flatten() {
+    // Read back at most COMPLETION_CONTEXT bytes, from a line start.
+    let mut from = prefix_start.saturating_sub(COMPLETION_CONTEXT);
+    while !text.is_char_boundary(from) {
+        from -= 1;
+    }
+    if from > 0 {
+        from = text[from..prefix_start]
+            .find('\n')
+            .map_or(prefix_start, |i| from + i + 1);
+    }
+    for t in Lexer::new(&text[from..prefix_start]).flatten() {
         let (_, tok, _) = t;
         match tok {
             Token::Semi => stmt.clear(),

@@ -551,6 +551,16 @@ fn a_large_outline_keeps_agents_and_labels_and_counts_the_rest() {
     }
     // 3 other items, so 4,997 regions are listed and 103 left out
     assert_eq!(names.last().unwrap(), &"… 103 more items not listed");
+    // completion after 150 KB of regions: the agent's block is in reach
+    let start = pos(&text, "start r0", 0, "start r".len());
+    let list = c.call("textDocument/completion", Client::at(URI, start.0, start.1));
+    assert_eq!(list["isIncomplete"], true);
+    let items = list["items"].as_array().unwrap();
+    assert_eq!(items.len(), missionc_lsp::features::MAX_COMPLETION_ITEMS);
+    assert!(items
+        .iter()
+        .all(|i| i["label"].as_str().unwrap().starts_with('r')));
+    assert!(text.len() > 2 * missionc_lsp::features::COMPLETION_CONTEXT);
     c.shutdown().unwrap();
 }
 
