@@ -18,8 +18,11 @@ use missionc_grammar::{ast, Parsed};
 /// A document version after the language stage (and perhaps the model stage).
 #[derive(Debug)]
 pub struct Analysis {
-    /// The document version analysed.
+    /// The document version analysed (the client's number).
     pub version: i32,
+    /// The server's revision of the document analysed (set by the worker;
+    /// versions are compared by it).
+    pub revision: u64,
     /// The text and its line starts.
     pub lines: LineIndex,
     /// Declarations and uses.
@@ -61,6 +64,7 @@ pub fn language_parsed(text: &str, version: i32, parsed: Parsed) -> (Analysis, S
     let outline = crate::outline::outline(ast.as_ref(), &lines);
     let analysis = Analysis {
         version,
+        revision: 0,
         lines,
         index,
         outline,

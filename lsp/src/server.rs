@@ -29,13 +29,17 @@ struct Doc {
     uri: lsp::Uri,
     /// Which opening of the document this is.
     generation: u64,
+    /// The client's version number (published with diagnostics).
     version: i32,
+    /// Changes applied since the document was opened: the server's own
+    /// version count, which a client's numbering cannot confuse.
+    revision: u64,
     text: String,
     /// Line starts of `text`.
     lines: LineIndex,
     /// The edits since the text of the document's analysis, oldest first,
-    /// with the version each produced.
-    edits: Vec<(i32, Edit)>,
+    /// with the revision each produced.
+    edits: Vec<(u64, Edit)>,
 }
 
 /// Why a request has no answer yet, or an error one.
@@ -71,8 +75,8 @@ pub(crate) struct Server {
     /// How long a model stage may take before the language stage's
     /// diagnostics are published alone.
     grace: Duration,
-    /// Versions whose language-stage diagnostics are held back, and until when.
-    held: Vec<(String, i32, Instant)>,
+    /// Revisions whose language-stage diagnostics are held back, and until when.
+    held: Vec<(String, u64, Instant)>,
 }
 
 fn params<P: serde::de::DeserializeOwned>(v: &serde_json::Value) -> Option<P> {
@@ -148,6 +152,7 @@ impl Server {
                     uri: p.text_document.uri,
                     generation: self.opened,
                     version: p.text_document.version,
+                    revision: 0,
                     lines: LineIndex::new(&p.text_document.text),
                     text: p.text_document.text,
                     edits: Vec::new(),
@@ -165,13 +170,13 @@ impl Server {
                 let Some(doc) = self.docs.get_mut(&key) else {
                     return;
                 };
-                let version = p.text_document.version;
+                doc.revision += 1;
                 for change in p.content_changes {
                     let edit = apply(&mut doc.text, &doc.lines, change);
                     doc.lines = LineIndex::new(&doc.text);
-                    doc.edits.push((version, edit));
+                    doc.edits.push((doc.revision, edit));
                 }
-                doc.version = version;
+                doc.version = p.text_document.version;
                 self.analyse(&key);
             }
             DidCloseTextDocument::METHOD => {
@@ -227,6 +232,7 @@ impl Server {
                 uri: key.to_string(),
                 generation: doc.generation,
                 version: doc.version,
+                revision: doc.revision,
                 text: doc.text.clone(),
             });
         }
@@ -249,21 +255,21 @@ impl Server {
                 let newer = self
                     .analyses
                     .get(&uri)
-                    .is_none_or(|a| a.version < analysis.version);
+                    .is_none_or(|a| a.revision < analysis.revision);
                 if !newer {
                     return;
                 }
                 // Kept even if the document moved on: requests are answered
                 // from it through the edits made since.
-                doc.edits.retain(|(v, _)| *v > analysis.version);
-                let current = doc.version == analysis.version;
+                doc.edits.retain(|(r, _)| *r > analysis.revision);
+                let current = doc.revision == analysis.revision;
                 self.held.retain(|(u, _, _)| *u != uri);
                 if current && analysis.complete {
                     self.publish(&uri, &analysis);
                     self.checked(&uri, analysis.version);
                 } else if current {
                     let until = Instant::now() + self.grace;
-                    self.held.push((uri.clone(), analysis.version, until));
+                    self.held.push((uri.clone(), analysis.revision, until));
                 }
                 if let Some(old) = self.analyses.insert(uri.clone(), *analysis) {
                     let _ = self.janitor.send(old);
@@ -277,7 +283,7 @@ impl Server {
             Done::Models {
                 uri,
                 generation,
-                version,
+                revision,
                 diagnostics,
             } => {
                 if self
@@ -290,16 +296,16 @@ impl Server {
                 let Some(a) = self.analyses.get_mut(&uri) else {
                     return;
                 };
-                if a.version != version {
+                if a.revision != revision {
                     return;
                 }
                 a.diagnostics = diagnostics;
                 a.complete = true;
-                let current = self.docs.get(&uri).is_some_and(|d| d.version == version);
+                let current = self.docs.get(&uri).is_some_and(|d| d.revision == revision);
                 self.held.retain(|(u, _, _)| *u != uri);
                 if let (Some(a), true) = (self.analyses.get(&uri), current) {
                     self.publish(&uri, a);
-                    self.checked(&uri, version);
+                    self.checked(&uri, a.version);
                 }
             }
         }
@@ -317,10 +323,10 @@ impl Server {
             .into_iter()
             .partition(|(_, _, at)| *at <= now);
         self.held = later;
-        for (uri, version, _) in due {
-            let current = self.docs.get(&uri).is_some_and(|d| d.version == version);
+        for (uri, revision, _) in due {
+            let current = self.docs.get(&uri).is_some_and(|d| d.revision == revision);
             if let (Some(a), true) = (self.analyses.get(&uri), current) {
-                if a.version == version && !a.complete {
+                if a.revision == revision && !a.complete {
                     self.publish(&uri, a);
                 }
             }
@@ -380,7 +386,7 @@ impl Server {
             self.waiting.push((uri, req));
             return;
         };
-        if doc.version == a.version {
+        if doc.revision == a.revision {
             self.answer(req);
             return;
         }

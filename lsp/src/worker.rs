@@ -17,6 +17,8 @@ pub(crate) struct Job {
     /// versions).
     pub(crate) generation: u64,
     pub(crate) version: i32,
+    /// The server's count of the document's changes.
+    pub(crate) revision: u64,
     pub(crate) text: String,
 }
 
@@ -32,7 +34,7 @@ pub(crate) enum Done {
     Models {
         uri: String,
         generation: u64,
-        version: i32,
+        revision: u64,
         diagnostics: Vec<Diagnostic>,
     },
 }
@@ -83,7 +85,7 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
             .remove(&job.uri)
             .filter(|b| b.generation == job.generation);
         let stage = catch_unwind(AssertUnwindSafe(|| language(base, &job)));
-        let (analysis, mission) = match stage {
+        let (mut analysis, mission) = match stage {
             Ok((analysis, stage)) => {
                 if let Some(ast) = stage.ast {
                     let base = Base {
@@ -97,6 +99,7 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
             }
             Err(_) => (empty(&job), None),
         };
+        analysis.revision = job.revision;
         let first = analysis.diagnostics.clone();
         if done
             .send(Done::Language {
@@ -122,7 +125,7 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
         let sent = done.send(Done::Models {
             uri: job.uri,
             generation: job.generation,
-            version: job.version,
+            revision: job.revision,
             diagnostics,
         });
         if sent.is_err() {
@@ -136,6 +139,7 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
 fn empty(job: &Job) -> Analysis {
     Analysis {
         version: job.version,
+        revision: job.revision,
         lines: LineIndex::new(&job.text),
         index: index::Index::default(),
         outline: Vec::new(),

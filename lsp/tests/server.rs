@@ -930,3 +930,17 @@ fn renaming_a_grid_renames_its_cells() {
         .contains("rename the grid"));
     c.shutdown().unwrap();
 }
+
+#[test]
+fn a_client_that_never_bumps_the_version_still_gets_the_right_answers() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    // every change says version 1
+    let a = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: □ ¬".len());
+    c.change(URI, 1, a, (a.0, a.1 + 1), "zz");
+    // `zz` is declared nowhere: nothing to say (not the old `a`)
+    assert_eq!(hover(&mut c, a), Value::Null);
+    c.change(URI, 1, a, (a.0, a.1 + 2), "b");
+    assert!(hover_text(&mut c, a).contains("label b"));
+    c.shutdown().unwrap();
+}
