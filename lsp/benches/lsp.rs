@@ -190,7 +190,7 @@ fn big() {
     );
     time(
         &mut c,
-        "large: completion `c_1` in a formula",
+        "large: completion of `l1` in a formula",
         "textDocument/completion",
         Client::at(URI, label.0, label.1),
         5,
