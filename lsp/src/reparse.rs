@@ -160,13 +160,8 @@ mod tests {
             "□",
             ",",
         ];
-        let mut seed = 99u64;
-        let mut next = |n: usize| {
-            seed = seed
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((seed >> 33) as usize) % n.max(1)
-        };
+        let mut rng = fastrand::Rng::with_seed(99);
+        let mut next = |n: usize| rng.usize(..n.max(1));
         let mut text = CASE_STUDY.to_string();
         let mut ast = missionc_grammar::parse(&text).mission.unwrap();
         let (mut spliced, mut whole) = (0, 0);

@@ -173,13 +173,8 @@ mod tests {
         let text: String = (0..400)
             .map(|i| char::from(b'a' + (i * 7 % 26) as u8))
             .collect();
-        let mut seed = 12345u64;
-        let mut next = |n: usize| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 33) as usize) % n.max(1)
-        };
+        let mut rng = fastrand::Rng::with_seed(12345);
+        let mut next = |n: usize| rng.usize(..n.max(1));
         for _ in 0..200 {
             let mut t = text.clone();
             let mut edits = Vec::new();

@@ -595,13 +595,8 @@ fn random_edits_and_requests_never_break_the_server() {
         "[",
         "agent x {",
     ];
-    let mut seed = 0x5eed_u64;
-    let mut next = |n: usize| {
-        seed = seed
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((seed >> 33) as usize) % n.max(1)
-    };
+    let mut rng = fastrand::Rng::with_seed(0x5eed);
+    let mut next = |n: usize| rng.usize(..n.max(1));
     let mut text = CASE_STUDY.to_string();
     let mut c = opened(&text);
     c.checked(URI, 1);
