@@ -1,8 +1,8 @@
 //! Printing diagnostics: miette's graphical report for people, one JSON
 //! object per line for tools (INTERFACES.md).
 
-use miette::{GraphicalReportHandler, GraphicalTheme, NamedSource};
-use missionc_diagnostics::{Diagnostic, LineIndex, WithSource};
+use miette::{GraphicalReportHandler, GraphicalTheme};
+use missionc_diagnostics::{Diagnostic, LineIndex, Source, WithSource};
 
 /// How diagnostics are printed (`--message-format`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -25,7 +25,7 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
     let handler = GraphicalReportHandler::new_themed(theme)
         .with_width(width)
         .with_links(false);
-    let source = NamedSource::new(file, text.to_string());
+    let source = Source::new(file, text.to_string());
     let mut out = String::new();
     for d in diags {
         let report = WithSource {

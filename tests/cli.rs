@@ -96,6 +96,14 @@ fn json_columns_count_unicode_scalar_values() {
     let text = std::fs::read_to_string(&p).unwrap();
     let off = d["span"]["offset"].as_u64().unwrap() as usize;
     assert_eq!(&text[off..off + 2], "zz");
+    // the human report's header counts the same columns (miette's own
+    // would say 3:23, the byte column)
+    let a = missionc()
+        .args(["check", p.to_str().unwrap()])
+        .assert()
+        .code(1);
+    let report = stderr(&a);
+    assert!(report.contains("u.mission:3:20]"), "{report}");
 }
 
 fn tempdir() -> PathBuf {

@@ -255,12 +255,56 @@ pub fn finish(mut diags: Vec<Diagnostic>, text: &str) -> Vec<Diagnostic> {
     diags
 }
 
+/// A named source text for miette's handlers that reports columns in
+/// Unicode scalar values, as `INTERFACES.md` counts them. miette counts
+/// bytes, so its report header said `9:33` for a name after five
+/// multi-byte operators at scalar column 24. Only the header's read (the
+/// primary span without context lines) is changed; miette lays the snippet
+/// out from the bytes.
+pub struct Source(miette::NamedSource<String>);
+
+impl Source {
+    /// A source named `name` (the file as the user wrote it).
+    pub fn new(name: &str, text: String) -> Source {
+        Source(miette::NamedSource::new(name, text))
+    }
+}
+
+impl miette::SourceCode for Source {
+    fn read_span<'a>(
+        &'a self,
+        span: &miette::SourceSpan,
+        before: usize,
+        after: usize,
+    ) -> Result<Box<dyn miette::SpanContents<'a> + 'a>, miette::MietteError> {
+        let contents = self.0.read_span(span, before, after)?;
+        if before != 0 || after != 0 {
+            return Ok(contents);
+        }
+        let text = self.0.inner();
+        let mut at = span.offset().min(text.len());
+        while !text.is_char_boundary(at) {
+            at -= 1;
+        }
+        let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+        let column = text[line_start..at].chars().count();
+        Ok(Box::new(miette::MietteSpanContents::new_named(
+            self.0.name().to_string(),
+            contents.data(),
+            *contents.span(),
+            contents.line(),
+            column,
+            contents.line_count(),
+        )))
+    }
+}
+
 /// A diagnostic together with its source text, for miette's handlers.
 pub struct WithSource<'a> {
     /// The diagnostic.
     pub diagnostic: &'a Diagnostic,
     /// The named source it points into.
-    pub source: &'a miette::NamedSource<String>,
+    pub source: &'a Source,
 }
 
 impl fmt::Debug for WithSource<'_> {
