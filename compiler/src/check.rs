@@ -86,10 +86,10 @@ pub fn check_parsed(source: &str, parsed: missionc_grammar::Parsed) -> Checked {
 /// `options.feasibility`, the plan search of every agent. The diagnostics are
 /// not yet sorted; [`Checked::extend`] merges them.
 pub fn check_models(m: &CheckedMission, options: Options) -> Vec<Diagnostic> {
-    let mut out = transition_system_diagnostics(m);
+    let (plants, mut out) = transition_systems(m);
     if options.feasibility && !out.iter().any(Diagnostic::is_error) {
         // Infeasibility is an input error too (INTERFACES.md, exit code 1).
-        out.extend(crate::plan::check_feasibility(m));
+        out.extend(crate::plan::check_feasibility(m, &plants));
     }
     out
 }
@@ -166,13 +166,24 @@ fn seal(
 /// Builds the transition system of every plant an agent uses, for its
 /// diagnostics (rank of `B`, closed loops that leave their regions or never
 /// arrive).
-fn transition_system_diagnostics(m: &CheckedMission) -> Vec<Diagnostic> {
+/// Built once: the feasibility search plans on the same systems.
+fn transition_systems(
+    m: &CheckedMission,
+) -> (
+    std::collections::HashMap<usize, crate::wts::Wts>,
+    Vec<Diagnostic>,
+) {
     let mut used: Vec<usize> = m.agents.iter().map(|a| a.dynamics).collect();
     used.sort_unstable();
     used.dedup();
-    used.into_iter()
-        .flat_map(|d| crate::wts::Wts::build(m, &m.dynamics[d]).1)
-        .collect()
+    let mut plants = std::collections::HashMap::new();
+    let mut diags = Vec::new();
+    for d in used {
+        let (wts, more) = crate::wts::Wts::build(m, &m.dynamics[d]);
+        diags.extend(more);
+        plants.insert(d, wts);
+    }
+    (plants, diags)
 }
 
 struct Checker<'s> {

@@ -483,11 +483,12 @@ pub const CHECK_TAHD_LOCATIONS: u64 = 1 << 16;
 /// check budgets ([`CHECK_SEARCH_LABELS`] over all agents,
 /// [`CHECK_TAHD_LOCATIONS`] per agent) is searched; the others, and any
 /// search that outgrows the budget, are left to `plan`, which has the larger
-/// [`MAX_SEARCH_LABELS`].
-pub fn check_feasibility(m: &CheckedMission) -> Vec<Diagnostic> {
+/// [`MAX_SEARCH_LABELS`]. `plants` holds the transition systems already
+/// built, by dynamics index; the others are built here.
+pub fn check_feasibility(m: &CheckedMission, plants: &HashMap<usize, Wts>) -> Vec<Diagnostic> {
     let mut out = Vec::new();
     let mut budget = CHECK_SEARCH_LABELS;
-    let mut plants: HashMap<usize, Wts> = HashMap::new();
+    let mut built: HashMap<usize, Wts> = HashMap::new();
     for agent in &m.agents {
         let bound = crate::mitl::location_bound(
             agent.hard.subformulas.iter().chain(&agent.soft.subformulas),
@@ -495,9 +496,12 @@ pub fn check_feasibility(m: &CheckedMission) -> Vec<Diagnostic> {
         if budget == 0 || bound > CHECK_TAHD_LOCATIONS {
             continue;
         }
-        let wts = plants
-            .entry(agent.dynamics)
-            .or_insert_with(|| Wts::build(m, &m.dynamics[agent.dynamics]).0);
+        let wts = match plants.get(&agent.dynamics) {
+            Some(w) => w,
+            None => &*built
+                .entry(agent.dynamics)
+                .or_insert_with(|| Wts::build(m, &m.dynamics[agent.dynamics]).0),
+        };
         let tahd = Tahd::build(m, agent);
         let mut product = Product::new(m, agent, wts, &tahd);
         product.label_budget = budget;
