@@ -939,3 +939,51 @@ fn a_client_that_never_bumps_the_version_still_gets_the_right_answers() {
     assert!(hover_text(&mut c, a).contains("label b"));
     c.shutdown().unwrap();
 }
+
+#[test]
+fn hostile_documents_get_diagnostics_not_crashes() {
+    let mut c = started();
+    // over the file size limit: the one diagnostic, and requests still answered
+    let big = "// padding\n".repeat(1_700_000);
+    assert!(big.len() > missionc_diagnostics::limits::MAX_FILE_BYTES);
+    c.open(URI, 1, &big);
+    let diags = c.checked(URI, 1);
+    assert_eq!(diags.len(), 1);
+    assert_eq!(diags[0]["code"], "M0501");
+    assert_eq!(
+        c.call("textDocument/hover", Client::at(URI, 5, 3)),
+        Value::Null
+    );
+    assert_eq!(
+        c.call(
+            "textDocument/documentSymbol",
+            json!({"textDocument": {"uri": URI}})
+        ),
+        json!([])
+    );
+    // brackets nested far too deep, and a formula far too deep
+    let deep = format!(
+        "agent a {{ hard: {}r1{}; }}",
+        "(".repeat(5_000),
+        ")".repeat(5_000)
+    );
+    c.open("file:///deep.mission", 1, &deep);
+    assert_eq!(c.checked("file:///deep.mission", 1)[0]["code"], "M0505");
+    let negations = format!(
+        "region r1 = box [0] .. [1];\nagent a {{ hard: {}r1; }}",
+        "!".repeat(5_000)
+    );
+    c.open("file:///not.mission", 1, &negations);
+    let codes: Vec<Value> = c
+        .checked("file:///not.mission", 1)
+        .iter()
+        .map(|d| d["code"].clone())
+        .collect();
+    assert!(codes.contains(&json!("M0504")), "{codes:?}");
+    let tokens = c.call(
+        "textDocument/semanticTokens/full",
+        json!({"textDocument": {"uri": "file:///not.mission"}}),
+    );
+    assert!(tokens["data"].is_array());
+    c.shutdown().unwrap();
+}
