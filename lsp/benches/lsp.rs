@@ -140,6 +140,21 @@ fn big() {
          re-parse of one edited item {reparse:.1} ms; dropping an analysis {dropped:.1} ms"
     );
     println!("language stage after an edit of one item, with the re-parse: {incremental:.1} ms");
+    let (_, mission) = missionc_lsp::analysis::language(&text, 1);
+    let mission = mission.expect("the large mission checks");
+    let models = best(&|| {
+        drop(missionc_compiler::check_models(
+            &mission,
+            Default::default(),
+        ))
+    });
+    let wts = best(&|| {
+        drop(missionc_compiler::wts::Wts::build(
+            &mission,
+            &mission.dynamics[0],
+        ))
+    });
+    println!("model stage {models:.1} ms, of which the transition system {wts:.1} ms");
     let mut c = Client::memory();
     c.initialize();
     let t = Instant::now();
