@@ -86,12 +86,102 @@ pub fn check_parsed(source: &str, parsed: missionc_grammar::Parsed) -> Checked {
 /// `options.feasibility`, the plan search of every agent. The diagnostics are
 /// not yet sorted; [`Checked::extend`] merges them.
 pub fn check_models(m: &CheckedMission, options: Options) -> Vec<Diagnostic> {
-    let (plants, mut out) = transition_systems(m);
+    check_models_cached(m, options, &mut ModelCache::default())
+}
+
+/// [`check_models`], reusing the transition systems of the previous check
+/// of the same file where nothing they are built from changed.
+pub fn check_models_cached(
+    m: &CheckedMission,
+    options: Options,
+    cache: &mut ModelCache,
+) -> Vec<Diagnostic> {
+    if !cache.same_inputs(m) {
+        cache.inputs = Some(WtsInputs::of(m));
+        cache.plants.clear();
+    }
+    let mut used: Vec<usize> = m.agents.iter().map(|a| a.dynamics).collect();
+    used.sort_unstable();
+    used.dedup();
+    cache
+        .plants
+        .retain(|(p, _, _)| used.iter().any(|&d| m.dynamics[d] == *p));
+    for &d in &used {
+        if !cache.plants.iter().any(|(p, _, _)| *p == m.dynamics[d]) {
+            let (wts, diags) = crate::wts::Wts::build(m, &m.dynamics[d]);
+            cache.built += 1;
+            cache.plants.push((m.dynamics[d].clone(), wts, diags));
+        }
+    }
+    let mut out = Vec::new();
+    let mut plants = HashMap::new();
+    for &d in &used {
+        if let Some((_, wts, diags)) = cache.plants.iter().find(|(p, _, _)| *p == m.dynamics[d]) {
+            out.extend(diags.iter().cloned());
+            plants.insert(d, wts);
+        }
+    }
     if options.feasibility && !out.iter().any(Diagnostic::is_error) {
         // Infeasibility is an input error too (INTERFACES.md, exit code 1).
         out.extend(crate::plan::check_feasibility(m, &plants));
     }
     out
+}
+
+/// The transition systems of a file's last check, kept for the next one
+/// (the language server checks every version of a file): a plant's system
+/// and its diagnostics are reused when everything it is built from is
+/// unchanged, spans included (the diagnostics carry them): the regions'
+/// names, boxes and spans, the explicit transitions, `adjacency`,
+/// `overapprox`, the dimension, and the plant itself.
+#[derive(Debug, Default)]
+pub struct ModelCache {
+    inputs: Option<WtsInputs>,
+    plants: Vec<(Dynamics, crate::wts::Wts, Vec<Diagnostic>)>,
+    built: usize,
+}
+
+impl ModelCache {
+    /// How many transition systems this cache has built so far.
+    pub fn built(&self) -> usize {
+        self.built
+    }
+
+    fn same_inputs(&self, m: &CheckedMission) -> bool {
+        let Some(i) = &self.inputs else {
+            return false;
+        };
+        i.adjacency_auto == m.adjacency_auto
+            && i.overapprox == m.overapprox
+            && i.dimension == m.dimension
+            && i.transitions == m.transitions
+            && i.regions.len() == m.regions.len()
+            && i.regions.iter().zip(&m.regions).all(|(a, b)| {
+                a.name == b.name && a.min == b.min && a.max == b.max && a.span == b.span
+            })
+    }
+}
+
+/// What every plant's transition system is built from, besides the plant.
+#[derive(Debug)]
+struct WtsInputs {
+    regions: Vec<Region>,
+    transitions: Vec<Transition>,
+    adjacency_auto: bool,
+    overapprox: f64,
+    dimension: usize,
+}
+
+impl WtsInputs {
+    fn of(m: &CheckedMission) -> WtsInputs {
+        WtsInputs {
+            regions: m.regions.clone(),
+            transitions: m.transitions.clone(),
+            adjacency_auto: m.adjacency_auto,
+            overapprox: m.overapprox,
+            dimension: m.dimension,
+        }
+    }
 }
 
 impl Checked {
@@ -166,26 +256,6 @@ fn seal(
 /// Builds the transition system of every plant an agent uses, for its
 /// diagnostics (rank of `B`, closed loops that leave their regions or never
 /// arrive).
-/// Built once: the feasibility search plans on the same systems.
-fn transition_systems(
-    m: &CheckedMission,
-) -> (
-    std::collections::HashMap<usize, crate::wts::Wts>,
-    Vec<Diagnostic>,
-) {
-    let mut used: Vec<usize> = m.agents.iter().map(|a| a.dynamics).collect();
-    used.sort_unstable();
-    used.dedup();
-    let mut plants = std::collections::HashMap::new();
-    let mut diags = Vec::new();
-    for d in used {
-        let (wts, more) = crate::wts::Wts::build(m, &m.dynamics[d]);
-        diags.extend(more);
-        plants.insert(d, wts);
-    }
-    (plants, diags)
-}
-
 struct Checker<'s> {
     source: &'s str,
     diags: Vec<Diagnostic>,

@@ -16,5 +16,8 @@ pub mod suggest;
 pub mod tahd;
 pub mod wts;
 
-pub use check::{check, check_language, check_models, check_parsed, check_with, Checked, Options};
+pub use check::{
+    check, check_language, check_models, check_models_cached, check_parsed, check_with, Checked,
+    ModelCache, Options,
+};
 pub use model::CheckedMission;

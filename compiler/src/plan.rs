@@ -485,7 +485,7 @@ pub const CHECK_TAHD_LOCATIONS: u64 = 1 << 16;
 /// search that outgrows the budget, are left to `plan`, which has the larger
 /// [`MAX_SEARCH_LABELS`]. `plants` holds the transition systems already
 /// built, by dynamics index; the others are built here.
-pub fn check_feasibility(m: &CheckedMission, plants: &HashMap<usize, Wts>) -> Vec<Diagnostic> {
+pub fn check_feasibility(m: &CheckedMission, plants: &HashMap<usize, &Wts>) -> Vec<Diagnostic> {
     let mut out = Vec::new();
     let mut budget = CHECK_SEARCH_LABELS;
     let mut built: HashMap<usize, Wts> = HashMap::new();
@@ -497,7 +497,7 @@ pub fn check_feasibility(m: &CheckedMission, plants: &HashMap<usize, Wts>) -> Ve
             continue;
         }
         let wts = match plants.get(&agent.dynamics) {
-            Some(w) => w,
+            Some(w) => *w,
             None => &*built
                 .entry(agent.dynamics)
                 .or_insert_with(|| Wts::build(m, &m.dynamics[agent.dynamics]).0),

@@ -263,6 +263,23 @@ fn big() {
     stats("large: change -> hover on the edit (waits)", waited);
     stats("large: change -> first (language-stage) diagnostics", first);
     stats("large: change -> complete diagnostics", complete);
+    // Edits in a formula, after every region: the transition system is reused.
+    let deadline = line_col(&text, "F <= 1 l3");
+    let at = (deadline.0, deadline.1 + "F <= ".len() as u32);
+    let mut complete = Vec::new();
+    for v in 12..=21 {
+        let t = Instant::now();
+        c.change(
+            URI,
+            v,
+            at,
+            (at.0, at.1 + 1),
+            if v % 2 == 0 { "2" } else { "1" },
+        );
+        c.checked(URI, v);
+        complete.push(ms(t));
+    }
+    stats("large: formula change -> complete diagnostics", complete);
     let _ = c.shutdown();
 }
 

@@ -11,7 +11,9 @@
 
 use crate::index::Index;
 use lsp_types as lsp;
-use missionc_compiler::{check_models, check_parsed, Checked, CheckedMission, Options};
+use missionc_compiler::{
+    check_models_cached, check_parsed, Checked, CheckedMission, ModelCache, Options,
+};
 use missionc_diagnostics::{Diagnostic, LineIndex};
 use missionc_grammar::{ast, Parsed};
 
@@ -79,13 +81,15 @@ pub fn language_parsed(text: &str, version: i32, parsed: Parsed) -> (Analysis, S
 }
 
 /// The model stage: the language stage's diagnostics of `text` with the
-/// transition-system and feasibility diagnostics merged in.
+/// transition-system and feasibility diagnostics merged in. `cache` holds
+/// the document's transition systems from its previous model stage.
 pub fn models(
     text: &str,
     mission: &CheckedMission,
     diagnostics: Vec<Diagnostic>,
+    cache: &mut ModelCache,
 ) -> Vec<Diagnostic> {
-    let more = check_models(mission, Options::default());
+    let more = check_models_cached(mission, Options::default(), cache);
     Checked {
         ast: None,
         mission: None,

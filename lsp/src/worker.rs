@@ -5,6 +5,7 @@
 use crate::analysis::{self, Analysis};
 use crate::{index, reparse};
 use crossbeam_channel::{Receiver, Sender};
+use missionc_compiler::ModelCache;
 use missionc_diagnostics::{Diagnostic, LineIndex};
 use missionc_grammar::{ast, Parsed};
 use std::collections::HashMap;
@@ -65,6 +66,7 @@ fn language(base: Option<Base>, job: &Job) -> (Analysis, analysis::Stage) {
 pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
     let mut queue: Vec<Job> = Vec::new();
     let mut bases: HashMap<String, Base> = HashMap::new();
+    let mut caches: HashMap<String, (u64, ModelCache)> = HashMap::new();
     let take = |queue: &mut Vec<Job>, job: Job| {
         queue.retain(|q| q.uri != job.uri);
         queue.push(job);
@@ -118,10 +120,20 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
         if queue.iter().any(|q| q.uri == job.uri) {
             continue; // superseded: its model stage would be thrown away
         }
+        // The transition systems of this opening's previous model stage.
+        let cache = caches
+            .entry(job.uri.clone())
+            .or_insert_with(|| (job.generation, ModelCache::default()));
+        if cache.0 != job.generation {
+            *cache = (job.generation, ModelCache::default());
+        }
         let diagnostics = catch_unwind(AssertUnwindSafe(|| {
-            analysis::models(&job.text, &mission, first.clone())
+            analysis::models(&job.text, &mission, first.clone(), &mut cache.1)
         }))
-        .unwrap_or(first);
+        .unwrap_or_else(|_| {
+            cache.1 = ModelCache::default();
+            first
+        });
         let sent = done.send(Done::Models {
             uri: job.uri,
             generation: job.generation,
