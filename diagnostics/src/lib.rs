@@ -223,24 +223,35 @@ impl Diagnostic {
     }
 }
 
+fn by_position(a: &Diagnostic, b: &Diagnostic) -> std::cmp::Ordering {
+    (a.primary.span.start, a.primary.span.end, a.code).cmp(&(
+        b.primary.span.start,
+        b.primary.span.end,
+        b.code,
+    ))
+}
+
 /// Sorts diagnostics by position (then code), errors and warnings mixed, and
-/// caps them at [`limits::MAX_DIAGNOSTICS`] with a final note.
+/// caps them at [`limits::MAX_DIAGNOSTICS`] with a final note; past the cap
+/// errors are kept before warnings.
 pub fn finish(mut diags: Vec<Diagnostic>, text: &str) -> Vec<Diagnostic> {
     for d in &mut diags {
         d.clamp_to(text);
     }
-    diags.sort_by(|a, b| {
-        (a.primary.span.start, a.primary.span.end, a.code).cmp(&(
-            b.primary.span.start,
-            b.primary.span.end,
-            b.code,
-        ))
-    });
+    diags.sort_by(by_position);
     diags.dedup_by(|a, b| {
         a.code == b.code && a.primary.span == b.primary.span && a.message == b.message
     });
     if diags.len() > limits::MAX_DIAGNOSTICS {
         let omitted = diags.len() - limits::MAX_DIAGNOSTICS;
+        // Errors are kept before warnings, so that no error (a limit that
+        // was hit, say) hides behind a page of warnings; then back to
+        // position order.
+        if diags.iter().any(|d| !d.is_error()) {
+            diags.sort_by_key(|d| !d.is_error());
+            diags.truncate(limits::MAX_DIAGNOSTICS);
+            diags.sort_by(by_position);
+        }
         diags.truncate(limits::MAX_DIAGNOSTICS);
         let end = text.len();
         diags.push(
@@ -361,5 +372,34 @@ impl miette::Diagnostic for WithSource<'_> {
             miette::LabeledSpan::new_with_span(text(&l.message), (l.span.start, l.span.len()))
         });
         Some(Box::new(std::iter::once(primary).chain(rest)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cap_keeps_errors_before_warnings() {
+        let text = "x".repeat(1000);
+        let mut diags: Vec<Diagnostic> = (0..limits::MAX_DIAGNOSTICS + 50)
+            .map(|i| Diagnostic::new(Code::LeavesCorridor, Span::new(i, i + 1), "warning"))
+            .collect();
+        // one error after all the warnings
+        diags.push(Diagnostic::new(
+            Code::IntegrationBudget,
+            Span::new(900, 901),
+            "budget",
+        ));
+        let out = finish(diags, &text);
+        assert_eq!(out.len(), limits::MAX_DIAGNOSTICS + 1);
+        assert!(out.iter().any(|d| d.code == Code::IntegrationBudget));
+        assert_eq!(out.last().map(|d| d.code), Some(Code::TooManyDiagnostics));
+        // still in position order
+        let starts: Vec<usize> = out[..out.len() - 1]
+            .iter()
+            .map(|d| d.primary.span.start)
+            .collect();
+        assert!(starts.windows(2).all(|w| w[0] <= w[1]));
     }
 }
