@@ -5,7 +5,7 @@
 /// Lines end at `\n` (a `\r` before it belongs to the line, so CRLF files
 /// count lines like LF files). Columns count Unicode scalar values, as
 /// `INTERFACES.md` requires.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct LineIndex {
     starts: Vec<usize>,
     text: String,
@@ -84,6 +84,41 @@ impl LineIndex {
         &self.text
     }
 
+    /// Replaces bytes `[start, end)` (clamped onto the text and onto
+    /// character boundaries) with `new`, updating the line starts in place:
+    /// an editor's change costs the text's move, not a re-scan of the file.
+    /// Returns the range actually replaced.
+    pub fn replace(&mut self, start: usize, end: usize, new: &str) -> (usize, usize) {
+        let clamp = |mut at: usize| {
+            at = at.min(self.text.len());
+            while !self.text.is_char_boundary(at) {
+                at -= 1;
+            }
+            at
+        };
+        let start = clamp(start);
+        let end = clamp(end).max(start);
+        self.text.replace_range(start..end, new);
+        let growth = new.len() as isize - (end - start) as isize;
+        // Line starts after a `\n` inside the replaced bytes go; the ones
+        // after them move; the new text's own `\n`s add theirs.
+        let first = self.starts.partition_point(|&s| s <= start);
+        let last = self.starts.partition_point(|&s| s <= end);
+        let tail: Vec<usize> = self.starts[last..]
+            .iter()
+            .map(|&s| s.saturating_add_signed(growth))
+            .collect();
+        self.starts.truncate(first);
+        self.starts.extend(
+            new.bytes()
+                .enumerate()
+                .filter(|(_, b)| *b == b'\n')
+                .map(|(i, _)| start + i + 1),
+        );
+        self.starts.extend(tail);
+        (start, end)
+    }
+
     /// Number of lines (a text without `\n` has one).
     pub fn line_count(&self) -> usize {
         self.starts.len()
@@ -129,5 +164,29 @@ mod tests {
         // past the end of a line, and past the last line
         assert_eq!(idx.offset_utf16(1, 99), text.len() - 1);
         assert_eq!(idx.offset_utf16(7, 0), text.len());
+    }
+
+    #[test]
+    fn replacing_keeps_the_index_of_the_new_text() {
+        let mut text = String::from("ab\nc□d\n\nef𝒢\r\ng");
+        let mut idx = LineIndex::new(&text);
+        let edits: [(usize, usize, &str); 7] = [
+            (0, 0, "x\n"),
+            (3, 6, ""),
+            (2, 2, "\n\n□"),
+            (5, 9, "yy\nz"),
+            (100, 200, "\ntail"),
+            (1, 1, ""),
+            (4, 5, "𝒢"), // 5 is inside `□`: clamped back to its start
+        ];
+        for (s, e, new) in edits {
+            let (s, e) = idx.replace(s, e, new);
+            text.replace_range(s..e, new);
+            assert_eq!(
+                idx,
+                LineIndex::new(&text),
+                "after replacing {s}..{e} with {new:?}"
+            );
+        }
     }
 }

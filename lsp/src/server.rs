@@ -34,8 +34,7 @@ struct Doc {
     /// Changes applied since the document was opened: the server's own
     /// version count, which a client's numbering cannot confuse.
     revision: u64,
-    text: String,
-    /// Line starts of `text`.
+    /// The text, with its line starts.
     lines: LineIndex,
     /// The edits since the text of the document's analysis, oldest first,
     /// with the revision each produced.
@@ -92,21 +91,19 @@ fn request_uri(req: &Request) -> Option<String> {
         .map(str::to_string)
 }
 
-/// Applies one change event (a range in UTF-16 positions of `lines`, the
-/// line index of `text`, or the whole text) and returns it as an [`Edit`].
-fn apply(
-    text: &mut String,
-    lines: &LineIndex,
-    change: lsp::TextDocumentContentChangeEvent,
-) -> Edit {
+/// Applies one change event (a range in UTF-16 positions, or the whole
+/// text) to a document's text and returns it as an [`Edit`]. The line index
+/// is updated in place, so a change with many events (multi-cursor edits)
+/// on a large file costs a text move per event, not a scan.
+fn apply(lines: &mut LineIndex, change: lsp::TextDocumentContentChangeEvent) -> Edit {
     let (start, end) = match change.range {
         Some(r) => {
             let start = features::offset(lines, r.start);
             (start, features::offset(lines, r.end).max(start))
         }
-        None => (0, text.len()),
+        None => (0, lines.text().len()),
     };
-    text.replace_range(start..end, &change.text);
+    let (start, end) = lines.replace(start, end, &change.text);
     Edit {
         start,
         end,
@@ -154,7 +151,6 @@ impl Server {
                     version: p.text_document.version,
                     revision: 0,
                     lines: LineIndex::new(&p.text_document.text),
-                    text: p.text_document.text,
                     edits: Vec::new(),
                 };
                 self.docs.insert(key.clone(), doc);
@@ -172,8 +168,7 @@ impl Server {
                 };
                 doc.revision += 1;
                 for change in p.content_changes {
-                    let edit = apply(&mut doc.text, &doc.lines, change);
-                    doc.lines = LineIndex::new(&doc.text);
+                    let edit = apply(&mut doc.lines, change);
                     doc.edits.push((doc.revision, edit));
                 }
                 doc.version = p.text_document.version;
@@ -233,7 +228,7 @@ impl Server {
                 generation: doc.generation,
                 version: doc.version,
                 revision: doc.revision,
-                text: doc.text.clone(),
+                text: doc.lines.text().to_string(),
             });
         }
     }

@@ -987,3 +987,45 @@ fn hostile_documents_get_diagnostics_not_crashes() {
     assert!(tokens["data"].is_array());
     c.shutdown().unwrap();
 }
+
+#[test]
+fn one_change_with_many_events_is_applied_in_order() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    // 300 events: a comment line inserted at the top each time, then the
+    // `a` of ag1's hard specification replaced (in the coordinates after
+    // the insertions)
+    let mut events: Vec<Value> = (0..300)
+        .map(|i| {
+            json!({"range": {"start": {"line": 0, "character": 0}, "end": {"line": 0, "character": 0}},
+                   "text": format!("// {i} é🚀\n")})
+        })
+        .collect();
+    let a = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: □ ¬".len());
+    events.push(
+        json!({"range": {"start": {"line": a.0 + 300, "character": a.1},
+                                 "end": {"line": a.0 + 300, "character": a.1 + 1}},
+                       "text": "b"}),
+    );
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": URI, "version": 2}, "contentChanges": events}),
+    );
+    let mut expected: String = (0..300).rev().map(|i| format!("// {i} é🚀\n")).collect();
+    let at = CASE_STUDY.find("hard: □ ¬a").unwrap() + "hard: □ ¬".len();
+    expected.push_str(&CASE_STUDY[..at]);
+    expected.push('b');
+    expected.push_str(&CASE_STUDY[at + 1..]);
+    let diags = c.checked(URI, 2);
+    assert_eq!(
+        diags.len(),
+        missionc_compiler::check(&expected).diagnostics.len()
+    );
+    assert!(hover_text(&mut c, (a.0 + 300, a.1)).contains("label b"));
+    // the server's text is the expected one: a rename's edits apply to it
+    let r = rename(&mut c, (a.0 + 300, a.1), "yellow");
+    let renamed = apply_edits(&expected, &r["result"]["changes"][URI]);
+    assert!(renamed.contains("hard: □ ¬yellow;"));
+    assert!(missionc_compiler::check(&renamed).diagnostics.is_empty());
+    c.shutdown().unwrap();
+}
