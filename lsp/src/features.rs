@@ -315,16 +315,69 @@ fn hover_markdown(v: &View<'_>, s: Symbol) -> String {
 /// Hover on a name: a region's box and labels, a label's regions, a block's
 /// text, and where the symbol is used.
 pub fn hover(v: &View<'_>, p: lsp::Position) -> Result<Option<lsp::Hover>, Stale> {
-    let Some(o) = v.analysis.index.at(v.offset(p)?) else {
-        return Ok(None);
+    let at = v.offset(p)?;
+    let (span, value) = match v.analysis.index.at(at) {
+        Some(o) => (o.span, hover_markdown(v, o.symbol)),
+        None => match operator_at(v.analysis, at) {
+            Some(found) => found,
+            None => return Ok(None),
+        },
     };
     Ok(Some(lsp::Hover {
-        range: Some(v.range(o.span)?),
+        range: Some(v.range(span)?),
         contents: lsp::HoverContents::Markup(lsp::MarkupContent {
             kind: lsp::MarkupKind::Markdown,
-            value: hover_markdown(v, o.symbol),
+            value,
         }),
     }))
+}
+
+/// The formula operator at `at`, and what it means (SEMANTICS.md §2), with
+/// the interval written after it.
+fn operator_at(a: &Analysis, at: usize) -> Option<(Span, String)> {
+    let f = a
+        .index
+        .formulas
+        .iter()
+        .find(|f| f.start <= at && at <= f.end)?;
+    let src = a.lines.text().get(f.start..f.end)?;
+    let tokens: Vec<(usize, Token<'_>, usize)> = Lexer::new(src).flatten().collect();
+    let i = tokens
+        .iter()
+        .position(|(s, _, e)| f.start + s <= at && at < f.start + e)?;
+    let (s, tok, e) = &tokens[i];
+    let written = &src[*s..*e];
+    // `[a, b]` or `<= b` right after a temporal operator
+    let interval = match tokens.get(i + 1) {
+        Some((is, Token::LBracket, _)) => tokens[i + 1..]
+            .iter()
+            .find(|(_, t, _)| *t == Token::RBracket)
+            .map(|(_, _, ie)| src[*is..*ie].to_string()),
+        Some((_, Token::Le, _)) => match tokens.get(i + 2) {
+            Some((_, Token::Number(b), _)) => Some(format!("[0, {b}]")),
+            _ => None,
+        },
+        _ => None,
+    };
+    let window = interval.unwrap_or_else(|| "[0, inf]".to_string());
+    let text = match tok {
+        Token::Always => format!(
+            "**always** `{written}`: the operand holds at every time of {window} (relative to now)"
+        ),
+        Token::Eventually => format!(
+            "**eventually** `{written}`: the operand holds at some time of {window} (relative to now)"
+        ),
+        Token::Until => format!(
+            "**until** `{written}`: the right operand holds at some time of {window}, and the left \
+             one at every time before it"
+        ),
+        Token::Not => format!("**not** `{written}`: the operand does not hold"),
+        Token::And => format!("**and** `{written}`: both hold (the subformulas of the fragment are joined by it)"),
+        Token::Or => format!("**or** `{written}`: at least one holds (propositional operands only)"),
+        Token::Implies => format!("**implies** `{written}`: if the left holds, so does the right (propositional operands only)"),
+        _ => return None,
+    };
+    Some((Span::new(f.start + s, f.start + e), text))
 }
 
 fn locations(

@@ -1029,3 +1029,30 @@ fn one_change_with_many_events_is_applied_in_order() {
     assert!(missionc_compiler::check(&renamed).diagnostics.is_empty());
     c.shutdown().unwrap();
 }
+
+#[test]
+fn hover_on_formula_operators_explains_them() {
+    let mut c = opened(CASE_STUDY);
+    c.checked(URI, 1);
+    let always = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: ".len());
+    let h = hover(&mut c, always);
+    assert_eq!(range_start(&h), always);
+    let md = h["contents"]["value"].as_str().unwrap();
+    assert!(
+        md.contains("**always** `□`") && md.contains("[0, inf]"),
+        "{md}"
+    );
+    let soft = "soft: □ ¬b ∧ ◇≤0.5 c";
+    let ev = pos(CASE_STUDY, soft, 0, "soft: □ ¬b ∧ ".len());
+    let md = hover_text(&mut c, ev);
+    assert!(
+        md.contains("**eventually** `◇`") && md.contains("[0, 0.5]"),
+        "{md}"
+    );
+    let and = pos(CASE_STUDY, soft, 0, "soft: □ ¬b ".len());
+    assert!(hover_text(&mut c, and).contains("**and** `∧`"));
+    // an interval bound is not an operator
+    let bound = pos(CASE_STUDY, soft, 0, "soft: □ ¬b ∧ ◇≤".len());
+    assert_eq!(hover(&mut c, bound), Value::Null);
+    c.shutdown().unwrap();
+}
