@@ -119,9 +119,10 @@ impl LineIndex {
         (start, end)
     }
 
-    /// Number of lines (a text without `\n` has one).
-    pub fn line_count(&self) -> usize {
-        self.starts.len()
+    /// The text of a span (empty if it is not on character boundaries
+    /// inside the text).
+    pub fn slice(&self, span: crate::Span) -> &str {
+        self.text.get(span.start..span.end).unwrap_or("")
     }
 }
 

@@ -130,7 +130,7 @@ pub fn code_actions(a: &Analysis, uri: &lsp::Uri, r: lsp::Range) -> Vec<lsp::Cod
             #[allow(clippy::mutable_key_type)]
             let changes = std::collections::HashMap::from([(uri.clone(), vec![edit])]);
             Some(lsp::CodeActionOrCommand::CodeAction(lsp::CodeAction {
-                title: format!("Replace `{}` with `{fix}`", text(a, s)),
+                title: format!("Replace `{}` with `{fix}`", a.lines.slice(s)),
                 kind: Some(lsp::CodeActionKind::QUICKFIX),
                 diagnostics: Some(vec![diagnostic(uri, &a.lines, d)]),
                 edit: Some(lsp::WorkspaceEdit {
@@ -142,10 +142,6 @@ pub fn code_actions(a: &Analysis, uri: &lsp::Uri, r: lsp::Range) -> Vec<lsp::Cod
             }))
         })
         .collect()
-}
-
-fn text(a: &Analysis, span: Span) -> &str {
-    a.lines.text().get(span.start..span.end).unwrap_or("")
 }
 
 fn coords(v: &[f64]) -> String {
@@ -190,7 +186,7 @@ fn uses(v: &View<'_>, s: Symbol) -> String {
 }
 
 fn block_text(a: &Analysis, item: Span) -> String {
-    let t = text(a, item);
+    let t = a.lines.slice(item);
     let lines: Vec<&str> = t.lines().collect();
     if lines.len() <= 12 {
         t.to_string()
@@ -208,7 +204,11 @@ fn hover_markdown(v: &View<'_>, s: Symbol) -> String {
             let r = &ix.regions[i as usize];
             format!(
                 "{}\n\nregion, box {} .. {}\n\nlabels: {}\n\n{}",
-                fence(&format!("region {} = box {}", r.name, text(a, r.corners))),
+                fence(&format!(
+                    "region {} = box {}",
+                    r.name,
+                    a.lines.slice(r.corners)
+                )),
                 coords(&r.min),
                 coords(&r.max),
                 names(ix, &ix.labels_of(s)),
@@ -251,7 +251,7 @@ fn hover_markdown(v: &View<'_>, s: Symbol) -> String {
                 "{}\n\n{cells}\n\nlabels of every cell: {}\n\n{}",
                 fence(&format!(
                     "grid {}",
-                    text(a, g.region.item).trim_start_matches("grid ")
+                    a.lines.slice(g.region.item).trim_start_matches("grid ")
                 )),
                 names(ix, &g.region.labels),
                 uses(v, s)

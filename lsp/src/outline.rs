@@ -13,10 +13,6 @@ use missionc_grammar::ast::{self, FieldValue, Item, Node};
 /// outline would be 18 MB of JSON that no editor can use.
 pub const MAX_OUTLINE_SYMBOLS: usize = 5_000;
 
-fn slice(lines: &LineIndex, span: Span) -> &str {
-    lines.text().get(span.start..span.end).unwrap_or("")
-}
-
 #[allow(deprecated)] // `DocumentSymbol::deprecated` must be written out
 fn symbol(
     lines: &LineIndex,
@@ -49,7 +45,7 @@ fn fields(lines: &LineIndex, list: &[Node<ast::Field>]) -> Vec<lsp::DocumentSymb
         .map(|f| {
             let (detail, kind, children) = match &f.node.value {
                 FieldValue::Formula(formula) => (
-                    Some(one_line(slice(lines, formula.span))),
+                    Some(one_line(lines.slice(formula.span))),
                     lsp::SymbolKind::PROPERTY,
                     None,
                 ),
@@ -57,7 +53,7 @@ fn fields(lines: &LineIndex, list: &[Node<ast::Field>]) -> Vec<lsp::DocumentSymb
                     (None, lsp::SymbolKind::NAMESPACE, Some(fields(lines, inner)))
                 }
                 FieldValue::Assign(v) | FieldValue::Bare(v) => (
-                    Some(one_line(slice(lines, v.span))),
+                    Some(one_line(lines.slice(v.span))),
                     lsp::SymbolKind::FIELD,
                     None,
                 ),
@@ -111,7 +107,7 @@ pub fn outline(ast: Option<&ast::Mission>, lines: &LineIndex) -> Vec<lsp::Docume
                 None,
             ),
             Item::Region(r) => {
-                let mut detail = one_line(slice(lines, r.min.span.to(r.max.span)));
+                let mut detail = one_line(lines.slice(r.min.span.to(r.max.span)));
                 if !r.labels.is_empty() {
                     let ls: Vec<&str> = r.labels.iter().map(|l| l.node.as_str()).collect();
                     detail.push_str(&format!(" label {}", ls.join(", ")));
@@ -131,7 +127,7 @@ pub fn outline(ast: Option<&ast::Mission>, lines: &LineIndex) -> Vec<lsp::Docume
                 g.name.node.clone(),
                 Some(format!(
                     "grid {}",
-                    one_line(slice(lines, g.min.span.to(g.divide.span)))
+                    one_line(lines.slice(g.min.span.to(g.divide.span)))
                 )),
                 lsp::SymbolKind::ARRAY,
                 s,
@@ -170,7 +166,7 @@ pub fn outline(ast: Option<&ast::Mission>, lines: &LineIndex) -> Vec<lsp::Docume
                 None,
             ),
             Item::Adjacency { .. } | Item::Overapprox { .. } => {
-                let t = one_line(slice(lines, s));
+                let t = one_line(lines.slice(s));
                 let head = t.split(' ').next().unwrap_or("").to_string();
                 let at = Span::new(s.start, s.start + head.len());
                 symbol(
