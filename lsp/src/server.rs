@@ -78,8 +78,17 @@ pub(crate) struct Server {
     held: Vec<(String, u64, Instant)>,
 }
 
+fn decode<P: serde::de::DeserializeOwned>(v: &serde_json::Value) -> serde_json::Result<P> {
+    P::deserialize(v)
+}
+
 fn params<P: serde::de::DeserializeOwned>(v: &serde_json::Value) -> Option<P> {
-    serde_json::from_value(v.clone()).ok()
+    decode(v).ok()
+}
+
+/// A request's result as JSON.
+fn json(r: impl serde::Serialize) -> Result<serde_json::Value, Failure> {
+    serde_json::to_value(r).map_err(|e| Failure::Error(ErrorCode::InternalError, e.to_string()))
 }
 
 /// The document a request is about.
@@ -438,71 +447,60 @@ impl Server {
     fn result(&self, req: &Request, view: Option<&View<'_>>) -> Result<serde_json::Value, Failure> {
         use lsp::request::*;
         let bad = |e: serde_json::Error| Failure::Error(ErrorCode::InvalidParams, e.to_string());
-        let value = |v: serde_json::Result<serde_json::Value>| {
-            v.map_err(|e| Failure::Error(ErrorCode::InternalError, e.to_string()))
-        };
         let doc_uri = request_uri(req)
             .and_then(|u| self.docs.get(&u))
             .map(|d| &d.uri);
         let with_uri = view.zip(doc_uri);
         match req.method.as_str() {
             HoverRequest::METHOD => {
-                let p: lsp::HoverParams =
-                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let p: lsp::HoverParams = decode(&req.params).map_err(bad)?;
                 let pos = p.text_document_position_params.position;
                 let r = match view {
                     Some(v) => features::hover(v, pos)?,
                     None => None,
                 };
-                value(serde_json::to_value(r))
+                json(r)
             }
             GotoDefinition::METHOD => {
-                let p: lsp::GotoDefinitionParams =
-                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let p: lsp::GotoDefinitionParams = decode(&req.params).map_err(bad)?;
                 let pos = p.text_document_position_params.position;
                 let r = match with_uri {
                     Some((v, u)) => features::definition(v, u, pos)?,
                     None => None,
                 };
-                value(serde_json::to_value(
-                    r.map(lsp::GotoDefinitionResponse::Array),
-                ))
+                json(r.map(lsp::GotoDefinitionResponse::Array))
             }
             References::METHOD => {
-                let p: lsp::ReferenceParams =
-                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let p: lsp::ReferenceParams = decode(&req.params).map_err(bad)?;
                 let pos = p.text_document_position.position;
                 let decl = p.context.include_declaration;
                 let r = match with_uri {
                     Some((v, u)) => features::references(v, u, pos, decl)?,
                     None => None,
                 };
-                value(serde_json::to_value(r))
+                json(r)
             }
             Completion::METHOD => {
-                let p: lsp::CompletionParams =
-                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let p: lsp::CompletionParams = decode(&req.params).map_err(bad)?;
                 let pos = p.text_document_position.position;
                 let r = view.map(|v| lsp::CompletionResponse::List(features::completion(v, pos)));
-                value(serde_json::to_value(r))
+                json(r)
             }
             DocumentSymbolRequest::METHOD => {
                 let r =
                     view.map(|v| lsp::DocumentSymbolResponse::Nested(v.analysis.outline.clone()));
-                value(serde_json::to_value(r))
+                json(r)
             }
             PrepareRenameRequest::METHOD => {
-                let p: lsp::TextDocumentPositionParams =
-                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let p: lsp::TextDocumentPositionParams = decode(&req.params).map_err(bad)?;
                 let r = match view {
                     Some(v) => features::prepare_rename(v.analysis, p.position).map_err(refused)?,
                     None => None,
                 };
-                value(serde_json::to_value(r))
+                json(r)
             }
             Rename::METHOD => {
-                let p: lsp::RenameParams =
-                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let p: lsp::RenameParams = decode(&req.params).map_err(bad)?;
                 let pos = p.text_document_position.position;
                 let r = match with_uri {
                     Some((v, u)) => {
@@ -510,19 +508,18 @@ impl Server {
                     }
                     None => None,
                 };
-                value(serde_json::to_value(r))
+                json(r)
             }
             CodeActionRequest::METHOD => {
-                let p: lsp::CodeActionParams =
-                    serde_json::from_value(req.params.clone()).map_err(bad)?;
+                let p: lsp::CodeActionParams = decode(&req.params).map_err(bad)?;
                 let r = with_uri.map(|(v, u)| features::code_actions(v.analysis, u, p.range));
-                value(serde_json::to_value(r))
+                json(r)
             }
             SemanticTokensFullRequest::METHOD => {
                 let r = view.map(|v| {
                     lsp::SemanticTokensResult::Tokens(features::semantic_tokens(v.analysis))
                 });
-                value(serde_json::to_value(r))
+                json(r)
             }
             m => Err(Failure::Error(
                 ErrorCode::MethodNotFound,
