@@ -5,7 +5,7 @@
 //! columns, converted through a [`LineIndex`].
 
 use crate::analysis::Analysis;
-use crate::index::{Index, Symbol};
+use crate::index::{Index, Occurrence, Symbol};
 use crate::view::{Stale, View};
 use lsp_types as lsp;
 use missionc_diagnostics::{Diagnostic, LineIndex, Severity, Span};
@@ -125,18 +125,11 @@ pub fn code_actions(a: &Analysis, uri: &lsp::Uri, r: lsp::Range) -> Vec<lsp::Cod
                 range: range(&a.lines, s),
                 new_text: fix.to_string(),
             };
-            // `WorkspaceEdit::changes` is keyed by `Uri`, which clippy thinks
-            // mutable (it holds a cell); its hash is the URI's text.
-            #[allow(clippy::mutable_key_type)]
-            let changes = std::collections::HashMap::from([(uri.clone(), vec![edit])]);
             Some(lsp::CodeActionOrCommand::CodeAction(lsp::CodeAction {
                 title: format!("Replace `{}` with `{fix}`", a.lines.slice(s)),
                 kind: Some(lsp::CodeActionKind::QUICKFIX),
                 diagnostics: Some(vec![diagnostic(uri, &a.lines, d)]),
-                edit: Some(lsp::WorkspaceEdit {
-                    changes: Some(changes),
-                    ..Default::default()
-                }),
+                edit: Some(workspace_edit(uri, vec![edit])),
                 is_preferred: Some(true),
                 ..Default::default()
             }))
@@ -391,6 +384,15 @@ fn locations(
         .collect()
 }
 
+/// The name under the cursor, whose span still maps to the current text.
+fn name_at<'v>(v: &View<'v>, p: lsp::Position) -> Result<Option<&'v Occurrence>, Stale> {
+    let Some(o) = v.analysis.index.at(v.offset(p)?) else {
+        return Ok(None);
+    };
+    v.range(o.span)?;
+    Ok(Some(o))
+}
+
 /// Where the name under the cursor is declared (every declaration of a
 /// label; a grid cell's grid).
 pub fn definition(
@@ -398,12 +400,10 @@ pub fn definition(
     uri: &lsp::Uri,
     p: lsp::Position,
 ) -> Result<Option<Vec<lsp::Location>>, Stale> {
-    let ix = &v.analysis.index;
-    let Some(o) = ix.at(v.offset(p)?) else {
+    let Some(o) = name_at(v, p)? else {
         return Ok(None);
     };
-    v.range(o.span)?;
-    locations(v, uri, ix.declarations(o.symbol)).map(Some)
+    locations(v, uri, v.analysis.index.declarations(o.symbol)).map(Some)
 }
 
 /// Every use of the name under the cursor (a grid's include its cells').
@@ -413,12 +413,12 @@ pub fn references(
     p: lsp::Position,
     declarations: bool,
 ) -> Result<Option<Vec<lsp::Location>>, Stale> {
-    let ix = &v.analysis.index;
-    let Some(o) = ix.at(v.offset(p)?) else {
+    let Some(o) = name_at(v, p)? else {
         return Ok(None);
     };
-    v.range(o.span)?;
-    let spans = ix
+    let spans = v
+        .analysis
+        .index
         .occurrences_of(o.symbol, declarations)
         .into_iter()
         .map(|o| o.span);
@@ -432,6 +432,10 @@ pub struct Refused(pub String);
 /// The name under the cursor, if it can be renamed: every symbol but a
 /// single grid cell (whose name comes from its grid; rename the grid).
 pub fn prepare_rename(a: &Analysis, p: lsp::Position) -> Result<Option<lsp::Range>, Refused> {
+    Ok(renamable(a, p)?.map(|o| range(&a.lines, o.span)))
+}
+
+fn renamable(a: &Analysis, p: lsp::Position) -> Result<Option<&Occurrence>, Refused> {
     let Some(o) = a.index.at(offset(&a.lines, p)) else {
         return Ok(None);
     };
@@ -442,7 +446,7 @@ pub fn prepare_rename(a: &Analysis, p: lsp::Position) -> Result<Option<lsp::Rang
             a.index.name(o.symbol)
         )));
     }
-    Ok(Some(range(&a.lines, o.span)))
+    Ok(Some(o))
 }
 
 /// Renames the symbol under the cursor everywhere it is declared or used
@@ -454,26 +458,18 @@ pub fn rename(
     p: lsp::Position,
     new_name: &str,
 ) -> Result<Option<lsp::WorkspaceEdit>, Refused> {
-    if prepare_rename(a, p)?.is_none() {
-        return Ok(None);
-    }
-    let Some(o) = a.index.at(offset(&a.lines, p)) else {
+    let Some(o) = renamable(a, p)? else {
         return Ok(None);
     };
-    let is_ident = new_name
-        .chars()
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && new_name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if !is_ident {
+    if missionc_grammar::lexer::RESERVED_WORDS.contains(&new_name) {
+        return Err(Refused(format!("`{new_name}` is a reserved word")));
+    }
+    // A name is what the lexer reads as one identifier.
+    let tokens: Vec<_> = Lexer::new(new_name).collect();
+    if !matches!(tokens.as_slice(), [Ok((0, Token::Ident(n), _))] if *n == new_name) {
         return Err(Refused(format!(
             "`{new_name}` is not a name: use letters, digits and `_`"
         )));
-    }
-    if missionc_grammar::lexer::RESERVED_WORDS.contains(&new_name) {
-        return Err(Refused(format!("`{new_name}` is a reserved word")));
     }
     let old = a.index.name(o.symbol);
     if new_name != old && a.index.taken(o.symbol, new_name) {
@@ -495,13 +491,19 @@ pub fn rename(
             }
         })
         .collect();
-    // keyed by `Uri`, which clippy thinks mutable (it holds a cell)
+    Ok(Some(workspace_edit(uri, edits)))
+}
+
+/// Edits of one document.
+fn workspace_edit(uri: &lsp::Uri, edits: Vec<lsp::TextEdit>) -> lsp::WorkspaceEdit {
+    // `WorkspaceEdit::changes` is keyed by `Uri`, which clippy thinks
+    // mutable (it holds a cell); its hash is the URI's text.
     #[allow(clippy::mutable_key_type)]
     let changes = std::collections::HashMap::from([(uri.clone(), edits)]);
-    Ok(Some(lsp::WorkspaceEdit {
+    lsp::WorkspaceEdit {
         changes: Some(changes),
         ..Default::default()
-    }))
+    }
 }
 
 /// What the cursor's statement expects.
