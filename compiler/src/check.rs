@@ -551,14 +551,7 @@ impl<'s> Checker<'s> {
         let mut idx = vec![0usize; dims];
         let total = total.unwrap_or(0);
         for _ in 0..total {
-            let name = format!(
-                "{}_{}",
-                g.name.node,
-                idx.iter()
-                    .map(|i| (i + 1).to_string())
-                    .collect::<Vec<_>>()
-                    .join("_")
-            );
+            let name = cell_name(&g.name.node, idx.iter().map(|i| i + 1));
             let cell = bx.as_ref().map(|(lo, hi)| {
                 let at = |k: usize, i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / counts[k] as f64;
                 (

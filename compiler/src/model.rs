@@ -26,6 +26,17 @@ pub enum Prop {
     Label(LabelId),
 }
 
+/// The name of a grid cell: the grid's name and the cell's 1-based index
+/// along each axis, joined by `_` (`cell_2_4`; LANGUAGE.md "Items").
+pub fn cell_name(grid: &str, indices: impl IntoIterator<Item = usize>) -> String {
+    let mut name = grid.to_string();
+    for i in indices {
+        name.push('_');
+        name.push_str(&i.to_string());
+    }
+    name
+}
+
 /// An axis-aligned box region.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Region {

@@ -510,14 +510,10 @@ impl Index {
         match s {
             Symbol::Region(i) => self.regions[i as usize].name.clone(),
             Symbol::Grid(i) => self.grids[i as usize].region.name.clone(),
-            Symbol::Cell { grid, index } => {
-                let mut n = self.grids[grid as usize].region.name.clone();
-                for i in self.cell_indices(grid, index) {
-                    n.push('_');
-                    n.push_str(&i.to_string());
-                }
-                n
-            }
+            Symbol::Cell { grid, index } => missionc_compiler::model::cell_name(
+                &self.grids[grid as usize].region.name,
+                self.cell_indices(grid, index),
+            ),
             Symbol::Label(i) => self.labels[i as usize].name.clone(),
             Symbol::Dynamics(i) => self.dynamics[i as usize].name.clone(),
             Symbol::Agent(i) => self.agents[i as usize].name.clone(),
