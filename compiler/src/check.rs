@@ -552,13 +552,7 @@ impl<'s> Checker<'s> {
         let total = total.unwrap_or(0);
         for _ in 0..total {
             let name = cell_name(&g.name.node, idx.iter().map(|i| i + 1));
-            let cell = bx.as_ref().map(|(lo, hi)| {
-                let at = |k: usize, i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / counts[k] as f64;
-                (
-                    (0..dims).map(|k| at(k, idx[k])).collect(),
-                    (0..dims).map(|k| at(k, idx[k] + 1)).collect(),
-                )
-            });
+            let cell = bx.as_ref().map(|(lo, hi)| cell_box(lo, hi, &counts, &idx));
             if let Some(id) = self.declare_region(name, g.name.span, cell) {
                 ids.push(id);
             }

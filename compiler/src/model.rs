@@ -37,6 +37,17 @@ pub fn cell_name(grid: &str, indices: impl IntoIterator<Item = usize>) -> String
     name
 }
 
+/// The box of a grid cell: the grid's box `lo .. hi` cut into `counts`
+/// slabs per axis, the cell at 0-based `index` along each axis (all four of
+/// the same length).
+pub fn cell_box(lo: &[f64], hi: &[f64], counts: &[usize], index: &[usize]) -> (Vec<f64>, Vec<f64>) {
+    let at = |k: usize, i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / counts[k] as f64;
+    (
+        (0..counts.len()).map(|k| at(k, index[k])).collect(),
+        (0..counts.len()).map(|k| at(k, index[k] + 1)).collect(),
+    )
+}
+
 /// An axis-aligned box region.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Region {

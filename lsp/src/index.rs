@@ -538,12 +538,12 @@ impl Index {
                 if lo.len() != counts.len() || hi.len() != counts.len() {
                     return None;
                 }
-                let idx = self.cell_indices(grid, index);
-                let at = |k: usize, i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / counts[k] as f64;
-                Some((
-                    (0..counts.len()).map(|k| at(k, idx[k] - 1)).collect(),
-                    (0..counts.len()).map(|k| at(k, idx[k])).collect(),
-                ))
+                let idx: Vec<usize> = self
+                    .cell_indices(grid, index)
+                    .iter()
+                    .map(|i| i - 1)
+                    .collect();
+                Some(missionc_compiler::model::cell_box(lo, hi, counts, &idx))
             }
             _ => None,
         }
