@@ -9,7 +9,9 @@
 
 use missionc_diagnostics::limits::MAX_DIMENSION;
 use missionc_diagnostics::Span;
-use missionc_grammar::ast::{self, Block, FieldValue, Formula, FormulaKind, Ident, Item, Node};
+use missionc_grammar::ast::{
+    self, Block, FieldValue, Formula, FormulaKind, Ident, Item, Node, Num,
+};
 use std::collections::HashMap;
 
 /// What a name denotes. Ids index the [`Index`]'s tables.
@@ -195,14 +197,20 @@ impl Index {
         }
     }
 
-    fn region_def(r: &ast::Region, item: Span) -> RegionDef {
+    /// A box item's definition (a region's, or a grid's whole box).
+    fn region_def(
+        name: &Ident,
+        min: &Node<Vec<Num>>,
+        max: &Node<Vec<Num>>,
+        item: Span,
+    ) -> RegionDef {
         RegionDef {
-            name: r.name.node.clone(),
-            name_span: r.name.span,
+            name: name.node.clone(),
+            name_span: name.span,
             item,
-            min: r.min.node.iter().map(|c| c.node).collect(),
-            max: r.max.node.iter().map(|c| c.node).collect(),
-            corners: r.min.span.to(r.max.span),
+            min: min.node.iter().map(|c| c.node).collect(),
+            max: max.node.iter().map(|c| c.node).collect(),
+            corners: min.span.to(max.span),
             labels: Vec::new(),
         }
     }
@@ -218,7 +226,8 @@ impl Index {
                         continue;
                     }
                     let id = self.regions.len() as u32;
-                    self.regions.push(Index::region_def(r, item.span));
+                    self.regions
+                        .push(Index::region_def(&r.name, &r.min, &r.max, item.span));
                     self.props.insert(r.name.node.clone(), Symbol::Region(id));
                     self.occur(r.name.span, Symbol::Region(id), true, NO_CONTEXT);
                 }
@@ -244,14 +253,8 @@ impl Index {
                                 .try_fold(1usize, |acc, &n| acc.checked_mul(n))
                                 .is_some_and(|t| t <= u32::MAX as usize)
                     });
-                    let region = ast::Region {
-                        name: g.name.clone(),
-                        min: g.min.clone(),
-                        max: g.max.clone(),
-                        labels: Vec::new(),
-                    };
                     self.grids.push(GridDef {
-                        region: Index::region_def(&region, item.span),
+                        region: Index::region_def(&g.name, &g.min, &g.max, item.span),
                         counts,
                     });
                     self.grid_names.insert(g.name.node.clone(), id);
