@@ -26,7 +26,7 @@ fn stderr(a: &assert_cmd::assert::Assert) -> String {
 #[test]
 fn case_study_checks_clean() {
     let a = missionc()
-        .args(["check", "examples/case_study.mission"])
+        .args(["check", "tests/fixtures/partition.mission"])
         .assert()
         .success();
     assert!(
@@ -39,7 +39,7 @@ fn case_study_checks_clean() {
             "--message-format",
             "json",
             "check",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
         ])
         .assert()
         .success();
@@ -62,7 +62,7 @@ fn exit_codes() {
         .code(2);
     missionc().args(["check"]).assert().code(2);
     missionc()
-        .args(["check", "--bogus", "examples/case_study.mission"])
+        .args(["check", "--bogus", "tests/fixtures/partition.mission"])
         .assert()
         .code(2);
     missionc().args(["frobnicate"]).assert().code(2);
@@ -72,7 +72,7 @@ fn exit_codes() {
     missionc()
         .args([
             "check",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "examples/errors/M0303.mission",
         ])
         .assert()
@@ -163,19 +163,29 @@ fn many_errors_are_capped_with_a_summary() {
 #[test]
 fn compile_emits_ast_and_mitl_for_the_case_study() {
     let ast = missionc()
-        .args(["compile", "examples/case_study.mission", "--emit", "ast"])
+        .args([
+            "compile",
+            "tests/fixtures/partition.mission",
+            "--emit",
+            "ast",
+        ])
         .assert()
         .success();
     insta::assert_snapshot!("case_study_ast", stdout(&ast));
     let mitl = missionc()
-        .args(["compile", "examples/case_study.mission", "--emit", "mitl"])
+        .args([
+            "compile",
+            "tests/fixtures/partition.mission",
+            "--emit",
+            "mitl",
+        ])
         .assert()
         .success();
     insta::assert_snapshot!("case_study_mitl", stdout(&mitl));
     let json = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "mitl",
             "--format",
@@ -222,7 +232,7 @@ fn compile_of_one_agent_and_to_a_file() {
     missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "mitl",
             "--agent",
@@ -240,7 +250,7 @@ fn compile_of_one_agent_and_to_a_file() {
     missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "mitl",
             "--agent",
@@ -251,7 +261,7 @@ fn compile_of_one_agent_and_to_a_file() {
     let ast = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "ast",
             "--format",
@@ -317,7 +327,7 @@ fn compile_emits_the_tahd_of_each_case_study_agent() {
             let a = missionc()
                 .args([
                     "compile",
-                    "examples/case_study.mission",
+                    "tests/fixtures/partition.mission",
                     "--emit",
                     "tahd",
                     "--agent",
@@ -337,7 +347,7 @@ fn tahd_json_has_the_interfaces_shape() {
     let a = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "tahd",
             "--agent",
@@ -391,7 +401,7 @@ fn tahd_json_has_the_interfaces_shape() {
     let a = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "tahd",
             "--format",
@@ -413,7 +423,7 @@ fn tahd_dot_renders_with_graphviz() {
     let a = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "tahd",
             "--agent",
@@ -449,12 +459,17 @@ fn tahd_dot_renders_with_graphviz() {
 #[test]
 fn plan_of_the_case_study() {
     let text = missionc()
-        .args(["plan", "examples/case_study.mission"])
+        .args(["plan", "tests/fixtures/partition.mission"])
         .assert()
         .success();
     insta::assert_snapshot!("case_study_plan", stdout(&text));
     let json = missionc()
-        .args(["plan", "examples/case_study.mission", "--format", "json"])
+        .args([
+            "plan",
+            "tests/fixtures/partition.mission",
+            "--format",
+            "json",
+        ])
         .assert()
         .success();
     let mut v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
@@ -486,11 +501,11 @@ fn plan_reports_infeasibility_with_exit_1() {
         .code(1);
     assert!(stderr(&a).contains("M0520"));
     missionc()
-        .args(["plan", "examples/case_study.mission", "--h", "2"])
+        .args(["plan", "tests/fixtures/partition.mission", "--h", "2"])
         .assert()
         .code(2);
     missionc()
-        .args(["plan", "examples/case_study.mission", "--agent", "zz"])
+        .args(["plan", "tests/fixtures/partition.mission", "--agent", "zz"])
         .assert()
         .code(2);
 }
@@ -500,7 +515,7 @@ fn compile_emits_the_product_with_counts_and_safe_sets() {
     let a = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "product",
             "--agent",
@@ -527,7 +542,7 @@ fn compile_emits_the_product_with_counts_and_safe_sets() {
     let text = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "product",
             "--agent",
@@ -541,14 +556,19 @@ fn compile_emits_the_product_with_counts_and_safe_sets() {
 #[test]
 fn compile_emits_the_wts_of_the_case_study() {
     let a = missionc()
-        .args(["compile", "examples/case_study.mission", "--emit", "wts"])
+        .args([
+            "compile",
+            "tests/fixtures/partition.mission",
+            "--emit",
+            "wts",
+        ])
         .assert()
         .success();
     insta::assert_snapshot!("case_study_wts", stdout(&a));
     let j = missionc()
         .args([
             "compile",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--emit",
             "wts",
             "--format",
@@ -564,7 +584,7 @@ fn compile_emits_the_wts_of_the_case_study() {
     assert_eq!(r2["labels"], serde_json::json!(["r2", "e"]));
     assert_eq!(r2["box"]["min"], serde_json::json!([0.5, 0.0]));
     let ts = v["transitions"].as_array().unwrap();
-    assert_eq!(ts.len(), 50, "25 shared facets, both ways");
+    assert_eq!(ts.len(), 48, "24 shared facets, both ways");
     assert!(ts
         .iter()
         .all(|t| t["source"] == "auto" && t["duration"].as_f64().unwrap() > 0.0));
@@ -576,7 +596,7 @@ fn learn_on_the_case_study_steered_through_yellow() {
     let a = missionc()
         .args([
             "learn",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--agent",
             "ag1",
             "--followed",
@@ -605,7 +625,7 @@ fn learn_on_the_case_study_steered_through_yellow() {
     let grid = missionc()
         .args([
             "learn",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--agent",
             "ag1",
             "--followed",
@@ -624,7 +644,7 @@ fn learn_on_the_case_study_steered_through_yellow() {
     missionc()
         .args([
             "learn",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--agent",
             "ag1",
             "--followed",
@@ -635,7 +655,7 @@ fn learn_on_the_case_study_steered_through_yellow() {
     missionc()
         .args([
             "learn",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--agent",
             "ag1",
             "--followed",
@@ -646,7 +666,7 @@ fn learn_on_the_case_study_steered_through_yellow() {
     missionc()
         .args([
             "learn",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--agent",
             "ag1",
             "--followed",
@@ -659,7 +679,7 @@ fn learn_on_the_case_study_steered_through_yellow() {
 #[test]
 fn simulate_the_case_study() {
     let a = missionc()
-        .args(["simulate", "examples/case_study.mission"])
+        .args(["simulate", "tests/fixtures/partition.mission"])
         .assert()
         .success();
     insta::assert_snapshot!("case_study_simulate", stdout(&a));
@@ -668,7 +688,7 @@ fn simulate_the_case_study() {
     missionc()
         .args([
             "simulate",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--out",
             out.to_str().unwrap(),
         ])
@@ -706,7 +726,7 @@ fn simulate_plots_an_svg_figure() {
     missionc()
         .args([
             "simulate",
-            "examples/case_study.mission",
+            "tests/fixtures/partition.mission",
             "--plot",
             fig.to_str().unwrap(),
         ])
@@ -727,7 +747,12 @@ fn simulate_plots_an_svg_figure() {
 #[test]
 fn verify_proves_the_case_study() {
     let a = missionc()
-        .args(["verify", "examples/case_study.mission", "--format", "json"])
+        .args([
+            "verify",
+            "tests/fixtures/partition.mission",
+            "--format",
+            "json",
+        ])
         .assert()
         .code(0);
     let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
@@ -748,7 +773,12 @@ fn verify_proves_the_case_study() {
     }
     // Text: one line per check and a summary.
     let a = missionc()
-        .args(["verify", "examples/case_study.mission", "--agent", "ag2"])
+        .args([
+            "verify",
+            "tests/fixtures/partition.mission",
+            "--agent",
+            "ag2",
+        ])
         .assert()
         .code(0);
     let out = stdout(&a);
@@ -816,7 +846,7 @@ fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
     // At the human's period, one of agent 1's induction steps is not reachable.
     let args = [
         "verify",
-        "examples/case_study.mission",
+        "tests/fixtures/partition.mission",
         "--agent",
         "ag1",
         "--dt",
@@ -842,7 +872,7 @@ fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
     // is inconclusive, which passes (exit 0) unless --strict (exit 3).
     let bounded = [
         "verify",
-        "examples/case_study.mission",
+        "tests/fixtures/partition.mission",
         "--agent",
         "ag1",
         "--dt",
@@ -863,11 +893,16 @@ fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
         .assert()
         .code(0);
     missionc()
-        .args(["verify", "examples/case_study.mission", "--dt", "-1"])
+        .args(["verify", "tests/fixtures/partition.mission", "--dt", "-1"])
         .assert()
         .code(2);
     missionc()
-        .args(["verify", "examples/case_study.mission", "--agent", "nobody"])
+        .args([
+            "verify",
+            "tests/fixtures/partition.mission",
+            "--agent",
+            "nobody",
+        ])
         .assert()
         .code(2);
     missionc()

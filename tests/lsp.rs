@@ -23,7 +23,7 @@ fn an_editor_session_over_stdio() {
     let text = "// régions – 🚀\n\
                 region start = box [0, 0] .. [1, 1];\n\
                 region goal = box [1, 0] .. [2, 1] label green;\n\
-                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; }\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 9; }\n\
                 agent a { dynamics p; start start; hard: /* ≤ 🚀 */ ◇≤4 green; }\n";
     let mut c = Client::stdio(env!("CARGO_BIN_EXE_missionc"));
     let init = c.initialize();

@@ -96,7 +96,7 @@ fn tokens() -> Vec<&'static str> {
 fn case_study() -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/examples/case_study.mission"
+        "/tests/fixtures/partition.mission"
     ))
     .unwrap()
 }

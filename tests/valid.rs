@@ -91,7 +91,7 @@ fn agent_with_defaults_and_beta_prior() {
 fn the_case_study() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/examples/case_study.mission"
+        "/tests/fixtures/partition.mission"
     ))
     .unwrap();
     let m = ok(&text);

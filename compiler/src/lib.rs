@@ -14,6 +14,7 @@ pub mod overlap;
 pub mod plan;
 pub mod suggest;
 pub mod tahd;
+pub mod timing;
 pub mod wts;
 
 pub use check::{

@@ -13,6 +13,7 @@
 use crate::mitl::{Class, Form, Part, TIME_EPS};
 use crate::model::{Agent, CheckedMission, RegionId};
 use crate::tahd::{Eval, LocationId, Step, Tahd};
+use crate::timing;
 use crate::wts::Wts;
 use missionc_diagnostics::{Code, Diagnostic};
 use std::cmp::Ordering;
@@ -133,6 +134,12 @@ pub struct Product<'a> {
     pub blocked: Vec<RegionId>,
     /// Most labels a search may create ([`MAX_SEARCH_LABELS`] by default).
     pub label_budget: usize,
+    /// Durations of the first step from where the agent really is (the
+    /// runtime's nominal loop simulated from its state, [`timing::first_steps`]),
+    /// overriding the transition system's bounds for the transitions leaving
+    /// that region when a search starts there. [`Product::new`] sets it for
+    /// the centre of the start region, where every agent starts.
+    pub from_here: Option<(RegionId, Vec<(RegionId, f64)>)>,
 }
 
 /// Cost increments of one step charged by the source location (§4).
@@ -222,6 +229,15 @@ impl<'a> Product<'a> {
             t_star,
             blocked: Vec::new(),
             label_budget: MAX_SEARCH_LABELS,
+            from_here: timing::NominalLoop::new(
+                &mission.dynamics[agent.dynamics],
+                mission.simulation.dt,
+            )
+            .map(|lp| {
+                let x = crate::wts::center(mission, agent.start);
+                let steps = timing::first_steps(mission, wts, &lp, &x, agent.start, true);
+                (agent.start, steps)
+            }),
         }
     }
 
@@ -246,14 +262,27 @@ impl<'a> Product<'a> {
         }
     }
 
-    /// Successors of a product state at time `tau`: `(state, arrival time)`.
-    fn successors(&self, s: State, tau: f64, out: &mut Vec<(State, f64)>) {
+    /// The duration of a transition, from where the agent is when `first`
+    /// (the search's first step) and [`Product::from_here`] has it.
+    fn duration(&self, t: &crate::wts::Transition, first: bool) -> f64 {
+        match &self.from_here {
+            Some((here, steps)) if first && *here == t.from => steps
+                .iter()
+                .find(|(r, _)| *r == t.to)
+                .map_or(t.duration, |&(_, d)| d),
+            _ => t.duration,
+        }
+    }
+
+    /// Successors of a product state at time `tau`: `(state, arrival time)`;
+    /// `first` for the search's start label.
+    fn successors(&self, s: State, tau: f64, first: bool, out: &mut Vec<(State, f64)>) {
         out.clear();
         for t in self.wts.outgoing(s.region) {
             if self.blocked.contains(&t.to) {
                 continue;
             }
-            let arrive = tau + t.duration;
+            let arrive = tau + self.duration(t, first);
             let to = t.to;
             if let Step::To(location) =
                 self.tahd
@@ -314,7 +343,7 @@ impl<'a> Product<'a> {
                 stats.product_states = per_state.len();
                 return Ok(self.reconstruct(&labels, e.label, h, stats));
             }
-            self.successors(cur.state, cur.tau, &mut succ);
+            self.successors(cur.state, cur.tau, e.label == 0, &mut succ);
             for &(next, arrive) in &succ {
                 let (ddc, ddd) = step_cost(self.tahd, cur.state.location, cur.tau, arrive);
                 let cand = Label {
@@ -701,7 +730,7 @@ impl Product<'_> {
             }
             let from = node(&mut graph, s, tau);
             graph[from].1 = tau;
-            self.successors(s, tau, &mut succ);
+            self.successors(s, tau, s == start.state && tau == start.tau, &mut succ);
             for &(next, arrive) in &succ {
                 if graph.node_count() >= MAX_PRODUCT_STATES {
                     return None;

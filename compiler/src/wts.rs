@@ -5,15 +5,14 @@
 //!
 //! Facet-sharing pairs are found by hashing each box's faces by (axis,
 //! coordinate) and matching the boxes on the two sides of each hyperplane by
-//! a sort on another axis, never by testing all pairs. Durations: the
-//! nominal controller `u = sat(B⁺(−A x + k (c_g − x)))` makes the closed loop
-//! `ẋ = k (c_g − x)` wherever it is unsaturated, and `u` is affine along the
-//! segment from `c_s` to `c_g`, so when it is within bounds at both ends the
-//! time to come within the tolerance of `c_g` is `ln(‖c_s − c_g‖∞ / tol) / k`
-//! exactly. Otherwise the saturated closed loop is integrated with RK4
-//! (nalgebra). The result is multiplied by the mission's `overapprox`.
+//! a sort on another axis, never by testing all pairs. Durations are the
+//! runtime's own: a bound on the samples from entering `π_s` to entering
+//! `π_g` under the nominal loop at the mission's `dt` ([`crate::timing`]),
+//! multiplied by the mission's `overapprox`. A transition whose closed loop
+//! is shown to leave `π_s ∪ π_g` is left out.
 
 use crate::model::{CheckedMission, Dynamics, RegionId};
+use crate::timing::{transit_bound, NoBound, NominalLoop, Path};
 use missionc_diagnostics::{Code, Diagnostic};
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
@@ -63,11 +62,9 @@ pub struct Wts {
 /// counts as arrived at its centre.
 pub const ARRIVAL_TOLERANCE: f64 = 0.1;
 
-/// Most RK4 steps spent on one saturated transition.
-pub const MAX_INTEGRATION_STEPS: usize = 50_000;
-
-/// Most RK4 steps spent on one transition system; past it the remaining
-/// saturated transitions are a diagnostic, not a hang.
+/// Most samples simulated for the estimated durations of one transition
+/// system (where the input saturates); past it the remaining transitions are
+/// a diagnostic, not a hang.
 pub const MAX_INTEGRATION_BUDGET: usize = 2_000_000;
 
 impl Wts {
@@ -86,7 +83,7 @@ impl Wts {
         if m.adjacency_auto && m.regions.len() > 1 {
             let pairs = facet_pairs(m);
             if !pairs.is_empty() {
-                match Controller::new(plant) {
+                match NominalLoop::new(plant, m.simulation.dt) {
                     None => diags.push(
                         Diagnostic::new(
                             Code::RankDeficientInput,
@@ -96,29 +93,21 @@ impl Wts {
                         .label("automatic transitions need B B^T invertible")
                         .help("give durations with `transition A -> B : d;` and `adjacency explicit;`"),
                     ),
-                    Some(ctl) => {
+                    Some(lp) => {
                         let mut budget = MAX_INTEGRATION_BUDGET;
+                        let mut unproven: Vec<(RegionId, RegionId)> = Vec::new();
                         'pairs: for (a, b) in pairs {
                             for (s, g) in [(a, b), (b, a)] {
-                                if budget == 0 {
-                                    diags.push(
-                                        Diagnostic::new(
-                                            Code::IntegrationBudget,
-                                            plant.span,
-                                            format!(
-                                                "computing the transition durations of dynamics `{}` needs more than {MAX_INTEGRATION_BUDGET} integration steps",
-                                                plant.name
-                                            ),
-                                        )
-                                        .help("raise `u_max` so the nominal controller is not saturated, or give the transitions explicitly"),
-                                    );
-                                    break 'pairs;
-                                }
-                                match ctl.duration(m, s, g, &mut budget) {
-                                    Ok((d, leaves)) => {
-                                        if leaves {
+                                match transit_bound(m, &lp, (s, g), &mut budget) {
+                                    Ok(bound) => {
+                                        if bound.path == Path::Leaves {
                                             diags.push(corridor_warning(m, s, g, plant));
+                                            continue;
                                         }
+                                        if !bound.proven || bound.path == Path::Unproven {
+                                            unproven.push((s, g));
+                                        }
+                                        let d = bound.samples.max(1) as f64 * m.simulation.dt;
                                         map.insert(
                                             (s.0, g.0),
                                             Transition {
@@ -129,9 +118,28 @@ impl Wts {
                                             },
                                         );
                                     }
-                                    Err(()) => diags.push(unreachable_warning(m, s, g, plant)),
+                                    Err(NoBound::Budget) => {
+                                        diags.push(
+                                            Diagnostic::new(
+                                                Code::IntegrationBudget,
+                                                plant.span,
+                                                format!(
+                                                    "computing the transition durations of dynamics `{}` needs more than {MAX_INTEGRATION_BUDGET} simulated samples",
+                                                    plant.name
+                                                ),
+                                            )
+                                            .help("raise `u_max` so the nominal controller is not saturated, or give the transitions explicitly"),
+                                        );
+                                        break 'pairs;
+                                    }
+                                    Err(NoBound::Unreachable) => {
+                                        diags.push(unreachable_warning(m, s, g, plant))
+                                    }
                                 }
                             }
+                        }
+                        if let Some(&(s, g)) = unproven.first() {
+                            diags.push(unproven_warning(m, s, g, plant, unproven.len()));
                         }
                     }
                 }
@@ -177,7 +185,28 @@ fn corridor_warning(m: &CheckedMission, s: RegionId, g: RegionId, plant: &Dynami
     .label("from here")
     .with(rg.span, "to here")
     .with(plant.span, "with these dynamics")
-    .help("the transition is kept; split the regions or give the transition explicitly")
+    .help("the transition is left out; split the regions or give the transition explicitly")
+}
+
+fn unproven_warning(
+    m: &CheckedMission,
+    s: RegionId,
+    g: RegionId,
+    plant: &Dynamics,
+    count: usize,
+) -> Diagnostic {
+    let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
+    Diagnostic::new(
+        Code::DurationUnproven,
+        plant.span,
+        format!(
+            "{count} transition duration(s) of dynamics `{}` are estimates, not proven bounds (first: `{}` -> `{}`)",
+            plant.name, rs.name, rg.name
+        ),
+    )
+    .label("the input saturates, or `dt` is too coarse for the bound")
+    .with(rs.span, "from here")
+    .help("raise `u_max`, lower `gain` or `dt`, or give the transitions explicitly")
 }
 
 fn unreachable_warning(
@@ -299,6 +328,11 @@ impl<'a> Controller<'a> {
         ok.then_some(Controller { plant, b_pinv })
     }
 
+    /// The plant it controls.
+    pub fn plant(&self) -> &'a Dynamics {
+        self.plant
+    }
+
     /// `B⁺ = Bᵀ(BBᵀ)⁻¹`.
     pub fn b_pinv(&self) -> &DMatrix<f64> {
         &self.b_pinv
@@ -317,113 +351,5 @@ impl<'a> Controller<'a> {
     fn saturate(&self, u: DVector<f64>) -> DVector<f64> {
         let m = self.plant.u_max;
         u.map(|v| v.clamp(-m, m))
-    }
-
-    /// Duration from `c_s` until within the tolerance of `c_g`, and whether
-    /// the closed loop leaves `π_s ∪ π_g`; `Err` if it never arrives.
-    fn duration(
-        &self,
-        m: &CheckedMission,
-        s: RegionId,
-        g: RegionId,
-        budget: &mut usize,
-    ) -> Result<(f64, bool), ()> {
-        let (cs, cg) = (center(m, s), center(m, g));
-        let rg = &m.regions[g.0 as usize];
-        let half = rg
-            .min
-            .iter()
-            .zip(&rg.max)
-            .map(|(a, b)| (b - a) / 2.0)
-            .fold(f64::INFINITY, f64::min);
-        let tol = ARRIVAL_TOLERANCE * half;
-        let dist = (&cs - &cg).amax();
-        if dist <= tol {
-            return Ok((f64::MIN_POSITIVE, false));
-        }
-        let umax = self.plant.u_max;
-        let within = |u: &DVector<f64>| u.amax() <= umax;
-        if within(&self.raw_input(&cs, &cg)) && within(&self.raw_input(&cg, &cg)) {
-            let t = (dist / tol).ln() / self.plant.gain;
-            return Ok((t, !segment_inside(m, s, g, &cs, &cg)));
-        }
-        self.integrate(m, (s, g), (&cs, &cg), tol, budget)
-    }
-
-    fn integrate(
-        &self,
-        m: &CheckedMission,
-        (s, g): (RegionId, RegionId),
-        (cs, cg): (&DVector<f64>, &DVector<f64>),
-        tol: f64,
-        budget: &mut usize,
-    ) -> Result<(f64, bool), ()> {
-        let p = self.plant;
-        let f = |x: &DVector<f64>| -> DVector<f64> {
-            let u = self.saturate(self.raw_input(x, cg));
-            &p.a * x + &p.b * u
-        };
-        let dt = (0.01 / p.gain).min(1e-3);
-        let mut x = cs.clone();
-        let mut leaves = false;
-        let start = (cs - cg).amax();
-        for step in 0..MAX_INTEGRATION_STEPS {
-            let d = (&x - cg).amax();
-            if d <= tol {
-                return Ok((step as f64 * dt, leaves));
-            }
-            // Diverging (the drift wins) or out of budget: no arrival.
-            if !d.is_finite() || d > 10.0 * start || *budget == 0 {
-                return Err(());
-            }
-            *budget -= 1;
-            let k1 = f(&x);
-            let k2 = f(&(&x + &k1 * (dt / 2.0)));
-            let k3 = f(&(&x + &k2 * (dt / 2.0)));
-            let k4 = f(&(&x + &k3 * dt));
-            x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
-            leaves |= !inside(m, s, &x) && !inside(m, g, &x);
-        }
-        Err(())
-    }
-}
-
-fn inside(m: &CheckedMission, r: RegionId, x: &DVector<f64>) -> bool {
-    let reg = &m.regions[r.0 as usize];
-    x.iter()
-        .zip(reg.min.iter().zip(&reg.max))
-        .all(|(v, (a, b))| *v >= a - 1e-12 && *v <= b + 1e-12)
-}
-
-/// Whether the segment `cs → cg` stays in `π_s ∪ π_g`: the part in each
-/// convex box is an interval of the segment's parameter, so it is covered iff
-/// the interval in `π_g` starts before the one in `π_s` ends.
-fn segment_inside(
-    m: &CheckedMission,
-    s: RegionId,
-    g: RegionId,
-    cs: &DVector<f64>,
-    cg: &DVector<f64>,
-) -> bool {
-    let clip = |r: RegionId| -> Option<(f64, f64)> {
-        let reg = &m.regions[r.0 as usize];
-        let (mut lo, mut hi) = (0.0f64, 1.0f64);
-        for k in 0..cs.len() {
-            let d = cg[k] - cs[k];
-            if d.abs() < 1e-15 {
-                if cs[k] < reg.min[k] - 1e-12 || cs[k] > reg.max[k] + 1e-12 {
-                    return None;
-                }
-                continue;
-            }
-            let (t0, t1) = ((reg.min[k] - cs[k]) / d, (reg.max[k] - cs[k]) / d);
-            lo = lo.max(t0.min(t1));
-            hi = hi.min(t0.max(t1));
-        }
-        (lo <= hi + 1e-12).then_some((lo, hi))
-    };
-    match (clip(s), clip(g)) {
-        (Some((_, s_hi)), Some((g_lo, _))) => g_lo <= s_hi + 1e-9,
-        _ => false,
     }
 }

@@ -1,7 +1,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 //! The weighted transition system (SEMANTICS.md §1, §9).
 
-use missionc_compiler::wts::{Source, Wts, ARRIVAL_TOLERANCE};
+use missionc_compiler::timing::HUB;
+use missionc_compiler::wts::{Source, Wts};
 use missionc_compiler::{check_with, CheckedMission, Options};
 
 fn mission(body: &str) -> CheckedMission {
@@ -51,30 +52,45 @@ fn unsaturated_durations_are_exact_and_scaled() {
     let m = mission(&format!("overapprox 1.5;\nregion a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\n{PLANT}"));
     let (w, d) = Wts::build(&m, &m.dynamics[0]);
     assert!(d.is_empty(), "{d:?}");
-    // ẋ = 2 (c_g − x): distance 1 shrinks to 0.1 × 0.5 in ln(1 / 0.05) / 2.
-    let expected = (1.0f64 / (ARRIVAL_TOLERANCE * 0.5)).ln() / 2.0 * 1.5;
+    // A = 0, gain 2, dt = 0.001: each sample scales the error by μ = 1 − 2 dt.
+    // From a's boundary (scaled distance 1) to its hub (HUB) and from the
+    // hub's far edge (1 + HUB/2 from c_b, 2 + HUB half-widths of b)
+    // into b: the fewest samples with μⁿ below each goal.
+    let mu: f64 = 1.0 - 2.0 * 0.001;
+    let fewest = |from: f64, goal: f64| (0..).find(|&n| from * mu.powi(n) < goal).unwrap();
+    let samples = fewest(1.0, HUB) + fewest(2.0 + HUB, 1.0);
+    let expected = samples as f64 * 0.001 * 1.5;
     for t in &w.transitions {
         assert!(
-            (t.duration - expected).abs() < 1e-12,
+            (t.duration - expected).abs() < 1e-9,
             "{} vs {expected}",
             t.duration
         );
         assert_eq!(t.source, Source::Auto);
     }
+    // The worst entry point (a's far facet) takes exactly that long.
+    let (mut x, mut hub, mut n) = (0.0f64, false, 0);
+    while x <= 1.0 {
+        hub |= (x - 0.5).abs() <= 0.5 * HUB;
+        let target = if hub { 1.5 } else { 0.5 };
+        x += 0.001 * 2.0 * (target - x);
+        n += 1;
+    }
+    assert_eq!(n, samples);
 }
 
 #[test]
-fn saturated_durations_are_integrated() {
-    // u_max = 0.1 against a gain asking for 2: the agent moves at speed 0.1 until the
-    // feedback falls below the bound (|2 (c_g − x)| = 0.1 at distance 0.05 = the tolerance).
+fn saturated_durations_are_estimated_and_said_so() {
+    // u_max = 0.1 against a gain asking for 2: the agent moves at speed 0.1
+    // from a's far facet to its hub (0.45) and on into b (1.0): 4.5 + 5.5.
     let m = mission(
         "region a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\n\
          dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 0.1; gain = 2; }\n",
     );
-    let (w, _) = Wts::build(&m, &m.dynamics[0]);
-    // Saturated all the way from distance 1 to the tolerance 0.05: 0.95 / 0.1 = 9.5.
+    let (w, d) = Wts::build(&m, &m.dynamics[0]);
+    assert!(d.iter().any(|d| d.code.as_str() == "M0316"), "{d:?}");
     for t in &w.transitions {
-        assert!((t.duration - 9.5).abs() < 2e-3, "{}", t.duration);
+        assert!((10.0..=11.1).contains(&t.duration), "{}", t.duration);
     }
 }
 

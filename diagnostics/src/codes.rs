@@ -217,14 +217,27 @@ write `adjacency explicit;`.";
     LeavesCorridor = "M0314", Warning, "closed loop leaves the two regions", example!("M0314"),
 "The nominal closed loop of an automatic transition from `π_s` to `π_g` passes
 outside `π_s ∪ π_g` (for example between boxes of very different sizes that
-share only part of a facet). The transition is kept, but the agent crosses
-other space on the way; `missionc verify` checks this formally.";
+share only part of a facet, or at a high gain and a coarse `dt`, where one
+sample jumps over a corner). The controller heads for the centre of `π_s`
+and then for the centre of `π_g` (docs/timing.md); with `A = 0` the path
+between samples is straight and the check is exact. The transition is left
+out of the transition system, so no plan takes it.";
 
     TransitionUnreachable = "M0315", Warning, "nominal controller cannot reach the next region", example!("M0315"),
-"Integrating the saturated closed loop from the centre of `π_s` never came
-within the arrival tolerance of the centre of `π_g`: the input bound `u_max`
-cannot overcome the drift `A x` there. The automatic transition is left out of
+"Simulating the saturated nominal loop from the corners and facet centres of
+`π_s` did not enter `π_g`: the input bound `u_max` cannot overcome the drift
+`A x` there. The automatic transition is left out of
 the transition system.";
+
+    DurationUnproven = "M0316", Warning, "transition durations are estimates", example!("M0316"),
+"An automatic transition's duration is a proven upper bound on the runtime's
+time from entering `π_s` to entering `π_g` when the nominal input stays below
+`u_max` and `dt` is fine enough for the closed loop to contract between
+samples (docs/timing.md). Where that analysis does not apply, the duration is
+the longest of the runs simulated from the corners and facet centres of `π_s`,
+plus 10%, and the path between samples is not proven to stay in `π_s ∪ π_g`.
+Plans still use these durations; raise `u_max`, lower `gain` or `dt` to get
+proven ones.";
 
     NestedTemporal = "M0401", Error, "temporal operator nested under another", example!("M0401"),
 "The supported fragment (SEMANTICS.md §2) is a conjunction of subformulas

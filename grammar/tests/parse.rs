@@ -5,7 +5,7 @@ use missionc_grammar::parse;
 fn case_study_parses() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../examples/case_study.mission"
+        "/../tests/fixtures/partition.mission"
     ))
     .unwrap();
     let p = parse(&text);

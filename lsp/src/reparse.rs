@@ -82,7 +82,7 @@ mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
     use super::*;
 
-    const CASE_STUDY: &str = include_str!("../../examples/case_study.mission");
+    const CASE_STUDY: &str = include_str!("../../tests/fixtures/partition.mission");
 
     /// The AST with its spans (`Debug` prints them; `PartialEq` ignores them).
     fn full(text: &str) -> Option<String> {

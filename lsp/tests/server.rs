@@ -6,7 +6,7 @@ mod client;
 use client::Client;
 use serde_json::{json, Value};
 
-const CASE_STUDY: &str = include_str!("../../examples/case_study.mission");
+const CASE_STUDY: &str = include_str!("../../tests/fixtures/partition.mission");
 const URI: &str = "file:///work/case_study.mission";
 
 /// The LSP position (0-based line, UTF-16 column) of the `nth` (0-based)
@@ -105,10 +105,10 @@ fn case_study_is_clean_and_navigable() {
     let r5 = pos(CASE_STUDY, "r5,", 0, 0);
     let text = hover_text(&mut c, r5);
     assert!(
-        text.contains("region r5 = box [0.00, 0.25] .. [0.25, 0.625]"),
+        text.contains("region r5 = box [0.00, 0.25] .. [0.25, 0.700]"),
         "{text}"
     );
-    assert!(text.contains("box [0, 0.25] .. [0.25, 0.625]"), "{text}");
+    assert!(text.contains("box [0, 0.25] .. [0.25, 0.7]"), "{text}");
     assert!(text.contains("labels: `b`"), "{text}");
     assert!(text.contains("line 46: label `b`"), "{text}");
 

@@ -1,42 +1,12 @@
-//! `ẋ = A x + B u` under a zero-order hold: `x⁺ = A_d x + B_d u` with
-//! `A_d = e^{AΔt}`, `B_d = ∫_0^{Δt} e^{As} ds B` (SEMANTICS.md §11), from one
-//! matrix exponential of the augmented matrix `[[A, B], [0, 0]] Δt`, whose
-//! exponential is `[[A_d, B_d], [0, I]]`.
+//! `ẋ = A x + B u` under a zero-order hold, `x⁺ = A_d x + B_d u` with
+//! `A_d = e^{AΔt}`, `B_d = ∫_0^{Δt} e^{As} ds B`, and region membership. The
+//! discretisation lives in `missionc_compiler::timing`, so the transition
+//! system's durations and the runtime integrate the same loop.
 
-use missionc_compiler::model::{CheckedMission, Dynamics, RegionId};
-use nalgebra::{DMatrix, DVector};
+use missionc_compiler::model::{CheckedMission, RegionId};
+use nalgebra::DVector;
 
-/// The exact discretisation of a plant at a sample period.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Discretised {
-    /// `e^{AΔt}`.
-    pub ad: DMatrix<f64>,
-    /// `∫_0^{Δt} e^{As} ds B`.
-    pub bd: DMatrix<f64>,
-    /// The sample period.
-    pub dt: f64,
-}
-
-impl Discretised {
-    /// Discretises `plant` at `dt` (positive, as `check` guarantees).
-    pub fn new(plant: &Dynamics, dt: f64) -> Discretised {
-        let (n, m) = (plant.a.nrows(), plant.b.ncols());
-        let mut aug = DMatrix::zeros(n + m, n + m);
-        aug.view_mut((0, 0), (n, n)).copy_from(&(&plant.a * dt));
-        aug.view_mut((0, n), (n, m)).copy_from(&(&plant.b * dt));
-        let e = aug.exp();
-        Discretised {
-            ad: e.view((0, 0), (n, n)).into_owned(),
-            bd: e.view((0, n), (n, m)).into_owned(),
-            dt,
-        }
-    }
-
-    /// One sample: `A_d x + B_d u`.
-    pub fn step(&self, x: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
-        &self.ad * x + &self.bd * u
-    }
-}
+pub use missionc_compiler::timing::{inside, Discretised};
 
 /// The region whose box contains `x` (boxes are closed; on a shared facet the
 /// first declared wins). A linear scan: the runtime asks about the current
@@ -48,18 +18,12 @@ pub fn locate(m: &CheckedMission, x: &DVector<f64>) -> Option<RegionId> {
         .map(|i| RegionId(i as u32))
 }
 
-/// Whether `x` lies in the region's closed box.
-pub fn inside(r: &missionc_compiler::model::Region, x: &DVector<f64>) -> bool {
-    x.len() == r.min.len()
-        && x.iter()
-            .zip(r.min.iter().zip(&r.max))
-            .all(|(v, (a, b))| v >= a && v <= b)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use missionc_compiler::model::Dynamics;
     use missionc_diagnostics::Span;
+    use nalgebra::DMatrix;
 
     fn plant(a: &[f64], b: &[f64], n: usize) -> Dynamics {
         let m = b.len() / n;

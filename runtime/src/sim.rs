@@ -15,7 +15,7 @@
 //! re-plans its task. Agents act in declaration order, so runs are
 //! deterministic.
 
-use crate::dynamics::{inside, locate, Discretised};
+use crate::dynamics::{inside, locate};
 use crate::mixed::{box_distance, kappa};
 use missionc_compiler::learn::{learn, Learner, Line};
 use missionc_compiler::model::{CheckedMission, OperatorKind, RegionId};
@@ -23,7 +23,8 @@ use missionc_compiler::plan::{
     dangerous, step_cost, AgentModel, Plan, Product, Search, Start, State,
 };
 use missionc_compiler::tahd::{LocationId, Step, Tahd};
-use missionc_compiler::wts::{center, Controller, Wts, ARRIVAL_TOLERANCE};
+use missionc_compiler::timing::{first_steps, NominalLoop};
+use missionc_compiler::wts::{center, ARRIVAL_TOLERANCE};
 use nalgebra::DVector;
 
 /// Most agent-steps of one simulation: `agents × horizon / dt` is checked
@@ -100,15 +101,19 @@ pub struct AgentTrace {
     pub visited: Vec<(RegionId, f64)>,
     /// The first plan's costs.
     pub initial_plan: Costs,
-    /// The last plan's costs (a whole-run plan: accrued costs included).
+    /// The last plan's costs: the real costs accrued when it was made plus
+    /// the estimated costs of the rest (Table II's "final plan, estimate").
     pub final_plan: Costs,
     /// §4 cost of `visited` with the real entry times.
     pub real: Costs,
-    /// The real cost of the initial trajectory: the same mission simulated
-    /// without human input (Table II's "initial plan, real").
+    /// The real cost of executing the initial plan: the agent simulated
+    /// alone, with no human and no other agent (Table II's "initial plan,
+    /// real").
     pub initial_real: Costs,
     /// The first plan's regions.
     pub initial_regions: Vec<RegionId>,
+    /// The first plan's estimated entry times, one per region.
+    pub initial_times: Vec<f64>,
     /// The estimate of h at the end.
     pub h: f64,
     /// Whether the task was completed (an accepting state reached).
@@ -141,9 +146,11 @@ struct Other {
 struct Agent<'a> {
     index: usize,
     product: Product<'a>,
-    ctl: Controller<'a>,
-    disc: Discretised,
+    nominal: NominalLoop<'a>,
     x: DVector<f64>,
+    /// Whether the agent has reached the hub of its current region since it
+    /// entered it (the controller then heads for the next one).
+    hub: bool,
     state: State,
     tau_dc_dd: (f64, f64),
     plan: Vec<RegionId>,
@@ -195,37 +202,6 @@ pub fn real_costs(
         dd,
         dh: h * dc + (1.0 - h) * dd,
     })
-}
-
-/// The §4 cost of a route of regions timed with the WTS durations, if every
-/// step is a transition and the route ends accepting.
-fn estimate(
-    m: &CheckedMission,
-    wts: &Wts,
-    tahd: &Tahd,
-    visited: &[(RegionId, f64)],
-    h: f64,
-) -> Option<Costs> {
-    let mut timed = Vec::with_capacity(visited.len());
-    let mut t = 0.0;
-    for (i, &(r, _)) in visited.iter().enumerate() {
-        if i > 0 {
-            let prev = visited[i - 1].0;
-            t += wts.outgoing(prev).iter().find(|tr| tr.to == r)?.duration;
-        }
-        timed.push((r, t));
-    }
-    let mut loc = tahd.initial();
-    for &(r, t) in &timed {
-        loc = match tahd.step(loc, &|p| m.holds(p, r), t) {
-            Step::To(l) => l,
-            _ => return None,
-        };
-    }
-    if !tahd.accepting(loc) {
-        return None;
-    }
-    real_costs(m, tahd, &timed, h)
 }
 
 /// Why a simulation could not run.
@@ -292,20 +268,17 @@ pub fn simulate_with(
     scripts: &[Option<Script>],
     progress: &mut dyn FnMut(f64),
 ) -> Result<Trace, SimError> {
-    let mut trace = run(m, models, scripts, progress)?;
-    if !m.operators.is_empty() {
-        // The initial trajectory: the same mission with nobody steering.
-        let alone = CheckedMission {
-            operators: Vec::new(),
-            ..m.clone()
-        };
-        let plain = run(&alone, models, &[], &mut |_| {})?;
-        for (a, p) in trace.agents.iter_mut().zip(plain.agents) {
+    let mut trace = run(m, models, scripts, progress, None)?;
+    // Table II's "initial plan, real": the initial plan executed by each agent
+    // alone, with no human and no other agent in the way.
+    let alone = CheckedMission {
+        operators: Vec::new(),
+        ..m.clone()
+    };
+    for (i, a) in trace.agents.iter_mut().enumerate() {
+        let plain = run(&alone, models, &[], &mut |_| {}, Some(i))?;
+        if let Some(p) = plain.agents.into_iter().next() {
             a.initial_real = p.real;
-        }
-    } else {
-        for a in &mut trace.agents {
-            a.initial_real = a.real;
         }
     }
     Ok(trace)
@@ -316,6 +289,7 @@ fn run(
     models: &Models,
     scripts: &[Option<Script>],
     progress: &mut dyn FnMut(f64),
+    only: Option<usize>,
 ) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
@@ -329,9 +303,14 @@ fn run(
     let thin = ((0.005 / sim.dt).round() as usize).max(1);
     let mut agents: Vec<Agent<'_>> = Vec::new();
     for (i, a) in m.agents.iter().enumerate() {
+        if only.is_some_and(|j| j != i) {
+            continue;
+        }
         let product = models.0[i].product(m, a);
         let plant = &m.dynamics[a.dynamics];
-        let ctl = Controller::new(plant).ok_or_else(|| SimError::NoController(a.name.clone()))?;
+        let nominal = NominalLoop::new(plant, sim.dt)
+            .ok_or_else(|| SimError::NoController(a.name.clone()))?;
+        let x = center(m, a.start);
         let start = product
             .initial()
             .ok_or_else(|| SimError::NoPlan(a.name.clone()))?;
@@ -343,9 +322,9 @@ fn run(
         let n = plant.b.ncols();
         agents.push(Agent {
             index: i,
-            ctl,
-            disc: Discretised::new(plant, sim.dt),
-            x: center(m, a.start),
+            nominal,
+            x,
+            hub: true,
             state: start.state,
             tau_dc_dd: (0.0, 0.0),
             plan: regions.clone(),
@@ -365,6 +344,7 @@ fn run(
                 real: Costs::default(),
                 initial_real: Costs::default(),
                 initial_regions: regions,
+                initial_times: plan.steps.iter().map(|s| s.time).collect(),
                 h: a.preference.h,
                 done: false,
             },
@@ -411,7 +391,7 @@ fn run(
                         .any(|tr| occupied_all.iter().all(|&o| o != tr.to)),
                 })
                 .collect();
-            let script = scripts.get(i).and_then(|x| x.as_ref());
+            let script = scripts.get(agents[i].index).and_then(|x| x.as_ref());
             step_agent(
                 m,
                 &mut agents[i],
@@ -431,21 +411,6 @@ fn run(
     for a in agents {
         let mut tr = a.trace;
         tr.real = real_costs(m, &models.0[a.index].tahd, &tr.visited, a.h).unwrap_or_default();
-        // The final plan's estimate, as the paper's Table II has it: the route
-        // actually taken (detours included), timed with the transition
-        // system's over-approximated durations. Kept as the last search's
-        // estimate when the route is not a run of the transition system.
-        if tr.done {
-            if let Some(est) = estimate(
-                m,
-                &models.0[a.index].wts,
-                &models.0[a.index].tahd,
-                &tr.visited,
-                a.h,
-            ) {
-                tr.final_plan = est;
-            }
-        }
         tr.h = a.h;
         out.push(tr);
     }
@@ -464,14 +429,37 @@ fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<Re
         .collect()
 }
 
-fn replan(a: &mut Agent<'_>, t: f64, why: &'static str, blocked: Vec<RegionId>) -> bool {
-    let start = Start {
-        state: a.state,
-        tau: t,
-        dc: a.tau_dc_dd.0,
-        dd: a.tau_dc_dd.1,
-    };
+impl Agent<'_> {
+    /// The search start now: the costs accrued up to the last region entry
+    /// plus those of the stay since (charged by the current location).
+    fn start_at(&self, t: f64) -> Start {
+        let entered = self.trace.visited.last().map_or(0.0, |v| v.1);
+        let (dc, dd) = step_cost(self.product.tahd, self.state.location, entered, t);
+        Start {
+            state: self.state,
+            tau: t,
+            dc: self.tau_dc_dd.0 + dc,
+            dd: self.tau_dc_dd.1 + dd,
+        }
+    }
+
+    fn refresh_from_here(&mut self, m: &CheckedMission) {
+        let here = self.state.region;
+        let steps = first_steps(m, self.product.wts, &self.nominal, &self.x, here, self.hub);
+        self.product.from_here = Some((here, steps));
+    }
+}
+
+fn replan(
+    m: &CheckedMission,
+    a: &mut Agent<'_>,
+    t: f64,
+    why: &'static str,
+    blocked: Vec<RegionId>,
+) -> bool {
+    let start = a.start_at(t);
     a.product.blocked = blocked;
+    a.refresh_from_here(m);
     let result = a.product.plan(start, a.h, Search::Exact);
     a.product.blocked.clear();
     match result {
@@ -514,7 +502,7 @@ fn step_agent(
         if (&a.x - center(m, last)).amax() <= tol {
             if a.temporary {
                 a.temporary = false;
-                if !replan(a, t, "resume", Vec::new()) {
+                if !replan(m, a, t, "resume", Vec::new()) {
                     a.trace.done = true;
                 }
                 return;
@@ -532,7 +520,7 @@ fn step_agent(
     if goal_region != here && occupied.contains(&goal_region) {
         if a.waited == 0.0 {
             let blocked: Vec<RegionId> = occupied.to_vec();
-            if replan(a, t, "collision", blocked) {
+            if replan(m, a, t, "collision", blocked) {
                 goal_region = a.plan.get(a.next).copied().unwrap_or(here);
             }
         }
@@ -590,11 +578,19 @@ fn step_agent(
                 }
             }
         }
-    } else {
+    } else if a.waited > 0.0 {
+        // The way is free again: the wait changed the schedule, so plan the
+        // rest anew (the estimate then includes the time spent waiting).
         a.waited = 0.0;
+        if !a.temporary && replan(m, a, t, "resume", Vec::new()) {
+            goal_region = a.plan.get(a.next).copied().unwrap_or(here);
+            if goal_region != here && occupied.contains(&goal_region) {
+                goal_region = here;
+            }
+        }
     }
-    let goal = center(m, goal_region);
-    let u_r = a.ctl.input(&a.x, &goal);
+    let goal = NominalLoop::target(m, here, goal_region, &a.x, &mut a.hub);
+    let u_r = a.nominal.ctl.input(&a.x, &goal);
     // A scripted human: the last input at or before t, bounded by the human u_max.
     if let Some(sc) = script {
         let i = sc.partition_point(|(ts, _)| *ts <= t + 1e-12);
@@ -620,12 +616,8 @@ fn step_agent(
         k.is_multiple_of(human_every),
     ) {
         if let OperatorKind::TrueH(h_star) = op.kind {
-            let start = Start {
-                state: a.state,
-                tau: t,
-                dc: a.tau_dc_dd.0,
-                dd: a.tau_dc_dd.1,
-            };
+            let start = a.start_at(t);
+            a.refresh_from_here(m);
             let wanted = a.product.plan(start, h_star, Search::Exact).ok();
             let pref = wanted.and_then(|p| p.steps.get(1).map(|s| s.state.region));
             let new_goal = pref.filter(|r| Some(r) != a.plan.get(a.next) && !a.temporary);
@@ -665,7 +657,7 @@ fn step_agent(
         .map(|&r| box_distance(&m.regions[r.0 as usize], &a.x))
         .fold(f64::INFINITY, f64::min);
     let mut kap = kappa(d_t, agent.kappa.margin, agent.kappa.epsilon);
-    let mut x1 = a.disc.step(&a.x, &(&u_r + &a.u_h * kap));
+    let mut x1 = a.nominal.disc.step(&a.x, &(&u_r + &a.u_h * kap));
     let mut r1 = region_of(m, &x1, here, goal_region);
     let (tahd, loc, t1) = (a.product.tahd, a.state.location, t + sim.dt);
     let violates = |r: Option<RegionId>| {
@@ -677,7 +669,7 @@ fn step_agent(
     let dead_end = |r: Option<RegionId>| r.is_some_and(|r| r != here && bad.contains(&r));
     if kap > 0.0 && (violates(r1) || dead_end(r1) || collides(r1) || r1.is_none()) {
         kap = 0.0;
-        x1 = a.disc.step(&a.x, &u_r);
+        x1 = a.nominal.disc.step(&a.x, &u_r);
         r1 = region_of(m, &x1, here, goal_region);
         // One event per stretch of shielded steps.
         let shielded_just_now = a
@@ -732,18 +724,15 @@ fn step_agent(
                 region: r,
                 location: loc,
             };
+            a.hub = false;
             a.trace.visited.push((r, t1));
             if a.plan.get(a.next) == Some(&r) {
                 a.next += 1;
             } else if !a.temporary && kap > 0.0 && a.u_h.amax() > 0.0 {
                 // The human changed the region sequence: learn h, then re-plan.
-                let start = Start {
-                    state: a.state,
-                    tau: t1,
-                    dc: a.tau_dc_dd.0,
-                    dd: a.tau_dc_dd.1,
-                };
+                let start = a.start_at(t1);
                 let saved = a.h;
+                a.refresh_from_here(m);
                 if let Ok(l) = learn(&a.product, start, &a.earlier, Learner::Exact) {
                     a.h = l.h;
                     a.trace.events.push(Event {
@@ -751,7 +740,7 @@ fn step_agent(
                         kind: EventKind::HUpdate(l.h),
                     });
                 }
-                if !replan(a, t1, "human", Vec::new()) {
+                if !replan(m, a, t1, "human", Vec::new()) {
                     a.h = saved;
                 }
                 // The new plan is one more earlier suggestion for the next learning step.
@@ -760,7 +749,13 @@ fn step_agent(
             } else if !a.temporary {
                 // The closed loop itself took another region (a corner, a
                 // re-planned route): re-plan from here, without learning.
-                replan(a, t1, "deviation", Vec::new());
+                replan(m, a, t1, "deviation", Vec::new());
+            }
+            if a.human_goal == Some(r) {
+                // The simulated human has steered the agent where it wanted:
+                // it lets go until its next chance to act.
+                a.human_goal = None;
+                a.u_h = DVector::zeros(a.u_h.len());
             }
         }
     }

@@ -79,39 +79,61 @@ fn the_case_study() {
     let models = Models::new(&m);
     let t = simulate(&m, &models).unwrap();
     audit(&m, &t);
-    let ag1 = &t.agents[0];
-    assert!(ag1.done && t.agents[1].done);
-    // The human steers agent 1 into the yellow r5; it learns h = 1 and its dh falls.
-    let r5 = RegionId(m.regions.iter().position(|r| r.name == "r5").unwrap() as u32);
-    assert_eq!(ag1.visited[1].0, r5);
+    let id = |name: &str| RegionId(m.regions.iter().position(|r| r.name == name).unwrap() as u32);
+    let (ag1, ag2) = (&t.agents[0], &t.agents[1]);
+    assert!(ag1.done && ag2.done);
+    // Table II, agent 1: the initial plan (via r3) misses c's deadline and
+    // spends time in yellow, its real execution too.
+    assert!(ag1.initial_regions.contains(&id("r3")));
+    assert!(ag1.initial_plan.dc > 0.0 && ag1.initial_plan.dd > 0.0);
+    assert!(ag1.initial_real.dc > 0.0 && ag1.initial_real.dd > 0.0);
+    // The human steers it into r5 instead of r3, not at t = 0; it learns h = 1.
+    let entered_r5 = ag1.visited.iter().find(|v| v.0 == id("r5")).unwrap().1;
+    assert!((0.045..=0.15).contains(&entered_r5), "{entered_r5}");
+    assert!(!ag1.visited.iter().any(|v| v.0 == id("r3")));
     assert!(ag1.events.iter().any(|e| e.kind == EventKind::HUpdate(1.0)));
     assert_eq!(ag1.h, 1.0);
+    // Its final plan meets the deadlines (dc = 0) through yellow (dd > 0).
+    assert_eq!((ag1.final_plan.dc, ag1.real.dc), (0.0, 0.0));
+    assert!(ag1.final_plan.dd > 0.0 && ag1.real.dd > 0.0);
     assert!(ag1.final_plan.dh < ag1.initial_plan.dh);
-    // The agents block each other at the corridor; agent 2 steps into the pocket r13.
-    assert!(
-        ag1.events.iter().any(|e| e.kind == EventKind::Wait),
-        "{:?}",
-        ag1.events
-    );
-    let r13 = RegionId(m.regions.iter().position(|r| r.name == "r13").unwrap() as u32);
-    assert!(t.agents[1].visited.iter().any(|v| v.0 == r13));
-    // Agent 2 cannot re-plan around the corridor: it waits, then steps aside.
-    assert!(t.agents[1].events.iter().any(|e| e.kind == EventKind::Wait));
-    assert!(t.agents[1]
+    // The agents block each other in the corridor; agent 2 waits, cannot
+    // re-plan around, and steps into the pocket r13.
+    let first_wait = ag2
         .events
         .iter()
-        .any(|e| e.kind == EventKind::TemporaryTask(r13)));
-    // Table II's pattern: agent 2's estimate rises with the detour, and the real
-    // distances are below the estimates.
-    let ag2 = &t.agents[1];
-    assert!(
-        ag2.final_plan.dh > ag2.initial_plan.dh,
-        "{:?} vs {:?}",
-        ag2.final_plan,
-        ag2.initial_plan
-    );
+        .find(|e| e.kind == EventKind::Wait)
+        .unwrap()
+        .t;
+    assert!((0.15..=0.35).contains(&first_wait), "{first_wait}");
+    assert!(ag1.events.iter().any(|e| e.kind == EventKind::Wait));
+    assert!(ag2
+        .events
+        .iter()
+        .any(|e| e.kind == EventKind::TemporaryTask(id("r13"))));
+    // Agent 2's estimated and real dh rise with the detour.
+    assert!(ag2.final_plan.dh > ag2.initial_plan.dh);
+    assert!(ag2.real.dh > ag2.initial_real.dh);
+    // Real values never exceed the estimates, and are at least 0.8 of them
+    // where the estimate is not ~0.
     for a in &t.agents {
-        assert!(a.real.dh <= a.final_plan.dh + 1e-9);
+        for (est, real) in [
+            (a.initial_plan.dc, a.initial_real.dc),
+            (a.initial_plan.dd, a.initial_real.dd),
+            (a.initial_plan.dh, a.initial_real.dh),
+            (a.final_plan.dc, a.real.dc),
+            (a.final_plan.dd, a.real.dd),
+            (a.final_plan.dh, a.real.dh),
+        ] {
+            assert!(
+                real <= est + 1e-9,
+                "{}: real {real} > estimate {est}",
+                a.agent
+            );
+            if est > 1e-3 {
+                assert!(real >= 0.8 * est, "{}: real {real} < 0.8 × {est}", a.agent);
+            }
+        }
     }
     // Deterministic.
     assert_eq!(simulate(&m, &models).unwrap(), t);

@@ -160,7 +160,7 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
 
 #[test]
 fn the_case_study_proves() {
-    let m = mission("examples/case_study.mission");
+    let m = mission("tests/fixtures/partition.mission");
     let reports = verify(&m, &Options::default(), &Z3::default());
     assert_eq!(reports.len(), 2);
     for r in &reports {
@@ -212,7 +212,7 @@ fn a_counterexample_that_bounded_model_checking_cannot_reach_is_unknown() {
     // At the human's period (0.015 s) one sample is long enough for agent 1's
     // human to break several steps; some of those states are not reachable
     // within the bound.
-    let m = mission("examples/case_study.mission");
+    let m = mission("tests/fixtures/partition.mission");
     let opts = Options {
         agent: Some("ag1".into()),
         dt: Some(0.015),
@@ -278,7 +278,7 @@ impl Rng {
 
 #[test]
 fn a_randomised_adversarial_human_never_breaks_a_proved_mission() {
-    let m = mission("examples/case_study.mission");
+    let m = mission("tests/fixtures/partition.mission");
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     for agent in 0..m.agents.len() {
         let rt = Runtime::new(&m, agent, m.simulation.dt);
@@ -335,7 +335,7 @@ fn a_randomised_adversarial_human_never_breaks_a_proved_mission() {
 
 #[test]
 fn the_certificate_rejects_a_wrong_cost_and_a_hard_violation() {
-    let m = mission("examples/case_study.mission");
+    let m = mission("tests/fixtures/partition.mission");
     let a = &m.agents[0];
     let rt = Runtime::new(&m, 0, m.simulation.dt);
     let subs: Vec<_> = a
@@ -480,7 +480,7 @@ fn the_forbidden_set_follows_the_time_window_of_each_plan_step() {
         region b = box [1, 0] .. [2, 1];
         region c = box [2, 0] .. [3, 1];
         region z = box [1, 1] .. [2, 2] label zone;
-        dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; gain = 2; }
+        dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 0.5; }
         agent r { dynamics p; start a; hard: G[0, 1] !zone; soft: F <= 10 c; }";
     let m = missionc_compiler::check(text).mission.unwrap();
     let rec = Recorder::<Z3>::new(None);
