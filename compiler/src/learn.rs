@@ -106,7 +106,7 @@ pub fn follow(
         ));
     }
     let mut run = vec![(first, 0.0)];
-    for &r in rest {
+    for (i, &r) in rest.iter().enumerate() {
         let Some(t) = product
             .wts
             .outgoing(cur.state.region)
@@ -119,7 +119,7 @@ pub fn follow(
                 name(r)
             ));
         };
-        let arrive = cur.tau + t.duration;
+        let arrive = cur.tau + product.duration(t, i == 0);
         let loc = match product
             .tahd
             .step(cur.state.location, &|p| m.holds(p, r), arrive)

@@ -262,9 +262,10 @@ impl<'a> Product<'a> {
         }
     }
 
-    /// The duration of a transition, from where the agent is when `first`
-    /// (the search's first step) and [`Product::from_here`] has it.
-    fn duration(&self, t: &crate::wts::Transition, first: bool) -> f64 {
+    /// The duration of a transition; for the first step of a run from the
+    /// region [`Product::from_here`] is about, the duration from where the
+    /// agent is.
+    pub fn duration(&self, t: &crate::wts::Transition, first: bool) -> f64 {
         match &self.from_here {
             Some((here, steps)) if first && *here == t.from => steps
                 .iter()
