@@ -88,6 +88,41 @@ fn half_widths(r: &Region) -> Vec<f64> {
         .collect()
 }
 
+/// The parameters `[lo, hi]` of the segment `a + λ (b − a)`, `λ ∈ [0, 1]`,
+/// inside a closed box, if any.
+fn clip(r: &Region, a: &DVector<f64>, b: &DVector<f64>) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for k in 0..a.len() {
+        let d = b[k] - a[k];
+        if d == 0.0 {
+            if a[k] < r.min[k] || a[k] > r.max[k] {
+                return None;
+            }
+            continue;
+        }
+        let (t0, t1) = ((r.min[k] - a[k]) / d, (r.max[k] - a[k]) / d);
+        lo = lo.max(t0.min(t1));
+        hi = hi.min(t0.max(t1));
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Whether the segment from `a` to `b` lies in the union of two boxes: the
+/// part in each convex box is an interval of the segment's parameter.
+pub fn segment_in_union(r: &Region, q: &Region, a: &DVector<f64>, b: &DVector<f64>) -> bool {
+    let covers = |(lo, hi): (f64, f64)| lo <= 0.0 && hi >= 1.0;
+    match (clip(r, a, b), clip(q, a, b)) {
+        (Some(i), Some(j)) => {
+            covers(i)
+                || covers(j)
+                || (i.0 <= 0.0 && j.1 >= 1.0 && j.0 <= i.1)
+                || (j.0 <= 0.0 && i.1 >= 1.0 && i.0 <= j.1)
+        }
+        (Some(i), None) | (None, Some(i)) => covers(i),
+        (None, None) => false,
+    }
+}
+
 /// `‖W⁻¹(x − c)‖∞` of a region: 1 on its boundary, 0 at its centre.
 pub fn scaled_distance(r: &Region, x: &DVector<f64>) -> f64 {
     x.iter()
@@ -165,13 +200,16 @@ impl<'a> NominalLoop<'a> {
         for n in 1..=cap {
             let c = Self::target(m, here, next, &x, &mut hub);
             let u = self.ctl.input(&x, &c);
-            x = self.disc.step(&x, &u);
-            let (in_h, in_n) = (inside(rh, &x), inside(rn, &x));
+            let x1 = self.disc.step(&x, &u);
+            let (in_h, in_n) = (inside(rh, &x1), inside(rn, &x1));
+            // The chord between samples (the path itself when A = 0).
+            let chord = segment_in_union(rh, rn, &x, &x1);
+            x = x1;
+            if !chord || !in_h && !in_n || !x.iter().all(|v| v.is_finite()) {
+                return Transit::Left(n);
+            }
             if in_n && !in_h {
                 return Transit::Entered(n);
-            }
-            if !in_h && !in_n || !x.iter().all(|v| v.is_finite()) {
-                return Transit::Left(n);
             }
         }
         Transit::Timeout
@@ -473,6 +511,40 @@ pub fn transit_bound(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn region(min: [f64; 2], max: [f64; 2]) -> Region {
+        Region {
+            name: String::new(),
+            min: min.to_vec(),
+            max: max.to_vec(),
+            labels: Vec::new(),
+            span: Default::default(),
+        }
+    }
+
+    #[test]
+    fn segments_in_two_boxes_against_dense_sampling() {
+        let (r, q) = (
+            region([0.0, 0.0], [1.0, 1.0]),
+            region([1.0, 0.0], [2.0, 0.5]),
+        );
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 0.2
+        };
+        for _ in 0..2000 {
+            let a = DVector::from_vec(vec![next(), next() / 2.0]);
+            let b = DVector::from_vec(vec![next(), next() / 2.0]);
+            let dense = (0..=2000).all(|i| {
+                let x = &a + (&b - &a) * (f64::from(i) / 2000.0);
+                inside(&r, &x) || inside(&q, &x)
+            });
+            assert_eq!(segment_in_union(&r, &q, &a, &b), dense, "{a} {b}");
+        }
+    }
 
     #[test]
     fn phi_is_the_series_tail() {

@@ -130,3 +130,31 @@ fn a_large_grid_abstracts() {
     let (w, _) = Wts::build(&m, &m.dynamics[0]);
     assert_eq!(w.transitions.len(), 4 * 100 * 99);
 }
+
+#[test]
+fn a_path_that_cuts_a_third_region_between_samples_is_left_out() {
+    // `side` shares only the top of `big`'s right facet; the way from `big`'s
+    // hub to `side`'s centre crosses `red` below it. At k dt = 1 (the loop
+    // lands on each target in one sample) and at k dt = 1.5 (it overshoots,
+    // outside the proven analysis) alike, big -> side is not a transition.
+    for (gain, dt) in [(10.0, 0.1), (15.0, 0.1), (2.0, 0.001)] {
+        let m = mission(&format!(
+            "region big = box [0, 0] .. [1, 1];\nregion side = box [1, 0.9] .. [2, 1];\n\
+             region red = box [1, 0] .. [2, 0.9];\n\
+             dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100; gain = {gain}; }}\n\
+             simulation {{ dt = {dt}; }}\n"
+        ));
+        let (w, d) = Wts::build(&m, &m.dynamics[0]);
+        let names = pairs(&m, &w);
+        assert!(
+            !names.iter().any(|(a, b, _)| a == "big" && b == "side"),
+            "gain {gain}, dt {dt}: {names:?}"
+        );
+        assert!(d.iter().any(|d| d.code.as_str() == "M0314"), "{d:?}");
+        // big -> red is fine where the loop does not overshoot (at k dt = 1.5
+        // it jumps past red's far side, and is left out too).
+        if gain * dt <= 1.0 {
+            assert!(names.iter().any(|(a, b, _)| a == "big" && b == "red"));
+        }
+    }
+}
