@@ -19,9 +19,7 @@ use crate::dynamics::{inside, locate};
 use crate::mixed::{box_distance, kappa};
 use missionc_compiler::learn::{learn, Learner, Line};
 use missionc_compiler::model::{CheckedMission, OperatorKind, RegionId};
-use missionc_compiler::plan::{
-    dangerous, step_cost, AgentModel, Plan, Product, Search, Start, State,
-};
+use missionc_compiler::plan::{step_cost, AgentModel, Plan, Product, Search, Start, State};
 use missionc_compiler::tahd::{LocationId, Step, Tahd};
 use missionc_compiler::timing::{first_steps, NominalLoop};
 use missionc_compiler::wts::{center, ARRIVAL_TOLERANCE};
@@ -148,6 +146,9 @@ struct Agent<'a> {
     product: Product<'a>,
     nominal: NominalLoop<'a>,
     x: DVector<f64>,
+    /// The finite time bounds of the agent's specification, sorted: the
+    /// forbidden set can change when one passes.
+    bounds: Vec<f64>,
     /// Whether the agent has reached the hub of its current region since it
     /// entered it (the controller then heads for the next one).
     hub: bool,
@@ -162,11 +163,10 @@ struct Agent<'a> {
     temporary: bool,
     u_h: DVector<f64>,
     human_goal: Option<RegionId>,
-    /// Cached forbidden regions: (location, time computed, regions).
-    bad: (LocationId, f64, Vec<RegionId>),
-    /// `Q_T` of the current plan's product (§7): states from which no
-    /// accepting state is reachable.
-    q_t: std::collections::HashSet<State>,
+    /// Cached forbidden regions near the agent (for κ's `d_t`): the
+    /// location, the region, the epoch of the specification's time bounds
+    /// and the time they were computed at, and the regions.
+    bad: (LocationId, RegionId, usize, f64, Vec<RegionId>),
 }
 
 fn costs(p: &Plan, h: f64) -> Costs {
@@ -322,6 +322,7 @@ fn run(
         let n = plant.b.ncols();
         agents.push(Agent {
             index: i,
+            bounds: time_bounds(product.tahd),
             nominal,
             x,
             hub: true,
@@ -352,8 +353,13 @@ fn run(
             temporary: false,
             u_h: DVector::zeros(n),
             human_goal: None,
-            bad: (LocationId(u32::MAX), f64::NEG_INFINITY, Vec::new()),
-            q_t: product.dead_ends(start, a.preference.h),
+            bad: (
+                LocationId(u32::MAX),
+                a.start,
+                0,
+                f64::NEG_INFINITY,
+                Vec::new(),
+            ),
             product,
         });
     }
@@ -421,6 +427,29 @@ fn run(
     })
 }
 
+/// The finite bounds `a`, `b` of every subformula, sorted and deduplicated.
+fn time_bounds(tahd: &Tahd) -> Vec<f64> {
+    let mut v: Vec<f64> = tahd
+        .monitors
+        .iter()
+        .flat_map(|mo| [mo.sub.a, mo.sub.b])
+        .filter(|b| b.is_finite() && *b > 0.0)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// The ∞-norm gap between two boxes (0 when they touch or overlap).
+fn box_gap(p: &missionc_compiler::model::Region, q: &missionc_compiler::model::Region) -> f64 {
+    p.min
+        .iter()
+        .zip(&p.max)
+        .zip(q.min.iter().zip(&q.max))
+        .map(|((a0, a1), (b0, b1))| (b0 - a1).max(a0 - b1).max(0.0))
+        .fold(0.0, f64::max)
+}
+
 /// Regions whose entry at time `t` would violate the hard specification.
 fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<RegionId> {
     (0..m.regions.len() as u32)
@@ -430,6 +459,32 @@ fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<Re
 }
 
 impl Agent<'_> {
+    /// Whether the task can still be completed after entering `r` at `t`:
+    /// the entry keeps the hard part, and a plan exists from the state it
+    /// leads to at that time (the timed `Q_T^t` of §7, decided by a search on
+    /// the timed product; a search over its label budget counts as yes).
+    fn can_finish_after(&self, m: &CheckedMission, r: RegionId, t: f64) -> bool {
+        let tahd = self.product.tahd;
+        let Step::To(location) = tahd.step(self.state.location, &|p| m.holds(p, r), t) else {
+            return false;
+        };
+        let now = self.start_at(t);
+        let (dc, dd) = (now.dc, now.dd);
+        let start = Start {
+            state: State {
+                region: r,
+                location,
+            },
+            tau: t,
+            dc,
+            dd,
+        };
+        !matches!(
+            self.product.plan(start, self.h, Search::Exact),
+            Err((missionc_compiler::plan::NoPlan::Infeasible, _))
+        )
+    }
+
     /// The search start now: the costs accrued up to the last region entry
     /// plus those of the stay since (charged by the current location).
     fn start_at(&self, t: f64) -> Start {
@@ -464,7 +519,6 @@ fn replan(
     a.product.blocked.clear();
     match result {
         Ok(p) => {
-            a.q_t = a.product.dead_ends(start, a.h);
             a.bad.0 = LocationId(u32::MAX);
             a.plan = p.steps.iter().map(|s| s.state.region).collect();
             a.next = 1;
@@ -638,20 +692,29 @@ fn step_agent(
             };
         }
     }
-    // κ from the distance to the regions the hard part forbids now.
-    // The regions the hard part forbids, for d_t: recomputed when the
-    // location changes or a human period has passed (a deadline can make
-    // more regions forbidden as time goes on). Safety itself does not rely on
-    // this cache: every region entry is checked exactly below.
-    let stale = a.bad.0 != a.state.location || t - a.bad.1 >= sim.human_period;
+    // κ from the distance to the regions whose entry now would violate the
+    // hard part or lead into `Q_T^t` (states from which, entered at this
+    // time, no accepting state can be reached), among the regions near
+    // enough to matter (κ = 1 farther than d_s + ε). Refreshed on every
+    // region entry, when a bound of the specification passes, and every
+    // human period. Safety does not rely on this cache: the entry the step
+    // would make is checked exactly below.
+    let epoch = a.bounds.partition_point(|&b| b < t);
+    let stale = a.bad.0 != a.state.location
+        || a.bad.1 != here
+        || a.bad.2 != epoch
+        || t - a.bad.3 >= sim.human_period;
     if stale {
-        a.bad = (
-            a.state.location,
-            t,
-            dangerous(m, a.product.tahd, &a.q_t, a.state.location, t + sim.dt),
-        );
+        let reach = agent.kappa.margin + agent.kappa.epsilon;
+        let cur = &m.regions[here.0 as usize];
+        let near: Vec<RegionId> = (0..m.regions.len() as u32)
+            .map(RegionId)
+            .filter(|&r| r != here && box_gap(cur, &m.regions[r.0 as usize]) <= reach)
+            .filter(|&r| !a.can_finish_after(m, r, t + sim.dt))
+            .collect();
+        a.bad = (a.state.location, here, epoch, t, near);
     }
-    let bad = a.bad.2.clone();
+    let bad = a.bad.4.clone();
     let d_t = bad
         .iter()
         .map(|&r| box_distance(&m.regions[r.0 as usize], &a.x))
@@ -666,8 +729,9 @@ fn step_agent(
         })
     };
     let collides = |r: Option<RegionId>| r.is_some_and(|r| r != here && occupied.contains(&r));
-    let dead_end = |r: Option<RegionId>| r.is_some_and(|r| r != here && bad.contains(&r));
-    if kap > 0.0 && (violates(r1) || dead_end(r1) || collides(r1) || r1.is_none()) {
+    let dead_end = kap > 0.0
+        && r1.is_some_and(|r| r != here && (bad.contains(&r) || !a.can_finish_after(m, r, t1)));
+    if kap > 0.0 && (violates(r1) || dead_end || collides(r1) || r1.is_none()) {
         kap = 0.0;
         x1 = a.nominal.disc.step(&a.x, &u_r);
         r1 = region_of(m, &x1, here, goal_region);

@@ -253,3 +253,48 @@ fn a_huge_horizon_is_refused_before_running() {
         Err(missionc_runtime::sim::SimError::TooManySteps(_))
     ));
 }
+
+#[test]
+fn a_dead_end_that_only_a_late_entry_makes_is_shielded() {
+    // Hard: reach g by 4.15. Entered at its earliest (about 0.8), the detour
+    // d still leaves time to go back through s to g (d -> s -> g takes about
+    // 3.26); entered where the human pushes it, at about 1.0, it does not. An
+    // untimed Q_T (earliest arrivals) would let the human in; the timed one
+    // keeps the agent out of d, and the deadline holds.
+    let text = "region d = box [-1, 0] .. [0, 1];\n\
+                region s = box [0, 0] .. [4, 1];\n\
+                region g = box [4, 0] .. [5, 1];\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 2; }\n\
+                agent a { dynamics p; start s; hard: F[0, 4.15] g; human { u_max = 20; } }\n\
+                simulation { dt = 0.01; horizon = 8; }\n";
+    let m = mission(text);
+    let models = Models::new(&m);
+    let script = vec![
+        (0.0, vec![0.0, 0.0]),
+        (0.7, vec![-20.0, 0.0]),
+        (1.5, vec![0.0, 0.0]),
+    ];
+    let t =
+        missionc_runtime::sim::simulate_with(&m, &models, &[Some(script)], &mut |_| {}).unwrap();
+    audit(&m, &t);
+    let tr = &t.agents[0];
+    let name = |r: RegionId| m.regions[r.0 as usize].name.as_str();
+    let route: Vec<(&str, f64)> = tr.visited.iter().map(|&(r, t)| (name(r), t)).collect();
+    assert!(!route.iter().any(|v| v.0 == "d"), "{route:?}");
+    let at_g = route.iter().find(|v| v.0 == "g").map(|v| v.1);
+    assert!(at_g.is_some_and(|t| t <= 4.15), "{route:?}");
+    assert!(tr.done);
+    // The human did push, and κ (d_t measured to d once d is a dead end)
+    // took its authority away near d.
+    assert!(
+        tr.samples
+            .iter()
+            .any(|s| s.u_h[0] < 0.0 && s.kappa < 0.5 && s.x[0] < 0.2),
+        "{:?}",
+        tr.samples
+            .iter()
+            .filter(|s| s.x[0] < 0.5)
+            .map(|s| (s.t, s.x[0], s.kappa))
+            .collect::<Vec<_>>()
+    );
+}
