@@ -17,7 +17,10 @@ fn ratios(m: &CheckedMission) -> (Vec<f64>, usize) {
             operators: Vec::new(),
             ..m.clone()
         };
-        let trace = simulate(&alone, &Models::new(&alone)).expect("simulates");
+        let Ok(trace) = simulate(&alone, &Models::new(&alone)) else {
+            println!("  {}: cannot simulate", a.name);
+            continue;
+        };
         let tr = &trace.agents[0];
         let route: Vec<_> = tr.visited.iter().map(|v| v.0).collect();
         if route != tr.initial_regions {
