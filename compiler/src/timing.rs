@@ -142,6 +142,10 @@ pub struct NominalLoop<'a> {
     pub ctl: Controller<'a>,
     /// The zero-order hold at the mission's `dt`.
     pub disc: Discretised,
+    /// `B⁺ A` and `B⁺ (A + k I)`: the input is `−B⁺A c − B⁺(A + kI) e` at
+    /// `x = c + e` while unsaturated.
+    drift: DMatrix<f64>,
+    feedback: DMatrix<f64>,
 }
 
 /// What one nominal run from a point to the next region did.
@@ -158,9 +162,15 @@ pub enum Transit {
 impl<'a> NominalLoop<'a> {
     /// `None` unless `B` has full row rank.
     pub fn new(plant: &'a Dynamics, dt: f64) -> Option<NominalLoop<'a>> {
+        let ctl = Controller::new(plant)?;
+        let n = plant.a.nrows();
+        let drift = ctl.b_pinv() * &plant.a;
+        let feedback = ctl.b_pinv() * (&plant.a + DMatrix::identity(n, n) * plant.gain);
         Some(NominalLoop {
-            ctl: Controller::new(plant)?,
+            ctl,
             disc: Discretised::new(plant, dt),
+            drift,
+            feedback,
         })
     }
 
@@ -326,20 +336,14 @@ impl Scaled {
 }
 
 /// Whether `u` is within `u_max` on the scaled ball of radius `r` around `c`.
-fn unsaturated(
-    ctl: &Controller<'_>,
-    plant: &Dynamics,
-    c: &DVector<f64>,
-    w: &[f64],
-    r: f64,
-) -> bool {
-    let n = w.len();
-    let bp = ctl.b_pinv();
-    let offset = bp * (&plant.a * c);
-    let gain = bp * (&plant.a + DMatrix::identity(n, n) * plant.gain);
-    (0..bp.nrows()).all(|l| {
-        let spread: f64 = (0..n).map(|k| gain[(l, k)].abs() * r * w[k]).sum();
-        offset[l].abs() + spread <= plant.u_max
+fn unsaturated(lp: &NominalLoop<'_>, c: &DVector<f64>, w: &[f64], r: f64) -> bool {
+    let offset = &lp.drift * c;
+    let u_max = lp.ctl.plant().u_max;
+    (0..lp.feedback.nrows()).all(|l| {
+        let spread: f64 = (0..w.len())
+            .map(|k| lp.feedback[(l, k)].abs() * r * w[k])
+            .sum();
+        offset[l].abs() + spread <= u_max
     })
 }
 
@@ -445,15 +449,20 @@ pub fn transit_bound(
         .fold(0.0, f64::max);
     let phase1 = ls.samples(1.0, HUB + 1e-12);
     let phase2 = lg.samples(r, 1.0);
-    let linear = unsaturated(&lp.ctl, plant, &cs, &ws, 1.0)
-        && unsaturated(&lp.ctl, plant, &cg, &wg, r.max(1.0));
+    let linear = unsaturated(lp, &cs, &ws, 1.0) && unsaturated(lp, &cg, &wg, r.max(1.0));
     if let (Some(n1), Some(n2), true, true, true) =
         (phase1, phase2, linear, ls.continuous, lg.continuous)
     {
         // Deviation of the path from the straight segment to `c_g`.
+        // max over n ≤ n₂ of ρⁿ − μⁿ (0 when A = 0, where ρ = μ).
         let mut dev = 0.0f64;
-        for n in 0..=n2 {
-            dev = dev.max(lg.rho.powi(n as i32) - lg.mu.powi(n as i32));
+        if lg.nu > 0.0 {
+            let (mut rn, mut mn) = (1.0f64, 1.0f64);
+            for _ in 0..n2 {
+                rn *= lg.rho;
+                mn *= lg.mu;
+                dev = dev.max(rn - mn);
+            }
         }
         let d = r * (dev + lg.nu);
         let widen: Vec<f64> = wg.iter().map(|w| d * w).collect();
