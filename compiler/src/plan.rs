@@ -310,6 +310,17 @@ impl<'a> Product<'a> {
 
     /// The least-violating plan from `start` for preference `h`.
     pub fn plan(&self, start: Start, h: f64, search: Search) -> Result<Plan, (NoPlan, Stats)> {
+        self.plan_within(start, h, search, self.label_budget)
+    }
+
+    /// [`Product::plan`] with at most `budget` labels.
+    pub fn plan_within(
+        &self,
+        start: Start,
+        h: f64,
+        search: Search,
+        budget: usize,
+    ) -> Result<Plan, (NoPlan, Stats)> {
         let dh = |dc: f64, dd: f64| h * dc + (1.0 - h) * dd;
         let mut labels: Vec<Label> = Vec::new();
         let mut per_state: HashMap<u64, Vec<u32>> = HashMap::new();
@@ -387,7 +398,7 @@ impl<'a> Product<'a> {
                         });
                     }
                 }
-                if labels.len() >= self.label_budget {
+                if labels.len() >= budget {
                     stats.product_states = per_state.len();
                     return Err((NoPlan::Budget, stats));
                 }

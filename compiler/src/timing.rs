@@ -226,10 +226,14 @@ impl<'a> NominalLoop<'a> {
     }
 }
 
+/// Most samples [`first_steps`] simulates for one state; past it the
+/// remaining transitions keep the transition system's bounds.
+pub const FIRST_STEP_BUDGET: usize = 1_000_000;
+
 /// The first-step durations from `x` in `here` (`hub`: whether it has
 /// passed `here`'s hub since entering it): the nominal loop simulated to each
-/// automatic neighbour, times `overapprox`. Explicit transitions keep their
-/// durations.
+/// automatic neighbour, times `overapprox`, within [`FIRST_STEP_BUDGET`].
+/// Explicit transitions keep their durations.
 pub fn first_steps(
     m: &CheckedMission,
     wts: &crate::wts::Wts,
@@ -239,14 +243,27 @@ pub fn first_steps(
     hub: bool,
 ) -> Vec<(RegionId, f64)> {
     let dt = lp.disc.dt;
+    let mut budget = FIRST_STEP_BUDGET;
     wts.outgoing(here)
         .iter()
         .filter(|tr| tr.source == crate::wts::Source::Auto)
         .filter_map(|tr| {
-            let cap = ((4.0 * tr.duration / dt) as usize + 100).min(MAX_TRANSIT_SAMPLES);
+            let cap = ((4.0 * tr.duration / dt) as usize + 100)
+                .min(MAX_TRANSIT_SAMPLES)
+                .min(budget);
             match lp.transit(m, (here, tr.to), x, hub, cap) {
-                Transit::Entered(n) => Some((tr.to, n as f64 * dt * m.overapprox)),
-                _ => None,
+                Transit::Entered(n) => {
+                    budget -= n;
+                    Some((tr.to, n as f64 * dt * m.overapprox))
+                }
+                Transit::Left(n) => {
+                    budget -= n;
+                    None
+                }
+                Transit::Timeout => {
+                    budget -= cap;
+                    None
+                }
             }
         })
         .collect()

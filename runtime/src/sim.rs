@@ -30,6 +30,10 @@ use nalgebra::DVector;
 /// error, not a hang.
 pub const MAX_SIM_STEPS: usize = 20_000_000;
 
+/// Most labels one dead-end check (is there still a plan after entering a
+/// region now?) may create; past it the region counts as not a dead end.
+pub const DEAD_END_LABELS: usize = 100_000;
+
 /// One recorded sample.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sample {
@@ -480,7 +484,8 @@ impl Agent<'_> {
             dd,
         };
         !matches!(
-            self.product.plan(start, self.h, Search::Exact),
+            self.product
+                .plan_within(start, self.h, Search::Exact, DEAD_END_LABELS),
             Err((missionc_compiler::plan::NoPlan::Infeasible, _))
         )
     }
