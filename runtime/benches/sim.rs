@@ -49,7 +49,7 @@ fn grid(agents: usize, side: usize) -> String {
             "agent a{i} {{ dynamics p; start g_{sx}_1; soft: F <= 2 g_{tx}_{side}; }}\n"
         ));
     }
-    s.push_str("simulation { dt = 0.001; horizon = 5; wait_step = 0.01; wait_max = 0.05; }\n");
+    s.push_str("simulation { dt = 0.001; horizon = 12; wait_step = 0.01; wait_max = 0.05; }\n");
     s
 }
 

@@ -704,11 +704,14 @@ fn step_agent(
     // region entry, when a bound of the specification passes, and every
     // human period. Safety does not rely on this cache: the entry the step
     // would make is checked exactly below.
+    // Without a human (no operator, no script) κ weighs nothing: skip it.
+    let human = script.is_some() || m.operators.iter().any(|o| o.agent == a.index);
     let epoch = a.bounds.partition_point(|&b| b < t);
-    let stale = a.bad.0 != a.state.location
-        || a.bad.1 != here
-        || a.bad.2 != epoch
-        || t - a.bad.3 >= sim.human_period;
+    let stale = human
+        && (a.bad.0 != a.state.location
+            || a.bad.1 != here
+            || a.bad.2 != epoch
+            || t - a.bad.3 >= sim.human_period);
     if stale {
         let reach = agent.kappa.margin + agent.kappa.epsilon;
         let cur = &m.regions[here.0 as usize];
@@ -735,6 +738,7 @@ fn step_agent(
     };
     let collides = |r: Option<RegionId>| r.is_some_and(|r| r != here && occupied.contains(&r));
     let dead_end = kap > 0.0
+        && a.u_h.amax() > 0.0
         && r1.is_some_and(|r| r != here && (bad.contains(&r) || !a.can_finish_after(m, r, t1)));
     if kap > 0.0 && (violates(r1) || dead_end || collides(r1) || r1.is_none()) {
         kap = 0.0;
