@@ -1,19 +1,24 @@
-//! The multi-agent simulation loop (first slice of issue 6).
+//! The multi-agent simulation loop.
 //!
-//! Every agent is integrated with the exact zero-order hold at `dt`. Its
-//! nominal controller drives it towards the centre of the next region of its
-//! plan. A simulated human (`operator … { true_h = …; }`) compares, every
+//! Every agent is integrated with the exact zero-order hold at `dt`, driven
+//! by the nominal loop of `missionc_compiler::timing` (towards the centre of
+//! its region until the hub, then towards the next region of its plan), the
+//! loop whose times the transition system bounds (docs/timing.md). A
+//! simulated human (`operator … { true_h = …; }`) compares, every
 //! `human_period`, the agent's plan with the plan optimal for its own `h` and
-//! pushes towards the region it prefers; the push is weighted by `κ` (eq. 6)
-//! with `d_t` measured to the regions whose entry would violate the hard
-//! specification now. A step that would still enter such a region is taken
-//! without the human's input (a shield), so the hard specification holds
-//! whatever the human does. When the region sequence changes the agent
-//! learns `h` and re-plans. Before entering a region another agent occupies,
-//! an agent holds its position and re-plans around it (Algorithm 3); after
-//! `wait_max` it moves out of the way to a free neighbouring region and then
-//! re-plans its task. Agents act in declaration order, so runs are
-//! deterministic.
+//! pushes towards the region it prefers, until the agent has entered it; the
+//! push is weighted by `κ` (eq. 6) with `d_t` measured to the regions near
+//! the agent whose entry now would violate the hard specification or leave
+//! no plan at that time (`Q_T^t`). A step that would still enter such a
+//! region is taken without the human's input (a shield), so the hard
+//! specification holds whatever the human does. When the region sequence
+//! changes the agent learns `h` and re-plans. Before entering a region
+//! another agent occupies, an agent holds its position and re-plans around it
+//! (Algorithm 3); after `wait_max` it moves out of the way to a free
+//! neighbouring region and then re-plans its task; when a wait ends it
+//! re-plans. Every re-plan starts from the agent's state, with the costs
+//! accrued so far and its first step timed from where the agent is. Agents
+//! act in declaration order, so runs are deterministic.
 
 use crate::dynamics::{inside, locate};
 use crate::mixed::{box_distance, kappa};
