@@ -528,7 +528,7 @@ pub fn transit_bound(
         return Err(NoBound::Unreachable);
     }
     Ok(Bound {
-        samples: worst + worst.div_ceil(10) + 1,
+        samples: worst + worst.div_ceil(20) + 1,
         path: if leaves { Path::Leaves } else { Path::Unproven },
         proven: false,
     })

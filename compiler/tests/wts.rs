@@ -90,7 +90,7 @@ fn saturated_durations_are_estimated_and_said_so() {
     let (w, d) = Wts::build(&m, &m.dynamics[0]);
     assert!(d.iter().any(|d| d.code.as_str() == "M0316"), "{d:?}");
     for t in &w.transitions {
-        assert!((10.0..=11.1).contains(&t.duration), "{}", t.duration);
+        assert!((10.0..=10.6).contains(&t.duration), "{}", t.duration);
     }
 }
 

@@ -235,7 +235,7 @@ time from entering `π_s` to entering `π_g` when the nominal input stays below
 `u_max` and `dt` is fine enough for the closed loop to contract between
 samples (docs/timing.md). Where that analysis does not apply, the duration is
 the longest of the runs simulated from the corners and facet centres of `π_s`,
-plus 10%, and the path between samples is not proven to stay in `π_s ∪ π_g`.
+plus 5%, and the path between samples is not proven to stay in `π_s ∪ π_g`.
 Plans still use these durations; raise `u_max`, lower `gain` or `dt` to get
 proven ones.";
 

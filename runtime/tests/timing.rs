@@ -100,7 +100,7 @@ fn mission(rng: &mut Rng) -> (String, bool) {
 #[test]
 fn every_transition_takes_at_most_its_weight_and_at_least_four_fifths() {
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-    let (mut checked, mut ratios) = (0usize, Vec::new());
+    let (mut checked, mut ratios, mut sat_ratios) = (0usize, Vec::new(), Vec::new());
     let (mut skipped, mut saturated) = (0usize, 0usize);
     for case in 0..80 {
         let (text, saturating) = mission(&mut rng);
@@ -124,7 +124,9 @@ fn every_transition_takes_at_most_its_weight_and_at_least_four_fifths() {
                 real <= est + 1e-9,
                 "case {case} step {j}: real {real} > estimate {est}\n{text}"
             );
-            if !estimates_only {
+            if estimates_only {
+                sat_ratios.push(real / est);
+            } else {
                 assert!(
                     real >= 0.8 * est - 1e-9,
                     "case {case} step {j}: real {real} < 0.8 × {est}\n{text}"
@@ -136,6 +138,14 @@ fn every_transition_takes_at_most_its_weight_and_at_least_four_fifths() {
         saturated += usize::from(saturating && estimates_only);
     }
     ratios.sort_by(f64::total_cmp);
+    sat_ratios.sort_by(f64::total_cmp);
+    if let (Some(lo), Some(hi)) = (sat_ratios.first(), sat_ratios.last()) {
+        eprintln!(
+            "estimated (saturated) transitions: {} with real/estimate {lo:.3}..{hi:.3}, median {:.3}",
+            sat_ratios.len(),
+            sat_ratios[sat_ratios.len() / 2]
+        );
+    }
     assert!(checked > 100, "only {checked} transitions timed");
     assert!(
         ratios.len() > 50,
