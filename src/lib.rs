@@ -826,7 +826,7 @@ fn trace_json(
             })
         })
         .collect();
-    serde_json::json!({"mission": t.mission, "dt": t.dt, "agents": agents})
+    serde_json::json!({"mission": t.mission, "dt": t.dt, "end": t.end, "agents": agents})
 }
 
 fn summary(m: &missionc_compiler::CheckedMission, t: &missionc_runtime::sim::Trace) -> String {
@@ -960,7 +960,24 @@ fn simulate(
         Format::Json => format!("{json:#}\n"),
         _ => summary(&m, &trace),
     };
-    write_output(&None, &text)
+    let code = write_output(&None, &text);
+    // A run that ends with an agent's task not done is not a success.
+    let unfinished: Vec<&str> = trace
+        .agents
+        .iter()
+        .filter(|a| !a.done)
+        .map(|a| a.agent.as_str())
+        .collect();
+    if code == 0 && !unfinished.is_empty() {
+        for a in &unfinished {
+            eprintln!(
+                "error: agent `{a}` did not complete its task by the end of the run (horizon {})",
+                m.simulation.horizon
+            );
+        }
+        return EXIT_INPUT;
+    }
+    code
 }
 
 fn check_files(fmt: MessageFormat, files: &[PathBuf]) -> i32 {

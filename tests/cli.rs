@@ -929,3 +929,41 @@ fn verify_writes_the_smtlib_it_poses() {
     assert!(first.contains("(set-logic QF_LRA)") && first.contains("(check-sat)"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn simulate_exits_1_when_an_agent_does_not_finish() {
+    // Five regions to go and a horizon of 1: the run ends with the task
+    // pending, says so, and still writes the trace, whose real dc charges
+    // the pending deadline up to the end.
+    let dir = tempdir();
+    let file = dir.join("short.mission");
+    std::fs::write(
+        &file,
+        "grid g = box [0, 0] .. [6, 1] divide [6, 1];\n\
+         dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100; gain = 2; }\n\
+         agent a { dynamics p; start g_1_1; soft: F[0, 0.5] g_6_1; }\n\
+         simulation { dt = 0.01; horizon = 1; }\n",
+    )
+    .unwrap();
+    let trace = dir.join("trace.json");
+    let a = missionc()
+        .args([
+            "simulate",
+            file.to_str().unwrap(),
+            "--out",
+            trace.to_str().unwrap(),
+        ])
+        .assert()
+        .code(1);
+    assert!(
+        stderr(&a).contains("agent `a` did not complete its task by the end of the run"),
+        "{}",
+        stderr(&a)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
+    let end = v["end"].as_f64().unwrap();
+    assert!((end - 1.01).abs() < 1e-9, "{end}");
+    let dc = v["agents"][0]["real"]["dc"].as_f64().unwrap();
+    assert!((dc - (end - 0.5)).abs() < 1e-6, "{dc}");
+}

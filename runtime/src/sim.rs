@@ -136,6 +136,9 @@ pub struct Trace {
     pub dt: f64,
     /// One trace per agent.
     pub agents: Vec<AgentTrace>,
+    /// When the run stopped (the horizon, or when every agent was done);
+    /// an agent not done is charged up to here.
+    pub end: f64,
 }
 
 /// What an agent knows of another (positions and plans are broadcast).
@@ -158,6 +161,8 @@ struct Agent<'a> {
     /// The finite time bounds of the agent's specification, sorted: the
     /// forbidden set can change when one passes.
     bounds: Vec<f64>,
+    /// When a failed resume may be tried again.
+    retry_at: f64,
     /// Whether the agent has reached the hub of its current region since it
     /// entered it (the controller then heads for the next one).
     hub: bool,
@@ -193,6 +198,19 @@ pub fn real_costs(
     visited: &[(RegionId, f64)],
     h: f64,
 ) -> Option<Costs> {
+    real_costs_until(m, tahd, visited, h, None)
+}
+
+/// [`real_costs`] of a run that stops at `end` before it is accepted: the
+/// last position lasts until `end`, so pending deadlines and an ongoing soft
+/// `G` violation are charged up to it (§4).
+pub fn real_costs_until(
+    m: &CheckedMission,
+    tahd: &Tahd,
+    visited: &[(RegionId, f64)],
+    h: f64,
+    end: Option<f64>,
+) -> Option<Costs> {
     let mut loc = tahd.initial();
     let (mut dc, mut dd) = (0.0, 0.0);
     for (j, &(r, t)) in visited.iter().enumerate() {
@@ -200,7 +218,8 @@ pub fn real_costs(
             Step::To(l) => l,
             _ => return None,
         };
-        if let Some(&(_, t1)) = visited.get(j + 1) {
+        let next = visited.get(j + 1).map(|v| v.1).or(end.filter(|&e| e > t));
+        if let Some(t1) = next {
             let (c, d) = step_cost(tahd, loc, t, t1);
             dc += c;
             dd += d;
@@ -334,6 +353,7 @@ fn run(
             bounds: time_bounds(product.tahd),
             nominal,
             x,
+            retry_at: 0.0,
             hub: true,
             state: start.state,
             tau_dc_dd: (0.0, 0.0),
@@ -374,8 +394,11 @@ fn run(
     }
     let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
     let report_every = (steps / 200).max(1);
+    // The time the run stops at (the horizon, or when every agent is done).
+    let mut end = 0.0;
     for k in 0..=steps {
         let t = k as f64 * sim.dt;
+        end = t + sim.dt;
         if k % report_every == 0 {
             progress(k as f64 / steps.max(1) as f64);
         }
@@ -425,7 +448,10 @@ fn run(
     let mut out = Vec::new();
     for a in agents {
         let mut tr = a.trace;
-        tr.real = real_costs(m, &models.0[a.index].tahd, &tr.visited, a.h).unwrap_or_default();
+        // An agent still under way at the end is charged up to the end.
+        let until = (!tr.done).then_some(end);
+        tr.real = real_costs_until(m, &models.0[a.index].tahd, &tr.visited, a.h, until)
+            .unwrap_or_default();
         tr.h = a.h;
         out.push(tr);
     }
@@ -433,6 +459,7 @@ fn run(
         mission: m.name.clone(),
         dt: sim.dt,
         agents: out,
+        end,
     })
 }
 
@@ -565,9 +592,18 @@ fn step_agent(
         let tol = arrival_tol(m, last);
         if (&a.x - center(m, last)).amax() <= tol {
             if a.temporary {
-                a.temporary = false;
-                if !replan(m, a, t, "resume", Vec::new()) {
-                    a.trace.done = true;
+                // Out of the way: plan the task again. A failed re-plan is
+                // not an end: stay clear and try again after `wait_step`.
+                if t >= a.retry_at {
+                    a.temporary = false;
+                    if !replan(m, a, t, "resume", Vec::new()) {
+                        a.temporary = true;
+                        a.retry_at = t + sim.wait_step;
+                        a.trace.events.push(Event {
+                            t,
+                            kind: EventKind::Wait,
+                        });
+                    }
                 }
                 return;
             }

@@ -6,7 +6,7 @@
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_compiler::tahd::{Step, Tahd};
 use missionc_compiler::{check, CheckedMission as M};
-use missionc_runtime::sim::{real_costs, simulate, EventKind, Models, Trace};
+use missionc_runtime::sim::{real_costs_until, simulate, EventKind, Models, Trace};
 
 fn mission(text: &str) -> M {
     let c = check(text);
@@ -62,7 +62,8 @@ fn audit(m: &CheckedMission, t: &Trace) {
     audit_collisions(m, t, m.simulation.horizon);
     for (a, tr) in m.agents.iter().zip(&t.agents) {
         let tahd = Tahd::build(m, a);
-        let real = real_costs(m, &tahd, &tr.visited, tr.h).unwrap();
+        let until = (!tr.done).then_some(t.end);
+        let real = real_costs_until(m, &tahd, &tr.visited, tr.h, until).unwrap();
         assert!((real.dc - tr.real.dc).abs() < 1e-9 && (real.dd - tr.real.dd).abs() < 1e-9);
         assert_eq!(tr.visited[0], (a.start, 0.0));
     }
@@ -296,5 +297,28 @@ fn a_dead_end_that_only_a_late_entry_makes_is_shielded() {
             .filter(|s| s.x[0] < 0.5)
             .map(|s| (s.t, s.x[0], s.kappa))
             .collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn an_unfinished_run_is_charged_its_pending_deadline_up_to_the_end() {
+    // The goal is five regions away and the horizon too short: the deadline
+    // of 0.5 passes and the run stops at 2 with the target pending, so dc is
+    // the overrun up to the end (§4), not 0.
+    let text = "grid g = box [0, 0] .. [6, 1] divide [6, 1];\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100; gain = 2; }\n\
+                agent a { dynamics p; start g_1_1; soft: F[0, 0.5] g_6_1; }\n\
+                simulation { dt = 0.01; horizon = 2; }\n";
+    let m = mission(text);
+    let t = simulate(&m, &Models::new(&m)).unwrap();
+    let tr = &t.agents[0];
+    assert!(!tr.done);
+    let end = tr.samples.last().unwrap().t;
+    assert!(end > 1.9, "{end}");
+    // Charged from 0.5 to the end of the run (the last sample plus one dt).
+    assert!(
+        (tr.real.dc - (end + 0.01 - 0.5)).abs() < 1e-9,
+        "{:?} at {end}",
+        tr.real
     );
 }
