@@ -377,15 +377,16 @@ fn shared_plane(s: &Region, g: &Region) -> Option<(usize, f64)> {
     })
 }
 
-/// Whether every segment from the hub box of `s` to `c_g`, widened by `d`
+/// Whether every segment from the hub box `[lo, hi]` of `s` to `c_g`, widened by `d`
 /// (per axis), crosses into `g` through the shared facet.
-fn segments_cross_facet(s: &Region, g: &Region, cg: &DVector<f64>, d: &[f64]) -> bool {
+fn segments_cross_facet(
+    s: &Region,
+    g: &Region,
+    (lo, hi): (&[f64], &[f64]),
+    cg: &DVector<f64>,
+    d: &[f64],
+) -> bool {
     let n = s.min.len();
-    let ws = half_widths(s);
-    let cs: Vec<f64> = (0..n).map(|k| (s.min[k] + s.max[k]) / 2.0).collect();
-    let (lo, hi): (Vec<f64>, Vec<f64>) = (0..n)
-        .map(|k| (cs[k] - HUB * ws[k], cs[k] + HUB * ws[k]))
-        .unzip();
     if (0..n).any(|k| lo[k] - d[k] < s.min[k] || hi[k] + d[k] > s.max[k]) {
         return false;
     }
@@ -483,9 +484,13 @@ pub fn transit_bound(
         }
         let d = r * (dev + lg.nu);
         let widen: Vec<f64> = wg.iter().map(|w| d * w).collect();
-        let path = if segments_cross_facet(rs, rg, &cg, &widen) {
+        let (lo, hi): (Vec<f64>, Vec<f64>) = (0..ws.len())
+            .map(|k| (cs[k] - HUB * ws[k], cs[k] + HUB * ws[k]))
+            .unzip();
+        let hub = (lo.as_slice(), hi.as_slice());
+        let path = if segments_cross_facet(rs, rg, hub, &cg, &widen) {
             Path::Inside
-        } else if !segments_cross_facet(rs, rg, &cg, &vec![0.0; widen.len()]) {
+        } else if !segments_cross_facet(rs, rg, hub, &cg, &vec![0.0; widen.len()]) {
             Path::Leaves
         } else {
             Path::Unproven

@@ -95,7 +95,8 @@ impl Wts {
                     ),
                     Some(lp) => {
                         let mut budget = MAX_INTEGRATION_BUDGET;
-                        let mut unproven: Vec<(RegionId, RegionId)> = Vec::new();
+                        // The first unproven transition and how many there are.
+                        let (mut unproven, mut unproven_count) = (None, 0usize);
                         'pairs: for (a, b) in pairs {
                             for (s, g) in [(a, b), (b, a)] {
                                 match transit_bound(m, &lp, (s, g), &mut budget) {
@@ -105,7 +106,8 @@ impl Wts {
                                             continue;
                                         }
                                         if !bound.proven || bound.path == Path::Unproven {
-                                            unproven.push((s, g));
+                                            unproven = unproven.or(Some((s, g)));
+                                            unproven_count += 1;
                                         }
                                         let d = bound.samples.max(1) as f64 * m.simulation.dt;
                                         map.insert(
@@ -138,8 +140,8 @@ impl Wts {
                                 }
                             }
                         }
-                        if let Some(&(s, g)) = unproven.first() {
-                            diags.push(unproven_warning(m, s, g, plant, unproven.len()));
+                        if let Some((s, g)) = unproven {
+                            diags.push(unproven_warning(m, s, g, plant, unproven_count));
                         }
                     }
                 }

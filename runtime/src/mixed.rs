@@ -35,6 +35,14 @@ pub fn box_distance(r: &Region, x: &DVector<f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// ∞-norm distance between the boxes `[lo1, hi1]` and `[lo2, hi2]` (0 when
+/// they touch or overlap).
+pub fn box_gap(lo1: &[f64], hi1: &[f64], lo2: &[f64], hi2: &[f64]) -> f64 {
+    (0..lo1.len())
+        .map(|i| (lo2[i] - hi1[i]).max(lo1[i] - hi2[i]).max(0.0))
+        .fold(0.0, f64::max)
+}
+
 /// `d_t = min dist(x, (q, t))` over the `Q_T^t` states (§10): the distance to
 /// the box of `q`'s region if it can still be entered in time (`t_0 +
 /// d(π_0, π_q) > t`, given here as `reachable_by`), else ∞.

@@ -21,7 +21,7 @@
 //! act in declaration order, so runs are deterministic.
 
 use crate::dynamics::{inside, locate};
-use crate::mixed::{box_distance, kappa};
+use crate::mixed::{box_distance, box_gap, kappa};
 use missionc_compiler::learn::{learn, Learner, Line};
 use missionc_compiler::model::{CheckedMission, OperatorKind, RegionId};
 use missionc_compiler::plan::{step_cost, AgentModel, Plan, Product, Search, Start, State};
@@ -163,6 +163,9 @@ struct Agent<'a> {
     bounds: Vec<f64>,
     /// When a failed resume may be tried again.
     retry_at: f64,
+    /// Whether a human (an operator or a script) can steer it; without one
+    /// κ weighs nothing and its forbidden set is not needed.
+    human: bool,
     /// Whether the agent has reached the hub of its current region since it
     /// entered it (the controller then heads for the next one).
     hub: bool,
@@ -354,6 +357,8 @@ fn run(
             nominal,
             x,
             retry_at: 0.0,
+            human: scripts.get(i).is_some_and(Option::is_some)
+                || m.operators.iter().any(|o| o.agent == i),
             hub: true,
             state: start.state,
             tau_dc_dd: (0.0, 0.0),
@@ -474,16 +479,6 @@ fn time_bounds(tahd: &Tahd) -> Vec<f64> {
     v.sort_by(f64::total_cmp);
     v.dedup();
     v
-}
-
-/// The ∞-norm gap between two boxes (0 when they touch or overlap).
-fn box_gap(p: &missionc_compiler::model::Region, q: &missionc_compiler::model::Region) -> f64 {
-    p.min
-        .iter()
-        .zip(&p.max)
-        .zip(q.min.iter().zip(&q.max))
-        .map(|((a0, a1), (b0, b1))| (b0 - a1).max(a0 - b1).max(0.0))
-        .fold(0.0, f64::max)
 }
 
 /// Regions whose entry at time `t` would violate the hard specification.
@@ -746,9 +741,8 @@ fn step_agent(
     // human period. Safety does not rely on this cache: the entry the step
     // would make is checked exactly below.
     // Without a human (no operator, no script) κ weighs nothing: skip it.
-    let human = script.is_some() || m.operators.iter().any(|o| o.agent == a.index);
     let epoch = a.bounds.partition_point(|&b| b < t);
-    let stale = human
+    let stale = a.human
         && (a.bad.0 != a.state.location
             || a.bad.1 != here
             || a.bad.2 != epoch
@@ -758,7 +752,12 @@ fn step_agent(
         let cur = &m.regions[here.0 as usize];
         let near: Vec<RegionId> = (0..m.regions.len() as u32)
             .map(RegionId)
-            .filter(|&r| r != here && box_gap(cur, &m.regions[r.0 as usize]) <= reach)
+            .filter(|&r| {
+                r != here && {
+                    let q = &m.regions[r.0 as usize];
+                    box_gap(&cur.min, &cur.max, &q.min, &q.max) <= reach
+                }
+            })
             .filter(|&r| !a.can_finish_after(m, r, t + sim.dt))
             .collect();
         a.bad = (a.state.location, here, epoch, t, near);

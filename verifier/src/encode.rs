@@ -36,14 +36,6 @@ impl Bx {
     }
 }
 
-/// ∞-norm distance between the boxes `[lo1, hi1]` and `[lo2, hi2]` (0 when
-/// they touch or overlap).
-pub fn gap(lo1: &[f64], hi1: &[f64], lo2: &[f64], hi2: &[f64]) -> f64 {
-    (0..lo1.len())
-        .map(|i| (lo2[i] - hi1[i]).max(lo1[i] - hi2[i]).max(0.0))
-        .fold(0.0, f64::max)
-}
-
 /// The closed loop of a plant sampled at `Δt`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Loop {

@@ -253,7 +253,9 @@ impl Agentctx<'_> {
             .iter()
             .filter(|&&f| {
                 let r = &self.m.regions[f.0 as usize];
-                f != from && f != to && encode::gap(&r.min, &r.max, &lo, &hi) <= keep
+                f != from
+                    && f != to
+                    && missionc_runtime::mixed::box_gap(&r.min, &r.max, &lo, &hi) <= keep
             })
             .map(|&f| bx(self.m, f))
             .collect()
