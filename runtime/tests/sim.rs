@@ -103,15 +103,18 @@ fn the_case_study() {
     let first_wait = ag2
         .events
         .iter()
-        .find(|e| e.kind == EventKind::Wait)
+        .find(|e| matches!(e.kind, EventKind::Wait { .. }))
         .unwrap()
         .t;
     assert!((0.15..=0.35).contains(&first_wait), "{first_wait}");
-    assert!(ag1.events.iter().any(|e| e.kind == EventKind::Wait));
-    assert!(ag2
+    assert!(ag1
         .events
         .iter()
-        .any(|e| e.kind == EventKind::TemporaryTask(id("r13"))));
+        .any(|e| matches!(e.kind, EventKind::Wait { on: 1, .. })));
+    assert!(ag2.events.iter().any(
+        |e| matches!(&e.kind, EventKind::TemporaryTask { route, yields_to }
+            if route == &[id("r13")] && yields_to == &[0])
+    ));
     // Agent 2's estimated and real dh rise with the detour.
     assert!(ag2.final_plan.dh > ag2.initial_plan.dh);
     assert!(ag2.real.dh > ag2.initial_real.dh);
@@ -165,7 +168,7 @@ fn a_head_on_corridor_is_resolved_by_stepping_aside() {
         t.agents.iter().any(|a| a
             .events
             .iter()
-            .any(|e| matches!(e.kind, EventKind::TemporaryTask(_)))),
+            .any(|e| matches!(e.kind, EventKind::TemporaryTask { .. }))),
         "only the temporary task resolves it"
     );
 }

@@ -1,0 +1,272 @@
+//! One simulated agent: its models, state, plan and what it is doing
+//! (following its plan, getting out of the way, a joint schedule), and
+//! re-planning from where it is through the compiler's search.
+
+use super::costs::of_plan;
+use super::{AgentTrace, Event, EventKind};
+use missionc_compiler::learn::Line;
+use missionc_compiler::mitl::{Form, Part};
+use missionc_compiler::model::{CheckedMission, RegionId};
+use missionc_compiler::plan::{step_cost, NoPlan, Product, Search, Start, State};
+use missionc_compiler::tahd::{LocationId, Step, Tahd};
+use missionc_compiler::timing::{first_steps, NominalLoop};
+use nalgebra::DVector;
+
+/// Most labels one dead-end check (is there still a plan after entering a
+/// region now?) may create; past it the region counts as not a dead end.
+pub const DEAD_END_LABELS: usize = 100_000;
+
+/// What an agent is doing.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Mode {
+    /// Following its plan (or, when done, holding where it is).
+    Plan,
+    /// A temporary task: along `route` to a refuge off the way of
+    /// `yields_to`, then holding there until they have passed `area`.
+    Yield {
+        route: Vec<RegionId>,
+        step: usize,
+        yields_to: Vec<usize>,
+        area: Vec<RegionId>,
+    },
+    /// A finished agent going back to where it finished.
+    Return { route: Vec<RegionId>, step: usize },
+    /// Executing its moves of the joint schedule of group `id`.
+    Group(usize),
+}
+
+/// The agent's current wait stretch: the agent in the way and the index of
+/// the stretch's event.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Waiting {
+    pub on: usize,
+    pub since: f64,
+    pub event: usize,
+    /// When it last re-planned around the agents in the way.
+    pub replanned: f64,
+}
+
+pub(crate) struct Agent<'a> {
+    /// Index in the mission's agents.
+    pub index: usize,
+    pub product: Product<'a>,
+    pub nominal: NominalLoop<'a>,
+    pub x: DVector<f64>,
+    /// The finite time bounds of the agent's specification, sorted: the
+    /// forbidden set can change when one passes.
+    pub bounds: Vec<f64>,
+    /// Whether a human (an operator or a script) can steer it; without one
+    /// κ weighs nothing and its forbidden set is not needed.
+    pub human: bool,
+    /// Whether the agent has reached the hub of its current region since it
+    /// entered it (the controller then heads for the next one).
+    pub hub: bool,
+    pub state: State,
+    pub tau_dc_dd: (f64, f64),
+    pub plan: Vec<RegionId>,
+    /// The planned time of the plan's last entry.
+    pub plan_end: f64,
+    pub next: usize,
+    pub h: f64,
+    pub earlier: Vec<Line>,
+    pub trace: AgentTrace,
+    pub mode: Mode,
+    /// The region it finished in (a finished agent moved aside comes back).
+    pub home: Option<RegionId>,
+    pub waiting: Option<Waiting>,
+    /// The agent in the region it wants to enter, as of its last step.
+    pub blocked_on: Option<usize>,
+    /// When a failed re-plan may be tried again.
+    pub retry_at: f64,
+    /// Whether its last re-plan failed (it holds and tries again).
+    pub no_plan: bool,
+    pub u_h: DVector<f64>,
+    pub human_goal: Option<RegionId>,
+    /// Cached forbidden regions near the agent (for κ's `d_t`): the
+    /// location, the region, the epoch of the specification's time bounds
+    /// and the time they were computed at, and the regions.
+    pub bad: (LocationId, RegionId, usize, f64, Vec<RegionId>),
+}
+
+impl Agent<'_> {
+    /// The search start now: the costs accrued up to the last region entry
+    /// plus those of the stay since (charged by the current location).
+    pub fn start_at(&self, t: f64) -> Start {
+        let entered = self.trace.visited.last().map_or(0.0, |v| v.1);
+        let (dc, dd) = step_cost(self.product.tahd, self.state.location, entered, t);
+        Start {
+            state: self.state,
+            tau: t,
+            dc: self.tau_dc_dd.0 + dc,
+            dd: self.tau_dc_dd.1 + dd,
+        }
+    }
+
+    /// Times the search's first step from where the agent is.
+    pub fn refresh_from_here(&mut self, m: &CheckedMission) {
+        let here = self.state.region;
+        let steps = first_steps(m, self.product.wts, &self.nominal, &self.x, here, self.hub);
+        self.product.from_here = Some((here, steps));
+    }
+
+    /// Whether the task can still be completed after entering `r` at `t`:
+    /// the entry keeps the hard part, and a plan exists from the state it
+    /// leads to at that time (the timed `Q_T^t`, decided by a search on the
+    /// timed product; a search over its label budget counts as yes).
+    pub fn can_finish_after(&self, m: &CheckedMission, r: RegionId, t: f64) -> bool {
+        let tahd = self.product.tahd;
+        let Step::To(location) = tahd.step(self.state.location, &|p| m.holds(p, r), t) else {
+            return false;
+        };
+        let now = self.start_at(t);
+        let start = Start {
+            state: State {
+                region: r,
+                location,
+            },
+            tau: t,
+            dc: now.dc,
+            dd: now.dd,
+        };
+        !matches!(
+            self.product
+                .plan_within(start, self.h, Search::Exact, DEAD_END_LABELS),
+            Err((NoPlan::Infeasible, _))
+        )
+    }
+
+    /// Whether the automaton accepts now: in an accepting location, or in
+    /// one reached by reading the current region again at `t` (a time
+    /// window that has closed while the agent stayed).
+    pub fn accepts(&self, m: &CheckedMission, t: f64) -> bool {
+        let tahd = self.product.tahd;
+        let loc = self.state.location;
+        tahd.accepting(loc)
+            || matches!(tahd.step(loc, &|p| m.holds(p, self.state.region), t),
+                Step::To(l) if tahd.accepting(l))
+    }
+
+    /// Plans the task from the agent's state at `t`, avoiding `blocked`;
+    /// on success the plan replaces the current one. A failure is an event
+    /// with its reason; the agent then keeps its plan and tries again later.
+    pub fn replan(
+        &mut self,
+        m: &CheckedMission,
+        t: f64,
+        why: &'static str,
+        blocked: Vec<RegionId>,
+    ) -> bool {
+        let start = self.start_at(t);
+        self.product.blocked = blocked;
+        self.refresh_from_here(m);
+        let result = self.product.plan(start, self.h, Search::Exact);
+        let avoided = !self.product.blocked.is_empty();
+        self.product.blocked.clear();
+        match result {
+            Ok(p) => {
+                self.bad.0 = LocationId(u32::MAX);
+                self.plan = p.steps.iter().map(|s| s.state.region).collect();
+                self.plan_end = p.steps.last().map_or(t, |s| s.time);
+                self.next = 1;
+                self.no_plan = false;
+                self.trace.final_plan = of_plan(&p, self.h);
+                self.trace.events.push(Event {
+                    t,
+                    kind: EventKind::Replan(why),
+                });
+                true
+            }
+            Err((e, _)) => {
+                if !avoided {
+                    self.retry_at = t + m.simulation.wait_step;
+                    let reason = match e {
+                        NoPlan::Infeasible => {
+                            "no plan from here: its hard specification can no longer be met"
+                        }
+                        NoPlan::Budget => "no plan from here within the search's label budget",
+                    };
+                    if !self.no_plan {
+                        self.trace.events.push(Event {
+                            t,
+                            kind: EventKind::NoPlan(reason.to_string()),
+                        });
+                    }
+                    self.no_plan = true;
+                    self.trace.why = Some(reason.to_string());
+                }
+                false
+            }
+        }
+    }
+
+    /// The rest of the plan (where it will go), or nothing when it is done
+    /// or not following its plan.
+    pub fn path_ahead(&self) -> &[RegionId] {
+        match (&self.mode, self.trace.done) {
+            (Mode::Plan, false) => self.plan.get(self.next..).unwrap_or_default(),
+            (Mode::Yield { route, step, .. }, _) | (Mode::Return { route, step }, _) => {
+                route.get(*step..).unwrap_or_default()
+            }
+            _ => &[],
+        }
+    }
+
+    /// Where the agent's task ends: the last region of its plan.
+    pub fn goal(&self) -> Option<RegionId> {
+        (!self.trace.done).then(|| *self.plan.last().unwrap_or(&self.state.region))
+    }
+
+    /// The priority key (smaller goes first): an agent with a pending hard
+    /// deadline first, then by slack (the earliest pending deadline minus
+    /// the planned finish), finished agents last, declaration order last.
+    pub fn priority(&self, t: f64) -> (u8, f64, usize) {
+        if self.trace.done {
+            return (3, f64::INFINITY, self.index);
+        }
+        let tahd = self.product.tahd;
+        let (mut hard, mut soft) = (f64::INFINITY, f64::INFINITY);
+        for (mo, e) in tahd.monitors.iter().zip(tahd.eval(self.state.location)) {
+            let deadline = matches!(mo.sub.form, Form::Eventually(_) | Form::Until(..))
+                && mo.sub.b.is_finite()
+                && mo.sub.b >= t
+                && *e == missionc_compiler::tahd::Eval::Unc;
+            if deadline {
+                let slot = if mo.sub.part == Part::Hard {
+                    &mut hard
+                } else {
+                    &mut soft
+                };
+                *slot = slot.min(mo.sub.b);
+            }
+        }
+        let finish = self.plan_end.max(t);
+        if hard.is_finite() {
+            (0, hard - finish, self.index)
+        } else if soft.is_finite() {
+            (1, soft - finish, self.index)
+        } else {
+            (2, f64::INFINITY, self.index)
+        }
+    }
+}
+
+/// The finite bounds `a`, `b` of every subformula, sorted and deduplicated.
+pub(crate) fn time_bounds(tahd: &Tahd) -> Vec<f64> {
+    let mut v: Vec<f64> = tahd
+        .monitors
+        .iter()
+        .flat_map(|mo| [mo.sub.a, mo.sub.b])
+        .filter(|b| b.is_finite() && *b > 0.0)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// Regions whose entry at time `t` would violate the hard specification.
+pub(crate) fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<bool> {
+    (0..m.regions.len() as u32)
+        .map(RegionId)
+        .map(|r| matches!(tahd.step(loc, &|p| m.holds(p, r), t), Step::Hard(_)))
+        .collect()
+}

@@ -1,0 +1,569 @@
+//! Coordination between agents (Algorithm 3, completed): every `wait_step`
+//! the coordinator builds the wait-for graph (who waits to enter whose
+//! region), finds deadlocks (a cycle, or a chain ending at an agent that
+//! will not move by itself: finished, without a plan, or yielding) and
+//! resolves each one now: first by a temporary task (the lowest-priority
+//! agent of the deadlock goes, by a breadth-first route over free regions
+//! its hard part allows, to the nearest region off the remaining paths and
+//! goals of the others, and holds there until they have passed), then by
+//! planning the group jointly (`group`). Joint schedules run as an action
+//! dependency graph: a move may start once every earlier move of the
+//! schedule into or out of its target region is complete, so agents move in
+//! parallel and never block each other.
+
+use super::agent::{forbidden, Agent, Mode};
+use super::group::{schedule, Member, NoSchedule, MAX_GROUP_AGENTS};
+use super::{Event, EventKind};
+use missionc_compiler::model::{CheckedMission, RegionId};
+use std::collections::{HashMap, VecDeque};
+
+/// A joint schedule being executed.
+pub(crate) struct GroupRun {
+    /// Mission indices of its agents.
+    agents: Vec<usize>,
+    /// `(agent, from, to)` in schedule order.
+    moves: Vec<(usize, RegionId, RegionId)>,
+    complete: Vec<bool>,
+    active: bool,
+    /// Since when no member could move, if none can.
+    stalled_since: Option<f64>,
+}
+
+impl GroupRun {
+    fn next_move(&self, agent: usize) -> Option<usize> {
+        (0..self.moves.len()).find(|&k| self.moves[k].0 == agent && !self.complete[k])
+    }
+
+    /// The region `agent` may head for now, if its next move may start.
+    fn permit(&self, agent: usize) -> Option<RegionId> {
+        let k = self.next_move(agent)?;
+        let to = self.moves[k].2;
+        (0..k)
+            .all(|j| {
+                self.complete[j]
+                    || self.moves[j].0 == agent
+                    || (self.moves[j].1 != to && self.moves[j].2 != to)
+            })
+            .then_some(to)
+    }
+}
+
+#[derive(Default)]
+pub(crate) struct Coordinator {
+    /// Slot of each mission agent in the simulation's agent list.
+    pub slot: Vec<Option<usize>>,
+    groups: Vec<GroupRun>,
+    /// Evacuations tried per deadlock (its agents, sorted).
+    attempts: HashMap<Vec<usize>, usize>,
+    /// Deadlocks with no joint schedule, with the regions they were in.
+    failed: HashMap<Vec<usize>, Vec<RegionId>>,
+}
+
+impl Coordinator {
+    pub fn new(agents: &[Agent<'_>], n: usize) -> Coordinator {
+        let mut slot = vec![None; n];
+        for (s, a) in agents.iter().enumerate() {
+            slot[a.index] = Some(s);
+        }
+        Coordinator {
+            slot,
+            ..Coordinator::default()
+        }
+    }
+
+    /// The region agent `a` heads for next (`None`: hold).
+    pub fn want(&self, a: &Agent<'_>) -> Option<RegionId> {
+        match &a.mode {
+            Mode::Plan if a.trace.done || a.no_plan => None,
+            Mode::Plan => a.plan.get(a.next).copied(),
+            Mode::Yield { route, step, .. } | Mode::Return { route, step } => {
+                route.get(*step).copied()
+            }
+            Mode::Group(id) => self.groups[*id].permit(a.index),
+        }
+    }
+
+    /// Follows agent `s`'s joint schedule after its step.
+    pub fn after_step(&mut self, m: &CheckedMission, agents: &mut [Agent<'_>], s: usize, t: f64) {
+        let Mode::Group(id) = agents[s].mode else {
+            return;
+        };
+        let idx = agents[s].index;
+        let here = agents[s].state.region;
+        let g = &mut self.groups[id];
+        if let Some(k) = g.next_move(idx) {
+            if here == g.moves[k].2 {
+                g.complete[k] = true;
+            } else if here != g.moves[k].1 {
+                // Off the schedule: it no longer holds; plan each agent anew.
+                self.end_group(m, agents, id, t);
+                return;
+            }
+        }
+        if self.groups[id].complete.iter().all(|&c| c) {
+            self.end_group(m, agents, id, t);
+        }
+    }
+
+    fn end_group(&mut self, m: &CheckedMission, agents: &mut [Agent<'_>], id: usize, t: f64) {
+        let g = &mut self.groups[id];
+        g.active = false;
+        for &j in &g.agents {
+            let Some(s) = self.slot[j] else { continue };
+            let a = &mut agents[s];
+            a.mode = Mode::Plan;
+            if !a.trace.done {
+                a.replan(m, t, "resume", Vec::new());
+            }
+        }
+    }
+
+    /// The coordinator's turn, every `wait_step`.
+    pub fn tick(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        occupied: &[Option<usize>],
+        t: f64,
+    ) {
+        self.release_yields(m, agents, occupied, t);
+        let mut deadlocks = self.stalled_groups(m, agents, t);
+        deadlocks.extend(self.deadlocks(agents));
+        deadlocks.sort();
+        deadlocks.dedup();
+        for d in deadlocks {
+            // An earlier resolution this turn may have changed things.
+            if d.iter().all(|&j| self.slot[j].is_some()) {
+                self.resolve(m, agents, occupied, d, t);
+            }
+        }
+    }
+
+    /// Yielding agents whose way-givers have passed go back to their task;
+    /// a finished agent coming back gives up when it finds its way blocked.
+    fn release_yields(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        occupied: &[Option<usize>],
+        t: f64,
+    ) {
+        for s in 0..agents.len() {
+            match &agents[s].mode {
+                Mode::Return { .. } if agents[s].blocked_on.is_some() => {
+                    agents[s].mode = Mode::Plan;
+                }
+                Mode::Yield {
+                    route,
+                    step,
+                    yields_to,
+                    area,
+                } if *step >= route.len() => {
+                    let passed = yields_to.iter().all(|&j| {
+                        self.slot[j].is_none_or(|o| {
+                            let b = &agents[o];
+                            b.trace.done
+                                || (!area.contains(&b.state.region)
+                                    && b.path_ahead().iter().all(|r| !area.contains(r)))
+                        })
+                    });
+                    if !passed {
+                        continue;
+                    }
+                    let a = &mut agents[s];
+                    a.mode = Mode::Plan;
+                    if !a.trace.done {
+                        a.replan(m, t, "resume", Vec::new());
+                    } else if let Some(home) = a.home.filter(|&h| h != a.state.region) {
+                        let bad = forbidden(m, a.product.tahd, a.state.location, t);
+                        if let Some(route) = route_to(a, occupied, &bad, &|r| r == home) {
+                            a.trace.events.push(Event {
+                                t,
+                                kind: EventKind::Return(route.clone()),
+                            });
+                            a.mode = Mode::Return { route, step: 0 };
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Groups in which no agent has been able to move for `wait_max`: their
+    /// agents and those in their way, to be planned again.
+    fn stalled_groups(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        t: f64,
+    ) -> Vec<Vec<usize>> {
+        let mut out = Vec::new();
+        for id in 0..self.groups.len() {
+            let g = &self.groups[id];
+            if !g.active {
+                continue;
+            }
+            let member = |j: usize| self.slot[j].map(|s| &agents[s]);
+            let stuck = g.agents.iter().all(|&j| {
+                g.next_move(j).is_none()
+                    || g.permit(j).is_none()
+                    || member(j).is_some_and(|a| a.blocked_on.is_some())
+            });
+            let blockers: Vec<usize> = g
+                .agents
+                .iter()
+                .filter_map(|&j| member(j).and_then(|a| a.blocked_on))
+                .collect();
+            if !stuck || blockers.is_empty() {
+                self.groups[id].stalled_since = None;
+                continue;
+            }
+            let since = *self.groups[id].stalled_since.get_or_insert(t);
+            if t - since >= m.simulation.wait_max {
+                let mut d = self.groups[id].agents.clone();
+                d.extend(blockers);
+                d.sort_unstable();
+                d.dedup();
+                out.push(d);
+            }
+        }
+        out
+    }
+
+    /// The deadlocks of the wait-for graph: its cycles, and its chains that
+    /// end at an agent that will not move by itself.
+    fn deadlocks(&self, agents: &[Agent<'_>]) -> Vec<Vec<usize>> {
+        let mut out = Vec::new();
+        for a in agents {
+            let starts = match a.mode {
+                Mode::Plan => !a.trace.done,
+                Mode::Yield { .. } | Mode::Group(_) => true,
+                Mode::Return { .. } => false,
+            };
+            if !starts || a.blocked_on.is_none() {
+                continue;
+            }
+            let mut chain = vec![a.index];
+            let mut cur = a;
+            loop {
+                let Some(b) = cur
+                    .blocked_on
+                    .and_then(|j| self.slot[j])
+                    .map(|s| &agents[s])
+                else {
+                    // The chain ends at `cur`: a deadlock if it will not move.
+                    let holds = match &cur.mode {
+                        Mode::Plan => cur.trace.done || cur.no_plan,
+                        Mode::Yield { route, step, .. } => *step >= route.len(),
+                        _ => false,
+                    };
+                    if holds && chain.len() > 1 {
+                        out.push(chain);
+                    }
+                    break;
+                };
+                if let Some(p) = chain.iter().position(|&j| j == b.index) {
+                    out.push(chain.split_off(p));
+                    break;
+                }
+                chain.push(b.index);
+                cur = b;
+            }
+        }
+        for d in &mut out {
+            d.sort_unstable();
+        }
+        out
+    }
+
+    fn resolve(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        occupied: &[Option<usize>],
+        d: Vec<usize>,
+        t: f64,
+    ) {
+        let config = |agents: &[Agent<'_>]| -> Vec<RegionId> {
+            agents.iter().map(|a| a.state.region).collect()
+        };
+        if self.failed.get(&d) == Some(&config(agents)) {
+            return;
+        }
+        let in_group = d
+            .iter()
+            .any(|&j| self.slot[j].is_some_and(|s| matches!(agents[s].mode, Mode::Group(_))));
+        let tries = self.attempts.entry(d.clone()).or_insert(0);
+        if !in_group && *tries < 2 {
+            *tries += 1;
+            if self.evacuate(m, agents, occupied, &d, t) {
+                return;
+            }
+        }
+        // Group planning: the deadlock with the groups its agents are in,
+        // then with the agents near it, then everyone.
+        let mut members = d.clone();
+        for g in self.groups.iter_mut().filter(|g| g.active) {
+            if g.agents.iter().any(|j| d.contains(j)) {
+                g.active = false;
+                members.extend(g.agents.iter().copied());
+            }
+        }
+        members.sort_unstable();
+        members.dedup();
+        for &j in &members {
+            if let Some(s) = self.slot[j] {
+                if matches!(agents[s].mode, Mode::Group(_)) {
+                    agents[s].mode = Mode::Plan;
+                }
+            }
+        }
+        // Agents of other schedules under way stay where they are.
+        let busy = |a: &Agent<'_>| matches!(a.mode, Mode::Group(id) if self.groups[id].active);
+        let mut near = self.near(agents, &members, 2);
+        near.retain(|&j| self.slot[j].is_some_and(|s| !busy(&agents[s])));
+        let everyone: Vec<usize> = agents
+            .iter()
+            .filter(|a| !busy(a))
+            .map(|a| a.index)
+            .collect();
+        let mut last = NoSchedule::None;
+        let mut tried: Vec<Vec<usize>> = Vec::new();
+        for set in [members.clone(), near, everyone] {
+            if set.len() > MAX_GROUP_AGENTS || tried.contains(&set) {
+                continue;
+            }
+            tried.push(set.clone());
+            match self.plan_group(m, agents, occupied, &set, t) {
+                Ok(()) => return,
+                Err(e) => last = e,
+            }
+        }
+        // No joint schedule: the agents stay, and try again when anything
+        // has moved; those taken off a schedule plan their task again.
+        self.failed.insert(d.clone(), config(agents));
+        for &j in &members {
+            if let Some(s) = self.slot[j] {
+                let a = &mut agents[s];
+                if a.mode == Mode::Plan && !a.trace.done {
+                    a.replan(m, t, "resume", Vec::new());
+                }
+            }
+        }
+        let names: Vec<String> = members
+            .iter()
+            .map(|&j| format!("`{}`", m.agents[j].name))
+            .collect();
+        let why = match last {
+            NoSchedule::Budget => format!(
+                "deadlocked with {}: no joint schedule found within the group search's budget",
+                names.join(", ")
+            ),
+            _ => format!(
+                "deadlocked with {}: no joint schedule exists with the agents where they are",
+                names.join(", ")
+            ),
+        };
+        for &j in &d {
+            if let Some(s) = self.slot[j] {
+                if !agents[s].trace.done {
+                    agents[s].trace.why = Some(why.clone());
+                }
+            }
+        }
+    }
+
+    /// The agents within `hops` region moves of any of `set`, with `set`.
+    fn near(&self, agents: &[Agent<'_>], set: &[usize], hops: usize) -> Vec<usize> {
+        let mut regions: Vec<RegionId> = set
+            .iter()
+            .filter_map(|&j| self.slot[j].map(|s| agents[s].state.region))
+            .collect();
+        let wts = agents[0].product.wts;
+        for _ in 0..hops {
+            let more: Vec<RegionId> = regions
+                .iter()
+                .flat_map(|&r| wts.outgoing(r).iter().map(|tr| tr.to))
+                .collect();
+            regions.extend(more);
+            regions.sort_unstable_by_key(|r| r.0);
+            regions.dedup();
+        }
+        let mut out: Vec<usize> = agents
+            .iter()
+            .filter(|a| set.contains(&a.index) || regions.contains(&a.state.region))
+            .map(|a| a.index)
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// Temporary task: the lowest-priority agent of `d` that can goes to the
+    /// nearest free region off the others' ways.
+    fn evacuate(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        occupied: &[Option<usize>],
+        d: &[usize],
+        t: f64,
+    ) -> bool {
+        let mut order: Vec<usize> = d.iter().filter_map(|&j| self.slot[j]).collect();
+        order.sort_by(|&x, &y| {
+            let (p, q) = (agents[x].priority(t), agents[y].priority(t));
+            p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)).then(p.2.cmp(&q.2))
+        });
+        // The lowest priority first: an agent yields only when no agent
+        // below it can.
+        for c in (0..order.len()).rev() {
+            let higher: Vec<usize> = order.iter().copied().filter(|&o| o != order[c]).collect();
+            let mut avoid: Vec<RegionId> = Vec::new();
+            for &h in &higher {
+                let b = &agents[h];
+                avoid.push(b.state.region);
+                avoid.extend_from_slice(b.path_ahead());
+                avoid.extend(b.goal());
+            }
+            let s = order[c];
+            let a = &agents[s];
+            let bad = forbidden(m, a.product.tahd, a.state.location, t);
+            let Some(route) = route_to(a, occupied, &bad, &|r| !avoid.contains(&r)) else {
+                continue;
+            };
+            let yields_to: Vec<usize> = higher.iter().map(|&h| agents[h].index).collect();
+            let mut area = vec![a.state.region];
+            area.extend_from_slice(&route[..route.len() - 1]);
+            let a = &mut agents[s];
+            a.waiting = None;
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::TemporaryTask {
+                    route: route.clone(),
+                    yields_to: yields_to.clone(),
+                },
+            });
+            a.mode = Mode::Yield {
+                route,
+                step: 0,
+                yields_to,
+                area,
+            };
+            return true;
+        }
+        false
+    }
+
+    fn plan_group(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        occupied: &[Option<usize>],
+        set: &[usize],
+        t: f64,
+    ) -> Result<(), NoSchedule> {
+        let mut order: Vec<usize> = set.iter().filter_map(|&j| self.slot[j]).collect();
+        order.sort_by(|&x, &y| {
+            let (p, q) = (agents[x].priority(t), agents[y].priority(t));
+            p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)).then(p.2.cmp(&q.2))
+        });
+        let n = m.regions.len();
+        let mut fixed: Vec<bool> = occupied.iter().map(Option::is_some).collect();
+        let members: Vec<Member> = order
+            .iter()
+            .enumerate()
+            .map(|(rank, &s)| {
+                let a = &agents[s];
+                fixed[a.state.region.0 as usize] = false;
+                let bad = forbidden(m, a.product.tahd, a.state.location, t);
+                let next = (0..n)
+                    .map(|r| {
+                        a.product
+                            .wts
+                            .outgoing(RegionId(r as u32))
+                            .iter()
+                            .map(|tr| tr.to.0)
+                            .filter(|&q| !bad[q as usize])
+                            .collect()
+                    })
+                    .collect();
+                Member {
+                    start: a.state.region.0,
+                    goal: a.goal().map(|g| g.0),
+                    weight: 2f64.powi((order.len() - rank) as i32),
+                    next,
+                }
+            })
+            .collect();
+        let moves = match schedule(&members, &fixed, 2.0) {
+            Err(NoSchedule::Budget) => schedule(&members, &fixed, 8.0)?,
+            r => r?,
+        };
+        let id = self.groups.len();
+        let agents_idx: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
+        let moves: Vec<(usize, RegionId, RegionId)> = moves
+            .into_iter()
+            .map(|(i, f, to)| (agents_idx[i], RegionId(f), RegionId(to)))
+            .collect();
+        for &s in &order {
+            let a = &mut agents[s];
+            a.mode = Mode::Group(id);
+            a.waiting = None;
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::GroupPlan {
+                    agents: agents_idx.clone(),
+                    moves: moves.len(),
+                },
+            });
+        }
+        self.groups.push(GroupRun {
+            agents: agents_idx,
+            complete: vec![false; moves.len()],
+            moves,
+            active: true,
+            stalled_since: None,
+        });
+        if self.groups[id].moves.is_empty() {
+            self.end_group(m, agents, id, t);
+        }
+        Ok(())
+    }
+}
+
+/// A shortest route (excluding the start) over free regions `a` may enter
+/// to the nearest region `goal` accepts.
+fn route_to(
+    a: &Agent<'_>,
+    occupied: &[Option<usize>],
+    bad: &[bool],
+    goal: &dyn Fn(RegionId) -> bool,
+) -> Option<Vec<RegionId>> {
+    let start = a.state.region;
+    let mut parent: HashMap<RegionId, RegionId> = HashMap::new();
+    let mut queue = VecDeque::from([start]);
+    while let Some(r) = queue.pop_front() {
+        if r != start && goal(r) {
+            let mut route = vec![r];
+            let mut cur = r;
+            while let Some(&p) = parent.get(&cur) {
+                if p == start {
+                    break;
+                }
+                route.push(p);
+                cur = p;
+            }
+            route.reverse();
+            return Some(route);
+        }
+        for tr in a.product.wts.outgoing(r) {
+            let q = tr.to;
+            let free = occupied[q.0 as usize].is_none_or(|j| j == a.index);
+            if q != start && free && !bad[q.0 as usize] && !parent.contains_key(&q) {
+                parent.insert(q, r);
+                queue.push_back(q);
+            }
+        }
+    }
+    None
+}

@@ -1,0 +1,298 @@
+//! The multi-agent simulation.
+//!
+//! Every agent is integrated with the exact zero-order hold at `dt`, driven
+//! by the nominal loop of `missionc_compiler::timing` (towards the centre of
+//! its region until the hub, then towards the next region of its plan), the
+//! loop whose times the transition system bounds (docs/timing.md). The
+//! rooms:
+//!
+//! - `agent`: an agent's state and plan, re-planning from where it is
+//!   through the compiler's search, when it is done (its automaton
+//!   accepts), its priority;
+//! - `motion`: one agent's step (Algorithm 3's re-plan around an occupied
+//!   region, then a wait; entering a region);
+//! - `human`: simulated humans (a script, or an operator of known `h`);
+//! - `shield`: κ and the shielded step that keeps the hard part and never
+//!   enters another agent's region;
+//! - `coord`: the wait-for graph, deadlocks, priorities and temporary tasks;
+//! - `group`: joint schedules of deadlocked groups;
+//! - `costs` and `trace`: what the run cost and what it records.
+//!
+//! Agents act in declaration order and the coordinator acts every
+//! `wait_step`, so runs are deterministic.
+
+mod agent;
+mod coord;
+mod costs;
+mod group;
+mod human;
+mod motion;
+mod shield;
+mod trace;
+
+pub use agent::DEAD_END_LABELS;
+pub use costs::{real_costs, real_costs_until};
+pub use group::{MAX_GROUP_AGENTS, MAX_GROUP_NODES};
+pub use trace::{AgentTrace, Costs, Event, EventKind, Sample, Trace};
+
+use agent::{time_bounds, Agent, Mode};
+use coord::Coordinator;
+use costs::of_plan;
+use missionc_compiler::learn::Line;
+use missionc_compiler::model::{CheckedMission, RegionId};
+use missionc_compiler::plan::{AgentModel, Search};
+use missionc_compiler::tahd::LocationId;
+use missionc_compiler::timing::NominalLoop;
+use missionc_compiler::wts::center;
+use nalgebra::DVector;
+
+/// Most agent-steps of one simulation: `agents × horizon / dt` is checked
+/// against it before anything runs, so a huge horizon or a tiny `dt` is an
+/// error, not a hang.
+pub const MAX_SIM_STEPS: usize = 20_000_000;
+
+/// Why a simulation could not run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimError {
+    /// `agents × horizon / dt` is over [`MAX_SIM_STEPS`].
+    TooManySteps(usize),
+    /// An agent has no plan from its start.
+    NoPlan(String),
+    /// An agent's plant has no nominal controller (B not of full row rank).
+    NoController(String),
+}
+
+/// The TAhd and WTS of each agent, built once; the simulation borrows them.
+pub struct Models(Vec<AgentModel>);
+
+impl Models {
+    /// Builds the models of every agent.
+    pub fn new(m: &CheckedMission) -> Models {
+        Models(m.agents.iter().map(|a| AgentModel::build(m, a)).collect())
+    }
+}
+
+/// Time-stamped human inputs replayed for one agent (`operator … { script
+/// "…"; }`): `(t, u_h)` sorted by `t`, each held until the next.
+pub type Script = Vec<(f64, Vec<f64>)>;
+
+/// Parses a script file's text: lines `t, u1, u2, …`, `#` comments, blank
+/// lines skipped. Errors name the line.
+pub fn parse_script(text: &str, inputs: usize) -> Result<Script, String> {
+    let mut out: Script = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let nums: Result<Vec<f64>, _> = line.split(',').map(|f| f.trim().parse::<f64>()).collect();
+        let nums = nums.map_err(|e| format!("line {}: {e}", i + 1))?;
+        if nums.len() != inputs + 1 || nums.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "line {}: expected `t` and {inputs} finite inputs",
+                i + 1
+            ));
+        }
+        if out.last().is_some_and(|(t, _)| nums[0] < *t) {
+            return Err(format!("line {}: times must not decrease", i + 1));
+        }
+        out.push((nums[0], nums[1..].to_vec()));
+    }
+    Ok(out)
+}
+
+/// Runs the mission's simulation with no scripted humans.
+pub fn simulate(m: &CheckedMission, models: &Models) -> Result<Trace, SimError> {
+    simulate_with(m, models, &[], &mut |_| {})
+}
+
+/// Runs the mission's simulation; `scripts[i]` replays agent `i`'s
+/// operator script (the CLI reads the files: the runtime does no IO), and
+/// `progress` is told the fraction of the horizon done, now and then.
+pub fn simulate_with(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+    progress: &mut dyn FnMut(f64),
+) -> Result<Trace, SimError> {
+    let mut trace = run(m, models, scripts, progress, None)?;
+    // Table II's "initial plan, real": the initial plan executed by each agent
+    // alone, with no human and no other agent in the way.
+    let alone = CheckedMission {
+        operators: Vec::new(),
+        ..m.clone()
+    };
+    for (i, a) in trace.agents.iter_mut().enumerate() {
+        let plain = run(&alone, models, &[], &mut |_| {}, Some(i))?;
+        if let Some(p) = plain.agents.into_iter().next() {
+            a.initial_real = p.real;
+        }
+    }
+    Ok(trace)
+}
+
+fn new_agent<'a>(
+    m: &'a CheckedMission,
+    models: &'a Models,
+    scripts: &[Option<Script>],
+    i: usize,
+) -> Result<Agent<'a>, SimError> {
+    let a = &m.agents[i];
+    let sim = m.simulation;
+    let product = models.0[i].product(m, a);
+    let plant = &m.dynamics[a.dynamics];
+    let nominal =
+        NominalLoop::new(plant, sim.dt).ok_or_else(|| SimError::NoController(a.name.clone()))?;
+    let start = product
+        .initial()
+        .ok_or_else(|| SimError::NoPlan(a.name.clone()))?;
+    let plan = product
+        .plan(start, a.preference.h, Search::Exact)
+        .map_err(|_| SimError::NoPlan(a.name.clone()))?;
+    let regions: Vec<RegionId> = plan.steps.iter().map(|s| s.state.region).collect();
+    let c = of_plan(&plan, a.preference.h);
+    let n = plant.b.ncols();
+    Ok(Agent {
+        index: i,
+        bounds: time_bounds(product.tahd),
+        nominal,
+        x: center(m, a.start),
+        human: scripts.get(i).is_some_and(Option::is_some)
+            || m.operators.iter().any(|o| o.agent == i),
+        hub: true,
+        state: start.state,
+        tau_dc_dd: (0.0, 0.0),
+        plan: regions.clone(),
+        plan_end: plan.steps.last().map_or(0.0, |s| s.time),
+        next: 1,
+        h: a.preference.h,
+        earlier: vec![Line {
+            dc: plan.dc,
+            dd: plan.dd,
+        }],
+        trace: AgentTrace {
+            agent: a.name.clone(),
+            samples: Vec::new(),
+            events: Vec::new(),
+            visited: vec![(a.start, 0.0)],
+            initial_plan: c,
+            final_plan: c,
+            real: Costs::default(),
+            initial_real: Costs::default(),
+            initial_regions: regions,
+            initial_times: plan.steps.iter().map(|s| s.time).collect(),
+            h: a.preference.h,
+            done: false,
+            done_at: None,
+            why: None,
+        },
+        mode: Mode::Plan,
+        home: None,
+        waiting: None,
+        blocked_on: None,
+        retry_at: 0.0,
+        no_plan: false,
+        u_h: DVector::zeros(n),
+        human_goal: None,
+        bad: (
+            LocationId(u32::MAX),
+            a.start,
+            0,
+            f64::NEG_INFINITY,
+            Vec::new(),
+        ),
+        product,
+    })
+}
+
+fn run(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+    progress: &mut dyn FnMut(f64),
+    only: Option<usize>,
+) -> Result<Trace, SimError> {
+    let sim = m.simulation;
+    let steps = (sim.horizon / sim.dt).ceil();
+    let agent_steps = steps * m.agents.len().max(1) as f64;
+    if steps.is_nan() || agent_steps > MAX_SIM_STEPS as f64 {
+        return Err(SimError::TooManySteps(
+            agent_steps.min(usize::MAX as f64) as usize
+        ));
+    }
+    let steps = steps as usize;
+    let thin = ((0.005 / sim.dt).round() as usize).max(1);
+    let mut agents: Vec<Agent<'_>> = Vec::new();
+    for i in 0..m.agents.len() {
+        if only.is_none_or(|j| j == i) {
+            agents.push(new_agent(m, models, scripts, i)?);
+        }
+    }
+    let mut coord = Coordinator::new(&agents, m.agents.len());
+    let mut occupied: Vec<Option<usize>> = vec![None; m.regions.len()];
+    for a in &agents {
+        occupied[a.state.region.0 as usize] = Some(a.index);
+    }
+    let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
+    let wait_every = ((sim.wait_step / sim.dt).round() as usize).max(1);
+    let report_every = (steps / 200).max(1);
+    // The time the run stops at (the horizon, or when every agent is done).
+    let mut end = 0.0;
+    for k in 0..=steps {
+        let t = k as f64 * sim.dt;
+        end = t + sim.dt;
+        if k % report_every == 0 {
+            progress(k as f64 / steps.max(1) as f64);
+        }
+        if agents.len() > 1 && k.is_multiple_of(wait_every) {
+            coord.tick(m, &mut agents, &occupied, t);
+        }
+        for s in 0..agents.len() {
+            let want = coord.want(&agents[s]);
+            let before = agents[s].state.region;
+            let cx = motion::Ctx {
+                t,
+                k,
+                human_every,
+                record: k.is_multiple_of(thin),
+                script: scripts.get(agents[s].index).and_then(|x| x.as_ref()),
+                occupied: &occupied,
+            };
+            motion::step(m, &mut agents[s], &cx, want);
+            let after = agents[s].state.region;
+            if after != before {
+                occupied[before.0 as usize] = None;
+                occupied[after.0 as usize] = Some(agents[s].index);
+            }
+            coord.after_step(m, &mut agents, s, t);
+        }
+        if agents.iter().all(|a| a.trace.done) {
+            break;
+        }
+    }
+    let mut out = Vec::new();
+    for a in agents {
+        let mut tr = a.trace;
+        // An agent still under way at the end is charged up to the end.
+        let until = (!tr.done).then_some(end);
+        tr.real = real_costs_until(m, &models.0[a.index].tahd, &tr.visited, a.h, until)
+            .unwrap_or_default();
+        tr.h = a.h;
+        if !tr.done && tr.why.is_none() {
+            tr.why = Some(match a.waiting {
+                Some(w) => format!(
+                    "waiting since t = {:.3} to enter a region `{}` occupies",
+                    w.since, m.agents[w.on].name
+                ),
+                None => "still on its way when the run ended".to_string(),
+            });
+        }
+        out.push(tr);
+    }
+    Ok(Trace {
+        mission: m.name.clone(),
+        dt: sim.dt,
+        agents: out,
+        end,
+    })
+}

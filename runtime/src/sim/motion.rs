@@ -1,0 +1,230 @@
+//! One agent's step: towards the region it wants (unless another agent is
+//! in it: Algorithm 3's re-plan around, then a wait), the human's input, the
+//! shielded step, and what entering a region means for its plan.
+
+use super::agent::{Agent, Mode, Waiting};
+use super::{human, shield, Event, EventKind, Sample, Script};
+use missionc_compiler::learn::{learn, Learner, Line};
+use missionc_compiler::model::{CheckedMission, RegionId};
+use missionc_compiler::plan::{step_cost, State};
+use missionc_compiler::tahd::Step;
+use missionc_compiler::timing::NominalLoop;
+use nalgebra::DVector;
+
+/// What a step needs besides the agent.
+pub(crate) struct Ctx<'s> {
+    pub t: f64,
+    pub k: usize,
+    pub human_every: usize,
+    pub record: bool,
+    pub script: Option<&'s Script>,
+    /// The agent (by mission index) in each region, if any.
+    pub occupied: &'s [Option<usize>],
+}
+
+/// Steps agent `a`, which wants to head for `want` (`None`: hold where it
+/// is).
+pub(crate) fn step(m: &CheckedMission, a: &mut Agent<'_>, cx: &Ctx<'_>, want: Option<RegionId>) {
+    let sim = m.simulation;
+    let t = cx.t;
+    let here = a.state.region;
+    let me = a.index;
+    let other_in = |r: RegionId| cx.occupied[r.0 as usize].filter(|&j| j != me);
+    if !a.trace.done && a.accepts(m, t) {
+        a.trace.done = true;
+        a.trace.done_at = Some(t);
+        a.trace.why = None;
+        a.home = Some(here);
+        a.trace.events.push(Event {
+            t,
+            kind: EventKind::Done,
+        });
+        if a.mode == Mode::Plan {
+            a.plan = vec![here];
+            a.next = 1;
+        }
+    }
+    // A failed re-plan is tried again every wait step.
+    let mut want = want;
+    if a.mode == Mode::Plan && !a.trace.done && a.no_plan {
+        if t >= a.retry_at && a.replan(m, t, "retry", Vec::new()) {
+            want = a.plan.get(a.next).copied();
+        } else {
+            want = None;
+        }
+    }
+    if a.mode == Mode::Plan
+        && !a.trace.done
+        && !a.no_plan
+        && a.next >= a.plan.len()
+        && t >= a.retry_at
+    {
+        // The plan is used up but the automaton does not accept (a real time
+        // fell outside a window the estimate met): plan the rest again.
+        a.retry_at = t + sim.wait_step;
+        if a.replan(m, t, "resume", Vec::new()) {
+            want = a.plan.get(a.next).copied();
+        }
+    }
+    let mut goal_region = want.unwrap_or(here);
+    a.blocked_on = None;
+    if goal_region != here && other_in(goal_region).is_some() {
+        // Algorithm 3: first re-plan around the agents in the way (again
+        // every `wait_max` of waiting), then wait.
+        let own = a.mode == Mode::Plan && !a.trace.done;
+        let due = a.waiting.is_none_or(|w| t - w.replanned >= sim.wait_max);
+        if own && due {
+            let blocked: Vec<RegionId> = (0..cx.occupied.len())
+                .filter(|&r| cx.occupied[r].is_some_and(|o| o != me))
+                .map(|r| RegionId(r as u32))
+                .collect();
+            if a.replan(m, t, "collision", blocked) {
+                goal_region = a.plan.get(a.next).copied().unwrap_or(here);
+            }
+            if let Some(w) = a.waiting.as_mut() {
+                w.replanned = t;
+            }
+        }
+        if let Some(j) = (goal_region != here)
+            .then(|| other_in(goal_region))
+            .flatten()
+        {
+            wait_on(a, j, t, sim.dt);
+            a.blocked_on = Some(j);
+            goal_region = here;
+        }
+    }
+    if a.blocked_on.is_none() && a.waiting.take().is_some() && a.mode == Mode::Plan && !a.trace.done
+    {
+        // The way is free again: the wait changed the schedule, so plan the
+        // rest anew (the estimate then includes the time spent waiting).
+        if a.replan(m, t, "resume", Vec::new()) {
+            goal_region = a.plan.get(a.next).copied().unwrap_or(here);
+            if other_in(goal_region).is_some() {
+                goal_region = here;
+            }
+        } else {
+            goal_region = here;
+        }
+    }
+    let goal = NominalLoop::target(m, here, goal_region, &a.x, &mut a.hub);
+    let u_r = a.nominal.ctl.input(&a.x, &goal);
+    if a.trace.done {
+        a.u_h.fill(0.0);
+    } else {
+        human::update(m, a, t, cx.k, cx.human_every, cx.script);
+    }
+    let s = shield::step(m, a, t, &u_r, goal_region, &|r| other_in(r).is_some());
+    if cx.record {
+        a.trace.samples.push(Sample {
+            t,
+            x: a.x.iter().copied().collect(),
+            region: Some(here),
+            u_r: u_r.iter().copied().collect(),
+            u_h: a.u_h.iter().copied().collect(),
+            kappa: s.kappa,
+        });
+    }
+    a.x = s.x1;
+    if s.r1 != here {
+        enter(m, a, s.r1, t + sim.dt, s.kappa);
+    }
+}
+
+/// Extends the current wait stretch on `j`, or starts one.
+fn wait_on(a: &mut Agent<'_>, j: usize, t: f64, dt: f64) {
+    match a.waiting {
+        Some(w) if w.on == j => {
+            if let Some(EventKind::Wait { until, .. }) =
+                a.trace.events.get_mut(w.event).map(|e| &mut e.kind)
+            {
+                *until = t + dt;
+            }
+        }
+        _ => {
+            let replanned = a.waiting.map_or(t, |w| w.replanned);
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::Wait {
+                    on: j,
+                    until: t + dt,
+                },
+            });
+            a.waiting = Some(Waiting {
+                on: j,
+                since: a.waiting.map_or(t, |w| w.since),
+                event: a.trace.events.len() - 1,
+                replanned,
+            });
+        }
+    }
+}
+
+/// Enters region `r` at `t1`: steps the automaton with the real entry time
+/// and advances the plan, the route, or learns and re-plans when the human
+/// changed the region sequence.
+fn enter(m: &CheckedMission, a: &mut Agent<'_>, r: RegionId, t1: f64, kap: f64) {
+    let Step::To(loc) = a
+        .product
+        .tahd
+        .step(a.state.location, &|p| m.holds(p, r), t1)
+    else {
+        return;
+    };
+    let entered = a.trace.visited.last().map_or(0.0, |v| v.1);
+    let (dc, dd) = step_cost(a.product.tahd, a.state.location, entered, t1);
+    a.tau_dc_dd = (a.tau_dc_dd.0 + dc, a.tau_dc_dd.1 + dd);
+    a.state = State {
+        region: r,
+        location: loc,
+    };
+    a.hub = false;
+    a.trace.visited.push((r, t1));
+    let done = a.trace.done;
+    match &mut a.mode {
+        Mode::Plan if a.plan.get(a.next) == Some(&r) => a.next += 1,
+        Mode::Plan if done => {}
+        Mode::Plan if kap > 0.0 && a.u_h.amax() > 0.0 => {
+            // The human changed the region sequence: learn h, then re-plan.
+            let start = a.start_at(t1);
+            let saved = a.h;
+            a.refresh_from_here(m);
+            if let Ok(l) = learn(&a.product, start, &a.earlier, Learner::Exact) {
+                a.h = l.h;
+                a.trace.events.push(Event {
+                    t: t1,
+                    kind: EventKind::HUpdate(l.h),
+                });
+            }
+            if !a.replan(m, t1, "human", Vec::new()) {
+                a.h = saved;
+            }
+            // The new plan is one more earlier suggestion for the next learning step.
+            let c = a.trace.final_plan;
+            a.earlier.push(Line { dc: c.dc, dd: c.dd });
+        }
+        // The closed loop itself took another region (a corner, a
+        // re-planned route): re-plan from here, without learning.
+        Mode::Plan => {
+            a.replan(m, t1, "deviation", Vec::new());
+        }
+        Mode::Yield { route, step, .. } | Mode::Return { route, step } => {
+            if route.get(*step) == Some(&r) {
+                *step += 1;
+            } else {
+                a.mode = Mode::Plan;
+                if !done {
+                    a.replan(m, t1, "deviation", Vec::new());
+                }
+            }
+        }
+        // The coordinator follows the joint schedule.
+        Mode::Group(_) => {}
+    }
+    if a.human_goal == Some(r) {
+        // The simulated human has steered the agent where it wanted: it
+        // lets go until its next chance to act.
+        a.human_goal = None;
+        a.u_h = DVector::zeros(a.u_h.len());
+    }
+}

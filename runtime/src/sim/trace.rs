@@ -1,0 +1,135 @@
+//! What a simulation records: samples, events, costs and the per-agent
+//! traces.
+
+use missionc_compiler::model::RegionId;
+
+/// One recorded sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Time.
+    pub t: f64,
+    /// State.
+    pub x: Vec<f64>,
+    /// Region, if the state is in one.
+    pub region: Option<RegionId>,
+    /// Nominal input.
+    pub u_r: Vec<f64>,
+    /// Human input.
+    pub u_h: Vec<f64>,
+    /// Its weight.
+    pub kappa: f64,
+}
+
+/// What happened.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EventKind {
+    /// The human changed its input.
+    HumanInput,
+    /// A new estimate of h.
+    HUpdate(f64),
+    /// A new plan, and why.
+    Replan(&'static str),
+    /// A re-plan found no plan; the agent holds and tries again.
+    NoPlan(String),
+    /// Held position before a region another agent occupies, from the
+    /// event's time until `until` (one event per stretch).
+    Wait {
+        /// The agent (by index in the mission) it waited for.
+        on: usize,
+        /// When the stretch ended (or the last step of it so far).
+        until: f64,
+    },
+    /// Moving out of the way (a temporary task) along this route, to let
+    /// these agents pass.
+    TemporaryTask {
+        /// The regions to go through, the refuge last.
+        route: Vec<RegionId>,
+        /// The agents it yields to.
+        yields_to: Vec<usize>,
+    },
+    /// A finished agent goes back to the region it finished in.
+    Return(Vec<RegionId>),
+    /// A deadlocked group planned jointly: its agents and the number of
+    /// region moves of the joint schedule.
+    GroupPlan {
+        /// The agents of the group.
+        agents: Vec<usize>,
+        /// How many moves the schedule has.
+        moves: usize,
+    },
+    /// The human's input was dropped for one step to keep the hard part.
+    Shield,
+    /// The task is done: the agent's automaton accepts.
+    Done,
+}
+
+/// A timed event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Time.
+    pub t: f64,
+    /// What.
+    pub kind: EventKind,
+}
+
+/// `(dc, dd, dh)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Costs {
+    /// Deadline part.
+    pub dc: f64,
+    /// Avoidance part.
+    pub dd: f64,
+    /// `h·dc + (1 − h)·dd`.
+    pub dh: f64,
+}
+
+/// The trace of one agent.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentTrace {
+    /// Its name.
+    pub agent: String,
+    /// Thinned samples.
+    pub samples: Vec<Sample>,
+    /// Events in order.
+    pub events: Vec<Event>,
+    /// Every region entry, in order, with its time.
+    pub visited: Vec<(RegionId, f64)>,
+    /// The first plan's costs.
+    pub initial_plan: Costs,
+    /// The last plan's costs: the real costs accrued when it was made plus
+    /// the estimated costs of the rest (Table II's "final plan, estimate").
+    pub final_plan: Costs,
+    /// §4 cost of `visited` with the real entry times.
+    pub real: Costs,
+    /// The real cost of executing the initial plan: the agent simulated
+    /// alone, with no human and no other agent (Table II's "initial plan,
+    /// real").
+    pub initial_real: Costs,
+    /// The first plan's regions.
+    pub initial_regions: Vec<RegionId>,
+    /// The first plan's estimated entry times, one per region.
+    pub initial_times: Vec<f64>,
+    /// The estimate of h at the end.
+    pub h: f64,
+    /// Whether the task was completed: the agent's automaton reached an
+    /// accepting location.
+    pub done: bool,
+    /// When the task was completed.
+    pub done_at: Option<f64>,
+    /// Why an agent not done did not finish (its last obstacle), if known.
+    pub why: Option<String>,
+}
+
+/// The whole simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trace {
+    /// The mission's name.
+    pub mission: Option<String>,
+    /// The integration step.
+    pub dt: f64,
+    /// One trace per agent.
+    pub agents: Vec<AgentTrace>,
+    /// When the run stopped (the horizon, or when every agent was done);
+    /// an agent not done is charged up to here.
+    pub end: f64,
+}

@@ -1,0 +1,3 @@
+//! One subcommand per file.
+
+pub(crate) mod simulate;

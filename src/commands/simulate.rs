@@ -1,0 +1,232 @@
+//! `missionc simulate`: runs the multi-agent simulation, prints its
+//! Table-II summary (or the trace as JSON), writes the trace and the plot,
+//! and exits 1 when an agent did not complete its task.
+
+use crate::render::MessageFormat;
+use crate::{load_mission, plot, usage_error, write_output, Format, EXIT_INPUT};
+use missionc_compiler::model::RegionId;
+use missionc_compiler::CheckedMission;
+use missionc_runtime::sim::{Costs, EventKind, Trace};
+use std::io::IsTerminal;
+use std::path::Path;
+
+fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
+    let name = |r: RegionId| m.regions[r.0 as usize].name.clone();
+    let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>();
+    let agent = |j: usize| m.agents[j].name.clone();
+    let agents_of = |js: &[usize]| js.iter().map(|&j| agent(j)).collect::<Vec<_>>();
+    let costs = |c: &Costs| serde_json::json!({"dc": c.dc, "dd": c.dd, "dh": c.dh});
+    let agents: Vec<serde_json::Value> = t
+        .agents
+        .iter()
+        .map(|a| {
+            let samples: Vec<serde_json::Value> = a
+                .samples
+                .iter()
+                .map(|s| {
+                    serde_json::json!({"t": s.t, "x": s.x, "region": s.region.map(name), "u_r": s.u_r,
+                                       "u_h": s.u_h, "kappa": s.kappa})
+                })
+                .collect();
+            let events: Vec<serde_json::Value> = a
+                .events
+                .iter()
+                .map(|e| match &e.kind {
+                    EventKind::HumanInput => serde_json::json!({"t": e.t, "kind": "human_input"}),
+                    EventKind::HUpdate(h) => serde_json::json!({"t": e.t, "kind": "h_update", "h": h}),
+                    EventKind::Replan(why) => serde_json::json!({"t": e.t, "kind": "replan", "reason": why}),
+                    EventKind::NoPlan(why) => serde_json::json!({"t": e.t, "kind": "no_plan", "reason": why}),
+                    EventKind::Wait { on, until } => {
+                        serde_json::json!({"t": e.t, "kind": "wait", "for": agent(*on), "until": until})
+                    }
+                    EventKind::TemporaryTask { route, yields_to } => serde_json::json!({
+                        "t": e.t, "kind": "temporary_task", "route": names(route),
+                        "target": route.last().map(|&r| name(r)), "yields_to": agents_of(yields_to)
+                    }),
+                    EventKind::Return(route) => {
+                        serde_json::json!({"t": e.t, "kind": "return", "route": names(route)})
+                    }
+                    EventKind::GroupPlan { agents, moves } => serde_json::json!({
+                        "t": e.t, "kind": "group_plan", "agents": agents_of(agents), "moves": moves
+                    }),
+                    EventKind::Shield => serde_json::json!({"t": e.t, "kind": "shield"}),
+                    EventKind::Done => serde_json::json!({"t": e.t, "kind": "done"}),
+                })
+                .collect();
+            let visited: Vec<serde_json::Value> =
+                a.visited.iter().map(|(r, t)| serde_json::json!({"region": name(*r), "enter": t})).collect();
+            serde_json::json!({
+                "agent": a.agent, "samples": samples, "events": events,
+                "initial_plan": costs(&a.initial_plan), "final_plan": costs(&a.final_plan), "real": costs(&a.real),
+                "initial_real": costs(&a.initial_real),
+                "visited": visited, "h": a.h, "done": a.done, "done_at": a.done_at, "why": a.why,
+            })
+        })
+        .collect();
+    serde_json::json!({"mission": t.mission, "dt": t.dt, "end": t.end, "agents": agents})
+}
+
+fn summary(m: &CheckedMission, t: &Trace) -> String {
+    let name = |r: RegionId| m.regions[r.0 as usize].name.clone();
+    let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>().join(" ");
+    let agents_of = |js: &[usize]| {
+        js.iter()
+            .map(|&j| m.agents[j].name.clone())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut s = String::new();
+    for (a, agent) in t.agents.iter().zip(&m.agents) {
+        s.push_str(&format!(
+            "agent {} (h {} -> {}{})\n",
+            a.agent,
+            agent.preference.h,
+            a.h,
+            if a.done { "" } else { ", task not completed" }
+        ));
+        s.push_str("        initial plan/trajectory    final plan/trajectory\n");
+        s.push_str("         estimate      real        estimate      real\n");
+        for (label, f) in [("dc", 0), ("dd", 1), ("dh", 2)] {
+            let v = |c: &Costs| [c.dc, c.dd, c.dh][f];
+            s.push_str(&format!(
+                "  {label:<4} {:>9.4} {:>9.4}       {:>9.4} {:>9.4}\n",
+                v(&a.initial_plan),
+                v(&a.initial_real),
+                v(&a.final_plan),
+                v(&a.real)
+            ));
+        }
+        let route: Vec<String> = a.visited.iter().map(|(r, _)| name(*r)).collect();
+        s.push_str(&format!("  visited: {}\n", route.join(" ")));
+        for e in &a.events {
+            let what = match &e.kind {
+                EventKind::HumanInput => "human input".to_string(),
+                EventKind::HUpdate(h) => format!("learned h = {h}"),
+                EventKind::Replan(why) => format!("re-planned ({why})"),
+                EventKind::NoPlan(why) => format!("{why}; trying again"),
+                EventKind::Wait { on, until } => {
+                    format!("waiting for {} until {until:.3}", m.agents[*on].name)
+                }
+                EventKind::TemporaryTask { route, yields_to } => format!(
+                    "temporary task: out of the way of {} via {}",
+                    agents_of(yields_to),
+                    names(route)
+                ),
+                EventKind::Return(route) => {
+                    format!("back to where it finished via {}", names(route))
+                }
+                EventKind::GroupPlan { agents, moves } => {
+                    format!("joint schedule of {} ({moves} moves)", agents_of(agents))
+                }
+                EventKind::Shield => {
+                    "human input dropped to keep the hard specification".to_string()
+                }
+                EventKind::Done => "task done".to_string(),
+            };
+            s.push_str(&format!("  {:>8.3}  {what}\n", e.t));
+        }
+    }
+    s
+}
+
+pub(crate) fn run(
+    fmt: MessageFormat,
+    file: &Path,
+    out: Option<&Path>,
+    plot_to: Option<&Path>,
+    format: Format,
+) -> i32 {
+    use missionc_runtime::sim::{Models, SimError};
+    if format == Format::Dot {
+        return usage_error("`simulate` prints text or json");
+    }
+    let (_, m) = match load_mission(fmt, file, missionc_compiler::Options::default()) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let models = Models::new(&m);
+    // Scripted operators: files relative to the mission file.
+    let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
+    for op in &m.operators {
+        if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
+            let full = file.parent().unwrap_or(Path::new(".")).join(path);
+            let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
+            let parsed = std::fs::read_to_string(&full)
+                .map_err(|e| e.to_string())
+                .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            match parsed {
+                Ok(sc) => scripts[op.agent] = Some(sc),
+                Err(e) => {
+                    eprintln!("error: operator script `{}`: {e}", full.display());
+                    return EXIT_INPUT;
+                }
+            }
+        }
+    }
+    // A progress bar on a terminal, for runs of more than a second or so.
+    let steps = (m.simulation.horizon / m.simulation.dt) as u64;
+    let bar = (std::io::stderr().is_terminal() && steps > 100_000).then(|| {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_message("simulating");
+        b
+    });
+    let mut progress = |f: f64| {
+        if let Some(b) = &bar {
+            b.set_position((f * 1000.0) as u64);
+        }
+    };
+    let result = missionc_runtime::sim::simulate_with(&m, &models, &scripts, &mut progress);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let trace = match result {
+        Ok(t) => t,
+        Err(SimError::TooManySteps(n)) => {
+            eprintln!("error: the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`", missionc_runtime::sim::MAX_SIM_STEPS);
+            return EXIT_INPUT;
+        }
+        Err(SimError::NoPlan(a)) => {
+            eprintln!("error: agent `{a}` has no plan");
+            return EXIT_INPUT;
+        }
+        Err(SimError::NoController(a)) => {
+            eprintln!("error: the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)");
+            return EXIT_INPUT;
+        }
+    };
+    let json = trace_json(&m, &trace);
+    if let Some(p) = out {
+        if let Err(e) = std::fs::write(p, format!("{json:#}\n")) {
+            return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+        }
+    }
+    if let Some(p) = plot_to {
+        match plot::svg(&m, &trace) {
+            Ok(svg) => {
+                if let Err(e) = std::fs::write(p, svg) {
+                    return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+                }
+            }
+            Err(e) => return usage_error(&format!("cannot plot: {e}")),
+        }
+    }
+    let text = match format {
+        Format::Json => format!("{json:#}\n"),
+        _ => summary(&m, &trace),
+    };
+    let code = write_output(&None, &text);
+    // A run that ends with an agent's task not done is not a success.
+    let unfinished: Vec<_> = trace.agents.iter().filter(|a| !a.done).collect();
+    if code == 0 && !unfinished.is_empty() {
+        for a in &unfinished {
+            eprintln!(
+                "error: agent `{}` did not complete its task by the end of the run (horizon {}): {}",
+                a.agent,
+                m.simulation.horizon,
+                a.why.as_deref().unwrap_or("its automaton does not accept")
+            );
+        }
+        return EXIT_INPUT;
+    }
+    code
+}
