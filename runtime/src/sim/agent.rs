@@ -82,6 +82,11 @@ pub(crate) struct Agent<'a> {
     pub no_plan: bool,
     pub u_h: DVector<f64>,
     pub human_goal: Option<RegionId>,
+    /// Progress towards its goal: the goal, the fewest region moves to it
+    /// seen, when that was, and the region and moves of the last check.
+    pub progress: Progress,
+    /// The agents it waited for lately (livelock groups include them).
+    pub blockers: Vec<usize>,
     /// Cached forbidden regions near the agent (for κ's `d_t`): the
     /// location, the region, the epoch of the specification's time bounds
     /// and the time they were computed at, and the regions.
@@ -247,6 +252,46 @@ impl Agent<'_> {
         } else {
             (2, f64::INFINITY, self.index)
         }
+    }
+}
+
+/// How far an agent is from its goal, and since when it got no nearer.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Progress {
+    pub goal: RegionId,
+    pub best: u32,
+    pub since: f64,
+    pub region: RegionId,
+    pub hops: u32,
+}
+
+impl Agent<'_> {
+    /// The fewest region moves from where the agent is to `goal` over its
+    /// transition system and the regions its hard part allows now, ignoring
+    /// other agents (`u32::MAX`: none).
+    pub fn hops_to(&self, m: &CheckedMission, goal: RegionId, t: f64) -> u32 {
+        let start = self.state.region;
+        if start == goal {
+            return 0;
+        }
+        let bad = forbidden(m, self.product.tahd, self.state.location, t);
+        let wts = self.product.wts;
+        let mut dist: std::collections::HashMap<RegionId, u32> =
+            std::collections::HashMap::from([(start, 0)]);
+        let mut queue = std::collections::VecDeque::from([start]);
+        while let Some(r) = queue.pop_front() {
+            let d = dist[&r];
+            for tr in wts.outgoing(r).iter().filter(|tr| !bad[tr.to.0 as usize]) {
+                if tr.to == goal {
+                    return d + 1;
+                }
+                if let std::collections::hash_map::Entry::Vacant(e) = dist.entry(tr.to) {
+                    e.insert(d + 1);
+                    queue.push_back(tr.to);
+                }
+            }
+        }
+        u32::MAX
     }
 }
 

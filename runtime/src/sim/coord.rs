@@ -11,11 +11,16 @@
 //! schedule into or out of its target region is complete, so agents move in
 //! parallel and never block each other.
 
-use super::agent::{forbidden, Agent, Mode};
+use super::agent::{forbidden, Agent, Mode, Progress};
 use super::group::{schedule, Member, NoSchedule, MAX_GROUP_AGENTS};
 use super::{Event, EventKind};
 use missionc_compiler::model::{CheckedMission, RegionId};
 use std::collections::{HashMap, VecDeque};
+
+/// How many `wait_max` an agent following its plan may go without getting
+/// nearer its goal, while it waited for others on the way, before its
+/// neighbourhood is planned jointly.
+pub const LIVELOCK_WAITS: f64 = 10.0;
 
 /// A joint schedule being executed.
 pub(crate) struct GroupRun {
@@ -134,9 +139,58 @@ impl Coordinator {
         for d in deadlocks {
             // An earlier resolution this turn may have changed things.
             if d.iter().all(|&j| self.slot[j].is_some()) {
-                self.resolve(m, agents, occupied, d, t);
+                self.resolve(m, agents, occupied, d, t, false);
             }
         }
+        for d in self.livelocks(m, agents, t) {
+            self.resolve(m, agents, occupied, d, t, true);
+        }
+    }
+
+    /// Agents following their plans that have got no nearer their goal for
+    /// [`LIVELOCK_WAITS`] × `wait_max` although they move or re-plan (a
+    /// livelock the wait-for graph cannot see: detours that meet again),
+    /// with the agents they waited for and those near them.
+    fn livelocks(&self, m: &CheckedMission, agents: &mut [Agent<'_>], t: f64) -> Vec<Vec<usize>> {
+        let window = LIVELOCK_WAITS * m.simulation.wait_max.max(m.simulation.wait_step);
+        let mut out = Vec::new();
+        for s in 0..agents.len() {
+            let a = &agents[s];
+            let Some(goal) = a.goal().filter(|_| a.mode == Mode::Plan && !a.no_plan) else {
+                continue;
+            };
+            let p = a.progress;
+            let hops = if p.goal == goal && p.region == a.state.region {
+                p.hops
+            } else {
+                a.hops_to(m, goal, t)
+            };
+            let a = &mut agents[s];
+            if p.goal != goal || hops < p.best {
+                a.progress = Progress {
+                    goal,
+                    best: hops,
+                    since: t,
+                    region: a.state.region,
+                    hops,
+                };
+                a.blockers.clear();
+                continue;
+            }
+            a.progress.region = a.state.region;
+            a.progress.hops = hops;
+            if t - p.since >= window && !a.blockers.is_empty() {
+                a.progress.since = t;
+                let mut d = self.near(agents, &[agents[s].index], 1);
+                d.extend(agents[s].blockers.iter().copied());
+                d.sort_unstable();
+                d.dedup();
+                if d.len() > 1 {
+                    out.push(d);
+                }
+            }
+        }
+        out
     }
 
     /// Yielding agents whose way-givers have passed go back to their task;
@@ -284,6 +338,7 @@ impl Coordinator {
         occupied: &[Option<usize>],
         d: Vec<usize>,
         t: f64,
+        livelock: bool,
     ) {
         let config = |agents: &[Agent<'_>]| -> Vec<RegionId> {
             agents.iter().map(|a| a.state.region).collect()
@@ -295,7 +350,7 @@ impl Coordinator {
             .iter()
             .any(|&j| self.slot[j].is_some_and(|s| matches!(agents[s].mode, Mode::Group(_))));
         let tries = self.attempts.entry(d.clone()).or_insert(0);
-        if !in_group && *tries < 2 {
+        if !in_group && !livelock && *tries < 2 {
             *tries += 1;
             if self.evacuate(m, agents, occupied, &d, t) {
                 return;

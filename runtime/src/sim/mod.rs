@@ -31,6 +31,7 @@ mod shield;
 mod trace;
 
 pub use agent::DEAD_END_LABELS;
+pub use coord::LIVELOCK_WAITS;
 pub use costs::{real_costs, real_costs_until};
 pub use group::{MAX_GROUP_AGENTS, MAX_GROUP_NODES};
 pub use trace::{AgentTrace, Costs, Event, EventKind, Sample, Trace};
@@ -194,6 +195,14 @@ fn new_agent<'a>(
         no_plan: false,
         u_h: DVector::zeros(n),
         human_goal: None,
+        progress: agent::Progress {
+            goal: a.start,
+            best: u32::MAX,
+            since: 0.0,
+            region: a.start,
+            hops: u32::MAX,
+        },
+        blockers: Vec::new(),
         bad: (
             LocationId(u32::MAX),
             a.start,

@@ -68,7 +68,13 @@ pub(crate) fn step(m: &CheckedMission, a: &mut Agent<'_>, cx: &Ctx<'_>, want: Op
     }
     let mut goal_region = want.unwrap_or(here);
     a.blocked_on = None;
-    if goal_region != here && other_in(goal_region).is_some() {
+    if let Some(j) = (goal_region != here)
+        .then(|| other_in(goal_region))
+        .flatten()
+    {
+        if !a.blockers.contains(&j) {
+            a.blockers.push(j);
+        }
         // Algorithm 3: first re-plan around the agents in the way (again
         // every `wait_max` of waiting), then wait.
         let own = a.mode == Mode::Plan && !a.trace.done;
@@ -106,6 +112,11 @@ pub(crate) fn step(m: &CheckedMission, a: &mut Agent<'_>, cx: &Ctx<'_>, want: Op
         } else {
             goal_region = here;
         }
+    }
+    if a.u_h.amax() > 0.0 {
+        // Under a human's push the hub may be out of reach (a constant push
+        // holds the agent off the centre): head for the next region at once.
+        a.hub = true;
     }
     let goal = NominalLoop::target(m, here, goal_region, &a.x, &mut a.hub);
     let u_r = a.nominal.ctl.input(&a.x, &goal);
