@@ -1,9 +1,13 @@
-//! Benchmark: simulation speed (issue 6): the case study end to end, and
-//! simulated seconds per wall second for 20 agents on a 50×50 grid. Run with
-//! `cargo bench -p missionc-runtime --bench sim`.
+//! Benchmark: simulation speed: the case study end to end, eight agents
+//! swapping ends in a corridor system, and simulated seconds per wall
+//! second for 20 agents on a 50×50 grid. Run with `cargo bench -p
+//! missionc-runtime --bench sim`.
 
-use missionc_runtime::sim::{simulate, Models};
+use missionc_runtime::sim::{simulate, EventKind, Models};
 use std::time::Instant;
+
+#[path = "../tests/support/mod.rs"]
+mod support;
 
 fn run(name: &str, text: &str) {
     let t0 = Instant::now();
@@ -26,14 +30,25 @@ fn run(name: &str, text: &str) {
         .flat_map(|a| a.samples.last().map(|s| s.t))
         .fold(0.0, f64::max);
     let done = trace.agents.iter().filter(|a| a.done).count();
+    let count = |f: &dyn Fn(&EventKind) -> bool| {
+        trace
+            .agents
+            .iter()
+            .flat_map(|a| &a.events)
+            .filter(|e| f(&e.kind))
+            .count()
+    };
+    let temporary = count(&|k| matches!(k, EventKind::TemporaryTask { .. }));
+    let groups = count(&|k| matches!(k, EventKind::GroupPlan { .. }));
     println!(
-        "{name:>14}: check {:.1} ms, simulate {:.1} ms for {:.2} s simulated ({:.1} simulated s / wall s), {}/{} agents done",
+        "{name:>16}: check {:.1} ms, simulate {:.1} ms for {:.2} s simulated ({:.1} simulated s / wall s), {}/{} agents done (by {:.2} s), {temporary} temporary tasks, {groups} agent-group plans",
         checked * 1e3,
         wall * 1e3,
         simulated,
         simulated / wall,
         done,
-        trace.agents.len()
+        trace.agents.len(),
+        trace.end
     );
 }
 
@@ -61,5 +76,7 @@ fn main() {
     if let Ok(text) = cs {
         run("case study", &text);
     }
+    let corridors = support::swap(&support::CORRIDOR_SYSTEM, &[4, 5, 6, 7, 0, 1, 2, 3], 120.0);
+    run("8 in corridors", &corridors.text());
     run("20 on 50x50", &grid(20, 50));
 }

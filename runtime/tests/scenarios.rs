@@ -19,138 +19,8 @@ use missionc_runtime::sim::{
 };
 use std::collections::{HashSet, VecDeque};
 
-/// One agent's mission beyond the map.
-#[derive(Clone, Default)]
-struct Spec {
-    /// `hard: F[0, T] goal` instead of `soft: F goal`.
-    hard_deadline: Option<f64>,
-    /// `soft: F[0, T] goal`.
-    soft_deadline: Option<f64>,
-    /// `(u_max, gain)` of its dynamics (default 10, 5).
-    speed: Option<(f64, f64)>,
-    /// An operator: `true_h` (its `h` prior is 0.5).
-    true_h: Option<f64>,
-    /// Its goal is where this other agent starts (an agent parked on it).
-    goal_at_start_of: Option<usize>,
-}
-
-struct Scenario {
-    map: Vec<&'static str>,
-    specs: Vec<Spec>,
-    horizon: f64,
-}
-
-struct Grid {
-    cells: Vec<(usize, usize, char)>,
-    starts: Vec<usize>,
-    goals: Vec<usize>,
-}
-
-fn grid(map: &[&str]) -> Grid {
-    let mut cells = Vec::new();
-    let (mut starts, mut goals) = (vec![usize::MAX; 8], vec![usize::MAX; 8]);
-    for (row, line) in map.iter().enumerate() {
-        for (col, ch) in line.chars().enumerate() {
-            if ch == '#' {
-                continue;
-            }
-            if ch.is_ascii_uppercase() {
-                starts[(ch as u8 - b'A') as usize] = cells.len();
-            }
-            if ch.is_ascii_lowercase() && ch != 'x' {
-                goals[(ch as u8 - b'a') as usize] = cells.len();
-            }
-            cells.push((row, col, ch));
-        }
-    }
-    let n = starts.iter().filter(|&&s| s != usize::MAX).count();
-    starts.truncate(n);
-    goals.truncate(n);
-    Grid {
-        cells,
-        starts,
-        goals,
-    }
-}
-
-impl Scenario {
-    fn grid(&self) -> Grid {
-        let mut g = grid(&self.map);
-        for (i, sp) in self.specs.iter().enumerate() {
-            if let Some(j) = sp.goal_at_start_of {
-                g.goals[i] = g.starts[j];
-            }
-        }
-        assert!(
-            g.goals.iter().all(|&x| x != usize::MAX),
-            "every agent needs a goal"
-        );
-        g
-    }
-
-    fn text(&self) -> String {
-        let g = self.grid();
-        let rows = self.map.len();
-        let mut s = String::from("mission scenario;\n");
-        for (i, &(row, col, _)) in g.cells.iter().enumerate() {
-            let y = (rows - 1 - row) as f64;
-            s.push_str(&format!(
-                "region c{i} = box [{col}, {y}] .. [{}, {}];\n",
-                col + 1,
-                y + 1.0
-            ));
-        }
-        let red: Vec<String> = g
-            .cells
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.2 == 'x')
-            .map(|(i, _)| format!("c{i}"))
-            .collect();
-        if !red.is_empty() {
-            s.push_str(&format!("label red = {};\n", red.join(", ")));
-        }
-        for (i, &goal) in g.goals.iter().enumerate() {
-            s.push_str(&format!("label goal{i} = c{goal};\n"));
-        }
-        s.push_str("adjacency auto;\n");
-        for (i, &start) in g.starts.iter().enumerate() {
-            let sp = self.specs.get(i).cloned().unwrap_or_default();
-            let (u, k) = sp.speed.unwrap_or((10.0, 5.0));
-            s.push_str(&format!(
-                "dynamics d{i} {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = {u}; gain = {k}; }}\n"
-            ));
-            let mut hard = Vec::new();
-            if !red.is_empty() {
-                hard.push("G !red".to_string());
-            }
-            let soft = match (sp.hard_deadline, sp.soft_deadline) {
-                (Some(t), _) => {
-                    hard.push(format!("F[0, {t}] goal{i}"));
-                    "true".to_string()
-                }
-                (None, Some(t)) => format!("F[0, {t}] goal{i}"),
-                (None, None) => format!("F goal{i}"),
-            };
-            let hard = if hard.is_empty() {
-                String::new()
-            } else {
-                format!("hard: {};", hard.join(" & "))
-            };
-            s.push_str(&format!(
-                "agent ag{i} {{ dynamics d{i}; start c{start}; {hard} soft: {soft}; human {{ u_max = 3; }} }}\n"
-            ));
-            if let Some(h) = sp.true_h {
-                s.push_str(&format!("operator ag{i} {{ true_h = {h}; }}\n"));
-            }
-        }
-        s.push_str(&format!(
-            "simulation {{ dt = 0.01; horizon = {}; wait_step = 0.1; wait_max = 0.5; human_period = 0.2; }}\n",
-            self.horizon
-        ));
-        s
-    }
-}
+mod support;
+use support::{plain, swap, Scenario, Spec};
 
 /// The reference: whether some sequence of single moves (to a free
 /// 4-neighbour that is not red) gets every agent to its goal at some time.
@@ -346,12 +216,17 @@ fn run(name: &str, sc: &Scenario) -> Trace {
 }
 
 fn run_with(name: &str, sc: &Scenario, scripts: &[Option<Script>]) -> Trace {
+    run_expecting(name, sc, scripts, solvable(sc))
+}
+
+/// [`run_with`] with the verdict given (for maps too large for the
+/// reference).
+fn run_expecting(name: &str, sc: &Scenario, scripts: &[Option<Script>], expected: bool) -> Trace {
     let text = sc.text();
     let m = mission(&text);
     let models = Models::new(&m);
     let t = simulate_with(&m, &models, scripts, &mut |_| {}).unwrap();
     audit(&m, &t);
-    let expected = solvable(sc);
     let finished = t.agents.iter().all(|a| a.done);
     assert_eq!(
         finished,
@@ -361,29 +236,6 @@ fn run_with(name: &str, sc: &Scenario, scripts: &[Option<Script>]) -> Trace {
         describe(&t)
     );
     t
-}
-
-fn plain(map: Vec<&'static str>, horizon: f64) -> Scenario {
-    let n = map
-        .iter()
-        .flat_map(|l| l.chars())
-        .filter(char::is_ascii_uppercase)
-        .count();
-    Scenario {
-        map,
-        specs: vec![Spec::default(); n],
-        horizon,
-    }
-}
-
-/// `rows` with agents swapping: agent `i`'s goal is where agent
-/// `swap[i]` starts.
-fn swap(rows: &[&'static str], swap: &[usize], horizon: f64) -> Scenario {
-    let mut sc = plain(rows.to_vec(), horizon);
-    for (i, &j) in swap.iter().enumerate() {
-        sc.specs[i].goal_at_start_of = Some(j);
-    }
-    sc
 }
 
 #[test]
@@ -425,6 +277,19 @@ fn long_chains_in_both_directions() {
     // Three in a row one way against one the other way, a pocket each.
     let rows = ["#.#.#.###", "ABC.....D"];
     run("three against one", &swap(&rows, &[3, 3, 3, 0], 80.0));
+}
+
+#[test]
+fn eight_agents_in_a_corridor_system() {
+    // Four corridors joined by rungs; the agents at the west ends swap with
+    // those at the east ends. Too large for the reference, solvable by
+    // construction: the free cells form a 2-connected graph with more than
+    // two cells to spare, on which every arrangement of the agents is
+    // reachable (Kornhauser, Miller and Spirakis 1984).
+    let rows = support::CORRIDOR_SYSTEM;
+    let sc = swap(&rows, &[4, 5, 6, 7, 0, 1, 2, 3], 120.0);
+    let t = run_expecting("corridor system", &sc, &[], true);
+    assert!(t.agents.iter().all(|a| a.done));
 }
 
 #[test]

@@ -159,14 +159,23 @@ impl Coordinator {
             let Some(goal) = a.goal().filter(|_| a.mode == Mode::Plan && !a.no_plan) else {
                 continue;
             };
+            if a.blockers.is_empty() {
+                // Never in anyone's way since it last got nearer: nothing
+                // to watch (and nothing to compute).
+                agents[s].progress.best = u32::MAX;
+                continue;
+            }
             let p = a.progress;
-            let hops = if p.goal == goal && p.region == a.state.region {
+            let hops = if p.goal == goal && p.region == a.state.region && p.best != u32::MAX {
                 p.hops
             } else {
                 a.hops_to(m, goal, t)
             };
             let a = &mut agents[s];
-            if p.goal != goal || hops < p.best {
+            if p.goal != goal || p.best == u32::MAX || hops < p.best {
+                if p.goal == goal && p.best != u32::MAX {
+                    a.blockers.clear();
+                }
                 a.progress = Progress {
                     goal,
                     best: hops,
@@ -174,7 +183,6 @@ impl Coordinator {
                     region: a.state.region,
                     hops,
                 };
-                a.blockers.clear();
                 continue;
             }
             a.progress.region = a.state.region;
