@@ -20,7 +20,7 @@ use missionc_runtime::sim::{
 use std::collections::{HashSet, VecDeque};
 
 mod support;
-use support::{plain, swap, Scenario, Spec};
+use support::{plain, swap, Scenario};
 
 /// The reference: whether some sequence of single moves (to a free
 /// 4-neighbour that is not red) gets every agent to its goal at some time.
