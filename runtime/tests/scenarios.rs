@@ -377,6 +377,18 @@ fn humans_pushing_agents_into_each_other() {
     sc.specs[0].true_h = Some(1.0);
     sc.specs[3].true_h = Some(0.0);
     run("operators", &sc);
+    // A yellow shortcut: the operator of A cares only for the deadline
+    // (h = 1) and steers it into the yellow lane, where B may be.
+    let mut sc = plain(vec!["Ayyyyya", ".#####B", "b......"], 60.0);
+    sc.specs[0].soft_deadline = Some(3.0);
+    sc.specs[0].true_h = Some(1.0);
+    sc.specs[1].soft_deadline = Some(3.0);
+    sc.specs[1].true_h = Some(1.0);
+    let t = run("operators and a yellow shortcut", &sc);
+    assert!(t.agents[0]
+        .events
+        .iter()
+        .any(|e| e.kind == EventKind::HumanInput));
 }
 
 #[test]
@@ -466,7 +478,8 @@ fn random_scenario(
     let mut cells: Vec<Vec<char>> = vec![vec!['.'; cols]; rows];
     for _ in 0..walls {
         let (r, c) = (rng.below(rows), rng.below(cols));
-        cells[r][c] = '#';
+        // Half the obstacles are red regions the hard part forbids.
+        cells[r][c] = if rng.below(2) == 0 { '#' } else { 'x' };
     }
     let free: Vec<(usize, usize)> = (0..rows)
         .flat_map(|r| (0..cols).map(move |c| (r, c)))
@@ -514,7 +527,11 @@ fn random_scenario(
 
 #[test]
 fn random_maps_agree_with_the_reference() {
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let seed = std::env::var("MISSIONC_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng(seed);
     let (mut solvable_runs, mut unsolvable_runs) = (0, 0);
     let cases: usize = std::env::var("MISSIONC_SCENARIOS")
         .ok()

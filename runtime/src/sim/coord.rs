@@ -30,6 +30,8 @@ pub(crate) struct GroupRun {
     moves: Vec<(usize, RegionId, RegionId)>,
     complete: Vec<bool>,
     active: bool,
+    /// When it was planned.
+    since: f64,
     /// Since when no member could move, if none can.
     stalled_since: Option<f64>,
 }
@@ -142,8 +144,19 @@ impl Coordinator {
                 self.resolve(m, agents, occupied, d, t, false);
             }
         }
-        for d in self.livelocks(m, agents, t) {
-            self.resolve(m, agents, occupied, d, t, true);
+        let mut livelocks = self.livelocks(m, agents, t);
+        livelocks.sort();
+        livelocks.dedup();
+        for d in livelocks {
+            // Planned with another livelock this turn: leave it be.
+            let fresh = d.iter().any(|&j| {
+                self.slot[j].is_some_and(
+                    |s| matches!(agents[s].mode, Mode::Group(id) if self.groups[id].since == t),
+                )
+            });
+            if !fresh {
+                self.resolve(m, agents, occupied, d, t, true);
+            }
         }
     }
 
@@ -160,9 +173,10 @@ impl Coordinator {
                 continue;
             };
             if a.blockers.is_empty() {
-                // Never in anyone's way since it last got nearer: nothing
-                // to watch (and nothing to compute).
-                agents[s].progress.best = u32::MAX;
+                // No one in its way since it last got nearer: nothing to
+                // watch (and nothing to compute); the clock starts at the
+                // next obstruction.
+                agents[s].progress.since = t;
                 continue;
             }
             let p = a.progress;
@@ -585,6 +599,7 @@ impl Coordinator {
             complete: vec![false; moves.len()],
             moves,
             active: true,
+            since: t,
             stalled_since: None,
         });
         if self.groups[id].moves.is_empty() {

@@ -219,6 +219,13 @@ fn enter(m: &CheckedMission, a: &mut Agent<'_>, r: RegionId, t1: f64, kap: f64) 
         Mode::Plan => {
             a.replan(m, t1, "deviation", Vec::new());
         }
+        Mode::Return { route, step } if route.get(*step) == Some(&r) => {
+            *step += 1;
+            if *step >= route.len() {
+                // Back where it finished.
+                a.mode = Mode::Plan;
+            }
+        }
         Mode::Yield { route, step, .. } | Mode::Return { route, step } => {
             if route.get(*step) == Some(&r) {
                 *step += 1;

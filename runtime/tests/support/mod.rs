@@ -2,7 +2,8 @@
 //! benchmark: a map of cells becomes a mission.
 //!
 //! Map cells: `#` no region (a wall outside the workspace), `x` a region
-//! labelled `red` that every agent's hard part forbids, `.` free, `A`-`H`
+//! labelled `red` that every agent's hard part forbids, `y` a region
+//! labelled `yellow` that every agent's soft part avoids, `.` free, `A`-`H`
 //! an agent's start, `a`-`h` its goal.
 #![allow(dead_code)]
 
@@ -44,7 +45,7 @@ pub fn grid(map: &[&str]) -> Grid {
             if ch.is_ascii_uppercase() {
                 starts[(ch as u8 - b'A') as usize] = cells.len();
             }
-            if ch.is_ascii_lowercase() && ch != 'x' {
+            if ch.is_ascii_lowercase() && ch != 'x' && ch != 'y' {
                 goals[(ch as u8 - b'a') as usize] = cells.len();
             }
             cells.push((row, col, ch));
@@ -97,6 +98,16 @@ impl Scenario {
         if !red.is_empty() {
             s.push_str(&format!("label red = {};\n", red.join(", ")));
         }
+        let yellow: Vec<String> = g
+            .cells
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.2 == 'y')
+            .map(|(i, _)| format!("c{i}"))
+            .collect();
+        if !yellow.is_empty() {
+            s.push_str(&format!("label yellow = {};\n", yellow.join(", ")));
+        }
         for (i, &goal) in g.goals.iter().enumerate() {
             s.push_str(&format!("label goal{i} = c{goal};\n"));
         }
@@ -119,10 +130,15 @@ impl Scenario {
                 (None, Some(t)) => format!("F[0, {t}] goal{i}"),
                 (None, None) => format!("F goal{i}"),
             };
+            let soft = if yellow.is_empty() {
+                soft
+            } else {
+                format!("G !yellow && {soft}")
+            };
             let hard = if hard.is_empty() {
                 String::new()
             } else {
-                format!("hard: {};", hard.join(" & "))
+                format!("hard: {};", hard.join(" && "))
             };
             s.push_str(&format!(
                 "agent ag{i} {{ dynamics d{i}; start c{start}; {hard} soft: {soft}; human {{ u_max = 3; }} }}\n"
