@@ -967,3 +967,53 @@ fn simulate_exits_1_when_an_agent_does_not_finish() {
     let dc = v["agents"][0]["real"]["dc"].as_f64().unwrap();
     assert!((dc - (end - 0.5)).abs() < 1e-6, "{dc}");
 }
+
+#[test]
+fn simulate_names_the_deadlock_when_agents_cannot_pass() {
+    // Two agents swapping the ends of a corridor with no room to pass: the
+    // run ends with both not done, each diagnostic names the deadlock, the
+    // trace has one wait event per stretch and says why.
+    let dir = tempdir();
+    let file = dir.join("corridor.mission");
+    std::fs::write(
+        &file,
+        "grid g = box [0, 0] .. [5, 1] divide [5, 1];\n\
+         dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 5; }\n\
+         agent a { dynamics p; start g_1_1; soft: F g_5_1; }\n\
+         agent b { dynamics p; start g_5_1; soft: F g_1_1; }\n\
+         simulation { dt = 0.01; horizon = 5; wait_step = 0.1; wait_max = 0.5; }\n",
+    )
+    .unwrap();
+    let trace = dir.join("trace.json");
+    let a = missionc()
+        .args([
+            "simulate",
+            file.to_str().unwrap(),
+            "--out",
+            trace.to_str().unwrap(),
+        ])
+        .assert()
+        .code(1);
+    let err = stderr(&a);
+    for name in ["a", "b"] {
+        assert!(
+            err.contains(&format!("error: agent `{name}` did not complete its task"))
+                && err.contains("deadlocked with `a`, `b`"),
+            "{err}"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
+    for ag in v["agents"].as_array().unwrap() {
+        assert_eq!(ag["done"], false);
+        assert!(ag["why"].as_str().unwrap().contains("no joint schedule"));
+        let waits: Vec<&serde_json::Value> = ag["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["kind"] == "wait")
+            .collect();
+        assert_eq!(waits.len(), 1, "one wait stretch: {waits:?}");
+        assert!(waits[0]["until"].as_f64().unwrap() > 4.9);
+    }
+}

@@ -78,5 +78,11 @@ fn main() {
     }
     let corridors = support::swap(&support::CORRIDOR_SYSTEM, &[4, 5, 6, 7, 0, 1, 2, 3], 120.0);
     run("8 in corridors", &corridors.text());
+    let one = support::swap(
+        &["##.#.#.#.##", "ABCD...EFGH"],
+        &[7, 6, 5, 4, 3, 2, 1, 0],
+        200.0,
+    );
+    run("8 in 1 corridor", &one.text());
     run("20 on 50x50", &grid(20, 50));
 }

@@ -274,6 +274,12 @@ fn long_chains_in_both_directions() {
     // Two agents go right, two go left, through one corridor with pockets.
     let rows = ["##.##.####", "AB......DC"];
     run("chains", &swap(&rows, &[2, 3, 0, 1], 60.0));
+    // Four each way through one corridor with four pockets. Too large for
+    // the reference; solvable: group.rs's test checks a schedule for it
+    // move by move.
+    let rows = ["##.#.#.#.##", "ABCD...EFGH"];
+    let sc = swap(&rows, &[7, 6, 5, 4, 3, 2, 1, 0], 200.0);
+    run_expecting("four against four", &sc, &[], true);
     // Three in a row one way against one the other way, a pocket each.
     let rows = ["#.#.#.###", "ABC.....D"];
     run("three against one", &swap(&rows, &[3, 3, 3, 0], 80.0));

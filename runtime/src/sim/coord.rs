@@ -548,8 +548,7 @@ impl Coordinator {
         let mut fixed: Vec<bool> = occupied.iter().map(Option::is_some).collect();
         let members: Vec<Member> = order
             .iter()
-            .enumerate()
-            .map(|(rank, &s)| {
+            .map(|&s| {
                 let a = &agents[s];
                 fixed[a.state.region.0 as usize] = false;
                 let bad = forbidden(m, a.product.tahd, a.state.location, t);
@@ -567,15 +566,11 @@ impl Coordinator {
                 Member {
                     start: a.state.region.0,
                     goal: a.goal().map(|g| g.0),
-                    weight: 2f64.powi((order.len() - rank) as i32),
                     next,
                 }
             })
             .collect();
-        let moves = match schedule(&members, &fixed, 2.0) {
-            Err(NoSchedule::Budget) => schedule(&members, &fixed, 8.0)?,
-            r => r?,
-        };
+        let moves = schedule(&members, &fixed)?;
         let id = self.groups.len();
         let agents_idx: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
         let moves: Vec<(usize, RegionId, RegionId)> = moves
