@@ -160,34 +160,7 @@ fn audit(m: &CheckedMission, t: &Trace) {
         assert!((real.dc - tr.real.dc).abs() < 1e-9 && (real.dd - tr.real.dd).abs() < 1e-9);
     }
     // No two agents in one region at once.
-    let stays = |tr: &missionc_runtime::sim::AgentTrace| -> Vec<(u32, f64, f64)> {
-        tr.visited
-            .iter()
-            .enumerate()
-            .map(|(i, &(r, t0))| {
-                (
-                    r.0,
-                    t0,
-                    tr.visited.get(i + 1).map_or(f64::INFINITY, |v| v.1),
-                )
-            })
-            .collect()
-    };
-    for i in 0..t.agents.len() {
-        for j in 0..i {
-            for (r1, a0, a1) in stays(&t.agents[i]) {
-                for (r2, b0, b1) in stays(&t.agents[j]) {
-                    assert!(
-                        r1 != r2 || a1 <= b0 || b1 <= a0,
-                        "{} and {} both in {} around {a0}..{a1} / {b0}..{b1}",
-                        t.agents[i].agent,
-                        t.agents[j].agent,
-                        m.regions[r1 as usize].name
-                    );
-                }
-            }
-        }
-    }
+    support::audit_collisions(m, t);
 }
 
 fn describe(t: &Trace) -> String {

@@ -31,35 +31,11 @@ fn audit_hard(m: &CheckedMission, t: &Trace) {
     }
 }
 
-/// No two agents occupy a region at the same time (from the entry times).
-fn audit_collisions(m: &CheckedMission, t: &Trace, horizon: f64) {
-    let stays = |tr: &missionc_runtime::sim::AgentTrace| -> Vec<(RegionId, f64, f64)> {
-        tr.visited
-            .iter()
-            .enumerate()
-            .map(|(i, &(r, t0))| (r, t0, tr.visited.get(i + 1).map_or(horizon + 1.0, |v| v.1)))
-            .collect()
-    };
-    for i in 0..t.agents.len() {
-        for j in 0..i {
-            for (r1, a0, a1) in stays(&t.agents[i]) {
-                for (r2, b0, b1) in stays(&t.agents[j]) {
-                    assert!(
-                        r1 != r2 || a1 <= b0 || b1 <= a0,
-                        "{} and {} both in {} around {a0}..{a1} / {b0}..{b1}",
-                        t.agents[i].agent,
-                        t.agents[j].agent,
-                        m.regions[r1.0 as usize].name
-                    );
-                }
-            }
-        }
-    }
-}
+mod support;
 
 fn audit(m: &CheckedMission, t: &Trace) {
     audit_hard(m, t);
-    audit_collisions(m, t, m.simulation.horizon);
+    support::audit_collisions(m, t);
     for (a, tr) in m.agents.iter().zip(&t.agents) {
         let tahd = Tahd::build(m, a);
         let until = (!tr.done).then_some(t.end);

@@ -476,6 +476,16 @@ impl Coordinator {
         out
     }
 
+    /// The slots of `set`, highest priority first.
+    fn by_priority(&self, agents: &[Agent<'_>], set: &[usize], t: f64) -> Vec<usize> {
+        let mut order: Vec<usize> = set.iter().filter_map(|&j| self.slot[j]).collect();
+        order.sort_by(|&x, &y| {
+            let (p, q) = (agents[x].priority(t), agents[y].priority(t));
+            p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)).then(p.2.cmp(&q.2))
+        });
+        order
+    }
+
     /// Temporary task: the lowest-priority agent of `d` that can goes to the
     /// nearest free region off the others' ways.
     fn evacuate(
@@ -486,11 +496,7 @@ impl Coordinator {
         d: &[usize],
         t: f64,
     ) -> bool {
-        let mut order: Vec<usize> = d.iter().filter_map(|&j| self.slot[j]).collect();
-        order.sort_by(|&x, &y| {
-            let (p, q) = (agents[x].priority(t), agents[y].priority(t));
-            p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)).then(p.2.cmp(&q.2))
-        });
+        let order = self.by_priority(agents, d, t);
         // The lowest priority first: an agent yields only when no agent
         // below it can.
         for c in (0..order.len()).rev() {
@@ -539,11 +545,7 @@ impl Coordinator {
         set: &[usize],
         t: f64,
     ) -> Result<(), NoSchedule> {
-        let mut order: Vec<usize> = set.iter().filter_map(|&j| self.slot[j]).collect();
-        order.sort_by(|&x, &y| {
-            let (p, q) = (agents[x].priority(t), agents[y].priority(t));
-            p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)).then(p.2.cmp(&q.2))
-        });
+        let order = self.by_priority(agents, set, t);
         let n = m.regions.len();
         let mut fixed: Vec<bool> = occupied.iter().map(Option::is_some).collect();
         let members: Vec<Member> = order

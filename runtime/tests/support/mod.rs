@@ -88,23 +88,19 @@ impl Scenario {
                 y + 1.0
             ));
         }
-        let red: Vec<String> = g
-            .cells
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.2 == 'x')
-            .map(|(i, _)| format!("c{i}"))
-            .collect();
+        let marked = |ch: char| -> Vec<String> {
+            g.cells
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.2 == ch)
+                .map(|(i, _)| format!("c{i}"))
+                .collect()
+        };
+        let red = marked('x');
         if !red.is_empty() {
             s.push_str(&format!("label red = {};\n", red.join(", ")));
         }
-        let yellow: Vec<String> = g
-            .cells
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.2 == 'y')
-            .map(|(i, _)| format!("c{i}"))
-            .collect();
+        let yellow = marked('y');
         if !yellow.is_empty() {
             s.push_str(&format!("label yellow = {};\n", yellow.join(", ")));
         }
@@ -188,3 +184,35 @@ pub const CORRIDOR_SYSTEM: [&str; 7] = [
     ".#.#.#.#.",
     "D.......H",
 ];
+
+/// No two agents occupy a region at the same time (from the entry times).
+pub fn audit_collisions(m: &missionc_compiler::CheckedMission, t: &missionc_runtime::sim::Trace) {
+    let stays = |tr: &missionc_runtime::sim::AgentTrace| -> Vec<(u32, f64, f64)> {
+        tr.visited
+            .iter()
+            .enumerate()
+            .map(|(i, &(r, t0))| {
+                (
+                    r.0,
+                    t0,
+                    tr.visited.get(i + 1).map_or(f64::INFINITY, |v| v.1),
+                )
+            })
+            .collect()
+    };
+    for i in 0..t.agents.len() {
+        for j in 0..i {
+            for (r1, a0, a1) in stays(&t.agents[i]) {
+                for (r2, b0, b1) in stays(&t.agents[j]) {
+                    assert!(
+                        r1 != r2 || a1 <= b0 || b1 <= a0,
+                        "{} and {} both in {} around {a0}..{a1} / {b0}..{b1}",
+                        t.agents[i].agent,
+                        t.agents[j].agent,
+                        m.regions[r1 as usize].name
+                    );
+                }
+            }
+        }
+    }
+}
