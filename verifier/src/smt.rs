@@ -371,14 +371,17 @@ impl Problem {
             self.formula(&mut s, f);
             s.push_str(")\n");
         }
+        // An objective is a z3 extension, not SMT-LIB 2.6: it is printed
+        // as a comment, so the file stays a plain satisfiability problem any
+        // solver reads (uncomment it for z3).
         match &self.objective {
             Some(Objective::Maximize(t)) => {
-                s.push_str("(maximize ");
+                s.push_str("; z3 objective: (maximize ");
                 self.term(&mut s, t);
                 s.push_str(")\n");
             }
             Some(Objective::Minimize(t)) => {
-                s.push_str("(minimize ");
+                s.push_str("; z3 objective: (minimize ");
                 self.term(&mut s, t);
                 s.push_str(")\n");
             }
@@ -420,6 +423,9 @@ impl Problem {
                 self.term(s, b);
                 s.push(')');
             }
+            // SMT-LIB's `+` takes two terms or more.
+            Term::Add(ts) if ts.is_empty() => s.push_str("0.0"),
+            Term::Add(ts) if ts.len() == 1 => self.term(s, &ts[0]),
             Term::Add(ts) => {
                 s.push_str("(+");
                 for t in ts {
@@ -448,6 +454,10 @@ impl Problem {
                 self.term(s, b);
                 s.push(')');
             }
+            // SMT-LIB's `and` and `or` take two formulas or more.
+            Formula::And(fs) if fs.is_empty() => s.push_str("true"),
+            Formula::Or(fs) if fs.is_empty() => s.push_str("false"),
+            Formula::And(fs) | Formula::Or(fs) if fs.len() == 1 => self.formula(s, &fs[0]),
             Formula::And(fs) | Formula::Or(fs) => {
                 s.push_str(if matches!(f, Formula::And(_)) {
                     "(and"
