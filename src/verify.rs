@@ -6,7 +6,7 @@ use super::{load_mission, print_diagnostics, usage_error, write_output, Format, 
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_diagnostics::{Code, Diagnostic};
 use missionc_verifier::solver::{Recorder, Z3};
-use missionc_verifier::{verify, AgentReport, Check, Options, Status, StepWitness};
+use missionc_verifier::{verify, AgentReport, Check, Options, Replay, Status, StepWitness};
 use std::path::{Path, PathBuf};
 
 /// Exit code: a counterexample (or, with `--strict`, an inconclusive check).
@@ -51,6 +51,11 @@ fn witness_json(w: &StepWitness) -> serde_json::Value {
     let mut v = serde_json::json!({
         "x": w.x, "u_h": w.u_h, "kappa": w.kappa, "next": w.next, "enters": w.enters,
         "reachable": w.reachable, "nominal_only": w.nominal_only, "kappa_exact": w.kappa_exact,
+        "replay": match &w.replay {
+            Replay::Confirmed => serde_json::json!("confirmed"),
+            Replay::Spurious(why) => serde_json::json!({"spurious": why}),
+            Replay::Pending => serde_json::Value::Null,
+        },
     });
     if w.bmc_steps > 0 {
         v["bmc_steps"] = serde_json::json!(w.bmc_steps);
@@ -116,7 +121,7 @@ fn check_text(m: &CheckedMission, c: &Check) -> String {
     let what = match &c.status {
         Status::Proved => "proved".to_string(),
         Status::Step(w) => format!(
-            "COUNTEREXAMPLE x = {}, u_h = {}, kappa = {:.4} enters {} at {}{}",
+            "COUNTEREXAMPLE x = {}, u_h = {}, kappa = {:.4} enters {} at {}{}{}",
             vector(&w.x),
             vector(&w.u_h),
             w.kappa,
@@ -125,6 +130,11 @@ fn check_text(m: &CheckedMission, c: &Check) -> String {
             match w.reachable {
                 Some(true) => format!(" (reachable from the start: {} samples)", w.run.len()),
                 _ => String::new(),
+            },
+            match &w.replay {
+                Replay::Confirmed => ", confirmed by replay with the runtime's kappa".to_string(),
+                Replay::Spurious(why) => format!(", spurious: {why}"),
+                Replay::Pending => String::new(),
             }
         ),
         Status::Unknown(why, _) => format!("unknown: {why}"),

@@ -117,6 +117,20 @@ pub struct StepWitness {
     /// The run keeps out of the band `d_s < d_t < d_s + ε`, so each κ is
     /// exactly what the runtime computes (0 or 1).
     pub kappa_exact: bool,
+    /// The step replayed with the runtime's own κ (eq. 6) and the sampled
+    /// loop in floating point.
+    pub replay: Replay,
+}
+
+/// What replaying a step witness in the runtime's model gave.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Replay {
+    /// Not replayed yet.
+    Pending,
+    /// With the runtime's κ the step enters the forbidden region too.
+    Confirmed,
+    /// It does not, and why.
+    Spurious(String),
 }
 
 /// How a check ended.
@@ -349,6 +363,48 @@ fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> StepWitness {
         critical_distance: None,
         safe_margin: None,
         kappa_exact: false,
+        replay: Replay::Pending,
+    }
+}
+
+/// Replays the step of `w` with the runtime's κ (eq. 6, from `d_t` of the
+/// witness's state to the forbidden boxes) and the sampled closed loop in
+/// floating point: confirmed when `x⁺` lies in a forbidden box.
+pub fn replay_step(s: &Step, w: &StepWitness) -> Replay {
+    let lp = &s.lp;
+    let d_t = s
+        .forbidden
+        .iter()
+        .map(|b| missionc_runtime::mixed::box_gap(&b.lo, &b.hi, &w.x, &w.x))
+        .fold(f64::INFINITY, f64::min);
+    let kappa = missionc_runtime::mixed::kappa(d_t, s.margin, s.epsilon);
+    let (n, m) = (lp.n(), lp.m());
+    let ur: Vec<f64> = (0..m)
+        .map(|k| {
+            let v: f64 = (0..n)
+                .map(|j| lp.kx[(k, j)] * w.x[j] + lp.kc[(k, j)] * s.goal[j])
+                .sum();
+            v.clamp(-lp.u_max, lp.u_max)
+        })
+        .collect();
+    let next: Vec<f64> = (0..n)
+        .map(|i| {
+            (0..n).map(|j| lp.ad[(i, j)] * w.x[j]).sum::<f64>()
+                + (0..m)
+                    .map(|k| lp.bd[(i, k)] * (ur[k] + kappa * w.u_h[k]))
+                    .sum::<f64>()
+        })
+        .collect();
+    match s.forbidden.iter().find(|b| b.contains(&next, 0.0)) {
+        Some(_) => Replay::Confirmed,
+        None => Replay::Spurious(format!(
+            "with the runtime's kappa = {kappa:.4} at d_t = {d_t:.6} (the encoding took {:.4}) the step ends at {} outside the forbidden set",
+            w.kappa,
+            next.iter()
+                .map(|v| format!("{v:.6}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
     }
 }
 
@@ -384,6 +440,35 @@ fn kappa_check(s: &Step, title: &str, solver: &dyn Solver) -> Status {
                     break;
                 }
             }
+        }
+    }
+    // Replay it with the runtime's κ; a witness in the band d_s < d_t <
+    // d_s + ε (where the encoding lets κ be anything in [0, 1]) may not
+    // replay: then look for one outside the band, where κ is exact, and
+    // when there is none, the step is not decided rather than broken.
+    best.replay = replay_step(s, &best);
+    if best.replay != Replay::Confirmed {
+        let (p, v, _) = encode::kappa_step(s, title, Target::Any, true);
+        match solver.solve(&p) {
+            Answer::Sat(values) => {
+                let mut exact = step_witness(s, &values, &v);
+                exact.replay = replay_step(s, &exact);
+                if exact.replay == Replay::Confirmed {
+                    best = exact;
+                }
+            }
+            Answer::Unsat => {
+                let Replay::Spurious(why) = best.replay.clone() else {
+                    unreachable!("not confirmed")
+                };
+                return Status::Unknown(
+                    format!(
+                        "every counterexample of the encoding has d_t strictly between d_s and d_s + eps, where it over-approximates kappa, and this one does not replay: {why}"
+                    ),
+                    Some(Box::new(best)),
+                );
+            }
+            Answer::Unknown(_) => {}
         }
     }
     let (p, _) = encode::nominal_step(s, title);
@@ -587,6 +672,9 @@ fn kappa_safety(
         Some(legs) => reachability(c, legs, opts, solver, &mut w),
         None => Err("the transition is not on the plan, so bounded model checking from the start does not apply".to_string()),
     };
+    // Bounded model checking may have replaced the step with its own last
+    // one: replay what is reported.
+    w.replay = replay_step(&s, &w);
     match reach {
         Ok(true) => Status::Step(w),
         Ok(false) => Status::Unknown(

@@ -14,7 +14,10 @@ use missionc_runtime::mixed::{box_distance, kappa};
 use missionc_verifier::certificate::{certificate, Reported};
 use missionc_verifier::smt::Problem;
 use missionc_verifier::solver::{Answer, Recorder, Solver, Z3};
-use missionc_verifier::{verify, AgentReport, Kind, Options, Status, StepWitness};
+use missionc_verifier::{
+    replay_step, verify, AgentReport, Kind, Options, Replay, Status, StepWitness,
+};
+use nalgebra::DMatrix;
 use nalgebra::DVector;
 use std::collections::HashSet;
 
@@ -511,4 +514,109 @@ fn the_forbidden_set_follows_the_time_window_of_each_plan_step() {
         "(assert (and (>= next0 1.0) (<= next0 2.0) (>= next1 1.0) (<= next1 2.0)))"
     );
     assert_eq!(target(&kappa("b")), "(assert false)");
+}
+
+/// `unsafe_margin` with another `kappa`.
+fn with_kappa(margin: f64, epsilon: f64) -> CheckedMission {
+    let mut m = mission("examples/unsafe_margin.mission");
+    m.agents[0].kappa.margin = margin;
+    m.agents[0].kappa.epsilon = epsilon;
+    m
+}
+
+#[test]
+fn counterexamples_only_in_the_kappa_band_are_not_reported_as_broken() {
+    // unsafe_margin: a single integrator, k = 2, dt = 0.05, walls at y ≥ 1,
+    // the controller heading for y = 0.5, a human push of at most ū = 3.
+    // From y = 1 − d one step advances dt·(κū − k(0.5 − d)); it reaches the
+    // wall iff 0.9 d ≤ 0.05 (κū − 1), so with κ = 1 iff d ≤ d* = 1/9.
+    //
+    // margin 0.1, ε 0.05: the band is (0.1, 0.15) and d* lies in it. Outside
+    // the band κ is 0 (d ≤ 0.1: no push) or 1 with d ≥ 0.15 > d*: safe.
+    // Inside it the runtime's κ at d ≤ 1/9 is e^{-1/(d−0.1)} over the sum
+    // with e^{-1/(0.15−d)}, at most e^{-90}/e^{-25.7} ≈ 1e-28: no entry
+    // either. The encoding lets κ be 1 there; its witness must not be
+    // reported as a counterexample.
+    let m = with_kappa(0.1, 0.05);
+    let r = &verify(&m, &Options::default(), &Z3::default())[0];
+    let kappa: Vec<&Status> = r
+        .checks
+        .iter()
+        .filter(|c| c.kind == Kind::KappaSafety)
+        .map(|c| &c.status)
+        .collect();
+    assert!(!kappa.is_empty());
+    for s in kappa {
+        match s {
+            Status::Unknown(why, Some(w)) => {
+                assert!(why.contains("does not replay"), "{why}");
+                assert!(matches!(w.replay, Replay::Spurious(_)), "{w:?}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    // margin 0.05, ε 0.05: the band is (0.05, 0.1) and d* = 1/9 > 0.1: from
+    // d ∈ [0.1, 1/9] κ is exactly 1 and the push breaks the step. The
+    // counterexample is real and replays.
+    let m = with_kappa(0.05, 0.05);
+    let r = &verify(&m, &Options::default(), &Z3::default())[0];
+    let ws = witnesses(r);
+    assert!(!ws.is_empty());
+    for (_, w) in ws {
+        assert_eq!(w.replay, Replay::Confirmed, "{w:?}");
+        let d = 1.0 - w.x[1];
+        assert!((0.1 - 1e-9..=1.0 / 9.0 + 1e-9).contains(&d), "d = {d}");
+    }
+}
+
+#[test]
+fn replaying_a_step_uses_the_runtime_kappa() {
+    // A single integrator by hand: x⁺ = x + dt (k (c − x) + κ u_h), k = 1,
+    // dt = 0.1, c = (0.5, 0.5), the forbidden box x₁ ≥ 1, d_s = 0.1, ε = 0.05.
+    let id = DMatrix::<f64>::identity(2, 2);
+    let lp = missionc_verifier::encode::Loop {
+        ad: id.clone(),
+        bd: &id * 0.1,
+        kx: -&id,
+        kc: id.clone(),
+        u_max: 10.0,
+        dt: 0.1,
+    };
+    let bx = |name: &str, lo: [f64; 2], hi: [f64; 2]| missionc_verifier::encode::Bx {
+        name: name.into(),
+        lo: lo.to_vec(),
+        hi: hi.to_vec(),
+    };
+    let s = missionc_verifier::encode::Step {
+        lp,
+        from: bx("a", [0.0, 0.0], [1.0, 1.0]),
+        to: bx("b", [0.0, 1.0], [1.0, 2.0]),
+        goal: vec![0.5, 0.5],
+        forbidden: vec![bx("o", [1.0, 0.0], [2.0, 1.0])],
+        margin: 0.1,
+        epsilon: 0.05,
+        human: 3.0,
+    };
+    let mut w = StepWitness {
+        x: vec![0.88, 0.5],
+        u_h: vec![3.0, 0.0],
+        kappa: 0.97,
+        next: vec![1.133, 0.5],
+        enters: "o".into(),
+        reachable: None,
+        bmc_steps: 0,
+        run: Vec::new(),
+        nominal_only: false,
+        critical_distance: None,
+        safe_margin: None,
+        kappa_exact: false,
+        replay: Replay::Pending,
+    };
+    // d_t = 0.12, in the band: the runtime's κ is e^{-50}/(e^{-50} +
+    // e^{-33.3}) ≈ 6e-8, so x₁⁺ = 0.88 − 0.038 + 0.3 κ ≈ 0.842: spurious.
+    assert!(matches!(replay_step(&s, &w), Replay::Spurious(_)));
+    // d_t = 0.16 ≥ d_s + ε: κ = 1 and x₁⁺ = 0.84 + 0.1 (−0.34 + 3) = 1.106.
+    w.x = vec![0.84, 0.5];
+    w.kappa = 1.0;
+    assert_eq!(replay_step(&s, &w), Replay::Confirmed);
 }
