@@ -287,11 +287,18 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
         dt: a.dt,
         bmc_steps: a.bmc_steps,
     };
-    let solver = Recorder::new(Some(Z3 {
+    let z3 = Z3 {
         timeout_ms: a.timeout_ms,
-    }));
+    };
+    // Recording the problems (for --smt-dir) keeps them in order, on one
+    // thread; otherwise the checks run on every core.
+    let solver = Recorder::new(Some(z3));
     let t0 = std::time::Instant::now();
-    let reports = verify(&m, &opts, &solver);
+    let reports = if a.smt_dir.is_some() {
+        verify(&m, &opts, &solver)
+    } else {
+        verify(&m, &opts, &z3)
+    };
     let total = t0.elapsed();
     if let Some(dir) = a.smt_dir {
         for (i, p) in solver.take().iter().enumerate() {

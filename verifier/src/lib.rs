@@ -21,7 +21,9 @@ use missionc_compiler::wts::{center, Controller, Wts};
 use missionc_runtime::dynamics::{locate, Discretised};
 use nalgebra::{DMatrix, DVector};
 use solver::{Answer, Solver};
+use std::collections::HashMap;
 use std::collections::HashSet;
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Most forbidden boxes one step check takes (after dropping those one
@@ -492,13 +494,18 @@ fn kappa_check(s: &Step, title: &str, solver: &dyn Solver) -> Status {
 
 /// Verifies every selected agent of a checked mission.
 pub fn verify(m: &CheckedMission, opts: &Options, solver: &dyn Solver) -> Vec<AgentReport> {
+    let cache = CorridorCache::default();
     m.agents
         .iter()
         .enumerate()
         .filter(|(_, a)| opts.agent.as_ref().is_none_or(|n| *n == a.name))
-        .map(|(i, _)| verify_agent(m, i, opts, solver))
+        .map(|(i, _)| verify_agent_with(m, i, opts, solver, &cache))
         .collect()
 }
+
+/// Corridor verdicts by plant, sample period and transition: agents that
+/// share a plant share them.
+type CorridorCache = Mutex<HashMap<(usize, u64, RegionId, RegionId), Status>>;
 
 fn timed(f: impl FnOnce() -> Status) -> (Status, u64) {
     let t0 = Instant::now();
@@ -540,6 +547,16 @@ pub fn verify_agent(
     index: usize,
     opts: &Options,
     solver: &dyn Solver,
+) -> AgentReport {
+    verify_agent_with(m, index, opts, solver, &CorridorCache::default())
+}
+
+fn verify_agent_with(
+    m: &CheckedMission,
+    index: usize,
+    opts: &Options,
+    solver: &dyn Solver,
+    cache: &CorridorCache,
 ) -> AgentReport {
     let agent = &m.agents[index];
     let dt = opts.dt.unwrap_or(m.simulation.dt);
@@ -610,25 +627,41 @@ pub fn verify_agent(
                 .map(|(k, l)| (l.from, l.to, l.forbidden.as_slice(), Some(k))),
         );
     }
-    for (from, to, set, on_plan) in todo {
+    // Each transition's two checks are independent of the others': on all
+    // cores, unless the solver keeps the problems in order.
+    let one = |&(from, to, set, on_plan): &(RegionId, RegionId, &[RegionId], Option<usize>)| {
         let transition = Some((from, to));
-        let result = match &ctx {
+        let kappa = match &ctx {
             Err(why) => (unknown(why), 0),
             Ok(c) => {
                 timed(|| kappa_safety(c, from, to, set, on_plan.map(|k| &legs[..=k]), opts, solver))
             }
         };
-        report
-            .checks
-            .push(check(Kind::KappaSafety, transition, on_plan, result));
-        let result = match &ctx {
+        let corridor = match &ctx {
             Err(why) => (unknown(why), 0),
-            Ok(c) => timed(|| corridor_check(c, wts, from, to, solver)),
+            Ok(c) => timed(|| {
+                let key = (agent.dynamics, dt.to_bits(), from, to);
+                let lock = || cache.lock().unwrap_or_else(|e| e.into_inner());
+                if let Some(known) = lock().get(&key) {
+                    return known.clone();
+                }
+                let status = corridor_check(c, wts, from, to, solver);
+                lock().insert(key, status.clone());
+                status
+            }),
         };
-        report
-            .checks
-            .push(check(Kind::Corridor, transition, on_plan, result));
-    }
+        [
+            check(Kind::KappaSafety, transition, on_plan, kappa),
+            check(Kind::Corridor, transition, on_plan, corridor),
+        ]
+    };
+    let done: Vec<[Check; 2]> = if solver.parallel() {
+        use rayon::prelude::*;
+        todo.par_iter().map(one).collect()
+    } else {
+        todo.iter().map(one).collect()
+    };
+    report.checks.extend(done.into_iter().flatten());
     let result = match &plan {
         None => (unknown("there is no plan to certify"), 0),
         Some(p) => timed(|| plan_certificate(m, agent, p, h, solver)),
@@ -802,6 +835,48 @@ fn read_run(
     w.run = run;
 }
 
+/// How far inside `π_s ∪ π_g` a floating-point run of the nominal loop
+/// must stay at every sample for the corridor check to take it as proof.
+pub const FLOAT_CLEARANCE: f64 = 1e-6;
+
+/// The smallest depth (∞-norm) inside `a ∪ b` over `steps` samples of the
+/// nominal loop from `start` (negative once a sample is outside both).
+fn float_run_clearance(
+    lp: &Loop,
+    a: &Bx,
+    b: &Bx,
+    goal: &[f64],
+    start: &[f64],
+    steps: usize,
+) -> f64 {
+    let (n, m) = (lp.n(), lp.m());
+    let depth = |bx: &Bx, x: &[f64]| {
+        (0..n)
+            .map(|i| (x[i] - bx.lo[i]).min(bx.hi[i] - x[i]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut x = start.to_vec();
+    let mut least = f64::INFINITY;
+    for _ in 0..=steps {
+        least = least.min(depth(a, &x).max(depth(b, &x)));
+        let u: Vec<f64> = (0..m)
+            .map(|k| {
+                (0..n)
+                    .map(|j| lp.kx[(k, j)] * x[j] + lp.kc[(k, j)] * goal[j])
+                    .sum::<f64>()
+                    .clamp(-lp.u_max, lp.u_max)
+            })
+            .collect();
+        x = (0..n)
+            .map(|i| {
+                (0..n).map(|j| lp.ad[(i, j)] * x[j]).sum::<f64>()
+                    + (0..m).map(|k| lp.bd[(i, k)] * u[k]).sum::<f64>()
+            })
+            .collect();
+    }
+    least
+}
+
 fn corridor_check(
     c: &Agentctx<'_>,
     wts: &Wts,
@@ -836,7 +911,14 @@ fn corridor_check(
         Answer::Sat(_) => {}
         Answer::Unknown(why) => return Status::Unknown(why, None),
     }
-    // Not invariant everywhere: follow the closed loop from the centre.
+    // Not invariant everywhere: follow the closed loop from the centre. A
+    // floating-point run that stays at least `FLOAT_CLEARANCE` inside the
+    // two regions at every sample proves it (the closed loop contracts, so
+    // rounding errors stay many orders of magnitude below that); otherwise
+    // the exact encoding decides.
+    if float_run_clearance(&c.lp, &a, &b, &goal, &start, steps) > FLOAT_CLEARANCE {
+        return Status::Proved;
+    }
     let title = format!(
         "missionc verify: the nominal closed loop {} -> {} stays in both regions ({steps} samples)",
         a.name, b.name

@@ -18,9 +18,15 @@ pub enum Answer {
 }
 
 /// Something that answers problems.
-pub trait Solver {
+pub trait Solver: Sync {
     /// Solves one problem.
     fn solve(&self, p: &Problem) -> Answer;
+
+    /// Whether independent problems may be solved at once on several
+    /// threads (a recorder keeps them in order, so it says no).
+    fn parallel(&self) -> bool {
+        true
+    }
 }
 
 /// z3 through its C API (the system library; see the README).
@@ -208,7 +214,7 @@ impl Solver for Z3 {
 pub struct Recorder<S> {
     /// The solver that answers, if any.
     pub inner: Option<S>,
-    problems: std::cell::RefCell<Vec<Problem>>,
+    problems: std::sync::Mutex<Vec<Problem>>,
 }
 
 impl<S: Solver> Recorder<S> {
@@ -216,19 +222,26 @@ impl<S: Solver> Recorder<S> {
     pub fn new(inner: Option<S>) -> Recorder<S> {
         Recorder {
             inner,
-            problems: std::cell::RefCell::new(Vec::new()),
+            problems: std::sync::Mutex::new(Vec::new()),
         }
     }
 
     /// The problems asked so far, in order.
     pub fn take(&self) -> Vec<Problem> {
-        std::mem::take(&mut self.problems.borrow_mut())
+        std::mem::take(&mut self.problems.lock().unwrap_or_else(|e| e.into_inner()))
     }
 }
 
 impl<S: Solver> Solver for Recorder<S> {
+    fn parallel(&self) -> bool {
+        false
+    }
+
     fn solve(&self, p: &Problem) -> Answer {
-        self.problems.borrow_mut().push(p.clone());
+        self.problems
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(p.clone());
         match &self.inner {
             Some(s) => s.solve(p),
             None => Answer::Unsat,
