@@ -291,43 +291,106 @@ impl Agentctx<'_> {
     }
 }
 
-/// The regions entering which is forbidden while a plan step runs from
-/// `t0` to `t1` at TAhd location `loc`: the union of [`dangerous`] over the
-/// window (it only changes at the subformulas' bounds), except `π_g`, which
-/// the plan enters at `t1`, and which counts only if entering it then is
-/// forbidden.
-#[allow(clippy::too_many_arguments)]
-fn window_forbidden(
+/// The times at which the sets [`dangerous`] can differ, from 0 to
+/// `horizon`: each bound of the specification, just before and after it,
+/// and between (they change only at the bounds), with `first` as a cut.
+fn time_classes(agent: &Agent, first: f64, horizon: f64) -> Vec<f64> {
+    let eps = 2.0 * missionc_compiler::mitl::TIME_EPS;
+    // `first`: the earliest entry (one sample), a cut of its own.
+    let mut cuts = vec![0.0, first.min(horizon), horizon];
+    for s in agent.hard.subformulas.iter().chain(&agent.soft.subformulas) {
+        for c in [s.a, s.b] {
+            if c.is_finite() && (0.0..=horizon).contains(&c) {
+                cuts.extend([c, c + eps, (c - eps).max(0.0)]);
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let mut times = cuts.clone();
+    times.extend(cuts.windows(2).map(|w| (w[0] + w[1]) / 2.0));
+    times.sort_by(f64::total_cmp);
+    times
+}
+
+/// The regions entering which is forbidden during each step of the plan in
+/// a real run, not only at the planned times: the durations are upper
+/// bounds and a human may speed the agent up, so a step can start at any
+/// time from 0; waits and the shield's holds can delay it to the horizon.
+/// The pass follows every TAhd location the plan's regions can lead to
+/// when entered at any such times (a time class each), and a step's set is
+/// the union of [`dangerous`] over its locations and the times from its
+/// start on, except `π_g`, which counts only if entering it at the planned
+/// arrival is forbidden (entering it is the step's purpose; the runtime's
+/// shield holds an early arrival back).
+fn legs_forbidden(
     m: &CheckedMission,
     agent: &Agent,
     tahd: &Tahd,
     q_t: &HashSet<State>,
-    loc: missionc_compiler::tahd::LocationId,
-    t0: f64,
-    t1: f64,
-    to: RegionId,
-) -> Vec<RegionId> {
-    let mut times = vec![t0, t1];
-    let eps = 2.0 * missionc_compiler::mitl::TIME_EPS;
-    for s in agent.hard.subformulas.iter().chain(&agent.soft.subformulas) {
-        for c in [s.a, s.b] {
-            if c.is_finite() && c > t0 && c < t1 {
-                times.extend([c, c + eps, (c - eps).max(t0)]);
+    steps: &[missionc_compiler::plan::PlanStep],
+) -> Vec<Vec<RegionId>> {
+    let horizon = steps
+        .last()
+        .map_or(0.0, |s| s.time)
+        .max(m.simulation.horizon);
+    let times = time_classes(agent, m.simulation.dt, horizon);
+    // (location, index of the earliest time class it can be in).
+    let Some(first) = steps.first() else {
+        return Vec::new();
+    };
+    let mut here: Vec<(missionc_compiler::tahd::LocationId, usize)> =
+        vec![(first.state.location, 0)];
+    let mut out = Vec::new();
+    for w in steps.windows(2) {
+        let to = w[1].state.region;
+        let mut set: Vec<RegionId> = Vec::new();
+        for &(loc, k) in &here {
+            for &t in &times[k..] {
+                set.extend(
+                    dangerous(m, tahd, q_t, loc, t)
+                        .into_iter()
+                        .filter(|&r| r != to),
+                );
             }
         }
-    }
-    let mut set: Vec<RegionId> = Vec::new();
-    for &t in &times {
-        // `to` counts only at the planned arrival.
         set.extend(
-            dangerous(m, tahd, q_t, loc, t)
+            dangerous(m, tahd, q_t, w[0].state.location, w[1].time)
                 .into_iter()
-                .filter(|&r| r != to || t == t1),
+                .filter(|&r| r == to),
         );
+        set.sort();
+        set.dedup();
+        out.push(set);
+        // Where entering `to` at any later time class can lead.
+        let mut next = Vec::new();
+        for &(loc, k) in &here {
+            // An entry takes a sample at least (the runtime's `dt`).
+            let first = m.simulation.dt;
+            for (j, &t) in times
+                .iter()
+                .enumerate()
+                .skip(k)
+                .filter(|(_, &t)| t >= first)
+            {
+                if let missionc_compiler::tahd::Step::To(l) = tahd.step(loc, &|p| m.holds(p, to), t)
+                {
+                    next.push((l, j));
+                }
+            }
+        }
+        next.sort_by_key(|&(l, j)| (l.0, j));
+        // Per location the earliest class covers the later ones.
+        next.dedup_by_key(|&mut (l, _)| l.0);
+        if next.is_empty() {
+            next.push((
+                w[1].state.location,
+                times.partition_point(|&t| t < w[1].time),
+            ));
+        }
+        here = next;
     }
-    set.sort();
-    set.dedup();
-    set
+    out
 }
 
 /// `u_h = w / κ` read back from a model (any `u_h` will do when `κ = 0`:
@@ -346,10 +409,18 @@ fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> StepWitness {
     let w = get(&v.w);
     let u_h = human_input(&w, kappa, s.human);
     let next = get(&v.next);
+    // The box it is deepest in (a corner shared by two boxes names the one
+    // it is strictly inside).
+    let depth = |b: &Bx| {
+        (0..next.len())
+            .map(|i| (next[i] - b.lo[i]).min(b.hi[i] - next[i]))
+            .fold(f64::INFINITY, f64::min)
+    };
     let enters = s
         .forbidden
         .iter()
-        .find(|b| b.contains(&next, 1e-9))
+        .filter(|b| depth(b) >= -1e-9)
+        .max_by(|a, b| depth(a).total_cmp(&depth(b)))
         .map(|b| b.name.clone())
         .unwrap_or_default();
     StepWitness {
@@ -397,7 +468,9 @@ pub fn replay_step(s: &Step, w: &StepWitness) -> Replay {
                     .sum::<f64>()
         })
         .collect();
-    match s.forbidden.iter().find(|b| b.contains(&next, 0.0)) {
+    // Inside, not on a facet: on a facet the runtime keeps the agent in its
+    // current region.
+    match s.forbidden.iter().find(|b| b.contains(&next, -1e-10)) {
         Some(_) => Replay::Confirmed,
         None => Replay::Spurious(format!(
             "with the runtime's kappa = {kappa:.4} at d_t = {d_t:.6} (the encoding took {:.4}) the step ends at {} outside the forbidden set",
@@ -578,19 +651,11 @@ fn verify_agent_with(
     let legs: Vec<Leg> = plan.as_ref().map_or_else(Vec::new, |p| {
         p.steps
             .windows(2)
-            .map(|w| Leg {
+            .zip(legs_forbidden(m, agent, tahd, &q_t, &p.steps))
+            .map(|(w, forbidden)| Leg {
                 from: w[0].state.region,
                 to: w[1].state.region,
-                forbidden: window_forbidden(
-                    m,
-                    agent,
-                    tahd,
-                    &q_t,
-                    w[0].state.location,
-                    w[0].time,
-                    w[1].time,
-                    w[1].state.region,
-                ),
+                forbidden,
                 arrival: w[1].time,
             })
             .collect()

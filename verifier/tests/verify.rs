@@ -476,44 +476,55 @@ fn the_printed_smtlib_is_the_problem_z3_solves() {
 }
 
 #[test]
-fn the_forbidden_set_follows_the_time_window_of_each_plan_step() {
-    // `G[0, 1] !zone` forbids the zone above `b` until time 1 only: the step
-    // a -> b (from 0) must keep out of it, the step b -> c (after 1) need not.
-    let text = "region a = box [0, 0] .. [1, 1];
+fn the_forbidden_set_covers_every_time_a_plan_step_can_run() {
+    // `G[0, 1] !zone` forbids the zone above `b` until time 1. The plan
+    // reaches `b` after 1 (gain 0.5), but its durations are upper bounds and
+    // a human can push the agent along: a real run can be in b -> c before
+    // time 1, so that step keeps out of the zone too. Without the bound the
+    // zone is free: `G[0, 1]` over [1, ...] forbids nothing (checked with a
+    // variant whose window has closed before the start, `G[0, 0] !zone`).
+    let text = |window: &str| {
+        format!(
+            "region a = box [0, 0] .. [1, 1];
         region b = box [1, 0] .. [2, 1];
         region c = box [2, 0] .. [3, 1];
         region z = box [1, 1] .. [2, 2] label zone;
-        dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 0.5; }
-        agent r { dynamics p; start a; hard: G[0, 1] !zone; soft: F <= 10 c; }";
-    let m = missionc_compiler::check(text).mission.unwrap();
-    let rec = Recorder::<Z3>::new(None);
-    let r = &verify(&m, &Options::default(), &rec)[0];
-    let route: Vec<&str> = r
-        .plan
-        .as_ref()
-        .unwrap()
-        .steps
-        .iter()
-        .map(|s| m.regions[s.state.region.0 as usize].name.as_str())
-        .collect();
-    assert_eq!(route, ["a", "b", "c"]);
-    let problems: Vec<String> = rec.take().iter().map(Problem::to_smtlib).collect();
-    let kappa = |from: &str| {
-        problems
-            .iter()
-            .find(|p| p.contains(&format!("kappa-safety of {from} ->")))
-            .unwrap()
-            .clone()
+        dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 0.5; }}
+        agent r {{ dynamics p; start a; hard: G{window} !zone; soft: F <= 10 c; }}"
+        )
     };
     let target = |p: &str| {
         let i = p.find("; next is in the forbidden set\n").unwrap();
         p[i..].lines().nth(1).unwrap().to_string()
     };
-    assert_eq!(
-        target(&kappa("a")),
-        "(assert (and (>= next0 1.0) (<= next0 2.0) (>= next1 1.0) (<= next1 2.0)))"
-    );
-    assert_eq!(target(&kappa("b")), "(assert false)");
+    let zone = "(assert (and (>= next0 1.0) (<= next0 2.0) (>= next1 1.0) (<= next1 2.0)))";
+    for (window, from_b) in [("[0, 1]", zone), ("[0, 0]", "(assert false)")] {
+        let m = missionc_compiler::check(&text(window)).mission.unwrap();
+        let rec = Recorder::<Z3>::new(None);
+        let r = &verify(&m, &Options::default(), &rec)[0];
+        let route: Vec<&str> = r
+            .plan
+            .as_ref()
+            .unwrap()
+            .steps
+            .iter()
+            .map(|s| m.regions[s.state.region.0 as usize].name.as_str())
+            .collect();
+        assert_eq!(route, ["a", "b", "c"]);
+        assert!(r.plan.as_ref().unwrap().steps[1].time > 1.0);
+        let problems: Vec<String> = rec.take().iter().map(Problem::to_smtlib).collect();
+        let kappa = |from: &str| {
+            problems
+                .iter()
+                .find(|p| p.contains(&format!("kappa-safety of {from} ->")))
+                .unwrap()
+                .clone()
+        };
+        if window == "[0, 1]" {
+            assert_eq!(target(&kappa("a")), zone);
+        }
+        assert_eq!(target(&kappa("b")), from_b, "{window}");
+    }
 }
 
 /// `unsafe_margin` with another `kappa`.
