@@ -6,7 +6,8 @@ use super::{load_mission, print_diagnostics, usage_error, write_output, Format, 
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_diagnostics::{Code, Diagnostic};
 use missionc_verifier::solver::{Recorder, Z3};
-use missionc_verifier::{verify, AgentReport, Check, Options, Replay, Status, StepWitness};
+use missionc_verifier::{verify_with, AgentReport, Check, Options, Replay, Status, StepWitness};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// Exit code: a counterexample (or, with `--strict`, an inconclusive check).
@@ -294,11 +295,30 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
     // thread; otherwise the checks run on every core.
     let solver = Recorder::new(Some(z3));
     let t0 = std::time::Instant::now();
-    let reports = if a.smt_dir.is_some() {
-        verify(&m, &opts, &solver)
-    } else {
-        verify(&m, &opts, &z3)
+    // On a terminal, each check shows on stderr as it finishes (the report
+    // itself comes at the end, in order).
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_message("verifying");
+        b
+    });
+    let progress = |agent: usize, c: &Check| {
+        if let Some(b) = &bar {
+            b.println(format!(
+                "{}: {}",
+                m.agents[agent].name,
+                check_text(&m, c).trim_end()
+            ));
+        }
     };
+    let reports = if a.smt_dir.is_some() {
+        verify_with(&m, &opts, &solver, &progress)
+    } else {
+        verify_with(&m, &opts, &z3, &progress)
+    };
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     let total = t0.elapsed();
     if let Some(dir) = a.smt_dir {
         for (i, p) in solver.take().iter().enumerate() {

@@ -567,12 +567,23 @@ fn kappa_check(s: &Step, title: &str, solver: &dyn Solver) -> Status {
 
 /// Verifies every selected agent of a checked mission.
 pub fn verify(m: &CheckedMission, opts: &Options, solver: &dyn Solver) -> Vec<AgentReport> {
+    verify_with(m, opts, solver, &|_, _| {})
+}
+
+/// [`verify`], telling `progress` of each check (with its agent's index) as
+/// it finishes; checks of one agent may finish in any order.
+pub fn verify_with(
+    m: &CheckedMission,
+    opts: &Options,
+    solver: &dyn Solver,
+    progress: &(dyn Fn(usize, &Check) + Sync),
+) -> Vec<AgentReport> {
     let cache = CorridorCache::default();
     m.agents
         .iter()
         .enumerate()
         .filter(|(_, a)| opts.agent.as_ref().is_none_or(|n| *n == a.name))
-        .map(|(i, _)| verify_agent_with(m, i, opts, solver, &cache))
+        .map(|(i, _)| verify_agent_with(m, i, opts, solver, &cache, progress))
         .collect()
 }
 
@@ -621,7 +632,14 @@ pub fn verify_agent(
     opts: &Options,
     solver: &dyn Solver,
 ) -> AgentReport {
-    verify_agent_with(m, index, opts, solver, &CorridorCache::default())
+    verify_agent_with(
+        m,
+        index,
+        opts,
+        solver,
+        &CorridorCache::default(),
+        &|_, _| {},
+    )
 }
 
 fn verify_agent_with(
@@ -630,6 +648,7 @@ fn verify_agent_with(
     opts: &Options,
     solver: &dyn Solver,
     cache: &CorridorCache,
+    progress: &(dyn Fn(usize, &Check) + Sync),
 ) -> AgentReport {
     let agent = &m.agents[index];
     let dt = opts.dt.unwrap_or(m.simulation.dt);
@@ -715,10 +734,14 @@ fn verify_agent_with(
                 status
             }),
         };
-        [
+        let both = [
             check(Kind::KappaSafety, transition, on_plan, kappa),
             check(Kind::Corridor, transition, on_plan, corridor),
-        ]
+        ];
+        for c in &both {
+            progress(index, c);
+        }
+        both
     };
     let done: Vec<[Check; 2]> = if solver.parallel() {
         use rayon::prelude::*;
