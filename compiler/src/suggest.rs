@@ -1,10 +1,19 @@
 //! "Did you mean …": the closest known name.
 
+/// Longest name (in bytes) that gets a "did you mean": the edit distance is
+/// quadratic in the length, and no one mistypes a name longer than this
+/// into another one (a 2 MiB identifier beside a 2 MiB declared name would
+/// otherwise take hours).
+pub const MAX_SUGGEST_BYTES: usize = 256;
+
 /// The candidate closest to `wanted` by edit distance (optimal string
 /// alignment: a swap of two neighbouring characters is one edit, as in
 /// `lba` for `lab`), if it is close enough to be a plausible typo (at most a
 /// third of the name's length, and at least one edit allowed).
 pub fn closest<'a>(wanted: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    if wanted.len() > MAX_SUGGEST_BYTES {
+        return None;
+    }
     let limit = (wanted.chars().count() / 3).max(1);
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
@@ -12,7 +21,7 @@ pub fn closest<'a>(wanted: &str, candidates: impl IntoIterator<Item = &'a str>) 
             continue;
         }
         // Cheap reject before the quadratic distance.
-        if c.len().abs_diff(wanted.len()) > limit {
+        if c.len().abs_diff(wanted.len()) > limit || c.len() > MAX_SUGGEST_BYTES {
             continue;
         }
         let d = strsim::osa_distance(wanted, c);
@@ -35,5 +44,17 @@ mod tests {
         // a transposition is one edit
         assert_eq!(closest("lba", ["lab", "hall"]), Some("lab"));
         assert_eq!(closest("gian", ["gain", "u_max"]), Some("gain"));
+    }
+
+    #[test]
+    fn huge_names_are_not_compared() {
+        // Two 2 MiB names one edit apart: no suggestion, and at once.
+        let a = "x".repeat(2 << 20);
+        let b = format!("{}y", &a[1..]);
+        assert_eq!(closest(&a, [b.as_str()]), None);
+        // At the limit it still works.
+        let a = "x".repeat(MAX_SUGGEST_BYTES);
+        let b = format!("{}y", &a[1..]);
+        assert_eq!(closest(&a, [b.as_str()]), Some(b.as_str()));
     }
 }
