@@ -4,6 +4,7 @@
 //! here.
 
 mod commands;
+mod output;
 pub mod plot;
 pub mod render;
 pub mod verify;
@@ -326,7 +327,7 @@ fn write_output(output: &Option<PathBuf>, text: &str) -> i32 {
             let _ = out.write_all(text.as_bytes());
             EXIT_OK
         }
-        Some(p) => match std::fs::write(p, text) {
+        Some(p) => match output::write_atomic(p, text.as_bytes()) {
             Ok(()) => EXIT_OK,
             Err(e) => usage_error(&format!("cannot write `{}`: {e}", p.display())),
         },

@@ -1017,3 +1017,43 @@ fn simulate_names_the_deadlock_when_agents_cannot_pass() {
         assert!(waits[0]["until"].as_f64().unwrap() > 4.9);
     }
 }
+
+#[test]
+fn simulate_never_writes_over_its_input_and_refuses_special_scripts() {
+    let dir = tempdir();
+    let file = dir.join("m.mission");
+    let text = "region a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 5; }\n\
+                agent r { dynamics p; start a; soft: F b; }\n\
+                simulation { dt = 0.01; horizon = 3; }\n";
+    std::fs::write(&file, text).unwrap();
+    let f = file.to_str().unwrap();
+    missionc()
+        .args(["simulate", f, "--out", f])
+        .assert()
+        .code(2);
+    missionc()
+        .args(["simulate", f, "--plot", f])
+        .assert()
+        .code(2);
+    let same = dir.join("x.json");
+    let s = same.to_str().unwrap();
+    missionc()
+        .args(["simulate", f, "--out", s, "--plot", s])
+        .assert()
+        .code(2);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+    assert!(!same.exists());
+    // An operator script that is a device, not a file.
+    let scripted = dir.join("s.mission");
+    std::fs::write(
+        &scripted,
+        format!("{text}operator r {{ script \"/dev/zero\"; }}\n"),
+    )
+    .unwrap();
+    let a = missionc()
+        .args(["simulate", scripted.to_str().unwrap()])
+        .assert()
+        .code(1);
+    assert!(stderr(&a).contains("not a regular file"), "{}", stderr(&a));
+}

@@ -2,10 +2,12 @@
 //! Table-II summary (or the trace as JSON), writes the trace and the plot,
 //! and exits 1 when an agent did not complete its task.
 
+use crate::output::{same_file, write_atomic};
 use crate::render::MessageFormat;
 use crate::{load_mission, plot, usage_error, write_output, Format, EXIT_INPUT};
 use missionc_compiler::model::RegionId;
 use missionc_compiler::CheckedMission;
+use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use missionc_runtime::sim::{Costs, EventKind, Trace};
 use std::io::IsTerminal;
 use std::path::Path;
@@ -140,6 +142,20 @@ pub(crate) fn run(
     if format == Format::Dot {
         return usage_error("`simulate` prints text or json");
     }
+    // Never write over the mission, nor the trace with the plot.
+    for p in out.iter().chain(plot_to.iter()) {
+        if same_file(p, file) {
+            return usage_error(&format!(
+                "`{}` is the mission file; choose another output",
+                p.display()
+            ));
+        }
+    }
+    if let (Some(a), Some(b)) = (out, plot_to) {
+        if a == b || same_file(a, b) {
+            return usage_error("`--out` and `--plot` name the same file");
+        }
+    }
     let (_, m) = match load_mission(fmt, file, missionc_compiler::Options::default()) {
         Ok(x) => x,
         Err(code) => return code,
@@ -151,9 +167,8 @@ pub(crate) fn run(
         if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
             let full = file.parent().unwrap_or(Path::new(".")).join(path);
             let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
-            let parsed = std::fs::read_to_string(&full)
-                .map_err(|e| e.to_string())
-                .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            let parsed =
+                read_script(&full).and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),
                 Err(e) => {
@@ -196,14 +211,14 @@ pub(crate) fn run(
     };
     let json = trace_json(&m, &trace);
     if let Some(p) = out {
-        if let Err(e) = std::fs::write(p, format!("{json:#}\n")) {
+        if let Err(e) = write_atomic(p, format!("{json:#}\n").as_bytes()) {
             return usage_error(&format!("cannot write `{}`: {e}", p.display()));
         }
     }
     if let Some(p) = plot_to {
         match plot::svg(&m, &trace) {
             Ok(svg) => {
-                if let Err(e) = std::fs::write(p, svg) {
+                if let Err(e) = write_atomic(p, svg.as_bytes()) {
                     return usage_error(&format!("cannot write `{}`: {e}", p.display()));
                 }
             }
@@ -229,4 +244,22 @@ pub(crate) fn run(
         return EXIT_INPUT;
     }
     code
+}
+
+/// An operator script's text: a regular file of at most `MAX_FILE_BYTES`
+/// (a FIFO or `/dev/zero` would hang or exhaust memory).
+fn read_script(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_FILE_BYTES as u64 + 1).read_to_end(&mut bytes))
+        .map_err(|e| e.to_string())?;
+    if bytes.len() > MAX_FILE_BYTES {
+        return Err(format!("larger than {MAX_FILE_BYTES} bytes"));
+    }
+    String::from_utf8(bytes).map_err(|_| "not UTF-8".to_string())
 }
