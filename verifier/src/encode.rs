@@ -28,6 +28,13 @@ pub struct Bx {
 }
 
 impl Bx {
+    /// How deep `x` is inside the box in the ∞-norm (negative outside).
+    pub fn depth(&self, x: &[f64]) -> f64 {
+        (0..x.len())
+            .map(|i| (x[i] - self.lo[i]).min(self.hi[i] - x[i]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Whether `x` lies in the closed box grown by `g`.
     pub fn contains(&self, x: &[f64], g: f64) -> bool {
         x.iter()
@@ -62,6 +69,27 @@ impl Loop {
     /// Input dimension.
     pub fn m(&self) -> usize {
         self.bd.ncols()
+    }
+
+    /// One sample in floating point: `x⁺ = A_d x + B_d (sat(K_x x + K_c c)
+    /// + w)`, the loop the encodings describe exactly.
+    pub fn step_f64(&self, x: &[f64], goal: &[f64], w: &[f64]) -> Vec<f64> {
+        let (n, m) = (self.n(), self.m());
+        let u: Vec<f64> = (0..m)
+            .map(|k| {
+                (0..n)
+                    .map(|j| self.kx[(k, j)] * x[j] + self.kc[(k, j)] * goal[j])
+                    .sum::<f64>()
+                    .clamp(-self.u_max, self.u_max)
+                    + w[k]
+            })
+            .collect();
+        (0..n)
+            .map(|i| {
+                (0..n).map(|j| self.ad[(i, j)] * x[j]).sum::<f64>()
+                    + (0..m).map(|k| self.bd[(i, k)] * u[k]).sum::<f64>()
+            })
+            .collect()
     }
 
     /// The largest `|x⁺ − x|_∞` of one step from a state with `|x|_∞ ≤ r`

@@ -411,16 +411,11 @@ fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> StepWitness {
     let next = get(&v.next);
     // The box it is deepest in (a corner shared by two boxes names the one
     // it is strictly inside).
-    let depth = |b: &Bx| {
-        (0..next.len())
-            .map(|i| (next[i] - b.lo[i]).min(b.hi[i] - next[i]))
-            .fold(f64::INFINITY, f64::min)
-    };
     let enters = s
         .forbidden
         .iter()
-        .filter(|b| depth(b) >= -1e-9)
-        .max_by(|a, b| depth(a).total_cmp(&depth(b)))
+        .filter(|b| b.depth(&next) >= -1e-9)
+        .max_by(|a, b| a.depth(&next).total_cmp(&b.depth(&next)))
         .map(|b| b.name.clone())
         .unwrap_or_default();
     StepWitness {
@@ -451,23 +446,8 @@ pub fn replay_step(s: &Step, w: &StepWitness) -> Replay {
         .map(|b| missionc_runtime::mixed::box_gap(&b.lo, &b.hi, &w.x, &w.x))
         .fold(f64::INFINITY, f64::min);
     let kappa = missionc_runtime::mixed::kappa(d_t, s.margin, s.epsilon);
-    let (n, m) = (lp.n(), lp.m());
-    let ur: Vec<f64> = (0..m)
-        .map(|k| {
-            let v: f64 = (0..n)
-                .map(|j| lp.kx[(k, j)] * w.x[j] + lp.kc[(k, j)] * s.goal[j])
-                .sum();
-            v.clamp(-lp.u_max, lp.u_max)
-        })
-        .collect();
-    let next: Vec<f64> = (0..n)
-        .map(|i| {
-            (0..n).map(|j| lp.ad[(i, j)] * w.x[j]).sum::<f64>()
-                + (0..m)
-                    .map(|k| lp.bd[(i, k)] * (ur[k] + kappa * w.u_h[k]))
-                    .sum::<f64>()
-        })
-        .collect();
+    let w_rt: Vec<f64> = w.u_h.iter().map(|u| kappa * u).collect();
+    let next = lp.step_f64(&w.x, &s.goal, &w_rt);
     // Inside, not on a facet: on a facet the runtime keeps the agent in its
     // current region.
     match s.forbidden.iter().find(|b| b.contains(&next, -1e-10)) {
@@ -937,30 +917,12 @@ fn float_run_clearance(
     start: &[f64],
     steps: usize,
 ) -> f64 {
-    let (n, m) = (lp.n(), lp.m());
-    let depth = |bx: &Bx, x: &[f64]| {
-        (0..n)
-            .map(|i| (x[i] - bx.lo[i]).min(bx.hi[i] - x[i]))
-            .fold(f64::INFINITY, f64::min)
-    };
+    let zero = vec![0.0; lp.m()];
     let mut x = start.to_vec();
     let mut least = f64::INFINITY;
     for _ in 0..=steps {
-        least = least.min(depth(a, &x).max(depth(b, &x)));
-        let u: Vec<f64> = (0..m)
-            .map(|k| {
-                (0..n)
-                    .map(|j| lp.kx[(k, j)] * x[j] + lp.kc[(k, j)] * goal[j])
-                    .sum::<f64>()
-                    .clamp(-lp.u_max, lp.u_max)
-            })
-            .collect();
-        x = (0..n)
-            .map(|i| {
-                (0..n).map(|j| lp.ad[(i, j)] * x[j]).sum::<f64>()
-                    + (0..m).map(|k| lp.bd[(i, k)] * u[k]).sum::<f64>()
-            })
-            .collect();
+        least = least.min(a.depth(&x).max(b.depth(&x)));
+        x = lp.step_f64(&x, goal, &zero);
     }
     least
 }
