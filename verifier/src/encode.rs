@@ -35,6 +35,18 @@ impl Bx {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The box of `boxes` that `x` lies deepest in, if it lies within `g` of
+    /// one: a corner shared by two boxes names the one `x` is strictly
+    /// inside, whatever order the boxes come in.
+    pub fn deepest<'a>(boxes: &'a [Bx], x: &[f64], g: f64) -> Option<&'a Bx> {
+        boxes
+            .iter()
+            .map(|b| (b, b.depth(x)))
+            .filter(|(_, d)| *d >= -g)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(b, _)| b)
+    }
+
     /// Whether `x` lies in the closed box grown by `g`.
     pub fn contains(&self, x: &[f64], g: f64) -> bool {
         x.iter()

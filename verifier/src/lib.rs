@@ -639,7 +639,7 @@ fn read_run(
         let mode = values[rv.mode[t + 1].0].round() as usize;
         if let Some(b) = modes
             .get(mode)
-            .and_then(|md| md.forbidden.iter().find(|b| b.contains(&next, 1e-9)))
+            .and_then(|md| Bx::deepest(&md.forbidden, &next, 1e-9))
         {
             let lastx = run.last().cloned().unwrap_or(Sample {
                 x: next.clone(),

@@ -20,11 +20,7 @@ pub(crate) fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> St
     let next = get(&v.next);
     // The box it is deepest in (a corner shared by two boxes names the one
     // it is strictly inside).
-    let enters = s
-        .forbidden
-        .iter()
-        .filter(|b| b.depth(&next) >= -1e-9)
-        .max_by(|a, b| a.depth(&next).total_cmp(&b.depth(&next)))
+    let enters = Bx::deepest(&s.forbidden, &next, 1e-9)
         .map(|b| b.name.clone())
         .unwrap_or_default();
     StepWitness {

@@ -631,3 +631,24 @@ fn replaying_a_step_uses_the_runtime_kappa() {
     w.kappa = 1.0;
     assert_eq!(replay_step(&s, &w), Replay::Confirmed);
 }
+
+#[test]
+fn a_corner_shared_by_two_forbidden_boxes_names_the_one_it_is_inside() {
+    let bx = |name: &str, lo: [f64; 2], hi: [f64; 2]| missionc_verifier::encode::Bx {
+        name: name.into(),
+        lo: lo.to_vec(),
+        hi: hi.to_vec(),
+    };
+    // wall1 = [0,1]×[1,2], wall2 = [1,2]×[1,2]: the point is 1e-9 inside
+    // wall2 and 1e-9 outside wall1, both within the naming tolerance.
+    let walls = [
+        bx("wall1", [0.0, 1.0], [1.0, 2.0]),
+        bx("wall2", [1.0, 1.0], [2.0, 2.0]),
+    ];
+    let x = [1.000000001, 1.000000001];
+    for boxes in [walls.to_vec(), walls.iter().rev().cloned().collect()] {
+        let b = missionc_verifier::encode::Bx::deepest(&boxes, &x, 1e-9);
+        assert_eq!(b.map(|b| b.name.as_str()), Some("wall2"));
+    }
+    assert!(missionc_verifier::encode::Bx::deepest(&walls, &[0.5, 0.5], 1e-9).is_none());
+}
