@@ -115,6 +115,11 @@ pub enum Command {
         /// to the transition's end, at most 2000).
         #[arg(long)]
         bmc_steps: Option<usize>,
+        /// Prove the loop the runtime runs with its shield (a step that
+        /// would end inside a forbidden region is taken without the human),
+        /// not κ alone (the default, the paper's claim).
+        #[arg(long)]
+        with_shield: bool,
         /// An inconclusive check fails (exit 3).
         #[arg(long)]
         strict: bool,
@@ -859,6 +864,7 @@ pub fn run(cli: Cli) -> i32 {
             all,
             dt,
             bmc_steps,
+            with_shield,
             strict,
             timeout_ms,
             smt_dir,
@@ -871,6 +877,7 @@ pub fn run(cli: Cli) -> i32 {
                 all,
                 dt,
                 bmc_steps,
+                with_shield,
                 strict,
                 timeout_ms,
                 smt_dir: smt_dir.as_ref(),

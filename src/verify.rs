@@ -25,6 +25,8 @@ pub struct Args<'a> {
     pub dt: Option<f64>,
     /// Samples of bounded model checking.
     pub bmc_steps: Option<usize>,
+    /// Model the runtime's shield.
+    pub with_shield: bool,
     /// Inconclusive checks fail.
     pub strict: bool,
     /// z3's time limit per problem.
@@ -33,6 +35,24 @@ pub struct Args<'a> {
     pub smt_dir: Option<&'a PathBuf>,
     /// Output format.
     pub format: Format,
+}
+
+/// The closed loop the κ-safety checks are about, in JSON.
+fn model_name(shield: bool) -> &'static str {
+    if shield {
+        "kappa_and_shield"
+    } else {
+        "kappa"
+    }
+}
+
+/// The closed loop the κ-safety checks are about, in words.
+fn model_text(shield: bool) -> &'static str {
+    if shield {
+        "u = u_r + kappa u_h with the runtime's shield, the continuous path between samples included"
+    } else {
+        "u = u_r + kappa u_h (kappa alone, without the runtime's shield), the continuous path between samples included"
+    }
 }
 
 fn region(m: &CheckedMission, r: RegionId) -> &str {
@@ -51,6 +71,7 @@ fn transition_name(m: &CheckedMission, t: Option<(RegionId, RegionId)>) -> Optio
 fn witness_json(w: &StepWitness) -> serde_json::Value {
     let mut v = serde_json::json!({
         "x": w.x, "u_h": w.u_h, "kappa": w.kappa, "next": w.next, "enters": w.enters,
+        "at": w.at, "point": w.point,
         "reachable": w.reachable, "nominal_only": w.nominal_only, "kappa_exact": w.kappa_exact,
         "replay": match &w.replay {
             Replay::Confirmed => serde_json::json!("confirmed"),
@@ -122,12 +143,21 @@ fn check_text(m: &CheckedMission, c: &Check) -> String {
     let what = match &c.status {
         Status::Proved => "proved".to_string(),
         Status::Step(w) => format!(
-            "COUNTEREXAMPLE x = {}, u_h = {}, kappa = {:.4} enters {} at {}{}{}",
+            "COUNTEREXAMPLE x = {}, u_h = {}, kappa = {:.4} enters {} at {}{}{}{}",
             vector(&w.x),
             vector(&w.u_h),
             w.kappa,
             w.enters,
-            vector(&w.next),
+            vector(&w.point),
+            if w.point != w.next {
+                format!(
+                    " between samples ({:.4} s into the sample, which ends at {})",
+                    w.at,
+                    vector(&w.next)
+                )
+            } else {
+                String::new()
+            },
             match w.reachable {
                 Some(true) => format!(" (reachable from the start: {} samples)", w.run.len()),
                 _ => String::new(),
@@ -287,6 +317,7 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
         all: a.all,
         dt: a.dt,
         bmc_steps: a.bmc_steps,
+        with_shield: a.with_shield,
     };
     let z3 = Z3 {
         timeout_ms: a.timeout_ms,
@@ -341,6 +372,7 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
                 .map(|r| {
                     serde_json::json!({
                         "agent": m.agents[r.agent].name, "dt": r.dt,
+                        "path_tolerance": r.path_tolerance,
                         "skipped": r.skipped,
                         "checks": r.checks.iter().map(|c| check_json(&m, c)).collect::<Vec<_>>(),
                     })
@@ -348,7 +380,10 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
                 .collect();
             format!(
                 "{:#}\n",
-                serde_json::json!({"mission": m.name, "agents": agents, "millis": total.as_millis() as u64})
+                serde_json::json!({
+                    "mission": m.name, "model": model_name(a.with_shield),
+                    "agents": agents, "millis": total.as_millis() as u64,
+                })
             )
         }
         _ => {
@@ -366,6 +401,12 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
                     "agent {} (dt = {}, margin = {}, epsilon = {}, human u_max = {}): {route}\n",
                     agent.name, r.dt, agent.kappa.margin, agent.kappa.epsilon, agent.human_u_max
                 ));
+                if r.path_tolerance > 0.0 {
+                    s.push_str(&format!(
+                        "  (A != 0: the path between samples is followed along chords it strays from by at most {:.1e})\n",
+                        r.path_tolerance
+                    ));
+                }
                 for c in &r.checks {
                     s.push_str(&check_text(&m, c));
                 }
@@ -376,6 +417,7 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
                     ));
                 }
             }
+            s.push_str(&format!("model: {}\n", model_text(a.with_shield)));
             s.push_str(&format!(
                 "{} checks: {} proved, {} counterexamples, {} unknown ({:.2} s)\n",
                 checks().count(),

@@ -55,9 +55,57 @@ impl Bx {
     }
 }
 
-/// The closed loop of a plant sampled at `Δt`.
+/// Pieces each sample is first cut into for the continuous path between
+/// samples (more while the chords' tolerance exceeds [`PATH_TOLERANCE`]).
+pub const PATH_PIECES: usize = 1;
+/// The largest distance, relative to the workspace's extent (at least 1),
+/// the path may stray from the chords the checks follow before a sample is
+/// cut into more pieces.
+pub const PATH_TOLERANCE: f64 = 1e-3;
+/// Most pieces a refinement cuts a sample into.
+pub const MAX_PATH_PIECES: usize = 128;
+
+/// The state `τ` into a sample under a held input:
+/// `x(τ) = e^{Aτ} x + ∫_0^τ e^{As} ds B u`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SubSample {
+    /// `τ ∈ (0, Δt)`.
+    pub tau: f64,
+    /// `e^{Aτ}`.
+    pub ad: DMatrix<f64>,
+    /// `∫_0^τ e^{As} ds B`.
+    pub bd: DMatrix<f64>,
+}
+
+/// The exact zero-order-hold discretisation of `ẋ = A x + B u` at `τ`,
+/// from one exponential of `[[A, B], [0, 0]] τ`.
+pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, tau: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut aug = DMatrix::zeros(n + m, n + m);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(a * tau));
+    aug.view_mut((0, n), (n, m)).copy_from(&(b * tau));
+    let e = aug.exp();
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+    )
+}
+
+/// The ∞-norm of a matrix (largest absolute row sum).
+fn norm_inf(m: &DMatrix<f64>) -> f64 {
+    m.row_iter()
+        .map(|row| row.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// The closed loop of a plant sampled at `Δt`, with the continuous path
+/// between samples cut into pieces.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Loop {
+    /// The plant's `A`.
+    pub a: DMatrix<f64>,
+    /// The plant's `B`.
+    pub b: DMatrix<f64>,
     /// `e^{AΔt}` (n × n).
     pub ad: DMatrix<f64>,
     /// `∫_0^{Δt} e^{As} ds B` (n × m).
@@ -70,9 +118,85 @@ pub struct Loop {
     pub u_max: f64,
     /// The sample period.
     pub dt: f64,
+    /// The states at `τ_j = j Δt / K`, `0 < j < K`.
+    pub sub: Vec<SubSample>,
+    /// How far the path strays from the chord of one piece, per unit of
+    /// speed at the piece's start: `h²/8 ‖A‖ e^{‖A‖h}` with `h = Δt/K`
+    /// (the interpolation error of a path whose acceleration `A ẋ` is at
+    /// most `‖A‖ e^{‖A‖h} ‖ẋ(τ_j)‖`). Zero when `A = 0`: the path is then
+    /// the chord.
+    pub growth: f64,
 }
 
 impl Loop {
+    /// The sampled loop of `ẋ = A x + B u` under `u = sat(K_x x + K_c c) + w`,
+    /// each sample cut into `pieces` for the path between samples.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        kx: DMatrix<f64>,
+        kc: DMatrix<f64>,
+        u_max: f64,
+        dt: f64,
+        pieces: usize,
+    ) -> Loop {
+        let (ad, bd) = zoh(&a, &b, dt);
+        let mut lp = Loop {
+            a,
+            b,
+            ad,
+            bd,
+            kx,
+            kc,
+            u_max,
+            dt,
+            sub: Vec::new(),
+            growth: 0.0,
+        };
+        lp.cut(pieces);
+        lp
+    }
+
+    /// The same loop with each sample cut into `pieces` (at least 1).
+    pub fn refined(&self, pieces: usize) -> Loop {
+        let mut lp = self.clone();
+        lp.cut(pieces);
+        lp
+    }
+
+    fn cut(&mut self, pieces: usize) {
+        let k = pieces.max(1);
+        self.sub = (1..k)
+            .map(|j| {
+                let tau = self.dt * j as f64 / k as f64;
+                let (ad, bd) = zoh(&self.a, &self.b, tau);
+                SubSample { tau, ad, bd }
+            })
+            .collect();
+        let h = self.dt / k as f64;
+        let na = norm_inf(&self.a);
+        self.growth = h * h / 8.0 * na * (na * h).exp();
+    }
+
+    /// How far the continuous path may stray from the chords the checks
+    /// follow, for states with `|x|_∞ ≤ r` under inputs bounded by `u_max +
+    /// human`: [`Loop::growth`] times a bound on the speed `‖A x + B u‖∞`
+    /// (zero for `A = 0`, where the path is its chords).
+    pub fn path_tolerance(&self, r: f64, human: f64) -> f64 {
+        if self.growth == 0.0 {
+            return 0.0;
+        }
+        let u = self.u_max + human;
+        let r = r + self.reach(r, human);
+        self.growth * (norm_inf(&self.a) * r + norm_inf(&self.b) * u)
+    }
+
+    /// Pieces per sample.
+    pub fn pieces(&self) -> usize {
+        self.sub.len() + 1
+    }
+
     /// State dimension.
     pub fn n(&self) -> usize {
         self.ad.nrows()
@@ -83,11 +207,10 @@ impl Loop {
         self.bd.ncols()
     }
 
-    /// One sample in floating point: `x⁺ = A_d x + B_d (sat(K_x x + K_c c)
-    /// + w)`, the loop the encodings describe exactly.
-    pub fn step_f64(&self, x: &[f64], goal: &[f64], w: &[f64]) -> Vec<f64> {
+    /// The input of one sample in floating point: `sat(K_x x + K_c c) + w`.
+    pub fn input_f64(&self, x: &[f64], goal: &[f64], w: &[f64]) -> Vec<f64> {
         let (n, m) = (self.n(), self.m());
-        let u: Vec<f64> = (0..m)
+        (0..m)
             .map(|k| {
                 (0..n)
                     .map(|j| self.kx[(k, j)] * x[j] + self.kc[(k, j)] * goal[j])
@@ -95,28 +218,60 @@ impl Loop {
                     .clamp(-self.u_max, self.u_max)
                     + w[k]
             })
-            .collect();
-        (0..n)
-            .map(|i| {
-                (0..n).map(|j| self.ad[(i, j)] * x[j]).sum::<f64>()
-                    + (0..m).map(|k| self.bd[(i, k)] * u[k]).sum::<f64>()
-            })
             .collect()
     }
 
-    /// The largest `|x⁺ − x|_∞` of one step from a state with `|x|_∞ ≤ r`
-    /// under inputs bounded by `u_max + human`: a bound on how far one
-    /// step can reach.
+    /// One sample in floating point: `x⁺ = A_d x + B_d (sat(K_x x + K_c c)
+    /// + w)`, the loop the encodings describe exactly.
+    pub fn step_f64(&self, x: &[f64], goal: &[f64], w: &[f64]) -> Vec<f64> {
+        let u = self.input_f64(x, goal, w);
+        apply(&self.ad, &self.bd, x, &u)
+    }
+
+    /// The path of one sample in floating point: `(τ_j, x(τ_j))` for
+    /// `j = 1..=K`, the last at `Δt` (the sample).
+    pub fn path_f64(&self, x: &[f64], goal: &[f64], w: &[f64]) -> Vec<(f64, Vec<f64>)> {
+        let u = self.input_f64(x, goal, w);
+        self.sub
+            .iter()
+            .map(|s| (s.tau, apply(&s.ad, &s.bd, x, &u)))
+            .chain([(self.dt, apply(&self.ad, &self.bd, x, &u))])
+            .collect()
+    }
+
+    /// `‖ẋ‖∞ = ‖A x + B u‖∞` in floating point.
+    pub fn speed_f64(&self, x: &[f64], u: &[f64]) -> f64 {
+        apply(&self.a, &self.b, x, u)
+            .iter()
+            .fold(0.0, |acc, v| acc.max(v.abs()))
+    }
+
+    /// The largest `|x(τ) − x|_∞` over one sample's path from a state with
+    /// `|x|_∞ ≤ r` under inputs bounded by `u_max + human`: a bound on how
+    /// far one step can reach.
     pub fn reach(&self, r: f64, human: f64) -> f64 {
         let n = self.n();
-        let drift = &self.ad - DMatrix::identity(n, n);
-        let norm = |m: &DMatrix<f64>| {
-            m.row_iter()
-                .map(|row| row.iter().map(|v| v.abs()).sum::<f64>())
-                .fold(0.0, f64::max)
+        let u = self.u_max + human;
+        let at = |ad: &DMatrix<f64>, bd: &DMatrix<f64>| {
+            norm_inf(&(ad - DMatrix::identity(n, n))) * r + norm_inf(bd) * u
         };
-        norm(&drift) * r + norm(&self.bd) * (self.u_max + human)
+        let farthest = self
+            .sub
+            .iter()
+            .map(|s| at(&s.ad, &s.bd))
+            .fold(at(&self.ad, &self.bd), f64::max);
+        let speed = norm_inf(&self.a) * (r + farthest) + norm_inf(&self.b) * u;
+        farthest + self.growth * speed * 1.01
     }
+}
+
+fn apply(ad: &DMatrix<f64>, bd: &DMatrix<f64>, x: &[f64], u: &[f64]) -> Vec<f64> {
+    (0..ad.nrows())
+        .map(|i| {
+            (0..x.len()).map(|j| ad[(i, j)] * x[j]).sum::<f64>()
+                + (0..u.len()).map(|k| bd[(i, k)] * u[k]).sum::<f64>()
+        })
+        .collect()
 }
 
 /// One sampled step of the mixed-initiative controller during a transition.
@@ -138,6 +293,14 @@ pub struct Step {
     pub epsilon: f64,
     /// `ū`, the bound on the human input.
     pub human: f64,
+    /// The envelope of the runtime's κ on the band ([`kappa_envelope`]).
+    pub envelope: Vec<(f64, f64)>,
+    /// Model the runtime's shield: a step whose `x⁺` would be inside `O`
+    /// is taken without the human's input, and held if even the nominal
+    /// `x⁺` would be. Only the path between samples can then enter `O`,
+    /// and "enter" means its interior (on a facet the runtime keeps the
+    /// agent in its current region).
+    pub shield: bool,
 }
 
 /// The variables of one encoded step.
@@ -157,12 +320,114 @@ pub struct StepVars {
 
 /// `x ∈ b` grown by `g` (closed).
 pub fn in_box(x: &[Var], b: &Bx, g: f64) -> Formula {
-    Formula::and(x.iter().enumerate().flat_map(|(i, &v)| {
+    in_box_terms(&terms(x), b, g)
+}
+
+/// [`in_box`] of terms.
+fn in_box_terms(x: &[Term], b: &Bx, g: f64) -> Formula {
+    Formula::and(x.iter().enumerate().flat_map(|(i, v)| {
         [
-            Term::var(v).ge(Term::num(b.lo[i] - g)),
-            Term::var(v).le(Term::num(b.hi[i] + g)),
+            v.clone().ge(Term::num(b.lo[i] - g)),
+            v.clone().le(Term::num(b.hi[i] + g)),
         ]
     }))
+}
+
+fn terms(x: &[Var]) -> Vec<Term> {
+    x.iter().map(|&v| Term::var(v)).collect()
+}
+
+/// The path of one step as terms: `x`, the sub-sample states `x(τ_j)` and
+/// `x⁺` (all linear in `x`, `u_r` and `w`).
+fn path_points(lp: &Loop, x: &[Var], ur: &[Var], w: &[Var], next: &[Var]) -> Vec<Vec<Term>> {
+    let mut pts = vec![terms(x)];
+    for s in &lp.sub {
+        pts.push(
+            (0..lp.n())
+                .map(|i| {
+                    let coeffs = (0..lp.n()).map(|j| (s.ad[(i, j)], x[j])).chain(
+                        (0..lp.m()).flat_map(|k| [(s.bd[(i, k)], ur[k]), (s.bd[(i, k)], w[k])]),
+                    );
+                    Term::lin(coeffs, 0.0)
+                })
+                .collect(),
+        );
+    }
+    pts.push(terms(next));
+    pts
+}
+
+/// Some piece's chord (the segment between consecutive states of the
+/// path) has a bounding box that meets the interior of a box of `boxes`:
+/// for `A = 0` the path is that chord, so this over-approximates "the path
+/// enters one of them" soundly; for `A ≠ 0` the path strays from its chords
+/// by at most [`Loop::growth`] times its speed (reported as a tolerance).
+/// On a facet the runtime keeps the agent in its current region, so only
+/// interiors count.
+///
+/// With `closed`, the closed boxes: their supremum is attained, which an
+/// optimisation needs.
+fn path_meets(pts: &[Vec<Term>], boxes: &[Bx], closed: bool) -> Formula {
+    Formula::or((0..pts.len() - 1).flat_map(|j| {
+        boxes.iter().map(move |b| {
+            let (p, q) = (&pts[j], &pts[j + 1]);
+            Formula::and((0..p.len()).flat_map(move |i| {
+                let below = move |t: &Term| {
+                    let hi = Term::num(b.hi[i]);
+                    if closed {
+                        t.clone().le(hi)
+                    } else {
+                        t.clone().lt(hi)
+                    }
+                };
+                let above = move |t: &Term| {
+                    let lo = Term::num(b.lo[i]);
+                    if closed {
+                        t.clone().ge(lo)
+                    } else {
+                        t.clone().gt(lo)
+                    }
+                };
+                [
+                    Formula::or([below(&p[i]), below(&q[i])]),
+                    Formula::or([above(&p[i]), above(&q[i])]),
+                ]
+            }))
+        })
+    }))
+}
+
+/// Some state of the path after `x` (a sub-sample or `x⁺`) lies `depth`
+/// inside a box of `boxes`: a real entry.
+fn path_point_in(pts: &[Vec<Term>], boxes: &[Bx], depth: f64) -> Formula {
+    Formula::or(
+        pts[1..]
+            .iter()
+            .flat_map(|p| boxes.iter().map(move |b| in_box_terms(p, b, -depth))),
+    )
+}
+
+/// Some piece's chord has a bounding box that reaches outside `a ∪ b`: a
+/// point `q` of it in neither (one `q` per piece).
+fn path_leaves(p: &mut Problem, pts: &[Vec<Term>], a: &Bx, b: &Bx) -> Formula {
+    let n = pts[0].len();
+    Formula::or(
+        (0..pts.len() - 1)
+            .map(|j| {
+                let q = p.reals(&format!("q{j}_"), n);
+                let (s, t) = (&pts[j], &pts[j + 1]);
+                let hull = (0..n).flat_map(|i| {
+                    let lo = |e: &Term| Term::var(q[i]).ge(e.clone());
+                    let hi = |e: &Term| Term::var(q[i]).le(e.clone());
+                    [
+                        Formula::or([lo(&s[i]), lo(&t[i])]),
+                        Formula::or([hi(&s[i]), hi(&t[i])]),
+                    ]
+                });
+                Formula::and(hull.chain([in_box(&q, a, 0.0).not(), in_box(&q, b, 0.0).not()]))
+            })
+            .collect::<Vec<_>>(),
+    )
 }
 
 /// `x` in the interior of `b` grown by `g`.
@@ -198,8 +463,49 @@ fn domain(s: &Step, x: &[Var]) -> Formula {
     )
 }
 
-/// `κ ∈ [0, 1]`, `d_t ≤ d_s ⇒ κ = 0`, `d_t ≥ d_s + ε ⇒ κ = 1`.
-pub fn kappa_rules(x: &[Var], kappa: Var, forbidden: &[Bx], margin: f64, epsilon: f64) -> Formula {
+/// Pieces the band `d_s < d_t < d_s + ε` is first cut into for the
+/// envelope of the runtime's κ.
+pub const KAPPA_PIECES: usize = 8;
+/// Most pieces a refinement cuts the band into.
+pub const MAX_KAPPA_PIECES: usize = 512;
+
+/// Thresholds `(z, κ(z))` inside the band at which the runtime's κ (eq. 6,
+/// [`missionc_runtime::mixed::kappa`]) takes the values `i / pieces`
+/// (found by bisection; κ rises monotonically from 0 at `d_s` to 1 at
+/// `d_s + ε`). Since κ is monotone, `d_t ≤ z ⇒ κ ≤ κ(z)` and `d_t ≥ z ⇒
+/// κ ≥ κ(z)`: a sound envelope, within `1 / pieces` of κ.
+pub fn kappa_envelope(margin: f64, epsilon: f64, pieces: usize) -> Vec<(f64, f64)> {
+    let kappa = |d: f64| missionc_runtime::mixed::kappa(d, margin, epsilon);
+    let mut out: Vec<(f64, f64)> = (1..pieces)
+        .filter_map(|i| {
+            let want = i as f64 / pieces as f64;
+            let (mut lo, mut hi) = (margin, margin + epsilon);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if kappa(mid) < want {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            (hi > margin && hi < margin + epsilon).then(|| (hi, kappa(hi)))
+        })
+        .collect();
+    out.dedup_by(|a, b| a.0 == b.0);
+    out
+}
+
+/// `κ ∈ [0, 1]`, `d_t ≤ d_s ⇒ κ = 0`, `d_t ≥ d_s + ε ⇒ κ = 1`, and for each
+/// threshold `(z, k)` of `envelope`, `d_t ≤ z ⇒ κ ≤ k` and `d_t ≥ z ⇒ κ ≥
+/// k`.
+pub fn kappa_rules(
+    x: &[Var],
+    kappa: Var,
+    forbidden: &[Bx],
+    margin: f64,
+    epsilon: f64,
+    envelope: &[(f64, f64)],
+) -> Formula {
     let k = Term::var(kappa);
     let near = Formula::or(forbidden.iter().map(|b| in_box(x, b, margin)));
     let not_far = Formula::or(
@@ -207,12 +513,19 @@ pub fn kappa_rules(x: &[Var], kappa: Var, forbidden: &[Bx], margin: f64, epsilon
             .iter()
             .map(|b| in_open_box(x, b, margin + epsilon)),
     );
-    Formula::and([
+    let mut fs = vec![
         k.clone().ge(Term::num(0.0)),
         k.clone().le(Term::num(1.0)),
         near.implies(k.clone().eq(Term::num(0.0))),
-        not_far.not().implies(k.eq(Term::num(1.0))),
-    ])
+        not_far.not().implies(k.clone().eq(Term::num(1.0))),
+    ];
+    for &(z, kz) in envelope {
+        let within = Formula::or(forbidden.iter().map(|b| in_box(x, b, z)));
+        let beyond = Formula::or(forbidden.iter().map(|b| in_open_box(x, b, z))).not();
+        fs.push(within.implies(k.clone().le(Term::num(kz))));
+        fs.push(beyond.implies(k.clone().ge(Term::num(kz))));
+    }
+    Formula::and(fs)
 }
 
 /// `d_t ≤ d_s ∨ d_t ≥ d_s + ε`: outside the band where κ is strictly
@@ -291,19 +604,23 @@ fn declare_step(p: &mut Problem, lp: &Loop) -> StepVars {
     }
 }
 
-/// What a step problem asks of `x⁺`.
+/// What a step problem asks of the path from `x`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Target {
-    /// `x⁺ ∈ O` (any forbidden box).
+    /// The enclosure of the continuous path meets `O` (any forbidden box):
+    /// unsat proves that no point of the path enters it.
     Any,
-    /// `x⁺` at least `depth` inside forbidden box `i`, `x` at least `depth`
-    /// clear of every forbidden box, and `depth` maximised: a counterexample
-    /// that survives rounding.
+    /// A sub-sample state or `x⁺` is [`BMC_DEPTH`] inside `O`: a real entry.
+    Point,
+    /// A sub-sample state or `x⁺` at least `depth` inside forbidden box
+    /// `i`, `x` at least `depth` clear of every forbidden box, and `depth`
+    /// maximised: a counterexample that survives rounding.
     Deep(usize),
 }
 
 /// κ-safety of one step (§11): sat iff some `x ∈ π_s ∪ π_g \ O`, admissible
-/// `κ` and `|u_h|_∞ ≤ ū` give `x⁺ ∈ O`. `exact_kappa` keeps `x` out of
+/// `κ` and `|u_h|_∞ ≤ ū` send the path of the sample (its enclosure, for
+/// [`Target::Any`]) into `O`. `exact_kappa` keeps `x` out of
 /// the band `d_s < d_t < d_s + ε`, where the runtime's κ is strictly between
 /// 0 and 1: κ is then exactly the runtime's.
 pub fn kappa_step(
@@ -319,8 +636,8 @@ pub fn kappa_step(
         domain(s, &v.x),
     );
     p.assert(
-        "kappa: 0 within d_s of the forbidden set, 1 beyond d_s + eps",
-        kappa_rules(&v.x, v.kappa, &s.forbidden, s.margin, s.epsilon),
+        "kappa: 0 within d_s of the forbidden set, 1 beyond d_s + eps, within the runtime's envelope between",
+        kappa_rules(&v.x, v.kappa, &s.forbidden, s.margin, s.epsilon, &s.envelope),
     );
     if exact_kappa {
         p.assert(
@@ -336,26 +653,40 @@ pub fn kappa_step(
         "u_r = sat(K_x x + K_c c_g); next = A_d x + B_d (u_r + w)",
         dynamics(&s.lp, &v.x, &v.ur, &v.w, &v.next, &s.goal),
     );
+    let pts = path_points(&s.lp, &v.x, &v.ur, &v.w, &v.next);
+    if s.shield {
+        shielded(&mut p, s, &v, &pts, target);
+        return (p, v, None);
+    }
     let depth = match target {
         Target::Any => {
             p.assert(
-                "next is in the forbidden set",
-                Formula::or(s.forbidden.iter().map(|b| in_box(&v.next, b, 0.0))),
+                "a chord of the path meets the forbidden set",
+                path_meets(&pts, &s.forbidden, false),
+            );
+            None
+        }
+        Target::Point => {
+            p.assert(
+                "a state of the path is inside the forbidden set",
+                path_point_in(&pts, &s.forbidden, BMC_DEPTH),
             );
             None
         }
         Target::Deep(i) => {
             let d = p.real("depth");
             let b = &s.forbidden[i];
-            let inside = (0..s.lp.n()).flat_map(|j| {
-                [
-                    Term::lin([(1.0, v.next[j]), (-1.0, d)], 0.0).ge(Term::num(b.lo[j])),
-                    Term::lin([(1.0, v.next[j]), (1.0, d)], 0.0).le(Term::num(b.hi[j])),
-                ]
+            let inside = pts[1..].iter().map(|pt| {
+                Formula::and((0..s.lp.n()).flat_map(|j| {
+                    [
+                        pt[j].clone().minus(Term::var(d)).ge(Term::num(b.lo[j])),
+                        pt[j].clone().plus(Term::var(d)).le(Term::num(b.hi[j])),
+                    ]
+                }))
             });
             p.assert(
-                format!("next at least depth inside {}", b.name),
-                Formula::and(inside),
+                format!("a state of the path at least depth inside {}", b.name),
+                Formula::or(inside),
             );
             p.assert(
                 "x at least depth clear of the forbidden set",
@@ -370,8 +701,44 @@ pub fn kappa_step(
     (p, v, depth)
 }
 
-/// The nominal controller alone (`κ = 0`): sat iff some `x ∈ π_s ∪ π_g \ O`
-/// steps into `O` without any human input, which no margin can fix.
+/// The step the shield lets through enters `O` between samples: either the
+/// step with the human's input, whose `x⁺` is not inside `O`, or the
+/// nominal one (the shield's fallback), whose `x⁺` is not inside `O`
+/// either (otherwise the runtime holds). [`Target::Deep`] is taken as
+/// [`Target::Point`].
+fn shielded(p: &mut Problem, s: &Step, v: &StepVars, pts: &[Vec<Term>], target: Target) {
+    let m = s.lp.m();
+    let zero = p.reals("zero", m);
+    let nom = p.reals("nominal_next", s.lp.n());
+    p.assert(
+        "the shield's fallback: next without the human's input",
+        Formula::and(
+            zero.iter()
+                .map(|&z| Term::var(z).eq(Term::num(0.0)))
+                .chain(successor(&s.lp, &v.x, &v.ur, &zero, &nom)),
+        ),
+    );
+    let npts = path_points(&s.lp, &v.x, &v.ur, &zero, &nom);
+    let outside =
+        |x: &[Var]| Formula::and(s.forbidden.iter().map(|b| in_open_box(x, b, 0.0).not()));
+    let enters = |pts: &[Vec<Term>]| match target {
+        Target::Any => path_meets(pts, &s.forbidden, false),
+        _ => path_point_in(pts, &s.forbidden, BMC_DEPTH),
+    };
+    let with_human = enters(pts);
+    let without = enters(&npts);
+    p.assert(
+        "the step the shield lets through enters the forbidden set between samples",
+        Formula::or([
+            Formula::and([outside(&v.next), with_human]),
+            Formula::and([outside(&nom), without]),
+        ]),
+    );
+}
+
+/// The nominal controller alone (`κ = 0`): sat iff from some `x ∈ π_s ∪
+/// π_g \ O` the path of one sample (a sub-sample state or `x⁺`) enters
+/// `O` without any human input, which no margin can fix.
 pub fn nominal_step(s: &Step, title: &str) -> (Problem, StepVars) {
     let mut p = Problem::new(title);
     let v = declare_step(&mut p, &s.lp);
@@ -388,15 +755,16 @@ pub fn nominal_step(s: &Step, title: &str) -> (Problem, StepVars) {
         "u_r = sat(K_x x + K_c c_g); next = A_d x + B_d u_r",
         dynamics(&s.lp, &v.x, &v.ur, &v.w, &v.next, &s.goal),
     );
+    let pts = path_points(&s.lp, &v.x, &v.ur, &v.w, &v.next);
     p.assert(
-        "next is in the forbidden set",
-        Formula::or(s.forbidden.iter().map(|b| in_box(&v.next, b, 0.0))),
+        "a state of the path is inside the forbidden set",
+        path_point_in(&pts, &s.forbidden, BMC_DEPTH),
     );
     (p, v)
 }
 
-/// The safe margin: the largest `d_t(x)` from which one step with the full
-/// human authority (`κ = 1`) still enters `O`. Every margin at or above it
+/// The safe margin: the largest `d_t(x)` from which the path of one step
+/// with the full human authority (`κ = 1`) still meets `O` (its enclosure). Every margin at or above it
 /// makes the step safe, since `κ > 0` needs `d_t > d_s`.
 pub fn margin_problem(s: &Step, title: &str) -> (Problem, StepVars, Var) {
     let mut p = Problem::new(title);
@@ -409,9 +777,10 @@ pub fn margin_problem(s: &Step, title: &str) -> (Problem, StepVars, Var) {
     p.assert("full authority", Term::var(v.kappa).eq(Term::num(1.0)));
     p.assert("", human_bound(&v.w, v.kappa, s.human));
     p.assert("", dynamics(&s.lp, &v.x, &v.ur, &v.w, &v.next, &s.goal));
+    let pts = path_points(&s.lp, &v.x, &v.ur, &v.w, &v.next);
     p.assert(
-        "next is in the forbidden set",
-        Formula::or(s.forbidden.iter().map(|b| in_box(&v.next, b, 0.0))),
+        "a chord of the path meets the closed forbidden set",
+        path_meets(&pts, &s.forbidden, true),
     );
     p.assert(
         "dist <= d_t(x)",
@@ -431,9 +800,10 @@ pub fn margin_problem(s: &Step, title: &str) -> (Problem, StepVars, Var) {
     (p, v, d)
 }
 
-/// One nominal step that leaves `π_s ∪ π_g` from inside it: unsat proves
-/// that the union is invariant under the nominal closed loop (so no
-/// trajectory leaves it, whatever the sample count).
+/// One nominal step whose continuous path (its enclosure) leaves `π_s ∪
+/// π_g` from inside it: unsat proves that the union is invariant under the
+/// nominal closed loop (so no trajectory leaves it, between samples or
+/// after any number of them).
 pub fn corridor_step(lp: &Loop, from: &Bx, to: &Bx, goal: &[f64], title: &str) -> Problem {
     let mut p = Problem::new(title);
     let v = declare_step(&mut p, lp);
@@ -447,10 +817,9 @@ pub fn corridor_step(lp: &Loop, from: &Bx, to: &Bx, goal: &[f64], title: &str) -
     );
     p.assert("", Term::var(v.kappa).eq(Term::num(0.0)));
     p.assert("", dynamics(lp, &v.x, &v.ur, &v.w, &v.next, goal));
-    p.assert(
-        "next leaves them",
-        Formula::or([in_box(&v.next, from, 0.0), in_box(&v.next, to, 0.0)]).not(),
-    );
+    let pts = path_points(lp, &v.x, &v.ur, &v.w, &v.next);
+    let leaves = path_leaves(&mut p, &pts, from, to);
+    p.assert("a chord of the path leaves them", leaves);
     p
 }
 
@@ -501,6 +870,9 @@ pub fn corridor(
 /// How deep inside a forbidden box an exact-κ run must end (so that the
 /// float replay lands inside too).
 pub const BMC_DEPTH: f64 = 1e-9;
+/// Most states per sample bounded model checking follows (each adds to
+/// every unrolled sample).
+pub const BMC_PIECES: usize = 2;
 
 /// One transition of the plan as bounded model checking sees it.
 #[derive(Clone, Debug, PartialEq)]
@@ -546,6 +918,7 @@ pub fn bmc(
     steps: usize,
     margin: f64,
     epsilon: f64,
+    envelope: &[(f64, f64)],
     human: f64,
     exact_kappa: bool,
     title: &str,
@@ -570,14 +943,18 @@ pub fn bmc(
         ),
     );
     let is_mode = |mv: Var, j: usize| Term::var(mv).eq(Term::num(j as f64));
-    let violation = |x: &[Var], mv: Var| {
+    let violation_at = |pts: &[Vec<Term>], mv: Var| {
         Formula::or(modes.iter().enumerate().map(|(j, md)| {
             Formula::and([
                 is_mode(mv, j),
-                Formula::or(md.forbidden.iter().map(|b| in_box(x, b, -depth))),
+                Formula::or(
+                    pts.iter()
+                        .flat_map(|x| md.forbidden.iter().map(move |b| in_box_terms(x, b, -depth))),
+                ),
             ])
         }))
     };
+    let violation = |x: &[Var], mv: Var| violation_at(&[terms(x)], mv);
     let mut alive = p.boolean("alive0");
     p.assert(
         "",
@@ -595,7 +972,7 @@ pub fn bmc(
         for (j, md) in modes.iter().enumerate() {
             let mut fs = vec![
                 Formula::or([in_box(&x, &md.from, 0.0), in_box(&x, &md.to, 0.0)]),
-                kappa_rules(&x, kappa, &md.forbidden, margin, epsilon),
+                kappa_rules(&x, kappa, &md.forbidden, margin, epsilon, envelope),
             ];
             if exact_kappa {
                 fs.push(outside_band(&x, &md.forbidden, margin, epsilon));
@@ -621,7 +998,13 @@ pub fn bmc(
             format!("step {t}"),
             Formula::Bool(alive).implies(Formula::and(fs)),
         );
-        let hit = Formula::and([Formula::Bool(alive), violation(&next, mnext)]);
+        // Between samples the path is still in mode `mv`.
+        let pts = path_points(lp, &x, &ur, &w, &next);
+        let between = violation_at(&pts[1..pts.len() - 1], mv);
+        let hit = Formula::and([
+            Formula::Bool(alive),
+            Formula::or([between, violation(&next, mnext)]),
+        ]);
         reached.push(hit.clone());
         let alive_next = p.boolean(format!("alive{}", t + 1));
         p.assert(

@@ -27,7 +27,7 @@ use missionc_compiler::model::{Agent, CheckedMission, RegionId};
 use missionc_compiler::plan::{dangerous, AgentModel, Plan, Search, State};
 use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::{center, Controller, Wts};
-use missionc_runtime::dynamics::{locate, Discretised};
+use missionc_runtime::dynamics::locate;
 use nalgebra::{DMatrix, DVector};
 use solver::{Answer, Solver};
 use std::collections::HashMap;
@@ -59,6 +59,10 @@ pub struct Options {
     /// Samples of bounded model checking (default: 1.5 × the plan's time to
     /// the end of the transition, over `dt`, at most [`MAX_BMC_STEPS`]).
     pub bmc_steps: Option<usize>,
+    /// Prove the closed loop with the runtime's shield (a step whose `x⁺`
+    /// would be inside the forbidden set is taken without the human), not
+    /// κ alone (the paper's claim, the default).
+    pub with_shield: bool,
 }
 
 /// Which check.
@@ -107,14 +111,20 @@ pub struct StepWitness {
     pub kappa: f64,
     /// `x⁺`.
     pub next: Vec<f64>,
-    /// The forbidden region `x⁺` is in.
+    /// The forbidden region the path enters.
     pub enters: String,
+    /// When in the sample the path is first inside it (`Δt`: at `x⁺`).
+    pub at: f64,
+    /// The state of the path then.
+    pub point: Vec<f64>,
     /// `Some(true)`: bounded model checking reached it from the start (and
     /// `run` is how); `Some(false)`: not within `bmc_steps` samples;
     /// `None`: not decided.
     pub reachable: Option<bool>,
     /// Samples of bounded model checking, when it ran.
     pub bmc_steps: usize,
+    /// States per sample bounded model checking followed (1: the samples).
+    pub bmc_pieces: usize,
     /// The run from the start that ends with this step, when reachable.
     pub run: Vec<Sample>,
     /// The nominal controller alone enters the forbidden set from `x`
@@ -216,6 +226,11 @@ pub struct AgentReport {
     pub plan: Option<Plan>,
     /// `--all`: transitions skipped because an end is itself forbidden.
     pub skipped: usize,
+    /// How far the continuous path may stray from the chords between
+    /// sub-samples that the κ-safety checks follow (0 when `A = 0`: exact).
+    /// A "proved" says the path does not enter the forbidden set by more
+    /// than this.
+    pub path_tolerance: f64,
 }
 
 /// The κ-safety and corridor inputs of one agent.
@@ -243,18 +258,33 @@ pub fn closed_loop(m: &CheckedMission, agent: &Agent, dt: f64) -> Result<Loop, S
             plant.name
         )
     })?;
-    let d = Discretised::new(plant, dt);
     let n = plant.a.nrows();
     let kx = ctl.b_pinv() * (-(&plant.a) - DMatrix::identity(n, n) * plant.gain);
     let kc = ctl.b_pinv() * plant.gain;
-    Ok(Loop {
-        ad: d.ad,
-        bd: d.bd,
+    let mut lp = Loop::new(
+        plant.a.clone(),
+        plant.b.clone(),
         kx,
         kc,
-        u_max: plant.u_max,
+        plant.u_max,
         dt,
-    })
+        encode::PATH_PIECES,
+    );
+    let r = extent(m);
+    while lp.path_tolerance(r, agent.human_u_max) > encode::PATH_TOLERANCE * r.max(1.0)
+        && lp.pieces() * 4 <= encode::MAX_PATH_PIECES
+    {
+        lp = lp.refined(lp.pieces() * 4);
+    }
+    Ok(lp)
+}
+
+/// The largest coordinate magnitude of the mission's regions.
+fn extent(m: &CheckedMission) -> f64 {
+    m.regions
+        .iter()
+        .flat_map(|g| g.min.iter().chain(&g.max))
+        .fold(0.0_f64, |a, v| a.max(v.abs()))
 }
 
 impl Agentctx<'_> {
@@ -286,7 +316,14 @@ impl Agentctx<'_> {
             .collect()
     }
 
-    fn step(&self, from: RegionId, to: RegionId, forbidden: Vec<Bx>, margin: f64) -> Step {
+    fn step(
+        &self,
+        from: RegionId,
+        to: RegionId,
+        forbidden: Vec<Bx>,
+        margin: f64,
+        shield: bool,
+    ) -> Step {
         Step {
             lp: self.lp.clone(),
             from: bx(self.m, from),
@@ -296,6 +333,12 @@ impl Agentctx<'_> {
             margin,
             epsilon: self.agent.kappa.epsilon,
             human: self.agent.human_u_max,
+            envelope: encode::kappa_envelope(
+                margin,
+                self.agent.kappa.epsilon,
+                encode::KAPPA_PIECES,
+            ),
+            shield,
         }
     }
 }
@@ -393,6 +436,7 @@ fn verify_agent_with(
         checks: Vec::new(),
         plan: None,
         skipped: 0,
+        path_tolerance: 0.0,
     };
     let model = AgentModel::build(m, agent);
     let (wts, tahd) = (&model.wts, &model.tahd);
@@ -402,6 +446,9 @@ fn verify_agent_with(
     let plan = start.and_then(|s| product.plan(s, h, Search::Exact).ok());
     let q_t = start.map(|s| product.dead_ends(s, h)).unwrap_or_default();
     let ctx = closed_loop(m, agent, dt).map(|lp| Agentctx { m, agent, lp });
+    if let Ok(c) = &ctx {
+        report.path_tolerance = c.lp.path_tolerance(extent(m), agent.human_u_max);
+    }
     let legs: Vec<Leg> = plan.as_ref().map_or_else(Vec::new, |p| {
         p.steps
             .windows(2)
@@ -519,24 +566,50 @@ fn kappa_safety(
         "missionc verify: kappa-safety of {} -> {} for agent {} (dt = {})",
         c.m.regions[from.0 as usize].name, c.m.regions[to.0 as usize].name, c.agent.name, c.lp.dt
     );
-    let s = c.step(from, to, boxes, c.agent.kappa.margin);
-    let mut w = match kappa_check(&s, &title, solver) {
+    let mut s = c.step(from, to, boxes, c.agent.kappa.margin, opts.with_shield);
+    let mut w = match kappa_check(&mut s, &title, solver) {
         Status::Step(w) => w,
         other => return other,
     };
+    let step_only = w.clone();
     let reach = match legs {
-        Some(legs) => reachability(c, legs, opts, solver, &mut w),
+        Some(legs) => {
+            // Follow the path between samples only when the step enters
+            // there: samples alone are much cheaper to unroll.
+            let lp = if w.at < s.lp.dt {
+                s.lp.refined(s.lp.pieces().min(encode::BMC_PIECES))
+            } else {
+                s.lp.refined(1)
+            };
+            // The envelope of κ makes every sample costlier: only short
+            // runs get it.
+            let envelope: &[(f64, f64)] = if legs.len() <= 2 { &s.envelope } else { &[] };
+            reachability(c, &lp, envelope, legs, opts, solver, &mut w)
+        }
         None => Err("the transition is not on the plan, so bounded model checking from the start does not apply".to_string()),
     };
     // Bounded model checking may have replaced the step with its own last
     // one: replay what is reported.
     w.replay = replay_step(&s, &w);
     match reach {
+        // The run's last step needs a κ in the band the runtime does not
+        // take: the step itself is real, its reachability not decided.
+        Ok(true) if !s.shield && w.replay != Replay::Confirmed => Status::Unknown(
+            "the step breaks (its witness replays), but the run bounded model checking found to it does not replay with the runtime's kappa: reachability not decided".into(),
+            Some(step_only),
+        ),
+        // Bounded model checking does not model the shield; its run is one
+        // the runtime takes only if the shield lets its last step through
+        // (the samples before it are outside the forbidden set).
+        Ok(true) if s.shield && w.replay != Replay::Confirmed => Status::Unknown(
+            "counterexample to induction; the run bounded model checking found ends with a step the shield stops".into(),
+            Some(w),
+        ),
         Ok(true) => Status::Step(w),
         Ok(false) => Status::Unknown(
             format!(
-                "counterexample to induction, not reachable from the start within {} samples",
-                w.bmc_steps
+                "counterexample to induction, not reachable from the start within {} samples ({} states followed per sample)",
+                w.bmc_steps, w.bmc_pieces
             ),
             Some(w),
         ),
@@ -549,6 +622,8 @@ fn kappa_safety(
 /// step as the witness.
 fn reachability(
     c: &Agentctx<'_>,
+    lp: &Loop,
+    envelope: &[(f64, f64)],
     legs: &[Leg],
     opts: &Options,
     solver: &dyn Solver,
@@ -578,16 +653,18 @@ fn reachability(
         c.agent.name, m.regions[first.from.0 as usize].name
     );
     w.bmc_steps = budget;
+    w.bmc_pieces = lp.pieces();
     // First a run whose κ is exactly the runtime's (outside the band), then any.
     let mut gave_up = None;
     for exact in [true, false] {
         let (p, rv) = encode::bmc(
-            &c.lp,
+            lp,
             &modes,
             &start,
             budget,
             k.margin,
             k.epsilon,
+            envelope,
             c.agent.human_u_max,
             exact,
             &title,
@@ -597,7 +674,7 @@ fn reachability(
             Answer::Unknown(why) => gave_up = Some(why),
             Answer::Sat(values) => {
                 w.kappa_exact = exact;
-                read_run(c, &modes, &rv, &values, budget, w);
+                read_run(c, lp, &modes, &rv, &values, budget, exact, w);
                 return Ok(true);
             }
         }
@@ -611,16 +688,25 @@ fn reachability(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 /// Reads a bounded-model-checking run into the witness: its samples up to
 /// the first that enters a forbidden box, and that last step.
 fn read_run(
     c: &Agentctx<'_>,
+    lp: &Loop,
     modes: &[Mode],
     rv: &encode::RunVars,
     values: &[f64],
     budget: usize,
+    exact: bool,
     w: &mut StepWitness,
 ) {
+    // The depth the encoding asked for (less a margin for rounding).
+    let g = if exact {
+        -0.5 * encode::BMC_DEPTH
+    } else {
+        1e-9
+    };
     w.reachable = Some(true);
     let get = |vs: &[smt::Var]| vs.iter().map(|x| values[x.0]).collect::<Vec<f64>>();
     // The first sample in a forbidden box of its mode ends the run.
@@ -636,11 +722,23 @@ fn read_run(
             plan_step: values[rv.mode[t].0].round() as usize,
         });
         let next = get(&rv.x[t + 1]);
-        let mode = values[rv.mode[t + 1].0].round() as usize;
-        if let Some(b) = modes
-            .get(mode)
-            .and_then(|md| Bx::deepest(&md.forbidden, &next, 1e-9))
-        {
+        let (now, mode) = (
+            values[rv.mode[t].0].round() as usize,
+            values[rv.mode[t + 1].0].round() as usize,
+        );
+        // Between samples the path is in the sample's mode; at the next
+        // sample, in the next one's.
+        let between = modes.get(now).and_then(|md| {
+            let path = lp.path_f64(&get(&rv.x[t]), &md.goal, &wv);
+            step::first_entry(&path[..path.len() - 1], &md.forbidden, g)
+        });
+        let entry = between.or_else(|| {
+            modes
+                .get(mode)
+                .and_then(|md| Bx::deepest(&md.forbidden, &next, g))
+                .map(|b| (lp.dt, next.clone(), b))
+        });
+        if let Some((at, point, b)) = entry {
             let lastx = run.last().cloned().unwrap_or(Sample {
                 x: next.clone(),
                 u_h: Vec::new(),
@@ -652,6 +750,8 @@ fn read_run(
             w.kappa = lastx.kappa;
             w.next = next;
             w.enters = b.name.clone();
+            w.at = at;
+            w.point = point;
             break;
         }
     }

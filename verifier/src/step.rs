@@ -17,20 +17,40 @@ pub(crate) fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> St
     let kappa = values[v.kappa.0];
     let w = get(&v.w);
     let u_h = human_input(&w, kappa, s.human);
-    let next = get(&v.next);
-    // The box it is deepest in (a corner shared by two boxes names the one
-    // it is strictly inside).
-    let enters = Bx::deepest(&s.forbidden, &next, 1e-9)
-        .map(|b| b.name.clone())
-        .unwrap_or_default();
+    let x = get(&v.x);
+    // The first state of the path inside a forbidden box, named after the
+    // box it is deepest in (a corner shared by two boxes names the one it
+    // is strictly inside); none when only the enclosure meets the set.
+    let mut path = s.lp.path_f64(&x, &s.goal, &w);
+    let (mut w, mut kappa, mut u_h) = (w, kappa, u_h);
+    let mut g = 1e-9;
+    if s.shield {
+        // What the shield lets through: without the human when `x⁺` would
+        // be inside the forbidden set; entries are into interiors.
+        g = -1e-10;
+        if inside_any(&s.forbidden, &path[path.len() - 1].1) {
+            w = vec![0.0; w.len()];
+            (kappa, u_h) = (0.0, vec![0.0; u_h.len()]);
+            path = s.lp.path_f64(&x, &s.goal, &w);
+        }
+    }
+    let next = path[path.len() - 1].1.clone();
+    let entry = first_entry(&path, &s.forbidden, g);
+    let (at, point, enters) = match entry {
+        Some((at, point, b)) => (at, point, b.name.clone()),
+        None => (s.lp.dt, next.clone(), String::new()),
+    };
     StepWitness {
-        x: get(&v.x),
+        x,
         u_h,
         kappa,
         next,
         enters,
+        at,
+        point,
         reachable: None,
         bmc_steps: 0,
+        bmc_pieces: 0,
         run: Vec::new(),
         nominal_only: false,
         critical_distance: None,
@@ -40,9 +60,21 @@ pub(crate) fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> St
     }
 }
 
+/// The first `(τ, x(τ))` of a path within `g` of a box of `boxes`, with the
+/// box it is deepest in.
+pub(crate) fn first_entry<'a>(
+    path: &[(f64, Vec<f64>)],
+    boxes: &'a [Bx],
+    g: f64,
+) -> Option<(f64, Vec<f64>, &'a Bx)> {
+    path.iter()
+        .find_map(|(t, p)| Bx::deepest(boxes, p, g).map(|b| (*t, p.clone(), b)))
+}
+
 /// Replays the step of `w` with the runtime's κ (eq. 6, from `d_t` of the
 /// witness's state to the forbidden boxes) and the sampled closed loop in
-/// floating point: confirmed when `x⁺` lies in a forbidden box.
+/// floating point: confirmed when a state of the path (a sub-sample or
+/// `x⁺`) lies inside a forbidden box.
 pub fn replay_step(s: &Step, w: &StepWitness) -> Replay {
     let lp = &s.lp;
     let d_t = s
@@ -52,19 +84,92 @@ pub fn replay_step(s: &Step, w: &StepWitness) -> Replay {
         .fold(f64::INFINITY, f64::min);
     let kappa = missionc_runtime::mixed::kappa(d_t, s.margin, s.epsilon);
     let w_rt: Vec<f64> = w.u_h.iter().map(|u| kappa * u).collect();
-    let next = lp.step_f64(&w.x, &s.goal, &w_rt);
+    let mut path = lp.path_f64(&w.x, &s.goal, &w_rt);
+    if s.shield && inside_any(&s.forbidden, &path[path.len() - 1].1) {
+        // The shield drops the human's input, and holds the agent if even
+        // the nominal step would end inside.
+        path = lp.path_f64(&w.x, &s.goal, &vec![0.0; w_rt.len()]);
+        if inside_any(&s.forbidden, &path[path.len() - 1].1) {
+            return Replay::Spurious(
+                "the shield holds the agent: even the nominal step would end inside the forbidden set"
+                    .into(),
+            );
+        }
+    }
     // Inside, not on a facet: on a facet the runtime keeps the agent in its
     // current region.
-    match s.forbidden.iter().find(|b| b.contains(&next, -1e-10)) {
-        Some(_) => Replay::Confirmed,
-        None => Replay::Spurious(format!(
-            "with the runtime's kappa = {kappa:.4} at d_t = {d_t:.6} (the encoding took {:.4}) the step ends at {} outside the forbidden set",
-            w.kappa,
-            next.iter()
-                .map(|v| format!("{v:.6}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )),
+    let inside = path
+        .iter()
+        .any(|(_, p)| s.forbidden.iter().any(|b| b.contains(p, -1e-10)));
+    if inside {
+        return Replay::Confirmed;
+    }
+    let next = &path[path.len() - 1].1;
+    Replay::Spurious(format!(
+        "with the runtime's kappa = {kappa:.4} at d_t = {d_t:.6} (the encoding took {:.4}) the path ends at {} and no state of it ({} per sample) is inside the forbidden set",
+        w.kappa,
+        next.iter()
+            .map(|v| format!("{v:.6}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        lp.pieces()
+    ))
+}
+
+/// Whether `x` is inside (not on a facet of) a box of `boxes`.
+pub(crate) fn inside_any(boxes: &[Bx], x: &[f64]) -> bool {
+    boxes.iter().any(|b| b.contains(x, -1e-10))
+}
+
+/// The check of one step under the shield: only the path between samples
+/// of the step it lets through can enter the forbidden set.
+fn shield_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Status {
+    loop {
+        let (p, _, _) = encode::kappa_step(s, title, Target::Any, false);
+        match solver.solve(&p) {
+            Answer::Unsat => return Status::Proved,
+            Answer::Unknown(why) => return Status::Unknown(why, None),
+            Answer::Sat(_) => {}
+        }
+        let mut spurious = None;
+        for exact in [false, true] {
+            let (p, v, _) = encode::kappa_step(s, title, Target::Point, exact);
+            match solver.solve(&p) {
+                Answer::Sat(values) => {
+                    let mut w = step_witness(s, &values, &v);
+                    w.replay = replay_step(s, &w);
+                    if w.replay == Replay::Confirmed && !w.enters.is_empty() {
+                        return Status::Step(Box::new(w));
+                    }
+                    spurious.get_or_insert(w);
+                }
+                Answer::Unknown(why) => return Status::Unknown(why, None),
+                Answer::Unsat => {}
+            }
+        }
+        if let Some(w) = spurious {
+            let why = match &w.replay {
+                Replay::Spurious(why) => why.clone(),
+                _ => "it does not replay".into(),
+            };
+            return Status::Unknown(
+                format!(
+                    "with the shield, no counterexample replays with the runtime's kappa: {why}"
+                ),
+                Some(Box::new(w)),
+            );
+        }
+        let pieces = s.lp.pieces() * 4;
+        if pieces > encode::MAX_PATH_PIECES {
+            return Status::Unknown(
+                format!(
+                    "with the shield, the path between samples, cut into {} pieces, may graze the forbidden set (its enclosure meets it) but no state of it enters: not decided",
+                    s.lp.pieces()
+                ),
+                None,
+            );
+        }
+        s.lp = s.lp.refined(pieces);
     }
 }
 
@@ -79,13 +184,48 @@ pub(crate) fn round_up(x: f64) -> f64 {
 
 /// The κ-safety check of one step, with the follow-ups of a counterexample
 /// (a deep one, the nominal-only test, the safe margin). Reachability is
-/// the caller's.
-pub(crate) fn kappa_check(s: &Step, title: &str, solver: &dyn Solver) -> Status {
-    let (p, v, _) = encode::kappa_step(s, title, Target::Any, false);
-    let first = match solver.solve(&p) {
-        Answer::Unsat => return Status::Proved,
-        Answer::Unknown(why) => return Status::Unknown(why, None),
-        Answer::Sat(values) => step_witness(s, &values, &v),
+/// the caller's. The path between samples is cut finer (up to
+/// [`encode::MAX_PATH_PIECES`] pieces) while only its enclosure meets the
+/// forbidden set; `s` keeps the finest cut used.
+pub(crate) fn kappa_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Status {
+    if s.shield {
+        return shield_check(s, title, solver);
+    }
+    let first = loop {
+        let (p, v, _) = encode::kappa_step(s, title, Target::Any, false);
+        match solver.solve(&p) {
+            Answer::Unsat => return Status::Proved,
+            Answer::Unknown(why) => return Status::Unknown(why, None),
+            Answer::Sat(values) => {
+                let w = step_witness(s, &values, &v);
+                if !w.enters.is_empty() {
+                    break w;
+                }
+            }
+        }
+        // Only the enclosure: look for a state of the path that enters.
+        let (p, v, _) = encode::kappa_step(s, title, Target::Point, false);
+        match solver.solve(&p) {
+            Answer::Sat(values) => {
+                let w = step_witness(s, &values, &v);
+                if !w.enters.is_empty() {
+                    break w;
+                }
+            }
+            Answer::Unknown(why) => return Status::Unknown(why, None),
+            Answer::Unsat => {}
+        }
+        let pieces = s.lp.pieces() * 4;
+        if pieces > encode::MAX_PATH_PIECES {
+            return Status::Unknown(
+                format!(
+                    "the path between samples, cut into {} pieces, may graze the forbidden set (its enclosure meets it) but no state of it enters: not decided",
+                    s.lp.pieces()
+                ),
+                None,
+            );
+        }
+        s.lp = s.lp.refined(pieces);
     };
     // A counterexample that survives rounding: as deep into the box as it
     // goes, κ ∈ {0, 1} if possible (the runtime's κ is then the same).
@@ -103,32 +243,54 @@ pub(crate) fn kappa_check(s: &Step, title: &str, solver: &dyn Solver) -> Status 
         }
     }
     // Replay it with the runtime's κ; a witness in the band d_s < d_t <
-    // d_s + ε (where the encoding lets κ be anything in [0, 1]) may not
-    // replay: then look for one outside the band, where κ is exact, and
-    // when there is none, the step is not decided rather than broken.
+    // d_s + ε (where the encoding bounds κ by an envelope) may not replay:
+    // then look for one outside the band, where κ is exact, and failing
+    // that, tighten the envelope until a witness replays or none is left.
     best.replay = replay_step(s, &best);
     if best.replay != Replay::Confirmed {
-        let (p, v, _) = encode::kappa_step(s, title, Target::Any, true);
-        match solver.solve(&p) {
-            Answer::Sat(values) => {
-                let mut exact = step_witness(s, &values, &v);
-                exact.replay = replay_step(s, &exact);
-                if exact.replay == Replay::Confirmed {
-                    best = exact;
+        let (p, v, _) = encode::kappa_step(s, title, Target::Point, true);
+        if let Answer::Sat(values) = solver.solve(&p) {
+            let mut exact = step_witness(s, &values, &v);
+            exact.replay = replay_step(s, &exact);
+            if exact.replay == Replay::Confirmed {
+                best = exact;
+            }
+        }
+    }
+    let mut pieces = encode::KAPPA_PIECES;
+    while best.replay != Replay::Confirmed {
+        pieces *= 4;
+        if pieces > encode::MAX_KAPPA_PIECES {
+            let Replay::Spurious(why) = best.replay.clone() else {
+                unreachable!("not confirmed")
+            };
+            return Status::Unknown(
+                format!(
+                    "no counterexample replays with the runtime's kappa (its envelope cut into {} pieces): {why}",
+                    pieces / 4
+                ),
+                Some(Box::new(best)),
+            );
+        }
+        s.envelope = encode::kappa_envelope(s.margin, s.epsilon, pieces);
+        for target in [Target::Any, Target::Point] {
+            let (p, v, _) = encode::kappa_step(s, title, target, false);
+            match solver.solve(&p) {
+                // The envelope is sound: nothing left to find.
+                Answer::Unsat if target == Target::Any => return Status::Proved,
+                Answer::Sat(values) => {
+                    let mut w = step_witness(s, &values, &v);
+                    if w.enters.is_empty() {
+                        continue;
+                    }
+                    w.replay = replay_step(s, &w);
+                    if w.replay == Replay::Confirmed || target == Target::Point {
+                        best = w;
+                        break;
+                    }
                 }
+                _ => break,
             }
-            Answer::Unsat => {
-                let Replay::Spurious(why) = best.replay.clone() else {
-                    unreachable!("not confirmed")
-                };
-                return Status::Unknown(
-                    format!(
-                        "every counterexample of the encoding has d_t strictly between d_s and d_s + eps, where it over-approximates kappa, and this one does not replay: {why}"
-                    ),
-                    Some(Box::new(best)),
-                );
-            }
-            Answer::Unknown(_) => {}
         }
     }
     let (p, _) = encode::nominal_step(s, title);
@@ -141,6 +303,7 @@ pub(crate) fn kappa_check(s: &Step, title: &str, solver: &dyn Solver) -> Status 
             let proposed = round_up(crit);
             let mut again = s.clone();
             again.margin = proposed;
+            again.envelope = encode::kappa_envelope(proposed, s.epsilon, encode::KAPPA_PIECES);
             let (p, _, _) = encode::kappa_step(&again, title, Target::Any, false);
             if solver.solve(&p) == Answer::Unsat {
                 best.safe_margin = Some(proposed);

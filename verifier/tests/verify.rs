@@ -99,6 +99,27 @@ impl<'a> Runtime<'a> {
         let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
         self.disc.step(x, &(ctl.input(x, &goal) + u_h * kap))
     }
+
+    /// [`Runtime::step`] followed `tau` into the sample (the input held).
+    fn step_to(
+        &self,
+        k: usize,
+        x: &DVector<f64>,
+        u_h: &DVector<f64>,
+        bad: &[RegionId],
+        tau: f64,
+    ) -> DVector<f64> {
+        let a = &self.m.agents[self.agent];
+        let plant = &self.m.dynamics[a.dynamics];
+        let ctl = Controller::new(plant).unwrap();
+        let goal = center(self.m, self.plan[k + 1].0.region);
+        let d_t = bad
+            .iter()
+            .map(|r| box_distance(&self.m.regions[r.0 as usize], x))
+            .fold(f64::INFINITY, f64::min);
+        let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
+        Discretised::new(plant, tau).step(x, &(ctl.input(x, &goal) + u_h * kap))
+    }
 }
 
 fn witnesses(r: &AgentReport) -> Vec<(usize, &StepWitness)> {
@@ -141,7 +162,12 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
                 );
             }
             let bad = rt.forbidden(s.plan_step, rt.plan[s.plan_step].1);
-            x = rt.step(s.plan_step, &x, &vec(&s.u_h), &bad);
+            // The last sample ends where the path enters, `at` into it.
+            x = if i + 1 == w.run.len() {
+                rt.step_to(s.plan_step, &x, &vec(&s.u_h), &bad, w.at)
+            } else {
+                rt.step(s.plan_step, &x, &vec(&s.u_h), &bad)
+            };
         }
         assert!(
             inside(&m.regions[target.0 as usize], &x),
@@ -152,7 +178,7 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
     // The last step on its own, from the plan step it happens in.
     let k = w.run.last().map_or(k, |s| s.plan_step);
     let bad = rt.forbidden(k, rt.plan[k].1);
-    let next = rt.step(k, &vec(&w.x), &vec(&w.u_h), &bad);
+    let next = rt.step_to(k, &vec(&w.x), &vec(&w.u_h), &bad, w.at);
     assert!(
         inside(&m.regions[target.0 as usize], &next),
         "replayed x+ = {next} is not in {} (verifier: {:?})",
@@ -412,7 +438,8 @@ fn the_kappa_encoding_admits_the_runtime_kappa() {
     let mut p = Problem::new("");
     let x = p.reals("x", 2);
     let k = p.real("k");
-    let rules = kappa_rules(&x, k, std::slice::from_ref(&b), ds, eps);
+    let env = missionc_verifier::encode::kappa_envelope(ds, eps, 8);
+    let rules = kappa_rules(&x, k, std::slice::from_ref(&b), ds, eps, &env);
     let mut rng = Rng(7);
     for _ in 0..20_000 {
         let pt = [0.8 + 1.4 * rng.unit(), 0.8 + 1.4 * rng.unit()];
@@ -427,6 +454,12 @@ fn the_kappa_encoding_admits_the_runtime_kappa() {
         }
         if d >= ds + eps {
             assert!(!rules.eval(&[pt[0], pt[1], 0.5]));
+        }
+        // In the band the envelope keeps κ within 1/8 of the runtime's.
+        for off in [-0.13, 0.13] {
+            if (0.0..=1.0).contains(&(kap + off)) {
+                assert!(!rules.eval(&[pt[0], pt[1], kap + off]), "{pt:?} d = {d}");
+            }
         }
     }
 }
@@ -494,10 +527,13 @@ fn the_forbidden_set_covers_every_time_a_plan_step_can_run() {
         )
     };
     let target = |p: &str| {
-        let i = p.find("; next is in the forbidden set\n").unwrap();
+        let i = p
+            .find("; a chord of the path meets the forbidden set\n")
+            .unwrap();
         p[i..].lines().nth(1).unwrap().to_string()
     };
-    let zone = "(assert (and (>= next0 1.0) (<= next0 2.0) (>= next1 1.0) (<= next1 2.0)))";
+    // The chord from x to next meets the interior of the zone.
+    let zone = "(assert (and (or (< x0 2.0) (< next0 2.0)) (or (> x0 1.0) (> next0 1.0)) (or (< x1 2.0) (< next1 2.0)) (or (> x1 1.0) (> next1 1.0))))";
     for (window, from_b) in [("[0, 1]", zone), ("[0, 0]", "(assert false)")] {
         let m = missionc_compiler::check(&text(window)).mission.unwrap();
         let rec = Recorder::<Z3>::new(None);
@@ -546,8 +582,9 @@ fn counterexamples_only_in_the_kappa_band_are_not_reported_as_broken() {
     // the band κ is 0 (d ≤ 0.1: no push) or 1 with d ≥ 0.15 > d*: safe.
     // Inside it the runtime's κ at d ≤ 1/9 is e^{-1/(d−0.1)} over the sum
     // with e^{-1/(0.15−d)}, at most e^{-90}/e^{-25.7} ≈ 1e-28: no entry
-    // either. The encoding lets κ be 1 there; its witness must not be
-    // reported as a counterexample.
+    // either. An encoding that let κ be 1 there would find a witness; the
+    // envelope of the runtime's κ (tightened while its witnesses do not
+    // replay) proves the step instead.
     let m = with_kappa(0.1, 0.05);
     let r = &verify(&m, &Options::default(), &Z3::default())[0];
     let kappa: Vec<&Status> = r
@@ -558,13 +595,7 @@ fn counterexamples_only_in_the_kappa_band_are_not_reported_as_broken() {
         .collect();
     assert!(!kappa.is_empty());
     for s in kappa {
-        match s {
-            Status::Unknown(why, Some(w)) => {
-                assert!(why.contains("does not replay"), "{why}");
-                assert!(matches!(w.replay, Replay::Spurious(_)), "{w:?}");
-            }
-            other => panic!("{other:?}"),
-        }
+        assert_eq!(s, &Status::Proved);
     }
     // margin 0.05, ε 0.05: the band is (0.05, 0.1) and d* = 1/9 > 0.1: from
     // d ∈ [0.1, 1/9] κ is exactly 1 and the push breaks the step. The
@@ -585,14 +616,15 @@ fn replaying_a_step_uses_the_runtime_kappa() {
     // A single integrator by hand: x⁺ = x + dt (k (c − x) + κ u_h), k = 1,
     // dt = 0.1, c = (0.5, 0.5), the forbidden box x₁ ≥ 1, d_s = 0.1, ε = 0.05.
     let id = DMatrix::<f64>::identity(2, 2);
-    let lp = missionc_verifier::encode::Loop {
-        ad: id.clone(),
-        bd: &id * 0.1,
-        kx: -&id,
-        kc: id.clone(),
-        u_max: 10.0,
-        dt: 0.1,
-    };
+    let lp = missionc_verifier::encode::Loop::new(
+        DMatrix::zeros(2, 2),
+        id.clone(),
+        -&id,
+        id.clone(),
+        10.0,
+        0.1,
+        missionc_verifier::encode::PATH_PIECES,
+    );
     let bx = |name: &str, lo: [f64; 2], hi: [f64; 2]| missionc_verifier::encode::Bx {
         name: name.into(),
         lo: lo.to_vec(),
@@ -607,6 +639,8 @@ fn replaying_a_step_uses_the_runtime_kappa() {
         margin: 0.1,
         epsilon: 0.05,
         human: 3.0,
+        envelope: Vec::new(),
+        shield: false,
     };
     let mut w = StepWitness {
         x: vec![0.88, 0.5],
@@ -614,8 +648,11 @@ fn replaying_a_step_uses_the_runtime_kappa() {
         kappa: 0.97,
         next: vec![1.133, 0.5],
         enters: "o".into(),
+        at: 0.1,
+        point: vec![1.133, 0.5],
         reachable: None,
         bmc_steps: 0,
+        bmc_pieces: 0,
         run: Vec::new(),
         nominal_only: false,
         critical_distance: None,
@@ -651,4 +688,230 @@ fn a_corner_shared_by_two_forbidden_boxes_names_the_one_it_is_inside() {
         assert_eq!(b.map(|b| b.name.as_str()), Some("wall2"));
     }
     assert!(missionc_verifier::encode::Bx::deepest(&walls, &[0.5, 0.5], 1e-9).is_none());
+}
+
+#[test]
+fn a_path_that_crosses_a_wall_between_samples_is_a_counterexample() {
+    // See the fixture: with no human input the path is inside `wall` for
+    // t ∈ (1/48, 1/12) of the first sample, though no sample is.
+    let m = mission("tests/fixtures/gap.mission");
+    let r = &verify(&m, &Options::default(), &Z3::default())[0];
+    let kappa = r
+        .checks
+        .iter()
+        .find(|c| c.kind == Kind::KappaSafety)
+        .unwrap();
+    let Status::Step(w) = &kappa.status else {
+        panic!("{kappa:?}")
+    };
+    assert_eq!(w.enters, "wall");
+    assert!(w.nominal_only, "{w:?}");
+    assert_eq!(w.replay, Replay::Confirmed);
+    assert_eq!(w.reachable, Some(true), "{w:?}");
+    // The run is the first sample from the centre of dock.
+    let (x0, y0) = (0.5, 0.5);
+    assert!(
+        (w.x[0] - x0).abs() < 1e-9 && (w.x[1] - y0).abs() < 1e-9,
+        "{w:?}"
+    );
+    let t = w.at;
+    assert!(t > 0.0 && t < 0.1, "entry at {t}");
+    // The closed form of the segment at that time, with the (small) human
+    // input of the run: x(t) = x0 + t (10 (c − x0) + κ u_h).
+    let (px, py) = (
+        x0 + t * (6.0 + w.kappa * w.u_h[0]),
+        y0 + t * (24.0 + w.kappa * w.u_h[1]),
+    );
+    assert!((w.point[0] - px).abs() < 1e-9 && (w.point[1] - py).abs() < 1e-9);
+    assert!(px < 1.0 && py > 1.0);
+    // The sample itself is not in the wall (it is near the centre of slot).
+    assert!(w.next[0] >= 1.0, "{w:?}");
+    // The corridor of dock -> slot leaves both regions between samples.
+    let corridor = r.checks.iter().find(|c| c.kind == Kind::Corridor).unwrap();
+    let Status::Leaves { t, x, region, .. } = &corridor.status else {
+        panic!("{corridor:?}")
+    };
+    assert!(*t > 1.0 / 48.0 && *t < 1.0 / 12.0, "{t}");
+    assert_eq!(region.as_deref(), Some("wall"), "{x:?}");
+}
+
+#[test]
+fn the_path_enclosure_of_a_loop_with_drift_holds_every_state_of_the_path() {
+    // For A ≠ 0 the verifier encloses the path of each piece in the box of
+    // its ends grown by `growth · ‖ẋ(τ_j)‖∞`; check that bound against the
+    // path sampled a thousand times per piece (independent exponentials).
+    let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 2.0]);
+    let b = DMatrix::<f64>::identity(2, 2);
+    let kx = DMatrix::zeros(2, 2);
+    let lp =
+        missionc_verifier::encode::Loop::new(a.clone(), b.clone(), kx.clone(), kx, 50.0, 0.2, 4);
+    let mut seed = 7u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let h = lp.dt / lp.pieces() as f64;
+    for _ in 0..50 {
+        let x = [3.0 * next(), 3.0 * next()];
+        let u = [20.0 * next(), 20.0 * next()];
+        let path = lp.path_f64(&x, &[0.0, 0.0], &u);
+        let mut from = x.to_vec();
+        for (tau, p) in &path {
+            let grow = lp.growth * lp.speed_f64(&from, &u);
+            for k in 1..1000 {
+                let s = k as f64 / 1000.0;
+                let e = (a.clone() * (tau - h + s * h)).exp();
+                // x(t) = e^{At} x + A⁻¹ (e^{At} − I) B u (A is invertible).
+                let ainv = a.clone().try_inverse().unwrap();
+                let xt = &e * DVector::from_row_slice(&x)
+                    + &ainv * (&e - DMatrix::identity(2, 2)) * &b * DVector::from_row_slice(&u);
+                for i in 0..2 {
+                    let chord = from[i] + s * (p[i] - from[i]);
+                    assert!(
+                        (xt[i] - chord).abs() <= grow + 1e-9,
+                        "τ = {}: {} strays {} from its chord (bound {grow})",
+                        tau - h + s * h,
+                        xt[i],
+                        (xt[i] - chord).abs()
+                    );
+                }
+            }
+            from = p.clone();
+        }
+    }
+}
+
+/// A wall case whose threshold lies in the band `d_s < d_t < d_s + ε`:
+/// `dock` = [0,1]², `bay` = [0,1]×[1,2] above it, and the red `wall` =
+/// [1,2]×[0,2] to their right. `A = 0`, `B = I`, gain 2, dt = 0.05, the
+/// nominal target is bay's centre (0.5, 1.5). From `x₁ = 1 − d` (so `d_t =
+/// d`) a push `ū` to the right gives `x₁⁺ = 1 − d + 0.05 (2 (d − 0.5) + κ(d)
+/// ū)`, which reaches the wall iff `κ(d) ū ≥ 18 d + 1`. The path is a
+/// segment along which `x₁` is monotone, so the samples decide.
+fn band_mission(human: f64) -> CheckedMission {
+    let text = format!(
+        "mission band;
+region dock = box [0, 0] .. [1, 1];
+region bay = box [0, 1] .. [1, 2];
+region wall = box [1, 0] .. [2, 2];
+label red = wall;
+label green = bay;
+dynamics cart {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10.0; gain = 2.0; }}
+agent rover {{
+  dynamics cart; start dock;
+  hard: G !red; soft: F <= 4 green;
+  kappa {{ margin = 0.1; epsilon = 0.05; }}
+  human {{ u_max = {human}; }}
+}}
+simulation {{ dt = 0.05; horizon = 4.0; }}
+"
+    );
+    let c = missionc_compiler::check(&text);
+    c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+}
+
+#[test]
+fn a_threshold_inside_the_band_is_decided_with_the_runtime_kappa() {
+    // The exact threshold ū* = min over d > d_s of (18 d + 1) / κ(d), with
+    // eq. 6 written out here (ρ(s) = e^{−1/s}) and a fine grid in d.
+    let rho = |s: f64| if s > 0.0 { (-1.0 / s).exp() } else { 0.0 };
+    let kap = |d: f64| {
+        let (a, b) = (rho(d - 0.1), rho(0.15 - d));
+        a / (a + b)
+    };
+    let star = (1..=200_000)
+        .map(|i| 0.1 + 0.1 * i as f64 / 200_000.0)
+        .map(|d| (18.0 * d + 1.0) / kap(d))
+        .fold(f64::INFINITY, f64::min);
+    // Above the κ = 1 value at d_s (2.8), where an encoding that lets κ be
+    // anything in the band would break, and below 18 (d_s + ε) + 1 = 3.7.
+    assert!(star > 2.9 && star < 3.7, "{star}");
+    let status = |human: f64| {
+        let m = band_mission(human);
+        let r = verify(&m, &Options::default(), &Z3::default());
+        r[0].checks
+            .iter()
+            .find(|c| c.kind == Kind::KappaSafety)
+            .unwrap()
+            .status
+            .clone()
+    };
+    assert_eq!(status(0.98 * star), Status::Proved);
+    match status(1.02 * star) {
+        Status::Step(w) => {
+            assert_eq!(w.replay, Replay::Confirmed, "{w:?}");
+            assert_eq!(w.enters, "wall");
+            // The runtime's κ at the witness breaks the step.
+            let d = 1.0 - w.x[0];
+            assert!(kap(d) * w.u_h[0] >= 18.0 * d + 1.0 - 1e-6, "{w:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn the_kappa_envelope_bounds_the_runtime_kappa() {
+    // Monotone: between two thresholds κ lies between their values, and the
+    // thresholds are 1/8 apart in κ.
+    for (ds, eps) in [(0.1, 0.05), (0.01, 0.01), (0.3, 0.2)] {
+        let env = missionc_verifier::encode::kappa_envelope(ds, eps, 8);
+        assert!(!env.is_empty());
+        let mut pts = vec![(ds, 0.0)];
+        pts.extend(env.iter().copied());
+        pts.push((ds + eps, 1.0));
+        for w in pts.windows(2) {
+            let ((z0, k0), (z1, k1)) = (w[0], w[1]);
+            assert!(z0 < z1 && k0 <= k1, "{pts:?}");
+            for i in 0..=100 {
+                let d = z0 + (z1 - z0) * i as f64 / 100.0;
+                let k = kappa(d, ds, eps);
+                assert!(
+                    k >= k0 - 1e-12 && k <= k1 + 1e-12,
+                    "κ({d}) = {k} not in [{k0}, {k1}]"
+                );
+            }
+        }
+        for (i, (_, k)) in env.iter().enumerate() {
+            assert!((k - (i + 1) as f64 / 8.0).abs() < 1e-6, "{env:?}");
+        }
+    }
+}
+
+#[test]
+fn with_the_shield_only_the_path_between_samples_can_enter() {
+    // unsafe_margin breaks with κ alone; with the shield every sample stays
+    // out, and the straight paths of A = 0 between samples cannot cut the
+    // wall's corner more than a sample does... except where they do:
+    // whatever the verdict, a counterexample must replay.
+    let m = mission("examples/unsafe_margin.mission");
+    let opts = Options {
+        with_shield: true,
+        ..Options::default()
+    };
+    for c in &verify(&m, &opts, &Z3::default())[0].checks {
+        if let Status::Step(w) = &c.status {
+            assert_eq!(w.replay, Replay::Confirmed, "{w:?}");
+            assert!(
+                w.at < 0.05,
+                "with the shield an entry is between samples: {w:?}"
+            );
+        }
+    }
+    // The gap mission's nominal path crosses the wall between samples; the
+    // shield cannot stop that.
+    let m = mission("tests/fixtures/gap.mission");
+    let r = &verify(&m, &opts, &Z3::default())[0];
+    let c = r
+        .checks
+        .iter()
+        .find(|c| c.kind == Kind::KappaSafety)
+        .unwrap();
+    let Status::Step(w) = &c.status else {
+        panic!("{c:?}")
+    };
+    assert_eq!(w.enters, "wall");
+    assert_eq!(w.replay, Replay::Confirmed);
+    assert!(w.at > 1.0 / 48.0 && w.at < 1.0 / 12.0, "{w:?}");
 }
