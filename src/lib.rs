@@ -328,9 +328,13 @@ fn load_mission(
 fn write_output(output: &Option<PathBuf>, text: &str) -> i32 {
     match output {
         None => {
+            // A full device or a closed pipe is an error, not a silent
+            // success (the text is written and flushed here, once).
             let mut out = std::io::stdout().lock();
-            let _ = out.write_all(text.as_bytes());
-            EXIT_OK
+            match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+                Ok(()) => EXIT_OK,
+                Err(e) => usage_error(&format!("cannot write to standard output: {e}")),
+            }
         }
         Some(p) => match output::write_atomic(p, text.as_bytes()) {
             Ok(()) => EXIT_OK,
@@ -511,6 +515,15 @@ fn product_output(
             Format::Json => "json",
         };
         out.push(emit::product_output(mission, &model.tahd, &graph, f));
+    }
+    // Several agents in JSON: one document, `{"agents": [...]}`, as for
+    // `--emit tahd`.
+    if format == Format::Json && out.len() > 1 {
+        let docs: Vec<serde_json::Value> = out
+            .iter()
+            .filter_map(|t| serde_json::from_str(t).ok())
+            .collect();
+        return Ok(format!("{:#}\n", serde_json::json!({ "agents": docs })));
     }
     Ok(out.join("\n"))
 }

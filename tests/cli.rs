@@ -1057,3 +1057,76 @@ fn simulate_never_writes_over_its_input_and_refuses_special_scripts() {
         .code(1);
     assert!(stderr(&a).contains("not a regular file"), "{}", stderr(&a));
 }
+
+#[test]
+fn hostile_inputs_get_diagnostics_not_wrong_answers() {
+    let dir = tempdir();
+    // A seed of u64::MAX is read as written, not through f64.
+    let seed = dir.join("seed.mission");
+    std::fs::write(
+        &seed,
+        "mission s;\nregion a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\nlabel g = b;\n\
+         dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 5.0; gain = 1.0; }\n\
+         agent r { dynamics p; start a; hard: F g; soft: F <= 5 g; }\n\
+         simulation { horizon = 1.0; seed = 18446744073709551615; }\n",
+    )
+    .unwrap();
+    missionc()
+        .args(["check", seed.to_str().unwrap()])
+        .assert()
+        .code(0);
+    // One past it is not a seed.
+    let text = std::fs::read_to_string(&seed).unwrap();
+    std::fs::write(
+        &seed,
+        text.replace("18446744073709551615", "18446744073709551616"),
+    )
+    .unwrap();
+    let a = missionc()
+        .args(["check", seed.to_str().unwrap()])
+        .assert()
+        .code(1);
+    assert!(stderr(&a).contains("seed"), "{}", stderr(&a));
+    // Grid cells too thin for floating point are refused (M0302), quickly.
+    let thin = dir.join("thin.mission");
+    std::fs::write(
+        &thin,
+        "mission d;\ngrid c = box [0] .. [1e-323] divide [3];\n",
+    )
+    .unwrap();
+    let a = missionc()
+        .args(["check", thin.to_str().unwrap()])
+        .timeout(std::time::Duration::from_secs(10))
+        .assert()
+        .code(1);
+    assert!(stderr(&a).contains("M0302"), "{}", stderr(&a));
+    // A full standard output is an error (exit 2), not a silent success.
+    if std::path::Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let status = std::process::Command::new(assert_cmd::cargo::cargo_bin("missionc"))
+            .args(["plan", "examples/tour.mission"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(full)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(2));
+    }
+    // Two agents' products in JSON are one document.
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/case_study.mission",
+            "--emit",
+            "product",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .code(0);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    assert_eq!(v["agents"].as_array().map(Vec::len), Some(2));
+}

@@ -391,15 +391,23 @@ impl<'s> Checker<'s> {
         let lo: Vec<f64> = min.node.iter().map(|c| c.node).collect();
         let hi: Vec<f64> = max.node.iter().map(|c| c.node).collect();
         for k in 0..n {
-            if lo[k] >= hi[k] {
+            if !has_extent(lo[k], hi[k]) {
                 self.push(
                     Diagnostic::new(
                         Code::EmptyExtent,
                         min.node[k].span.to(max.node[k].span),
-                        format!(
-                            "box has no extent along axis {k}: min {} is not below max {}",
-                            lo[k], hi[k]
-                        ),
+                        if lo[k] >= hi[k] {
+                            format!(
+                                "box has no extent along axis {k}: min {} is not below max {}",
+                                lo[k], hi[k]
+                            )
+                        } else {
+                            format!(
+                                "box is too thin along axis {k} for floating point: {:e} wide at {}",
+                                hi[k] - lo[k],
+                                lo[k]
+                            )
+                        },
                     )
                     .with(min.node[k].span, "min")
                     .with(max.node[k].span, "max")
@@ -528,6 +536,27 @@ impl<'s> Checker<'s> {
         }
         if !ok {
             return Vec::new();
+        }
+        // Cells too thin for floating point: their corners, computed as the
+        // regions' are, must still be apart.
+        if let Some((lo, hi)) = &bx {
+            for (k, &c) in counts.iter().enumerate() {
+                let at = |i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / c as f64;
+                if (0..c).any(|i| !has_extent(at(i), at(i + 1))) {
+                    self.push(
+                        Diagnostic::new(
+                            Code::EmptyExtent,
+                            g.divide.node[k].span,
+                            format!(
+                                "{c} cells along axis {k} of a box {:e} wide have no extent in floating point",
+                                hi[k] - lo[k]
+                            ),
+                        )
+                        .help("use fewer cells or a larger box"),
+                    );
+                    return Vec::new();
+                }
+            }
         }
         let total = counts.iter().try_fold(1usize, |acc, &c| acc.checked_mul(c));
         let room = MAX_REGIONS - self.regions.len().min(MAX_REGIONS);
@@ -1413,7 +1442,15 @@ impl<'s> Checker<'s> {
         let seed = match set.get("seed") {
             None => Some(d.seed),
             Some(f) => self.number(f).and_then(|(x, span)| {
-                if x >= 0.0 && x.fract() == 0.0 && x < 18_446_744_073_709_551_616.0 {
+                // Read as written: an f64 cannot hold every u64 (2^53 and
+                // up would round).
+                let written = self
+                    .source
+                    .get(span.start..span.end)
+                    .map(|t| t.trim().replace('_', ""));
+                if let Some(n) = written.as_deref().and_then(|t| t.parse::<u64>().ok()) {
+                    Some(n)
+                } else if x >= 0.0 && x.fract() == 0.0 && x < 9_007_199_254_740_992.0 {
                     Some(x as u64)
                 } else {
                     self.push(
@@ -1683,4 +1720,16 @@ fn box_text(min: &[f64], max: &[f64]) -> String {
             .join(", ")
     };
     format!("[{}] .. [{}]", v(min), v(max))
+}
+
+/// Whether `[lo, hi]` has an extent arithmetic can work with: `hi` above
+/// `lo` by more than rounding at their magnitude (64 ulps), and by more than
+/// the subnormal range, where widths, centres and durations lose all
+/// precision.
+fn has_extent(lo: f64, hi: f64) -> bool {
+    let w = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    w.is_finite()
+        && w > 64.0 * f64::EPSILON * scale
+        && w > f64::MIN_POSITIVE * 4_503_599_627_370_496.0
 }
