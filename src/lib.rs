@@ -213,8 +213,31 @@ struct Source {
     encoding: Option<Diagnostic>,
 }
 
+/// Whether errors outside a mission's text are printed as JSON
+/// diagnostics (`--message-format json`), set once by [`run`].
+static JSON_ERRORS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Prints an error outside a mission's text: `error: …`, or with
+/// `--message-format json` a diagnostic (code M0701, no span) on one line.
+fn report_error(msg: &str) {
+    if JSON_ERRORS.load(std::sync::atomic::Ordering::Relaxed) {
+        let d = serde_json::json!({
+            "severity": "error",
+            "code": Code::CommandFailed.as_str(),
+            "message": msg,
+            "file": null,
+            "span": null,
+            "labels": [],
+            "help": null,
+        });
+        eprintln!("{d}");
+    } else {
+        eprintln!("error: {msg}");
+    }
+}
+
 fn usage_error(msg: &str) -> i32 {
-    eprintln!("error: {msg}");
+    report_error(msg);
     EXIT_USAGE
 }
 
@@ -855,6 +878,10 @@ fn plural(n: usize, what: &str) -> String {
 /// Runs a parsed command line; returns the exit code.
 pub fn run(cli: Cli) -> i32 {
     let fmt = cli.message_format;
+    JSON_ERRORS.store(
+        fmt == MessageFormat::Json,
+        std::sync::atomic::Ordering::Relaxed,
+    );
     match cli.command {
         Command::Check { files } => check_files(fmt, &files),
         Command::Compile {
@@ -919,11 +946,15 @@ pub fn run(cli: Cli) -> i32 {
 /// down (exit 0), or exits 1 when the client leaves without `shutdown` (as
 /// LSP asks).
 fn lsp() -> i32 {
-    let (connection, io) = lsp_server::Connection::stdio();
+    // Our transport caps each message before allocating for it
+    // (`missionc_lsp::transport::MAX_MESSAGE_BYTES`).
+    let (connection, io) = missionc_lsp::transport::stdio();
     let served = missionc_lsp::serve(&connection);
     drop(connection);
     let joined = io.join().map_err(|e| e.to_string());
-    match served.and(joined) {
+    // The transport's error (an oversized or broken frame) says more than
+    // the disconnection the server saw because of it.
+    match joined.and(served) {
         Ok(()) => EXIT_OK,
         Err(e) => {
             eprintln!("missionc lsp: {e}");

@@ -1130,3 +1130,34 @@ fn hostile_inputs_get_diagnostics_not_wrong_answers() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
     assert_eq!(v["agents"].as_array().map(Vec::len), Some(2));
 }
+
+#[test]
+fn the_language_server_refuses_an_oversized_frame_without_allocating() {
+    for header in [
+        "Content-Length: 18446744073709551615\r\n\r\n",
+        "Content-Length: 4294967296\r\n\r\n",
+    ] {
+        let a = missionc()
+            .args(["lsp"])
+            .write_stdin(header)
+            .timeout(std::time::Duration::from_secs(10))
+            .assert()
+            .code(1);
+        let err = stderr(&a);
+        assert!(err.contains("over the limit"), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn command_errors_are_json_diagnostics_in_json_mode() {
+    let a = missionc()
+        .args(["--message-format", "json", "simulate", "no/such.mission"])
+        .assert()
+        .code(2);
+    let line = stderr(&a);
+    let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    assert_eq!(v["code"], "M0701");
+    assert_eq!(v["severity"], "error");
+    assert!(v["message"].as_str().unwrap().contains("no/such.mission"));
+}

@@ -374,6 +374,13 @@ explicitly, subdivide the regions, or lower the gain.";
 without the timed automaton, either violates the hard specification or has
 costs other than the planner reported. This is a bug in missionc; please
 report it with the mission.";
+
+    CommandFailed = "M0701", Error, "the command could not run", None,
+"A command-line error outside the mission's text: a file that cannot be read
+or written (missing, a directory, a special file such as a FIFO, a full
+device), an operator script that does not parse, a flag out of range, or a
+simulation larger than its limit. With `--message-format json` it is a JSON
+diagnostic like any other, without a span. Exit code 2.";
 }
 
 #[cfg(test)]

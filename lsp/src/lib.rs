@@ -27,6 +27,7 @@ pub mod index;
 pub mod outline;
 pub mod reparse;
 mod server;
+pub mod transport;
 pub mod view;
 mod worker;
 

@@ -172,7 +172,7 @@ pub(crate) fn run(
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),
                 Err(e) => {
-                    eprintln!("error: operator script `{}`: {e}", full.display());
+                    crate::report_error(&format!("operator script `{}`: {e}", full.display()));
                     return EXIT_INPUT;
                 }
             }
@@ -197,15 +197,15 @@ pub(crate) fn run(
     let trace = match result {
         Ok(t) => t,
         Err(SimError::TooManySteps(n)) => {
-            eprintln!("error: the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`", missionc_runtime::sim::MAX_SIM_STEPS);
+            crate::report_error(&format!("the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`", missionc_runtime::sim::MAX_SIM_STEPS));
             return EXIT_INPUT;
         }
         Err(SimError::NoPlan(a)) => {
-            eprintln!("error: agent `{a}` has no plan");
+            crate::report_error(&format!("agent `{a}` has no plan"));
             return EXIT_INPUT;
         }
         Err(SimError::NoController(a)) => {
-            eprintln!("error: the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)");
+            crate::report_error(&format!("the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"));
             return EXIT_INPUT;
         }
     };
