@@ -633,10 +633,17 @@ fn reachability(
     let (Some(first), Some(last)) = (legs.first(), legs.last()) else {
         return Err("no plan".into());
     };
-    let budget = opts
-        .bmc_steps
-        .unwrap_or_else(|| ((1.5 * last.arrival / c.lp.dt).ceil() as usize).saturating_add(2))
+    let default = ((1.5 * last.arrival / c.lp.dt).ceil() as usize)
+        .saturating_add(2)
         .clamp(1, MAX_BMC_STEPS);
+    let asked = opts.bmc_steps.unwrap_or(default).clamp(1, MAX_BMC_STEPS);
+    // A larger bound must never give a weaker answer: the default bound
+    // first, then the one asked for, keeping what the smaller one decided.
+    let budgets: Vec<usize> = if asked > default {
+        vec![default, asked]
+    } else {
+        vec![asked]
+    };
     let modes: Vec<Mode> = legs
         .iter()
         .map(|l| Mode {
@@ -648,44 +655,56 @@ fn reachability(
         .collect();
     let start: Vec<f64> = center(m, first.from).iter().copied().collect();
     let k = c.agent.kappa;
-    let title = format!(
-        "missionc verify: bounded model checking of agent {} from {} ({budget} samples)",
-        c.agent.name, m.regions[first.from.0 as usize].name
-    );
-    w.bmc_steps = budget;
     w.bmc_pieces = lp.pieces();
-    // First a run whose κ is exactly the runtime's (outside the band), then any.
-    let mut gave_up = None;
-    for exact in [true, false] {
-        let (p, rv) = encode::bmc(
-            lp,
-            &modes,
-            &start,
-            budget,
-            k.margin,
-            k.epsilon,
-            envelope,
-            c.agent.human_u_max,
-            exact,
-            &title,
+    let mut unreachable_within = None;
+    for budget in budgets {
+        let title = format!(
+            "missionc verify: bounded model checking of agent {} from {} ({budget} samples)",
+            c.agent.name, m.regions[first.from.0 as usize].name
         );
-        match solver.solve(&p) {
-            Answer::Unsat => {}
-            Answer::Unknown(why) => gave_up = Some(why),
-            Answer::Sat(values) => {
-                w.kappa_exact = exact;
-                read_run(c, lp, &modes, &rv, &values, budget, exact, w);
-                return Ok(true);
+        w.bmc_steps = budget;
+        // First a run whose κ is exactly the runtime's (outside the band),
+        // then any.
+        let mut gave_up = None;
+        for exact in [true, false] {
+            let (p, rv) = encode::bmc(
+                lp,
+                &modes,
+                &start,
+                budget,
+                k.margin,
+                k.epsilon,
+                envelope,
+                c.agent.human_u_max,
+                exact,
+                &title,
+            );
+            match solver.solve(&p) {
+                Answer::Unsat => {}
+                Answer::Unknown(why) => gave_up = Some(why),
+                Answer::Sat(values) => {
+                    w.kappa_exact = exact;
+                    read_run(c, lp, &modes, &rv, &values, budget, exact, w);
+                    return Ok(true);
+                }
             }
         }
-    }
-    match gave_up {
-        Some(why) => Err(format!("bounded model checking gave up: {why}")),
-        None => {
-            w.reachable = Some(false);
-            Ok(false)
+        match gave_up {
+            Some(why) => {
+                return match unreachable_within {
+                    Some(b) => {
+                        w.bmc_steps = b;
+                        w.reachable = Some(false);
+                        Ok(false)
+                    }
+                    None => Err(format!("bounded model checking gave up: {why}")),
+                }
+            }
+            None => unreachable_within = Some(budget),
         }
     }
+    w.reachable = Some(false);
+    Ok(false)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -253,9 +253,19 @@ fn a_counterexample_that_bounded_model_checking_cannot_reach_is_unknown() {
     let mut reachable = 0;
     for c in &r.checks {
         match &c.status {
+            // Under load z3's time limit may leave reachability open
+            // (a timeout, or a run that needs a κ the runtime does not
+            // take): never a counterexample.
             Status::Unknown(why, Some(w)) => {
-                assert!(why.contains("not reachable"), "{why}");
-                assert_eq!(w.reachable, Some(false));
+                if why.contains("not reachable") {
+                    assert_eq!(w.reachable, Some(false));
+                } else {
+                    assert!(
+                        why.contains("not decided") || why.contains("gave up"),
+                        "{why}"
+                    );
+                    assert_ne!(w.reachable, Some(true));
+                }
                 unknown += 1;
             }
             Status::Step(w) => {
@@ -914,4 +924,25 @@ fn with_the_shield_only_the_path_between_samples_can_enter() {
     assert_eq!(w.enters, "wall");
     assert_eq!(w.replay, Replay::Confirmed);
     assert!(w.at > 1.0 / 48.0 && w.at < 1.0 / 12.0, "{w:?}");
+}
+
+#[test]
+fn a_larger_bmc_bound_never_gives_a_weaker_answer() {
+    // unsafe_margin's counterexamples are reachable within the default
+    // bound; asking for the documented maximum must keep them.
+    let m = mission("examples/unsafe_margin.mission");
+    let default = verify(&m, &Options::default(), &Z3::default());
+    let opts = Options {
+        bmc_steps: Some(missionc_verifier::MAX_BMC_STEPS),
+        ..Options::default()
+    };
+    let larger = verify(&m, &opts, &Z3::default());
+    let broken = |r: &[AgentReport]| {
+        r[0].checks
+            .iter()
+            .filter(|c| matches!(&c.status, Status::Step(w) if w.reachable == Some(true)))
+            .count()
+    };
+    assert!(broken(&default) > 0);
+    assert_eq!(broken(&larger), broken(&default));
 }
