@@ -159,18 +159,28 @@ fn shield_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Status {
                 Some(Box::new(w)),
             );
         }
-        let pieces = s.lp.pieces() * 4;
-        if pieces > encode::MAX_PATH_PIECES {
-            return Status::Unknown(
-                format!(
-                    "with the shield, the path between samples, cut into {} pieces, may graze the forbidden set (its enclosure meets it) but no state of it enters: not decided",
-                    s.lp.pieces()
-                ),
-                None,
-            );
+        if let Err(stop) = cut_finer(s, "with the shield, ") {
+            return stop;
         }
-        s.lp = s.lp.refined(pieces);
     }
+}
+
+/// Cuts the step's samples four times finer, or, past
+/// [`encode::MAX_PATH_PIECES`], the `unknown` that ends the refinement
+/// (`prefix` starts its reason).
+fn cut_finer(s: &mut Step, prefix: &str) -> Result<(), Status> {
+    let pieces = s.lp.pieces() * 4;
+    if pieces > encode::MAX_PATH_PIECES {
+        return Err(Status::Unknown(
+            format!(
+                "{prefix}the path between samples, cut into {} pieces, may graze the forbidden set (its enclosure meets it) but no state of it enters: not decided",
+                s.lp.pieces()
+            ),
+            None,
+        ));
+    }
+    s.lp = s.lp.refined(pieces);
+    Ok(())
 }
 
 /// Rounds up to three significant digits.
@@ -215,17 +225,9 @@ pub(crate) fn kappa_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Sta
             Answer::Unknown(why) => return Status::Unknown(why, None),
             Answer::Unsat => {}
         }
-        let pieces = s.lp.pieces() * 4;
-        if pieces > encode::MAX_PATH_PIECES {
-            return Status::Unknown(
-                format!(
-                    "the path between samples, cut into {} pieces, may graze the forbidden set (its enclosure meets it) but no state of it enters: not decided",
-                    s.lp.pieces()
-                ),
-                None,
-            );
+        if let Err(stop) = cut_finer(s, "") {
+            return stop;
         }
-        s.lp = s.lp.refined(pieces);
     };
     // A counterexample that survives rounding: as deep into the box as it
     // goes, κ ∈ {0, 1} if possible (the runtime's κ is then the same).
