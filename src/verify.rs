@@ -407,12 +407,21 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
                         r.path_tolerance
                     ));
                 }
+                let mut off_plan = false;
                 for c in &r.checks {
+                    if !off_plan && c.transition.is_some() && c.plan_step.is_none() {
+                        off_plan = true;
+                        s.push_str(if a.all {
+                            "  off the plan (every transition a run can take):\n"
+                        } else {
+                            "  off the plan (transitions a human can push the agent onto; it re-plans there):\n"
+                        });
+                    }
                     s.push_str(&check_text(&m, c));
                 }
                 if r.skipped > 0 {
                     s.push_str(&format!(
-                        "  ({} transitions into or out of a forbidden region skipped)\n",
+                        "  ({} transitions no run can take skipped: into or out of regions forbidden whenever a run could enter them)\n",
                         r.skipped
                     ));
                 }

@@ -884,10 +884,15 @@ fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
         "1",
     ];
     let a = missionc().args(bounded).assert().code(0);
-    assert!(
-        stdout(&a).contains("0 counterexamples, 5 unknown"),
-        "{}",
-        stdout(&a)
+    let out = stdout(&a);
+    assert!(out.contains(" 0 counterexamples, "), "{out}");
+    // Five of the plan's six legs break the induction; none is reachable
+    // in one sample.
+    assert_eq!(
+        out.matches("not reachable from the start within 1 samples")
+            .count(),
+        5,
+        "{out}"
     );
     assert!(stderr(&a).contains("M0602"), "{}", stderr(&a));
     missionc().args(bounded).arg("--strict").assert().code(3);

@@ -115,23 +115,24 @@ pub(crate) fn corridor_check(
         "missionc verify: the nominal closed loop keeps {} and {} invariant",
         a.name, b.name
     );
-    match solver.solve(&encode::corridor_step(&c.lp, &a, &b, &goal, &title)) {
-        Answer::Unsat => return Status::Proved,
-        Answer::Sat(_) => {}
-        Answer::Unknown(why) => return Status::Unknown(why, None),
-    }
-    // Not invariant everywhere: follow the closed loop from the centre. A
+    // Follow the closed loop from the centre, cheaply first: a
     // floating-point run whose continuous path stays at least
     // `FLOAT_CLEARANCE` inside the two regions proves it (the closed loop
     // contracts, so rounding errors stay many orders of magnitude below
-    // that); otherwise the exact encoding decides at the samples.
-    // In floating point the path is cheap to follow finely.
+    // that). In floating point the path is cheap to follow finely.
     let fine = c.lp.refined(c.lp.pieces().max(FLOAT_PIECES));
     let between = match float_run(&fine, &a, &b, &goal, &start, steps) {
         FloatRun::Stays => return Status::Proved,
         FloatRun::LeavesBetween(sample, tau, x) => Some((sample, tau, x)),
         FloatRun::Close => None,
     };
+    // Else invariance of the two regions, and failing that the exact
+    // encoding decides at the samples.
+    match solver.solve(&encode::corridor_step(&c.lp, &a, &b, &goal, &title)) {
+        Answer::Unsat => return Status::Proved,
+        Answer::Sat(_) => {}
+        Answer::Unknown(why) => return Status::Unknown(why, None),
+    }
     let title = format!(
         "missionc verify: the nominal closed loop {} -> {} stays in both regions ({steps} samples)",
         a.name, b.name

@@ -9,6 +9,7 @@
 //! the binary). Nothing here does IO.
 
 pub mod certificate;
+mod closure;
 mod corridor;
 pub mod encode;
 pub mod smt;
@@ -291,6 +292,15 @@ impl Agentctx<'_> {
     /// The forbidden boxes of a step, without those one step cannot reach
     /// or be influenced by.
     fn relevant(&self, from: RegionId, to: RegionId, forbidden: &[RegionId]) -> Vec<Bx> {
+        self.relevant_ids(from, to, forbidden)
+            .into_iter()
+            .map(|f| bx(self.m, f))
+            .collect()
+    }
+
+    /// The bounding box of `π_from ∪ π_to` and how far one step of the
+    /// closed loop (human input included) can carry the state out of it.
+    fn one_step(&self, from: RegionId, to: RegionId) -> (Vec<f64>, Vec<f64>, f64) {
         let (a, b) = (
             &self.m.regions[from.0 as usize],
             &self.m.regions[to.0 as usize],
@@ -302,17 +312,42 @@ impl Agentctx<'_> {
             .chain(&hi)
             .fold(0.0_f64, |acc, v| acc.max(v.abs()));
         let reach = self.lp.reach(r, self.agent.human_u_max);
+        (lo, hi, reach)
+    }
+
+    /// [`Self::relevant`] by region.
+    fn relevant_ids(&self, from: RegionId, to: RegionId, forbidden: &[RegionId]) -> Vec<RegionId> {
+        let (lo, hi, reach) = self.one_step(from, to);
         let k = &self.agent.kappa;
         let keep = reach.max(k.margin + k.epsilon) * 1.01 + 1e-9;
         forbidden
             .iter()
-            .filter(|&&f| {
+            .copied()
+            .filter(|&f| {
                 let r = &self.m.regions[f.0 as usize];
                 f != from
                     && f != to
                     && missionc_runtime::mixed::box_gap(&r.min, &r.max, &lo, &hi) <= keep
             })
-            .map(|&f| bx(self.m, f))
+            .collect()
+    }
+
+    /// The regions other than `π_from` and `π_to` a human can push the
+    /// agent into during one step of `from -> to` (none without a human).
+    fn pushed(&self, from: RegionId, to: RegionId) -> Vec<RegionId> {
+        if self.agent.human_u_max <= 0.0 {
+            return Vec::new();
+        }
+        let (lo, hi, reach) = self.one_step(from, to);
+        let near = reach * 1.01 + 1e-9;
+        (0..self.m.regions.len() as u32)
+            .map(RegionId)
+            .filter(|&p| {
+                let r = &self.m.regions[p.0 as usize];
+                p != from
+                    && p != to
+                    && missionc_runtime::mixed::box_gap(&r.min, &r.max, &lo, &hi) <= near
+            })
             .collect()
     }
 
@@ -449,59 +484,100 @@ fn verify_agent_with(
     if let Ok(c) = &ctx {
         report.path_tolerance = c.lp.path_tolerance(extent(m), agent.human_u_max);
     }
+    let horizon = plan
+        .as_ref()
+        .map_or(m.simulation.horizon, |p| windows::horizon(m, &p.steps));
+    let times = windows::time_classes(agent, m.simulation.dt, horizon);
+    let per_leg = plan.as_ref().map_or_else(Vec::new, |p| {
+        legs_forbidden(m, tahd, &q_t, &times, &p.steps)
+    });
     let legs: Vec<Leg> = plan.as_ref().map_or_else(Vec::new, |p| {
         p.steps
             .windows(2)
-            .zip(legs_forbidden(m, agent, tahd, &q_t, &p.steps))
-            .map(|(w, forbidden)| Leg {
+            .zip(&per_leg)
+            .map(|(w, (forbidden, _))| Leg {
                 from: w[0].state.region,
                 to: w[1].state.region,
-                forbidden,
+                forbidden: forbidden.clone(),
                 arrival: w[1].time,
             })
             .collect()
     });
-    // The transitions to check: the plan's, or with --all every WTS one
-    // against the forbidden set at the start.
-    let static_set: Vec<RegionId> = match (opts.all, start) {
-        (true, Some(s)) => dangerous(m, tahd, &q_t, s.state.location, 0.0),
-        _ => Vec::new(),
+    // The transitions to check: the plan's, every one a human can push
+    // the agent onto (it re-plans from there), and with --all every one
+    // reachable from the start; each under every forbidden set it can run
+    // under.
+    let seeds: Vec<_> = legs
+        .iter()
+        .zip(&per_leg)
+        .map(|(l, (_, contexts))| (l.from, l.to, contexts.clone()))
+        .collect();
+    let relevant = |from, to, set: &[RegionId]| match &ctx {
+        Ok(c) => c.relevant_ids(from, to, set),
+        Err(_) => set
+            .iter()
+            .copied()
+            .filter(|&r| r != from && r != to)
+            .collect(),
     };
-    let mut todo: Vec<(RegionId, RegionId, &[RegionId], Option<usize>)> = Vec::new();
+    let pushed = |from, to| match &ctx {
+        Ok(c) => c.pushed(from, to),
+        Err(_) => Vec::new(),
+    };
+    let world = closure::World {
+        m,
+        tahd,
+        wts,
+        q_t: &q_t,
+        times: &times,
+        relevant: &relevant,
+        pushed: &pushed,
+    };
+    let from_start = start
+        .filter(|_| opts.all)
+        .map(|s| (s.state.region, s.state.location));
+    let todo = closure::jobs(&world, &seeds, from_start, MAX_ALL_TRANSITIONS);
     if opts.all {
-        let transitions = (0..m.regions.len() as u32).flat_map(|r| wts.outgoing(RegionId(r)));
-        for tr in transitions {
-            if static_set.contains(&tr.from) || static_set.contains(&tr.to) {
-                report.skipped += 1;
-            } else if todo.len() == MAX_ALL_TRANSITIONS {
-                let why = format!(
-                    "more than {MAX_ALL_TRANSITIONS} transitions; check them with the plan (without --all)"
-                );
-                report
-                    .checks
-                    .push(check(Kind::KappaSafety, None, None, (unknown(&why), 0)));
-                break;
-            } else {
-                let on_plan = legs.iter().position(|l| l.from == tr.from && l.to == tr.to);
-                todo.push((tr.from, tr.to, &static_set, on_plan));
-            }
-        }
-    } else {
-        todo.extend(
-            legs.iter()
-                .enumerate()
-                .map(|(k, l)| (l.from, l.to, l.forbidden.as_slice(), Some(k))),
+        let total: usize = (0..m.regions.len() as u32)
+            .map(|r| wts.outgoing(RegionId(r)).len())
+            .sum();
+        let mut checked: Vec<_> = todo.jobs.iter().map(|j| (j.from, j.to)).collect();
+        checked.sort();
+        checked.dedup();
+        report.skipped = total.saturating_sub(checked.len());
+    }
+    if todo.truncated {
+        let why = format!(
+            "more than {MAX_ALL_TRANSITIONS} transition contexts off the plan; the rest are not checked"
         );
+        report
+            .checks
+            .push(check(Kind::KappaSafety, None, None, (unknown(&why), 0)));
     }
     // Each transition's two checks are independent of the others': on all
     // cores, unless the solver keeps the problems in order.
-    let one = |&(from, to, set, on_plan): &(RegionId, RegionId, &[RegionId], Option<usize>)| {
+    let one = |job: &closure::Job| {
+        let (from, to, on_plan) = (job.from, job.to, job.on_plan);
         let transition = Some((from, to));
         let kappa = match &ctx {
             Err(why) => (unknown(why), 0),
-            Ok(c) => {
-                timed(|| kappa_safety(c, from, to, set, on_plan.map(|k| &legs[..=k]), opts, solver))
-            }
+            Ok(c) => timed(|| {
+                // The worst over the sets: a counterexample ends it.
+                let mut verdict = Status::Proved;
+                for set in &job.sets {
+                    let legs = on_plan.map(|k| &legs[..=k]);
+                    match kappa_safety(c, from, to, set, legs, opts, solver) {
+                        Status::Proved => {}
+                        s @ Status::Unknown(..) => {
+                            if verdict == Status::Proved {
+                                verdict = s;
+                            }
+                        }
+                        s => return s,
+                    }
+                }
+                verdict
+            }),
         };
         let corridor = match &ctx {
             Err(why) => (unknown(why), 0),
@@ -527,9 +603,9 @@ fn verify_agent_with(
     };
     let done: Vec<[Check; 2]> = if solver.parallel() {
         use rayon::prelude::*;
-        todo.par_iter().map(one).collect()
+        todo.jobs.par_iter().map(one).collect()
     } else {
-        todo.iter().map(one).collect()
+        todo.jobs.iter().map(one).collect()
     };
     report.checks.extend(done.into_iter().flatten());
     let result = match &plan {
@@ -556,6 +632,10 @@ fn kappa_safety(
     solver: &dyn Solver,
 ) -> Status {
     let boxes = c.relevant(from, to, forbidden);
+    // Nothing forbidden within a step's reach: nothing to enter.
+    if boxes.is_empty() {
+        return Status::Proved;
+    }
     if boxes.len() > MAX_CHECK_BOXES {
         return unknown(&format!(
             "{} forbidden regions are within one step (at most {MAX_CHECK_BOXES})",
@@ -584,7 +664,7 @@ fn kappa_safety(
             // The envelope of κ makes every sample costlier: only short
             // runs get it.
             let envelope: &[(f64, f64)] = if legs.len() <= 2 { &s.envelope } else { &[] };
-            reachability(c, &lp, envelope, legs, opts, solver, &mut w)
+            reachability(c, &lp, envelope, legs, forbidden, opts, solver, &mut w)
         }
         None => Err("the transition is not on the plan, so bounded model checking from the start does not apply".to_string()),
     };
@@ -620,11 +700,13 @@ fn kappa_safety(
 /// Bounded model checking of the plan's first transitions: fills in
 /// `w.reachable`, `w.bmc_steps` and, when reachable, `w.run` and the final
 /// step as the witness.
+#[allow(clippy::too_many_arguments)]
 fn reachability(
     c: &Agentctx<'_>,
     lp: &Loop,
     envelope: &[(f64, f64)],
     legs: &[Leg],
+    last_set: &[RegionId],
     opts: &Options,
     solver: &dyn Solver,
     w: &mut StepWitness,
@@ -644,13 +726,24 @@ fn reachability(
     } else {
         vec![asked]
     };
+    // Earlier legs keep the agent out of everything they may not enter at
+    // any time; the last one breaks the set of its check.
     let modes: Vec<Mode> = legs
         .iter()
-        .map(|l| Mode {
+        .enumerate()
+        .map(|(i, l)| Mode {
             from: bx(m, l.from),
             to: bx(m, l.to),
             goal: center(m, l.to).iter().copied().collect(),
-            forbidden: c.relevant(l.from, l.to, &l.forbidden),
+            forbidden: c.relevant(
+                l.from,
+                l.to,
+                if i + 1 == legs.len() {
+                    last_set
+                } else {
+                    &l.forbidden
+                },
+            ),
         })
         .collect();
     let start: Vec<f64> = center(m, first.from).iter().copied().collect();

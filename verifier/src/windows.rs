@@ -2,6 +2,19 @@
 
 use super::*;
 
+/// Where a transition can run: locations, each with the index of the
+/// earliest time class it can start in.
+pub(crate) type Contexts = Vec<(missionc_compiler::tahd::LocationId, usize)>;
+
+/// The horizon of the time classes of a plan: the simulation's, or the
+/// plan's end if later.
+pub(crate) fn horizon(m: &CheckedMission, steps: &[missionc_compiler::plan::PlanStep]) -> f64 {
+    steps
+        .last()
+        .map_or(0.0, |s| s.time)
+        .max(m.simulation.horizon)
+}
+
 /// The times at which the sets [`dangerous`] can differ, from 0 to
 /// `horizon`: each bound of the specification, just before and after it,
 /// and between (they change only at the bounds), with `first` as a cut.
@@ -34,24 +47,22 @@ pub(crate) fn time_classes(agent: &Agent, first: f64, horizon: f64) -> Vec<f64> 
 /// start on, except `π_g`, which counts only if entering it at the planned
 /// arrival is forbidden (entering it is the step's purpose; the runtime's
 /// shield holds an early arrival back).
+///
+/// Each leg comes with the union and with its contexts: the locations it
+/// can run in, each with the index into `times` of the earliest time class
+/// it can start in.
 pub(crate) fn legs_forbidden(
     m: &CheckedMission,
-    agent: &Agent,
     tahd: &Tahd,
     q_t: &HashSet<State>,
+    times: &[f64],
     steps: &[missionc_compiler::plan::PlanStep],
-) -> Vec<Vec<RegionId>> {
-    let horizon = steps
-        .last()
-        .map_or(0.0, |s| s.time)
-        .max(m.simulation.horizon);
-    let times = time_classes(agent, m.simulation.dt, horizon);
+) -> Vec<(Vec<RegionId>, Contexts)> {
     // (location, index of the earliest time class it can be in).
     let Some(first) = steps.first() else {
         return Vec::new();
     };
-    let mut here: Vec<(missionc_compiler::tahd::LocationId, usize)> =
-        vec![(first.state.location, 0)];
+    let mut here: Contexts = vec![(first.state.location, 0)];
     let mut out = Vec::new();
     for w in steps.windows(2) {
         let to = w[1].state.region;
@@ -72,7 +83,7 @@ pub(crate) fn legs_forbidden(
         );
         set.sort();
         set.dedup();
-        out.push(set);
+        out.push((set, here.clone()));
         // Where entering `to` at any later time class can lead.
         let mut next = Vec::new();
         for &(loc, k) in &here {

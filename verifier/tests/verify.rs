@@ -125,9 +125,9 @@ impl<'a> Runtime<'a> {
 fn witnesses(r: &AgentReport) -> Vec<(usize, &StepWitness)> {
     r.checks
         .iter()
-        .filter_map(|c| match &c.status {
-            Status::Step(w) => Some((c.plan_step.unwrap(), w.as_ref())),
-            Status::Unknown(_, Some(w)) => Some((c.plan_step.unwrap(), w.as_ref())),
+        .filter_map(|c| match (&c.status, c.plan_step) {
+            (Status::Step(w), Some(k)) => Some((k, w.as_ref())),
+            (Status::Unknown(_, Some(w)), Some(k)) => Some((k, w.as_ref())),
             _ => None,
         })
         .collect()
@@ -194,10 +194,16 @@ fn the_case_study_proves() {
     assert_eq!(reports.len(), 2);
     for r in &reports {
         let plan = r.plan.as_ref().unwrap();
-        let kinds = |k: Kind| r.checks.iter().filter(|c| c.kind == k).count();
+        let kinds = |k: Kind| {
+            r.checks
+                .iter()
+                .filter(|c| c.kind == k && c.plan_step.is_some())
+                .count()
+        };
         assert_eq!(kinds(Kind::KappaSafety), plan.steps.len() - 1);
         assert_eq!(kinds(Kind::Corridor), plan.steps.len() - 1);
-        assert_eq!(kinds(Kind::PlanCertificate), 1);
+        let certificates = r.checks.iter().filter(|c| c.kind == Kind::PlanCertificate);
+        assert_eq!(certificates.count(), 1);
         for c in &r.checks {
             assert_eq!(c.status, Status::Proved, "{:?}", c);
         }
@@ -251,7 +257,7 @@ fn a_counterexample_that_bounded_model_checking_cannot_reach_is_unknown() {
     let rt = Runtime::new(&m, 0, 0.015);
     let mut unknown = 0;
     let mut reachable = 0;
-    for c in &r.checks {
+    for c in r.checks.iter().filter(|c| c.plan_step.is_some()) {
         match &c.status {
             // Under load z3's time limit may leave reachability open
             // (a timeout, or a run that needs a κ the runtime does not
@@ -295,12 +301,22 @@ fn a_solver_that_gives_up_makes_every_check_unknown() {
     let m = mission("examples/tour.mission");
     let r = &verify(&m, &Options::default(), &GivesUp)[0];
     assert!(!r.checks.is_empty());
+    // Every check that asks the solver is unknown. Two need no question:
+    // a κ check with nothing forbidden within a step, and a corridor whose
+    // floating-point run stays well inside; the certificate always asks.
     for c in &r.checks {
+        let no_question = c.kind != Kind::PlanCertificate && c.status == Status::Proved;
         assert!(
-            matches!(&c.status, Status::Unknown(why, None) if why == "timeout"),
+            no_question || matches!(&c.status, Status::Unknown(why, None) if why == "timeout"),
             "{c:?}"
         );
     }
+    let asked = |k: Kind| {
+        r.checks
+            .iter()
+            .any(|c| c.kind == k && c.status != Status::Proved)
+    };
+    assert!(asked(Kind::PlanCertificate) && asked(Kind::KappaSafety));
 }
 
 /// A small deterministic generator (xorshift64*).
@@ -482,7 +498,10 @@ fn smtlib_of_a_small_mission() {
     let r = &verify(&m, &Options::default(), &rec)[0];
     assert!(r.checks.iter().all(|c| c.status == Status::Proved));
     let problems = rec.take();
-    assert_eq!(problems.len(), r.checks.len());
+    // One problem per corridor, certificate and κ check with something
+    // forbidden within a step (and per further forbidden set).
+    let corridors = r.checks.iter().filter(|c| c.kind == Kind::Corridor).count();
+    assert!(problems.len() > corridors, "{}", problems.len());
     let text: Vec<String> = problems.iter().map(Problem::to_smtlib).collect();
     insta::assert_snapshot!("tour_smtlib", text.join("\n"));
 }
@@ -544,7 +563,8 @@ fn the_forbidden_set_covers_every_time_a_plan_step_can_run() {
     };
     // The chord from x to next meets the interior of the zone.
     let zone = "(assert (and (or (< x0 2.0) (< next0 2.0)) (or (> x0 1.0) (> next0 1.0)) (or (< x1 2.0) (< next1 2.0)) (or (> x1 1.0) (> next1 1.0))))";
-    for (window, from_b) in [("[0, 1]", zone), ("[0, 0]", "(assert false)")] {
+    // With the window closed nothing near b is forbidden: no question.
+    for (window, from_b) in [("[0, 1]", Some(zone)), ("[0, 0]", None)] {
         let m = missionc_compiler::check(&text(window)).mission.unwrap();
         let rec = Recorder::<Z3>::new(None);
         let r = &verify(&m, &Options::default(), &rec)[0];
@@ -562,14 +582,17 @@ fn the_forbidden_set_covers_every_time_a_plan_step_can_run() {
         let kappa = |from: &str| {
             problems
                 .iter()
-                .find(|p| p.contains(&format!("kappa-safety of {from} ->")))
-                .unwrap()
-                .clone()
+                .find(|p| p.contains(&format!("kappa-safety of {from} -> ")))
+                .cloned()
         };
         if window == "[0, 1]" {
-            assert_eq!(target(&kappa("a")), zone);
+            assert_eq!(target(&kappa("a").unwrap()), zone);
         }
-        assert_eq!(target(&kappa("b")), from_b, "{window}");
+        assert_eq!(
+            kappa("b").map(|p| target(&p)).as_deref(),
+            from_b,
+            "{window}"
+        );
     }
 }
 
