@@ -345,11 +345,33 @@ impl Scaled {
             return Some(0);
         }
         let mut n = ((goal / r).ln() / self.rho.ln()).ceil().max(0.0) as usize;
-        while self.rho.powi(n as i32) * r >= goal {
+        // `powf`: `n` may pass `i32::MAX` at a tiny gain.
+        while self.rho.powf(n as f64) * r >= goal {
             n += 1;
         }
         Some(n)
     }
+}
+
+/// `max over 1 ≤ n ≤ n_max of ρⁿ − μⁿ` for `0 ≤ μ ≤ ρ < 1`, in closed
+/// form: the gap rises then falls (its derivative in `n` has one zero, at
+/// `n* = ln(ln μ / ln ρ) / ln(ρ / μ)`), so the maximum is at the integer
+/// next to `n*` or at an end.
+pub(crate) fn max_power_gap(rho: f64, mu: f64, n_max: usize) -> f64 {
+    let gap = |n: f64| rho.powf(n) - mu.powf(n);
+    if n_max == 0 {
+        return 0.0;
+    }
+    let top = n_max as f64;
+    let mut candidates = vec![1.0, top];
+    if mu > 0.0 && rho > mu && rho < 1.0 {
+        let star = (mu.ln() / rho.ln()).ln() / (rho / mu).ln();
+        if star.is_finite() {
+            let s = star.clamp(1.0, top);
+            candidates.extend([s.floor().max(1.0), s.ceil().min(top)]);
+        }
+    }
+    candidates.into_iter().map(gap).fold(0.0, f64::max)
 }
 
 /// Whether `u` is within `u_max` on the scaled ball of radius `r` around `c`.
@@ -473,15 +495,11 @@ pub fn transit_bound(
     {
         // Deviation of the path from the straight segment to `c_g`.
         // max over n ≤ n₂ of ρⁿ − μⁿ (0 when A = 0, where ρ = μ).
-        let mut dev = 0.0f64;
-        if lg.nu > 0.0 {
-            let (mut rn, mut mn) = (1.0f64, 1.0f64);
-            for _ in 0..n2 {
-                rn *= lg.rho;
-                mn *= lg.mu;
-                dev = dev.max(rn - mn);
-            }
-        }
+        let dev = if lg.nu > 0.0 {
+            max_power_gap(lg.rho, lg.mu, n2)
+        } else {
+            0.0
+        };
         let d = r * (dev + lg.nu);
         let widen: Vec<f64> = wg.iter().map(|w| d * w).collect();
         let (lo, hi): (Vec<f64>, Vec<f64>) = (0..ws.len())
@@ -587,6 +605,30 @@ mod tests {
                 (phi(a, s) - series).abs() <= 1e-12 * series.max(1e-300),
                 "{a} {s}"
             );
+        }
+    }
+
+    #[test]
+    fn the_closed_form_power_gap_is_the_loops_maximum() {
+        // Brute force over every n against the closed form, on a grid of
+        // contraction factors and lengths.
+        for &rho in &[0.1, 0.5, 0.9, 0.99, 0.999_9] {
+            for &frac in &[0.0, 0.3, 0.9, 0.999] {
+                let mu = rho * frac;
+                for &n_max in &[0usize, 1, 2, 7, 100, 5_000] {
+                    let (mut rn, mut mn, mut want) = (1.0f64, 1.0f64, 0.0f64);
+                    for _ in 0..n_max {
+                        rn *= rho;
+                        mn *= mu;
+                        want = want.max(rn - mn);
+                    }
+                    let got = max_power_gap(rho, mu, n_max);
+                    assert!(
+                        (got - want).abs() <= 1e-12 * want.max(1.0),
+                        "{rho} {mu} {n_max}: {got} vs {want}"
+                    );
+                }
+            }
         }
     }
 }

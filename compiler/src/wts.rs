@@ -248,6 +248,8 @@ fn overlap_open(a0: f64, a1: f64, b0: f64, b1: f64) -> bool {
 fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
     let n = m.dimension;
     let mut pairs = Vec::new();
+    let mins: Vec<&[f64]> = m.regions.iter().map(|r| r.min.as_slice()).collect();
+    let maxs: Vec<&[f64]> = m.regions.iter().map(|r| r.max.as_slice()).collect();
     for k in 0..n {
         // Boxes by the hyperplane of their upper and lower face on axis k.
         let mut upper: HashMap<u64, Vec<usize>> = HashMap::new();
@@ -261,6 +263,16 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
             let Some(above) = lower.get(plane) else {
                 continue;
             };
+            if n >= 3 {
+                // Many dimensions: a sort on one axis can leave most of the
+                // plane to compare (a grid of few cells per axis).
+                let ps = crate::overlap::facet_matches(&mins, &maxs, k, below, above);
+                pairs.extend(
+                    ps.into_iter()
+                        .map(|(a, b)| (RegionId(a as u32), RegionId(b as u32))),
+                );
+                continue;
+            }
             if n == 1 {
                 for &a in below {
                     for &b in above {

@@ -24,9 +24,16 @@ pub struct Reported {
     pub h: f64,
 }
 
-/// How far an encoded cost may be from the reported one (the planner sums
-/// in floating point; the encoding is exact).
+/// How far an encoded cost may be from the reported one, relative to its
+/// size (at least 1): the planner sums in floating point, the encoding is
+/// exact, and at a tiny gain durations reach 1e8 s, where one rounding is
+/// already 1e-8.
 pub const COST_TOLERANCE: f64 = 1e-9;
+
+/// The tolerance [`COST_TOLERANCE`] gives a cost of `x`.
+pub fn cost_tolerance(x: f64) -> f64 {
+    COST_TOLERANCE * x.abs().max(1.0)
+}
 
 /// The variables of a certificate problem.
 #[derive(Clone, Debug, PartialEq)]
@@ -166,8 +173,8 @@ pub fn certificate(
     );
     let close = |v: Var, x: f64| {
         Formula::and([
-            Term::var(v).ge(Term::num(x - COST_TOLERANCE)),
-            Term::var(v).le(Term::num(x + COST_TOLERANCE)),
+            Term::var(v).ge(Term::num(x - cost_tolerance(x))),
+            Term::var(v).le(Term::num(x + cost_tolerance(x))),
         ])
     };
     let claim = Formula::and(hard.iter().map(|(_, v)| Formula::Bool(*v)).chain([
