@@ -126,6 +126,11 @@ pub enum Command {
         /// z3's time limit per problem, in milliseconds.
         #[arg(long, default_value_t = missionc_verifier::solver::DEFAULT_TIMEOUT_MS)]
         timeout_ms: u32,
+        /// Time budget of the whole command, in milliseconds: problems
+        /// that would start after it are not posed (their checks are
+        /// unknown, with the reason), none runs past it.
+        #[arg(long)]
+        budget_ms: Option<u64>,
         /// Write every SMT-LIB problem posed to this directory.
         #[arg(long)]
         smt_dir: Option<PathBuf>,
@@ -907,6 +912,7 @@ pub fn run(cli: Cli) -> i32 {
             with_shield,
             strict,
             timeout_ms,
+            budget_ms,
             smt_dir,
             format,
         } => verify::run(
@@ -920,6 +926,7 @@ pub fn run(cli: Cli) -> i32 {
                 with_shield,
                 strict,
                 timeout_ms,
+                budget_ms,
                 smt_dir: smt_dir.as_ref(),
                 format,
             },

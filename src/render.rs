@@ -26,11 +26,39 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
         .with_width(width)
         .with_links(false);
     let source = Source::new(file, text.to_string());
+    let index = LineIndex::new(text);
     let mut out = String::new();
     for d in diags {
+        let spans = std::iter::once(d.primary.span).chain(d.secondary.iter().map(|l| l.span));
+        // miette quotes a line of context before and after.
+        let longest = spans
+            .flat_map(|sp| {
+                let (start, end) = index.line_bounds(sp.start);
+                let before = index.line_bounds(start.saturating_sub(1));
+                let after = index.line_bounds(index.line_bounds(sp.end).1 + 1);
+                [(start, end), before, after]
+            })
+            .map(|(start, end)| end - start)
+            .max()
+            .unwrap_or(0);
+        let quoted = longest <= missionc_diagnostics::limits::MAX_QUOTED_LINE;
+        // Unquoted, the position goes under the message.
+        let located;
+        let shown = if quoted {
+            d
+        } else {
+            let (line, column) = index.line_column(d.primary.span.start);
+            let mut copy = d.clone();
+            copy.message = format!(
+                "{}\nat {file}:{line}:{column} (a line of {longest} bytes, too long to quote)",
+                d.message
+            );
+            located = copy;
+            &located
+        };
         let report = WithSource {
-            diagnostic: d,
-            source: &source,
+            diagnostic: shown,
+            source: quoted.then_some(&source),
         };
         if handler.render_report(&mut out, &report).is_err() {
             out.push_str(&format!(

@@ -31,6 +31,8 @@ pub struct Args<'a> {
     pub strict: bool,
     /// z3's time limit per problem.
     pub timeout_ms: u32,
+    /// The whole command's time budget.
+    pub budget_ms: Option<u64>,
     /// Write every SMT-LIB problem posed here.
     pub smt_dir: Option<&'a PathBuf>,
     /// Output format.
@@ -321,6 +323,9 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
     };
     let z3 = Z3 {
         timeout_ms: a.timeout_ms,
+        deadline: a
+            .budget_ms
+            .map(|ms| std::time::Instant::now() + std::time::Duration::from_millis(ms)),
     };
     // Recording the problems (for --smt-dir) keeps them in order, on one
     // thread; otherwise the checks run on every core.

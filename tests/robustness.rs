@@ -272,3 +272,126 @@ fn many_agents_with_many_deadlines_on_a_grid_check_quickly() {
     let c = check(&text);
     assert!(!c.has_errors(), "{:?}", c.diagnostics.first());
 }
+
+#[test]
+fn a_flood_of_errors_stops_reading_after_the_shown_ones() {
+    use missionc_diagnostics::limits::MAX_DIAGNOSTICS;
+    // Lexical errors on one line, syntax errors on many: both stop once
+    // more errors than can be shown were found, and say so.
+    for text in [
+        format!("mission r;\n{}", "@ ".repeat(1 << 20)),
+        format!("mission r;\n{}", "region = ;\n".repeat(1 << 17)),
+        format!("mission r;\n{}", "agent a { hard: F ; }\n".repeat(1 << 16)),
+    ] {
+        let c = check(&text);
+        assert!(c.has_errors());
+        assert_well_formed(&text, &c.diagnostics);
+        assert!(
+            c.diagnostics.len() <= MAX_DIAGNOSTICS + 1,
+            "{}",
+            c.diagnostics.len()
+        );
+        let last = c.diagnostics.last().unwrap();
+        assert_eq!(last.code.as_str(), "M0509");
+        assert!(
+            last.message.contains("reading stopped after"),
+            "{}",
+            last.message
+        );
+        // Where it stopped is early in the file.
+        let at: usize = last
+            .message
+            .split("at byte ")
+            .nth(1)
+            .and_then(|s| s.split(':').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap();
+        assert!(at < text.len() / 100, "{at} of {}", text.len());
+    }
+    // A file with few errors is read to the end (no note).
+    let c = check("mission r;\nregion = ;\nregion = ;\n");
+    assert!(c
+        .diagnostics
+        .iter()
+        .all(|d| !d.message.contains("reading stopped")));
+}
+
+#[test]
+fn diagnostics_on_a_megabyte_line_give_the_position_without_quoting_it() {
+    let dir = std::env::temp_dir().join(format!("missionc-long-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("long.mission");
+    let line = "@ ".repeat(1 << 20);
+    std::fs::write(&file, format!("mission r;\n{line}\n")).unwrap();
+    let out = assert_cmd::Command::cargo_bin("missionc")
+        .unwrap()
+        .env("NO_COLOR", "1")
+        .args(["check", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    // 200 diagnostics, none quoting the 2 MiB line.
+    assert!(err.len() < 200_000, "{} bytes", err.len());
+    // The position goes under the message (miette wraps it at 80 columns).
+    let joined = err.replace("\n  │ ", " ");
+    assert!(
+        joined.contains("long.mission:2:3 (a line of 2097152 bytes, too long to quote)"),
+        "{}",
+        &err[..err.len().min(2000)]
+    );
+    // A normal line is still quoted.
+    std::fs::write(&file, "mission r;\nregion = ;\n").unwrap();
+    let out = assert_cmd::Command::cargo_bin("missionc")
+        .unwrap()
+        .env("NO_COLOR", "1")
+        .args(["check", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("region = ;") && !err.contains("too long to quote"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn verify_keeps_to_its_time_budget_and_says_what_it_left_undecided() {
+    let run = |extra: &[&str]| {
+        assert_cmd::Command::cargo_bin("missionc")
+            .unwrap()
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR")))
+            .env("NO_COLOR", "1")
+            .args(["verify", "examples/case_study.mission", "--format", "json"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    // A budget of 1 ms: the problems after it are not posed.
+    let out = run(&["--budget-ms", "1"]);
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let checks: Vec<&serde_json::Value> = v["agents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|a| a["checks"].as_array().unwrap())
+        .collect();
+    let spent = checks
+        .iter()
+        .filter(|c| c["status"] == "unknown")
+        .filter(|c| c["reason"].as_str().unwrap().contains("--budget-ms"))
+        .count();
+    assert!(spent > 0, "{v}");
+    // Nothing undecided is called proved: the certificate always asks z3.
+    assert!(checks
+        .iter()
+        .filter(|c| c["check"] == "plan_certificate")
+        .all(|c| c["status"] == "unknown"));
+    // Under --strict, what was left undecided fails.
+    assert_eq!(
+        run(&["--budget-ms", "1", "--strict"]).status.code(),
+        Some(3)
+    );
+}

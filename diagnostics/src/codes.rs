@@ -343,7 +343,9 @@ drift needs. Raise `u_max` or give the transitions explicitly.";
 
     TooManyDiagnostics = "M0509", Warning, "too many diagnostics", None,
 "At most 200 diagnostics are shown per file (`MAX_DIAGNOSTICS`); this one
-says how many more there were. Fix the first ones and check again.";
+says how many more there were. After 201 lexical and syntax errors
+(`STOP_AFTER_ERRORS`) the rest of the file is not read at all, and this note
+says at which byte reading stopped. Fix the first ones and check again.";
 
     KappaCounterexample = "M0601", Error, "the human can break the hard specification", None,
 "`missionc verify` found a state of a planned transition, an admissible κ and a

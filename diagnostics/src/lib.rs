@@ -238,6 +238,22 @@ pub fn finish(mut diags: Vec<Diagnostic>, text: &str) -> Vec<Diagnostic> {
     for d in &mut diags {
         d.clamp_to(text);
     }
+    // Notes of an earlier cap say what was not read; they go into this
+    // cap's note (its count is recomputed).
+    let mut notes: Vec<String> = Vec::new();
+    diags.retain(|d| {
+        if d.code != Code::TooManyDiagnostics {
+            return true;
+        }
+        for part in d.message.split("; ") {
+            if !part.ends_with("more diagnostics were not shown")
+                && !notes.iter().any(|n| n == part)
+            {
+                notes.push(part.to_string());
+            }
+        }
+        false
+    });
     diags.sort_by(by_position);
     diags.dedup_by(|a, b| {
         a.code == b.code && a.primary.span == b.primary.span && a.message == b.message
@@ -253,12 +269,15 @@ pub fn finish(mut diags: Vec<Diagnostic>, text: &str) -> Vec<Diagnostic> {
             diags.sort_by(by_position);
         }
         diags.truncate(limits::MAX_DIAGNOSTICS);
+        notes.insert(0, format!("{omitted} more diagnostics were not shown"));
+    }
+    if !notes.is_empty() {
         let end = text.len();
         diags.push(
             Diagnostic::new(
                 Code::TooManyDiagnostics,
                 Span::new(end, end),
-                format!("{omitted} more diagnostics were not shown"),
+                notes.join("; "),
             )
             .help("fix the problems above and check again"),
         );
@@ -314,8 +333,9 @@ impl miette::SourceCode for Source {
 pub struct WithSource<'a> {
     /// The diagnostic.
     pub diagnostic: &'a Diagnostic,
-    /// The named source it points into.
-    pub source: &'a Source,
+    /// The named source it points into; without it the report has no
+    /// snippet (a line too long to quote).
+    pub source: Option<&'a Source>,
 }
 
 impl fmt::Debug for WithSource<'_> {
@@ -352,7 +372,7 @@ impl miette::Diagnostic for WithSource<'_> {
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        Some(self.source)
+        self.source.map(|s| s as &dyn miette::SourceCode)
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {

@@ -42,3 +42,8 @@ pub const MAX_SUGGESTION_SEARCHES: usize = 64;
 /// of the monitors' local edges, exponential in the subformula count; the
 /// planner never enumerates them (it steps the monitors), only exports do.
 pub const MAX_TAHD_EXPORT_EDGES: usize = 200_000;
+
+/// Longest source line (in bytes) a human-readable report quotes; a
+/// diagnostic on a longer line gives its position without the snippet
+/// (quoting a megabyte line per diagnostic would print gigabytes).
+pub const MAX_QUOTED_LINE: usize = 1_000;

@@ -27,6 +27,21 @@ impl LineIndex {
         }
     }
 
+    /// The byte range of the line holding `offset` (without its `\n`).
+    pub fn line_bounds(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let line = self
+            .starts
+            .partition_point(|&s| s <= offset)
+            .saturating_sub(1);
+        let start = self.starts[line.min(self.starts.len() - 1)];
+        let end = self
+            .starts
+            .get(line + 1)
+            .map_or(self.text.len(), |&next| next - 1);
+        (start, end.max(start))
+    }
+
     /// 1-based line and column (in Unicode scalar values) of a byte offset.
     /// Offsets past the end or inside a character are clamped.
     pub fn line_column(&self, offset: usize) -> (usize, usize) {

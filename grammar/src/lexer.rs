@@ -15,6 +15,8 @@
 use logos::Logos;
 use missionc_diagnostics::limits::{MAX_FORMULA_OPERATORS, MAX_NESTING_DEPTH};
 use missionc_diagnostics::{Code, Diagnostic, Span};
+use std::cell::Cell;
+use std::rc::Rc;
 
 /// A token of the `.mission` language. Aliases (`□` for `G`, …) map to the
 /// same variant as the word they stand for.
@@ -284,11 +286,23 @@ pub struct Lexer<'s> {
     depth: usize,
     operators: usize,
     done: bool,
+    /// Errors so far, lexical and (when the parser shares the counter)
+    /// syntactic; past `stop_after` the input ends.
+    errors: Rc<Cell<usize>>,
+    stop_after: usize,
+    /// Where the input was cut short by `stop_after`, if it was.
+    pub stopped_at: Option<usize>,
 }
 
 impl<'s> Lexer<'s> {
     /// A lexer over `source`.
     pub fn new(source: &'s str) -> Lexer<'s> {
+        Lexer::counting(source, Rc::new(Cell::new(0)), usize::MAX)
+    }
+
+    /// A lexer that counts its errors in `errors` (with the parser's) and
+    /// ends the input once they pass `stop_after`.
+    pub fn counting(source: &'s str, errors: Rc<Cell<usize>>, stop_after: usize) -> Lexer<'s> {
         Lexer {
             inner: Token::lexer(source),
             source,
@@ -296,10 +310,14 @@ impl<'s> Lexer<'s> {
             depth: 0,
             operators: 0,
             done: false,
+            errors,
+            stop_after,
+            stopped_at: None,
         }
     }
 
     fn report(&mut self, code: Code, span: Span, message: impl Into<String>) -> &mut Diagnostic {
+        self.errors.set(self.errors.get() + 1);
         self.diagnostics.push(Diagnostic::new(code, span, message));
         let last = self.diagnostics.len() - 1;
         &mut self.diagnostics[last]
@@ -396,6 +414,11 @@ impl<'s> Iterator for Lexer<'s> {
 
     fn next(&mut self) -> Option<Spanned<'s>> {
         if self.done {
+            return None;
+        }
+        if self.errors.get() > self.stop_after {
+            self.done = true;
+            self.stopped_at = Some(self.inner.span().end);
             return None;
         }
         loop {

@@ -7,8 +7,10 @@
 use crate::ast::{Formula, FormulaKind, Interval, Mission, Node};
 use crate::lexer::{Fatal, Lexer, Token};
 use lalrpop_util::{ErrorRecovery, ParseError};
-use missionc_diagnostics::limits::{MAX_FILE_BYTES, MAX_FORMULA_DEPTH};
+use missionc_diagnostics::limits::{MAX_DIAGNOSTICS, MAX_FILE_BYTES, MAX_FORMULA_DEPTH};
 use missionc_diagnostics::{Code, Diagnostic, Span};
+use std::cell::Cell;
+use std::rc::Rc;
 
 /// What [`parse`] returns: the AST (absent only when a limit stopped the
 /// parser) and every lexical and syntax diagnostic, in source order.
@@ -33,16 +35,32 @@ pub struct State<'s> {
     pub recovered: Vec<ErrorRecovery<usize, Token<'s>, Fatal>>,
     /// Diagnostics raised by actions (formula depth).
     pub diagnostics: Vec<Diagnostic>,
+    /// Lexical and syntax errors so far, shared with the lexer, which ends
+    /// the input past [`STOP_AFTER_ERRORS`].
+    errors: Rc<Cell<usize>>,
 }
+
+/// Lexical and syntax errors after which the rest of a file is not read:
+/// past [`MAX_DIAGNOSTICS`] none would be shown, and recovering from
+/// millions of them (a file of garbage) would cost time and memory per
+/// byte for nothing.
+pub const STOP_AFTER_ERRORS: usize = MAX_DIAGNOSTICS + 1;
 
 const CUT: u32 = MAX_FORMULA_DEPTH as u32 + 1;
 
 impl<'s> State<'s> {
-    fn new() -> State<'s> {
+    fn new(errors: Rc<Cell<usize>>) -> State<'s> {
         State {
             recovered: Vec::new(),
             diagnostics: Vec::new(),
+            errors,
         }
+    }
+
+    /// Keeps an error the parser recovered from.
+    pub fn recover(&mut self, e: ErrorRecovery<usize, Token<'s>, Fatal>) {
+        self.errors.set(self.errors.get() + 1);
+        self.recovered.push(e);
     }
 
     /// An atom (depth 1).
@@ -255,10 +273,22 @@ pub fn parse(source: &str) -> Parsed {
             diagnostics: vec![file_too_large(source.len())],
         };
     }
-    let mut lexer = Lexer::new(source);
-    let mut state = State::new();
+    let errors = Rc::new(Cell::new(0));
+    let mut lexer = Lexer::counting(source, errors.clone(), STOP_AFTER_ERRORS);
+    let mut state = State::new(errors);
     let result = crate::parser::MissionParser::new().parse(&mut state, &mut lexer);
-    finish(source, lexer.diagnostics, state, result).into()
+    let mut diagnostics = lexer.diagnostics;
+    if let Some(at) = lexer.stopped_at {
+        // Kept through every later merge (`missionc_diagnostics::finish`).
+        diagnostics.push(Diagnostic::new(
+            Code::TooManyDiagnostics,
+            Span::new(at, at),
+            format!(
+                "reading stopped after {STOP_AFTER_ERRORS} errors, at byte {at}: the rest of the file was not checked"
+            ),
+        ));
+    }
+    finish(source, diagnostics, state, result).into()
 }
 
 /// Parses a lone formula (for tests and tools).
@@ -266,8 +296,9 @@ pub fn parse_formula(source: &str) -> (Option<Formula>, Vec<Diagnostic>) {
     if source.len() > MAX_FILE_BYTES {
         return (None, vec![file_too_large(source.len())]);
     }
-    let mut lexer = Lexer::new(source);
-    let mut state = State::new();
+    let errors = Rc::new(Cell::new(0));
+    let mut lexer = Lexer::counting(source, errors.clone(), STOP_AFTER_ERRORS);
+    let mut state = State::new(errors);
     let result = crate::parser::FormulaParser::new().parse(&mut state, &mut lexer);
     let parsed = finish(source, lexer.diagnostics, state, result);
     (parsed.mission, parsed.diagnostics)

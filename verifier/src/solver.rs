@@ -34,15 +34,22 @@ pub trait Solver: Sync {
 pub struct Z3 {
     /// Per-problem time limit in milliseconds.
     pub timeout_ms: u32,
+    /// When the whole run's time budget ends: no problem is posed after
+    /// it (each answers unknown with the reason), and none runs past it.
+    pub deadline: Option<std::time::Instant>,
 }
 
 impl Default for Z3 {
     fn default() -> Z3 {
         Z3 {
             timeout_ms: DEFAULT_TIMEOUT_MS,
+            deadline: None,
         }
     }
 }
+
+/// What a problem posed after the run's budget answers.
+pub const BUDGET_SPENT: &str = "the time budget of the command (--budget-ms) was spent";
 
 /// The default time limit of one z3 problem.
 pub const DEFAULT_TIMEOUT_MS: u32 = 20_000;
@@ -170,9 +177,17 @@ impl Solver for Z3 {
         if !p.finite() {
             return Answer::Unknown("a coefficient is not a finite number".into());
         }
+        let mut timeout = self.timeout_ms;
+        if let Some(end) = self.deadline {
+            let left = end.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return Answer::Unknown(BUDGET_SPENT.into());
+            }
+            timeout = timeout.min(u32::try_from(left.as_millis()).unwrap_or(u32::MAX).max(1));
+        }
         let tr = Translation::new(p);
         let mut params = z3::Params::new();
-        params.set_u32("timeout", self.timeout_ms);
+        params.set_u32("timeout", timeout);
         let verdict = |r: z3::SatResult, model: Option<z3::Model>, why: Option<String>| match r {
             z3::SatResult::Unsat => Answer::Unsat,
             z3::SatResult::Sat => match model {
