@@ -323,12 +323,15 @@ fn diagnostics_on_a_megabyte_line_give_the_position_without_quoting_it() {
     let file = dir.join("long.mission");
     let line = "@ ".repeat(1 << 20);
     std::fs::write(&file, format!("mission r;\n{line}\n")).unwrap();
-    let out = assert_cmd::Command::cargo_bin("missionc")
-        .unwrap()
-        .env("NO_COLOR", "1")
-        .args(["check", file.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let check_it = || {
+        assert_cmd::Command::cargo_bin("missionc")
+            .unwrap()
+            .env("NO_COLOR", "1")
+            .args(["check", file.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let out = check_it();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     // 200 diagnostics, none quoting the 2 MiB line.
@@ -342,12 +345,7 @@ fn diagnostics_on_a_megabyte_line_give_the_position_without_quoting_it() {
     );
     // A normal line is still quoted.
     std::fs::write(&file, "mission r;\nregion = ;\n").unwrap();
-    let out = assert_cmd::Command::cargo_bin("missionc")
-        .unwrap()
-        .env("NO_COLOR", "1")
-        .args(["check", file.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = check_it();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("region = ;") && !err.contains("too long to quote"),

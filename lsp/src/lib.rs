@@ -100,6 +100,10 @@ pub fn capabilities() -> lsp::ServerCapabilities {
     }
 }
 
+/// How long `shutdown` waits for the analyses that requests before it
+/// wait on; past it they are answered with an error.
+pub const SHUTDOWN_GRACE: std::time::Duration = std::time::Duration::from_secs(5);
+
 /// Serves one client on `connection`: the handshake, then messages until
 /// `shutdown` and `exit`. An `exit` without `shutdown` is an error (LSP
 /// asks for exit code 1 then).
@@ -142,7 +146,18 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
                 };
                 match msg {
                     Message::Request(req) if req.method == lsp::request::Shutdown::METHOD => {
+                        // Every request before it is answered first: from
+                        // the analyses under way, for at most
+                        // SHUTDOWN_GRACE, and then with an error.
                         shut_down = true;
+                        let until = std::time::Instant::now() + SHUTDOWN_GRACE;
+                        while server.has_waiting() {
+                            match done.recv_deadline(until) {
+                                Ok(d) => server.done(d),
+                                Err(_) => break,
+                            }
+                        }
+                        server.refuse_waiting("the server is shutting down");
                         let _ = connection.sender.send(Response::new_ok(req.id, ()).into());
                     }
                     Message::Request(req) if shut_down => {

@@ -222,6 +222,23 @@ impl Server {
         }
     }
 
+    /// Whether a request still waits for an analysis.
+    pub(crate) fn has_waiting(&self) -> bool {
+        !self.waiting.is_empty()
+    }
+
+    /// Answers every waiting request with an error (the server is going
+    /// away, and every request gets a response).
+    pub(crate) fn refuse_waiting(&mut self, why: &str) {
+        for (_, req) in std::mem::take(&mut self.waiting) {
+            self.send(Response::new_err(
+                req.id,
+                ErrorCode::RequestCanceled as i32,
+                why.to_string(),
+            ));
+        }
+    }
+
     fn take_waiting(&mut self, key: &str) -> Vec<Request> {
         let (now, later): (Vec<_>, Vec<_>) = std::mem::take(&mut self.waiting)
             .into_iter()

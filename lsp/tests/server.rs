@@ -1056,3 +1056,33 @@ fn hover_on_formula_operators_explains_them() {
     assert_eq!(hover(&mut c, bound), Value::Null);
     c.shutdown().unwrap();
 }
+
+#[test]
+fn a_request_just_before_shutdown_is_answered_before_it() {
+    let mut c = started();
+    // The hover waits for the analysis of version 1, which has not run yet
+    // when shutdown arrives.
+    c.open(URI, 1, CASE_STUDY);
+    let (line, ch) = pos(CASE_STUDY, "hard: □ ¬a", 0, "hard: □ ¬".len());
+    c.send(
+        json!({"jsonrpc": "2.0", "id": 900, "method": "textDocument/hover",
+                  "params": Client::at(URI, line, ch)}),
+    );
+    let r = c.request("shutdown", Value::Null);
+    assert_eq!(r["result"], Value::Null, "{r}");
+    // Its answer came first (kept among the messages before the shutdown
+    // response), and it is the hover, not an error.
+    let hover = c
+        .notifications
+        .iter()
+        .find(|m| m.get("id") == Some(&json!(900)))
+        .unwrap_or_else(|| panic!("no answer to the hover: {:?}", c.notifications));
+    assert!(
+        hover["result"]["contents"]["value"]
+            .as_str()
+            .is_some_and(|v| v.contains("label a")),
+        "{hover}"
+    );
+    c.notify("exit", Value::Null);
+    c.finish().unwrap();
+}
