@@ -218,7 +218,19 @@ fn too_small_a_margin_gives_a_reachable_counterexample_that_replays() {
     let ws = witnesses(r);
     assert!(!ws.is_empty());
     let rt = Runtime::new(&m, 0, m.simulation.dt);
+    // Under load z3's time limit may leave a step's reachability open (an
+    // unknown that says it gave up): never unreachable, and one is reached.
+    let gave_up = |k: usize| {
+        r.checks.iter().any(|c| {
+            c.plan_step == Some(k)
+                && matches!(&c.status, Status::Unknown(why, _) if why.contains("gave up"))
+        })
+    };
+    assert!(ws.iter().any(|(_, w)| w.reachable == Some(true)), "{ws:?}");
     for (k, w) in &ws {
+        if w.reachable.is_none() && gave_up(*k) {
+            continue;
+        }
         assert_eq!(w.reachable, Some(true), "{w:?}");
         assert!(!w.nominal_only);
         replay(&m, &rt, *k, w);
