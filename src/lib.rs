@@ -98,7 +98,7 @@ pub enum Command {
         format: Format,
     },
     /// Prove with z3 that no bounded human input breaks the hard
-    /// specification (SEMANTICS.md §11), or give a counterexample.
+    /// specification (docs/SEMANTICS.md §11), or give a counterexample.
     Verify {
         /// Mission file.
         file: PathBuf,
@@ -184,7 +184,7 @@ pub enum Emit {
 /// `--search`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SearchArg {
-    /// The exact search of SEMANTICS.md §5.
+    /// The exact search of docs/SEMANTICS.md §5.
     Exact,
     /// The paper's dijkstraHD (Algorithm 1).
     Paper,

@@ -7,6 +7,8 @@
 
 pub mod check;
 pub mod emit;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod learn;
 pub mod mitl;
 pub mod model;

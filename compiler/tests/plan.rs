@@ -317,6 +317,9 @@ fn soft_formula() -> impl Strategy<Value = String> {
         (b.clone(), target.clone()).prop_map(|(b, t)| format!("F <= {b} {t}")),
         target.clone().prop_map(|t| format!("G !({t})")),
         (b.clone(), target.clone()).prop_map(|(b, t)| format!("G[0.5, {b}] !({t})")),
+        // Lower bounds: a later arrival can meet them (the dominance's `T*`).
+        (prop::sample::select(vec!["1", "2", "3"]), target.clone())
+            .prop_map(|(b, t)| format!("F[1, {b}] {t}")),
         (b, target.clone(), target).prop_map(|(b, t1, t2)| format!("!({t1}) U <= {b} {t2}")),
     ]
 }

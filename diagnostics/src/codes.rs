@@ -209,7 +209,7 @@ a file of inputs (`script \"inputs.csv\";`), not both.";
 
     RankDeficientInput = "M0313", Error, "input matrix without full row rank", example!("M0313"),
 "Automatic transitions get their durations from the nominal controller
-`u = sat(B⁺(−A x + k (c_g − x)))` with `B⁺ = Bᵀ(B Bᵀ)⁻¹` (SEMANTICS.md §9),
+`u = sat(B⁺(−A x + k (c_g − x)))` with `B⁺ = Bᵀ(B Bᵀ)⁻¹` (docs/SEMANTICS.md §9),
 which needs `B` of full row rank: every direction of the state must be
 actuated. With an under-actuated plant, give every transition explicitly and
 write `adjacency explicit;`.";
@@ -240,14 +240,14 @@ Plans still use these durations; raise `u_max`, lower `gain` or `dt` to get
 proven ones.";
 
     NestedTemporal = "M0401", Error, "temporal operator nested under another", example!("M0401"),
-"The supported fragment (SEMANTICS.md §2) is a conjunction of subformulas
+"The supported fragment (docs/SEMANTICS.md §2) is a conjunction of subformulas
 `F[a,b] β`, `G[a,b] β`, `β1 U[a,b] β2` and propositional `β`, where `β`, `β1`,
 `β2` contain no temporal operator. A temporal operator inside another one
 (`G F a`, `F (a U b)`) is outside it.";
 
     TemporalUnderConnective = "M0402", Error, "temporal operator under `||`, `->` or `!`", example!("M0402"),
 "Subformulas are joined by `&&` only. `F a || F b`, `a -> F b` or `!(F a && F b)`
-cannot be split into the fragment's conjuncts (SEMANTICS.md §2). Negations in
+cannot be split into the fragment's conjuncts (docs/SEMANTICS.md §2). Negations in
 front of `F`/`G` are pushed inwards (`!F a` is `G !a`), and `!(… || …)` becomes
 a conjunction, so only what cannot be rewritten is rejected.";
 
@@ -257,7 +257,7 @@ region at time 0. One that is `false` there can never be met.";
 
     SoftFalse = "M0404", Warning, "soft subformula is always false", example!("M0404"),
 "A soft subformula without temporal operators that is false at the start can
-never be met and costs nothing (SEMANTICS.md §2); it is dropped.";
+never be met and costs nothing (docs/SEMANTICS.md §2); it is dropped.";
 
     StartViolatesHard = "M0405", Error, "start region violates the hard specification", example!("M0405"),
 "At time 0 the agent is in its start region, and reading that region's labels
@@ -290,6 +290,17 @@ is worse early on.";
 "A search created more than 2,000,000 labels (`MAX_SEARCH_LABELS`) without
 reaching an accepting state. Use `--search paper`, coarsen the partition, or
 simplify the specification.";
+
+    FeasibilityUndecided = "M0525", Warning, "feasibility not decided within budget", None,
+"`check` decides whether each agent has a plan: a plan exists when the hard
+part can be met and every soft target can be reached. When the search of the
+full product outgrows 250,000 labels (`CHECK_SEARCH_LABELS`, over all agents),
+it searches the hard part alone, where every label costs nothing; when that
+outgrows 250,000 labels too (`CHECK_HARD_LABELS`), this warning says the
+question is open. `missionc plan` decides it with its larger budget. Time
+bounds far larger than the transition durations make the search large: a
+point window such as `F[5000, 5000] lab`, or a long `G[0, 1e6]` window that a
+run must keep moving through.";
 
     FileTooLarge = "M0501", Error, "file too large", None,
 "Mission files are limited to 16 MiB (`MAX_FILE_BYTES`). The file is refused
@@ -368,11 +379,11 @@ show it. `--strict` makes this an error (exit 3).";
     CorridorLeft = "M0603", Warning, "the nominal closed loop leaves its regions", None,
 "Sampled at `--dt`, the nominal controller driving the agent from the centre of
 the source region to the target region passes through a third region. The
-transition system assumes it does not (SEMANTICS.md §9). Give the transition
+transition system assumes it does not (docs/SEMANTICS.md §9). Give the transition
 explicitly, subdivide the regions, or lower the gain.";
 
     CertificateFailed = "M0604", Error, "plan certificate failed", None,
-"The plan's timed run, encoded from the semantics of SEMANTICS.md §2 and §4
+"The plan's timed run, encoded from the semantics of docs/SEMANTICS.md §2 and §4
 without the timed automaton, either violates the hard specification or has
 costs other than the planner reported. This is a bug in missionc; please
 report it with the mission.";

@@ -325,7 +325,7 @@ pub fn hover(v: &View<'_>, p: lsp::Position) -> Result<Option<lsp::Hover>, Stale
     }))
 }
 
-/// The formula operator at `at`, and what it means (SEMANTICS.md §2), with
+/// The formula operator at `at`, and what it means (docs/SEMANTICS.md §2), with
 /// the interval written after it.
 fn operator_at(a: &Analysis, at: usize) -> Option<(Span, String)> {
     let f = a

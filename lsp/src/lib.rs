@@ -23,6 +23,8 @@
 
 pub mod analysis;
 pub mod features;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod index;
 pub mod outline;
 pub mod reparse;

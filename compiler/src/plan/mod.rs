@@ -1,0 +1,358 @@
+//! The product `P = T ⊗ A_H` (Definition 10), built on the fly, and the
+//! least-violating plan (Problem 1, SEMANTICS.md §4-§5).
+//!
+//! A product state is a region and a TAhd location; a search label carries
+//! the time and the accrued `dc`, `dd` (guards depend on time). Two
+//! searches: the paper's `dijkstraHD` (Algorithm 1: one label per state,
+//! replaced when `(dh, τ)` is lexicographically smaller) and the exact
+//! search (every label no other label of its state dominates). Both pop in
+//! `(dh, τ, state)` order, start from any product state with any `(τ, dc,
+//! dd)` so that re-planning mid-mission reuses them, and stop at the first
+//! accepting label.
+
+use crate::mitl::{Class, Form, Part};
+use crate::model::{Agent, CheckedMission, RegionId};
+use crate::tahd::{Eval, LocationId, Step, Tahd};
+use crate::timing;
+use crate::wts::Wts;
+use missionc_diagnostics::{Code, Diagnostic};
+
+mod feasibility;
+mod safe;
+mod search;
+
+use feasibility::diagnose_within;
+pub use feasibility::{
+    check_feasibility, CHECK_HARD_LABELS, CHECK_SEARCH_LABELS, CHECK_TAHD_LOCATIONS,
+};
+pub use safe::{dangerous, ProductGraph, MAX_PRODUCT_STATES};
+
+/// Which search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Search {
+    /// The exact search of §5 (default).
+    Exact,
+    /// The paper's `dijkstraHD`.
+    Paper,
+}
+
+impl Search {
+    /// `"exact"` or `"paper"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Search::Exact => "exact",
+            Search::Paper => "paper",
+        }
+    }
+}
+
+/// A product state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct State {
+    /// The region (WTS state).
+    pub region: RegionId,
+    /// The TAhd location.
+    pub location: LocationId,
+}
+
+impl State {
+    fn key(self) -> u64 {
+        (u64::from(self.region.0) << 32) | u64::from(self.location.0)
+    }
+}
+
+/// Where a search starts: a product state and the accrued time and costs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Start {
+    /// The product state.
+    pub state: State,
+    /// Time now.
+    pub tau: f64,
+    /// `dc` accrued so far.
+    pub dc: f64,
+    /// `dd` accrued so far.
+    pub dd: f64,
+}
+
+/// One step of a plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanStep {
+    /// The product state entered.
+    pub state: State,
+    /// Arrival time.
+    pub time: f64,
+    /// `dc` accrued up to here.
+    pub dc: f64,
+    /// `dd` accrued up to here.
+    pub dd: f64,
+}
+
+/// Search statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Distinct product states reached.
+    pub product_states: usize,
+    /// Labels created.
+    pub labels_created: usize,
+    /// Labels expanded (popped and not dominated).
+    pub labels_expanded: usize,
+}
+
+/// A least-violating plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The timed run, from the start state.
+    pub steps: Vec<PlanStep>,
+    /// Total `dc`.
+    pub dc: f64,
+    /// Total `dd`.
+    pub dd: f64,
+    /// `h·dc + (1−h)·dd`.
+    pub dh: f64,
+    /// Search statistics.
+    pub stats: Stats,
+}
+
+/// Most labels one search may create before it gives up (a diagnostic, not
+/// an exhausted memory: a label and its bookkeeping take about 100 bytes).
+pub const MAX_SEARCH_LABELS: usize = 2_000_000;
+
+/// Why no plan was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoPlan {
+    /// No accepting state is reachable.
+    Infeasible,
+    /// [`MAX_SEARCH_LABELS`] was reached.
+    Budget,
+}
+
+/// The product of an agent's WTS and TAhd, and the searches over it.
+pub struct Product<'a> {
+    /// The mission.
+    pub mission: &'a CheckedMission,
+    /// The agent.
+    pub agent: &'a Agent,
+    /// Its transition system.
+    pub wts: &'a Wts,
+    /// Its automaton.
+    pub tahd: &'a Tahd,
+    /// `T*`: the largest lower bound and `G` window end (§5).
+    pub t_star: f64,
+    /// Region pairs to avoid (collision avoidance sets their cost to ∞).
+    pub blocked: Vec<RegionId>,
+    /// Most labels a search may create ([`MAX_SEARCH_LABELS`] by default).
+    pub label_budget: usize,
+    /// Durations of the first step from where the agent really is (the
+    /// runtime's nominal loop simulated from its state, [`timing::first_steps`]),
+    /// overriding the transition system's bounds for the transitions leaving
+    /// that region when a search starts there. [`Product::new`] sets it for
+    /// the centre of the start region, where every agent starts.
+    pub from_here: Option<(RegionId, Vec<(RegionId, f64)>)>,
+}
+
+/// Cost increments of one step charged by the source location (§4).
+pub fn step_cost(tahd: &Tahd, loc: LocationId, t0: f64, t1: f64) -> (f64, f64) {
+    let dd = (t1 - t0) * f64::from(tahd.dd(loc));
+    let mut dc = 0.0;
+    for (m, &e) in tahd.monitors.iter().zip(tahd.eval(loc)) {
+        let s = &m.sub;
+        if s.part != Part::Soft || s.class != Class::TemporallyBounded || e == Eval::Sat {
+            continue;
+        }
+        dc += match s.form {
+            // W = (b, ∞) for deadlines.
+            Form::Eventually(_) | Form::Until(..) => (t1 - t0.max(s.b)).max(0.0),
+            // W = [a, b] for a G in vio.
+            Form::Always(_) if e == Eval::Vio => (t1.min(s.b) - t0.max(s.a)).max(0.0),
+            _ => 0.0,
+        };
+    }
+    (dc, dd)
+}
+
+impl<'a> Product<'a> {
+    /// The product of an agent's transition system and automaton.
+    pub fn new(
+        mission: &'a CheckedMission,
+        agent: &'a Agent,
+        wts: &'a Wts,
+        tahd: &'a Tahd,
+    ) -> Product<'a> {
+        let t_star = tahd
+            .monitors
+            .iter()
+            .flat_map(|m| {
+                let s = &m.sub;
+                let window_end = matches!(s.form, Form::Always(_))
+                    .then_some(s.b)
+                    .filter(|b| b.is_finite());
+                [Some(s.a), window_end]
+            })
+            .flatten()
+            .fold(0.0, f64::max);
+        Product {
+            mission,
+            agent,
+            wts,
+            tahd,
+            t_star,
+            blocked: Vec::new(),
+            label_budget: MAX_SEARCH_LABELS,
+            from_here: timing::NominalLoop::new(
+                &mission.dynamics[agent.dynamics],
+                mission.simulation.dt,
+            )
+            .map(|lp| {
+                let x = crate::wts::center(mission, agent.start);
+                let steps = timing::first_steps(mission, wts, &lp, &x, agent.start, true);
+                (agent.start, steps)
+            }),
+        }
+    }
+
+    /// The product state at the start of the mission: the agent's start
+    /// region with the location reached by reading its labels at time 0.
+    pub fn initial(&self) -> Option<Start> {
+        let r = self.agent.start;
+        match self
+            .tahd
+            .step(self.tahd.initial(), &|p| self.mission.holds(p, r), 0.0)
+        {
+            Step::To(location) => Some(Start {
+                state: State {
+                    region: r,
+                    location,
+                },
+                tau: 0.0,
+                dc: 0.0,
+                dd: 0.0,
+            }),
+            _ => None,
+        }
+    }
+
+    /// The duration of a transition; for the first step of a run from the
+    /// region [`Product::from_here`] is about, the duration from where the
+    /// agent is.
+    pub fn duration(&self, t: &crate::wts::Transition, first: bool) -> f64 {
+        match &self.from_here {
+            Some((here, steps)) if first && *here == t.from => steps
+                .iter()
+                .find(|(r, _)| *r == t.to)
+                .map_or(t.duration, |&(_, d)| d),
+            _ => t.duration,
+        }
+    }
+
+    /// Successors of a product state at time `tau`: `(state, arrival time)`;
+    /// `first` for the search's start label.
+    fn successors(&self, s: State, tau: f64, first: bool, out: &mut Vec<(State, f64)>) {
+        out.clear();
+        for t in self.wts.outgoing(s.region) {
+            if self.blocked.contains(&t.to) {
+                continue;
+            }
+            let arrive = tau + self.duration(t, first);
+            let to = t.to;
+            if let Step::To(location) =
+                self.tahd
+                    .step(s.location, &|p| self.mission.holds(p, to), arrive)
+            {
+                out.push((
+                    State {
+                        region: to,
+                        location,
+                    },
+                    arrive,
+                ));
+            }
+        }
+    }
+}
+
+/// An agent's transition system and automaton, built once; its products
+/// borrow them.
+pub struct AgentModel {
+    /// The WTS of the agent's plant.
+    pub wts: Wts,
+    /// The agent's TAhd.
+    pub tahd: Tahd,
+}
+
+impl AgentModel {
+    /// Builds the WTS and the TAhd of an agent.
+    pub fn build(m: &CheckedMission, agent: &Agent) -> AgentModel {
+        AgentModel {
+            wts: Wts::build(m, &m.dynamics[agent.dynamics]).0,
+            tahd: Tahd::build(m, agent),
+        }
+    }
+
+    /// The product of the two, for `agent` of `m` (the ones it was built for).
+    pub fn product<'a>(&'a self, m: &'a CheckedMission, agent: &'a Agent) -> Product<'a> {
+        Product::new(m, agent, &self.wts, &self.tahd)
+    }
+}
+
+/// Plans for one agent of a checked mission from its start: builds the WTS,
+/// the TAhd and the product, searches, and on failure explains why.
+pub fn plan_agent(
+    m: &CheckedMission,
+    agent: &Agent,
+    h: f64,
+    search: Search,
+) -> Result<Plan, Diagnostic> {
+    plan_from_start(&AgentModel::build(m, agent).product(m, agent), h, search)
+}
+
+/// [`plan_agent`] on a product already built.
+pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<Plan, Diagnostic> {
+    let (m, agent) = (product.mission, product.agent);
+    let Some(start) = product.initial() else {
+        return Err(Diagnostic::new(
+            Code::HardInfeasible,
+            agent.span,
+            "the start region violates the hard specification",
+        ));
+    };
+    match product.plan(start, h, search) {
+        Ok(p) => Ok(p),
+        Err((NoPlan::Budget, stats)) => {
+            let d = Diagnostic::new(
+                Code::SearchBudget,
+                agent.span,
+                format!(
+                    "the {} plan search of agent `{}` created more than {} labels over {} product states without reaching an accepting one",
+                    search.as_str(),
+                    agent.name,
+                    product.label_budget,
+                    stats.product_states
+                ),
+            );
+            // The paper's search keeps one label per state: it ends quickly,
+            // and may have a plan where the exact search is too large.
+            let fallback = (search == Search::Exact)
+                .then(|| product.plan(start, h, Search::Paper).ok())
+                .flatten();
+            Err(match fallback {
+                Some(p) => d.help(format!(
+                    "`--search paper` finds a plan of dh = {:.6} ({} steps), which may not be the least violating; or coarsen the partition or simplify the specification",
+                    p.dh,
+                    p.steps.len()
+                )),
+                None => d.help("coarsen the partition or simplify the specification; large time bounds (a point window at a large time, a long `G` window) make the exact search large"),
+            })
+        }
+        Err((NoPlan::Infeasible, _)) => {
+            if search == Search::Paper && product.plan(start, h, Search::Exact).is_ok() {
+                return Err(Diagnostic::new(
+                    Code::PaperSearchMissed,
+                    agent.span,
+                    format!("the paper's search finds no plan for agent `{}`, but one exists", agent.name),
+                )
+                .help("use `--search exact` (the default), which keeps every label that may lead to the optimum"));
+            }
+            Err(diagnose_within(m, agent, product.wts, MAX_SEARCH_LABELS))
+        }
+    }
+}

@@ -1,0 +1,144 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! Large time bounds: the exact search stays small where labels can no
+//! longer matter, `check` decides feasibility on the hard part when the full
+//! product is large, and a search over budget says so and offers the paper
+//! search's plan.
+
+use missionc_compiler::model::CheckedMission;
+use missionc_compiler::plan::{plan_from_start, Product, Search};
+use missionc_compiler::tahd::Tahd;
+use missionc_compiler::wts::Wts;
+use missionc_compiler::{check_with, Options};
+use missionc_diagnostics::{Code, Severity};
+
+/// Regions `s`, `g` (label `goal`) and `a` on a line, with explicit
+/// transitions `s <-> g` of 1.25 and `s <-> a` of 0.75 (sums of quarters are
+/// exact in `f64`).
+fn line(hard: &str, soft: &str) -> String {
+    format!(
+        "adjacency explicit;\n\
+         dynamics d {{ A = [[0]]; B = [[1]]; u_max = 1; }}\n\
+         region a = box [0] .. [1];\n\
+         region s = box [1] .. [2];\n\
+         region g = box [2] .. [3] label goal;\n\
+         transition s -> g : 1.25; transition g -> s : 1.25;\n\
+         transition s -> a : 0.75; transition a -> s : 0.75;\n\
+         agent x {{ dynamics d; start s; hard: {hard}; soft: {soft}; }}\n"
+    )
+}
+
+fn mission(text: &str) -> CheckedMission {
+    let c = check_with(text, Options { feasibility: false });
+    c.mission
+        .unwrap_or_else(|| panic!("{text}\n{:#?}", c.diagnostics))
+}
+
+/// The earliest arrival at `g` no earlier than `b`, by closed form: a run
+/// reaches `g` at `1.25 + 2.5 i + 1.5 j` for any `i, j ≥ 0` (cycles through
+/// `g` and through `a`).
+fn earliest_at_goal(b: f64) -> f64 {
+    (0..=(b / 1.5) as i64 + 1)
+        .map(|j| {
+            let rest = b - 1.25 - 1.5 * j as f64;
+            let i = if rest <= 0.0 {
+                0.0
+            } else {
+                (rest / 2.5).ceil()
+            };
+            1.25 + 2.5 * i + 1.5 * j as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn a_point_window_at_a_large_time_is_planned_exactly() {
+    for b in [5000.1, 20000.3] {
+        let m = mission(&line("true", &format!("F[{b}, {b}] goal")));
+        let agent = &m.agents[0];
+        let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+        let tahd = Tahd::build(&m, agent);
+        let product = Product::new(&m, agent, &wts, &tahd);
+        let p = plan_from_start(&product, 1.0, Search::Exact).unwrap_or_else(|d| panic!("{d:?}"));
+        let late = earliest_at_goal(b) - b;
+        assert!(late > 0.0);
+        assert!(
+            (p.dc - late).abs() < 1e-6,
+            "b = {b}: the plan is late by {}, the earliest arrival by {late}",
+            p.dc
+        );
+        assert!(p.stats.labels_created < 1_000_000, "{:?}", p.stats);
+    }
+}
+
+#[test]
+fn check_decides_a_hard_deadline_behind_a_large_soft_window() {
+    // The soft point window makes the full product large; the hard deadline
+    // cannot be met at all (g is 1.25 away).
+    let text = line("F <= 1 goal", "F[50000, 50000] goal");
+    let c = check_with(&text, Options { feasibility: true });
+    assert!(
+        c.diagnostics.iter().any(|d| d.code == Code::HardInfeasible),
+        "{:#?}",
+        c.diagnostics
+    );
+    // Met in time, the hard part is feasible: no error, whatever the soft
+    // part costs.
+    let text = line("F <= 2 goal", "F[50000, 50000] goal");
+    let c = check_with(&text, Options { feasibility: true });
+    assert!(
+        c.diagnostics.iter().all(|d| d.severity != Severity::Error),
+        "{:#?}",
+        c.diagnostics
+    );
+}
+
+#[test]
+fn a_long_hard_window_is_undecided_by_check_with_a_warning() {
+    // A run must keep moving through `G[0, 1e6]`: far beyond check's budget.
+    let text = line("G[0, 1e6] !goal", "true");
+    let c = check_with(&text, Options { feasibility: true });
+    let d = c
+        .diagnostics
+        .iter()
+        .find(|d| d.code == Code::FeasibilityUndecided)
+        .unwrap_or_else(|| panic!("{:#?}", c.diagnostics));
+    assert_eq!(d.severity, Severity::Warning);
+    assert!(c.diagnostics.iter().all(|d| d.severity != Severity::Error));
+}
+
+#[test]
+fn an_exact_search_over_budget_offers_the_paper_searchs_plan() {
+    // At `x` the paper keeps the later label with the lower `dh` (through
+    // `y`) and pays for it after; the exact search keeps both.
+    let m = mission(
+        "adjacency explicit;\n\
+         dynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n\
+         region s = box [0] .. [1]; region w = box [1] .. [2] label wet;\n\
+         region y = box [2] .. [3]; region x = box [3] .. [4]; region g = box [4] .. [5];\n\
+         transition s -> w : 1; transition w -> x : 1; transition s -> y : 2.25;\n\
+         transition y -> x : 2.25; transition x -> g : 2;\n\
+         agent a { dynamics d; start s; hard: true; soft: G !wet && F <= 5 g; }\n",
+    );
+    let agent = &m.agents[0];
+    let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+    let tahd = Tahd::build(&m, agent);
+    let mut product = Product::new(&m, agent, &wts, &tahd);
+    let start = product.initial().unwrap();
+    let paper = product.plan(start, 0.5, Search::Paper).unwrap();
+    let exact = product.plan(start, 0.5, Search::Exact).unwrap();
+    assert!(
+        exact.stats.labels_created > paper.stats.labels_created,
+        "exact {:?} paper {:?}",
+        exact.stats,
+        paper.stats
+    );
+    // Room for the paper's labels, not for the exact search's.
+    product.label_budget = paper.stats.labels_created;
+    let d = plan_from_start(&product, 0.5, Search::Exact).unwrap_err();
+    assert_eq!(d.code, Code::SearchBudget);
+    let help = d.help.unwrap();
+    assert!(help.contains("--search paper"), "{help}");
+    assert!(help.contains(&format!("{:.6}", paper.dh)), "{help}");
+    // The paper search itself fits.
+    assert!(plan_from_start(&product, 0.5, Search::Paper).is_ok());
+}

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Runs every fuzz target for SECONDS (default 60) each, on nightly, seeded
+# from examples/. Uses cargo-fuzz when it is installed, else builds the
+# targets with the same coverage instrumentation through plain cargo (no
+# sanitizer: the code is safe Rust; what is looked for is a panic, a timeout
+# over 10 s or memory over 2 GiB). A finding is left in fuzz/artifacts/TARGET/
+# and fails the script; CONTRIBUTING.md says how to turn it into a regression.
+set -euo pipefail
+cd "$(dirname "$0")"
+seconds="${1:-60}"
+targets=(check_bytes structured lsp_frames)
+
+if ! cargo +nightly --version >/dev/null 2>&1; then
+  echo "fuzz: skipped (no nightly toolchain; rustup toolchain install nightly)"
+  exit 0
+fi
+
+# Seed corpora: the examples as files, and framed didOpen messages of them.
+mkdir -p corpus/check_bytes corpus/structured corpus/lsp_frames
+for f in ../examples/*.mission ../examples/errors/*.mission; do
+  cp "$f" "corpus/check_bytes/$(basename "$f")"
+  python3 - "$f" > "corpus/lsp_frames/$(basename "$f").lsp" <<'PY' || true
+import json, sys
+text = open(sys.argv[1], encoding="utf-8", errors="replace").read()
+uri = "file:///fuzz.mission"
+msgs = [
+    {"jsonrpc": "2.0", "method": "textDocument/didOpen",
+     "params": {"textDocument": {"uri": uri, "languageId": "mission", "version": 1, "text": text}}},
+    {"jsonrpc": "2.0", "id": 1, "method": "textDocument/hover",
+     "params": {"textDocument": {"uri": uri}, "position": {"line": 3, "character": 8}}},
+    {"jsonrpc": "2.0", "id": 2, "method": "textDocument/completion",
+     "params": {"textDocument": {"uri": uri}, "position": {"line": 5, "character": 2}}},
+]
+out = sys.stdout.buffer
+for m in msgs:
+    body = json.dumps(m).encode()
+    out.write(b"Content-Length: %d\r\n\r\n" % len(body) + body)
+PY
+done
+
+flags=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1)
+if command -v cargo-fuzz >/dev/null 2>&1; then
+  for t in "${targets[@]}"; do
+    echo "fuzz: $t for ${seconds}s (cargo fuzz)"
+    cargo +nightly fuzz run "$t" "corpus/$t" -- "${flags[@]}"
+  done
+else
+  export RUSTFLAGS="--cfg fuzzing -Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
+-Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
+-Cllvm-args=-sanitizer-coverage-trace-compares -Cdebug-assertions -Coverflow-checks"
+  # An explicit target keeps the instrumentation off build scripts and
+  # proc macros, as cargo-fuzz does.
+  host="$(rustc +nightly -vV | sed -n 's/^host: //p')"
+  cargo +nightly build --release --bins --target "$host"
+  for t in "${targets[@]}"; do
+    echo "fuzz: $t for ${seconds}s"
+    mkdir -p "artifacts/$t"
+    "target/$host/release/$t" "${flags[@]}" -artifact_prefix="artifacts/$t/" "corpus/$t"
+  done
+fi
