@@ -107,8 +107,14 @@ pub fn check_models_cached(
         .plants
         .retain(|(p, _, _)| used.iter().any(|&d| m.dynamics[d] == *p));
     for &d in &used {
+        if cache.cancel.is_cancelled() {
+            return Vec::new();
+        }
         if !cache.plants.iter().any(|(p, _, _)| *p == m.dynamics[d]) {
-            let (wts, diags) = crate::wts::Wts::build(m, &m.dynamics[d]);
+            let (wts, diags) = crate::wts::Wts::build_cancellable(m, &m.dynamics[d], &cache.cancel);
+            if cache.cancel.is_cancelled() {
+                return Vec::new(); // possibly incomplete: not cached
+            }
             cache.built += 1;
             cache.plants.push((m.dynamics[d].clone(), wts, diags));
         }
@@ -123,7 +129,7 @@ pub fn check_models_cached(
     }
     if options.feasibility && !out.iter().any(Diagnostic::is_error) {
         // Infeasibility is an input error too (INTERFACES.md, exit code 1).
-        out.extend(crate::plan::check_feasibility(m, &plants));
+        out.extend(crate::plan::check_feasibility(m, &plants, &cache.cancel));
     }
     out
 }
@@ -139,6 +145,10 @@ pub struct ModelCache {
     inputs: Option<WtsInputs>,
     plants: Vec<(Dynamics, crate::wts::Wts, Vec<Diagnostic>)>,
     built: usize,
+    /// Polled between transition systems and by the feasibility searches: once
+    /// raised, [`check_models_cached`] returns early with incomplete
+    /// diagnostics, for the caller to discard (what it built stays cached).
+    pub cancel: crate::cancel::Cancel,
 }
 
 impl ModelCache {

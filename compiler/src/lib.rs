@@ -5,6 +5,7 @@
 //! The compiler is pure: it takes text and returns values and diagnostics.
 //! Only the `missionc` binary reads files and chooses exit codes.
 
+pub mod cancel;
 pub mod check;
 pub mod emit;
 #[doc(hidden)]

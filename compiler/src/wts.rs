@@ -78,6 +78,16 @@ impl Wts {
     /// that leaves `π_s ∪ π_g`, a target it cannot reach) and errors (`B`
     /// not of full row rank with automatic transitions) are returned beside.
     pub fn build(m: &CheckedMission, plant: &Dynamics) -> (Wts, Vec<Diagnostic>) {
+        Wts::build_cancellable(m, plant, &crate::cancel::Cancel::default())
+    }
+
+    /// [`Wts::build`], polling `cancel` between transitions: once it is
+    /// raised the result is incomplete, for the caller to discard.
+    pub fn build_cancellable(
+        m: &CheckedMission,
+        plant: &Dynamics,
+        cancel: &crate::cancel::Cancel,
+    ) -> (Wts, Vec<Diagnostic>) {
         let mut diags = Vec::new();
         let mut map: HashMap<(u32, u32), Transition> = HashMap::new();
         if m.adjacency_auto && m.regions.len() > 1 {
@@ -97,7 +107,10 @@ impl Wts {
                         let mut budget = MAX_INTEGRATION_BUDGET;
                         // The first unproven transition and how many there are.
                         let (mut unproven, mut unproven_count) = (None, 0usize);
-                        'pairs: for (a, b) in pairs {
+                        'pairs: for (i, (a, b)) in pairs.into_iter().enumerate() {
+                            if i % 256 == 0 && cancel.is_cancelled() {
+                                break 'pairs;
+                            }
                             for (s, g) in [(a, b), (b, a)] {
                                 match transit_bound(m, &lp, (s, g), &mut budget) {
                                     Ok(bound) => {

@@ -68,3 +68,50 @@ fn cached_diagnostics_are_the_fresh_ones() {
         assert_eq!(cache.built(), built, "{code}: reused");
     }
 }
+
+#[test]
+fn a_cancelled_model_stage_stops_and_caches_nothing_incomplete() {
+    use missionc_compiler::cancel::Cancel;
+    let m = check_language(CASE_STUDY).mission.expect("checks");
+    let mut cache = ModelCache::default();
+    cache.cancel = Cancel::new();
+    cache.cancel.cancel();
+    let cancelled = check_models_cached(&m, Options::default(), &mut cache);
+    assert!(cancelled.is_empty(), "{cancelled:?}");
+    assert_eq!(cache.built(), 0, "nothing built to the end");
+    // The next run, not cancelled, builds and answers as a fresh check.
+    cache.cancel = Cancel::default();
+    let again = check_models_cached(&m, Options::default(), &mut cache);
+    assert_eq!(again, check_models(&m, Options::default()));
+    assert_eq!(cache.built(), 1);
+}
+
+#[test]
+fn a_cancelled_search_ends_early() {
+    use missionc_compiler::cancel::Cancel;
+    use missionc_compiler::plan::{NoPlan, Product, Search};
+    use missionc_compiler::tahd::Tahd;
+    use missionc_compiler::wts::Wts;
+    // A point window far beyond the durations: many labels before it.
+    let text = "adjacency explicit;\n\
+        dynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n\
+        region s = box [0] .. [1]; region g = box [1] .. [2] label goal;\n\
+        transition s -> g : 1.25; transition g -> s : 1.5;\n\
+        agent x { dynamics d; start s; soft: F[20000, 20000] goal; }\n";
+    let m = check_language(text).mission.expect("checks");
+    let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+    let tahd = Tahd::build(&m, &m.agents[0]);
+    let mut product = Product::new(&m, &m.agents[0], &wts, &tahd);
+    let start = product.initial().unwrap();
+    let full = product.plan(start, 0.5, Search::Exact).unwrap();
+    product.cancel = Cancel::new();
+    product.cancel.cancel();
+    match product.plan(start, 0.5, Search::Exact) {
+        Err((NoPlan::Cancelled, stats)) => assert!(
+            stats.labels_expanded < full.stats.labels_expanded,
+            "{stats:?} vs {:?}",
+            full.stats
+        ),
+        other => panic!("{other:?}"),
+    }
+}

@@ -123,12 +123,16 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
     connection.initialize_finish(id, init).map_err(protocol)?;
     let (jobs, job_rx) = crossbeam_channel::unbounded();
     let (done_tx, done) = crossbeam_channel::unbounded();
+    let running = worker::Running::default();
     std::thread::Builder::new()
         .name("missionc-analysis".into())
         .stack_size(ANALYSIS_STACK_BYTES)
-        .spawn(move || worker::worker(&job_rx, &done_tx))
+        .spawn({
+            let running = running.clone();
+            move || worker::worker(&job_rx, &done_tx, &running)
+        })
         .map_err(|e| format!("cannot start the analysis thread: {e}"))?;
-    let mut server = Server::new(connection.sender.clone(), jobs, grace);
+    let mut server = Server::new(connection.sender.clone(), jobs, running, grace);
     // After `shutdown`, only `exit` (or the end of the input) is expected;
     // other requests get InvalidRequest, as LSP asks.
     let mut shut_down = false;

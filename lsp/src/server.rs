@@ -4,7 +4,7 @@
 use crate::analysis::Analysis;
 use crate::features;
 use crate::view::{self, Edit, View};
-use crate::worker::{Done, Job};
+use crate::worker::{Done, Job, Running};
 use crate::CHECKED;
 use crossbeam_channel::Sender;
 use lsp_server::{ErrorCode, Message, Notification, Request, Response};
@@ -62,6 +62,8 @@ impl From<view::Stale> for Failure {
 pub(crate) struct Server {
     out: Sender<Message>,
     jobs: Sender<Job>,
+    /// The model stage running now, cancelled when its document changes.
+    running: Running,
     docs: HashMap<String, Doc>,
     analyses: HashMap<String, Analysis>,
     /// Requests waiting for the language stage of their document's version.
@@ -121,7 +123,12 @@ fn apply(lines: &mut LineIndex, change: lsp::TextDocumentContentChangeEvent) -> 
 }
 
 impl Server {
-    pub(crate) fn new(out: Sender<Message>, jobs: Sender<Job>, grace: Duration) -> Server {
+    pub(crate) fn new(
+        out: Sender<Message>,
+        jobs: Sender<Job>,
+        running: Running,
+        grace: Duration,
+    ) -> Server {
         let (janitor, garbage) = crossbeam_channel::unbounded::<Analysis>();
         // If the thread cannot start, analyses are dropped where they are.
         let _ = std::thread::Builder::new()
@@ -130,6 +137,7 @@ impl Server {
         Server {
             out,
             jobs,
+            running,
             docs: HashMap::new(),
             analyses: HashMap::new(),
             waiting: Vec::new(),
@@ -256,6 +264,14 @@ impl Server {
                 revision: doc.revision,
                 text: doc.lines.text().to_string(),
             });
+            // An older version's model stage would be thrown away: stop it.
+            if let Ok(r) = self.running.lock() {
+                if let Some((uri, cancel)) = r.as_ref() {
+                    if uri == key {
+                        cancel.cancel();
+                    }
+                }
+            }
         }
     }
 

@@ -5,11 +5,16 @@
 use crate::analysis::{self, Analysis};
 use crate::{index, reparse};
 use crossbeam_channel::{Receiver, Sender};
+use missionc_compiler::cancel::Cancel;
 use missionc_compiler::ModelCache;
 use missionc_diagnostics::{Diagnostic, LineIndex};
 use missionc_grammar::{ast, Parsed};
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// The document whose model stage runs now, and the flag that cancels it:
+/// the server raises it when a newer version of that document arrives.
+pub(crate) type Running = std::sync::Arc<std::sync::Mutex<Option<(String, Cancel)>>>;
 
 /// A version to analyse.
 pub(crate) struct Job {
@@ -63,7 +68,7 @@ fn language(base: Option<Base>, job: &Job) -> (Analysis, analysis::Stage) {
 }
 
 /// Analyses queued versions until the job channel closes.
-pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
+pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>, running: &Running) {
     let mut queue: Vec<Job> = Vec::new();
     let mut bases: HashMap<String, Base> = HashMap::new();
     let mut caches: HashMap<String, (u64, ModelCache)> = HashMap::new();
@@ -127,6 +132,18 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
         if cache.0 != job.generation {
             *cache = (job.generation, ModelCache::default());
         }
+        let cancel = Cancel::new();
+        cache.1.cancel = cancel.clone();
+        if let Ok(mut r) = running.lock() {
+            *r = Some((job.uri.clone(), cancel.clone()));
+        }
+        // A version queued before the flag was published cancels it now.
+        while let Ok(j) = jobs.try_recv() {
+            if j.uri == job.uri {
+                cancel.cancel();
+            }
+            take(&mut queue, j);
+        }
         let diagnostics = catch_unwind(AssertUnwindSafe(|| {
             analysis::models(&job.text, &mission, first.clone(), &mut cache.1)
         }))
@@ -134,6 +151,12 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>) {
             cache.1 = ModelCache::default();
             first
         });
+        if let Ok(mut r) = running.lock() {
+            *r = None;
+        }
+        if cancel.is_cancelled() {
+            continue; // superseded while it ran: the newer version is queued
+        }
         let sent = done.send(Done::Models {
             uri: job.uri,
             generation: job.generation,

@@ -2,6 +2,7 @@
 //! infeasible agent.
 
 use super::{NoPlan, Product, Search};
+use crate::cancel::Cancel;
 use crate::mitl::{Form, Part, TIME_EPS};
 use crate::model::{Agent, CheckedMission, RegionId};
 use crate::tahd::Tahd;
@@ -36,11 +37,18 @@ pub const CHECK_TAHD_LOCATIONS: u64 = 1 << 16;
 /// Agents whose automaton could exceed [`CHECK_TAHD_LOCATIONS`] are left to
 /// `plan`. `plants` holds the transition systems already built, by dynamics
 /// index; the others are built here.
-pub fn check_feasibility(m: &CheckedMission, plants: &HashMap<usize, &Wts>) -> Vec<Diagnostic> {
+pub fn check_feasibility(
+    m: &CheckedMission,
+    plants: &HashMap<usize, &Wts>,
+    cancel: &Cancel,
+) -> Vec<Diagnostic> {
     let mut out = Vec::new();
     let mut budget = CHECK_SEARCH_LABELS;
     let mut built: HashMap<usize, Wts> = HashMap::new();
     for agent in &m.agents {
+        if cancel.is_cancelled() {
+            return out;
+        }
         let bound = crate::mitl::location_bound(
             agent.hard.subformulas.iter().chain(&agent.soft.subformulas),
         );
@@ -61,6 +69,7 @@ pub fn check_feasibility(m: &CheckedMission, plants: &HashMap<usize, &Wts>) -> V
             let tahd = Tahd::build(m, agent);
             let mut product = Product::new(m, agent, wts, &tahd);
             product.label_budget = budget;
+            product.cancel = cancel.clone();
             let Some(start) = product.initial() else {
                 continue;
             };
@@ -75,7 +84,11 @@ pub fn check_feasibility(m: &CheckedMission, plants: &HashMap<usize, &Wts>) -> V
                     continue;
                 }
                 Err((NoPlan::Budget, _)) => budget = 0,
+                Err((NoPlan::Cancelled, _)) => return out,
             }
+        }
+        if cancel.is_cancelled() {
+            return out;
         }
         match hard_feasible(m, agent, wts, agent.hard.subformulas.clone(), CHECK_HARD_LABELS) {
             Some(true) => {}
@@ -231,7 +244,7 @@ fn hard_feasible(
     match p.plan(st, 0.5, Search::Exact) {
         Ok(_) => Some(true),
         Err((NoPlan::Infeasible, _)) => Some(false),
-        Err((NoPlan::Budget, _)) => None,
+        Err((NoPlan::Budget | NoPlan::Cancelled, _)) => None,
     }
 }
 

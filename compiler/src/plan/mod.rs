@@ -124,6 +124,8 @@ pub enum NoPlan {
     Infeasible,
     /// [`MAX_SEARCH_LABELS`] was reached.
     Budget,
+    /// [`Product::cancel`] was raised.
+    Cancelled,
 }
 
 /// The product of an agent's WTS and TAhd, and the searches over it.
@@ -148,6 +150,8 @@ pub struct Product<'a> {
     /// that region when a search starts there. [`Product::new`] sets it for
     /// the centre of the start region, where every agent starts.
     pub from_here: Option<(RegionId, Vec<(RegionId, f64)>)>,
+    /// Polled by the searches (never raised by default).
+    pub cancel: crate::cancel::Cancel,
 }
 
 /// Cost increments of one step charged by the source location (§4).
@@ -198,6 +202,7 @@ impl<'a> Product<'a> {
             t_star,
             blocked: Vec::new(),
             label_budget: MAX_SEARCH_LABELS,
+            cancel: crate::cancel::Cancel::default(),
             from_here: timing::NominalLoop::new(
                 &mission.dynamics[agent.dynamics],
                 mission.simulation.dt,
@@ -317,6 +322,11 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
     };
     match product.plan(start, h, search) {
         Ok(p) => Ok(p),
+        Err((NoPlan::Cancelled, _)) => Err(Diagnostic::new(
+            Code::SearchBudget,
+            agent.span,
+            format!("the plan search of agent `{}` was cancelled", agent.name),
+        )),
         Err((NoPlan::Budget, stats)) => {
             let d = Diagnostic::new(
                 Code::SearchBudget,

@@ -35,6 +35,9 @@ struct Label {
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// Expansions between two polls of [`Product::cancel`].
+const CANCEL_POLL: usize = 1024;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Entry {
     dh: f64,
@@ -242,6 +245,10 @@ impl Product<'_> {
                 continue;
             }
             stats.labels_expanded += 1;
+            if stats.labels_expanded % CANCEL_POLL == 0 && self.cancel.is_cancelled() {
+                stats.product_states = states(&paper, &fronts);
+                return Err((NoPlan::Cancelled, stats));
+            }
             if self.tahd.accepting(cur.state.location) {
                 stats.product_states = states(&paper, &fronts);
                 return Ok(self.reconstruct(&labels, e.label, h, stats));

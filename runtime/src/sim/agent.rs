@@ -188,7 +188,9 @@ impl Agent<'_> {
                         NoPlan::Infeasible => {
                             "no plan from here: its hard specification can no longer be met"
                         }
-                        NoPlan::Budget => "no plan from here within the search's label budget",
+                        NoPlan::Budget | NoPlan::Cancelled => {
+                            "no plan from here within the search's label budget"
+                        }
                     };
                     if !self.no_plan {
                         self.trace.events.push(Event {
