@@ -4,6 +4,7 @@
 //! here.
 
 mod commands;
+mod input;
 mod output;
 pub mod plot;
 pub mod render;
@@ -11,7 +12,6 @@ pub mod verify;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use missionc_compiler::emit;
-use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use missionc_diagnostics::{Code, Diagnostic, Severity, Span};
 use render::MessageFormat;
 use std::io::{IsTerminal, Write};
@@ -247,38 +247,30 @@ fn usage_error(msg: &str) -> i32 {
 }
 
 fn read_source(path: &Path) -> Result<Source, i32> {
-    let name = path.display().to_string();
-    let meta =
-        std::fs::metadata(path).map_err(|e| usage_error(&format!("cannot read `{name}`: {e}")))?;
-    if meta.is_dir() {
-        return Err(usage_error(&format!(
-            "`{name}` is a directory, not a mission file"
-        )));
-    }
-    if meta.len() > MAX_FILE_BYTES as u64 {
-        let d = missionc_grammar::parse::file_too_large(meta.len() as usize);
-        return Ok(Source {
-            name,
-            text: String::new(),
-            encoding: Some(d),
-        });
-    }
-    // Read at most the limit even if the file grew since `metadata`.
-    let mut bytes = Vec::new();
-    let file = std::fs::File::open(path)
-        .map_err(|e| usage_error(&format!("cannot read `{name}`: {e}")))?;
-    use std::io::Read;
-    file.take(MAX_FILE_BYTES as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| usage_error(&format!("cannot read `{name}`: {e}")))?;
-    if bytes.len() > MAX_FILE_BYTES {
-        let d = missionc_grammar::parse::file_too_large(bytes.len());
-        return Ok(Source {
-            name,
-            text: String::new(),
-            encoding: Some(d),
-        });
-    }
+    let name = if input::is_stdin(path) {
+        "<stdin>".to_string()
+    } else {
+        path.display().to_string()
+    };
+    let bytes = match input::read_bounded(path) {
+        Ok(b) => b,
+        Err(input::ReadError::TooLarge(n)) => {
+            let d = missionc_grammar::parse::file_too_large(n as usize);
+            return Ok(Source {
+                name,
+                text: String::new(),
+                encoding: Some(d),
+            });
+        }
+        Err(input::ReadError::NotAFile(what)) => {
+            return Err(usage_error(&format!(
+                "`{name}` is {what}, not a mission file; read standard input with `-`"
+            )))
+        }
+        Err(input::ReadError::Io(e)) => {
+            return Err(usage_error(&format!("cannot read `{name}`: {e}")))
+        }
+    };
     match String::from_utf8(bytes) {
         Ok(text) => Ok(Source {
             name,
@@ -397,6 +389,14 @@ fn compile(
     format: Format,
     output: &Option<PathBuf>,
 ) -> i32 {
+    if let Some(out) = output {
+        if output::same_file(file, out) {
+            return usage_error(&format!(
+                "refusing to write the output over the input `{}`",
+                file.display()
+            ));
+        }
+    }
     let (src, checked) = match load(fmt, file) {
         Ok(x) => x,
         Err(code) => return code,

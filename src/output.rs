@@ -3,12 +3,22 @@
 use std::io::Write;
 use std::path::Path;
 
-/// Whether `a` and `b` name the same existing file (by canonical path).
+/// Whether `a` and `b` name the same existing file: the same canonical path,
+/// or (on Unix) the same device and inode, which also catches hard links.
 pub fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
+    if let (Ok(x), Ok(y)) = (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        if x == y {
+            return true;
+        }
     }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+    }
+    false
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same directory

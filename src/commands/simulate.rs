@@ -246,20 +246,13 @@ pub(crate) fn run(
     code
 }
 
-/// An operator script's text: a regular file of at most `MAX_FILE_BYTES`
-/// (a FIFO or `/dev/zero` would hang or exhaust memory).
+/// An operator script's text: a regular file (or standard input) of at most
+/// `MAX_FILE_BYTES` (a FIFO or `/dev/zero` would hang or exhaust memory).
 fn read_script(path: &Path) -> Result<String, String> {
-    use std::io::Read;
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file".into());
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_FILE_BYTES as u64 + 1).read_to_end(&mut bytes))
-        .map_err(|e| e.to_string())?;
-    if bytes.len() > MAX_FILE_BYTES {
-        return Err(format!("larger than {MAX_FILE_BYTES} bytes"));
-    }
+    let bytes = crate::input::read_bounded(path).map_err(|e| match e {
+        crate::input::ReadError::Io(e) => e,
+        crate::input::ReadError::NotAFile(what) => what.to_string(),
+        crate::input::ReadError::TooLarge(_) => format!("larger than {MAX_FILE_BYTES} bytes"),
+    })?;
     String::from_utf8(bytes).map_err(|_| "not UTF-8".to_string())
 }

@@ -1,0 +1,78 @@
+//! Reading inputs safely: regular files or standard input only (a FIFO would
+//! block, `/dev/zero` would never end), and never more than the limit.
+
+use missionc_diagnostics::limits::MAX_FILE_BYTES;
+use std::io::Read;
+use std::path::Path;
+
+/// Why an input could not be read.
+#[derive(Debug)]
+pub enum ReadError {
+    /// It could not be opened or read (the OS's reason).
+    Io(String),
+    /// A directory, or not a regular file (a FIFO, a device, a socket).
+    NotAFile(&'static str),
+    /// More than [`MAX_FILE_BYTES`]; its size as far as read.
+    TooLarge(u64),
+}
+
+/// Whether `path` names standard input: `-` or `/dev/stdin`.
+pub fn is_stdin(path: &Path) -> bool {
+    path == Path::new("-") || path == Path::new("/dev/stdin")
+}
+
+/// The bytes of a regular file or of standard input, at most
+/// [`MAX_FILE_BYTES`] (checked against the size first, and while reading,
+/// in case the file grows).
+pub fn read_bounded(path: &Path) -> Result<Vec<u8>, ReadError> {
+    let limit = MAX_FILE_BYTES as u64;
+    let mut bytes = Vec::new();
+    if is_stdin(path) {
+        std::io::stdin()
+            .lock()
+            .take(limit + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| ReadError::Io(e.to_string()))?;
+    } else {
+        let meta = std::fs::metadata(path).map_err(|e| ReadError::Io(e.to_string()))?;
+        if meta.is_dir() {
+            return Err(ReadError::NotAFile("a directory"));
+        }
+        if !meta.is_file() {
+            return Err(ReadError::NotAFile(
+                "not a regular file (a FIFO, a device or a socket)",
+            ));
+        }
+        if meta.len() > limit {
+            return Err(ReadError::TooLarge(meta.len()));
+        }
+        std::fs::File::open(path)
+            .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+            .map_err(|e| ReadError::Io(e.to_string()))?;
+    }
+    if bytes.len() as u64 > limit {
+        return Err(ReadError::TooLarge(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn special_files_are_refused_without_reading() {
+        assert!(matches!(
+            read_bounded(Path::new("/dev/zero")),
+            Err(ReadError::NotAFile(_))
+        ));
+        assert!(matches!(
+            read_bounded(Path::new("/")),
+            Err(ReadError::NotAFile("a directory"))
+        ));
+        assert!(matches!(
+            read_bounded(Path::new("/no/such/file")),
+            Err(ReadError::Io(_))
+        ));
+    }
+}
