@@ -321,6 +321,9 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
         bmc_steps: a.bmc_steps,
         with_shield: a.with_shield,
     };
+    // z3's own memory, capped so that a hard problem answers unknown rather
+    // than exhaust the machine.
+    missionc_verifier::solver::limit_memory(missionc_verifier::solver::MAX_Z3_MEMORY_MB);
     let z3 = Z3 {
         timeout_ms: a.timeout_ms,
         deadline: a

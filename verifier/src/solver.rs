@@ -54,6 +54,21 @@ pub const BUDGET_SPENT: &str = "the time budget of the command (--budget-ms) was
 /// The default time limit of one z3 problem.
 pub const DEFAULT_TIMEOUT_MS: u32 = 20_000;
 
+/// The memory z3 may take, in MiB (`memory_max_size`): with the rest of
+/// `verify`, under the 2 GiB a command may use. Past it, a problem answers
+/// unknown with z3's reason instead of exhausting the machine.
+pub const MAX_Z3_MEMORY_MB: u32 = 1536;
+
+/// Caps the memory of every z3 problem this process poses, in MiB (a
+/// global z3 parameter: call it before solving).
+pub fn limit_memory(mb: u32) {
+    MEMORY_CAP_MB.store(mb, std::sync::atomic::Ordering::Relaxed);
+    z3::set_global_param("memory_max_size", &mb.to_string());
+}
+
+/// The cap [`limit_memory`] set (0: none), for the reasons given.
+static MEMORY_CAP_MB: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
 fn real_const(x: f64) -> Real {
     let (num, k) = decimal(x);
     let den = format!("1{}", "0".repeat(k));
@@ -174,6 +189,23 @@ fn real_value(v: &Real) -> f64 {
 
 impl Solver for Z3 {
     fn solve(&self, p: &Problem) -> Answer {
+        // The z3 crate panics where the library returns no object (a context
+        // that cannot be made within `memory_max_size`): that problem is
+        // unknown, and the run goes on.
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.solve_unguarded(p)))
+            .unwrap_or_else(|_| {
+                let cap = MEMORY_CAP_MB.load(std::sync::atomic::Ordering::Relaxed);
+                Answer::Unknown(if cap > 0 {
+                    format!("z3 failed to set up the problem (out of memory? its cap is {cap} MiB)")
+                } else {
+                    "z3 failed to set up the problem".to_string()
+                })
+            })
+    }
+}
+
+impl Z3 {
+    fn solve_unguarded(&self, p: &Problem) -> Answer {
         if !p.finite() {
             return Answer::Unknown("a coefficient is not a finite number".into());
         }
@@ -194,7 +226,10 @@ impl Solver for Z3 {
                 Some(m) => Answer::Sat(tr.values(&m)),
                 None => Answer::Unknown("z3 answered sat without a model".into()),
             },
-            z3::SatResult::Unknown => Answer::Unknown(why.unwrap_or_else(|| "unknown".into())),
+            z3::SatResult::Unknown => Answer::Unknown(
+                why.filter(|w| !w.trim().is_empty())
+                    .unwrap_or_else(|| "z3 answered unknown without a reason".into()),
+            ),
         };
         match &p.objective {
             None => {
