@@ -350,6 +350,14 @@ fn dot_escape(s: &str) -> String {
     s.replace('\\', "\\\\").replace('"', "\\\"")
 }
 
+/// A DOT label of several lines, the one path every `--format dot` label
+/// takes: each line escaped, then joined by DOT's line break `\n` (joining
+/// first would escape the break into a literal backslash).
+fn dot_label<S: AsRef<str>>(lines: &[S]) -> String {
+    let escaped: Vec<String> = lines.iter().map(|l| dot_escape(l.as_ref())).collect();
+    escaped.join("\\n")
+}
+
 /// `--emit tahd` DOT: each node is named by its evaluation and derivatives,
 /// each edge by guard and action; accepting nodes are double circles.
 pub fn tahd_dot(t: &Tahd, edges: &[Edge]) -> String {
@@ -368,23 +376,23 @@ pub fn tahd_dot(t: &Tahd, edges: &[Edge]) -> String {
         };
         let _ = writeln!(
             out,
-            "  L{} [label=\"L{}\\n({})\\ndc={} dd={}\"{shape}];",
+            "  L{} [label=\"{}\"{shape}];",
             l.0,
-            l.0,
-            dot_escape(&eval_text(t, l)),
-            t.dc(l),
-            t.dd(l)
+            dot_label(&[
+                format!("L{}", l.0),
+                format!("({})", eval_text(t, l)),
+                format!("dc={} dd={}", t.dc(l), t.dd(l)),
+            ])
         );
     }
     let _ = writeln!(out, "  init -> L{};", t.initial().0);
     for e in edges {
         let _ = writeln!(
             out,
-            "  L{} -> L{} [label=\"{}\\n{}\"];",
+            "  L{} -> L{} [label=\"{}\"];",
             e.from.0,
             e.to.0,
-            dot_escape(&guard_text(&e.guard)),
-            dot_escape(&e.action)
+            dot_label(&[guard_text(&e.guard), e.action.clone()])
         );
     }
     out.push_str("}\n");
@@ -474,7 +482,7 @@ pub fn wts_dot(m: &CheckedMission, w: &Wts) -> String {
         let _ = writeln!(
             out,
             "  s{i} [label=\"{}\"];",
-            dot_escape(&region_labels(m, r).join("\\n"))
+            dot_label(&region_labels(m, r))
         );
     }
     for t in &w.transitions {
@@ -561,11 +569,12 @@ pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &s
                 };
                 let _ = writeln!(
                     out,
-                    "  p{} [label=\"{} L{}\\nt={:.4}\", shape={shape}{style}];",
+                    "  p{} [label=\"{}\", shape={shape}{style}];",
                     n.index(),
-                    dot_escape(name(s)),
-                    s.location.0,
-                    tau
+                    dot_label(&[
+                        format!("{} L{}", name(s), s.location.0),
+                        format!("t={tau:.4}")
+                    ])
                 );
             }
             for e in gr.edge_indices() {

@@ -1,3 +1,10 @@
-//! One subcommand per file.
+//! One subcommand per file; what they share is in `crate::shared`.
 
+pub(crate) mod check;
+pub(crate) mod compile;
+pub(crate) mod explain;
+pub(crate) mod learn;
+pub(crate) mod lsp;
+pub(crate) mod plan;
 pub(crate) mod simulate;
+pub(crate) mod verify;

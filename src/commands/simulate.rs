@@ -4,7 +4,8 @@
 
 use crate::output::{same_file, write_atomic};
 use crate::render::MessageFormat;
-use crate::{load_mission, plot, usage_error, write_output, Format, EXIT_INPUT};
+use crate::shared::{load_mission, usage_error, write_output};
+use crate::{plot, Report, EXIT_INPUT};
 use missionc_compiler::model::RegionId;
 use missionc_compiler::CheckedMission;
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
@@ -136,12 +137,9 @@ pub(crate) fn run(
     file: &Path,
     out: Option<&Path>,
     plot_to: Option<&Path>,
-    format: Format,
+    format: Report,
 ) -> i32 {
     use missionc_runtime::sim::{Models, SimError};
-    if format == Format::Dot {
-        return usage_error("`simulate` prints text or json");
-    }
     // Never write over the mission, nor the trace with the plot.
     for p in out.iter().chain(plot_to.iter()) {
         if same_file(p, file) {
@@ -172,7 +170,10 @@ pub(crate) fn run(
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),
                 Err(e) => {
-                    crate::report_error(&format!("operator script `{}`: {e}", full.display()));
+                    crate::shared::report_error(&format!(
+                        "operator script `{}`: {e}",
+                        full.display()
+                    ));
                     return EXIT_INPUT;
                 }
             }
@@ -197,15 +198,15 @@ pub(crate) fn run(
     let trace = match result {
         Ok(t) => t,
         Err(SimError::TooManySteps(n)) => {
-            crate::report_error(&format!("the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`", missionc_runtime::sim::MAX_SIM_STEPS));
+            crate::shared::report_error(&format!("the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`", missionc_runtime::sim::MAX_SIM_STEPS));
             return EXIT_INPUT;
         }
         Err(SimError::NoPlan(a)) => {
-            crate::report_error(&format!("agent `{a}` has no plan"));
+            crate::shared::report_error(&format!("agent `{a}` has no plan"));
             return EXIT_INPUT;
         }
         Err(SimError::NoController(a)) => {
-            crate::report_error(&format!("the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"));
+            crate::shared::report_error(&format!("the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"));
             return EXIT_INPUT;
         }
     };
@@ -226,7 +227,7 @@ pub(crate) fn run(
         }
     }
     let text = match format {
-        Format::Json => format!("{json:#}\n"),
+        Report::Json => format!("{json:#}\n"),
         _ => summary(&m, &trace),
     };
     let code = write_output(&None, &text);

@@ -2,7 +2,8 @@
 //! them as text or JSON (INTERFACES.md), counterexamples also as
 //! diagnostics.
 
-use super::{load_mission, print_diagnostics, usage_error, write_output, Format, EXIT_OK};
+use crate::shared::{load_mission, no_agent, print_diagnostics, usage_error, write_output};
+use crate::{Report, EXIT_OK};
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_diagnostics::{Code, Diagnostic};
 use missionc_verifier::solver::{Recorder, Z3};
@@ -36,7 +37,7 @@ pub struct Args<'a> {
     /// Write every SMT-LIB problem posed here.
     pub smt_dir: Option<&'a PathBuf>,
     /// Output format.
-    pub format: Format,
+    pub format: Report,
 }
 
 /// The closed loop the κ-safety checks are about, in JSON.
@@ -291,14 +292,11 @@ fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
 }
 
 /// Runs `verify`.
-pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
+pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
     if let Some(dt) = a.dt {
         if !(dt.is_finite() && dt > 0.0) {
             return usage_error(&format!("--dt must be a positive number, got {dt}"));
         }
-    }
-    if a.format == Format::Dot {
-        return usage_error("`verify` prints text or json");
     }
     if let Some(dir) = a.smt_dir {
         if let Err(e) = std::fs::create_dir_all(dir) {
@@ -311,7 +309,7 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
     };
     if let Some(name) = a.agent {
         if !m.agents.iter().any(|x| x.name == name) {
-            return usage_error(&format!("no agent `{name}` in the mission"));
+            return no_agent(&m, name);
         }
     }
     let opts = Options {
@@ -374,7 +372,7 @@ pub fn run(fmt: super::render::MessageFormat, a: Args<'_>) -> i32 {
     let count = |status: &str| checks().filter(|c| c.status.as_str() == status).count();
     let (failed, unknown) = (count("counterexample") > 0, count("unknown") > 0);
     let out = match a.format {
-        Format::Json => {
+        Report::Json => {
             let agents: Vec<serde_json::Value> = reports
                 .iter()
                 .map(|r| {

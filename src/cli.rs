@@ -1,0 +1,205 @@
+//! The command line's grammar (clap): subcommands, their flags and values.
+
+use crate::render::MessageFormat;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// missionc: compiler, verifier and runtime for human-in-the-loop planning of
+/// multi-agent robot missions under hard and soft MITL specifications.
+#[derive(Parser, Debug)]
+#[command(name = "missionc", version, about, max_term_width = 100)]
+pub struct Cli {
+    /// How diagnostics are printed on stderr.
+    #[arg(long, global = true, value_enum, default_value_t = MessageFormat::Human)]
+    pub message_format: MessageFormat,
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Parse and check mission files; print diagnostics.
+    Check {
+        /// Mission files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Print an artefact of the pipeline.
+    Compile {
+        /// Mission file.
+        file: PathBuf,
+        /// What to print.
+        #[arg(long, value_enum)]
+        emit: Emit,
+        /// Only this agent.
+        #[arg(long)]
+        agent: Option<String>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+        /// Write to this file instead of stdout.
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
+    /// The least-violating plan of each agent (Problem 1).
+    Plan {
+        /// Mission file.
+        file: PathBuf,
+        /// Only this agent.
+        #[arg(long)]
+        agent: Option<String>,
+        /// Preference h in [0, 1] (default: the agent's).
+        #[arg(long)]
+        h: Option<f64>,
+        /// Which search.
+        #[arg(long, value_enum, default_value_t = SearchArg::Exact)]
+        search: SearchArg,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Report::Text)]
+        format: Report,
+    },
+    /// One step of Algorithm 2: learn h from the run a human steered, re-plan.
+    Learn {
+        /// Mission file.
+        file: PathBuf,
+        /// The agent.
+        #[arg(long)]
+        agent: String,
+        /// The regions followed so far, from the start region: `r1,r5,r6`.
+        #[arg(long, value_delimiter = ',', required = true)]
+        followed: Vec<String>,
+        /// Which learner.
+        #[arg(long, value_enum, default_value_t = LearnerArg::Exact)]
+        learner: LearnerArg,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Report::Text)]
+        format: Report,
+    },
+    /// Prove with z3 that no bounded human input breaks the hard
+    /// specification (docs/SEMANTICS.md §11), or give a counterexample.
+    Verify {
+        /// Mission file.
+        file: PathBuf,
+        /// Only this agent.
+        #[arg(long)]
+        agent: Option<String>,
+        /// Check every transition of the transition system, not only the plan's.
+        #[arg(long)]
+        all: bool,
+        /// Sample period of the controller (default: the simulation's `dt`).
+        #[arg(long)]
+        dt: Option<f64>,
+        /// Samples of bounded model checking (default: 1.5 × the plan's time
+        /// to the transition's end, at most 2000).
+        #[arg(long)]
+        bmc_steps: Option<usize>,
+        /// Prove the loop the runtime runs with its shield (a step that
+        /// would end inside a forbidden region is taken without the human),
+        /// not κ alone (the default, the paper's claim).
+        #[arg(long)]
+        with_shield: bool,
+        /// An inconclusive check fails (exit 3).
+        #[arg(long)]
+        strict: bool,
+        /// z3's time limit per problem, in milliseconds.
+        #[arg(long, default_value_t = missionc_verifier::solver::DEFAULT_TIMEOUT_MS)]
+        timeout_ms: u32,
+        /// Time budget of the whole command, in milliseconds: problems
+        /// that would start after it are not posed (their checks are
+        /// unknown, with the reason), none runs past it.
+        #[arg(long)]
+        budget_ms: Option<u64>,
+        /// Write every SMT-LIB problem posed to this directory.
+        #[arg(long)]
+        smt_dir: Option<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Report::Text)]
+        format: Report,
+    },
+    /// Run the embedded multi-agent simulation; print the Table-II summary.
+    Simulate {
+        /// Mission file.
+        file: PathBuf,
+        /// Write the trace JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Draw the workspace, plans and trajectories to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Output format of the summary (json: the trace).
+        #[arg(long, value_enum, default_value_t = Report::Text)]
+        format: Report,
+    },
+    /// Print the long explanation of a diagnostic code, with an example.
+    Explain {
+        /// A code such as `M0203`.
+        #[arg(required_unless_present = "list")]
+        code: Option<String>,
+        /// List every code with its severity and title.
+        #[arg(long, conflicts_with = "code")]
+        list: bool,
+    },
+    /// Run the language server (LSP over stdin/stdout) for editors.
+    Lsp {
+        /// Accepted for editor clients that pass it; stdio is the only
+        /// transport.
+        #[arg(long)]
+        stdio: bool,
+    },
+}
+
+/// Artefacts of `compile --emit`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Emit {
+    /// The syntax tree.
+    Ast,
+    /// The normalised MITL subformulas and their classes.
+    Mitl,
+    /// The weighted transition system.
+    Wts,
+    /// The timed automata with hybrid distance.
+    Tahd,
+    /// The product automaton.
+    Product,
+}
+
+/// `--search`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SearchArg {
+    /// The exact search of docs/SEMANTICS.md §5.
+    Exact,
+    /// The paper's dijkstraHD (Algorithm 1).
+    Paper,
+}
+
+/// `--learner`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LearnerArg {
+    /// Parametric search on the lower envelope of Cost*(h).
+    Exact,
+    /// Algorithm 2 as written: h = 0, δ, …, 1.
+    Grid,
+}
+
+/// Output formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Human-readable text.
+    Text,
+    /// Graphviz DOT.
+    Dot,
+    /// JSON.
+    Json,
+}
+
+/// The output format of a report (`plan`, `learn`, `simulate`, `verify`):
+/// no DOT, so `--help` lists only what works.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Report {
+    /// Human-readable text.
+    Text,
+    /// JSON.
+    Json,
+}

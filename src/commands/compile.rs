@@ -1,0 +1,223 @@
+//! `missionc compile`: every artefact of the pipeline (`--emit ast|mitl|tahd|wts|product`) in text, JSON or DOT.
+
+use crate::cli::*;
+use crate::render::MessageFormat;
+use crate::shared::*;
+use crate::EXIT_INPUT;
+use missionc_compiler::emit;
+use missionc_diagnostics::{Code, Diagnostic};
+use std::path::{Path, PathBuf};
+
+pub(crate) fn compile(
+    fmt: MessageFormat,
+    file: &Path,
+    emit_kind: Emit,
+    agent: Option<&str>,
+    format: Format,
+    output: &Option<PathBuf>,
+) -> i32 {
+    if let Some(out) = output {
+        if crate::output::same_file(file, out) {
+            return usage_error(&format!(
+                "refusing to write the output over the input `{}`",
+                file.display()
+            ));
+        }
+    }
+    let (src, checked) = match load(fmt, file) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if emit_kind == Emit::Ast {
+        // The AST is printable even when later checks fail, but not after
+        // syntax errors.
+        let Some(ast) = checked.ast.as_ref().filter(|_| {
+            !checked
+                .diagnostics
+                .iter()
+                .any(|d| d.is_error() && d.code.as_str() < "M0200")
+        }) else {
+            return EXIT_INPUT;
+        };
+        let text = match format {
+            Format::Text => emit::ast_text(ast),
+            Format::Json => format!("{:#}\n", emit::ast_json(ast)),
+            Format::Dot => {
+                return usage_error("`--emit ast` has no DOT format; use `text` or `json`")
+            }
+        };
+        let code = write_output(output, &text);
+        return if checked.has_errors() {
+            EXIT_INPUT
+        } else {
+            code
+        };
+    }
+    let Some(mission) = checked.mission else {
+        return EXIT_INPUT;
+    };
+    if let Some(a) = agent {
+        if !mission.agents.iter().any(|x| x.name == a) {
+            return no_agent(&mission, a);
+        }
+    }
+    let text = match (emit_kind, format) {
+        (Emit::Mitl, Format::Text) => emit::mitl_text(&mission, agent),
+        (Emit::Mitl, Format::Json) => format!("{:#}\n", emit::mitl_json(&mission, agent)),
+        (Emit::Mitl, Format::Dot) => {
+            return usage_error("`--emit mitl` has no DOT format; use `text` or `json`")
+        }
+        (Emit::Tahd, _) => match tahd_output(fmt, &src, &mission, agent, format) {
+            Ok(text) => text,
+            Err(code) => return code,
+        },
+        (Emit::Wts, _) => wts_output(&mission, agent, format),
+        (Emit::Product, _) => match product_output(fmt, &src, &mission, agent, format) {
+            Ok(text) => text,
+            Err(code) => return code,
+        },
+        (Emit::Ast, _) => String::new(),
+    };
+    write_output(output, &text)
+}
+
+/// `--emit wts`: the transition system of the selected agent's plant (the
+/// first agent's, or the first plant's when there is no agent).
+pub(crate) fn wts_output(
+    mission: &missionc_compiler::CheckedMission,
+    agent: Option<&str>,
+    format: Format,
+) -> String {
+    use missionc_compiler::wts::Wts;
+    let plant = mission
+        .agents
+        .iter()
+        .find(|a| agent.is_none_or(|n| n == a.name))
+        .map(|a| &mission.dynamics[a.dynamics])
+        .or(mission.dynamics.first());
+    let Some(plant) = plant else {
+        // No dynamics: only explicit transitions, which need none.
+        let none = missionc_compiler::model::Dynamics {
+            name: String::new(),
+            a: nalgebra::DMatrix::zeros(0, 0),
+            b: nalgebra::DMatrix::zeros(0, 0),
+            u_max: 1.0,
+            gain: 1.0,
+            span: Default::default(),
+        };
+        let explicit = missionc_compiler::CheckedMission {
+            adjacency_auto: false,
+            ..mission.clone()
+        };
+        let (w, _) = Wts::build(&explicit, &none);
+        return wts_format(&explicit, &w, "(none)", format);
+    };
+    let (w, _) = Wts::build(mission, plant);
+    wts_format(mission, &w, &plant.name, format)
+}
+
+pub(crate) fn wts_format(
+    mission: &missionc_compiler::CheckedMission,
+    w: &missionc_compiler::wts::Wts,
+    plant: &str,
+    format: Format,
+) -> String {
+    match format {
+        Format::Text => emit::wts_text(mission, w, plant),
+        Format::Dot => emit::wts_dot(mission, w),
+        Format::Json => format!("{:#}\n", emit::wts_json(mission, w)),
+    }
+}
+
+/// `--emit product`: the materialised product of each selected agent, at
+/// its preference `h`.
+pub(crate) fn product_output(
+    fmt: MessageFormat,
+    src: &Source,
+    mission: &missionc_compiler::CheckedMission,
+    agent: Option<&str>,
+    format: Format,
+) -> Result<String, i32> {
+    use missionc_compiler::plan::{AgentModel, MAX_PRODUCT_STATES};
+    let mut out = Vec::new();
+    for a in mission
+        .agents
+        .iter()
+        .filter(|a| agent.is_none_or(|n| n == a.name))
+    {
+        let model = AgentModel::build(mission, a);
+        let p = model.product(mission, a);
+        let graph = p.initial().and_then(|s| p.materialise(s, a.preference.h));
+        let Some(graph) = graph else {
+            let d = Diagnostic::new(
+                Code::TooManyExportEdges,
+                a.span,
+                format!(
+                    "the product of agent `{}` has more than {MAX_PRODUCT_STATES} states to export",
+                    a.name
+                ),
+            );
+            print_diagnostics(fmt, src, &[d]);
+            return Err(EXIT_INPUT);
+        };
+        let f = match format {
+            Format::Text => "text",
+            Format::Dot => "dot",
+            Format::Json => "json",
+        };
+        out.push(emit::product_output(mission, &model.tahd, &graph, f));
+    }
+    // Several agents in JSON: one document, `{"agents": [...]}`, as for
+    // `--emit tahd`.
+    if format == Format::Json && out.len() > 1 {
+        let docs: Vec<serde_json::Value> = out
+            .iter()
+            .filter_map(|t| serde_json::from_str(t).ok())
+            .collect();
+        return Ok(format!("{:#}\n", serde_json::json!({ "agents": docs })));
+    }
+    Ok(out.join("\n"))
+}
+
+/// `--emit tahd`: one automaton per selected agent. With one agent the JSON
+/// is the object of INTERFACES.md; with several, `{"agents": [...]}`.
+pub(crate) fn tahd_output(
+    fmt: MessageFormat,
+    src: &Source,
+    mission: &missionc_compiler::CheckedMission,
+    agent: Option<&str>,
+    format: Format,
+) -> Result<String, i32> {
+    use missionc_compiler::tahd::Tahd;
+    use missionc_diagnostics::limits::MAX_TAHD_EXPORT_EDGES;
+    let mut texts = Vec::new();
+    let mut jsons = Vec::new();
+    for a in mission
+        .agents
+        .iter()
+        .filter(|a| agent.is_none_or(|n| n == a.name))
+    {
+        let t = Tahd::build(mission, a);
+        let Some(edges) = emit::tahd_edges(&t, MAX_TAHD_EXPORT_EDGES) else {
+            let d = Diagnostic::new(
+                Code::TooManyExportEdges,
+                a.span,
+                format!("the timed automaton of agent `{}` has more than {MAX_TAHD_EXPORT_EDGES} edges to export", a.name),
+            )
+            .label(format!("{} locations", t.len()))
+            .help("export an agent with fewer subformulas, or use `--emit mitl`");
+            print_diagnostics(fmt, src, &[d]);
+            return Err(EXIT_INPUT);
+        };
+        match format {
+            Format::Text => texts.push(emit::tahd_text(&t, &edges)),
+            Format::Dot => texts.push(emit::tahd_dot(&t, &edges)),
+            Format::Json => jsons.push(emit::tahd_json(&t, &edges)),
+        }
+    }
+    Ok(match format {
+        Format::Json if jsons.len() == 1 => format!("{:#}\n", jsons[0]),
+        Format::Json => format!("{:#}\n", serde_json::json!({ "agents": jsons })),
+        _ => texts.join("\n"),
+    })
+}

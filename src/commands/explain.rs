@@ -1,0 +1,38 @@
+//! `missionc explain CODE`: a diagnostic code's long explanation and example.
+
+use crate::shared::*;
+use missionc_diagnostics::Code;
+
+/// `explain --list`: every code with its severity and title, one per line.
+pub(crate) fn list() -> i32 {
+    let mut s = String::new();
+    let mut all = Code::ALL.to_vec();
+    all.sort_by_key(|c| c.as_str());
+    for c in all {
+        s.push_str(&format!(
+            "{}  {:<7}  {}\n",
+            c.as_str(),
+            c.default_severity().as_str(),
+            c.title()
+        ));
+    }
+    write_output(&None, &s)
+}
+
+pub(crate) fn explain(code: &str) -> i32 {
+    let Some(c) = Code::parse(code) else {
+        return usage_error(&format!(
+            "unknown diagnostic code `{code}`; codes look like `M0203`"
+        ));
+    };
+    let mut s = format!("{}: {}\n\n{}\n", c.as_str(), c.title(), c.explanation());
+    if let Some(ex) = c.example() {
+        s.push_str("\nExample:\n\n");
+        for line in ex.lines() {
+            s.push_str("    ");
+            s.push_str(line);
+            s.push('\n');
+        }
+    }
+    write_output(&None, &s)
+}

@@ -1,0 +1,24 @@
+//! `missionc lsp`: the language server on stdin/stdout.
+
+use crate::{EXIT_INPUT, EXIT_OK};
+
+/// `missionc lsp`: serves on stdin/stdout until the client shuts the server
+/// down (exit 0), or exits 1 when the client leaves without `shutdown` (as
+/// LSP asks).
+pub(crate) fn lsp() -> i32 {
+    // Our transport caps each message before allocating for it
+    // (`missionc_lsp::transport::MAX_MESSAGE_BYTES`).
+    let (connection, io) = missionc_lsp::transport::stdio();
+    let served = missionc_lsp::serve(&connection);
+    drop(connection);
+    let joined = io.join().map_err(|e| e.to_string());
+    // The transport's error (an oversized or broken frame) says more than
+    // the disconnection the server saw because of it.
+    match joined.and(served) {
+        Ok(()) => EXIT_OK,
+        Err(e) => {
+            eprintln!("missionc lsp: {e}");
+            EXIT_INPUT
+        }
+    }
+}

@@ -1,0 +1,189 @@
+//! What every subcommand shares: reading a mission (bounded, special files
+//! refused), printing diagnostics in the chosen format, usage errors (JSON in
+//! JSON mode), and writing an artefact (atomically, never over the input).
+
+use crate::render::MessageFormat;
+use crate::{input, output, render};
+
+use crate::{EXIT_INPUT, EXIT_OK, EXIT_USAGE};
+use missionc_diagnostics::{Code, Diagnostic, Severity, Span};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+/// A mission file as read: its display name and its text (lossy if it was
+/// not UTF-8, in which case `encoding` holds the diagnostic).
+pub(crate) struct Source {
+    pub(crate) name: String,
+    pub(crate) text: String,
+    pub(crate) encoding: Option<Diagnostic>,
+}
+
+/// Whether errors outside a mission's text are printed as JSON
+/// diagnostics (`--message-format json`), set once by [`run`].
+pub(crate) static JSON_ERRORS: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
+/// Prints an error outside a mission's text: `error: …`, or with
+/// `--message-format json` a diagnostic (code M0701, no span) on one line.
+pub(crate) fn report_error(msg: &str) {
+    if JSON_ERRORS.load(std::sync::atomic::Ordering::Relaxed) {
+        let d = serde_json::json!({
+            "severity": "error",
+            "code": Code::CommandFailed.as_str(),
+            "message": msg,
+            "file": null,
+            "span": null,
+            "labels": [],
+            "help": null,
+        });
+        eprintln!("{d}");
+    } else {
+        eprintln!("error: {msg}");
+    }
+}
+
+pub(crate) fn usage_error(msg: &str) -> i32 {
+    report_error(msg);
+    EXIT_USAGE
+}
+
+pub(crate) fn read_source(path: &Path) -> Result<Source, i32> {
+    let name = if input::is_stdin(path) {
+        "<stdin>".to_string()
+    } else {
+        path.display().to_string()
+    };
+    let bytes = match input::read_bounded(path) {
+        Ok(b) => b,
+        Err(input::ReadError::TooLarge(n)) => {
+            let d = missionc_grammar::parse::file_too_large(n as usize);
+            return Ok(Source {
+                name,
+                text: String::new(),
+                encoding: Some(d),
+            });
+        }
+        Err(input::ReadError::NotAFile(what)) => {
+            return Err(usage_error(&format!(
+                "`{name}` is {what}, not a mission file; read standard input with `-`"
+            )))
+        }
+        Err(input::ReadError::Io(e)) => {
+            return Err(usage_error(&format!("cannot read `{name}`: {e}")))
+        }
+    };
+    match String::from_utf8(bytes) {
+        Ok(text) => Ok(Source {
+            name,
+            text,
+            encoding: None,
+        }),
+        Err(e) => {
+            let at = e.utf8_error().valid_up_to();
+            let bytes = e.into_bytes();
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            // In the lossy text the bad byte became U+FFFD (3 bytes) at the same offset.
+            let d = Diagnostic::new(
+                Code::InvalidUtf8,
+                Span::new(at, at + 3),
+                "file is not valid UTF-8",
+            )
+            .label("this byte is not UTF-8")
+            .help("save the file as UTF-8");
+            Ok(Source {
+                name,
+                text,
+                encoding: Some(d),
+            })
+        }
+    }
+}
+
+/// Prints diagnostics in the chosen format; returns whether any is an error.
+pub(crate) fn print_diagnostics(fmt: MessageFormat, src: &Source, diags: &[Diagnostic]) -> bool {
+    let mut err = std::io::stderr().lock();
+    let text = match fmt {
+        MessageFormat::Json => render::json(diags, &src.name, &src.text),
+        MessageFormat::Human => {
+            let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+            let width = if color { 100 } else { 80 };
+            render::human(diags, &src.name, &src.text, color, width)
+        }
+    };
+    let _ = err.write_all(text.as_bytes());
+    diags.iter().any(|d| d.severity == Severity::Error)
+}
+
+/// Reads and checks one file, printing its diagnostics.
+pub(crate) fn load(
+    fmt: MessageFormat,
+    path: &Path,
+) -> Result<(Source, missionc_compiler::Checked), i32> {
+    load_with(fmt, path, missionc_compiler::Options::default())
+}
+
+/// [`load`] with check options (`plan` explains infeasibility itself).
+pub(crate) fn load_with(
+    fmt: MessageFormat,
+    path: &Path,
+    options: missionc_compiler::Options,
+) -> Result<(Source, missionc_compiler::Checked), i32> {
+    let src = read_source(path)?;
+    if let Some(d) = &src.encoding {
+        print_diagnostics(fmt, &src, std::slice::from_ref(d));
+        return Err(EXIT_INPUT);
+    }
+    let checked = missionc_compiler::check_with(&src.text, options);
+    print_diagnostics(fmt, &src, &checked.diagnostics);
+    Ok((src, checked))
+}
+
+/// [`load_with`], then stops with the input-error code unless the file
+/// checked into a mission.
+pub(crate) fn load_mission(
+    fmt: MessageFormat,
+    path: &Path,
+    options: missionc_compiler::Options,
+) -> Result<(Source, missionc_compiler::CheckedMission), i32> {
+    let (src, checked) = load_with(fmt, path, options)?;
+    checked.mission.map(|m| (src, m)).ok_or(EXIT_INPUT)
+}
+
+pub(crate) fn write_output(output: &Option<PathBuf>, text: &str) -> i32 {
+    match output {
+        None => {
+            // A full device or a closed pipe is an error, not a silent
+            // success (the text is written and flushed here, once).
+            let mut out = std::io::stdout().lock();
+            match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+                Ok(()) => EXIT_OK,
+                Err(e) => usage_error(&format!("cannot write to standard output: {e}")),
+            }
+        }
+        Some(p) => match output::write_atomic(p, text.as_bytes()) {
+            Ok(()) => EXIT_OK,
+            Err(e) => usage_error(&format!("cannot write `{}`: {e}", p.display())),
+        },
+    }
+}
+
+pub(crate) fn plural(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
+    }
+}
+
+/// The usage error for an `--agent` the mission does not declare: the
+/// closest name (the checker's own suggestion rule) and the agents there are.
+pub(crate) fn no_agent(m: &missionc_compiler::CheckedMission, name: &str) -> i32 {
+    let known: Vec<&str> = m.agents.iter().map(|a| a.name.as_str()).collect();
+    let hint = missionc_compiler::suggest::closest(name, known.iter().copied())
+        .map(|c| format!("; did you mean `{c}`?"))
+        .unwrap_or_default();
+    usage_error(&format!(
+        "no agent `{name}` in the mission{hint} (its agents: {})",
+        known.join(", ")
+    ))
+}

@@ -1,0 +1,129 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! Command-line conventions: directories are checked file by file, every
+//! code can be listed, formats are offered only where they work, and a
+//! misspelt `--agent` gets the closest name.
+
+use assert_cmd::Command;
+
+fn missionc(args: &[&str]) -> std::process::Output {
+    Command::cargo_bin("missionc")
+        .unwrap()
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("NO_COLOR", "1")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn a_directory_is_checked_file_by_file() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/errors");
+    let mut files: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".mission"))
+        .collect();
+    files.sort();
+    let o = missionc(&["check", "examples/errors"]);
+    // Every fixture has an error.
+    assert_eq!(o.status.code(), Some(1));
+    let summaries: Vec<String> = text(&o.stderr)
+        .lines()
+        .filter(|l| l.starts_with("examples/errors/") && !l.contains('['))
+        .map(|l| {
+            l.split(':')
+                .next()
+                .unwrap()
+                .trim_start_matches("examples/errors/")
+                .to_string()
+        })
+        .collect();
+    assert_eq!(summaries, files);
+    // A directory without missions is a usage error.
+    let o = missionc(&["check", "editors"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+}
+
+#[test]
+fn every_code_is_listed_once_in_order() {
+    let o = missionc(&["explain", "--list"]);
+    assert_eq!(o.status.code(), Some(0));
+    let listed: Vec<String> = text(&o.stdout)
+        .lines()
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect();
+    let mut sorted = listed.clone();
+    sorted.sort();
+    sorted.dedup();
+    assert_eq!(listed, sorted);
+    // Every code with an example file is there, and each explains.
+    for e in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/errors")).unwrap() {
+        let name = e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .replace(".mission", "");
+        assert!(listed.contains(&name), "{name}");
+    }
+    for code in &listed {
+        assert_eq!(
+            missionc(&["explain", code]).status.code(),
+            Some(0),
+            "{code}"
+        );
+    }
+}
+
+#[test]
+fn reports_offer_only_text_and_json() {
+    for cmd in ["plan", "learn", "verify", "simulate"] {
+        let help = text(&missionc(&[cmd, "--help"]).stdout);
+        let at = help
+            .find("--format")
+            .unwrap_or_else(|| panic!("{cmd}: {help}"));
+        let section = &help[at..];
+        let section = &section[..section.find("[default").unwrap()];
+        assert!(section.contains("- json"), "{cmd}: {section}");
+        assert!(!section.contains("dot"), "{cmd}: {section}");
+    }
+    let o = missionc(&["plan", "examples/tour.mission", "--format", "dot"]);
+    assert_eq!(o.status.code(), Some(2));
+    let help = text(&missionc(&["compile", "--help"]).stdout);
+    assert!(help.contains("dot"), "{help}");
+}
+
+#[test]
+fn a_misspelt_agent_gets_the_closest_name() {
+    for cmd in [
+        vec!["plan", "examples/tour.mission", "--agent", "scoutt"],
+        vec![
+            "compile",
+            "examples/tour.mission",
+            "--emit",
+            "mitl",
+            "--agent",
+            "scoutt",
+        ],
+        vec!["verify", "examples/tour.mission", "--agent", "scoutt"],
+        vec![
+            "learn",
+            "examples/tour.mission",
+            "--agent",
+            "scoutt",
+            "--followed",
+            "home",
+        ],
+    ] {
+        let o = missionc(&cmd);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}");
+        assert!(
+            text(&o.stderr).contains("did you mean `scout`?"),
+            "{cmd:?}: {}",
+            text(&o.stderr)
+        );
+    }
+}
