@@ -66,7 +66,9 @@ fn exit_codes() {
         .assert()
         .code(2);
     missionc().args(["frobnicate"]).assert().code(2);
-    missionc().args(["check", "examples"]).assert().code(2);
+    // A directory is its .mission files: those of examples/errors fail.
+    missionc().args(["check", "examples"]).assert().code(1);
+    missionc().args(["check", "editors"]).assert().code(2);
     missionc().args(["--help"]).assert().code(0);
     // one bad file among good ones still fails
     missionc()
