@@ -12,9 +12,43 @@ pub struct Cli {
     /// How diagnostics are printed on stderr.
     #[arg(long, global = true, value_enum, default_value_t = MessageFormat::Human)]
     pub message_format: MessageFormat,
+    /// Colours in diagnostics: `auto` colours a terminal unless `NO_COLOR`
+    /// is set, or anything when `CLICOLOR_FORCE` or `FORCE_COLOR` is.
+    #[arg(long, global = true, value_enum, default_value_t = ColorArg::Auto)]
+    pub color: ColorArg,
     /// The command.
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// `--color`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ColorArg {
+    /// On a terminal, unless `NO_COLOR`; always with `CLICOLOR_FORCE`/`FORCE_COLOR`.
+    Auto,
+    /// Always.
+    Always,
+    /// Never.
+    Never,
+}
+
+impl ColorArg {
+    /// Whether stderr gets colours.
+    pub fn colours_stderr(self) -> bool {
+        let set = |v: &str| std::env::var_os(v).is_some_and(|x| !x.is_empty() && x != "0");
+        match self {
+            ColorArg::Always => true,
+            ColorArg::Never => false,
+            ColorArg::Auto => {
+                if set("CLICOLOR_FORCE") || set("FORCE_COLOR") {
+                    true
+                } else {
+                    std::io::IsTerminal::is_terminal(&std::io::stderr())
+                        && std::env::var_os("NO_COLOR").is_none()
+                }
+            }
+        }
+    }
 }
 
 /// The subcommands.
@@ -140,6 +174,13 @@ pub enum Command {
         /// List every code with its severity and title.
         #[arg(long, conflicts_with = "code")]
         list: bool,
+    },
+    /// Print a shell completion script (for example
+    /// `missionc completions bash > ~/.local/share/bash-completion/completions/missionc`).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
     },
     /// Run the language server (LSP over stdin/stdout) for editors.
     Lsp {

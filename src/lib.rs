@@ -12,7 +12,7 @@ pub mod plot;
 pub mod render;
 mod shared;
 
-pub use cli::{Cli, Command, Emit, Format, LearnerArg, Report, SearchArg};
+pub use cli::{Cli, ColorArg, Command, Emit, Format, LearnerArg, Report, SearchArg};
 use render::MessageFormat;
 
 /// Exit code: success.
@@ -25,6 +25,10 @@ pub const EXIT_USAGE: i32 = 2;
 /// Runs a parsed command line; returns the exit code.
 pub fn run(cli: Cli) -> i32 {
     let fmt = cli.message_format;
+    shared::COLOR.store(
+        cli.color.colours_stderr(),
+        std::sync::atomic::Ordering::Relaxed,
+    );
     shared::JSON_ERRORS.store(
         fmt == MessageFormat::Json,
         std::sync::atomic::Ordering::Relaxed,
@@ -91,5 +95,6 @@ pub fn run(cli: Cli) -> i32 {
             _ => commands::explain::list(),
         },
         Command::Lsp { stdio: _ } => commands::lsp::lsp(),
+        Command::Completions { shell } => commands::completions::completions(shell),
     }
 }

@@ -7,7 +7,7 @@ use crate::{input, output, render};
 
 use crate::{EXIT_INPUT, EXIT_OK, EXIT_USAGE};
 use missionc_diagnostics::{Code, Diagnostic, Severity, Span};
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// A mission file as read: its display name and its text (lossy if it was
@@ -20,6 +20,9 @@ pub(crate) struct Source {
 
 /// Whether errors outside a mission's text are printed as JSON
 /// diagnostics (`--message-format json`), set once by [`run`].
+/// Whether diagnostics on stderr get colours (`--color`, decided once).
+pub(crate) static COLOR: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 pub(crate) static JSON_ERRORS: std::sync::atomic::AtomicBool =
     std::sync::atomic::AtomicBool::new(false);
 
@@ -105,7 +108,7 @@ pub(crate) fn print_diagnostics(fmt: MessageFormat, src: &Source, diags: &[Diagn
     let text = match fmt {
         MessageFormat::Json => render::json(diags, &src.name, &src.text),
         MessageFormat::Human => {
-            let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+            let color = COLOR.load(std::sync::atomic::Ordering::Relaxed);
             let width = if color { 100 } else { 80 };
             render::human(diags, &src.name, &src.text, color, width)
         }

@@ -127,3 +127,60 @@ fn a_misspelt_agent_gets_the_closest_name() {
         );
     }
 }
+
+#[test]
+fn colours_follow_the_flag_and_the_usual_variables() {
+    let run = |args: &[&str], env: &[(&str, &str)]| {
+        let mut c = Command::cargo_bin("missionc").unwrap();
+        c.current_dir(env!("CARGO_MANIFEST_DIR"))
+            .env_remove("NO_COLOR")
+            .env_remove("FORCE_COLOR")
+            .env_remove("CLICOLOR_FORCE");
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        let o = c.args(args).output().unwrap();
+        String::from_utf8_lossy(&o.stderr).contains("\u{1b}[")
+    };
+    let file = "examples/errors/M0201.mission";
+    // Not a terminal: no colours by default.
+    assert!(!run(&["check", file], &[]));
+    assert!(run(&["--color", "always", "check", file], &[]));
+    assert!(run(&["check", file], &[("FORCE_COLOR", "1")]));
+    assert!(run(&["check", file], &[("CLICOLOR_FORCE", "1")]));
+    assert!(!run(
+        &["--color", "never", "check", file],
+        &[("FORCE_COLOR", "1")]
+    ));
+}
+
+#[test]
+fn completion_scripts_name_every_subcommand() {
+    for shell in ["bash", "zsh", "fish"] {
+        let o = missionc(&["completions", shell]);
+        assert_eq!(o.status.code(), Some(0), "{shell}");
+        let script = text(&o.stdout);
+        for sub in [
+            "check", "compile", "plan", "learn", "simulate", "verify", "explain", "lsp",
+        ] {
+            assert!(script.contains(sub), "{shell}: {sub}");
+        }
+    }
+    // bash accepts the script.
+    if std::process::Command::new("bash")
+        .arg("--version")
+        .output()
+        .is_ok()
+    {
+        let o = missionc(&["completions", "bash"]);
+        let dir = std::env::temp_dir().join(format!("missionc-completions-{}", std::process::id()));
+        std::fs::write(&dir, &o.stdout).unwrap();
+        let ok = std::process::Command::new("bash")
+            .arg("-n")
+            .arg(&dir)
+            .status()
+            .unwrap();
+        let _ = std::fs::remove_file(&dir);
+        assert!(ok.success());
+    }
+}
