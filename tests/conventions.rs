@@ -184,3 +184,34 @@ fn completion_scripts_name_every_subcommand() {
         assert!(ok.success());
     }
 }
+
+#[test]
+fn an_infeasible_specification_still_has_its_artefacts_and_other_agents_answer() {
+    // M0520's agent cannot meet its deadline: the artefacts that show why
+    // are written, and the command still fails with the diagnostic.
+    for emit in ["wts", "tahd", "product", "mitl"] {
+        let o = missionc(&["compile", "examples/errors/M0520.mission", "--emit", emit]);
+        assert_eq!(o.status.code(), Some(1), "{emit}");
+        assert!(!o.stdout.is_empty(), "{emit}: nothing written");
+        assert!(text(&o.stderr).contains("M0520"), "{emit}");
+    }
+    // A second, feasible agent is answered by the per-agent commands.
+    let two = std::env::temp_dir().join(format!("missionc-two-{}.mission", std::process::id()));
+    let mut t = include_str!("../examples/errors/M0520.mission").to_string();
+    t.push_str("agent ag2 { dynamics p; start r1; soft: F <= 5 r3; }\n");
+    std::fs::write(&two, t).unwrap();
+    let two = two.to_str().unwrap();
+    assert_eq!(
+        missionc(&["plan", two, "--agent", "ag2"]).status.code(),
+        Some(0)
+    );
+    let o = missionc(&["learn", two, "--agent", "ag2", "--followed", "r1,r2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(
+        missionc(&["learn", two, "--agent", "ag1", "--followed", "r1,r2"])
+            .status
+            .code(),
+        Some(1)
+    );
+    let _ = std::fs::remove_file(two);
+}

@@ -24,10 +24,14 @@ pub(crate) fn compile(
             ));
         }
     }
-    let (src, checked) = match load(fmt, file) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    // Feasibility is decided after the artefact is written: an infeasible
+    // specification's automaton, transition system and product are what
+    // show why.
+    let (src, checked) =
+        match load_with(fmt, file, missionc_compiler::Options { feasibility: false }) {
+            Ok(x) => x,
+            Err(code) => return code,
+        };
     if emit_kind == Emit::Ast {
         // The AST is printable even when later checks fail, but not after
         // syntax errors.
@@ -78,7 +82,22 @@ pub(crate) fn compile(
         },
         (Emit::Ast, _) => String::new(),
     };
-    write_output(output, &text)
+    let written = write_output(output, &text);
+    if written != crate::EXIT_OK {
+        return written;
+    }
+    // The feasibility diagnostics `check` gives (the transition systems
+    // are built again: the artefact's builders do not keep theirs).
+    let feasibility: Vec<Diagnostic> =
+        missionc_compiler::check_models(&mission, missionc_compiler::Options { feasibility: true })
+            .into_iter()
+            .filter(|d| d.code.as_str() >= "M0520" && d.code.as_str() <= "M0529")
+            .collect();
+    if print_diagnostics(fmt, &src, &feasibility) {
+        EXIT_INPUT
+    } else {
+        written
+    }
 }
 
 /// `--emit wts`: the transition system of the selected agent's plant (the

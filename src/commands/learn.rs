@@ -16,7 +16,10 @@ pub(crate) fn learn(
 ) -> i32 {
     use missionc_compiler::learn::{learn_from_followed, LearnError, Learner};
     use missionc_compiler::model::RegionId;
-    let (src, m) = match load_mission(fmt, file, missionc_compiler::Options::default()) {
+    // As `plan`: the agent asked for is answered (or explained) on its own,
+    // whether or not another agent is feasible.
+    let (src, m) = match load_mission(fmt, file, missionc_compiler::Options { feasibility: false })
+    {
         Ok(x) => x,
         Err(code) => return code,
     };
