@@ -33,7 +33,7 @@ pub fn run(cli: Cli) -> i32 {
         fmt == MessageFormat::Json,
         std::sync::atomic::Ordering::Relaxed,
     );
-    match cli.command {
+    let code = match cli.command {
         Command::Check { files } => commands::check::check_files(fmt, &files),
         Command::Compile {
             file,
@@ -96,5 +96,9 @@ pub fn run(cli: Cli) -> i32 {
         },
         Command::Lsp { stdio: _ } => commands::lsp::lsp(),
         Command::Completions { shell } => commands::completions::completions(shell),
+    };
+    if fmt == MessageFormat::Json {
+        shared::print_summary(code);
     }
+    code
 }

@@ -77,7 +77,11 @@ pub fn json(diags: &[Diagnostic], file: &str, text: &str) -> String {
     let index = LineIndex::new(text);
     let mut out = String::new();
     for d in diags {
-        out.push_str(&d.to_json(file, &index).to_string());
+        let mut v = d.to_json(file, &index);
+        // As `--message-format human` shows it, without colours, for tools
+        // that pass the text on.
+        v["rendered"] = human(std::slice::from_ref(d), file, text, false, 80).into();
+        out.push_str(&v.to_string());
         out.push('\n');
     }
     out

@@ -18,17 +18,24 @@ pub(crate) struct Source {
     pub(crate) encoding: Option<Diagnostic>,
 }
 
-/// Whether errors outside a mission's text are printed as JSON
-/// diagnostics (`--message-format json`), set once by [`run`].
 /// Whether diagnostics on stderr get colours (`--color`, decided once).
 pub(crate) static COLOR: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// Errors and warnings printed so far, for the closing summary record of
+/// `--message-format json`.
+pub(crate) static ERRORS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+/// See [`ERRORS`].
+pub(crate) static WARNINGS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Whether errors outside a mission's text are printed as JSON
+/// diagnostics (`--message-format json`), set once by `run`.
 pub(crate) static JSON_ERRORS: std::sync::atomic::AtomicBool =
     std::sync::atomic::AtomicBool::new(false);
 
 /// Prints an error outside a mission's text: `error: …`, or with
 /// `--message-format json` a diagnostic (code M0701, no span) on one line.
 pub(crate) fn report_error(msg: &str) {
+    ERRORS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     if JSON_ERRORS.load(std::sync::atomic::Ordering::Relaxed) {
         let d = serde_json::json!({
             "severity": "error",
@@ -38,6 +45,7 @@ pub(crate) fn report_error(msg: &str) {
             "span": null,
             "labels": [],
             "help": null,
+            "rendered": format!("error: {msg}\n"),
         });
         eprintln!("{d}");
     } else {
@@ -104,6 +112,9 @@ pub(crate) fn read_source(path: &Path) -> Result<Source, i32> {
 
 /// Prints diagnostics in the chosen format; returns whether any is an error.
 pub(crate) fn print_diagnostics(fmt: MessageFormat, src: &Source, diags: &[Diagnostic]) -> bool {
+    let errors = diags.iter().filter(|d| d.is_error()).count();
+    ERRORS.fetch_add(errors, std::sync::atomic::Ordering::Relaxed);
+    WARNINGS.fetch_add(diags.len() - errors, std::sync::atomic::Ordering::Relaxed);
     let mut err = std::io::stderr().lock();
     let text = match fmt {
         MessageFormat::Json => render::json(diags, &src.name, &src.text),
@@ -189,4 +200,14 @@ pub(crate) fn no_agent(m: &missionc_compiler::CheckedMission, name: &str) -> i32
         "no agent `{name}` in the mission{hint} (its agents: {})",
         known.join(", ")
     ))
+}
+
+/// The closing record of `--message-format json`: how many errors and
+/// warnings the command printed, and its exit code (one line, last).
+pub(crate) fn print_summary(code: i32) {
+    let load = |c: &std::sync::atomic::AtomicUsize| c.load(std::sync::atomic::Ordering::Relaxed);
+    let record = serde_json::json!({
+        "summary": {"errors": load(&ERRORS), "warnings": load(&WARNINGS), "exit_code": code}
+    });
+    eprintln!("{record}");
 }

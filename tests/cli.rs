@@ -43,7 +43,10 @@ fn case_study_checks_clean() {
         ])
         .assert()
         .success();
-    assert_eq!(stderr(&a), "", "json mode prints diagnostics only");
+    // JSON mode prints diagnostics only (none here), and the summary.
+    let summary: serde_json::Value = serde_json::from_str(stderr(&a).trim()).unwrap();
+    assert_eq!(summary["summary"]["errors"], 0);
+    assert_eq!(summary["summary"]["exit_code"], 0);
 }
 
 #[test]
@@ -151,10 +154,13 @@ fn many_errors_are_capped_with_a_summary() {
         .args(["--message-format", "json", "check", p.to_str().unwrap()])
         .assert()
         .code(1);
-    let lines: Vec<serde_json::Value> = stderr(&a)
+    let mut lines: Vec<serde_json::Value> = stderr(&a)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
+    // The last line is the summary record.
+    let summary = lines.pop().unwrap();
+    assert_eq!(summary["summary"]["exit_code"], 1);
     assert_eq!(
         lines.len(),
         missionc_diagnostics::limits::MAX_DIAGNOSTICS + 1
@@ -1166,8 +1172,9 @@ fn command_errors_are_json_diagnostics_in_json_mode() {
         .assert()
         .code(2);
     let line = stderr(&a);
-    let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    let v: serde_json::Value = serde_json::from_str(line.lines().next().unwrap()).unwrap();
     assert_eq!(v["code"], "M0701");
+    assert!(v["rendered"].as_str().unwrap().starts_with("error: "));
     assert_eq!(v["severity"], "error");
     assert!(v["message"].as_str().unwrap().contains("no/such.mission"));
 }

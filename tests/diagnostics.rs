@@ -91,15 +91,31 @@ fn each_fixture_reports_its_code_in_json_with_correct_positions() {
         let bytes = std::fs::read(&p).unwrap();
         let out = missionc(&["--message-format", "json", "check", &rel]);
         let stderr = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-        let diags: Vec<serde_json::Value> = stderr
+        let mut diags: Vec<serde_json::Value> = stderr
             .lines()
             .map(|l| serde_json::from_str(l).unwrap())
             .collect();
+        // The closing summary counts what came before it.
+        let summary = diags.pop().unwrap();
+        let errors = diags.iter().filter(|d| d["severity"] == "error").count();
+        assert_eq!(summary["summary"]["errors"], errors, "{rel}");
+        assert_eq!(
+            summary["summary"]["warnings"],
+            diags.len() - errors,
+            "{rel}"
+        );
         assert!(
             diags.iter().any(|d| d["code"] == code.as_str()),
             "{rel}: {stderr}"
         );
         for d in &diags {
+            // The rendered text is the human report's.
+            assert!(
+                d["rendered"]
+                    .as_str()
+                    .is_some_and(|r| r.contains(code.as_str())),
+                "{rel}"
+            );
             assert_eq!(d["file"], rel.as_str());
             assert!(d["message"].as_str().is_some_and(|m| !m.is_empty()));
             for span in std::iter::once(&d["span"])
@@ -112,6 +128,17 @@ fn each_fixture_reports_its_code_in_json_with_correct_positions() {
                     "{rel}: span past the end"
                 );
                 let (line, col) = position(&bytes, off);
+                let (end_line, end_col) = position(&bytes, (off + len).min(bytes.len()));
+                if off + len <= bytes.len() && std::str::from_utf8(&bytes).is_ok() {
+                    assert_eq!(
+                        (
+                            span["end_line"].as_u64().unwrap() as usize,
+                            span["end_column"].as_u64().unwrap() as usize
+                        ),
+                        (end_line, end_col),
+                        "{rel}: end"
+                    );
+                }
                 assert_eq!(
                     (
                         span["line"].as_u64().unwrap() as usize,

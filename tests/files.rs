@@ -62,9 +62,14 @@ fn special_files_are_refused_and_standard_input_is_a_dash() {
         .unwrap()
         .success());
     // A FIFO with no writer would block an `open`; it is refused first.
-    for path in [fifo.to_str().unwrap(), "/dev/zero", "/"] {
+    // (`check` takes a directory for the missions below it; `plan` does not.)
+    for (cmd, path) in [
+        ("check", fifo.to_str().unwrap()),
+        ("check", "/dev/zero"),
+        ("plan", "/"),
+    ] {
         let o = missionc(&d)
-            .args(["check", path])
+            .args([cmd, path])
             .timeout(std::time::Duration::from_secs(20))
             .output()
             .unwrap();

@@ -202,7 +202,11 @@ impl Diagnostic {
     pub fn to_json(&self, file: &str, index: &LineIndex) -> serde_json::Value {
         let span = |s: Span| {
             let (line, column) = index.line_column(s.start);
-            serde_json::json!({"offset": s.start, "length": s.len(), "line": line, "column": column})
+            let (end_line, end_column) = index.line_column(s.end);
+            serde_json::json!({
+                "offset": s.start, "length": s.len(), "line": line, "column": column,
+                "end_line": end_line, "end_column": end_column,
+            })
         };
         let mut labels = Vec::with_capacity(1 + self.secondary.len());
         labels.push(
