@@ -77,25 +77,57 @@ impl Models {
 /// "…"; }`): `(t, u_h)` sorted by `t`, each held until the next.
 pub type Script = Vec<(f64, Vec<f64>)>;
 
-/// Parses a script file's text: lines `t, u1, u2, …`, `#` comments, blank
-/// lines skipped. Errors name the line.
+/// Parses a script file's text, CSV read with the `csv` crate: records
+/// `t, u1, u2, …`; an optional header line of names first (`t,ux,uy`);
+/// `#` starts a comment to the end of its line; blank lines are skipped.
+/// Errors name the line and, for a field, its column.
 pub fn parse_script(text: &str, inputs: usize) -> Result<Script, String> {
+    // Comments go before the CSV reader sees the text; line numbers stay.
+    let cleaned: Vec<&str> = text
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or(""))
+        .collect();
+    let cleaned = cleaned.join("\n");
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(cleaned.as_bytes());
     let mut out: Script = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
+    let mut first = true;
+    for record in reader.records() {
+        let record = record.map_err(|e| e.to_string())?;
+        let line = record.position().map_or(0, csv::Position::line);
+        if record.iter().all(str::is_empty) {
             continue;
         }
-        let nums: Result<Vec<f64>, _> = line.split(',').map(|f| f.trim().parse::<f64>()).collect();
-        let nums = nums.map_err(|e| format!("line {}: {e}", i + 1))?;
-        if nums.len() != inputs + 1 || nums.iter().any(|x| !x.is_finite()) {
+        let header = first && record.iter().all(|f| f.parse::<f64>().is_err());
+        first = false;
+        if record.len() != inputs + 1 {
             return Err(format!(
-                "line {}: expected `t` and {inputs} finite inputs",
-                i + 1
+                "line {line}: {} {}; expected `t` and {inputs} inputs",
+                record.len(),
+                if header { "column names" } else { "fields" }
             ));
         }
+        if header {
+            continue;
+        }
+        let mut nums = Vec::with_capacity(record.len());
+        for (c, f) in record.iter().enumerate() {
+            let x: f64 = f
+                .parse()
+                .map_err(|_| format!("line {line}, column {}: `{f}` is not a number", c + 1))?;
+            if !x.is_finite() {
+                return Err(format!(
+                    "line {line}, column {}: `{f}` is not finite",
+                    c + 1
+                ));
+            }
+            nums.push(x);
+        }
         if out.last().is_some_and(|(t, _)| nums[0] < *t) {
-            return Err(format!("line {}: times must not decrease", i + 1));
+            return Err(format!("line {line}: times must not decrease"));
         }
         out.push((nums[0], nums[1..].to_vec()));
     }
