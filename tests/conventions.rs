@@ -215,3 +215,33 @@ fn an_infeasible_specification_still_has_its_artefacts_and_other_agents_answer()
     );
     let _ = std::fs::remove_file(two);
 }
+
+#[test]
+fn spot_and_nusmv_spellings_are_understood() {
+    let dir = std::env::temp_dir().join(format!("missionc-ltl-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let head = "region a = box [0] .. [1] label p;\nregion b = box [1] .. [2] label q;\n\
+                dynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n";
+    let mitl = |spec: &str| {
+        let f = dir.join("m.mission");
+        std::fs::write(
+            &f,
+            format!("{head}agent x {{ dynamics d; start a; {spec} }}\n"),
+        )
+        .unwrap();
+        let o = missionc(&["compile", f.to_str().unwrap(), "--emit", "mitl"]);
+        (text(&o.stdout), text(&o.stderr))
+    };
+    // `[]` and `<>` are `G` and `F`.
+    assert_eq!(
+        mitl("hard: [] !q; soft: <> [0, 3] b;").0,
+        mitl("hard: G !q; soft: F [0, 3] b;").0
+    );
+    // `X` is not in the fragment, and the help says so.
+    let (_, err) = mitl("soft: X p;");
+    assert!(
+        err.contains("`X` (next) is not part of the fragment"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

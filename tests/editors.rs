@@ -39,7 +39,7 @@ fn the_textmate_grammar_covers_the_lexer() {
     // every operator spelling and alias of LANGUAGE.md
     let ops = patterns(&grammar, "operators");
     for op in [
-        "!", "&&", "||", "->", "<->", "<=", "..", "□", "◇", "¬", "∧", "∨", "→", "≤",
+        "!", "&&", "||", "->", "<->", "<=", "..", "□", "◇", "¬", "∧", "∨", "→", "≤", "[]", "<>",
     ] {
         assert!(ops.iter().any(|r| r.is_match(op)), "operator `{op}`");
     }

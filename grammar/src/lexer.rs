@@ -75,15 +75,17 @@ pub enum Token<'s> {
     /// `soft`
     #[token("soft")]
     Soft,
-    /// `G`, `always`, `□`
+    /// `G`, `always`, `□`, and Spot's/NuSMV's `[]`
     #[token("G", priority = 5)]
     #[token("always")]
     #[token("□")]
+    #[token("[]")]
     Always,
-    /// `F`, `eventually`, `◇`
+    /// `F`, `eventually`, `◇`, and Spot's/NuSMV's `<>`
     #[token("F", priority = 5)]
     #[token("eventually")]
     #[token("◇")]
+    #[token("<>")]
     Eventually,
     /// `U`, `until`
     #[token("U", priority = 5)]

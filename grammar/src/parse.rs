@@ -494,6 +494,18 @@ pub fn syntax_error(
             )
             .label("unexpected here");
             d.help = token_help(&tok, text, &expected);
+            // LTL's next, as Spot and NuSMV write it: `X p`.
+            let before = source.get(..l).unwrap_or("").trim_end();
+            let word_x = before.ends_with('X')
+                && !before[..before.len() - 1]
+                    .chars()
+                    .next_back()
+                    .is_some_and(|c| c.is_alphanumeric() || c == '_');
+            if word_x {
+                d.help = Some(
+                    "`X` (next) is not part of the fragment: MITL runs in dense time, with no next step; bound the time instead, as in `F[0, 1] p`".into(),
+                );
+            }
             Some(d)
         }
         ParseError::ExtraToken { token: (l, tok, r) } => {
