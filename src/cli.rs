@@ -90,9 +90,14 @@ pub enum Command {
         /// Which search.
         #[arg(long, value_enum, default_value_t = SearchArg::Exact)]
         search: SearchArg,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Report::Text)]
-        format: Report,
+        /// Output format: `csv` has one row per step (pandas, MATLAB),
+        /// `waypoints` a YAML list of poses per agent (a ROS navigation
+        /// client's sequence of goals).
+        #[arg(long, value_enum, default_value_t = PlanFormat::Text)]
+        format: PlanFormat,
+        /// Write to this file instead of stdout.
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
     },
     /// One step of Algorithm 2: learn h from the run a human steered, re-plan.
     Learn {
@@ -233,6 +238,20 @@ pub enum Format {
     Dot,
     /// JSON.
     Json,
+}
+
+/// The output format of `plan`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PlanFormat {
+    /// Human-readable table.
+    Text,
+    /// JSON.
+    Json,
+    /// CSV, one row per step: agent, step, region, time, dc, dd, dh, the
+    /// region centre's coordinates.
+    Csv,
+    /// YAML waypoints: per agent, the poses of the region centres in order.
+    Waypoints,
 }
 
 /// The output format of a report (`plan`, `learn`, `simulate`, `verify`):

@@ -12,7 +12,7 @@ pub mod plot;
 pub mod render;
 mod shared;
 
-pub use cli::{Cli, ColorArg, Command, Emit, Format, LearnerArg, Report, SearchArg};
+pub use cli::{Cli, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg};
 use render::MessageFormat;
 
 /// Exit code: success.
@@ -48,7 +48,8 @@ pub fn run(cli: Cli) -> i32 {
             h,
             search,
             format,
-        } => commands::plan::plan(fmt, &file, agent.as_deref(), h, search, format),
+            output,
+        } => commands::plan::plan(fmt, &file, agent.as_deref(), h, search, format, &output),
         Command::Verify {
             file,
             agent,

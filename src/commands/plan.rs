@@ -1,4 +1,5 @@
-//! `missionc plan`: the least-violating plan of each agent, as a table or JSON.
+//! `missionc plan`: the least-violating plan of each agent, as a table,
+//! JSON, CSV or YAML waypoints.
 
 use crate::cli::*;
 use crate::render::MessageFormat;
@@ -12,8 +13,17 @@ pub(crate) fn plan(
     agent: Option<&str>,
     h: Option<f64>,
     search: SearchArg,
-    format: Report,
+    format: PlanFormat,
+    output: &Option<std::path::PathBuf>,
 ) -> i32 {
+    if let Some(out) = output {
+        if crate::output::same_file(file, out) {
+            return usage_error(&format!(
+                "refusing to write the output over the input `{}`",
+                file.display()
+            ));
+        }
+    }
     use missionc_compiler::plan::{plan_agent, Search};
     if let Some(h) = h {
         if !(0.0..=1.0).contains(&h) {
@@ -38,6 +48,11 @@ pub(crate) fn plan(
     let mut code = EXIT_OK;
     let mut agents_json = Vec::new();
     let mut text = String::new();
+    let mut plans: Vec<(
+        &missionc_compiler::model::Agent,
+        f64,
+        missionc_compiler::plan::Plan,
+    )> = Vec::new();
     for a in m
         .agents
         .iter()
@@ -61,6 +76,7 @@ pub(crate) fn plan(
                               "labels_expanded": p.stats.labels_expanded, "micros": micros},
                 }));
                 text.push_str(&plan_table(&m, a, h, search.as_str(), &p));
+                plans.push((a, h, p));
             }
             Err(d) => {
                 print_diagnostics(fmt, &src, std::slice::from_ref(&d));
@@ -73,13 +89,18 @@ pub(crate) fn plan(
         }
     }
     let out = match format {
-        Report::Json => format!(
+        PlanFormat::Json => format!(
             "{:#}\n",
             serde_json::json!({"mission": m.name, "agents": agents_json})
         ),
-        _ => text,
+        PlanFormat::Csv => match plan_csv(&m, &plans) {
+            Ok(t) => t,
+            Err(e) => return usage_error(&format!("cannot write the CSV: {e}")),
+        },
+        PlanFormat::Waypoints => waypoints(&m, &plans),
+        PlanFormat::Text => text,
     };
-    let written = write_output(&None, &out);
+    let written = write_output(output, &out);
     if code == EXIT_OK {
         written
     } else {
@@ -119,4 +140,82 @@ pub(crate) fn plan_table(
         p.stats.product_states, p.stats.labels_created, p.stats.labels_expanded
     ));
     s
+}
+
+type Planned<'a> = (
+    &'a missionc_compiler::model::Agent,
+    f64,
+    missionc_compiler::plan::Plan,
+);
+
+/// `plan --format csv`: one row per step of each agent's plan, the region's
+/// centre as `x0 … x{n-1}`.
+fn plan_csv(
+    m: &missionc_compiler::CheckedMission,
+    plans: &[Planned<'_>],
+) -> Result<String, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = ["agent", "step", "region", "time", "dc", "dd", "dh"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    header.extend((0..m.dimension).map(|i| format!("x{i}")));
+    w.write_record(&header).map_err(|e| e.to_string())?;
+    for (a, h, p) in plans {
+        for (i, st) in p.steps.iter().enumerate() {
+            let c = missionc_compiler::wts::center(m, st.state.region);
+            let mut row = vec![
+                a.name.clone(),
+                i.to_string(),
+                m.regions[st.state.region.0 as usize].name.clone(),
+                st.time.to_string(),
+                st.dc.to_string(),
+                st.dd.to_string(),
+                (h * st.dc + (1.0 - h) * st.dd).to_string(),
+            ];
+            row.extend(c.iter().map(|x| x.to_string()));
+            w.write_record(&row).map_err(|e| e.to_string())?;
+        }
+    }
+    let bytes = w.into_inner().map_err(|e| e.to_string())?;
+    String::from_utf8(bytes).map_err(|e| e.to_string())
+}
+
+/// `plan --format waypoints`: per agent, the centres of the plan's regions
+/// as poses (`position` x, y, z in the mission's coordinates, identity
+/// `orientation`), with the planned arrival time: the shape of a ROS
+/// navigation client's sequence of `PoseStamped` goals. Missions of more
+/// than three dimensions give their first three coordinates.
+fn waypoints(m: &missionc_compiler::CheckedMission, plans: &[Planned<'_>]) -> String {
+    let mut s = match &m.name {
+        Some(n) => format!("mission: \"{n}\"\n"),
+        None => "mission: null\n".to_string(),
+    };
+    s.push_str("frame_id: \"map\"\nagents:\n");
+    for (a, _, p) in plans {
+        s.push_str(&format!("  - agent: \"{}\"\n    waypoints:\n", a.name));
+        for st in &p.steps {
+            let c = missionc_compiler::wts::center(m, st.state.region);
+            let at = |i: usize| c.get(i).copied().unwrap_or(0.0);
+            s.push_str(&format!(
+                "      - region: \"{}\"\n        time: {}\n        pose:\n          position: {{x: {}, y: {}, z: {}}}\n          orientation: {{x: 0.0, y: 0.0, z: 0.0, w: 1.0}}\n",
+                m.regions[st.state.region.0 as usize].name,
+                yaml_float(st.time),
+                yaml_float(at(0)),
+                yaml_float(at(1)),
+                yaml_float(at(2)),
+            ));
+        }
+    }
+    s
+}
+
+/// A float YAML reads back as one (`1` would be an integer).
+fn yaml_float(x: f64) -> String {
+    let t = x.to_string();
+    if t.contains(['.', 'e', 'E']) || !x.is_finite() {
+        t
+    } else {
+        format!("{t}.0")
+    }
 }

@@ -1,0 +1,125 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! Plans out for other tools: `plan --format csv` and `--format waypoints`
+//! carry what `plan --format json` says, with the region centres taken from
+//! the boxes of `compile --emit wts --format json`.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::collections::HashMap;
+
+fn run(args: &[&str]) -> String {
+    let o = Command::cargo_bin("missionc")
+        .unwrap()
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+const FILE: &str = "examples/case_study.mission";
+
+/// Each region's box centre, from the WTS export.
+fn centres() -> HashMap<String, Vec<f64>> {
+    let wts: Value = serde_json::from_str(&run(&[
+        "compile", FILE, "--emit", "wts", "--format", "json",
+    ]))
+    .unwrap();
+    wts["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            let lo = s["box"]["min"].as_array().unwrap();
+            let hi = s["box"]["max"].as_array().unwrap();
+            let c = lo
+                .iter()
+                .zip(hi)
+                .map(|(a, b)| (a.as_f64().unwrap() + b.as_f64().unwrap()) / 2.0)
+                .collect();
+            (s["name"].as_str().unwrap().to_string(), c)
+        })
+        .collect()
+}
+
+/// `(agent, region, time)` of every step of the JSON plans.
+fn json_steps() -> Vec<(String, String, f64)> {
+    let plan: Value = serde_json::from_str(&run(&["plan", FILE, "--format", "json"])).unwrap();
+    plan["agents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|a| {
+            let name = a["agent"].as_str().unwrap().to_string();
+            a["run"].as_array().unwrap().iter().map(move |s| {
+                (
+                    name.clone(),
+                    s["region"].as_str().unwrap().to_string(),
+                    s["time"].as_f64().unwrap(),
+                )
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn csv_rows_are_the_json_plan_with_centres() {
+    let text = run(&["plan", FILE, "--format", "csv"]);
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
+    assert_eq!(
+        header,
+        ["agent", "step", "region", "time", "dc", "dd", "dh", "x0", "x1"]
+    );
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    let steps = json_steps();
+    assert_eq!(rows.len(), steps.len());
+    let centres = centres();
+    let mut step = HashMap::new();
+    for (row, (agent, region, time)) in rows.iter().zip(&steps) {
+        assert_eq!(&row[0], agent);
+        let k = step.entry(agent.clone()).or_insert(0usize);
+        assert_eq!(row[1].parse::<usize>().unwrap(), *k);
+        *k += 1;
+        assert_eq!(&row[2], region);
+        assert!((row[3].parse::<f64>().unwrap() - time).abs() < 1e-12);
+        let c = &centres[region];
+        assert!((row[7].parse::<f64>().unwrap() - c[0]).abs() < 1e-12);
+        assert!((row[8].parse::<f64>().unwrap() - c[1]).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn waypoints_are_yaml_poses_of_the_plan() {
+    let text = run(&["plan", FILE, "--format", "waypoints"]);
+    let docs = yaml_rust2::YamlLoader::load_from_str(&text).unwrap();
+    let doc = &docs[0];
+    assert_eq!(doc["frame_id"].as_str(), Some("map"));
+    let centres = centres();
+    let mut got = Vec::new();
+    for a in doc["agents"].as_vec().unwrap() {
+        let name = a["agent"].as_str().unwrap().to_string();
+        for w in a["waypoints"].as_vec().unwrap() {
+            let region = w["region"].as_str().unwrap().to_string();
+            let p = &w["pose"]["position"];
+            let c = &centres[&region];
+            assert!((p["x"].as_f64().unwrap() - c[0]).abs() < 1e-12, "{region}");
+            assert!((p["y"].as_f64().unwrap() - c[1]).abs() < 1e-12, "{region}");
+            assert_eq!(p["z"].as_f64(), Some(0.0));
+            assert_eq!(w["pose"]["orientation"]["w"].as_f64(), Some(1.0));
+            got.push((name.clone(), region, w["time"].as_f64().unwrap()));
+        }
+    }
+    let want = json_steps();
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!((&g.0, &g.1), (&w.0, &w.1));
+        assert!((g.2 - w.2).abs() < 1e-12);
+    }
+}
