@@ -161,15 +161,17 @@ pub enum Command {
     Simulate {
         /// Mission file.
         file: PathBuf,
-        /// Write the trace JSON here.
+        /// Write the trace here: CSV when the name ends in `.csv`, else JSON.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Draw the workspace, plans and trajectories to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
-        /// Output format of the summary (json: the trace).
-        #[arg(long, value_enum, default_value_t = Report::Text)]
-        format: Report,
+        /// What stdout gets: the summary (`text`), or the trace as JSON or
+        /// CSV (one row per agent and sample: t, agent, x…, region, u_r…,
+        /// u_h…, kappa).
+        #[arg(long, value_enum, default_value_t = SimFormat::Text)]
+        format: SimFormat,
     },
     /// Print the long explanation of a diagnostic code, with an example.
     Explain {
@@ -252,6 +254,17 @@ pub enum PlanFormat {
     Csv,
     /// YAML waypoints: per agent, the poses of the region centres in order.
     Waypoints,
+}
+
+/// The output format of `simulate`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SimFormat {
+    /// The Table-II summary.
+    Text,
+    /// The trace, JSON.
+    Json,
+    /// The trace's samples, CSV.
+    Csv,
 }
 
 /// The output format of a report (`plan`, `learn`, `simulate`, `verify`):

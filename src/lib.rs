@@ -12,7 +12,9 @@ pub mod plot;
 pub mod render;
 mod shared;
 
-pub use cli::{Cli, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg};
+pub use cli::{
+    Cli, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg, SimFormat,
+};
 use render::MessageFormat;
 
 /// Exit code: success.

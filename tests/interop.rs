@@ -123,3 +123,60 @@ fn waypoints_are_yaml_poses_of_the_plan() {
         assert!((g.2 - w.2).abs() < 1e-12);
     }
 }
+
+#[test]
+fn the_csv_trace_is_the_json_trace_sample_by_sample() {
+    let dir = std::env::temp_dir().join(format!("missionc-interop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (j, c) = (dir.join("t.json"), dir.join("t.csv"));
+    for out in [&j, &c] {
+        Command::cargo_bin("missionc")
+            .unwrap()
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args([
+                "simulate",
+                "examples/tour.mission",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .assert()
+            .success();
+    }
+    let trace: Value = serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
+    let text = std::fs::read_to_string(&c).unwrap();
+    let mut r = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
+    assert_eq!(
+        header,
+        ["t", "agent", "x0", "x1", "region", "u_r0", "u_r1", "u_h0", "u_h1", "kappa"]
+    );
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    let samples: Vec<(&str, &Value)> = trace["agents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|a| {
+            let name = a["agent"].as_str().unwrap();
+            a["samples"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(move |s| (name, s))
+        })
+        .collect();
+    assert_eq!(rows.len(), samples.len());
+    assert!(rows.len() > 10);
+    let f = |s: &str| s.parse::<f64>().unwrap();
+    for (row, (agent, s)) in rows.iter().zip(&samples) {
+        assert_eq!(&row[1], *agent);
+        assert!((f(&row[0]) - s["t"].as_f64().unwrap()).abs() < 1e-12);
+        for i in 0..2 {
+            assert!((f(&row[2 + i]) - s["x"][i].as_f64().unwrap()).abs() < 1e-12);
+            assert!((f(&row[5 + i]) - s["u_r"][i].as_f64().unwrap()).abs() < 1e-12);
+            assert!((f(&row[7 + i]) - s["u_h"][i].as_f64().unwrap()).abs() < 1e-12);
+        }
+        assert_eq!(&row[4], s["region"].as_str().unwrap_or(""));
+        assert!((f(&row[9]) - s["kappa"].as_f64().unwrap()).abs() < 1e-12);
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

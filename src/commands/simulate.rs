@@ -5,13 +5,64 @@
 use crate::output::{same_file, write_atomic};
 use crate::render::MessageFormat;
 use crate::shared::{load_mission, usage_error, write_output};
-use crate::{plot, Report, EXIT_INPUT};
+use crate::{plot, SimFormat, EXIT_INPUT};
 use missionc_compiler::model::RegionId;
 use missionc_compiler::CheckedMission;
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use missionc_runtime::sim::{Costs, EventKind, Trace};
 use std::io::IsTerminal;
 use std::path::Path;
+
+/// The trace's samples as CSV for pandas or MATLAB: one row per agent and
+/// sample, `t, agent, x0…, region, u_r0…, u_h0…, kappa` (as many state and
+/// input columns as the widest plant; narrower agents leave theirs empty;
+/// `region` is empty between boxes).
+fn trace_csv(m: &CheckedMission, t: &Trace) -> Result<String, String> {
+    let n = t
+        .agents
+        .iter()
+        .flat_map(|a| a.samples.first())
+        .map(|s| s.x.len())
+        .max()
+        .unwrap_or(0);
+    let k = t
+        .agents
+        .iter()
+        .flat_map(|a| a.samples.first())
+        .map(|s| s.u_r.len().max(s.u_h.len()))
+        .max()
+        .unwrap_or(0);
+    let mut header = vec!["t".to_string(), "agent".to_string()];
+    header.extend((0..n).map(|i| format!("x{i}")));
+    header.push("region".into());
+    header.extend((0..k).map(|i| format!("u_r{i}")));
+    header.extend((0..k).map(|i| format!("u_h{i}")));
+    header.push("kappa".into());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header).map_err(|e| e.to_string())?;
+    let cols = |v: &[f64], width: usize| -> Vec<String> {
+        (0..width)
+            .map(|i| v.get(i).map(|x| x.to_string()).unwrap_or_default())
+            .collect()
+    };
+    for a in &t.agents {
+        for s in &a.samples {
+            let mut row = vec![s.t.to_string(), a.agent.clone()];
+            row.extend(cols(&s.x, n));
+            row.push(
+                s.region
+                    .map(|r| m.regions[r.0 as usize].name.clone())
+                    .unwrap_or_default(),
+            );
+            row.extend(cols(&s.u_r, k));
+            row.extend(cols(&s.u_h, k));
+            row.push(s.kappa.to_string());
+            w.write_record(&row).map_err(|e| e.to_string())?;
+        }
+    }
+    let bytes = w.into_inner().map_err(|e| e.to_string())?;
+    String::from_utf8(bytes).map_err(|e| e.to_string())
+}
 
 fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
     let name = |r: RegionId| m.regions[r.0 as usize].name.clone();
@@ -137,7 +188,7 @@ pub(crate) fn run(
     file: &Path,
     out: Option<&Path>,
     plot_to: Option<&Path>,
-    format: Report,
+    format: SimFormat,
 ) -> i32 {
     use missionc_runtime::sim::{Models, SimError};
     // Never write over the mission, nor the trace with the plot.
@@ -211,8 +262,17 @@ pub(crate) fn run(
         }
     };
     let json = trace_json(&m, &trace);
+    let csv = || trace_csv(&m, &trace);
     if let Some(p) = out {
-        if let Err(e) = write_atomic(p, format!("{json:#}\n").as_bytes()) {
+        let bytes = if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+            match csv() {
+                Ok(t) => t,
+                Err(e) => return usage_error(&format!("cannot write the CSV: {e}")),
+            }
+        } else {
+            format!("{json:#}\n")
+        };
+        if let Err(e) = write_atomic(p, bytes.as_bytes()) {
             return usage_error(&format!("cannot write `{}`: {e}", p.display()));
         }
     }
@@ -227,8 +287,12 @@ pub(crate) fn run(
         }
     }
     let text = match format {
-        Report::Json => format!("{json:#}\n"),
-        _ => summary(&m, &trace),
+        SimFormat::Json => format!("{json:#}\n"),
+        SimFormat::Csv => match csv() {
+            Ok(t) => t,
+            Err(e) => return usage_error(&format!("cannot write the CSV: {e}")),
+        },
+        SimFormat::Text => summary(&m, &trace),
     };
     let code = write_output(&None, &text);
     // A run that ends with an agent's task not done is not a success.
