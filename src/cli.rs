@@ -240,6 +240,8 @@ pub enum Format {
     Dot,
     /// JSON.
     Json,
+    /// UPPAAL 4.x XML (`--emit tahd` only).
+    Uppaal,
 }
 
 /// The output format of `plan`.

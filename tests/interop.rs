@@ -180,3 +180,83 @@ fn the_csv_trace_is_the_json_trace_sample_by_sample() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn the_uppaal_export_has_the_automata_locations_and_edges() {
+    let xml = run(&["compile", FILE, "--emit", "tahd", "--format", "uppaal"]);
+    let tahd: Value = serde_json::from_str(&run(&[
+        "compile", FILE, "--emit", "tahd", "--format", "json",
+    ]))
+    .unwrap();
+    let opts = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..roxmltree::ParsingOptions::default()
+    };
+    let doc = roxmltree::Document::parse_with_options(&xml, opts).unwrap();
+    let nta = doc.root_element();
+    assert_eq!(nta.tag_name().name(), "nta");
+    let templates: Vec<_> = nta
+        .children()
+        .filter(|n| n.has_tag_name("template"))
+        .collect();
+    let agents = tahd["agents"].as_array().unwrap();
+    // One template per agent, and the environment.
+    assert_eq!(templates.len(), agents.len() + 1);
+    for a in agents {
+        let name = format!("tahd_{}", a["agent"].as_str().unwrap());
+        let t = templates
+            .iter()
+            .find(|t| {
+                t.children()
+                    .any(|c| c.has_tag_name("name") && c.text() == Some(&name))
+            })
+            .unwrap_or_else(|| panic!("{name}"));
+        let ids: Vec<&str> = t
+            .children()
+            .filter(|c| c.has_tag_name("location"))
+            .map(|c| c.attribute("id").unwrap())
+            .collect();
+        assert_eq!(
+            ids.len(),
+            a["locations"].as_array().unwrap().len(),
+            "{name}"
+        );
+        let init = t.children().find(|c| c.has_tag_name("init")).unwrap();
+        assert!(ids.contains(&init.attribute("ref").unwrap()));
+        let transitions: Vec<_> = t
+            .children()
+            .filter(|c| c.has_tag_name("transition"))
+            .collect();
+        assert_eq!(
+            transitions.len(),
+            a["edges"].as_array().unwrap().len(),
+            "{name}"
+        );
+        for tr in &transitions {
+            for end in ["source", "target"] {
+                let r = tr.children().find(|c| c.has_tag_name(end)).unwrap();
+                assert!(ids.contains(&r.attribute("ref").unwrap()));
+            }
+            // Clock bounds are integers, as UPPAAL needs.
+            let guard = tr
+                .children()
+                .find(|c| c.attribute("kind") == Some("guard"))
+                .and_then(|g| g.text())
+                .unwrap_or("true");
+            for w in guard.split_whitespace() {
+                if let Ok(x) = w.trim_matches(|c| c == '(' || c == ')').parse::<f64>() {
+                    assert_eq!(x.fract(), 0.0, "{guard}");
+                }
+            }
+        }
+    }
+    // The reachability query of each agent's acceptance.
+    let queries = nta.children().find(|n| n.has_tag_name("queries")).unwrap();
+    assert_eq!(
+        queries
+            .children()
+            .filter(|n| n.has_tag_name("query"))
+            .count(),
+        agents.len()
+    );
+}

@@ -18,6 +18,7 @@ pub mod plan;
 pub mod suggest;
 pub mod tahd;
 pub mod timing;
+pub mod uppaal;
 pub mod wts;
 
 pub use check::{

@@ -24,6 +24,11 @@ pub(crate) fn compile(
             ));
         }
     }
+    if format == Format::Uppaal && emit_kind != Emit::Tahd {
+        return usage_error(
+            "`--format uppaal` exports the timed automaton: use it with `--emit tahd`",
+        );
+    }
     // Feasibility is decided after the artefact is written: an infeasible
     // specification's automaton, transition system and product are what
     // show why.
@@ -46,7 +51,7 @@ pub(crate) fn compile(
         let text = match format {
             Format::Text => emit::ast_text(ast),
             Format::Json => format!("{:#}\n", emit::ast_json(ast)),
-            Format::Dot => {
+            Format::Dot | Format::Uppaal => {
                 return usage_error("`--emit ast` has no DOT format; use `text` or `json`")
             }
         };
@@ -68,7 +73,7 @@ pub(crate) fn compile(
     let text = match (emit_kind, format) {
         (Emit::Mitl, Format::Text) => emit::mitl_text(&mission, agent),
         (Emit::Mitl, Format::Json) => format!("{:#}\n", emit::mitl_json(&mission, agent)),
-        (Emit::Mitl, Format::Dot) => {
+        (Emit::Mitl, Format::Dot | Format::Uppaal) => {
             return usage_error("`--emit mitl` has no DOT format; use `text` or `json`")
         }
         (Emit::Tahd, _) => match tahd_output(fmt, &src, &mission, agent, format) {
@@ -142,7 +147,8 @@ pub(crate) fn wts_format(
     format: Format,
 ) -> String {
     match format {
-        Format::Text => emit::wts_text(mission, w, plant),
+        // (`uppaal` is refused before: it is for `--emit tahd`.)
+        Format::Text | Format::Uppaal => emit::wts_text(mission, w, plant),
         Format::Dot => emit::wts_dot(mission, w),
         Format::Json => format!("{:#}\n", emit::wts_json(mission, w)),
     }
@@ -180,7 +186,7 @@ pub(crate) fn product_output(
             return Err(EXIT_INPUT);
         };
         let f = match format {
-            Format::Text => "text",
+            Format::Text | Format::Uppaal => "text",
             Format::Dot => "dot",
             Format::Json => "json",
         };
@@ -211,6 +217,7 @@ pub(crate) fn tahd_output(
     use missionc_diagnostics::limits::MAX_TAHD_EXPORT_EDGES;
     let mut texts = Vec::new();
     let mut jsons = Vec::new();
+    let mut automata = Vec::new();
     for a in mission
         .agents
         .iter()
@@ -232,7 +239,13 @@ pub(crate) fn tahd_output(
             Format::Text => texts.push(emit::tahd_text(&t, &edges)),
             Format::Dot => texts.push(emit::tahd_dot(&t, &edges)),
             Format::Json => jsons.push(emit::tahd_json(&t, &edges)),
+            Format::Uppaal => automata.push((t, edges)),
         }
+    }
+    if format == Format::Uppaal {
+        let refs: Vec<(&Tahd, Vec<missionc_compiler::tahd::Edge>)> =
+            automata.iter().map(|(t, e)| (t, e.clone())).collect();
+        return Ok(missionc_compiler::uppaal::tahd_uppaal(&refs));
     }
     Ok(match format {
         Format::Json if jsons.len() == 1 => format!("{:#}\n", jsons[0]),

@@ -1,0 +1,189 @@
+//! `compile --emit tahd --format uppaal`: the TAhd of each agent as an
+//! UPPAAL 4.x XML system, to cross-check it in UPPAAL.
+//!
+//! One template per agent, with the automaton's locations (accepting ones
+//! and the derivatives `dc`, `dd` as comments) and edges (guard: the clock
+//! constraints and the action over the propositions). Propositions are
+//! global Booleans `ap_NAME` that an environment template `Env` may flip at
+//! any time: the monitors read whatever label set a region can have. All
+//! clocks are top-level mission time and never reset, as in the TAhd;
+//! bounds are scaled by a power of ten to integers, as UPPAAL needs. The
+//! query "an accepting location is reachable" comes with each template.
+
+use crate::tahd::{Edge, LocationId, Tahd};
+use std::collections::BTreeSet;
+use std::fmt::Write;
+
+fn xml(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// `name` as an UPPAAL identifier of its kind (`ap_`, `x_`, `tahd_`): our
+/// names are identifiers already; the prefix keeps them off UPPAAL's
+/// keywords.
+fn ident(prefix: &str, name: &str) -> String {
+    format!("{prefix}{name}")
+}
+
+/// The action's propositions renamed to their variables; `true`/`false`
+/// stay.
+fn action(a: &str, aps: &mut BTreeSet<String>) -> String {
+    let mut out = String::new();
+    let mut word = String::new();
+    let flush = |word: &mut String, out: &mut String, aps: &mut BTreeSet<String>| {
+        if word.is_empty() {
+            return;
+        }
+        if word == "true" || word == "false" {
+            out.push_str(word);
+        } else {
+            aps.insert(word.clone());
+            out.push_str(&ident("ap_", word));
+        }
+        word.clear();
+    };
+    for c in a.chars() {
+        if c.is_alphanumeric() || c == '_' {
+            word.push(c);
+        } else {
+            flush(&mut word, &mut out, aps);
+            out.push(c);
+        }
+    }
+    flush(&mut word, &mut out, aps);
+    out
+}
+
+/// The power of ten that makes every clock bound an integer (UPPAAL
+/// compares clocks with integers only), at most `10^9`.
+fn scale(automata: &[(&Tahd, Vec<Edge>)]) -> u32 {
+    let bounds: Vec<f64> = automata
+        .iter()
+        .flat_map(|(_, es)| es.iter().flat_map(|e| e.guard.iter().map(|c| c.bound)))
+        .collect();
+    (0..=9)
+        .find(|&k| {
+            let f = 10f64.powi(k);
+            bounds.iter().all(|b| {
+                let x = b * f;
+                (x - x.round()).abs() <= 1e-6 * x.abs().max(1.0) && x.abs() < 9e15
+            })
+        })
+        .map_or(9, |k| k as u32)
+}
+
+/// The XML system of the given automata and their edges.
+pub fn tahd_uppaal(automata: &[(&Tahd, Vec<Edge>)]) -> String {
+    let mut aps = BTreeSet::new();
+    let mut templates = String::new();
+    let mut system = Vec::new();
+    let mut queries = String::new();
+    let k = scale(automata);
+    let factor = 10f64.powi(k as i32);
+    for (t, edges) in automata {
+        let name = ident("tahd_", &t.agent);
+        let clocks: BTreeSet<String> = t
+            .monitors
+            .iter()
+            .flat_map(|m| m.clocks())
+            .map(str::to_string)
+            .collect();
+        let _ = writeln!(templates, "  <template>\n    <name>{name}</name>");
+        if !clocks.is_empty() {
+            let list: Vec<&str> = clocks.iter().map(String::as_str).collect();
+            let _ = writeln!(
+                templates,
+                "    <declaration>// every clock is mission time: never reset\nclock {};</declaration>",
+                list.join(", ")
+            );
+        }
+        for l in 0..t.len() {
+            let id = LocationId(l as u32);
+            let evals: Vec<&str> = t.eval(id).iter().map(|e| e.as_str()).collect();
+            let mut comment = format!("({}) dc={} dd={}", evals.join(", "), t.dc(id), t.dd(id));
+            if t.accepting(id) {
+                comment.push_str(" accepting");
+            }
+            let _ = writeln!(
+                templates,
+                "    <location id=\"{name}_L{l}\"><name>L{l}</name><label kind=\"comments\">{}</label></location>",
+                xml(&comment)
+            );
+        }
+        let _ = writeln!(templates, "    <init ref=\"{name}_L{}\"/>", t.initial().0);
+        for e in edges {
+            let mut parts: Vec<String> = e
+                .guard
+                .iter()
+                .map(|c| format!("{} {} {}", c.clock, c.op, (c.bound * factor).round() as i64))
+                .collect();
+            let act = action(&e.action, &mut aps);
+            if act != "true" {
+                parts.push(format!("({act})"));
+            }
+            let guard = if parts.is_empty() {
+                "true".to_string()
+            } else {
+                parts.join(" && ")
+            };
+            let _ = writeln!(
+                templates,
+                "    <transition><source ref=\"{name}_L{}\"/><target ref=\"{name}_L{}\"/><label kind=\"guard\">{}</label></transition>",
+                e.from.0,
+                e.to.0,
+                xml(&guard)
+            );
+        }
+        templates.push_str("  </template>\n");
+        system.push(name.clone());
+        let accepting: Vec<String> = (0..t.len())
+            .filter(|&l| t.accepting(LocationId(l as u32)))
+            .map(|l| format!("{name}.L{l}"))
+            .collect();
+        if !accepting.is_empty() {
+            let _ = writeln!(
+                queries,
+                "    <query><formula>{}</formula><comment>agent {}: an accepting location is reachable</comment></query>",
+                xml(&format!("E<> ({})", accepting.join(" || "))),
+                xml(&t.agent)
+            );
+        }
+    }
+    let mut out = String::from(
+        "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<!DOCTYPE nta PUBLIC '-//Uppaal Team//DTD Flat System 1.1//EN' 'http://www.it.uu.se/research/group/darts/uppaal/flat-1_2.dtd'>\n<nta>\n",
+    );
+    let vars: Vec<String> = aps.iter().map(|a| ident("ap_", a)).collect();
+    let _ = writeln!(
+        out,
+        "  <declaration>// Generated by missionc: the TAhd of each agent. The propositions\n// of the region entered, set by Env.{}\n{}</declaration>",
+        if k > 0 {
+            format!("\n// Time unit: 1e-{k} of the mission's (clock bounds are integers in UPPAAL).")
+        } else {
+            String::new()
+        },
+        if vars.is_empty() {
+            String::new()
+        } else {
+            format!("bool {};", vars.join(", "))
+        }
+    );
+    out.push_str(&templates);
+    // The environment: any proposition may change at any time.
+    out.push_str("  <template>\n    <name>Env</name>\n    <location id=\"Env_E\"><name>E</name></location>\n    <init ref=\"Env_E\"/>\n");
+    for v in &vars {
+        let _ = writeln!(
+            out,
+            "    <transition><source ref=\"Env_E\"/><target ref=\"Env_E\"/><label kind=\"assignment\">{v} = !{v}</label></transition>"
+        );
+    }
+    out.push_str("  </template>\n");
+    let _ = writeln!(
+        out,
+        "  <system>system {}, Env;</system>\n  <queries>\n{queries}  </queries>\n</nta>",
+        system.join(", ")
+    );
+    out
+}
