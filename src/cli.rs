@@ -167,6 +167,9 @@ pub enum Command {
         /// Draw the workspace, plans and trajectories to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Write a self-contained page that replays the run in a browser.
+        #[arg(long)]
+        html: Option<PathBuf>,
         /// What stdout gets: the summary (`text`), or the trace as JSON or
         /// CSV (one row per agent and sample: t, agent, x…, region, u_r…,
         /// u_h…, kappa).

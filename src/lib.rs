@@ -10,6 +10,7 @@ mod input;
 mod output;
 pub mod plot;
 pub mod render;
+mod replay;
 mod shared;
 
 pub use cli::{
@@ -91,8 +92,18 @@ pub fn run(cli: Cli) -> i32 {
             file,
             out,
             plot,
+            html,
             format,
-        } => commands::simulate::run(fmt, &file, out.as_deref(), plot.as_deref(), format),
+        } => commands::simulate::run(
+            fmt,
+            &file,
+            commands::simulate::Outputs {
+                trace: out.as_deref(),
+                plot: plot.as_deref(),
+                html: html.as_deref(),
+            },
+            format,
+        ),
         Command::Explain { code, list } => match code {
             Some(code) if !list => commands::explain::explain(&code),
             _ => commands::explain::list(),

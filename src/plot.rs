@@ -35,7 +35,7 @@ const OTHER: RGBColor = RGBColor(214, 219, 223);
 
 /// What a region is for the mission's agents, in order of precedence.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Role {
+pub(crate) enum Role {
     Forbidden,
     Avoided,
     Target(usize),
@@ -64,7 +64,7 @@ fn target_of(m: &CheckedMission, a: &Agent, r: RegionId) -> bool {
         })
 }
 
-fn role(m: &CheckedMission, r: RegionId) -> Role {
+pub(crate) fn role(m: &CheckedMission, r: RegionId) -> Role {
     if m.agents
         .iter()
         .any(|a| ruled_out(m, &a.hard.subformulas, r))

@@ -183,26 +183,40 @@ fn summary(m: &CheckedMission, t: &Trace) -> String {
     s
 }
 
-pub(crate) fn run(
-    fmt: MessageFormat,
-    file: &Path,
-    out: Option<&Path>,
-    plot_to: Option<&Path>,
-    format: SimFormat,
-) -> i32 {
+/// The files `simulate` writes besides stdout.
+pub(crate) struct Outputs<'a> {
+    /// `--out`: the trace, JSON or CSV.
+    pub(crate) trace: Option<&'a Path>,
+    /// `--plot`: the SVG figure.
+    pub(crate) plot: Option<&'a Path>,
+    /// `--html`: the replay page.
+    pub(crate) html: Option<&'a Path>,
+}
+
+pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format: SimFormat) -> i32 {
     use missionc_runtime::sim::{Models, SimError};
-    // Never write over the mission, nor the trace with the plot.
-    for p in out.iter().chain(plot_to.iter()) {
+    let (out, plot_to) = (outputs.trace, outputs.plot);
+    let named = [
+        ("--out", out),
+        ("--plot", plot_to),
+        ("--html", outputs.html),
+    ];
+    let named: Vec<(&str, &Path)> = named
+        .iter()
+        .filter_map(|(f, p)| p.map(|p| (*f, p)))
+        .collect();
+    // Never write over the mission, nor one output over another.
+    for (i, (flag, p)) in named.iter().enumerate() {
         if same_file(p, file) {
             return usage_error(&format!(
                 "`{}` is the mission file; choose another output",
                 p.display()
             ));
         }
-    }
-    if let (Some(a), Some(b)) = (out, plot_to) {
-        if a == b || same_file(a, b) {
-            return usage_error("`--out` and `--plot` name the same file");
+        for (other, q) in &named[..i] {
+            if p == q || same_file(p, q) {
+                return usage_error(&format!("`{other}` and `{flag}` name the same file"));
+            }
         }
     }
     let (_, m) = match load_mission(fmt, file, missionc_compiler::Options::default()) {
@@ -284,6 +298,16 @@ pub(crate) fn run(
                 }
             }
             Err(e) => return usage_error(&format!("cannot plot: {e}")),
+        }
+    }
+    if let Some(p) = outputs.html {
+        match crate::replay::html(&m, &json) {
+            Ok(page) => {
+                if let Err(e) = write_atomic(p, page.as_bytes()) {
+                    return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+                }
+            }
+            Err(e) => return usage_error(&format!("cannot write the replay: {e}")),
         }
     }
     let text = match format {
