@@ -97,8 +97,7 @@ fn the_replay_shows_the_agents_where_the_trace_says() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .filter(|s| s["t"].as_f64().unwrap() <= t + 1e-12)
-                .last()
+                .rfind(|s| s["t"].as_f64().unwrap() <= t + 1e-12)
                 .unwrap();
             let (_, cx, cy) = shown.iter().find(|(n, _, _)| n == name).unwrap();
             assert!(
