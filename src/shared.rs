@@ -152,6 +152,24 @@ pub(crate) fn load_with(
     Ok((src, checked))
 }
 
+/// [`load_mission`] keeping the transition systems it builds in `cache`, for
+/// the command to reuse (one per plant per command).
+pub(crate) fn load_mission_cached(
+    fmt: MessageFormat,
+    path: &Path,
+    options: missionc_compiler::Options,
+    cache: &mut missionc_compiler::ModelCache,
+) -> Result<(Source, missionc_compiler::CheckedMission), i32> {
+    let src = read_source(path)?;
+    if let Some(d) = &src.encoding {
+        print_diagnostics(fmt, &src, std::slice::from_ref(d));
+        return Err(EXIT_INPUT);
+    }
+    let checked = missionc_compiler::check_cached(&src.text, options, cache);
+    print_diagnostics(fmt, &src, &checked.diagnostics);
+    checked.mission.map(|m| (src, m)).ok_or(EXIT_INPUT)
+}
+
 /// [`load_with`], then stops with the input-error code unless the file
 /// checked into a mission.
 pub(crate) fn load_mission(

@@ -65,6 +65,16 @@ pub fn check_with(source: &str, options: Options) -> Checked {
     seal(ast, mission, diagnostics, source)
 }
 
+/// [`check_with`] keeping the transition systems in `cache`, for the
+/// command to plan on ([`ModelCache::wts`]).
+pub fn check_cached(source: &str, options: Options, cache: &mut ModelCache) -> Checked {
+    let (ast, mission, mut diagnostics) = language(source);
+    if let Some(m) = &mission {
+        diagnostics.extend(check_models_cached(m, options, cache));
+    }
+    seal(ast, mission, diagnostics, source)
+}
+
 /// The first stage of [`check_with`]: parsing and the language's own checks
 /// (names, boxes, overlaps, matrices, formulas), without building any
 /// transition system. Fast enough to run on every keystroke (the language
@@ -152,6 +162,16 @@ pub struct ModelCache {
 }
 
 impl ModelCache {
+    /// The transition system of `plant` built by the last
+    /// [`check_models_cached`], if it built one: commands plan on it rather
+    /// than build it again.
+    pub fn wts(&self, plant: &Dynamics) -> Option<&crate::wts::Wts> {
+        self.plants
+            .iter()
+            .find(|(p, _, _)| p == plant)
+            .map(|(_, w, _)| w)
+    }
+
     /// How many transition systems this cache has built so far.
     pub fn built(&self) -> usize {
         self.built

@@ -22,7 +22,7 @@ pub mod uppaal;
 pub mod wts;
 
 pub use check::{
-    check, check_language, check_models, check_models_cached, check_parsed, check_with, Checked,
-    ModelCache, Options,
+    check, check_cached, check_language, check_models, check_models_cached, check_parsed,
+    check_with, Checked, ModelCache, Options,
 };
 pub use model::CheckedMission;

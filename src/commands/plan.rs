@@ -24,15 +24,21 @@ pub(crate) fn plan(
             ));
         }
     }
-    use missionc_compiler::plan::{plan_agent, Search};
+    use missionc_compiler::plan::Search;
     if let Some(h) = h {
         if !(0.0..=1.0).contains(&h) {
             return usage_error(&format!("--h must lie in [0, 1], got {h}"));
         }
     }
-    // Feasibility is explained per agent below, with `feasible: false`.
-    let (src, m) = match load_mission(fmt, file, missionc_compiler::Options { feasibility: false })
-    {
+    // Feasibility is explained per agent below, with `feasible: false`. The
+    // transition systems the check builds are the ones planned on.
+    let mut cache = missionc_compiler::ModelCache::default();
+    let (src, m) = match load_mission_cached(
+        fmt,
+        file,
+        missionc_compiler::Options { feasibility: false },
+        &mut cache,
+    ) {
         Ok(x) => x,
         Err(code) => return code,
     };
@@ -53,15 +59,43 @@ pub(crate) fn plan(
         f64,
         missionc_compiler::plan::Plan,
     )> = Vec::new();
-    for a in m
+    let chosen: Vec<&missionc_compiler::model::Agent> = m
         .agents
         .iter()
         .filter(|a| agent.is_none_or(|n| n == a.name))
-    {
+        .collect();
+    // Agents plan independently: on every core, each on its plant's one
+    // transition system (built by the check, else here).
+    let results: Vec<(
+        Result<missionc_compiler::plan::Plan, missionc_diagnostics::Diagnostic>,
+        u64,
+    )> = {
+        use rayon::prelude::*;
+        let cache = &cache;
+        let m = &m;
+        chosen
+            .par_iter()
+            .map(|a| {
+                let h = h.unwrap_or(a.preference.h);
+                let t0 = std::time::Instant::now();
+                let plant = &m.dynamics[a.dynamics];
+                let built;
+                let wts = match cache.wts(plant) {
+                    Some(w) => w,
+                    None => {
+                        built = missionc_compiler::wts::Wts::build(m, plant).0;
+                        &built
+                    }
+                };
+                let tahd = missionc_compiler::tahd::Tahd::build(m, a);
+                let product = missionc_compiler::plan::Product::new(m, a, wts, &tahd);
+                let result = missionc_compiler::plan::plan_from_start(&product, h, search);
+                (result, t0.elapsed().as_micros() as u64)
+            })
+            .collect()
+    };
+    for (a, (result, micros)) in chosen.iter().copied().zip(results) {
         let h = h.unwrap_or(a.preference.h);
-        let t0 = std::time::Instant::now();
-        let result = plan_agent(&m, a, h, search);
-        let micros = t0.elapsed().as_micros() as u64;
         match result {
             Ok(p) => {
                 let run: Vec<serde_json::Value> = p
