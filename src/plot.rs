@@ -328,24 +328,29 @@ fn panel(
     Ok(())
 }
 
+/// The workspace's extent in its first two coordinates: `((x0, x1), (y0, y1))`.
+pub(crate) fn bounds(m: &CheckedMission) -> ((f64, f64), (f64, f64)) {
+    m.regions.iter().fold(
+        (
+            (f64::INFINITY, f64::NEG_INFINITY),
+            (f64::INFINITY, f64::NEG_INFINITY),
+        ),
+        |((x0, x1), (y0, y1)), r| {
+            (
+                (x0.min(r.min[0]), x1.max(r.max[0])),
+                (y0.min(r.min[1]), y1.max(r.max[1])),
+            )
+        },
+    )
+}
+
 /// Renders the figure as SVG text. Missions of fewer than two dimensions
 /// cannot be drawn; higher ones are drawn on axes 0 and 1.
 pub fn svg(m: &CheckedMission, trace: &Trace) -> Result<String, String> {
     if m.dimension < 2 || m.regions.is_empty() {
         return Err("plots need regions of at least two dimensions".into());
     }
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for r in &m.regions {
-        x0 = x0.min(r.min[0]);
-        x1 = x1.max(r.max[0]);
-        y0 = y0.min(r.min[1]);
-        y1 = y1.max(r.max[1]);
-    }
+    let ((x0, x1), (y0, y1)) = bounds(m);
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (1800, 900)).into_drawing_area();

@@ -28,18 +28,7 @@ pub fn html(m: &CheckedMission, trace: &serde_json::Value) -> Result<String, Str
     if m.dimension < 2 || m.regions.is_empty() {
         return Err("the replay needs regions of at least two dimensions".into());
     }
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for r in &m.regions {
-        x0 = x0.min(r.min[0]);
-        x1 = x1.max(r.max[0]);
-        y0 = y0.min(r.min[1]);
-        y1 = y1.max(r.max[1]);
-    }
+    let ((x0, x1), (y0, y1)) = crate::plot::bounds(m);
     let (w, h) = (x1 - x0, y1 - y0);
     let pad = 0.02 * w.max(h);
     let stroke = 0.004 * w.max(h);

@@ -229,3 +229,14 @@ pub(crate) fn print_summary(code: i32) {
     });
     eprintln!("{record}");
 }
+
+/// The usage error when an output path names the input (by path or link).
+pub(crate) fn output_over_input(file: &Path, output: &Option<PathBuf>) -> Option<i32> {
+    let out = output.as_ref()?;
+    output::same_file(file, out).then(|| {
+        usage_error(&format!(
+            "refusing to write the output over the input `{}`",
+            file.display()
+        ))
+    })
+}

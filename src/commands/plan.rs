@@ -16,13 +16,8 @@ pub(crate) fn plan(
     format: PlanFormat,
     output: &Option<std::path::PathBuf>,
 ) -> i32 {
-    if let Some(out) = output {
-        if crate::output::same_file(file, out) {
-            return usage_error(&format!(
-                "refusing to write the output over the input `{}`",
-                file.display()
-            ));
-        }
+    if let Some(code) = output_over_input(file, output) {
+        return code;
     }
     use missionc_compiler::plan::Search;
     if let Some(h) = h {

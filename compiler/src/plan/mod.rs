@@ -154,6 +154,17 @@ pub struct Product<'a> {
     pub cancel: crate::cancel::Cancel,
 }
 
+/// The subformula's share of `T*` (§5): its lower bound, and for a `G` its
+/// window end; past them, arriving later never helps it.
+pub(crate) fn later_is_never_better_after(s: &crate::mitl::Subformula) -> f64 {
+    let window_end = if matches!(s.form, Form::Always(_)) && s.b.is_finite() {
+        s.b
+    } else {
+        0.0
+    };
+    s.a.max(window_end)
+}
+
 /// Cost increments of one step charged by the source location (§4).
 pub fn step_cost(tahd: &Tahd, loc: LocationId, t0: f64, t1: f64) -> (f64, f64) {
     let dd = (t1 - t0) * f64::from(tahd.dd(loc));
@@ -185,14 +196,7 @@ impl<'a> Product<'a> {
         let t_star = tahd
             .monitors
             .iter()
-            .flat_map(|m| {
-                let s = &m.sub;
-                let window_end = matches!(s.form, Form::Always(_))
-                    .then_some(s.b)
-                    .filter(|b| b.is_finite());
-                [Some(s.a), window_end]
-            })
-            .flatten()
+            .map(|m| later_is_never_better_after(&m.sub))
             .fold(0.0, f64::max);
         Product {
             mission,

@@ -16,7 +16,7 @@
 //! that a dominance test is two binary searches, not a scan of the state.
 
 use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
-use crate::mitl::{Form, TIME_EPS};
+use crate::mitl::TIME_EPS;
 use crate::tahd::{Eval, LocationId};
 use std::cell::RefCell;
 use std::cmp::Ordering;
@@ -159,14 +159,7 @@ impl Product<'_> {
             .iter()
             .zip(self.tahd.eval(loc))
             .filter(|(_, e)| **e != Eval::Sat)
-            .flat_map(|(m, _)| {
-                let s = &m.sub;
-                let window_end = matches!(s.form, Form::Always(_))
-                    .then_some(s.b)
-                    .filter(|b| b.is_finite());
-                [Some(s.a), window_end]
-            })
-            .flatten()
+            .map(|(m, _)| super::later_is_never_better_after(&m.sub))
             .fold(0.0, f64::max)
             .min(self.t_star)
     }
