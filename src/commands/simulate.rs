@@ -248,11 +248,28 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
     let steps = (m.simulation.horizon / m.simulation.dt) as u64;
     let bar = (std::io::stderr().is_terminal() && steps > 100_000).then(|| {
         let b = indicatif::ProgressBar::new(1000);
-        b.set_message("simulating");
+        // Drawn only after a second of work, so short runs do not flash.
+        b.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent:>3}% (eta {eta})")
+        {
+            b.set_style(style.progress_chars("=> "));
+        }
+        b.set_message(format!(
+            "simulating {} s of {} agents",
+            m.simulation.horizon,
+            m.agents.len()
+        ));
         b
     });
+    let started = std::time::Instant::now();
+    let mut shown = false;
     let mut progress = |f: f64| {
         if let Some(b) = &bar {
+            if !shown && started.elapsed() > std::time::Duration::from_secs(1) {
+                b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                shown = true;
+            }
             b.set_position((f * 1000.0) as u64);
         }
     };
