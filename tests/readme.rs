@@ -1,5 +1,5 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
-//! The README's examples are real: every fenced block that starts with
+//! The examples of the README and of `docs/` are real: every fenced block that starts with
 //! `$ missionc …` is run from the repository root and must print what the
 //! block shows (stdout, then stderr). A line `…` elides output: the pieces
 //! between elisions must appear in order; a line ending in `…` stands for
@@ -87,11 +87,29 @@ fn matches(expected: &[String], actual: &str) -> bool {
 
 #[test]
 fn every_readme_example_prints_what_it_shows() {
-    let text = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let blocks = blocks(&text);
+    let blocks = blocks(&std::fs::read_to_string(root().join("README.md")).unwrap());
     assert!(blocks.len() >= 10, "found {} examples", blocks.len());
+    assert_examples("README", &blocks);
+}
+
+#[test]
+fn every_example_in_docs_prints_what_it_shows() {
+    let mut total = 0;
+    for e in std::fs::read_dir(root().join("docs")).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "md") {
+            let blocks = blocks(&std::fs::read_to_string(&path).unwrap());
+            total += blocks.len();
+            assert_examples(&path.display().to_string(), &blocks);
+        }
+    }
+    // docs/CLI.md alone has the help of every subcommand.
+    assert!(total >= 10, "found {total} examples in docs/");
+}
+
+fn assert_examples(file: &str, blocks: &[(String, Vec<String>)]) {
     let mut wrong = Vec::new();
-    for (cmd, expected) in &blocks {
+    for (cmd, expected) in blocks {
         let out = Command::cargo_bin("missionc")
             .unwrap()
             .current_dir(root())
@@ -106,7 +124,7 @@ fn every_readme_example_prints_what_it_shows() {
         );
         if !matches(expected, &actual) {
             wrong.push(format!(
-                "$ missionc {cmd}\n--- README\n{}\n--- actual\n{actual}",
+                "$ missionc {cmd}\n--- {file}\n{}\n--- actual\n{actual}",
                 expected.join("\n")
             ));
         }
