@@ -1,7 +1,9 @@
 //! `simulate --html run.html`: one self-contained page (no network) that
 //! replays a run: the workspace as SVG, the agents moving along the trace,
-//! play/pause and a time slider, each agent's region and κ now and its
-//! costs, and the events as marks on the timeline.
+//! play/pause and a time slider, each agent's region, κ and `dc`, `dd`,
+//! `dh` accrued up to the time shown (§4's cost of the run so far, a
+//! pending deadline charged up to now), and the events as marks on the
+//! timeline.
 //!
 //! The SVG works in world coordinates (the y axis flipped by a transform),
 //! so an agent's `cx`, `cy` attributes are its state's first two
@@ -11,6 +13,38 @@
 use crate::plot::{role, Role};
 use missionc_compiler::model::RegionId;
 use missionc_compiler::CheckedMission;
+use missionc_runtime::sim::{real_costs_until, Trace};
+
+/// Points of each agent's accrued-cost curve (besides its region entries).
+const COST_POINTS: usize = 400;
+
+/// `[t, dc, dd, dh]` of the run so far at evenly spaced times and at each
+/// region entry, for every agent (by the agent's TAhd and final `h`).
+fn accrued(m: &CheckedMission, trace: &Trace) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    for a in &trace.agents {
+        let Some(agent) = m.agents.iter().find(|x| x.name == a.agent) else {
+            continue;
+        };
+        let tahd = missionc_compiler::tahd::Tahd::build(m, agent);
+        let mut times: Vec<f64> = (0..=COST_POINTS)
+            .map(|i| trace.end * i as f64 / COST_POINTS as f64)
+            .chain(a.visited.iter().map(|v| v.1))
+            .collect();
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        let points: Vec<serde_json::Value> = times
+            .iter()
+            .filter_map(|&t| {
+                let n = a.visited.iter().take_while(|v| v.1 <= t).count();
+                let c = real_costs_until(m, &tahd, &a.visited[..n], a.h, Some(t))?;
+                Some(serde_json::json!([t, c.dc, c.dd, c.dh]))
+            })
+            .collect();
+        out.insert(a.agent.clone(), points.into());
+    }
+    out.into()
+}
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -23,8 +57,9 @@ const AGENT_COLOURS: [&str; 6] = [
     "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf",
 ];
 
-/// The page for a mission and its trace (as `simulate --out` writes it).
-pub fn html(m: &CheckedMission, trace: &serde_json::Value) -> Result<String, String> {
+/// The page for a mission, its trace and the trace's JSON (as
+/// `simulate --out` writes it).
+pub fn html(m: &CheckedMission, run: &Trace, trace: &serde_json::Value) -> Result<String, String> {
     if m.dimension < 2 || m.regions.is_empty() {
         return Err("the replay needs regions of at least two dimensions".into());
     }
@@ -66,6 +101,7 @@ pub fn html(m: &CheckedMission, trace: &serde_json::Value) -> Result<String, Str
     }
     // The trace inside a script element: `</` cannot end it early.
     let data = trace.to_string().replace("</", "<\\/");
+    let costs = accrued(m, run).to_string().replace("</", "<\\/");
     let title = esc(m.name.as_deref().unwrap_or("mission"));
     Ok(format!(
         r##"<!DOCTYPE html>
@@ -88,11 +124,13 @@ td, th {{ padding: 2px 10px; text-align: left; }}
 <input id="slider" type="range" min="0" max="{end}" step="any" value="0">
 <span>t = <span id="time">0</span></span></div>
 <svg class="timeline" id="timeline" viewBox="0 0 1000 24" preserveAspectRatio="none"></svg>
-<table><tr><th>agent</th><th>region</th><th>&kappa;</th><th>costs of the run (real: dc, dd, dh)</th></tr>
+<table><tr><th>agent</th><th>region</th><th>&kappa;</th><th>dc, dd, dh so far</th></tr>
 {rows}</table>
 <script type="application/json" id="trace">{data}</script>
+<script type="application/json" id="accrued">{costs}</script>
 <script>
 const trace = JSON.parse(document.getElementById('trace').textContent);
+const accrued = JSON.parse(document.getElementById('accrued').textContent);
 const end = trace.end;
 const slider = document.getElementById('slider');
 const kinds = {{human_input: '#9b59b6', h_update: '#2980b9', wait: '#e67e22', temporary_task: '#c0392b', replan: '#7f8c8d', no_plan: '#000', done: '#27ae60'}};
@@ -135,9 +173,13 @@ function show(t) {{
     document.getElementById('path-' + a.agent).setAttribute('points', pts);
     document.getElementById('region-' + a.agent).textContent = s.region || '(between)';
     document.getElementById('kappa-' + a.agent).textContent = s.kappa.toFixed(3);
-    const r = a.real;
-    document.getElementById('costs-' + a.agent).textContent =
-      r.dc.toFixed(4) + ', ' + r.dd.toFixed(4) + ', ' + r.dh.toFixed(4) + (a.done ? ' (done at ' + a.done_at + ')' : ' (not done)');
+    const curve = accrued[a.agent] || [];
+    let c = null;
+    for (const p of curve) {{ if (p[0] <= t) c = p; else break; }}
+    const cell = document.getElementById('costs-' + a.agent);
+    cell.textContent = c ? c[1].toFixed(4) + ', ' + c[2].toFixed(4) + ', ' + c[3].toFixed(4) : '';
+    cell.setAttribute('data-costs', c ? c.slice(1).join(' ') : '');
+    if (a.done && t >= a.done_at) cell.textContent += ' (done at ' + a.done_at + ')';
   }}
 }}
 let playing = null;

@@ -1,7 +1,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 //! `simulate --html`: the replay page opened in headless Chromium (when it is
 //! installed; `.ci/run` installs Debian's `chromium`) shows each agent where
-//! the trace says, at two times, and renders to a screenshot.
+//! the trace says at two times, costs that grow to the run's real ones at
+//! its end, and renders to a screenshot.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -33,14 +34,40 @@ fn headless(browser: &Path, profile: &Path) -> Command {
     c
 }
 
-/// The `cx`, `cy` of each agent's circle in the page's DOM at time `t`.
-fn positions(browser: &Path, dir: &Path, page: &Path, t: f64) -> Vec<(String, f64, f64)> {
+/// The page's DOM at time `t`.
+fn dom(browser: &Path, dir: &Path, page: &Path, t: f64) -> String {
     let out = headless(browser, &dir.join(format!("profile-{t}")))
         .args(["--virtual-time-budget=3000", "--dump-dom"])
         .arg(format!("file://{}#t={t}", page.display()))
         .output()
         .unwrap();
-    let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The `dc dd dh` the page shows for each agent at time `t`.
+fn costs(browser: &Path, dir: &Path, page: &Path, t: f64) -> Vec<(String, Vec<f64>)> {
+    dom(browser, dir, page, t)
+        .split("<td id=\"costs-")
+        .skip(1)
+        .map(|c| {
+            let name = c.split('"').next().unwrap().to_string();
+            let key = "data-costs=\"";
+            let i = c.find(key).unwrap() + key.len();
+            let v = c[i..]
+                .split('"')
+                .next()
+                .unwrap()
+                .split_whitespace()
+                .map(|x| x.parse().unwrap())
+                .collect();
+            (name, v)
+        })
+        .collect()
+}
+
+/// The `cx`, `cy` of each agent's circle in the page's DOM at time `t`.
+fn positions(browser: &Path, dir: &Path, page: &Path, t: f64) -> Vec<(String, f64, f64)> {
+    let dom = dom(browser, dir, page, t);
     let attr = |tag: &str, name: &str| -> String {
         let key = format!(" {name}=\"");
         let i = tag.find(&key).unwrap_or_else(|| panic!("{name} in {tag}")) + key.len();
@@ -115,6 +142,23 @@ fn the_replay_shows_the_agents_where_the_trace_says() {
         positions(&browser, &dir, &page, 0.1),
         positions(&browser, &dir, &page, 0.3)
     );
+    // The costs shown grow with time, and at the end are the run's real ones.
+    let end = trace["end"].as_f64().unwrap();
+    let early = costs(&browser, &dir, &page, 0.1);
+    let last = costs(&browser, &dir, &page, end);
+    assert_eq!(last.len(), trace["agents"].as_array().unwrap().len());
+    for a in trace["agents"].as_array().unwrap() {
+        let name = a["agent"].as_str().unwrap();
+        let (_, at_end) = last.iter().find(|(n, _)| n == name).unwrap();
+        let (_, before) = early.iter().find(|(n, _)| n == name).unwrap();
+        for (i, k) in ["dc", "dd", "dh"].iter().enumerate() {
+            assert!(
+                (at_end[i] - a["real"][k].as_f64().unwrap()).abs() < 1e-9,
+                "{name} {k}"
+            );
+            assert!(before[i] <= at_end[i] + 1e-12, "{name} {k} shrank");
+        }
+    }
     let shot = dir.join("shot.png");
     let o = headless(&browser, &dir.join("profile-shot"))
         .args(["--window-size=1000,900", "--virtual-time-budget=3000"])

@@ -318,7 +318,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
         }
     }
     if let Some(p) = outputs.html {
-        match crate::replay::html(&m, &json) {
+        match crate::replay::html(&m, &trace, &json) {
             Ok(page) => {
                 if let Err(e) = write_atomic(p, page.as_bytes()) {
                     return usage_error(&format!("cannot write `{}`: {e}", p.display()));
