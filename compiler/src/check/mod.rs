@@ -1,0 +1,577 @@
+//! Name resolution and every check of LANGUAGE.md "What a checked mission
+//! guarantees", from the AST to a [`CheckedMission`].
+//!
+//! Declarations are collected first (so references may come before them),
+//! then every item is checked. All problems are reported, not the first; a
+//! mission is returned only when there is no error.
+
+use crate::mitl::{self, at_start, location_bound, Normaliser, Part, Spec, StartVerdict};
+use crate::model::*;
+use crate::overlap::find_overlaps;
+use crate::suggest::closest;
+use missionc_diagnostics::limits::{
+    MAX_DIMENSION, MAX_REGIONS, MAX_SUBFORMULAS, MAX_SUGGESTION_SEARCHES, MAX_TAHD_LOCATIONS,
+};
+use missionc_diagnostics::{Code, Diagnostic, Span};
+use missionc_grammar::ast::{
+    self, Block, Field, FieldValue, Formula, FormulaKind, Ident, Item, Node, Num, Value,
+};
+use nalgebra::DMatrix;
+use std::collections::HashMap;
+
+mod agents;
+mod fields;
+mod regions;
+
+/// The result of checking a file.
+#[derive(Debug)]
+pub struct Checked {
+    /// The AST, when the file parsed.
+    pub ast: Option<ast::Mission>,
+    /// The checked mission, when there was no error.
+    pub mission: Option<CheckedMission>,
+    /// Every diagnostic, sorted by position.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Checked {
+    /// Whether any diagnostic is an error.
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(Diagnostic::is_error)
+    }
+}
+
+/// What `check` runs beyond the language's own checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// Search for a plan of every agent and report infeasibility (M052x).
+    /// On for `missionc`; tests of earlier stages turn it off.
+    pub feasibility: bool,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options { feasibility: true }
+    }
+}
+
+/// Parses and checks a mission file's text, feasibility included.
+pub fn check(source: &str) -> Checked {
+    check_with(source, Options::default())
+}
+
+/// Parses and checks with the given options.
+pub fn check_with(source: &str, options: Options) -> Checked {
+    let (ast, mission, mut diagnostics) = language(source);
+    if let Some(m) = &mission {
+        diagnostics.extend(check_models(m, options));
+    }
+    seal(ast, mission, diagnostics, source)
+}
+
+/// [`check_with`] keeping the transition systems in `cache`, for the
+/// command to plan on ([`ModelCache::wts`]).
+pub fn check_cached(source: &str, options: Options, cache: &mut ModelCache) -> Checked {
+    let (ast, mission, mut diagnostics) = language(source);
+    if let Some(m) = &mission {
+        diagnostics.extend(check_models_cached(m, options, cache));
+    }
+    seal(ast, mission, diagnostics, source)
+}
+
+/// The first stage of [`check_with`]: parsing and the language's own checks
+/// (names, boxes, overlaps, matrices, formulas), without building any
+/// transition system. Fast enough to run on every keystroke (the language
+/// server does); [`check_models`] is the second stage.
+pub fn check_language(source: &str) -> Checked {
+    check_parsed(source, missionc_grammar::parse(source))
+}
+
+/// [`check_language`] of a text the caller parsed itself (the language
+/// server re-parses only the items an edit touched and splices them in).
+/// `parsed` must be what [`missionc_grammar::parse`] gives for `source`.
+pub fn check_parsed(source: &str, parsed: missionc_grammar::Parsed) -> Checked {
+    let (ast, mission, diagnostics) = language_of(source, parsed);
+    seal(ast, mission, diagnostics, source)
+}
+
+/// The second stage of [`check_with`], on a mission the first stage passed:
+/// the transition-system diagnostics of every plant an agent uses and, with
+/// `options.feasibility`, the plan search of every agent. The diagnostics are
+/// not yet sorted; [`Checked::extend`] merges them.
+pub fn check_models(m: &CheckedMission, options: Options) -> Vec<Diagnostic> {
+    check_models_cached(m, options, &mut ModelCache::default())
+}
+
+/// [`check_models`], reusing the transition systems of the previous check
+/// of the same file where nothing they are built from changed.
+pub fn check_models_cached(
+    m: &CheckedMission,
+    options: Options,
+    cache: &mut ModelCache,
+) -> Vec<Diagnostic> {
+    if !cache.same_inputs(m) {
+        cache.inputs = Some(WtsInputs::of(m));
+        cache.plants.clear();
+    }
+    let mut used: Vec<usize> = m.agents.iter().map(|a| a.dynamics).collect();
+    used.sort_unstable();
+    used.dedup();
+    cache
+        .plants
+        .retain(|(p, _, _)| used.iter().any(|&d| m.dynamics[d] == *p));
+    for &d in &used {
+        if cache.cancel.is_cancelled() {
+            return Vec::new();
+        }
+        if !cache.plants.iter().any(|(p, _, _)| *p == m.dynamics[d]) {
+            let (wts, diags) = crate::wts::Wts::build_cancellable(m, &m.dynamics[d], &cache.cancel);
+            if cache.cancel.is_cancelled() {
+                return Vec::new(); // possibly incomplete: not cached
+            }
+            cache.built += 1;
+            cache.plants.push((m.dynamics[d].clone(), wts, diags));
+        }
+    }
+    let mut out = Vec::new();
+    let mut plants = HashMap::new();
+    for &d in &used {
+        if let Some((_, wts, diags)) = cache.plants.iter().find(|(p, _, _)| *p == m.dynamics[d]) {
+            out.extend(diags.iter().cloned());
+            plants.insert(d, wts);
+        }
+    }
+    if options.feasibility && !out.iter().any(Diagnostic::is_error) {
+        // Infeasibility is an input error too (INTERFACES.md, exit code 1).
+        out.extend(crate::plan::check_feasibility(m, &plants, &cache.cancel));
+    }
+    out
+}
+
+/// The transition systems of a file's last check, kept for the next one
+/// (the language server checks every version of a file): a plant's system
+/// and its diagnostics are reused when everything it is built from is
+/// unchanged, spans included (the diagnostics carry them): the regions'
+/// names, boxes and spans, the explicit transitions, `adjacency`,
+/// `overapprox`, the dimension, and the plant itself.
+#[derive(Debug, Default)]
+pub struct ModelCache {
+    inputs: Option<WtsInputs>,
+    plants: Vec<(Dynamics, crate::wts::Wts, Vec<Diagnostic>)>,
+    built: usize,
+    /// Polled between transition systems and by the feasibility searches: once
+    /// raised, [`check_models_cached`] returns early with incomplete
+    /// diagnostics, for the caller to discard (what it built stays cached).
+    pub cancel: crate::cancel::Cancel,
+}
+
+impl ModelCache {
+    /// The transition system of `plant` built by the last
+    /// [`check_models_cached`], if it built one: commands plan on it rather
+    /// than build it again.
+    pub fn wts(&self, plant: &Dynamics) -> Option<&crate::wts::Wts> {
+        self.plants
+            .iter()
+            .find(|(p, _, _)| p == plant)
+            .map(|(_, w, _)| w)
+    }
+
+    /// How many transition systems this cache has built so far.
+    pub fn built(&self) -> usize {
+        self.built
+    }
+
+    fn same_inputs(&self, m: &CheckedMission) -> bool {
+        let Some(i) = &self.inputs else {
+            return false;
+        };
+        i.adjacency_auto == m.adjacency_auto
+            && i.overapprox == m.overapprox
+            && i.dimension == m.dimension
+            && i.transitions == m.transitions
+            && i.regions.len() == m.regions.len()
+            && i.regions.iter().zip(&m.regions).all(|(a, b)| {
+                a.name == b.name && a.min == b.min && a.max == b.max && a.span == b.span
+            })
+    }
+}
+
+/// What every plant's transition system is built from, besides the plant.
+#[derive(Debug)]
+struct WtsInputs {
+    regions: Vec<Region>,
+    transitions: Vec<Transition>,
+    adjacency_auto: bool,
+    overapprox: f64,
+    dimension: usize,
+}
+
+impl WtsInputs {
+    fn of(m: &CheckedMission) -> WtsInputs {
+        WtsInputs {
+            regions: m.regions.clone(),
+            transitions: m.transitions.clone(),
+            adjacency_auto: m.adjacency_auto,
+            overapprox: m.overapprox,
+            dimension: m.dimension,
+        }
+    }
+}
+
+impl Checked {
+    /// Adds second-stage diagnostics ([`check_models`]) to a first-stage
+    /// result ([`check_language`]) of the same `source`: the result is what
+    /// [`check_with`] gives, up to the count in the "more diagnostics"
+    /// summary when more than the cap were reported.
+    pub fn extend(self, more: Vec<Diagnostic>, source: &str) -> Checked {
+        if more.is_empty() {
+            return self;
+        }
+        let mut diagnostics = self.diagnostics;
+        diagnostics.retain(|d| d.code != Code::TooManyDiagnostics);
+        diagnostics.extend(more);
+        seal(self.ast, self.mission, diagnostics, source)
+    }
+}
+
+/// Parsing and the language checks, with unsorted diagnostics.
+fn language(
+    source: &str,
+) -> (
+    Option<ast::Mission>,
+    Option<CheckedMission>,
+    Vec<Diagnostic>,
+) {
+    language_of(source, missionc_grammar::parse(source))
+}
+
+/// The language checks of a parse of `source`, with unsorted diagnostics.
+fn language_of(
+    source: &str,
+    parsed: missionc_grammar::Parsed,
+) -> (
+    Option<ast::Mission>,
+    Option<CheckedMission>,
+    Vec<Diagnostic>,
+) {
+    let has_errors = parsed.has_errors();
+    let Some(ast) = parsed.mission else {
+        return (None, None, parsed.diagnostics);
+    };
+    if has_errors {
+        // Semantic checks on a recovered tree would mostly repeat the
+        // syntax errors; fix those first.
+        return (Some(ast), None, parsed.diagnostics);
+    }
+    let mut cx = Checker::new(source);
+    let mission = cx.run(&ast);
+    let mut diagnostics = parsed.diagnostics;
+    diagnostics.append(&mut cx.diags);
+    let no_errors = !diagnostics.iter().any(Diagnostic::is_error);
+    (Some(ast), mission.filter(|_| no_errors), diagnostics)
+}
+
+/// Sorts and caps the diagnostics; keeps the mission only without errors.
+fn seal(
+    ast: Option<ast::Mission>,
+    mission: Option<CheckedMission>,
+    diagnostics: Vec<Diagnostic>,
+    source: &str,
+) -> Checked {
+    let diagnostics = missionc_diagnostics::finish(diagnostics, source);
+    let ok = !diagnostics.iter().any(Diagnostic::is_error);
+    Checked {
+        ast,
+        mission: if ok { mission } else { None },
+        diagnostics,
+    }
+}
+
+/// Builds the transition system of every plant an agent uses, for its
+/// diagnostics (rank of `B`, closed loops that leave their regions or never
+/// arrive).
+struct Checker<'s> {
+    source: &'s str,
+    diags: Vec<Diagnostic>,
+    suggestions_left: usize,
+    regions: Vec<Region>,
+    /// Regions whose box passed its checks (the others are named only).
+    valid_box: Vec<bool>,
+    labels: Vec<Label>,
+    names: HashMap<String, (Prop, Span)>,
+    dimension: Option<(usize, Span)>,
+    region_limit_hit: bool,
+}
+
+fn field_name(f: &Node<Field>) -> &str {
+    &f.node.name.node
+}
+
+/// A block's fields by name, after unknown and repeated ones were reported.
+struct Fields<'a> {
+    map: HashMap<&'a str, &'a Node<Field>>,
+}
+
+impl<'a> Fields<'a> {
+    fn get(&self, name: &str) -> Option<&'a Node<Field>> {
+        self.map.get(name).copied()
+    }
+}
+
+impl<'s> Checker<'s> {
+    fn new(source: &'s str) -> Checker<'s> {
+        Checker {
+            source,
+            diags: Vec::new(),
+            suggestions_left: MAX_SUGGESTION_SEARCHES,
+            regions: Vec::new(),
+            valid_box: Vec::new(),
+            labels: Vec::new(),
+            names: HashMap::new(),
+            dimension: None,
+            region_limit_hit: false,
+        }
+    }
+
+    fn push(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    /// Spends one of the file's "did you mean" searches, if any are left.
+    fn may_suggest(&mut self) -> bool {
+        let ok = self.suggestions_left > 0;
+        self.suggestions_left = self.suggestions_left.saturating_sub(1);
+        ok
+    }
+
+    /// The closest candidate to a misspelt name, if a search is left.
+    fn suggest<'a>(
+        &mut self,
+        wanted: &str,
+        candidates: impl IntoIterator<Item = &'a str>,
+    ) -> Option<String> {
+        if !self.may_suggest() {
+            return None;
+        }
+        closest(wanted, candidates).map(str::to_string)
+    }
+
+    // ----- declarations -------------------------------------------------
+
+    fn run(&mut self, ast: &ast::Mission) -> Option<CheckedMission> {
+        // Pass 1: regions (grids expanded), then labels.
+        let mut inline: Vec<(Ident, RegionId)> = Vec::new();
+        for item in &ast.items {
+            match &item.node {
+                Item::Region(r) => {
+                    let bx = self.check_box(&r.min, &r.max);
+                    if let Some(id) = self.declare_region(r.name.node.clone(), r.name.span, bx) {
+                        inline.extend(r.labels.iter().map(|l| (l.clone(), id)));
+                    }
+                }
+                Item::Grid(g) => {
+                    let ids = self.grid(g);
+                    for l in &g.labels {
+                        inline.extend(ids.iter().map(|&id| (l.clone(), id)));
+                    }
+                }
+                _ => {}
+            }
+        }
+        self.declare_labels(ast, &inline);
+        let box_errors = self.diags.iter().any(|d| {
+            matches!(
+                d.code,
+                Code::DimensionMismatch | Code::DimensionTooLarge | Code::TooManyRegions
+            )
+        });
+        if !box_errors {
+            self.overlaps();
+        }
+
+        // Pass 2: everything else, in file order; declarations of dynamics
+        // and agents first so that references may come before them.
+        let mut dyn_names: HashMap<String, (usize, Span)> = HashMap::new();
+        let mut agent_names: HashMap<String, (usize, Span)> = HashMap::new();
+        let (mut dyn_items, mut agent_items) = (Vec::new(), Vec::new());
+        for item in &ast.items {
+            match &item.node {
+                Item::Dynamics(b) => {
+                    if let Some(n) = &b.name {
+                        if self.unique(&mut dyn_names, n, "dynamics", dyn_items.len()) {
+                            dyn_items.push((b, n));
+                        }
+                    }
+                }
+                Item::Agent(b) => {
+                    if let Some(n) = &b.name {
+                        if self.unique(&mut agent_names, n, "agent", agent_items.len()) {
+                            agent_items.push((b, n));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        let dynamics: Vec<Option<Dynamics>> =
+            dyn_items.iter().map(|(b, n)| self.dynamics(b, n)).collect();
+        let plants: Vec<Option<f64>> = dynamics
+            .iter()
+            .map(|d| d.as_ref().map(|d| d.u_max))
+            .collect();
+        let agents: Vec<Option<Agent>> = agent_items
+            .iter()
+            .map(|(b, n)| self.agent(b, n, &dyn_names, &plants))
+            .collect();
+
+        let mut name = None;
+        let (mut first_mission, mut first_adj, mut first_over, mut first_sim) =
+            (None, None, None, None);
+        let mut adjacency_auto = true;
+        let mut overapprox = 1.0;
+        let mut transitions = Vec::new();
+        let mut operators = Vec::new();
+        let mut operator_names: HashMap<String, (usize, Span)> = HashMap::new();
+        let mut simulation = Some(Simulation::default());
+        for item in &ast.items {
+            let span = item.span;
+            match &item.node {
+                Item::Mission { name: n } => {
+                    self.once(&mut first_mission, span, "mission");
+                    name.get_or_insert_with(|| n.node.clone());
+                }
+                Item::Adjacency { auto } => {
+                    self.once(&mut first_adj, span, "adjacency");
+                    adjacency_auto = *auto;
+                }
+                Item::Overapprox { factor } => {
+                    self.once(&mut first_over, span, "overapprox");
+                    if !factor.node.is_finite() {
+                        self.non_finite(factor);
+                    } else if factor.node < 1.0 {
+                        self.push(
+                            Diagnostic::new(
+                                Code::OutOfRange,
+                                factor.span,
+                                format!("`overapprox` must be at least 1, found {}", factor.node),
+                            )
+                            .help("the factor over-approximates durations, so it is 1 or more"),
+                        );
+                    } else {
+                        overapprox = factor.node;
+                    }
+                }
+                Item::Transition {
+                    from,
+                    to,
+                    both_ways,
+                    duration,
+                } => {
+                    let f = self.resolve_region(from);
+                    let t = self.resolve_region(to);
+                    let d = if !duration.node.is_finite() {
+                        self.non_finite(duration);
+                        None
+                    } else if duration.node <= 0.0 {
+                        self.push(
+                            Diagnostic::new(
+                                Code::OutOfRange,
+                                duration.span,
+                                format!("a duration must be positive, found {}", duration.node),
+                            )
+                            .help("give the time the transition takes, such as `0.05`"),
+                        );
+                        None
+                    } else {
+                        Some(duration.node)
+                    };
+                    if let (Some(f), Some(t)) = (f, t) {
+                        if f == t {
+                            self.push(
+                                Diagnostic::new(Code::SelfTransition, span, format!("transition from `{}` to itself", from.node))
+                                    .help("the transition system has no self-loops; remove this transition"),
+                            );
+                        } else if let Some(d) = d {
+                            transitions.push(Transition {
+                                from: f,
+                                to: t,
+                                duration: d,
+                                span,
+                            });
+                            if *both_ways {
+                                transitions.push(Transition {
+                                    from: t,
+                                    to: f,
+                                    duration: d,
+                                    span,
+                                });
+                            }
+                        }
+                    }
+                }
+                Item::Operator(b) => {
+                    if let Some(n) = &b.name {
+                        if self.unique(&mut operator_names, n, "operator", operators.len()) {
+                            operators.push(self.operator(b, n, &agent_names));
+                        }
+                    }
+                }
+                Item::Simulation(b) => {
+                    self.once(&mut first_sim, span, "simulation");
+                    if first_sim == Some(span) {
+                        simulation = self.simulation(b);
+                    }
+                }
+                _ => {}
+            }
+        }
+
+        let dimension = self.dimension.map_or_else(
+            || dynamics.iter().flatten().next().map_or(0, |d| d.a.nrows()),
+            |d| d.0,
+        );
+        Some(CheckedMission {
+            name,
+            dimension,
+            regions: std::mem::take(&mut self.regions),
+            labels: std::mem::take(&mut self.labels),
+            transitions,
+            adjacency_auto,
+            overapprox,
+            dynamics: dynamics.into_iter().collect::<Option<Vec<_>>>()?,
+            agents: agents.into_iter().collect::<Option<Vec<_>>>()?,
+            operators: operators.into_iter().collect::<Option<Vec<_>>>()?,
+            simulation: simulation?,
+        })
+    }
+}
+
+fn list(names: &[&str]) -> String {
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn box_text(min: &[f64], max: &[f64]) -> String {
+    let v = |x: &[f64]| {
+        x.iter()
+            .map(|c| c.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!("[{}] .. [{}]", v(min), v(max))
+}
+
+/// Whether `[lo, hi]` has an extent arithmetic can work with: `hi` above
+/// `lo` by more than rounding at their magnitude (64 ulps), and by more than
+/// the subnormal range, where widths, centres and durations lose all
+/// precision.
+fn has_extent(lo: f64, hi: f64) -> bool {
+    let w = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    w.is_finite()
+        && w > 64.0 * f64::EPSILON * scale
+        && w > f64::MIN_POSITIVE * 4_503_599_627_370_496.0
+}

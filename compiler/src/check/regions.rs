@@ -1,0 +1,405 @@
+//! Regions, grids, labels and overlaps: declarations and their checks.
+
+use super::*;
+
+impl Checker<'_> {
+    pub(super) fn check_box(
+        &mut self,
+        min: &Node<Vec<Num>>,
+        max: &Node<Vec<Num>>,
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
+        let n = min.node.len();
+        if n == 0 || max.node.is_empty() {
+            let at = if n == 0 { min.span } else { max.span };
+            self.push(Diagnostic::new(
+                Code::DimensionMismatch,
+                at,
+                "a box corner needs at least one coordinate",
+            ));
+            return None;
+        }
+        if n != max.node.len() {
+            self.push(
+                Diagnostic::new(
+                    Code::DimensionMismatch,
+                    max.span,
+                    format!("box corners differ in length: {} and {}", n, max.node.len()),
+                )
+                .label(format!("{} coordinates", max.node.len()))
+                .with(min.span, format!("{n} coordinates")),
+            );
+            return None;
+        }
+        if n > MAX_DIMENSION {
+            self.push(
+                Diagnostic::new(
+                    Code::DimensionTooLarge,
+                    min.span,
+                    format!("box has {n} dimensions, more than the limit of {MAX_DIMENSION}"),
+                )
+                .help("missions describe workspaces of at most 16 dimensions"),
+            );
+            return None;
+        }
+        match self.dimension {
+            None => self.dimension = Some((n, min.span.to(max.span))),
+            Some((d, first)) if d != n => {
+                self.push(
+                    Diagnostic::new(
+                        Code::DimensionMismatch,
+                        min.span.to(max.span),
+                        format!("box has {n} dimensions, but the mission has {d}"),
+                    )
+                    .label(format!("{n}-dimensional"))
+                    .with(first, format!("the first region sets the dimension to {d}")),
+                );
+                return None;
+            }
+            Some(_) => {}
+        }
+        let mut ok = true;
+        for c in min.node.iter().chain(max.node.iter()) {
+            if !c.node.is_finite() {
+                self.non_finite(c);
+                ok = false;
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let lo: Vec<f64> = min.node.iter().map(|c| c.node).collect();
+        let hi: Vec<f64> = max.node.iter().map(|c| c.node).collect();
+        for k in 0..n {
+            if !has_extent(lo[k], hi[k]) {
+                self.push(
+                    Diagnostic::new(
+                        Code::EmptyExtent,
+                        min.node[k].span.to(max.node[k].span),
+                        if lo[k] >= hi[k] {
+                            format!(
+                                "box has no extent along axis {k}: min {} is not below max {}",
+                                lo[k], hi[k]
+                            )
+                        } else {
+                            format!(
+                                "box is too thin along axis {k} for floating point: {:e} wide at {}",
+                                hi[k] - lo[k],
+                                lo[k]
+                            )
+                        },
+                    )
+                    .with(min.node[k].span, "min")
+                    .with(max.node[k].span, "max")
+                    .help("write the minimum corner first: `box [min…] .. [max…]`"),
+                );
+                ok = false;
+            }
+        }
+        ok.then_some((lo, hi))
+    }
+
+    pub(super) fn non_finite(&mut self, c: &Num) {
+        let text = self.source.get(c.span.start..c.span.end).unwrap_or("");
+        let help = if text == "inf" || text == "∞" {
+            "`inf` may only be the upper end of an interval"
+        } else {
+            "numbers must be finite (below about 1.8e308)"
+        };
+        self.push(
+            Diagnostic::new(
+                Code::NonFinite,
+                c.span,
+                format!("`{text}` is not a finite number"),
+            )
+            .help(help),
+        );
+    }
+
+    pub(super) fn declare_name(&mut self, name: &str, prop: Prop, span: Span) -> bool {
+        if let Some(&(other, first)) = self.names.get(name) {
+            let kind = |p: Prop| {
+                if matches!(p, Prop::Region(_)) {
+                    "region"
+                } else {
+                    "label"
+                }
+            };
+            self.push(
+                Diagnostic::new(
+                    Code::DuplicateName,
+                    span,
+                    format!("`{name}` is declared twice"),
+                )
+                .label(format!("declared again as a {}", kind(prop)))
+                .with(first, format!("first declared here as a {}", kind(other)))
+                .help("regions and labels share one namespace; rename one of them"),
+            );
+            return false;
+        }
+        self.names.insert(name.to_string(), (prop, span));
+        true
+    }
+
+    pub(super) fn declare_region(
+        &mut self,
+        name: String,
+        span: Span,
+        bx: Option<(Vec<f64>, Vec<f64>)>,
+    ) -> Option<RegionId> {
+        if self.regions.len() >= MAX_REGIONS {
+            if !self.region_limit_hit {
+                self.region_limit_hit = true;
+                self.push(
+                    Diagnostic::new(
+                        Code::TooManyRegions,
+                        span,
+                        format!("more than {MAX_REGIONS} regions"),
+                    )
+                    .help("coarsen the partition"),
+                );
+            }
+            return None;
+        }
+        let id = RegionId(self.regions.len() as u32);
+        if !self.declare_name(&name, Prop::Region(id), span) {
+            return None;
+        }
+        let valid = bx.is_some();
+        let (min, max) = bx.unwrap_or_default();
+        self.regions.push(Region {
+            name,
+            min,
+            max,
+            labels: Vec::new(),
+            span,
+        });
+        self.valid_box.push(valid);
+        Some(id)
+    }
+
+    pub(super) fn grid(&mut self, g: &ast::Grid) -> Vec<RegionId> {
+        let bx = self.check_box(&g.min, &g.max);
+        let dims = g.min.node.len();
+        let mut counts = Vec::with_capacity(g.divide.node.len().min(MAX_DIMENSION));
+        let mut ok = true;
+        if g.divide.node.len() != dims {
+            self.push(
+                Diagnostic::new(
+                    Code::BadGridDivide,
+                    g.divide.span,
+                    format!(
+                        "`divide` has {} counts for a {dims}-dimensional box",
+                        g.divide.node.len()
+                    ),
+                )
+                .help(format!("give one cell count per axis, {dims} in all")),
+            );
+            return Vec::new();
+        }
+        for c in &g.divide.node {
+            let v = c.node;
+            if !(v.is_finite() && v >= 1.0 && v.fract() == 0.0 && v <= MAX_REGIONS as f64) {
+                let text = self.source.get(c.span.start..c.span.end).unwrap_or("");
+                self.push(
+                    Diagnostic::new(
+                        Code::BadGridDivide,
+                        c.span,
+                        format!("cell count `{text}` is not a positive whole number"),
+                    )
+                    .help("write the number of cells along the axis, such as `4`"),
+                );
+                ok = false;
+            } else {
+                counts.push(v as usize);
+            }
+        }
+        if !ok {
+            return Vec::new();
+        }
+        // Cells too thin for floating point: their corners, computed as the
+        // regions' are, must still be apart.
+        if let Some((lo, hi)) = &bx {
+            for (k, &c) in counts.iter().enumerate() {
+                let at = |i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / c as f64;
+                if (0..c).any(|i| !has_extent(at(i), at(i + 1))) {
+                    self.push(
+                        Diagnostic::new(
+                            Code::EmptyExtent,
+                            g.divide.node[k].span,
+                            format!(
+                                "{c} cells along axis {k} of a box {:e} wide have no extent in floating point",
+                                hi[k] - lo[k]
+                            ),
+                        )
+                        .help("use fewer cells or a larger box"),
+                    );
+                    return Vec::new();
+                }
+            }
+        }
+        let total = counts.iter().try_fold(1usize, |acc, &c| acc.checked_mul(c));
+        let room = MAX_REGIONS - self.regions.len().min(MAX_REGIONS);
+        match total {
+            Some(t) if t <= room => {}
+            _ => {
+                let shown = total.map_or_else(|| "too many".to_string(), |t| t.to_string());
+                self.region_limit_hit = true;
+                self.push(
+                    Diagnostic::new(
+                        Code::TooManyRegions,
+                        g.divide.span,
+                        format!("grid has {shown} cells, more than the {room} regions left of the limit of {MAX_REGIONS}"),
+                    )
+                    .help("coarsen the grid"),
+                );
+                return Vec::new();
+            }
+        }
+        let mut ids = Vec::new();
+        let mut idx = vec![0usize; dims];
+        let total = total.unwrap_or(0);
+        for _ in 0..total {
+            let name = cell_name(&g.name.node, idx.iter().map(|i| i + 1));
+            let cell = bx.as_ref().map(|(lo, hi)| cell_box(lo, hi, &counts, &idx));
+            if let Some(id) = self.declare_region(name, g.name.span, cell) {
+                ids.push(id);
+            }
+            // Odometer over the cell index, last axis fastest.
+            for k in (0..dims).rev() {
+                idx[k] += 1;
+                if idx[k] < counts[k] {
+                    break;
+                }
+                idx[k] = 0;
+            }
+        }
+        ids
+    }
+
+    pub(super) fn resolve_region(&mut self, r: &Ident) -> Option<RegionId> {
+        match self.names.get(&r.node) {
+            Some(&(Prop::Region(id), _)) => Some(id),
+            Some(&(Prop::Label(_), decl)) => {
+                self.push(
+                    Diagnostic::new(
+                        Code::LabelNotRegion,
+                        r.span,
+                        format!("`{}` is a label, not a region", r.node),
+                    )
+                    .label("a region is expected here")
+                    .with(decl, "declared as a label here")
+                    .help("name one of the label's regions"),
+                );
+                None
+            }
+            None => {
+                let fix = if self.may_suggest() {
+                    closest(&r.node, self.regions.iter().map(|r| r.name.as_str()))
+                        .map(str::to_string)
+                } else {
+                    None
+                };
+                self.push(
+                    Diagnostic::new(
+                        Code::UnknownRegion,
+                        r.span,
+                        format!("unknown region `{}`", r.node),
+                    )
+                    .label("not declared")
+                    .did_you_mean(fix),
+                );
+                None
+            }
+        }
+    }
+
+    pub(super) fn declare_labels(&mut self, ast: &ast::Mission, inline: &[(Ident, RegionId)]) {
+        // Label declarations, in order of first appearance (items and inline uses).
+        /// (position, label, listed regions, inline region)
+        type Decl<'b> = (usize, &'b Ident, Option<&'b [Ident]>, Option<RegionId>);
+        let mut order: Vec<Decl<'_>> = Vec::new();
+        for item in &ast.items {
+            if let Item::Label { name, regions } = &item.node {
+                order.push((name.span.start, name, Some(regions), None));
+            }
+        }
+        for (name, r) in inline {
+            order.push((name.span.start, name, None, Some(*r)));
+        }
+        order.sort_by_key(|o| o.0);
+        let mut ids: HashMap<String, LabelId> = HashMap::new();
+        let mut members: Vec<Vec<RegionId>> = Vec::new();
+        for (_, name, list, region) in order {
+            let id = match ids.get(&name.node) {
+                Some(&id) => id,
+                None => {
+                    let id = LabelId(self.labels.len() as u32);
+                    if !self.declare_name(&name.node, Prop::Label(id), name.span) {
+                        continue;
+                    }
+                    ids.insert(name.node.clone(), id);
+                    self.labels.push(Label {
+                        name: name.node.clone(),
+                        regions: Vec::new(),
+                        span: name.span,
+                    });
+                    members.push(Vec::new());
+                    id
+                }
+            };
+            if let Some(r) = region {
+                members[id.0 as usize].push(r);
+            }
+            for r in list.unwrap_or_default() {
+                if let Some(rid) = self.resolve_region(r) {
+                    members[id.0 as usize].push(rid);
+                }
+            }
+        }
+        for (i, mut m) in members.into_iter().enumerate() {
+            m.sort_unstable();
+            m.dedup();
+            for &r in &m {
+                self.regions[r.0 as usize].labels.push(LabelId(i as u32));
+            }
+            self.labels[i].regions = m;
+        }
+        for r in &mut self.regions {
+            r.labels.sort_unstable();
+            r.labels.dedup();
+        }
+    }
+
+    pub(super) fn overlaps(&mut self) {
+        let ids: Vec<usize> = (0..self.regions.len())
+            .filter(|&i| self.valid_box[i])
+            .collect();
+        let mins: Vec<&[f64]> = ids
+            .iter()
+            .map(|&i| self.regions[i].min.as_slice())
+            .collect();
+        let maxs: Vec<&[f64]> = ids
+            .iter()
+            .map(|&i| self.regions[i].max.as_slice())
+            .collect();
+        const SHOWN: usize = 10;
+        let found = find_overlaps(&mins, &maxs, SHOWN);
+        for (a, b) in found {
+            let (ra, rb) = (&self.regions[ids[a]], &self.regions[ids[b]]);
+            let d = Diagnostic::new(
+                Code::OverlappingRegions,
+                rb.span,
+                format!("regions `{}` and `{}` overlap", rb.name, ra.name),
+            )
+            .label(format!("`{}` is {}", rb.name, box_text(&rb.min, &rb.max)))
+            .with(
+                ra.span,
+                format!("`{}` is {}", ra.name, box_text(&ra.min, &ra.max)),
+            )
+            .help("regions may touch but not share interior points; shrink or move one of them");
+            self.push(d);
+        }
+    }
+
+    // ----- fields ---------------------------------------------------------
+}
