@@ -142,24 +142,22 @@ pub(crate) fn load_with(
     path: &Path,
     options: missionc_compiler::Options,
 ) -> Result<(Source, missionc_compiler::Checked), i32> {
-    let src = read_source(path)?;
-    if let Some(d) = &src.encoding {
-        print_diagnostics(fmt, &src, std::slice::from_ref(d));
-        return Err(EXIT_INPUT);
-    }
-    let checked = missionc_compiler::check_with(&src.text, options);
-    print_diagnostics(fmt, &src, &checked.diagnostics);
-    Ok((src, checked))
+    load_with_cache(
+        fmt,
+        path,
+        options,
+        &mut missionc_compiler::ModelCache::default(),
+    )
 }
 
-/// [`load_mission`] keeping the transition systems it builds in `cache`, for
+/// [`load_with`] keeping the transition systems it builds in `cache`, for
 /// the command to reuse (one per plant per command).
-pub(crate) fn load_mission_cached(
+pub(crate) fn load_with_cache(
     fmt: MessageFormat,
     path: &Path,
     options: missionc_compiler::Options,
     cache: &mut missionc_compiler::ModelCache,
-) -> Result<(Source, missionc_compiler::CheckedMission), i32> {
+) -> Result<(Source, missionc_compiler::Checked), i32> {
     let src = read_source(path)?;
     if let Some(d) = &src.encoding {
         print_diagnostics(fmt, &src, std::slice::from_ref(d));
@@ -167,6 +165,18 @@ pub(crate) fn load_mission_cached(
     }
     let checked = missionc_compiler::check_cached(&src.text, options, cache);
     print_diagnostics(fmt, &src, &checked.diagnostics);
+    Ok((src, checked))
+}
+
+/// [`load_with_cache`], then stops with the input-error code unless the
+/// file checked into a mission.
+pub(crate) fn load_mission_cached(
+    fmt: MessageFormat,
+    path: &Path,
+    options: missionc_compiler::Options,
+    cache: &mut missionc_compiler::ModelCache,
+) -> Result<(Source, missionc_compiler::CheckedMission), i32> {
+    let (src, checked) = load_with_cache(fmt, path, options, cache)?;
     checked.mission.map(|m| (src, m)).ok_or(EXIT_INPUT)
 }
 
@@ -239,4 +249,15 @@ pub(crate) fn output_over_input(file: &Path, output: &Option<PathBuf>) -> Option
             file.display()
         ))
     })
+}
+
+/// CSV text of `records`, the first being the header (the `csv` crate
+/// quotes what needs it).
+pub(crate) fn csv_text(records: impl IntoIterator<Item = Vec<String>>) -> Result<String, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in records {
+        w.write_record(&r).map_err(|e| e.to_string())?;
+    }
+    let bytes = w.into_inner().map_err(|e| e.to_string())?;
+    String::from_utf8(bytes).map_err(|e| e.to_string())
 }

@@ -27,11 +27,18 @@ pub(crate) fn compile(
     // Feasibility is decided after the artefact is written: an infeasible
     // specification's automaton, transition system and product are what
     // show why.
-    let (src, checked) =
-        match load_with(fmt, file, missionc_compiler::Options { feasibility: false }) {
-            Ok(x) => x,
-            Err(code) => return code,
-        };
+    // The transition systems the check builds are the ones exported and
+    // searched for feasibility.
+    let mut cache = missionc_compiler::ModelCache::default();
+    let (src, checked) = match load_with_cache(
+        fmt,
+        file,
+        missionc_compiler::Options { feasibility: false },
+        &mut cache,
+    ) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
     if emit_kind == Emit::Ast {
         // The AST is printable even when later checks fail, but not after
         // syntax errors.
@@ -75,7 +82,7 @@ pub(crate) fn compile(
             Ok(text) => text,
             Err(code) => return code,
         },
-        (Emit::Wts, _) => wts_output(&mission, agent, format),
+        (Emit::Wts, _) => wts_output(&mission, &cache, agent, format),
         (Emit::Product, _) => match product_output(fmt, &src, &mission, agent, format) {
             Ok(text) => text,
             Err(code) => return code,
@@ -86,14 +93,8 @@ pub(crate) fn compile(
     if written != crate::EXIT_OK {
         return written;
     }
-    // The feasibility diagnostics `check` gives (the transition systems
-    // are built again: the artefact's builders do not keep theirs).
-    let feasibility: Vec<Diagnostic> =
-        missionc_compiler::check_models(&mission, missionc_compiler::Options { feasibility: true })
-            .into_iter()
-            .filter(|d| d.code.as_str() >= "M0520" && d.code.as_str() <= "M0529")
-            .collect();
-    if print_diagnostics(fmt, &src, &feasibility) {
+    // The feasibility diagnostics `check` gives.
+    if print_diagnostics(fmt, &src, &cache.feasibility(&mission)) {
         EXIT_INPUT
     } else {
         written
@@ -104,6 +105,7 @@ pub(crate) fn compile(
 /// first agent's, or the first plant's when there is no agent).
 pub(crate) fn wts_output(
     mission: &missionc_compiler::CheckedMission,
+    cache: &missionc_compiler::ModelCache,
     agent: Option<&str>,
     format: Format,
 ) -> String {
@@ -131,8 +133,10 @@ pub(crate) fn wts_output(
         let (w, _) = Wts::build(&explicit, &none);
         return wts_format(&explicit, &w, "(none)", format);
     };
-    let (w, _) = Wts::build(mission, plant);
-    wts_format(mission, &w, &plant.name, format)
+    match cache.wts(plant) {
+        Some(w) => wts_format(mission, w, &plant.name, format),
+        None => wts_format(mission, &Wts::build(mission, plant).0, &plant.name, format),
+    }
 }
 
 pub(crate) fn wts_format(

@@ -183,15 +183,13 @@ fn plan_csv(
     m: &missionc_compiler::CheckedMission,
     plans: &[Planned<'_>],
 ) -> Result<String, String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = ["agent", "step", "region", "time", "dc", "dd", "dh"]
         .iter()
         .map(|s| s.to_string())
         .collect();
     header.extend((0..m.dimension).map(|i| format!("x{i}")));
-    w.write_record(&header).map_err(|e| e.to_string())?;
-    for (a, h, p) in plans {
-        for (i, st) in p.steps.iter().enumerate() {
+    let rows = plans.iter().flat_map(|(a, h, p)| {
+        p.steps.iter().enumerate().map(move |(i, st)| {
             let c = missionc_compiler::wts::center(m, st.state.region);
             let mut row = vec![
                 a.name.clone(),
@@ -203,11 +201,10 @@ fn plan_csv(
                 (h * st.dc + (1.0 - h) * st.dd).to_string(),
             ];
             row.extend(c.iter().map(|x| x.to_string()));
-            w.write_record(&row).map_err(|e| e.to_string())?;
-        }
-    }
-    let bytes = w.into_inner().map_err(|e| e.to_string())?;
-    String::from_utf8(bytes).map_err(|e| e.to_string())
+            row
+        })
+    });
+    csv_text(std::iter::once(header).chain(rows))
 }
 
 /// `plan --format waypoints`: per agent, the centres of the plan's regions

@@ -38,15 +38,13 @@ fn trace_csv(m: &CheckedMission, t: &Trace) -> Result<String, String> {
     header.extend((0..k).map(|i| format!("u_r{i}")));
     header.extend((0..k).map(|i| format!("u_h{i}")));
     header.push("kappa".into());
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&header).map_err(|e| e.to_string())?;
     let cols = |v: &[f64], width: usize| -> Vec<String> {
         (0..width)
             .map(|i| v.get(i).map(|x| x.to_string()).unwrap_or_default())
             .collect()
     };
-    for a in &t.agents {
-        for s in &a.samples {
+    let rows = t.agents.iter().flat_map(|a| {
+        a.samples.iter().map(move |s| {
             let mut row = vec![s.t.to_string(), a.agent.clone()];
             row.extend(cols(&s.x, n));
             row.push(
@@ -57,11 +55,10 @@ fn trace_csv(m: &CheckedMission, t: &Trace) -> Result<String, String> {
             row.extend(cols(&s.u_r, k));
             row.extend(cols(&s.u_h, k));
             row.push(s.kappa.to_string());
-            w.write_record(&row).map_err(|e| e.to_string())?;
-        }
-    }
-    let bytes = w.into_inner().map_err(|e| e.to_string())?;
-    String::from_utf8(bytes).map_err(|e| e.to_string())
+            row
+        })
+    });
+    crate::shared::csv_text(std::iter::once(header).chain(rows))
 }
 
 fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {

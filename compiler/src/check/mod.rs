@@ -134,16 +134,14 @@ pub fn check_models_cached(
         }
     }
     let mut out = Vec::new();
-    let mut plants = HashMap::new();
     for &d in &used {
-        if let Some((_, wts, diags)) = cache.plants.iter().find(|(p, _, _)| *p == m.dynamics[d]) {
+        if let Some((_, _, diags)) = cache.plants.iter().find(|(p, _, _)| *p == m.dynamics[d]) {
             out.extend(diags.iter().cloned());
-            plants.insert(d, wts);
         }
     }
     if options.feasibility && !out.iter().any(Diagnostic::is_error) {
         // Infeasibility is an input error too (INTERFACES.md, exit code 1).
-        out.extend(crate::plan::check_feasibility(m, &plants, &cache.cancel));
+        out.extend(cache.feasibility(m));
     }
     out
 }
@@ -174,6 +172,17 @@ impl ModelCache {
             .iter()
             .find(|(p, _, _)| p == plant)
             .map(|(_, w, _)| w)
+    }
+
+    /// The feasibility diagnostics of `m` (those `check` gives after a
+    /// clean model stage), on the transition systems this cache holds.
+    pub fn feasibility(&self, m: &CheckedMission) -> Vec<Diagnostic> {
+        let plants: HashMap<usize, &crate::wts::Wts> = m
+            .agents
+            .iter()
+            .filter_map(|a| self.wts(&m.dynamics[a.dynamics]).map(|w| (a.dynamics, w)))
+            .collect();
+        crate::plan::check_feasibility(m, &plants, &self.cancel)
     }
 
     /// How many transition systems this cache has built so far.

@@ -80,7 +80,7 @@ pub fn check_feasibility(
                 }
                 Err((NoPlan::Infeasible, stats)) => {
                     budget = budget.saturating_sub(stats.labels_created);
-                    out.push(diagnose_within(m, agent, wts, budget.max(1)));
+                    out.push(timed_cause(m, agent, wts, budget.max(1)));
                     continue;
                 }
                 Err((NoPlan::Budget, _)) => budget = 0,
@@ -92,10 +92,7 @@ pub fn check_feasibility(
         }
         match hard_feasible(m, agent, wts, agent.hard.subformulas.clone(), CHECK_HARD_LABELS) {
             Some(true) => {}
-            Some(false) => out.push(
-                hard_cause(m, agent, wts, CHECK_HARD_LABELS)
-                    .unwrap_or_else(|| diagnose_within(m, agent, wts, CHECK_HARD_LABELS)),
-            ),
+            Some(false) => out.push(timed_cause(m, agent, wts, CHECK_HARD_LABELS)),
             None => out.push(
                 Diagnostic::new(
                     Code::FeasibilityUndecided,
@@ -137,7 +134,13 @@ pub(super) fn diagnose_within(
     wts: &Wts,
     budget: usize,
 ) -> Diagnostic {
-    if let Some(d) = graph_cause(m, agent, wts).or_else(|| hard_cause(m, agent, wts, budget)) {
+    graph_cause(m, agent, wts).unwrap_or_else(|| timed_cause(m, agent, wts, budget))
+}
+
+/// [`diagnose_within`] once the targets are known to be reachable: the hard
+/// part's cause, else no accepting state.
+fn timed_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> Diagnostic {
+    if let Some(d) = hard_cause(m, agent, wts, budget) {
         return d;
     }
     Diagnostic::new(

@@ -18,7 +18,6 @@
 use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
 use crate::mitl::TIME_EPS;
 use crate::tahd::{Eval, LocationId};
-use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
@@ -182,13 +181,10 @@ impl Product<'_> {
         // Paper: the one label of each state; exact: its front.
         let mut paper: HashMap<u64, u32> = HashMap::new();
         let mut fronts: HashMap<u64, Front> = HashMap::new();
-        let t_stars: RefCell<HashMap<u32, f64>> = RefCell::new(HashMap::new());
-        let t_star_at = |loc: LocationId| {
-            *t_stars
-                .borrow_mut()
-                .entry(loc.0)
-                .or_insert_with(|| self.t_star_at(loc))
-        };
+        // `T*` of each location met, computed once.
+        let mut t_stars: HashMap<u32, f64> = HashMap::new();
+        let mut t_star_at =
+            |loc: LocationId| *t_stars.entry(loc.0).or_insert_with(|| self.t_star_at(loc));
         let mut heap = BinaryHeap::new();
         let mut stats = Stats::default();
         let first = Label {
