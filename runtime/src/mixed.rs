@@ -18,13 +18,25 @@ pub fn rho(s: f64) -> f64 {
 
 /// `κ(d_t)` of eq. 6: 0 when `d_t ≤ d_s`, 1 when `d_t ≥ d_s + ε`, smooth
 /// between. `ε > 0` (checked by `check`).
+///
+/// Between, `κ = 1 / (1 + e^{1/a − 1/b})` with `a = d_t − d_s` and `b = ε +
+/// d_s − d_t`, the same value as `ρ(a) / (ρ(a) + ρ(b))` without its
+/// underflow: for `ε` below about 1/370 both `ρ` underflow to 0 in the
+/// middle of the band, where eq. 6 is 1/2.
 pub fn kappa(d_t: f64, margin: f64, epsilon: f64) -> f64 {
-    let (a, b) = (rho(d_t - margin), rho(epsilon + margin - d_t));
-    if a + b == 0.0 {
-        // Only when both arguments are ≤ 0, impossible for ε > 0.
+    let (a, b) = (d_t - margin, epsilon + margin - d_t);
+    if a <= 0.0 {
         return 0.0;
     }
-    a / (a + b)
+    if b <= 0.0 {
+        return 1.0;
+    }
+    let e = 1.0 / a - 1.0 / b;
+    if e > 745.0 {
+        0.0
+    } else {
+        1.0 / (1.0 + e.exp())
+    }
 }
 
 /// ∞-norm distance from `x` to a closed box (0 inside).
@@ -80,6 +92,35 @@ mod tests {
         }
         // Symmetric around the middle of the band.
         assert!((kappa(ds + eps / 2.0, ds, eps) - 0.5).abs() < 1e-12);
+        // Eq. 6 as written, where it does not underflow.
+        for i in 1..100 {
+            let d = ds + eps * i as f64 / 100.0;
+            let (a, b) = (rho(d - ds), rho(eps + ds - d));
+            assert!((kappa(d, ds, eps) - a / (a + b)).abs() < 1e-12, "{i}");
+        }
+    }
+
+    #[test]
+    fn kappa_does_not_underflow_in_a_narrow_band() {
+        // ε = 0.001: ρ underflows at the middle of the band (e^{-2000}), yet
+        // κ is 1/2 there, monotone and within (0, 1) around it.
+        let (ds, eps) = (0.1, 0.001);
+        assert!((kappa(ds + eps / 2.0, ds, eps) - 0.5).abs() < 1e-12);
+        let mut last = 0.0;
+        for i in 0..=1000 {
+            let k = kappa(ds + eps * i as f64 / 1000.0, ds, eps);
+            assert!(k >= last && (0.0..=1.0).contains(&k), "{i}: {k}");
+            last = k;
+        }
+        // Near the middle, 1 / (1 + e^{1/a - 1/b}) with 1/a - 1/b = -/+ 8.
+        let e8 = 1.0 / (1.0 + 8.0_f64.exp());
+        assert!(
+            (kappa(ds + 0.499 * eps, ds, eps) - e8).abs() < 1e-3,
+            "{}",
+            kappa(ds + 0.499 * eps, ds, eps)
+        );
+        assert!(kappa(ds + 0.45 * eps, ds, eps) > 0.0);
+        assert_eq!(kappa(ds + eps, ds, eps), 1.0);
     }
 
     #[test]

@@ -74,7 +74,7 @@ fn transition_name(m: &CheckedMission, t: Option<(RegionId, RegionId)>) -> Optio
 fn witness_json(w: &StepWitness) -> serde_json::Value {
     let mut v = serde_json::json!({
         "x": w.x, "u_h": w.u_h, "kappa": w.kappa, "next": w.next, "enters": w.enters,
-        "at": w.at, "point": w.point,
+        "at": w.at, "point": w.point, "before_hub": w.before_hub,
         "reachable": w.reachable, "nominal_only": w.nominal_only, "kappa_exact": w.kappa_exact,
         "replay": match &w.replay {
             Replay::Confirmed => serde_json::json!("confirmed"),
@@ -95,7 +95,7 @@ fn witness_json(w: &StepWitness) -> serde_json::Value {
         v["run"] = w
             .run
             .iter()
-            .map(|s| serde_json::json!({"x": s.x, "u_h": s.u_h, "kappa": s.kappa, "plan_step": s.plan_step}))
+            .map(|s| serde_json::json!({"x": s.x, "u_h": s.u_h, "kappa": s.kappa, "plan_step": s.plan_step, "past_hub": s.past_hub}))
             .collect();
     }
     v
@@ -146,10 +146,15 @@ fn check_text(m: &CheckedMission, c: &Check) -> String {
     let what = match &c.status {
         Status::Proved => "proved".to_string(),
         Status::Step(w) => format!(
-            "COUNTEREXAMPLE x = {}, u_h = {}, kappa = {:.4} enters {} at {}{}{}{}",
+            "COUNTEREXAMPLE x = {}, u_h = {}, kappa = {:.4}{} enters {} at {}{}{}{}",
             vector(&w.x),
             vector(&w.u_h),
             w.kappa,
+            if w.before_hub {
+                " heading for its own region's centre (before the hub, or waiting)"
+            } else {
+                ""
+            },
             w.enters,
             vector(&w.point),
             if w.point != w.next {

@@ -115,7 +115,35 @@ pub(crate) fn corridor_check(
         "missionc verify: the nominal closed loop keeps {} and {} invariant",
         a.name, b.name
     );
-    // Follow the closed loop from the centre, cheaply first: a
+    // Before its hub the runtime heads for `c_s` from wherever it entered
+    // `π_s` (or was pushed to): one step at a time, `π_s ∪ π_g` must keep
+    // it.
+    let hub_title = format!(
+        "missionc verify: before the hub of {}, the nominal closed loop keeps {} and {}",
+        a.name, a.name, b.name
+    );
+    let (p, xv) = encode::corridor_step(
+        &c.lp,
+        (&a, &b),
+        &goal,
+        encode::Phase::Hub(&start),
+        &hub_title,
+    );
+    match solver.solve(&p) {
+        Answer::Unsat => {}
+        Answer::Sat(values) => {
+            let x: Vec<f64> = xv.iter().map(|v| values[v.0]).collect();
+            return Status::Unknown(
+                format!(
+                    "before the hub of {}, the nominal step towards its centre from x = {:?} leaves {} and {} (the runtime holds the agent there)",
+                    a.name, x, a.name, b.name
+                ),
+                None,
+            );
+        }
+        Answer::Unknown(why) => return Status::Unknown(why, None),
+    }
+    // Past the hub: follow the closed loop from the centre, cheaply first: a
     // floating-point run whose continuous path stays at least
     // `FLOAT_CLEARANCE` inside the two regions proves it (the closed loop
     // contracts, so rounding errors stay many orders of magnitude below
@@ -128,7 +156,8 @@ pub(crate) fn corridor_check(
     };
     // Else invariance of the two regions, and failing that the exact
     // encoding decides at the samples.
-    match solver.solve(&encode::corridor_step(&c.lp, &a, &b, &goal, &title)) {
+    let (p, _) = encode::corridor_step(&c.lp, (&a, &b), &goal, encode::Phase::Goal, &title);
+    match solver.solve(&p) {
         Answer::Unsat => return Status::Proved,
         Answer::Sat(_) => {}
         Answer::Unknown(why) => return Status::Unknown(why, None),

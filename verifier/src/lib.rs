@@ -23,7 +23,7 @@ pub use step::replay_step;
 use step::{human_input, kappa_check};
 use windows::legs_forbidden;
 
-use encode::{Bx, Loop, Mode, Step, Target};
+use encode::{BmcKappa, Bx, Loop, Mode, Step, Target};
 use missionc_compiler::model::{Agent, CheckedMission, RegionId};
 use missionc_compiler::plan::{dangerous, AgentModel, Plan, Search, State};
 use missionc_compiler::tahd::Tahd;
@@ -99,6 +99,9 @@ pub struct Sample {
     pub kappa: f64,
     /// The plan step (transition) the controller is on.
     pub plan_step: usize,
+    /// The controller heads for the next region's centre (past the hub of
+    /// the region it is in, or pushed), not its own region's.
+    pub past_hub: bool,
 }
 
 /// A concrete step into the forbidden set.
@@ -118,6 +121,10 @@ pub struct StepWitness {
     pub at: f64,
     /// The state of the path then.
     pub point: Vec<f64>,
+    /// The controller heads for the centre of the source region (the
+    /// runtime does before the region's hub and while it waits there), not
+    /// the target region's.
+    pub before_hub: bool,
     /// `Some(true)`: bounded model checking reached it from the start (and
     /// `run` is how); `Some(false)`: not within `bmc_steps` samples;
     /// `None`: not decided.
@@ -364,6 +371,7 @@ impl Agentctx<'_> {
             from: bx(self.m, from),
             to: bx(self.m, to),
             goal: center(self.m, to).iter().copied().collect(),
+            source: center(self.m, from).iter().copied().collect(),
             forbidden,
             margin,
             epsilon: self.agent.kappa.epsilon,
@@ -671,22 +679,35 @@ fn kappa_safety(
     // Bounded model checking may have replaced the step with its own last
     // one: replay what is reported.
     w.replay = replay_step(&s, &w);
+    if matches!(reach, Ok((true, _))) && w.kappa_exact && w.replay != Replay::Confirmed {
+        // The run up to its last step replays; solve that step again with
+        // the runtime's κ at its state.
+        if let Some(fixed) = step::with_runtime_kappa(&s, &w, &title, solver) {
+            *w = fixed;
+            w.replay = replay_step(&s, &w);
+        }
+    }
     match reach {
         // The run's last step needs a κ in the band the runtime does not
         // take: the step itself is real, its reachability not decided.
-        Ok(true) if !s.shield && w.replay != Replay::Confirmed => Status::Unknown(
-            "the step breaks (its witness replays), but the run bounded model checking found to it does not replay with the runtime's kappa: reachability not decided".into(),
+        Ok((true, gave_up)) if !s.shield && w.replay != Replay::Confirmed => Status::Unknown(
+            format!(
+                "the step breaks (its witness replays), but the run bounded model checking found to it does not replay with the runtime's kappa: reachability not decided{}",
+                gave_up.map_or(String::new(), |why| format!(
+                    " (the search for a run with the runtime's kappa gave up: {why})"
+                ))
+            ),
             Some(step_only),
         ),
         // Bounded model checking does not model the shield; its run is one
         // the runtime takes only if the shield lets its last step through
         // (the samples before it are outside the forbidden set).
-        Ok(true) if s.shield && w.replay != Replay::Confirmed => Status::Unknown(
+        Ok((true, _)) if s.shield && w.replay != Replay::Confirmed => Status::Unknown(
             "counterexample to induction; the run bounded model checking found ends with a step the shield stops".into(),
             Some(w),
         ),
-        Ok(true) => Status::Step(w),
-        Ok(false) => Status::Unknown(
+        Ok((true, _)) => Status::Step(w),
+        Ok((false, _)) => Status::Unknown(
             format!(
                 "counterexample to induction, not reachable from the start within {} samples ({} states followed per sample)",
                 w.bmc_steps, w.bmc_pieces
@@ -699,7 +720,7 @@ fn kappa_safety(
 
 /// Bounded model checking of the plan's first transitions: fills in
 /// `w.reachable`, `w.bmc_steps` and, when reachable, `w.run` and the final
-/// step as the witness.
+/// step as the witness (with why a more exact search gave up, if one did).
 #[allow(clippy::too_many_arguments)]
 fn reachability(
     c: &Agentctx<'_>,
@@ -710,7 +731,7 @@ fn reachability(
     opts: &Options,
     solver: &dyn Solver,
     w: &mut StepWitness,
-) -> Result<bool, String> {
+) -> Result<(bool, Option<String>), String> {
     let m = c.m;
     let (Some(first), Some(last)) = (legs.first(), legs.last()) else {
         return Err("no plan".into());
@@ -735,6 +756,7 @@ fn reachability(
             from: bx(m, l.from),
             to: bx(m, l.to),
             goal: center(m, l.to).iter().copied().collect(),
+            source: center(m, l.from).iter().copied().collect(),
             forbidden: c.relevant(
                 l.from,
                 l.to,
@@ -748,6 +770,19 @@ fn reachability(
         .collect();
     let start: Vec<f64> = center(m, first.from).iter().copied().collect();
     let k = c.agent.kappa;
+    // A run whose last step may be in the band only when the step's own
+    // witness is there (the search costs as much again).
+    let d_t = modes.last().map_or(f64::INFINITY, |md| {
+        md.forbidden
+            .iter()
+            .map(|b| missionc_runtime::mixed::box_gap(&b.lo, &b.hi, &w.x, &w.x))
+            .fold(f64::INFINITY, f64::min)
+    });
+    let mut tiers = vec![BmcKappa::Exact];
+    if d_t > k.margin && d_t < k.margin + k.epsilon {
+        tiers.push(BmcKappa::ExactButLast);
+    }
+    tiers.push(BmcKappa::Envelope);
     w.bmc_pieces = lp.pieces();
     let mut unreachable_within = None;
     for budget in budgets {
@@ -757,9 +792,11 @@ fn reachability(
         );
         w.bmc_steps = budget;
         // First a run whose κ is exactly the runtime's (outside the band),
-        // then any.
+        // then one whose last step alone may be in the band (solved again
+        // with the runtime's κ there), then any.
         let mut gave_up = None;
-        for exact in [true, false] {
+        for &tier in &tiers {
+            let exact = tier != BmcKappa::Envelope;
             let (p, rv) = encode::bmc(
                 lp,
                 &modes,
@@ -769,7 +806,7 @@ fn reachability(
                 k.epsilon,
                 envelope,
                 c.agent.human_u_max,
-                exact,
+                tier,
                 &title,
             );
             match solver.solve(&p) {
@@ -778,7 +815,7 @@ fn reachability(
                 Answer::Sat(values) => {
                     w.kappa_exact = exact;
                     read_run(c, lp, &modes, &rv, &values, budget, exact, w);
-                    return Ok(true);
+                    return Ok((true, gave_up));
                 }
             }
         }
@@ -788,7 +825,7 @@ fn reachability(
                     Some(b) => {
                         w.bmc_steps = b;
                         w.reachable = Some(false);
-                        Ok(false)
+                        Ok((false, None))
                     }
                     None => Err(format!("bounded model checking gave up: {why}")),
                 }
@@ -797,7 +834,7 @@ fn reachability(
         }
     }
     w.reachable = Some(false);
-    Ok(false)
+    Ok((false, None))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -826,12 +863,19 @@ fn read_run(
     for t in 0..budget {
         let kappa = values[rv.kappa[t].0];
         let wv = get(&rv.w[t]);
-        let u_h = human_input(&wv, kappa, c.agent.human_u_max);
+        let mut u_h = human_input(&wv, kappa, c.agent.human_u_max);
+        if values[rv.push[t].0] > 0.5 && u_h.iter().all(|u| *u == 0.0) {
+            // A push κ = 0 silences: it still turns the controller.
+            if let Some(u) = u_h.first_mut() {
+                *u = c.agent.human_u_max;
+            }
+        }
         run.push(Sample {
             x: get(&rv.x[t]),
             u_h,
             kappa,
             plan_step: values[rv.mode[t].0].round() as usize,
+            past_hub: values[rv.past_hub[t].0] > 0.5,
         });
         let next = get(&rv.x[t + 1]);
         let (now, mode) = (
@@ -840,8 +884,10 @@ fn read_run(
         );
         // Between samples the path is in the sample's mode; at the next
         // sample, in the next one's.
+        let past = values[rv.past_hub[t].0] > 0.5;
         let between = modes.get(now).and_then(|md| {
-            let path = lp.path_f64(&get(&rv.x[t]), &md.goal, &wv);
+            let target = if past { &md.goal } else { &md.source };
+            let path = lp.path_f64(&get(&rv.x[t]), target, &wv);
             step::first_entry(&path[..path.len() - 1], &md.forbidden, g)
         });
         let entry = between.or_else(|| {
@@ -856,10 +902,12 @@ fn read_run(
                 u_h: Vec::new(),
                 kappa: 0.0,
                 plan_step: mode,
+                past_hub: true,
             });
             w.x = lastx.x;
             w.u_h = lastx.u_h;
             w.kappa = lastx.kappa;
+            w.before_hub = !lastx.past_hub;
             w.next = next;
             w.enters = b.name.clone();
             w.at = at;

@@ -1,6 +1,7 @@
 //! The κ-safety check of one sampled step: the counterexample, its replay with the runtime's κ, and its follow-ups (nominal-only, safe margin).
 
 use super::*;
+use crate::smt::{Formula, Term};
 
 /// `u_h = w / κ` read back from a model (any `u_h` will do when `κ = 0`:
 /// zero), clamped to the bound against rounding.
@@ -18,10 +19,12 @@ pub(crate) fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> St
     let w = get(&v.w);
     let u_h = human_input(&w, kappa, s.human);
     let x = get(&v.x);
+    let before_hub = values[v.before_hub.0] > 0.5;
+    let goal = s.target(before_hub);
     // The first state of the path inside a forbidden box, named after the
     // box it is deepest in (a corner shared by two boxes names the one it
     // is strictly inside); none when only the enclosure meets the set.
-    let mut path = s.lp.path_f64(&x, &s.goal, &w);
+    let mut path = s.lp.path_f64(&x, goal, &w);
     let (mut w, mut kappa, mut u_h) = (w, kappa, u_h);
     let mut g = 1e-9;
     if s.shield {
@@ -31,7 +34,7 @@ pub(crate) fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> St
         if inside_any(&s.forbidden, &path[path.len() - 1].1) {
             w = vec![0.0; w.len()];
             (kappa, u_h) = (0.0, vec![0.0; u_h.len()]);
-            path = s.lp.path_f64(&x, &s.goal, &w);
+            path = s.lp.path_f64(&x, goal, &w);
         }
     }
     let next = path[path.len() - 1].1.clone();
@@ -48,6 +51,7 @@ pub(crate) fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> St
         enters,
         at,
         point,
+        before_hub,
         reachable: None,
         bmc_steps: 0,
         bmc_pieces: 0,
@@ -71,24 +75,88 @@ pub(crate) fn first_entry<'a>(
         .find_map(|(t, p)| Bx::deepest(boxes, p, g).map(|b| (*t, p.clone(), b)))
 }
 
+/// `d_t` at `x` (to the step's forbidden boxes) and the runtime's κ (eq. 6)
+/// there.
+fn runtime_kappa(s: &Step, x: &[f64]) -> (f64, f64) {
+    let d_t = s
+        .forbidden
+        .iter()
+        .map(|b| missionc_runtime::mixed::box_gap(&b.lo, &b.hi, x, x))
+        .fold(f64::INFINITY, f64::min);
+    (
+        d_t,
+        missionc_runtime::mixed::kappa(d_t, s.margin, s.epsilon),
+    )
+}
+
+/// The last step of a run, solved again from its state `w.x` with κ fixed
+/// to the runtime's κ there (a number, so the problem stays linear) and the
+/// same target: a step whose path is [`encode::BMC_DEPTH`] inside the
+/// forbidden set, with `w`'s run (its last sample's input replaced), or
+/// `None` when no human input breaks the step with that κ.
+pub(crate) fn with_runtime_kappa(
+    s: &Step,
+    w: &StepWitness,
+    title: &str,
+    solver: &dyn Solver,
+) -> Option<StepWitness> {
+    let (_, kappa) = runtime_kappa(s, &w.x);
+    let (mut p, v, _) = encode::kappa_step(
+        s,
+        &format!("{title}: the run's last step with the runtime's kappa"),
+        Target::Point,
+        false,
+    );
+    p.assert(
+        "x is the run's last state",
+        Formula::and(
+            v.x.iter()
+                .zip(&w.x)
+                .map(|(&x, &c)| Term::var(x).eq(Term::num(c))),
+        ),
+    );
+    p.assert(
+        "kappa is the runtime's there",
+        Term::var(v.kappa).eq(Term::num(kappa)),
+    );
+    let hub = Formula::Bool(v.before_hub);
+    p.assert(
+        "the run's target",
+        if w.before_hub { hub } else { hub.not() },
+    );
+    let Answer::Sat(values) = solver.solve(&p) else {
+        return None;
+    };
+    let mut fixed = step_witness(s, &values, &v);
+    fixed.x = w.x.clone();
+    fixed.reachable = w.reachable;
+    fixed.bmc_steps = w.bmc_steps;
+    fixed.bmc_pieces = w.bmc_pieces;
+    fixed.kappa_exact = true;
+    fixed.critical_distance = w.critical_distance;
+    fixed.safe_margin = w.safe_margin;
+    fixed.run = w.run.clone();
+    if let Some(last) = fixed.run.last_mut() {
+        last.u_h = fixed.u_h.clone();
+        last.kappa = fixed.kappa;
+    }
+    Some(fixed)
+}
+
 /// Replays the step of `w` with the runtime's κ (eq. 6, from `d_t` of the
 /// witness's state to the forbidden boxes) and the sampled closed loop in
 /// floating point: confirmed when a state of the path (a sub-sample or
 /// `x⁺`) lies inside a forbidden box.
 pub fn replay_step(s: &Step, w: &StepWitness) -> Replay {
     let lp = &s.lp;
-    let d_t = s
-        .forbidden
-        .iter()
-        .map(|b| missionc_runtime::mixed::box_gap(&b.lo, &b.hi, &w.x, &w.x))
-        .fold(f64::INFINITY, f64::min);
-    let kappa = missionc_runtime::mixed::kappa(d_t, s.margin, s.epsilon);
+    let (d_t, kappa) = runtime_kappa(s, &w.x);
     let w_rt: Vec<f64> = w.u_h.iter().map(|u| kappa * u).collect();
-    let mut path = lp.path_f64(&w.x, &s.goal, &w_rt);
+    let goal = s.target(w.before_hub);
+    let mut path = lp.path_f64(&w.x, goal, &w_rt);
     if s.shield && inside_any(&s.forbidden, &path[path.len() - 1].1) {
         // The shield drops the human's input, and holds the agent if even
         // the nominal step would end inside.
-        path = lp.path_f64(&w.x, &s.goal, &vec![0.0; w_rt.len()]);
+        path = lp.path_f64(&w.x, goal, &vec![0.0; w_rt.len()]);
         if inside_any(&s.forbidden, &path[path.len() - 1].1) {
             return Replay::Spurious(
                 "the shield holds the agent: even the nominal step would end inside the forbidden set"

@@ -27,6 +27,7 @@
 
 use missionc_compiler::model::CheckedMission;
 use missionc_compiler::wts::{center, Controller};
+use missionc_runtime::dynamics::inside;
 use missionc_runtime::mixed::{box_distance, kappa};
 use missionc_verifier::solver::Z3;
 use missionc_verifier::{verify, Kind, Options, Replay, Status};
@@ -117,11 +118,18 @@ fn a_transition_a_human_pushes_the_agent_onto_is_checked_and_breaks() {
         assert!(why.contains("not on the plan"), "{why}");
         assert_eq!(w.replay, Replay::Confirmed, "{w:?}");
         // An independent replay with A = 0: x(τ) = x + τ u, the runtime's
-        // controller towards the target's centre and its κ.
+        // controller towards the target's centre (the source's before its
+        // hub, which needs x in the source) and its κ.
         let x = DVector::from_vec(w.x.clone());
         let u_h = DVector::from_vec(w.u_h.clone());
         let d_t = box_distance(zbox, &x);
-        let u = ctl.input(&x, &center(&m, to)) + u_h * kappa(d_t, 0.001, 0.001);
+        let target = if w.before_hub {
+            assert!(inside(&m.regions[from.0 as usize], &x), "{w:?}");
+            center(&m, from)
+        } else {
+            center(&m, to)
+        };
+        let u = ctl.input(&x, &target) + u_h * kappa(d_t, 0.001, 0.001);
         let end = &x + &u * w.at;
         assert!(
             (end[0] - w.point[0]).abs() < 1e-9 && (end[1] - w.point[1]).abs() < 1e-9,

@@ -80,30 +80,20 @@ impl<'a> Runtime<'a> {
         dangerous(self.m, &self.tahd, &self.q_t, self.plan[k].0.location, t)
     }
 
-    /// One sample of `u = u_r + κ(x) u_h` as the runtime computes it during
-    /// plan step `k` (without the runtime's shield, which is what is under test).
-    fn step(
-        &self,
-        k: usize,
-        x: &DVector<f64>,
-        u_h: &DVector<f64>,
-        bad: &[RegionId],
-    ) -> DVector<f64> {
-        let a = &self.m.agents[self.agent];
-        let ctl = Controller::new(&self.m.dynamics[a.dynamics]).unwrap();
-        let goal = center(self.m, self.plan[k + 1].0.region);
-        let d_t = bad
-            .iter()
-            .map(|r| box_distance(&self.m.regions[r.0 as usize], x))
-            .fold(f64::INFINITY, f64::min);
-        let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
-        self.disc.step(x, &(ctl.input(x, &goal) + u_h * kap))
+    /// The controller's target during plan step `k`: the centre of the
+    /// step's source region before its hub, else of its target region.
+    fn target(&self, k: usize, before_hub: bool) -> DVector<f64> {
+        let r = if before_hub { k } else { k + 1 };
+        center(self.m, self.plan[r].0.region)
     }
 
-    /// [`Runtime::step`] followed `tau` into the sample (the input held).
+    /// One sample of `u = u_r + κ(x) u_h` as the runtime computes it during
+    /// plan step `k` (without the runtime's shield, which is what is under
+    /// test), `tau` into the sample (the input held), towards
+    /// [`Runtime::target`].
     fn step_to(
         &self,
-        k: usize,
+        (k, before_hub): (usize, bool),
         x: &DVector<f64>,
         u_h: &DVector<f64>,
         bad: &[RegionId],
@@ -112,7 +102,7 @@ impl<'a> Runtime<'a> {
         let a = &self.m.agents[self.agent];
         let plant = &self.m.dynamics[a.dynamics];
         let ctl = Controller::new(plant).unwrap();
-        let goal = center(self.m, self.plan[k + 1].0.region);
+        let goal = self.target(k, before_hub);
         let d_t = bad
             .iter()
             .map(|r| box_distance(&self.m.regions[r.0 as usize], x))
@@ -120,6 +110,43 @@ impl<'a> Runtime<'a> {
         let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
         Discretised::new(plant, tau).step(x, &(ctl.input(x, &goal) + u_h * kap))
     }
+
+    /// [`Runtime::step_to`] over a whole sample.
+    fn step(
+        &self,
+        k: (usize, bool),
+        x: &DVector<f64>,
+        u_h: &DVector<f64>,
+        bad: &[RegionId],
+    ) -> DVector<f64> {
+        let a = &self.m.agents[self.agent];
+        let ctl = Controller::new(&self.m.dynamics[a.dynamics]).unwrap();
+        let goal = self.target(k.0, k.1);
+        let d_t = bad
+            .iter()
+            .map(|r| box_distance(&self.m.regions[r.0 as usize], x))
+            .fold(f64::INFINITY, f64::min);
+        let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
+        self.disc.step(x, &(ctl.input(x, &goal) + u_h * kap))
+    }
+}
+
+/// The runtime's hub rule, written out: whether the controller is still
+/// before the hub of `region` at `x`, given whether it was before this
+/// sample (a region entry resets it) and the human's input. It passes the
+/// hub within 10% of the half-widths of the centre, or when pushed.
+fn still_before_hub(
+    m: &CheckedMission,
+    region: RegionId,
+    x: &DVector<f64>,
+    before: bool,
+    u_h: &[f64],
+) -> bool {
+    let r = &m.regions[region.0 as usize];
+    let scaled = (0..x.len())
+        .map(|i| (x[i] - (r.min[i] + r.max[i]) / 2.0).abs() / ((r.max[i] - r.min[i]) / 2.0))
+        .fold(0.0, f64::max);
+    before && scaled > 0.1 && u_h.iter().all(|u| *u == 0.0)
 }
 
 fn witnesses(r: &AgentReport) -> Vec<(usize, &StepWitness)> {
@@ -153,7 +180,18 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
     if w.reachable == Some(true) {
         assert!(w.kappa_exact, "the exact-κ run should exist: {w:?}");
         let mut x = center(m, rt.plan[0].0.region);
+        // The runtime starts at the centre, past the hub.
+        let (mut before_hub, mut step) = (false, 0);
         for (i, s) in w.run.iter().enumerate() {
+            if s.plan_step != step {
+                (before_hub, step) = (true, s.plan_step);
+            }
+            before_hub = still_before_hub(m, rt.plan[step].0.region, &x, before_hub, &s.u_h);
+            assert_eq!(
+                s.past_hub, !before_hub,
+                "sample {i}: the hub rule: {:?}",
+                w.run
+            );
             for (a, b) in x.iter().zip(&s.x) {
                 assert!(
                     (a - b).abs() < 1e-6,
@@ -164,9 +202,9 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
             let bad = rt.forbidden(s.plan_step, rt.plan[s.plan_step].1);
             // The last sample ends where the path enters, `at` into it.
             x = if i + 1 == w.run.len() {
-                rt.step_to(s.plan_step, &x, &vec(&s.u_h), &bad, w.at)
+                rt.step_to((s.plan_step, before_hub), &x, &vec(&s.u_h), &bad, w.at)
             } else {
-                rt.step(s.plan_step, &x, &vec(&s.u_h), &bad)
+                rt.step((s.plan_step, before_hub), &x, &vec(&s.u_h), &bad)
             };
         }
         assert!(
@@ -178,7 +216,14 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
     // The last step on its own, from the plan step it happens in.
     let k = w.run.last().map_or(k, |s| s.plan_step);
     let bad = rt.forbidden(k, rt.plan[k].1);
-    let next = rt.step_to(k, &vec(&w.x), &vec(&w.u_h), &bad, w.at);
+    // Heading for the source's centre needs the state in the source.
+    if w.before_hub {
+        assert!(
+            inside(&m.regions[rt.plan[k].0.region.0 as usize], &vec(&w.x)),
+            "{w:?}"
+        );
+    }
+    let next = rt.step_to((k, w.before_hub), &vec(&w.x), &vec(&w.u_h), &bad, w.at);
     assert!(
         inside(&m.regions[target.0 as usize], &next),
         "replayed x+ = {next} is not in {} (verifier: {:?})",
@@ -385,14 +430,21 @@ fn a_randomised_adversarial_human_never_breaks_a_proved_mission() {
                         }
                     }),
                 );
-                let next = rt.step(k, &x, &u_h, &bad);
-                tried += 1;
-                for r in &bad {
-                    assert!(
-                        !inside(&m.regions[r.0 as usize], &next),
-                        "agent {agent}, step {k}: x = {x}, u_h = {u_h} enters {}",
-                        m.regions[r.0 as usize].name
-                    );
+                // Towards the target's centre, and from the source towards
+                // its own centre (before its hub, or while waiting).
+                for before_hub in [false, true] {
+                    if before_hub && !inside(boxes[0], &x) {
+                        continue;
+                    }
+                    let next = rt.step((k, before_hub), &x, &u_h, &bad);
+                    tried += 1;
+                    for r in &bad {
+                        assert!(
+                            !inside(&m.regions[r.0 as usize], &next),
+                            "agent {agent}, step {k}: x = {x}, u_h = {u_h} (before the hub: {before_hub}) enters {}",
+                            m.regions[r.0 as usize].name
+                        );
+                    }
                 }
             }
         }
@@ -680,6 +732,7 @@ fn replaying_a_step_uses_the_runtime_kappa() {
         from: bx("a", [0.0, 0.0], [1.0, 1.0]),
         to: bx("b", [0.0, 1.0], [1.0, 2.0]),
         goal: vec![0.5, 0.5],
+        source: vec![0.5, 0.5],
         forbidden: vec![bx("o", [1.0, 0.0], [2.0, 1.0])],
         margin: 0.1,
         epsilon: 0.05,
@@ -695,6 +748,7 @@ fn replaying_a_step_uses_the_runtime_kappa() {
         enters: "o".into(),
         at: 0.1,
         point: vec![1.133, 0.5],
+        before_hub: false,
         reachable: None,
         bmc_steps: 0,
         bmc_pieces: 0,
