@@ -90,6 +90,10 @@ pub enum Command {
         /// Which search.
         #[arg(long, value_enum, default_value_t = SearchArg::Exact)]
         search: SearchArg,
+        /// Memory each agent's search may use, in MiB (past it: M0524).
+        #[arg(long = "max-memory", value_name = "MIB", default_value_t = 2048,
+              value_parser = clap::value_parser!(u64).range(1..=1 << 40))]
+        max_memory: u64,
         /// Output format: `csv` has one row per step (pandas, MATLAB),
         /// `waypoints` a YAML list of poses per agent (a ROS navigation
         /// client's sequence of goals).

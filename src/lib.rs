@@ -50,9 +50,17 @@ pub fn run(cli: Cli) -> i32 {
             agent,
             h,
             search,
+            max_memory,
             format,
             output,
-        } => commands::plan::plan(fmt, &file, agent.as_deref(), h, search, format, &output),
+        } => commands::plan::plan(
+            fmt,
+            &file,
+            agent.as_deref(),
+            (h, search, max_memory << 20),
+            format,
+            &output,
+        ),
         Command::Verify {
             file,
             agent,

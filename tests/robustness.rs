@@ -200,7 +200,7 @@ fn huge_grids_and_numbers() {
     errors_with_spans(
         "grid g = box [0, 0] .. [1, 1] divide [18446744073709551616, 18446744073709551616];",
     );
-    errors_with_spans("grid g = box [0, 0, 0] .. [1, 1, 1] divide [100, 100, 100];");
+    errors_with_spans("grid g = box [0, 0, 0] .. [1, 1, 1] divide [200, 200, 200];");
     errors_with_spans("region r = box [0, 0] .. [1e999, 1];");
     errors_with_spans(&format!("region r = box [{}] .. [1];", "9".repeat(100_000)));
 }

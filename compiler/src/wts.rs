@@ -12,10 +12,9 @@
 //! is shown to leave `π_s ∪ π_g` is left out.
 
 use crate::model::{CheckedMission, Dynamics, RegionId};
-use crate::timing::{transit_bound, NoBound, NominalLoop, Path};
+use crate::timing::{transit_bound, Bound, NoBound, NominalLoop, Path};
 use missionc_diagnostics::{Code, Diagnostic};
 use nalgebra::{DMatrix, DVector};
-use std::collections::HashMap;
 
 /// Where a transition comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -89,7 +88,9 @@ impl Wts {
         cancel: &crate::cancel::Cancel,
     ) -> (Wts, Vec<Diagnostic>) {
         let mut diags = Vec::new();
-        let mut map: HashMap<(u32, u32), Transition> = HashMap::new();
+        // Automatic transitions first, explicit ones after: per pair the
+        // last one stays.
+        let mut map: Vec<Transition> = Vec::new();
         if m.adjacency_auto && m.regions.len() > 1 {
             let pairs = facet_pairs(m);
             if !pairs.is_empty() {
@@ -107,12 +108,26 @@ impl Wts {
                         let mut budget = MAX_INTEGRATION_BUDGET;
                         // The first unproven transition and how many there are.
                         let (mut unproven, mut unproven_count) = (None, 0usize);
+                        // With `A = 0` the closed loop is translation
+                        // invariant: a transition's bound depends only on the
+                        // two boxes' half-widths and the offset of their
+                        // centres, which a grid repeats for every cell.
+                        let invariant = plant.a.iter().all(|v| *v == 0.0);
+                        let mut memo: rustc_hash::FxHashMap<Vec<u64>, Result<Bound, NoBound>> =
+                            Default::default();
                         'pairs: for (i, (a, b)) in pairs.into_iter().enumerate() {
                             if i % 256 == 0 && cancel.is_cancelled() {
                                 break 'pairs;
                             }
                             for (s, g) in [(a, b), (b, a)] {
-                                match transit_bound(m, &lp, (s, g), &mut budget) {
+                                let bound = if invariant {
+                                    *memo
+                                        .entry(geometry(m, s, g))
+                                        .or_insert_with(|| transit_bound(m, &lp, (s, g), &mut budget))
+                                } else {
+                                    transit_bound(m, &lp, (s, g), &mut budget)
+                                };
+                                match bound {
                                     Ok(bound) => {
                                         if bound.path == Path::Leaves {
                                             diags.push(corridor_warning(m, s, g, plant));
@@ -123,15 +138,12 @@ impl Wts {
                                             unproven_count += 1;
                                         }
                                         let d = bound.samples.max(1) as f64 * m.simulation.dt;
-                                        map.insert(
-                                            (s.0, g.0),
-                                            Transition {
-                                                from: s,
-                                                to: g,
-                                                duration: d * m.overapprox,
-                                                source: Source::Auto,
-                                            },
-                                        );
+                                        map.push(Transition {
+                                            from: s,
+                                            to: g,
+                                            duration: d * m.overapprox,
+                                            source: Source::Auto,
+                                        });
                                     }
                                     Err(NoBound::Budget) => {
                                         diags.push(
@@ -160,19 +172,23 @@ impl Wts {
                 }
             }
         }
-        for t in &m.transitions {
-            map.insert(
-                (t.from.0, t.to.0),
-                Transition {
-                    from: t.from,
-                    to: t.to,
-                    duration: t.duration,
-                    source: Source::Explicit,
-                },
-            );
-        }
-        let mut transitions: Vec<Transition> = map.into_values().collect();
+        map.extend(m.transitions.iter().map(|t| Transition {
+            from: t.from,
+            to: t.to,
+            duration: t.duration,
+            source: Source::Explicit,
+        }));
+        // A stable sort keeps the order of each pair's entries; the last wins.
+        let mut transitions = map;
         transitions.sort_by_key(|t| (t.from, t.to));
+        let mut kept: Vec<Transition> = Vec::with_capacity(transitions.len());
+        for t in transitions {
+            match kept.last_mut() {
+                Some(last) if (last.from, last.to) == (t.from, t.to) => *last = t,
+                _ => kept.push(t),
+            }
+        }
+        let transitions = kept;
         let mut out = vec![0..0; m.regions.len()];
         let mut i = 0;
         while i < transitions.len() {
@@ -185,6 +201,18 @@ impl Wts {
         }
         (Wts { transitions, out }, diags)
     }
+}
+
+/// The half-widths of `s` and `g` and the offset of `g`'s centre from
+/// `s`'s, as bits: all a transition's bound depends on when `A = 0`.
+fn geometry(m: &CheckedMission, s: RegionId, g: RegionId) -> Vec<u64> {
+    let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
+    let half = |r: &crate::model::Region, k: usize| (r.max[k] - r.min[k]) / 2.0;
+    let centre = |r: &crate::model::Region, k: usize| (r.max[k] + r.min[k]) / 2.0;
+    (0..rs.min.len())
+        .flat_map(|k| [half(rs, k), half(rg, k), centre(rg, k) - centre(rs, k)])
+        .map(f64::to_bits)
+        .collect()
 }
 
 fn corridor_warning(m: &CheckedMission, s: RegionId, g: RegionId, plant: &Dynamics) -> Diagnostic {
@@ -265,8 +293,8 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
     let maxs: Vec<&[f64]> = m.regions.iter().map(|r| r.max.as_slice()).collect();
     for k in 0..n {
         // Boxes by the hyperplane of their upper and lower face on axis k.
-        let mut upper: HashMap<u64, Vec<usize>> = HashMap::new();
-        let mut lower: HashMap<u64, Vec<usize>> = HashMap::new();
+        let mut upper: rustc_hash::FxHashMap<u64, Vec<usize>> = Default::default();
+        let mut lower: rustc_hash::FxHashMap<u64, Vec<usize>> = Default::default();
         for (i, r) in m.regions.iter().enumerate() {
             upper.entry(key(r.max[k])).or_default().push(i);
             lower.entry(key(r.min[k])).or_default().push(i);

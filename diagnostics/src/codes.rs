@@ -287,9 +287,11 @@ default) finds a plan. Example: a hard deadline reachable only by a route that
 is worse early on.";
 
     SearchBudget = "M0524", Error, "plan search too large", None,
-"A search created more than 2,000,000 labels (`MAX_SEARCH_LABELS`) without
-reaching an accepting state. Use `--search paper`, coarsen the partition, or
-simplify the specification.";
+"A search used up its memory without reaching an accepting state: by default
+2 GiB, counted as 320 bytes a label (6,710,886 labels, `MAX_SEARCH_LABELS`).
+The message says how many labels and product states it got through. Give it
+more with `plan --max-memory MIB`, use `--search paper` (one label per
+state), coarsen the partition, or simplify the specification.";
 
     FeasibilityUndecided = "M0525", Warning, "feasibility not decided within budget", None,
 "`check` decides whether each agent has a plan: a plan exists when the hard
@@ -308,7 +310,7 @@ before it is read. Example: a generated file of 20 MiB. Use a `grid` item for
 regular partitions instead of writing every cell out.";
 
     TooManyRegions = "M0502", Error, "too many regions", example!("M0502"),
-"A mission has at most 262,144 regions (`MAX_REGIONS`), counting every grid
+"A mission has at most 4,194,304 regions (`MAX_REGIONS`), counting every grid
 cell. The count is checked before any cell is created.";
 
     TooManySubformulas = "M0503", Error, "too many subformulas", example!("M0503"),

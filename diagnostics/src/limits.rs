@@ -9,7 +9,7 @@
 pub const MAX_FILE_BYTES: usize = 16 * 1024 * 1024;
 
 /// Most regions in a mission, counting every cell of every `grid`.
-pub const MAX_REGIONS: usize = 1 << 18;
+pub const MAX_REGIONS: usize = 1 << 22;
 
 /// Largest dimension of the workspace (the length of a box corner).
 pub const MAX_DIMENSION: usize = 16;

@@ -11,8 +11,7 @@ pub(crate) fn plan(
     fmt: MessageFormat,
     file: &Path,
     agent: Option<&str>,
-    h: Option<f64>,
-    search: SearchArg,
+    (h, search, max_memory): (Option<f64>, SearchArg, u64),
     format: PlanFormat,
     output: &Option<std::path::PathBuf>,
 ) -> i32 {
@@ -83,7 +82,9 @@ pub(crate) fn plan(
                     }
                 };
                 let tahd = missionc_compiler::tahd::Tahd::build(m, a);
-                let product = missionc_compiler::plan::Product::new(m, a, wts, &tahd);
+                let mut product = missionc_compiler::plan::Product::new(m, a, wts, &tahd);
+                product.label_budget =
+                    missionc_compiler::plan::labels_for_memory(max_memory, search);
                 let result = missionc_compiler::plan::plan_from_start(&product, h, search);
                 (result, t0.elapsed().as_micros() as u64)
             })

@@ -113,9 +113,46 @@ pub struct Plan {
     pub stats: Stats,
 }
 
-/// Most labels one search may create before it gives up (a diagnostic, not
-/// an exhausted memory: a label and its bookkeeping take about 100 bytes).
-pub const MAX_SEARCH_LABELS: usize = 2_000_000;
+/// Bytes one label of the exact search costs: the label, its heap entry,
+/// its place in its state's front, and the growth slack of those vectors and
+/// maps. Measured as peak memory over labels created on grids of 500×500
+/// and 1000×1000 (about 200 bytes), with a margin.
+pub const LABEL_BYTES: usize = 320;
+
+/// Bytes one label of the paper's search costs (one label per state, no
+/// front): measured about 70, with a margin.
+pub const PAPER_LABEL_BYTES: usize = 96;
+
+/// Memory one plan search may use by default (2 GiB; `plan --max-memory`
+/// changes it): past it the search stops with M0524, not an exhausted
+/// machine.
+pub const SEARCH_MEMORY_BYTES: usize = 2 << 30;
+
+/// Most labels one search may create by default: [`SEARCH_MEMORY_BYTES`]
+/// over [`LABEL_BYTES`] (6,710,886; the paper's search, whose labels are
+/// smaller, gets the same count unless given its own with
+/// [`labels_for_memory`]).
+pub const MAX_SEARCH_LABELS: usize = SEARCH_MEMORY_BYTES / LABEL_BYTES;
+
+/// The label budget of a `search` allowed `bytes` of memory (at least 1).
+pub fn labels_for_memory(bytes: u64, search: Search) -> usize {
+    let per = match search {
+        Search::Exact => LABEL_BYTES,
+        Search::Paper => PAPER_LABEL_BYTES,
+    };
+    usize::try_from(bytes / per as u64)
+        .unwrap_or(usize::MAX)
+        .clamp(1, u32::MAX as usize - 1)
+}
+
+/// The memory a search's label budget stands for, in MiB.
+fn budget_mib(labels: usize, search: Search) -> u64 {
+    let per = match search {
+        Search::Exact => LABEL_BYTES,
+        Search::Paper => PAPER_LABEL_BYTES,
+    };
+    (labels as u64 * per as u64) >> 20
+}
 
 /// Why no plan was found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -255,7 +292,14 @@ impl<'a> Product<'a> {
 
     /// Successors of a product state at time `tau`: `(state, arrival time)`;
     /// `first` for the search's start label.
-    fn successors(&self, s: State, tau: f64, first: bool, out: &mut Vec<(State, f64)>) {
+    fn successors(
+        &self,
+        s: State,
+        tau: f64,
+        first: bool,
+        out: &mut Vec<(State, f64)>,
+        cache: &mut StepCache,
+    ) {
         out.clear();
         for t in self.wts.outgoing(s.region) {
             if self.blocked.contains(&t.to) {
@@ -263,10 +307,7 @@ impl<'a> Product<'a> {
             }
             let arrive = tau + self.duration(t, first);
             let to = t.to;
-            if let Step::To(location) =
-                self.tahd
-                    .step(s.location, &|p| self.mission.holds(p, to), arrive)
-            {
+            if let Step::To(location) = self.step_cached(cache, s.location, to, arrive) {
                 out.push((
                     State {
                         region: to,
@@ -277,6 +318,37 @@ impl<'a> Product<'a> {
             }
         }
     }
+
+    /// [`Tahd::step`] of entering `r` at `tau` from `loc`, through `cache`.
+    fn step_cached(&self, cache: &mut StepCache, loc: LocationId, r: RegionId, tau: f64) -> Step {
+        if !self.tahd.has_bits() {
+            return self.tahd.step(loc, &|p| self.mission.holds(p, r), tau);
+        }
+        let i = r.0 as usize;
+        if cache.regions.len() <= i {
+            cache
+                .regions
+                .resize(self.mission.regions.len().max(i + 1), None);
+        }
+        let inputs = *cache.regions[i]
+            .get_or_insert_with(|| self.tahd.input_bits(&|p| self.mission.holds(p, r)));
+        let times = self.tahd.time_bits(tau);
+        *cache
+            .steps
+            .entry((loc.0, inputs, times))
+            .or_insert_with(|| self.tahd.step_bits(loc, inputs, times))
+    }
+}
+
+/// What a search has learnt of the automaton's steps: each region's input
+/// bits ([`Tahd::input_bits`], on first use) and each step by (location,
+/// input bits, time bits). A step depends on nothing else, so a grid of a
+/// million cells with a handful of label classes needs a handful of steps
+/// per location.
+#[derive(Default)]
+pub(crate) struct StepCache {
+    regions: Vec<Option<u64>>,
+    steps: rustc_hash::FxHashMap<(u32, u64, u64), Step>,
 }
 
 /// An agent's transition system and automaton, built once; its products
@@ -336,10 +408,11 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
                 Code::SearchBudget,
                 agent.span,
                 format!(
-                    "the {} plan search of agent `{}` created more than {} labels over {} product states without reaching an accepting one",
+                    "the {} plan search of agent `{}` created more than {} labels (about {} MiB of search memory) over {} product states without reaching an accepting one",
                     search.as_str(),
                     agent.name,
                     product.label_budget,
+                    budget_mib(product.label_budget, search),
                     stats.product_states
                 ),
             );
@@ -354,7 +427,7 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
                     p.dh,
                     p.steps.len()
                 )),
-                None => d.help("coarsen the partition or simplify the specification; large time bounds (a point window at a large time, a long `G` window) make the exact search large"),
+                None => d.help("give the search more memory (`plan --max-memory MIB`), coarsen the partition or simplify the specification; large time bounds (a point window at a large time, a long `G` window) make the exact search large"),
             })
         }
         Err((NoPlan::Infeasible, _)) => {

@@ -50,6 +50,7 @@ impl Product<'_> {
         heap.push(T(start.tau, start.state));
         best.insert(start.state, start.tau);
         let mut succ = Vec::new();
+        let mut cache = super::StepCache::default();
         let mut node = |g: &mut DiGraph<(State, f64), (f64, f64)>, s: State, t: f64| -> NodeIndex {
             *index.entry(s).or_insert_with(|| g.add_node((s, t)))
         };
@@ -60,7 +61,13 @@ impl Product<'_> {
             }
             let from = node(&mut graph, s, tau);
             graph[from].1 = tau;
-            self.successors(s, tau, s == start.state && tau == start.tau, &mut succ);
+            self.successors(
+                s,
+                tau,
+                s == start.state && tau == start.tau,
+                &mut succ,
+                &mut cache,
+            );
             for &(next, arrive) in &succ {
                 if graph.node_count() >= MAX_PRODUCT_STATES {
                     return None;

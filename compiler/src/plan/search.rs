@@ -18,8 +18,9 @@
 use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
 use crate::mitl::TIME_EPS;
 use crate::tahd::{Eval, LocationId};
+use rustc_hash::FxHashMap as HashMap;
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 
 #[derive(Clone, Copy, Debug)]
 struct Label {
@@ -149,6 +150,70 @@ impl Front {
     }
 }
 
+/// Values by product state: a dense index (region × location, 4 bytes a
+/// state) when that is at most `max_entries`, else a hash map.
+struct StateMap<V> {
+    dense: Option<(Vec<u32>, u64)>,
+    sparse: HashMap<u64, u32>,
+    values: Vec<V>,
+}
+
+const NO_SLOT: u32 = u32::MAX;
+
+impl<V> StateMap<V> {
+    fn new(regions: usize, locations: usize, max_entries: usize) -> StateMap<V> {
+        let dense = regions
+            .checked_mul(locations)
+            .filter(|&n| n <= max_entries)
+            .map(|n| (vec![NO_SLOT; n], locations as u64));
+        StateMap {
+            dense,
+            sparse: HashMap::default(),
+            values: Vec::new(),
+        }
+    }
+
+    fn slot(&self, s: State) -> Option<usize> {
+        let i = match &self.dense {
+            Some((slots, locations)) => {
+                slots[(u64::from(s.region.0) * locations + u64::from(s.location.0)) as usize]
+            }
+            None => *self.sparse.get(&s.key())?,
+        };
+        (i != NO_SLOT).then_some(i as usize)
+    }
+
+    fn get(&self, s: State) -> Option<&V> {
+        self.slot(s).map(|i| &self.values[i])
+    }
+
+    /// The value of `s`, `make` if it had none.
+    fn get_or_insert(&mut self, s: State, make: impl FnOnce() -> V) -> &mut V {
+        let i = match self.slot(s) {
+            Some(i) => i,
+            None => {
+                let i = self.values.len();
+                self.values.push(make());
+                match &mut self.dense {
+                    Some((slots, locations)) => {
+                        slots[(u64::from(s.region.0) * *locations + u64::from(s.location.0))
+                            as usize] = i as u32;
+                    }
+                    None => {
+                        self.sparse.insert(s.key(), i as u32);
+                    }
+                }
+                i
+            }
+        };
+        &mut self.values[i]
+    }
+
+    fn len(&self) -> usize {
+        self.values.len()
+    }
+}
+
 impl Product<'_> {
     /// `T*(s)` of a location (module docs): the largest lower bound and `G`
     /// window end of the subformulas not satisfied there.
@@ -179,10 +244,14 @@ impl Product<'_> {
         let dh = |dc: f64, dd: f64| h * dc + (1.0 - h) * dd;
         let mut labels: Vec<Label> = Vec::new();
         // Paper: the one label of each state; exact: its front.
-        let mut paper: HashMap<u64, u32> = HashMap::new();
-        let mut fronts: HashMap<u64, Front> = HashMap::new();
+        // A dense index costs 4 bytes a state, against the budget's
+        // `LABEL_BYTES` a label: dense while it is at most 4 per label.
+        let (regions, locations) = (self.mission.regions.len(), self.tahd.len());
+        let max_entries = budget.saturating_mul(4);
+        let mut paper: StateMap<u32> = StateMap::new(regions, locations, max_entries);
+        let mut fronts: StateMap<Front> = StateMap::new(regions, locations, max_entries);
         // `T*` of each location met, computed once.
-        let mut t_stars: HashMap<u32, f64> = HashMap::new();
+        let mut t_stars: HashMap<u32, f64> = HashMap::default();
         let mut t_star_at =
             |loc: LocationId| *t_stars.entry(loc.0).or_insert_with(|| self.t_star_at(loc));
         let mut heap = BinaryHeap::new();
@@ -200,7 +269,7 @@ impl Product<'_> {
         let key = start.state.key();
         match search {
             Search::Paper => {
-                paper.insert(key, 0);
+                *paper.get_or_insert(start.state, || 0) = 0;
             }
             Search::Exact => {
                 let late = first.tau >= t_star_at(start.state.location) - TIME_EPS;
@@ -210,8 +279,7 @@ impl Product<'_> {
                     id: 0,
                 };
                 fronts
-                    .entry(key)
-                    .or_default()
+                    .get_or_insert(start.state, Front::default)
                     .insert(k, late, &mut Vec::new());
             }
         }
@@ -222,11 +290,12 @@ impl Product<'_> {
             label: 0,
         });
         stats.labels_created = 1;
-        let states = |paper: &HashMap<u64, u32>, fronts: &HashMap<u64, Front>| match search {
+        let states = |paper: &StateMap<u32>, fronts: &StateMap<Front>| match search {
             Search::Paper => paper.len(),
             Search::Exact => fronts.len(),
         };
         let mut succ = Vec::new();
+        let mut cache = super::StepCache::default();
         let mut killed = Vec::new();
         while let Some(e) = heap.pop() {
             let cur = labels[e.label as usize];
@@ -242,7 +311,7 @@ impl Product<'_> {
                 stats.product_states = states(&paper, &fronts);
                 return Ok(self.reconstruct(&labels, e.label, h, stats));
             }
-            self.successors(cur.state, cur.tau, e.label == 0, &mut succ);
+            self.successors(cur.state, cur.tau, e.label == 0, &mut succ, &mut cache);
             for &(next, arrive) in &succ {
                 let (ddc, ddd) = step_cost(self.tahd, cur.state.location, cur.tau, arrive);
                 let cand = Label {
@@ -258,7 +327,7 @@ impl Product<'_> {
                 let id = labels.len() as u32;
                 match search {
                     Search::Paper => {
-                        if let Some(&old) = paper.get(&key) {
+                        if let Some(&old) = paper.get(next) {
                             let o = &labels[old as usize];
                             let better = (cand.dh, cand.tau) < (o.dh, o.tau)
                                 && (o.dh - cand.dh > TIME_EPS || o.tau - cand.tau > TIME_EPS);
@@ -270,12 +339,14 @@ impl Product<'_> {
                             stats.product_states = states(&paper, &fronts);
                             return Err((NoPlan::Budget, stats));
                         }
-                        if let Some(old) = paper.insert(key, id) {
+                        let slot = paper.get_or_insert(next, || NO_PARENT);
+                        let old = std::mem::replace(slot, id);
+                        if old != NO_PARENT {
                             labels[old as usize].alive = false;
                         }
                     }
                     Search::Exact => {
-                        let front = fronts.entry(key).or_default();
+                        let front = fronts.get_or_insert(next, Front::default);
                         if front.dominated(cand.tau, cand.dh) {
                             continue;
                         }
@@ -332,5 +403,39 @@ impl Product<'_> {
             dh: h * end.dc + (1.0 - h) * end.dd,
             stats,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::RegionId;
+
+    #[test]
+    fn a_dense_and_a_sparse_state_map_agree() {
+        // 50 regions × 7 locations; the same insertions into a dense map and
+        // a hash map, in a scrambled order with repeats.
+        let (regions, locations) = (50usize, 7usize);
+        let mut dense: StateMap<u32> = StateMap::new(regions, locations, usize::MAX);
+        let mut sparse: StateMap<u32> = StateMap::new(regions, locations, 0);
+        assert!(dense.dense.is_some() && sparse.dense.is_none());
+        let state = |i: usize| State {
+            region: RegionId((i * 31 % regions) as u32),
+            location: LocationId((i * 17 % locations) as u32),
+        };
+        for i in 0..600 {
+            let s = state(i * 7 % 523);
+            *dense.get_or_insert(s, || 0) += i as u32;
+            *sparse.get_or_insert(s, || 0) += i as u32;
+            assert_eq!(dense.len(), sparse.len());
+        }
+        for i in 0..regions * locations {
+            let s = State {
+                region: RegionId((i / locations) as u32),
+                location: LocationId((i % locations) as u32),
+            };
+            assert_eq!(dense.get(s), sparse.get(s), "{s:?}");
+        }
+        assert!(dense.len() > 100 && dense.len() <= regions * locations);
     }
 }

@@ -34,6 +34,10 @@ pub use monitor::{Eval, Monitor};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct LocationId(pub u32);
 
+/// Most monitors whose inputs and times fit the 64-bit step keys
+/// ([`Tahd::input_bits`], [`Tahd::time_bits`]): two bits each.
+pub const MAX_BIT_MONITORS: usize = 32;
+
 /// What reading a label set at a time does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Step {
@@ -502,6 +506,9 @@ impl Tahd {
 
     /// Reads a label set (`holds`) at time `tau` in location `l`.
     pub fn step(&self, l: LocationId, holds: &dyn Fn(Prop) -> bool, tau: f64) -> Step {
+        if self.monitors.len() <= MAX_BIT_MONITORS {
+            return self.step_bits(l, self.input_bits(holds), self.time_bits(tau));
+        }
         let mut next = Vec::with_capacity(self.width());
         let mut inputs = [false; 2];
         for (m, &e) in self.monitors.iter().zip(self.eval(l)) {
@@ -515,6 +522,60 @@ impl Tahd {
             }
         }
         match self.find(&next) {
+            Some(id) => Step::To(id),
+            None => Step::Unreachable,
+        }
+    }
+
+    /// Whether [`Tahd::input_bits`] and [`Tahd::time_bits`] describe this
+    /// automaton (at most [`MAX_BIT_MONITORS`] monitors).
+    pub fn has_bits(&self) -> bool {
+        self.monitors.len() <= MAX_BIT_MONITORS
+    }
+
+    /// The truth values of every monitor's inputs in a label set, bits
+    /// `2i` (`β`, or `β1`) and `2i + 1` (`β2`) for monitor `i`: a step
+    /// depends on the region only through them. Needs [`Tahd::has_bits`].
+    pub fn input_bits(&self, holds: &dyn Fn(Prop) -> bool) -> u64 {
+        let mut bits = 0u64;
+        for (i, m) in self.monitors.iter().enumerate().take(MAX_BIT_MONITORS) {
+            let (b1, b2) = m.input_pair();
+            if b1.eval(holds) {
+                bits |= 1 << (2 * i);
+            }
+            if b2.is_some_and(|b| b.eval(holds)) {
+                bits |= 1 << (2 * i + 1);
+            }
+        }
+        bits
+    }
+
+    /// Per monitor `i`, whether `τ ≥ a` (bit `2i`) and `τ ≤ b` (bit `2i +
+    /// 1`): a step depends on the time only through them.
+    pub fn time_bits(&self, tau: f64) -> u64 {
+        let mut bits = 0u64;
+        for (i, m) in self.monitors.iter().enumerate().take(MAX_BIT_MONITORS) {
+            let (ge_a, le_b) = m.time_bits(tau);
+            bits |= u64::from(ge_a) << (2 * i) | u64::from(le_b) << (2 * i + 1);
+        }
+        bits
+    }
+
+    /// [`Tahd::step`] on [`Tahd::input_bits`] and [`Tahd::time_bits`],
+    /// without allocating.
+    pub fn step_bits(&self, l: LocationId, inputs: u64, times: u64) -> Step {
+        let mut next = [Eval::Unc; MAX_BIT_MONITORS];
+        let n = self.monitors.len().min(MAX_BIT_MONITORS);
+        for (i, (m, &e)) in self.monitors.iter().zip(self.eval(l)).enumerate().take(n) {
+            let ins = [inputs >> (2 * i) & 1 == 1, inputs >> (2 * i + 1) & 1 == 1];
+            let arity = if m.input_pair().1.is_some() { 2 } else { 1 };
+            let t = (times >> (2 * i) & 1 == 1, times >> (2 * i + 1) & 1 == 1);
+            match m.step_bits(e, &ins[..arity], t) {
+                Some(e2) => next[i] = e2,
+                None => return Step::Hard(i),
+            }
+        }
+        match self.find(&next[..n]) {
             Some(id) => Step::To(id),
             None => Step::Unreachable,
         }

@@ -81,6 +81,14 @@ impl Monitor {
             .collect()
     }
 
+    /// Its inputs: `β`, or `β1` and `β2` of an until.
+    pub fn input_pair(&self) -> (&Beta, Option<&Beta>) {
+        match &self.sub.form {
+            Form::Eventually(b) | Form::Always(b) | Form::Initial(b) => (b, None),
+            Form::Until(b1, b2) => (b1, Some(b2)),
+        }
+    }
+
     /// The propositional inputs: `[β]`, or `[β1, β2]` for `U`.
     pub fn inputs(&self) -> Vec<&Beta> {
         match &self.sub.form {
@@ -96,8 +104,28 @@ impl Monitor {
     /// One monitor step (SEMANTICS.md §3) on the truth values of the
     /// inputs at time `tau`; `None` is a hard violation.
     pub fn step(&self, e: Eval, inputs: &[bool], tau: f64) -> Option<Eval> {
-        use Eval::*;
+        self.step_at(e, inputs, times(&self.sub, tau))
+    }
+
+    /// Whether `τ ≥ a` and `τ ≤ b` (within [`TIME_EPS`]): all a step needs
+    /// of the time.
+    pub(super) fn time_bits(&self, tau: f64) -> (bool, bool) {
         let t = times(&self.sub, tau);
+        (t.ge_a, t.le_b)
+    }
+
+    /// [`Monitor::step`] given [`Monitor::time_bits`].
+    pub(super) fn step_bits(
+        &self,
+        e: Eval,
+        inputs: &[bool],
+        (ge_a, le_b): (bool, bool),
+    ) -> Option<Eval> {
+        self.step_at(e, inputs, Times { ge_a, le_b })
+    }
+
+    fn step_at(&self, e: Eval, inputs: &[bool], t: Times) -> Option<Eval> {
+        use Eval::*;
         let soft = self.soft();
         let b = inputs.first().copied().unwrap_or(true);
         Some(match &self.sub.form {

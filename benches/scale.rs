@@ -1,0 +1,155 @@
+//! The whole `missionc plan` process at the scale of real maps: grids of
+//! 50×50 to 1000×1000 cells (2000×2000 with `MISSIONC_SCALE_MAX=2000`) with
+//! `adjacency auto`, a red wall and three deadlines, both searches, with
+//! time and peak memory (through `/usr/bin/time` when it is there), and at
+//! 200×200 the networkx peer of `benches/peer/peer.py` in the same run when
+//! Python and networkx are installed. Run with `cargo bench --bench scale`.
+
+use std::process::Command;
+use std::time::Instant;
+
+/// The mission of an `n`×`n` grid: unit cells, the red wall on column n/2
+/// (rows 0 .. 0.9 n), three targets with deadlines that grow with `n`.
+fn mission(n: usize) -> String {
+    let cell = |i: usize, j: usize| format!("g_{}_{}", i + 1, j + 1);
+    let wall: Vec<String> = (0..n - n / 10).map(|j| cell(n / 2, j)).collect();
+    let t = n as f64 / 100.0;
+    format!(
+        "adjacency auto;
+grid g = box [0, 0] .. [{n}, {n}] divide [{n}, {n}];
+label red = {};
+label t1 = {};
+label t2 = {};
+label t3 = {};
+dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1000; gain = 300; }}
+agent a {{ dynamics p; start {}; hard: G !red; soft: F <= {} t1 && F <= {} t2 && F <= {} t3; }}
+simulation {{ dt = 0.001; horizon = 100; }}
+",
+        wall.join(", "),
+        cell(3 * n / 4, n / 10),
+        cell(n - 1, n - 1),
+        cell(n / 10, 3 * n / 4),
+        cell(0, 0),
+        2.0 * t,
+        4.0 * t,
+        6.0 * t
+    )
+}
+
+struct Run {
+    seconds: f64,
+    peak_mib: Option<f64>,
+    states: Option<u64>,
+    ok: bool,
+}
+
+/// Runs a command, under `/usr/bin/time -f %M` when available.
+fn run(program: &str, args: &[&str]) -> Run {
+    let timed = std::path::Path::new("/usr/bin/time").exists();
+    let mut cmd = if timed {
+        let mut c = Command::new("/usr/bin/time");
+        c.args(["-f", "peak-kb %M", program]);
+        c
+    } else {
+        Command::new(program)
+    };
+    cmd.args(args);
+    let t0 = Instant::now();
+    let out = cmd.output();
+    let seconds = t0.elapsed().as_secs_f64();
+    let Ok(out) = out else {
+        return Run {
+            seconds,
+            peak_mib: None,
+            states: None,
+            ok: false,
+        };
+    };
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    let peak_mib = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("peak-kb "))
+        .and_then(|k| k.trim().parse::<f64>().ok())
+        .map(|k| k / 1024.0);
+    let states = stdout
+        .lines()
+        .find_map(|l| l.trim().split_once(" product states"))
+        .and_then(|(n, _)| n.trim().parse().ok());
+    Run {
+        seconds,
+        peak_mib,
+        states,
+        ok: out.status.success(),
+    }
+}
+
+fn main() {
+    let bin = env!("CARGO_BIN_EXE_missionc");
+    let max: usize = std::env::var("MISSIONC_SCALE_MAX")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1000);
+    let dir = std::env::temp_dir().join(format!("missionc-scale-{}", std::process::id()));
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        println!("cannot create {}: {e}", dir.display());
+        return;
+    }
+    println!(
+        "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10} {:>10}",
+        "grid", "regions", "states", "paper s", "paper MiB", "exact s", "exact MiB"
+    );
+    for n in [50usize, 100, 200, 500, 1000, 2000]
+        .into_iter()
+        .filter(|&n| n <= max)
+    {
+        let file = dir.join(format!("grid{n}.mission"));
+        if let Err(e) = std::fs::write(&file, mission(n)) {
+            println!("cannot write {}: {e}", file.display());
+            return;
+        }
+        let f = file.to_string_lossy().to_string();
+        let paper = run(bin, &["plan", "--search", "paper", &f]);
+        let exact = run(bin, &["plan", "--search", "exact", &f]);
+        let mib = |r: &Run| r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"));
+        let secs = |r: &Run| {
+            if r.ok {
+                format!("{:.2}", r.seconds)
+            } else {
+                format!("({:.2})", r.seconds)
+            }
+        };
+        println!(
+            "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10} {:>10}",
+            format!("{n}×{n}"),
+            n * n,
+            paper.states.map_or("-".to_string(), |s| s.to_string()),
+            secs(&paper),
+            mib(&paper),
+            secs(&exact),
+            mib(&exact)
+        );
+        if n == 200 {
+            let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/peer/peer.py");
+            let p = run("python3", &[peer, "200", "0.01"]);
+            if p.ok {
+                println!(
+                    "{:>10} networkx peer (whole process): {:.2} s, {} MiB; paper search {:.1}× faster",
+                    "",
+                    p.seconds,
+                    mib(&p),
+                    p.seconds / paper.seconds
+                );
+            } else {
+                println!(
+                    "{:>10} networkx peer skipped (python3 with networkx not found)",
+                    ""
+                );
+            }
+        }
+    }
+    println!("(a time in parentheses: the command failed, e.g. M0524 past its memory)");
+    let _ = std::fs::remove_dir_all(&dir);
+}
