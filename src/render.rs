@@ -24,7 +24,8 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
     };
     let handler = GraphicalReportHandler::new_themed(theme)
         .with_width(width)
-        .with_links(false);
+        .with_links(false)
+        .with_show_related_as_nested(true);
     let source = Source::new(file, text.to_string());
     let index = LineIndex::new(text);
     let mut out = String::new();
@@ -56,10 +57,7 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
             located = copy;
             &located
         };
-        let report = WithSource {
-            diagnostic: shown,
-            source: quoted.then_some(&source),
-        };
+        let report = WithSource::new(shown, quoted.then_some(&source));
         if handler.render_report(&mut out, &report).is_err() {
             out.push_str(&format!(
                 "{}[{}]: {}\n",
@@ -85,4 +83,47 @@ pub fn json(diags: &[Diagnostic], file: &str, text: &str) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use missionc_diagnostics::{Code, Span};
+
+    /// Forty numbered lines; the byte offset of line `n` (1-based).
+    fn text() -> (String, impl Fn(usize) -> usize) {
+        let t: String = (1..=40).map(|i| format!("line{i:02} x;\n")).collect();
+        (t, |n: usize| (n - 1) * 10)
+    }
+
+    #[test]
+    fn a_far_label_gets_its_own_snippet_and_no_line_between_is_quoted() {
+        let (t, at) = text();
+        let d = Diagnostic::new(Code::DuplicateName, Span::new(at(35), at(35) + 6), "main")
+            .label("here")
+            .with(Span::new(at(3), at(3) + 6), "far away");
+        let out = human(std::slice::from_ref(&d), "f", &t, false, 100);
+        // The primary's line and its context, the far label's and its.
+        for n in [34, 35, 36, 2, 3, 4] {
+            assert!(out.contains(&format!("line{n:02}")), "line {n}:\n{out}");
+        }
+        // Nothing of the 29 lines between.
+        for n in 6..=32 {
+            assert!(!out.contains(&format!("line{n:02}")), "line {n}:\n{out}");
+        }
+        assert!(out.contains("far away"), "{out}");
+        // The far label comes after the main snippet, as a note.
+        assert!(out.find("line35").unwrap() < out.find("far away").unwrap());
+    }
+
+    #[test]
+    fn near_labels_stay_in_one_snippet() {
+        let (t, at) = text();
+        let d = Diagnostic::new(Code::DuplicateName, Span::new(at(10), at(10) + 6), "main")
+            .label("here")
+            .with(Span::new(at(14), at(14) + 6), "near");
+        let out = human(std::slice::from_ref(&d), "f", &t, false, 100);
+        assert_eq!(out.matches("╭─[f:").count(), 1, "{out}");
+        assert!(out.contains("near") && out.contains("line12"), "{out}");
+    }
 }

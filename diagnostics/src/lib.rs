@@ -333,6 +333,11 @@ impl miette::SourceCode for Source {
     }
 }
 
+/// Lines between a secondary label and the primary one beyond which the
+/// report shows the secondary in a note of its own, with its own snippet,
+/// instead of quoting every line between them.
+pub const NEAR_LINES: usize = 6;
+
 /// A diagnostic together with its source text, for miette's handlers.
 pub struct WithSource<'a> {
     /// The diagnostic.
@@ -340,6 +345,90 @@ pub struct WithSource<'a> {
     /// The named source it points into; without it the report has no
     /// snippet (a line too long to quote).
     pub source: Option<&'a Source>,
+    /// The secondary labels more than [`NEAR_LINES`] from the primary one,
+    /// each a note with its own snippet.
+    notes: Vec<Note<'a>>,
+}
+
+impl<'a> WithSource<'a> {
+    /// `diagnostic` over `source`, its far labels as notes.
+    pub fn new(diagnostic: &'a Diagnostic, source: Option<&'a Source>) -> WithSource<'a> {
+        let notes = match source {
+            Some(src) => {
+                let text = src.0.inner();
+                let at = diagnostic.primary.span.start;
+                diagnostic
+                    .secondary
+                    .iter()
+                    .filter(|l| lines_between(text, at, l.span.start) > NEAR_LINES)
+                    .map(|label| Note { label, source: src })
+                    .collect()
+            }
+            None => Vec::new(),
+        };
+        WithSource {
+            diagnostic,
+            source,
+            notes,
+        }
+    }
+
+    fn is_note(&self, l: &Label) -> bool {
+        self.notes.iter().any(|n| std::ptr::eq(n.label, l))
+    }
+}
+
+/// Line breaks between two byte offsets of `text`.
+fn lines_between(text: &str, a: usize, b: usize) -> usize {
+    let (lo, hi) = (a.min(b).min(text.len()), a.max(b).min(text.len()));
+    text.as_bytes()[lo..hi]
+        .iter()
+        .filter(|&&c| c == b'\n')
+        .count()
+}
+
+/// A far secondary label, reported after its diagnostic with its own
+/// snippet.
+struct Note<'a> {
+    label: &'a Label,
+    source: &'a Source,
+}
+
+impl fmt::Debug for Note<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self.label, f)
+    }
+}
+
+impl fmt::Display for Note<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.label.message.is_empty() {
+            f.write_str("see also")
+        } else {
+            f.write_str(&self.label.message)
+        }
+    }
+}
+
+impl std::error::Error for Note<'_> {}
+
+impl miette::Diagnostic for Note<'_> {
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(miette::Severity::Advice)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        Some(self.source)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        Some(Box::new(std::iter::once(
+            miette::LabeledSpan::new_primary_with_span(
+                None,
+                (self.label.span.start, self.label.span.len()),
+            ),
+        )))
+    }
 }
 
 impl fmt::Debug for WithSource<'_> {
@@ -392,10 +481,23 @@ impl miette::Diagnostic for WithSource<'_> {
             text(&d.primary.message),
             (d.primary.span.start, d.primary.span.len()),
         );
-        let rest = d.secondary.iter().map(move |l| {
-            miette::LabeledSpan::new_with_span(text(&l.message), (l.span.start, l.span.len()))
-        });
+        let rest = d
+            .secondary
+            .iter()
+            .filter(|l| !self.is_note(l))
+            .map(move |l| {
+                miette::LabeledSpan::new_with_span(text(&l.message), (l.span.start, l.span.len()))
+            });
         Some(Box::new(std::iter::once(primary).chain(rest)))
+    }
+
+    fn related<'b>(&'b self) -> Option<Box<dyn Iterator<Item = &'b dyn miette::Diagnostic> + 'b>> {
+        if self.notes.is_empty() {
+            return None;
+        }
+        Some(Box::new(
+            self.notes.iter().map(|n| n as &dyn miette::Diagnostic),
+        ))
     }
 }
 
