@@ -25,7 +25,30 @@ pub fn is_stdin(path: &Path) -> bool {
 /// [`MAX_FILE_BYTES`] (checked against the size first, and while reading,
 /// in case the file grows).
 pub fn read_bounded(path: &Path) -> Result<Vec<u8>, ReadError> {
-    let limit = MAX_FILE_BYTES as u64;
+    read_limited(path, MAX_FILE_BYTES as u64)
+}
+
+/// Largest file a mission names (a `map`'s YAML or image): 128 MiB, twice a
+/// PGM of the largest map image (`MAX_MAP_PIXELS`).
+pub const MAX_MAP_FILE_BYTES: u64 = 128 << 20;
+
+/// A file a mission names, `rel` relative to the mission file's directory
+/// `base` (absolute paths as they are): a regular file of at most
+/// [`MAX_MAP_FILE_BYTES`], or why not.
+pub fn read_named(base: &Path, rel: &str) -> Result<Vec<u8>, String> {
+    let path = base.join(rel);
+    if is_stdin(&path) {
+        return Err("standard input is the mission".into());
+    }
+    read_limited(&path, MAX_MAP_FILE_BYTES).map_err(|e| match e {
+        ReadError::Io(e) => e,
+        ReadError::NotAFile(what) => format!("it is {what}"),
+        ReadError::TooLarge(n) => format!("{n} bytes, more than {MAX_MAP_FILE_BYTES}"),
+    })
+}
+
+/// [`read_bounded`] with another limit.
+fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     let mut bytes = Vec::new();
     if is_stdin(path) {
         std::io::stdin()

@@ -163,7 +163,15 @@ pub(crate) fn load_with_cache(
         print_diagnostics(fmt, &src, std::slice::from_ref(d));
         return Err(EXIT_INPUT);
     }
-    let checked = missionc_compiler::check_cached(&src.text, options, cache);
+    // A mission's maps are read relative to its file (to the working
+    // directory for standard input).
+    let base = if input::is_stdin(path) {
+        std::path::PathBuf::from(".")
+    } else {
+        path.parent().map_or_else(|| ".".into(), Path::to_path_buf)
+    };
+    let files = move |rel: &str| input::read_named(&base, rel);
+    let checked = missionc_compiler::check_cached_files(&src.text, options, cache, Some(&files));
     print_diagnostics(fmt, &src, &checked.diagnostics);
     Ok((src, checked))
 }

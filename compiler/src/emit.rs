@@ -82,11 +82,16 @@ pub fn ast_text(m: &Mission) -> String {
                 if *auto { "auto" } else { "explicit" }
             ),
             Item::Overapprox { factor } => writeln!(out, "overapprox {} {at}", num(factor.node)),
-            Item::Dynamics(b) | Item::Agent(b) | Item::Operator(b) | Item::Simulation(b) => {
+            Item::Dynamics(b)
+            | Item::Agent(b)
+            | Item::Operator(b)
+            | Item::Map(b)
+            | Item::Simulation(b) => {
                 let kw = match &item.node {
                     Item::Dynamics(_) => "dynamics",
                     Item::Agent(_) => "agent",
                     Item::Operator(_) => "operator",
+                    Item::Map(_) => "map",
                     _ => "simulation",
                 };
                 let name = b

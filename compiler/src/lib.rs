@@ -11,6 +11,7 @@ pub mod emit;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod learn;
+pub mod map;
 pub mod mitl;
 pub mod model;
 pub mod overlap;
@@ -22,7 +23,7 @@ pub mod uppaal;
 pub mod wts;
 
 pub use check::{
-    check, check_cached, check_language, check_models, check_models_cached, check_parsed,
-    check_with, Checked, ModelCache, Options,
+    check, check_cached, check_cached_files, check_language, check_models, check_models_cached,
+    check_parsed, check_parsed_files, check_with, Checked, Files, ModelCache, Options,
 };
 pub use model::CheckedMission;

@@ -239,6 +239,16 @@ plus 5%, and the path between samples is not proven to stay in `π_s ∪ π_g`.
 Plans still use these durations; raise `u_max`, lower `gain` or `dt` to get
 proven ones.";
 
+    MapUnreadable = "M0317", Error, "map cannot be read", example!("M0317"),
+"A `map` item reads a ROS `map_server` map: the YAML file named by `file`
+(relative to the mission file) and the image it names (relative to the YAML
+file). The YAML needs `image`, `resolution` (positive) and `origin` (`[x, y,
+yaw]`, yaw 0: regions are axis-aligned); `occupied_thresh` and `free_thresh`
+lie in [0, 1], free below occupied; `negate` is 0 or 1 and `mode` trinary,
+scale or raw. Images are PGM (P2, P5) or PNG of at most 64 Mpx. A mission
+read from standard input reads maps relative to the working directory; the
+language server reads them relative to the document.";
+
     NestedTemporal = "M0401", Error, "temporal operator nested under another", example!("M0401"),
 "The supported fragment (docs/SEMANTICS.md §2) is a conjunction of subformulas
 `F[a,b] β`, `G[a,b] β`, `β1 U[a,b] β2` and propositional `β`, where `β`, `β1`,

@@ -100,6 +100,9 @@ pub enum Item {
     Agent(Block),
     /// `operator AGENT { … }`
     Operator(Block),
+    /// `map NAME { file = "…"; … }`: a grid of regions read from a ROS
+    /// `map_server` map.
+    Map(Block),
     /// `simulation { … }`
     Simulation(Block),
     /// An item that did not parse (already reported).
@@ -364,9 +367,11 @@ impl Shift for Item {
             }
             Item::Adjacency { .. } | Item::Error => {}
             Item::Overapprox { factor } => factor.shift(by),
-            Item::Dynamics(b) | Item::Agent(b) | Item::Operator(b) | Item::Simulation(b) => {
-                b.shift(by)
-            }
+            Item::Dynamics(b)
+            | Item::Agent(b)
+            | Item::Operator(b)
+            | Item::Map(b)
+            | Item::Simulation(b) => b.shift(by),
         }
     }
 }

@@ -33,6 +33,9 @@ pub enum Token<'s> {
     /// `grid`
     #[token("grid")]
     Grid,
+    /// `map`
+    #[token("map")]
+    Map,
     /// `label`
     #[token("label")]
     Label,
@@ -191,6 +194,7 @@ impl Token<'_> {
             Mission
                 | Region
                 | Grid
+                | Map
                 | Label
                 | Transition
                 | Adjacency
@@ -222,6 +226,7 @@ impl Token<'_> {
             Mission
                 | Region
                 | Grid
+                | Map
                 | Label
                 | Transition
                 | Adjacency

@@ -132,6 +132,7 @@ fn big() {
         &edited,
         2,
         parsed_edit,
+        None,
     ));
     let incremental = ms(t) + reparse;
     println!(

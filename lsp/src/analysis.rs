@@ -11,9 +11,7 @@
 
 use crate::index::Index;
 use lsp_types as lsp;
-use missionc_compiler::{
-    check_models_cached, check_parsed, Checked, CheckedMission, ModelCache, Options,
-};
+use missionc_compiler::{check_models_cached, Checked, CheckedMission, ModelCache, Options};
 use missionc_diagnostics::{Diagnostic, LineIndex};
 use missionc_grammar::{ast, Parsed};
 
@@ -48,19 +46,25 @@ pub struct Stage {
 
 /// The language stage of `text`.
 pub fn language(text: &str, version: i32) -> (Analysis, Option<CheckedMission>) {
-    let (a, stage) = language_parsed(text, version, missionc_grammar::parse(text));
+    let (a, stage) = language_parsed(text, version, missionc_grammar::parse(text), None);
     (a, stage.mission)
 }
 
 /// The language stage of `text`, given its parse (`parsed` must be what
 /// [`missionc_grammar::parse`] gives for `text`).
-pub fn language_parsed(text: &str, version: i32, parsed: Parsed) -> (Analysis, Stage) {
+/// `files` reads what a `map` item names, relative to the document.
+pub fn language_parsed(
+    text: &str,
+    version: i32,
+    parsed: Parsed,
+    files: Option<missionc_compiler::Files<'_>>,
+) -> (Analysis, Stage) {
     let clean = parsed.diagnostics.is_empty();
     let Checked {
         ast,
         mission,
         diagnostics,
-    } = check_parsed(text, parsed);
+    } = missionc_compiler::check_parsed_files(text, parsed, files);
     let lines = LineIndex::new(text);
     let index = Index::build(ast.as_ref());
     let outline = crate::outline::outline(ast.as_ref(), &lines);

@@ -179,11 +179,16 @@ pub fn outline(ast: Option<&ast::Mission>, lines: &LineIndex) -> Vec<lsp::Docume
                     None,
                 )
             }
-            Item::Dynamics(b) | Item::Agent(b) | Item::Operator(b) | Item::Simulation(b) => {
+            Item::Dynamics(b)
+            | Item::Agent(b)
+            | Item::Operator(b)
+            | Item::Map(b)
+            | Item::Simulation(b) => {
                 let (what, kind) = match &item.node {
                     Item::Dynamics(_) => ("dynamics", lsp::SymbolKind::CLASS),
                     Item::Agent(_) => ("agent", lsp::SymbolKind::OBJECT),
                     Item::Operator(_) => ("operator", lsp::SymbolKind::INTERFACE),
+                    Item::Map(_) => ("map", lsp::SymbolKind::ARRAY),
                     _ => ("simulation", lsp::SymbolKind::NAMESPACE),
                 };
                 let (name, at) = match &b.name {

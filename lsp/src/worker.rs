@@ -64,7 +64,54 @@ fn language(base: Option<Base>, job: &Job) -> (Analysis, analysis::Stage) {
         },
         None => missionc_grammar::parse(&job.text),
     };
-    analysis::language_parsed(&job.text, job.version, parsed)
+    match document_dir(&job.uri) {
+        Some(dir) => {
+            let files = move |rel: &str| read_beside(&dir, rel);
+            analysis::language_parsed(&job.text, job.version, parsed, Some(&files))
+        }
+        None => analysis::language_parsed(&job.text, job.version, parsed, None),
+    }
+}
+
+/// Largest file a document's `map` names that the server reads (as the
+/// command line's `MAX_MAP_FILE_BYTES`).
+const MAX_NAMED_FILE_BYTES: u64 = 128 << 20;
+
+/// The directory of a `file://` document, percent-decoded.
+fn document_dir(uri: &str) -> Option<std::path::PathBuf> {
+    let path = uri.strip_prefix("file://")?;
+    let bytes = path.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    let path = std::path::PathBuf::from(String::from_utf8(out).ok()?);
+    path.parent().map(std::path::Path::to_path_buf)
+}
+
+/// A file named by a document, relative to its directory: a regular file
+/// of at most [`MAX_NAMED_FILE_BYTES`].
+fn read_beside(dir: &std::path::Path, rel: &str) -> Result<Vec<u8>, String> {
+    let path = dir.join(rel);
+    let meta = std::fs::metadata(&path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    if meta.len() > MAX_NAMED_FILE_BYTES {
+        return Err(format!(
+            "{} bytes, more than {MAX_NAMED_FILE_BYTES}",
+            meta.len()
+        ));
+    }
+    std::fs::read(&path).map_err(|e| e.to_string())
 }
 
 /// Analyses queued versions until the job channel closes.
@@ -180,5 +227,20 @@ fn empty(job: &Job) -> Analysis {
         outline: Vec::new(),
         diagnostics: Vec::new(),
         complete: true,
+    }
+}
+
+#[cfg(test)]
+mod map_tests {
+    use super::*;
+
+    #[test]
+    fn a_document_uri_gives_its_directory_percent_decoded() {
+        assert_eq!(
+            document_dir("file:///home/a%20b/m.mission"),
+            Some(std::path::PathBuf::from("/home/a b"))
+        );
+        assert_eq!(document_dir("untitled:Untitled-1"), None);
+        assert_eq!(document_dir("file:///x/%zz.mission"), None);
     }
 }

@@ -459,6 +459,12 @@ fn error_examples_publish_the_cli_diagnostics() {
             assert_eq!(p["source"], "missionc");
             assert_eq!(range_start(p), utf16(&text, d.primary.span.start), "{name}");
             let message = p["message"].as_str().unwrap();
+            // The server reads a map beside the document; `check` of the
+            // text alone does not read it, and says so.
+            if d.code.as_str() == "M0317" {
+                assert!(message.starts_with("cannot read the map"), "{message}");
+                continue;
+            }
             assert!(message.starts_with(&d.message), "{name}");
             if let Some(help) = &d.help {
                 assert!(message.ends_with(&format!("help: {help}")), "{name}");

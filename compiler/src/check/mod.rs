@@ -21,6 +21,7 @@ use std::collections::HashMap;
 
 mod agents;
 mod fields;
+mod map;
 mod regions;
 
 /// The result of checking a file.
@@ -72,7 +73,19 @@ pub fn check_with(source: &str, options: Options) -> Checked {
 /// [`check_with`] keeping the transition systems in `cache`, for the
 /// command to plan on ([`ModelCache::wts`]).
 pub fn check_cached(source: &str, options: Options, cache: &mut ModelCache) -> Checked {
-    let (ast, mission, mut diagnostics) = language(source);
+    check_cached_files(source, options, cache, None)
+}
+
+/// [`check_cached`] reading the files a mission names (`map` items)
+/// through `files`.
+pub fn check_cached_files(
+    source: &str,
+    options: Options,
+    cache: &mut ModelCache,
+    files: Option<Files<'_>>,
+) -> Checked {
+    let (ast, mission, mut diagnostics) =
+        language_of(source, missionc_grammar::parse(source), files);
     if let Some(m) = &mission {
         diagnostics.extend(check_models_cached(m, options, cache));
     }
@@ -91,7 +104,16 @@ pub fn check_language(source: &str) -> Checked {
 /// server re-parses only the items an edit touched and splices them in).
 /// `parsed` must be what [`missionc_grammar::parse`] gives for `source`.
 pub fn check_parsed(source: &str, parsed: missionc_grammar::Parsed) -> Checked {
-    let (ast, mission, diagnostics) = language_of(source, parsed);
+    check_parsed_files(source, parsed, None)
+}
+
+/// [`check_parsed`] reading the files a mission names through `files`.
+pub fn check_parsed_files(
+    source: &str,
+    parsed: missionc_grammar::Parsed,
+    files: Option<Files<'_>>,
+) -> Checked {
+    let (ast, mission, diagnostics) = language_of(source, parsed, files);
     seal(ast, mission, diagnostics, source)
 }
 
@@ -251,13 +273,14 @@ fn language(
     Option<CheckedMission>,
     Vec<Diagnostic>,
 ) {
-    language_of(source, missionc_grammar::parse(source))
+    language_of(source, missionc_grammar::parse(source), None)
 }
 
 /// The language checks of a parse of `source`, with unsorted diagnostics.
-fn language_of(
-    source: &str,
+fn language_of<'s>(
+    source: &'s str,
     parsed: missionc_grammar::Parsed,
+    files: Option<Files<'s>>,
 ) -> (
     Option<ast::Mission>,
     Option<CheckedMission>,
@@ -273,6 +296,7 @@ fn language_of(
         return (Some(ast), None, parsed.diagnostics);
     }
     let mut cx = Checker::new(source);
+    cx.files = files;
     let mission = cx.run(&ast);
     let mut diagnostics = parsed.diagnostics;
     diagnostics.append(&mut cx.diags);
@@ -310,7 +334,14 @@ struct Checker<'s> {
     names: HashMap<String, (Prop, Span)>,
     dimension: Option<(usize, Span)>,
     region_limit_hit: bool,
+    /// Reads the files of `map` items (paths relative to the mission
+    /// file); without it a map is an error.
+    files: Option<Files<'s>>,
 }
+
+/// Reads a file a mission names (a `map`'s YAML or image), by its path
+/// relative to the mission file: the bytes, or why not.
+pub type Files<'a> = &'a (dyn Fn(&str) -> Result<Vec<u8>, String> + Sync);
 
 fn field_name(f: &Node<Field>) -> &str {
     &f.node.name.node
@@ -339,6 +370,7 @@ impl<'s> Checker<'s> {
             names: HashMap::new(),
             dimension: None,
             region_limit_hit: false,
+            files: None,
         }
     }
 
@@ -384,6 +416,7 @@ impl<'s> Checker<'s> {
                         inline.extend(ids.iter().map(|&id| (l.clone(), id)));
                     }
                 }
+                Item::Map(b) => self.map(b, &mut inline),
                 _ => {}
             }
         }

@@ -1,0 +1,175 @@
+//! `map NAME { file = "lab.yaml"; merge = 2; occupied = red; … }`: a grid
+//! of regions read from a ROS `map_server` map (`crate::map`). The files are
+//! read through the caller's loader, relative to the mission file.
+
+use super::*;
+use crate::map::{self, Class};
+
+/// The fields of a `map` block.
+const MAP_FIELDS: &[&str] = &["file", "merge", "occupied", "unknown", "free"];
+
+/// The path of `image` beside the YAML file `yaml` (both relative to the
+/// mission file, as the loader takes them).
+fn beside(yaml: &str, image: &str) -> String {
+    if image.starts_with('/') {
+        return image.to_string();
+    }
+    match yaml.rfind('/') {
+        Some(i) => format!("{}/{image}", &yaml[..i]),
+        None => image.to_string(),
+    }
+}
+
+impl Checker<'_> {
+    fn map_error(&mut self, at: Span, message: String, help: &str) {
+        self.push(
+            Diagnostic::new(Code::MapUnreadable, at, message)
+                .label("this map")
+                .help(help.to_string()),
+        );
+    }
+
+    /// The regions of a `map` item, with the labels its classes carry.
+    pub(super) fn map(&mut self, b: &ast::Block, inline: &mut Vec<(Ident, RegionId)>) {
+        let Some(name) = &b.name else { return };
+        let set = self.fields("a map", &b.fields, MAP_FIELDS);
+        let Some(file) = self.required(&set, "file", "a map", name.span, "file = \"map.yaml\";")
+        else {
+            return;
+        };
+        let path = match self.value(file).map(|v| &v.node) {
+            Some(Value::Str(s)) => s.clone(),
+            _ => {
+                self.wrong_kind(file, "a file name in quotes", "file = \"map.yaml\";");
+                return;
+            }
+        };
+        let at = self.value(file).map_or(file.span, |v| v.span);
+        let merge = match self.ranged(
+            &set,
+            "merge",
+            |x| x >= 1.0 && x.fract() == 0.0 && x <= 4096.0,
+            "a whole number from 1 to 4096",
+        ) {
+            Some(m) => m.unwrap_or(1.0) as usize,
+            None => return,
+        };
+        let mut labels: Vec<(Class, Ident)> = Vec::new();
+        for (field, class) in [
+            ("occupied", Class::Occupied),
+            ("unknown", Class::Unknown),
+            ("free", Class::Free),
+        ] {
+            if let Some(f) = set.get(field) {
+                if let Some(l) = self.name_field(f, &format!("{field} = red;")) {
+                    labels.push((class, l));
+                }
+            }
+        }
+        let Some(files) = self.files else {
+            self.map_error(
+                at,
+                format!("the map `{path}` is not read here"),
+                "maps are read when a mission file is checked from the command line",
+            );
+            return;
+        };
+        let yaml = match files(&path) {
+            Ok(bytes) => bytes,
+            Err(e) => {
+                return self.map_error(
+                    at,
+                    format!("cannot read the map `{path}`: {e}"),
+                    "the path is relative to the mission file",
+                )
+            }
+        };
+        let meta = match std::str::from_utf8(&yaml)
+            .map_err(|_| "the YAML file is not UTF-8".to_string())
+            .and_then(map::parse_meta)
+        {
+            Ok(m) => m,
+            Err(e) => {
+                return self.map_error(
+                    at,
+                    format!("the map `{path}` is not a map_server YAML file: {e}"),
+                    "it needs `image`, `resolution` and `origin`; thresholds lie in [0, 1]",
+                )
+            }
+        };
+        if meta.origin[2] != 0.0 {
+            return self.map_error(
+                at,
+                format!(
+                    "the map `{path}` is rotated (yaw {}); regions are axis-aligned boxes",
+                    meta.origin[2]
+                ),
+                "rotate the image so that the yaw is 0",
+            );
+        }
+        let image_path = beside(&path, &meta.image);
+        let occupancy = match files(&image_path).and_then(|bytes| map::decode(&bytes, &meta)) {
+            Ok(o) => o,
+            Err(e) => {
+                return self.map_error(
+                    at,
+                    format!("cannot read the image `{image_path}` of the map `{path}`: {e}"),
+                    "map images are PGM (P2 or P5) or PNG, beside the YAML file",
+                )
+            }
+        };
+        match self.dimension {
+            None => self.dimension = Some((2, name.span)),
+            Some((d, _)) if d != 2 => {
+                self.push(Diagnostic::new(
+                    Code::DimensionMismatch,
+                    name.span,
+                    format!("a map is two-dimensional, but the mission has {d} dimensions"),
+                ));
+                return;
+            }
+            _ => {}
+        }
+        let (nx, ny) = (
+            occupancy.width.div_ceil(merge),
+            occupancy.height.div_ceil(merge),
+        );
+        let room = MAX_REGIONS - self.regions.len().min(MAX_REGIONS);
+        if nx.saturating_mul(ny) > room {
+            self.region_limit_hit = true;
+            self.push(
+                Diagnostic::new(
+                    Code::TooManyRegions,
+                    at,
+                    format!(
+                        "the map has {nx}×{ny} cells, more than the {room} regions left of the limit of {MAX_REGIONS}"
+                    ),
+                )
+                .help("merge more pixels into a cell (`merge = 4;`)"),
+            );
+            return;
+        }
+        let (res, ox, oy) = (meta.resolution, meta.origin[0], meta.origin[1]);
+        let (w, h) = (occupancy.width as f64, occupancy.height as f64);
+        let k = merge as f64;
+        for i in 0..nx {
+            for j in 0..ny {
+                let lo = vec![ox + i as f64 * k * res, oy + j as f64 * k * res];
+                let hi = vec![
+                    ox + ((i + 1) as f64 * k).min(w) * res,
+                    oy + ((j + 1) as f64 * k).min(h) * res,
+                ];
+                let cell = crate::model::cell_name(&name.node, [i + 1, j + 1]);
+                if let Some(id) = self.declare_region(cell, name.span, Some((lo, hi))) {
+                    let class = occupancy.block(i, j, merge);
+                    inline.extend(
+                        labels
+                            .iter()
+                            .filter(|(c, _)| *c == class)
+                            .map(|(_, l)| (l.clone(), id)),
+                    );
+                }
+            }
+        }
+    }
+}

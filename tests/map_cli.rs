@@ -1,0 +1,53 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! The example mission on a ROS map (`examples/map.mission`) from the
+//! command line: the map is read beside the mission file, wherever the
+//! command runs from, and the mission plans and runs to its end.
+
+use assert_cmd::Command;
+use std::path::PathBuf;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_map_example_plans_and_runs_from_any_directory() {
+    let mission = root().join("examples/map.mission");
+    let elsewhere = std::env::temp_dir();
+    let out = Command::cargo_bin("missionc")
+        .unwrap()
+        .current_dir(&elsewhere)
+        .args(["plan", "--format", "json"])
+        .arg(&mission)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plan: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let run = plan["agents"][0]["run"].as_array().unwrap();
+    let regions: Vec<&str> = run.iter().map(|s| s["region"].as_str().unwrap()).collect();
+    assert_eq!(regions.first(), Some(&"lab_3_12"));
+    assert!(
+        regions.contains(&"lab_17_12") && regions.last() == Some(&"lab_4_3"),
+        "{regions:?}"
+    );
+    // The inner wall is pixel column 20, cell column 11: crossed only at
+    // the door (pixel rows 12..18 from the top, cell rows 7..9).
+    for r in &regions {
+        let parts: Vec<usize> = r.split('_').skip(1).map(|p| p.parse().unwrap()).collect();
+        if parts[0] == 11 {
+            assert!((7..=9).contains(&parts[1]), "{r} is in the wall");
+        }
+    }
+    Command::cargo_bin("missionc")
+        .unwrap()
+        .current_dir(&elsewhere)
+        .arg("simulate")
+        .arg(&mission)
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("task done"));
+}
