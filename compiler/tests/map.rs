@@ -220,3 +220,39 @@ fn every_broken_map_is_an_error_on_its_file() {
         .iter()
         .any(|d| d.code == Code::MapUnreadable && d.message.contains("not read here")));
 }
+
+#[test]
+fn boxes_in_world_coordinates_label_the_cells_they_meet() {
+    let text = mission(1).replace(
+        "unknown = grey; }",
+        "unknown = grey; labels { dock = [1.2, 3.0, 2.1, 3.6]; bay = [4.0, 4.0, 4.5, 4.5]; } }",
+    );
+    let c = check(&text, &files());
+    let m = c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics));
+    for (name, [x0, y0, x1, y1]) in [
+        ("dock", [1.2, 3.0, 2.1, 3.6]),
+        ("bay", [4.0, 4.0, 4.5, 4.5]),
+    ] {
+        let mut n = 0;
+        for (i, r) in m.regions.iter().enumerate() {
+            // Interiors meet: a cell only touching the box is not labelled.
+            let meets = r.min[0] < x1 && x0 < r.max[0] && r.min[1] < y1 && y0 < r.max[1];
+            assert_eq!(holds(&m, name, i), meets, "{name} on {}", r.name);
+            n += usize::from(meets);
+        }
+        // dock spans x cells [1.0, 1.5) .. [2.0, 2.5) and y cells [3.0, 3.5), [3.5, 4.0).
+        assert_eq!(n, if name == "dock" { 6 } else { 1 }, "{name}");
+    }
+    for bad in ["[1, 2, 3]", "[2, 2, 1, 3]", "x"] {
+        let t = mission(1).replace(
+            "unknown = grey; }",
+            &format!("unknown = grey; labels {{ dock = {bad}; }} }}"),
+        );
+        let c = check(&t, &files());
+        assert!(
+            c.diagnostics.iter().any(|d| d.code == Code::WrongValueKind),
+            "{bad}: {:?}",
+            c.diagnostics
+        );
+    }
+}

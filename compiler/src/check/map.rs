@@ -6,7 +6,7 @@ use super::*;
 use crate::map::{self, Class};
 
 /// The fields of a `map` block.
-const MAP_FIELDS: &[&str] = &["file", "merge", "occupied", "unknown", "free"];
+const MAP_FIELDS: &[&str] = &["file", "merge", "occupied", "unknown", "free", "labels"];
 
 /// The path of `image` beside the YAML file `yaml` (both relative to the
 /// mission file, as the loader takes them).
@@ -21,6 +21,43 @@ fn beside(yaml: &str, image: &str) -> String {
 }
 
 impl Checker<'_> {
+    /// The `labels { NAME = [x0, y0, x1, y1]; … }` block of a map: labels
+    /// of the cells that meet a box in world coordinates.
+    fn map_areas(&mut self, set: &Fields<'_>) -> Vec<(Ident, [f64; 4])> {
+        let Some(f) = set.get("labels") else {
+            return Vec::new();
+        };
+        let FieldValue::Block(fs) = &f.node.value else {
+            self.wrong_kind(f, "a block of boxes", "labels { dock = [1, 1, 2, 2]; }");
+            return Vec::new();
+        };
+        let example = "dock = [x0, y0, x1, y1];";
+        let mut out = Vec::new();
+        for g in fs {
+            let corners = match self.value(g).map(|v| &v.node) {
+                Some(Value::List(vs)) if vs.len() == 4 => vs
+                    .iter()
+                    .map(|v| match v.node {
+                        Value::Number(x) if x.is_finite() => Some(x),
+                        _ => None,
+                    })
+                    .collect::<Option<Vec<f64>>>(),
+                _ => None,
+            };
+            match corners {
+                Some(c) if c[0] < c[2] && c[1] < c[3] => {
+                    out.push((g.node.name.clone(), [c[0], c[1], c[2], c[3]]));
+                }
+                _ => self.wrong_kind(
+                    g,
+                    "a box `[x0, y0, x1, y1]` with x0 < x1 and y0 < y1",
+                    example,
+                ),
+            }
+        }
+        out
+    }
+
     fn map_error(&mut self, at: Span, message: String, help: &str) {
         self.push(
             Diagnostic::new(Code::MapUnreadable, at, message)
@@ -66,6 +103,7 @@ impl Checker<'_> {
                 }
             }
         }
+        let areas = self.map_areas(&set);
         let Some(files) = self.files else {
             self.map_error(
                 at,
@@ -167,6 +205,14 @@ impl Checker<'_> {
                             .iter()
                             .filter(|(c, _)| *c == class)
                             .map(|(_, l)| (l.clone(), id)),
+                    );
+                    // World boxes: the cells whose interior meets them.
+                    let r = &self.regions[id.0 as usize];
+                    inline.extend(
+                        areas
+                            .iter()
+                            .filter(|(_, a)| (0..2).all(|k| r.min[k] < a[2 + k] && a[k] < r.max[k]))
+                            .map(|(l, _)| (l.clone(), id)),
                     );
                 }
             }
