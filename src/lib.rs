@@ -4,6 +4,7 @@
 //! is here: `cli` (the grammar), `shared` (loading and output), and one file
 //! per subcommand under `commands/`.
 
+mod capture;
 mod cli;
 mod commands;
 mod input;
@@ -13,6 +14,7 @@ pub mod render;
 mod replay;
 mod shared;
 
+pub use capture::{run_captured, Captured};
 pub use cli::{
     Cli, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg, SimFormat,
 };

@@ -7,7 +7,6 @@ use crate::{input, output, render};
 
 use crate::{EXIT_INPUT, EXIT_OK, EXIT_USAGE};
 use missionc_diagnostics::{Code, Diagnostic, Severity, Span};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// A mission file as read: its display name and its text (lossy if it was
@@ -32,6 +31,12 @@ pub(crate) static WARNINGS: std::sync::atomic::AtomicUsize = std::sync::atomic::
 pub(crate) static JSON_ERRORS: std::sync::atomic::AtomicBool =
     std::sync::atomic::AtomicBool::new(false);
 
+/// Zeroes [`ERRORS`] and [`WARNINGS`] (before a captured run).
+pub(crate) fn reset_counters() {
+    ERRORS.store(0, std::sync::atomic::Ordering::Relaxed);
+    WARNINGS.store(0, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Prints an error outside a mission's text: `error: …`, or with
 /// `--message-format json` a diagnostic (code M0701, no span) on one line.
 pub(crate) fn report_error(msg: &str) {
@@ -47,9 +52,9 @@ pub(crate) fn report_error(msg: &str) {
             "help": null,
             "rendered": format!("error: {msg}\n"),
         });
-        eprintln!("{d}");
+        crate::capture::err(&format!("{d}\n"));
     } else {
-        eprintln!("error: {msg}");
+        crate::capture::err(&format!("error: {msg}\n"));
     }
 }
 
@@ -64,7 +69,11 @@ pub(crate) fn read_source(path: &Path) -> Result<Source, i32> {
     } else {
         path.display().to_string()
     };
-    let bytes = match input::read_bounded(path) {
+    let captured = input::is_stdin(path)
+        .then(crate::capture::stdin)
+        .flatten()
+        .map(String::into_bytes);
+    let bytes = match captured.map_or_else(|| input::read_bounded(path), Ok) {
         Ok(b) => b,
         Err(input::ReadError::TooLarge(n)) => {
             let d = missionc_grammar::parse::file_too_large(n as usize);
@@ -115,7 +124,6 @@ pub(crate) fn print_diagnostics(fmt: MessageFormat, src: &Source, diags: &[Diagn
     let errors = diags.iter().filter(|d| d.is_error()).count();
     ERRORS.fetch_add(errors, std::sync::atomic::Ordering::Relaxed);
     WARNINGS.fetch_add(diags.len() - errors, std::sync::atomic::Ordering::Relaxed);
-    let mut err = std::io::stderr().lock();
     let text = match fmt {
         MessageFormat::Json => render::json(diags, &src.name, &src.text),
         MessageFormat::Human => {
@@ -124,7 +132,7 @@ pub(crate) fn print_diagnostics(fmt: MessageFormat, src: &Source, diags: &[Diagn
             render::human(diags, &src.name, &src.text, color, width)
         }
     };
-    let _ = err.write_all(text.as_bytes());
+    crate::capture::err(&text);
     diags.iter().any(|d| d.severity == Severity::Error)
 }
 
@@ -204,8 +212,7 @@ pub(crate) fn write_output(output: &Option<PathBuf>, text: &str) -> i32 {
         None => {
             // A full device or a closed pipe is an error, not a silent
             // success (the text is written and flushed here, once).
-            let mut out = std::io::stdout().lock();
-            match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+            match crate::capture::out(text) {
                 Ok(()) => EXIT_OK,
                 Err(e) => usage_error(&format!("cannot write to standard output: {e}")),
             }
@@ -245,7 +252,7 @@ pub(crate) fn print_summary(code: i32) {
     let record = serde_json::json!({
         "summary": {"errors": load(&ERRORS), "warnings": load(&WARNINGS), "exit_code": code}
     });
-    eprintln!("{record}");
+    crate::capture::err(&format!("{record}\n"));
 }
 
 /// The usage error when an output path names the input (by path or link).

@@ -42,6 +42,22 @@ fn the_map_example_plans_and_runs_from_any_directory() {
             assert!((7..=9).contains(&parts[1]), "{r} is in the wall");
         }
     }
+    // The wet floor of the label image (its black pixels, read here from
+    // the file) is avoided: no cell of the plan holds one.
+    let pgm = std::fs::read(root().join("examples/maps/lab_wet.pgm")).unwrap();
+    let header = b"P5\n40 30\n255\n";
+    assert!(pgm.starts_with(header));
+    let pixels = &pgm[header.len()..];
+    let wet: std::collections::BTreeSet<(usize, usize)> = (0..30)
+        .flat_map(|y| (0..40).map(move |x| (x, y)))
+        .filter(|&(x, y)| pixels[y * 40 + x] < 128)
+        .map(|(x, y)| (x / 2 + 1, (29 - y) / 2 + 1))
+        .collect();
+    assert!(!wet.is_empty());
+    for r in &regions {
+        let parts: Vec<usize> = r.split('_').skip(1).map(|p| p.parse().unwrap()).collect();
+        assert!(!wet.contains(&(parts[0], parts[1])), "{r} is wet");
+    }
     Command::cargo_bin("missionc")
         .unwrap()
         .current_dir(&elsewhere)

@@ -256,3 +256,61 @@ fn boxes_in_world_coordinates_label_the_cells_they_meet() {
         );
     }
 }
+
+/// A label image of the map's size: black pixels at `marked` (x, y from the
+/// top row), white elsewhere.
+fn layer(marked: &[(usize, usize)], w: usize, h: usize) -> Vec<u8> {
+    let mut v = format!("P5\n{w} {h}\n255\n").into_bytes();
+    v.extend(
+        (0..h).flat_map(|y| (0..w).map(move |x| if marked.contains(&(x, y)) { 0 } else { 255 })),
+    );
+    v
+}
+
+#[test]
+fn a_second_image_labels_the_cells_holding_its_marked_pixels() {
+    // Pixels (x, y) from the top; the cell of pixel (x, y) merged k×k is
+    // lab_{x/k+1}_{(H-1-y)/k+1}, counted from the lower left.
+    let marked = [(3, 2), (4, 2), (11, 7)];
+    for merge in [1, 2, 3] {
+        let text = mission(merge).replace(
+            "unknown = grey; }",
+            "unknown = grey; labels { kitchen = \"maps/kitchen.pgm\"; } }",
+        );
+        let mut fs = files();
+        fs.insert("maps/kitchen.pgm", layer(&marked, W, H));
+        let c = check(&text, &fs);
+        let m = c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics));
+        let expected: std::collections::BTreeSet<String> = marked
+            .iter()
+            .map(|&(x, y)| format!("lab_{}_{}", x / merge + 1, (H - 1 - y) / merge + 1))
+            .collect();
+        let got: std::collections::BTreeSet<String> = (0..m.regions.len())
+            .filter(|&r| holds(&m, "kitchen", r))
+            .map(|r| m.regions[r].name.clone())
+            .collect();
+        assert_eq!(got, expected, "merge {merge}");
+    }
+    // A label image of another size, or missing, is an M0317 on its name.
+    for (file, what) in [
+        (Some(layer(&[], W + 1, H)), "pixels"),
+        (None, "cannot read"),
+    ] {
+        let text = mission(1).replace(
+            "unknown = grey; }",
+            "unknown = grey; labels { kitchen = \"maps/kitchen.pgm\"; } }",
+        );
+        let mut fs = files();
+        if let Some(f) = file {
+            fs.insert("maps/kitchen.pgm", f);
+        }
+        let c = check(&text, &fs);
+        let d = c
+            .diagnostics
+            .iter()
+            .find(|d| d.code == Code::MapUnreadable)
+            .unwrap_or_else(|| panic!("{:?}", c.diagnostics));
+        assert!(d.message.contains(what), "{}", d.message);
+        assert_eq!(&text[d.primary.span.start..d.primary.span.end], "\"maps/kitchen.pgm\"");
+    }
+}

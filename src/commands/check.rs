@@ -94,7 +94,7 @@ pub(crate) fn check_files(fmt: MessageFormat, given: &[PathBuf]) -> i32 {
     }
     if fmt == MessageFormat::Human {
         for s in summary {
-            eprintln!("{s}");
+            crate::capture::err(&format!("{s}\n"));
         }
     }
     worst

@@ -10,7 +10,6 @@ use missionc_compiler::model::RegionId;
 use missionc_compiler::CheckedMission;
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use missionc_runtime::sim::{Costs, EventKind, Trace};
-use std::io::IsTerminal;
 use std::path::Path;
 
 /// The trace's samples as CSV for pandas or MATLAB: one row per agent and
@@ -243,7 +242,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
     }
     // A progress bar on a terminal, for runs of more than a second or so.
     let steps = (m.simulation.horizon / m.simulation.dt) as u64;
-    let bar = (std::io::stderr().is_terminal() && steps > 100_000).then(|| {
+    let bar = (crate::capture::stderr_is_terminal() && steps > 100_000).then(|| {
         let b = indicatif::ProgressBar::new(1000);
         // Drawn only after a second of work, so short runs do not flash.
         b.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -337,12 +336,12 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
     let unfinished: Vec<_> = trace.agents.iter().filter(|a| !a.done).collect();
     if code == 0 && !unfinished.is_empty() {
         for a in &unfinished {
-            eprintln!(
-                "error: agent `{}` did not complete its task by the end of the run (horizon {}): {}",
+            crate::shared::report_error(&format!(
+                "agent `{}` did not complete its task by the end of the run (horizon {}): {}",
                 a.agent,
                 m.simulation.horizon,
                 a.why.as_deref().unwrap_or("its automaton does not accept")
-            );
+            ));
         }
         return EXIT_INPUT;
     }

@@ -8,7 +8,6 @@ use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_diagnostics::{Code, Diagnostic};
 use missionc_verifier::solver::{Recorder, Z3};
 use missionc_verifier::{verify_with, AgentReport, Check, Options, Replay, Status, StepWitness};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// Exit code: a counterexample (or, with `--strict`, an inconclusive check).
@@ -339,7 +338,7 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
     let t0 = std::time::Instant::now();
     // On a terminal, each check shows on stderr as it finishes (the report
     // itself comes at the end, in order).
-    let bar = std::io::stderr().is_terminal().then(|| {
+    let bar = crate::capture::stderr_is_terminal().then(|| {
         let b = indicatif::ProgressBar::new_spinner();
         b.set_message("verifying");
         b

@@ -8,6 +8,15 @@ use crate::map::{self, Class};
 /// The fields of a `map` block.
 const MAP_FIELDS: &[&str] = &["file", "merge", "occupied", "unknown", "free", "labels"];
 
+/// Where a map's further label lies.
+enum Area {
+    /// A box `[x0, y0, x1, y1]` in world coordinates.
+    Box([f64; 4]),
+    /// An image of the map's size, relative to the mission file: its
+    /// pixels that the map's thresholds call occupied (dark) are marked.
+    Image(String, Span),
+}
+
 /// The path of `image` beside the YAML file `yaml` (both relative to the
 /// mission file, as the loader takes them).
 fn beside(yaml: &str, image: &str) -> String {
@@ -21,9 +30,10 @@ fn beside(yaml: &str, image: &str) -> String {
 }
 
 impl Checker<'_> {
-    /// The `labels { NAME = [x0, y0, x1, y1]; … }` block of a map: labels
-    /// of the cells that meet a box in world coordinates.
-    fn map_areas(&mut self, set: &Fields<'_>) -> Vec<(Ident, [f64; 4])> {
+    /// The `labels { NAME = [x0, y0, x1, y1]; NAME = "layer.pgm"; … }`
+    /// block of a map: labels of the cells that meet a box in world
+    /// coordinates, or that hold a marked pixel of a second image.
+    fn map_areas(&mut self, set: &Fields<'_>) -> Vec<(Ident, Area)> {
         let Some(f) = set.get("labels") else {
             return Vec::new();
         };
@@ -31,26 +41,30 @@ impl Checker<'_> {
             self.wrong_kind(f, "a block of boxes", "labels { dock = [1, 1, 2, 2]; }");
             return Vec::new();
         };
-        let example = "dock = [x0, y0, x1, y1];";
+        let example = "dock = [x0, y0, x1, y1]; or kitchen = \"kitchen.pgm\";";
         let mut out = Vec::new();
         for g in fs {
-            let corners = match self.value(g).map(|v| &v.node) {
-                Some(Value::List(vs)) if vs.len() == 4 => vs
-                    .iter()
-                    .map(|v| match v.node {
-                        Value::Number(x) if x.is_finite() => Some(x),
-                        _ => None,
-                    })
-                    .collect::<Option<Vec<f64>>>(),
-                _ => None,
+            let area = match self.value(g) {
+                Some(v) => match &v.node {
+                    Value::Str(path) => Some(Area::Image(path.clone(), v.span)),
+                    Value::List(vs) if vs.len() == 4 => vs
+                        .iter()
+                        .map(|v| match v.node {
+                            Value::Number(x) if x.is_finite() => Some(x),
+                            _ => None,
+                        })
+                        .collect::<Option<Vec<f64>>>()
+                        .filter(|c| c[0] < c[2] && c[1] < c[3])
+                        .map(|c| Area::Box([c[0], c[1], c[2], c[3]])),
+                    _ => None,
+                },
+                None => None,
             };
-            match corners {
-                Some(c) if c[0] < c[2] && c[1] < c[3] => {
-                    out.push((g.node.name.clone(), [c[0], c[1], c[2], c[3]]));
-                }
-                _ => self.wrong_kind(
+            match area {
+                Some(a) => out.push((g.node.name.clone(), a)),
+                None => self.wrong_kind(
                     g,
-                    "a box `[x0, y0, x1, y1]` with x0 < x1 and y0 < y1",
+                    "a box `[x0, y0, x1, y1]` with x0 < x1 and y0 < y1, or an image file in quotes",
                     example,
                 ),
             }
@@ -156,6 +170,38 @@ impl Checker<'_> {
                 )
             }
         };
+        // Second images: decoded like the map, and of its size.
+        let mut layers: Vec<(Ident, map::Occupancy)> = Vec::new();
+        let mut boxes: Vec<(Ident, [f64; 4])> = Vec::new();
+        for (label, area) in areas {
+            match area {
+                Area::Box(b) => boxes.push((label, b)),
+                Area::Image(p, span) => {
+                    match files(&p).and_then(|bytes| map::decode(&bytes, &meta)) {
+                        Ok(o) if (o.width, o.height) == (occupancy.width, occupancy.height) => {
+                            layers.push((label, o))
+                        }
+                        Ok(o) => {
+                            return self.map_error(
+                                span,
+                                format!(
+                                    "the label image `{p}` is {}×{} pixels, but the map `{path}` is {}×{}",
+                                    o.width, o.height, occupancy.width, occupancy.height
+                                ),
+                                "a label image covers the map pixel for pixel",
+                            )
+                        }
+                        Err(e) => {
+                            return self.map_error(
+                                span,
+                                format!("cannot read the label image `{p}`: {e}"),
+                                "label images are PGM or PNG, relative to the mission file",
+                            )
+                        }
+                    }
+                }
+            }
+        }
         match self.dimension {
             None => self.dimension = Some((2, name.span)),
             Some((d, _)) if d != 2 => {
@@ -209,9 +255,16 @@ impl Checker<'_> {
                     // World boxes: the cells whose interior meets them.
                     let r = &self.regions[id.0 as usize];
                     inline.extend(
-                        areas
+                        boxes
                             .iter()
                             .filter(|(_, a)| (0..2).all(|k| r.min[k] < a[2 + k] && a[k] < r.max[k]))
+                            .map(|(l, _)| (l.clone(), id)),
+                    );
+                    // Label images: the cells holding a marked pixel.
+                    inline.extend(
+                        layers
+                            .iter()
+                            .filter(|(_, o)| o.block(i, j, merge) == Class::Occupied)
                             .map(|(l, _)| (l.clone(), id)),
                     );
                 }
