@@ -2,6 +2,12 @@
 
 use clap::Parser;
 
+/// mimalloc: the checker and the searches make millions of small
+/// allocations on map-sized missions, where it is markedly faster than the
+/// system allocator (README, performance).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Stack for the pipeline thread. Trees are depth-limited, so this is a
 /// margin, not a requirement.
 const STACK_BYTES: usize = 64 * 1024 * 1024;

@@ -154,7 +154,7 @@ pub(crate) fn load_with(
         fmt,
         path,
         options,
-        &mut missionc_compiler::ModelCache::default(),
+        &mut missionc_compiler::ModelCache::one_shot(),
     )
 }
 

@@ -113,19 +113,21 @@ impl Wts {
                         // two boxes' half-widths and the offset of their
                         // centres, which a grid repeats for every cell.
                         let invariant = plant.a.iter().all(|v| *v == 0.0);
-                        let mut memo: rustc_hash::FxHashMap<Vec<u64>, Result<Bound, NoBound>> =
-                            Default::default();
+                        let mut memo: rustc_hash::FxHashMap<
+                            [u64; 3 * MEMO_DIMENSIONS],
+                            Result<Bound, NoBound>,
+                        > = Default::default();
+                        map.reserve(2 * pairs.len());
                         'pairs: for (i, (a, b)) in pairs.into_iter().enumerate() {
                             if i % 256 == 0 && cancel.is_cancelled() {
                                 break 'pairs;
                             }
                             for (s, g) in [(a, b), (b, a)] {
-                                let bound = if invariant {
-                                    *memo
-                                        .entry(geometry(m, s, g))
-                                        .or_insert_with(|| transit_bound(m, &lp, (s, g), &mut budget))
-                                } else {
-                                    transit_bound(m, &lp, (s, g), &mut budget)
+                                let bound = match geometry(m, s, g).filter(|_| invariant) {
+                                    Some(key) => *memo.entry(key).or_insert_with(|| {
+                                        transit_bound(m, &lp, (s, g), &mut budget)
+                                    }),
+                                    None => transit_bound(m, &lp, (s, g), &mut budget),
                                 };
                                 match bound {
                                     Ok(bound) => {
@@ -178,9 +180,17 @@ impl Wts {
             duration: t.duration,
             source: Source::Explicit,
         }));
-        // A stable sort keeps the order of each pair's entries; the last wins.
-        let mut transitions = map;
-        transitions.sort_by_key(|t| (t.from, t.to));
+        // Stable sorts keep the order of each pair's entries; the last wins.
+        // By source in one pass (a counting sort), then each source's few
+        // transitions by target.
+        let mut transitions = by_source(map, m.regions.len());
+        let mut start = 0;
+        while start < transitions.len() {
+            let from = transitions[start].from;
+            let end = start + transitions[start..].partition_point(|t| t.from == from);
+            transitions[start..end].sort_by_key(|t| t.to);
+            start = end;
+        }
         let mut kept: Vec<Transition> = Vec::with_capacity(transitions.len());
         for t in transitions {
             match kept.last_mut() {
@@ -203,16 +213,45 @@ impl Wts {
     }
 }
 
+/// `ts` ordered by source region (of `n`), stably: a counting sort.
+fn by_source(ts: Vec<Transition>, n: usize) -> Vec<Transition> {
+    let mut first = vec![0usize; n + 1];
+    for t in &ts {
+        first[t.from.0 as usize + 1] += 1;
+    }
+    for i in 0..n {
+        first[i + 1] += first[i];
+    }
+    let mut slots: Vec<Option<Transition>> = vec![None; ts.len()];
+    for t in ts {
+        let at = &mut first[t.from.0 as usize];
+        slots[*at] = Some(t);
+        *at += 1;
+    }
+    slots.into_iter().flatten().collect()
+}
+
+/// Most dimensions whose transitions are memoised by geometry (the key is
+/// a fixed array, so the lookup allocates nothing).
+const MEMO_DIMENSIONS: usize = 4;
+
 /// The half-widths of `s` and `g` and the offset of `g`'s centre from
 /// `s`'s, as bits: all a transition's bound depends on when `A = 0`.
-fn geometry(m: &CheckedMission, s: RegionId, g: RegionId) -> Vec<u64> {
+/// `None` past [`MEMO_DIMENSIONS`].
+fn geometry(m: &CheckedMission, s: RegionId, g: RegionId) -> Option<[u64; 3 * MEMO_DIMENSIONS]> {
     let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
+    if rs.min.len() > MEMO_DIMENSIONS {
+        return None;
+    }
     let half = |r: &crate::model::Region, k: usize| (r.max[k] - r.min[k]) / 2.0;
     let centre = |r: &crate::model::Region, k: usize| (r.max[k] + r.min[k]) / 2.0;
-    (0..rs.min.len())
-        .flat_map(|k| [half(rs, k), half(rg, k), centre(rg, k) - centre(rs, k)])
-        .map(f64::to_bits)
-        .collect()
+    let mut key = [0u64; 3 * MEMO_DIMENSIONS];
+    for k in 0..rs.min.len() {
+        key[3 * k] = half(rs, k).to_bits();
+        key[3 * k + 1] = half(rg, k).to_bits();
+        key[3 * k + 2] = (centre(rg, k) - centre(rs, k)).to_bits();
+    }
+    Some(key)
 }
 
 fn corridor_warning(m: &CheckedMission, s: RegionId, g: RegionId, plant: &Dynamics) -> Diagnostic {

@@ -311,6 +311,9 @@ fn a_second_image_labels_the_cells_holding_its_marked_pixels() {
             .find(|d| d.code == Code::MapUnreadable)
             .unwrap_or_else(|| panic!("{:?}", c.diagnostics));
         assert!(d.message.contains(what), "{}", d.message);
-        assert_eq!(&text[d.primary.span.start..d.primary.span.end], "\"maps/kitchen.pgm\"");
+        assert_eq!(
+            &text[d.primary.span.start..d.primary.span.end],
+            "\"maps/kitchen.pgm\""
+        );
     }
 }

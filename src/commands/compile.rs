@@ -29,7 +29,7 @@ pub(crate) fn compile(
     // show why.
     // The transition systems the check builds are the ones exported and
     // searched for feasibility.
-    let mut cache = missionc_compiler::ModelCache::default();
+    let mut cache = missionc_compiler::ModelCache::one_shot();
     let (src, checked) = match load_with_cache(
         fmt,
         file,

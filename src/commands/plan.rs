@@ -26,7 +26,7 @@ pub(crate) fn plan(
     }
     // Feasibility is explained per agent below, with `feasible: false`. The
     // transition systems the check builds are the ones planned on.
-    let mut cache = missionc_compiler::ModelCache::default();
+    let mut cache = missionc_compiler::ModelCache::one_shot();
     let (src, m) = match load_mission_cached(
         fmt,
         file,

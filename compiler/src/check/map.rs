@@ -233,6 +233,8 @@ impl Checker<'_> {
             );
             return;
         }
+        self.regions.reserve(nx * ny);
+        self.names.reserve(nx * ny);
         let (res, ox, oy) = (meta.resolution, meta.origin[0], meta.origin[1]);
         let (w, h) = (occupancy.width as f64, occupancy.height as f64);
         let k = merge as f64;

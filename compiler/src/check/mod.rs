@@ -133,7 +133,9 @@ pub fn check_models_cached(
     cache: &mut ModelCache,
 ) -> Vec<Diagnostic> {
     if !cache.same_inputs(m) {
-        cache.inputs = Some(WtsInputs::of(m));
+        // A one-shot cache (a command's) is never asked again: it keeps
+        // no copy of the regions to compare the next check with.
+        cache.inputs = (!cache.one_shot).then(|| WtsInputs::of(m));
         cache.plants.clear();
     }
     let mut used: Vec<usize> = m.agents.iter().map(|a| a.dynamics).collect();
@@ -179,6 +181,7 @@ pub struct ModelCache {
     inputs: Option<WtsInputs>,
     plants: Vec<(Dynamics, crate::wts::Wts, Vec<Diagnostic>)>,
     built: usize,
+    one_shot: bool,
     /// Polled between transition systems and by the feasibility searches: once
     /// raised, [`check_models_cached`] returns early with incomplete
     /// diagnostics, for the caller to discard (what it built stays cached).
@@ -186,6 +189,16 @@ pub struct ModelCache {
 }
 
 impl ModelCache {
+    /// A cache for one check and the command that follows it (not for the
+    /// next version of the file): it builds and keeps the transition
+    /// systems, but no copy of the regions to compare a next check with.
+    pub fn one_shot() -> ModelCache {
+        ModelCache {
+            one_shot: true,
+            ..ModelCache::default()
+        }
+    }
+
     /// The transition system of `plant` built by the last
     /// [`check_models_cached`], if it built one: commands plan on it rather
     /// than build it again.
@@ -331,7 +344,7 @@ struct Checker<'s> {
     /// Regions whose box passed its checks (the others are named only).
     valid_box: Vec<bool>,
     labels: Vec<Label>,
-    names: HashMap<String, (Prop, Span)>,
+    names: rustc_hash::FxHashMap<String, (Prop, Span)>,
     dimension: Option<(usize, Span)>,
     region_limit_hit: bool,
     /// Reads the files of `map` items (paths relative to the mission
@@ -367,7 +380,7 @@ impl<'s> Checker<'s> {
             regions: Vec::new(),
             valid_box: Vec::new(),
             labels: Vec::new(),
-            names: HashMap::new(),
+            names: rustc_hash::FxHashMap::default(),
             dimension: None,
             region_limit_hit: false,
             files: None,

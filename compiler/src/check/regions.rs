@@ -255,9 +255,11 @@ impl Checker<'_> {
                 return Vec::new();
             }
         }
-        let mut ids = Vec::new();
-        let mut idx = vec![0usize; dims];
         let total = total.unwrap_or(0);
+        let mut ids = Vec::with_capacity(total);
+        self.regions.reserve(total);
+        self.names.reserve(total);
+        let mut idx = vec![0usize; dims];
         for _ in 0..total {
             let name = cell_name(&g.name.node, idx.iter().map(|i| i + 1));
             let cell = bx.as_ref().map(|(lo, hi)| cell_box(lo, hi, &counts, &idx));
