@@ -36,6 +36,55 @@ simulation {{ dt = 0.001; horizon = 100; }}
     )
 }
 
+/// A grid of `n`×`n` unit cells with the red wall of [`mission`] and `k`
+/// targets at cells drawn by a fixed LCG, their deadlines tight (target
+/// `i` by `0.3 (i + 1) n / 100`): the many-deadline instances of the
+/// issue on scale, where one label per state is not enough.
+fn deadlines(n: usize, k: usize) -> String {
+    let cell = |i: usize, j: usize| format!("g_{}_{}", i + 1, j + 1);
+    let wall: Vec<String> = (0..n - n / 10).map(|j| cell(n / 2, j)).collect();
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15 ^ (n * 31 + k) as u64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 33) as usize
+    };
+    let mut targets = Vec::new();
+    while targets.len() < k {
+        let (i, j) = (next() % n, next() % n);
+        if i != n / 2 && (i, j) != (0, 0) {
+            targets.push(cell(i, j));
+        }
+    }
+    let labels: String = targets
+        .iter()
+        .enumerate()
+        .map(|(i, c)| format!("label t{} = {c};\n", i + 1))
+        .collect();
+    let soft: Vec<String> = (0..k)
+        .map(|i| {
+            format!(
+                "F <= {} t{}",
+                0.3 * (i + 1) as f64 * n as f64 / 100.0,
+                i + 1
+            )
+        })
+        .collect();
+    format!(
+        "adjacency auto;
+grid g = box [0, 0] .. [{n}, {n}] divide [{n}, {n}];
+label red = {};
+{labels}dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1000; gain = 300; }}
+agent a {{ dynamics p; start {}; hard: G !red; soft: {}; }}
+simulation {{ dt = 0.001; horizon = 100; }}
+",
+        wall.join(", "),
+        cell(0, 0),
+        soft.join(" && ")
+    )
+}
+
 struct Run {
     seconds: f64,
     peak_mib: Option<f64>,
@@ -151,5 +200,36 @@ fn main() {
         }
     }
     println!("(a time in parentheses: the command failed, e.g. M0524 past its memory)");
+    println!();
+    println!(
+        "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10}",
+        "grid", "deadlines", "states", "paper s", "exact s", "exact/paper"
+    );
+    for (n, k) in [(200usize, 3usize), (100, 6), (30, 12)] {
+        let file = dir.join(format!("deadlines{n}_{k}.mission"));
+        if let Err(e) = std::fs::write(&file, deadlines(n, k)) {
+            println!("cannot write {}: {e}", file.display());
+            return;
+        }
+        let f = file.to_string_lossy().to_string();
+        let paper = run(bin, &["plan", "--search", "paper", &f]);
+        let exact = run(bin, &["plan", "--search", "exact", &f]);
+        let secs = |r: &Run| {
+            if r.ok {
+                format!("{:.2}", r.seconds)
+            } else {
+                format!("({:.2})", r.seconds)
+            }
+        };
+        println!(
+            "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10.2}",
+            format!("{n}×{n}"),
+            k,
+            exact.states.map_or("-".to_string(), |s| s.to_string()),
+            secs(&paper),
+            secs(&exact),
+            exact.seconds / paper.seconds
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

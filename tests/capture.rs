@@ -1,0 +1,77 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! `run_captured`, what the Python package stands on: a command run in
+//! process gives what the binary gives (stdout, the diagnostics, the exit
+//! code), reads a mission on `-` from the text handed to it, and leaves the
+//! process's own streams alone.
+
+use assert_cmd::Command;
+
+fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn args(a: &[&str]) -> Vec<String> {
+    a.iter().map(|s| s.to_string()).collect()
+}
+
+fn binary(a: &[&str], stdin: Option<&str>) -> (i32, String, String) {
+    let mut c = Command::cargo_bin("missionc").unwrap();
+    c.current_dir(root()).args(a);
+    if let Some(s) = stdin {
+        c.write_stdin(s);
+    }
+    let out = c.output().unwrap();
+    (
+        out.status.code().unwrap(),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+/// The stdout of `plan --format json` without the timing (`micros`).
+fn without_micros(s: &str) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(s).unwrap();
+    for a in v["agents"].as_array_mut().unwrap() {
+        if let Some(st) = a.get_mut("stats").and_then(|x| x.as_object_mut()) {
+            st.remove("micros");
+        }
+    }
+    v
+}
+
+#[test]
+fn a_captured_command_gives_what_the_binary_gives() {
+    let case = root().join("examples/case_study.mission");
+    let case = case.to_str().unwrap();
+    let line = ["plan", case, "--format", "json", "--message-format", "json"];
+    let ours = missionc::run_captured(&args(&line), None);
+    let (code, out, err) = binary(&line, None);
+    assert_eq!(ours.code, code);
+    assert_eq!(without_micros(&ours.stdout), without_micros(&out));
+    assert_eq!(ours.stderr, err);
+    // And for a broken mission on standard input: the same diagnostics.
+    let broken = "mission m;\nregion a = box [0, 0] .. [1, 1];\nagent x { start b; }\n";
+    let line = ["check", "-", "--message-format", "json"];
+    let ours = missionc::run_captured(&args(&line), Some(broken));
+    let (code, out, err) = binary(&line, Some(broken));
+    assert_eq!((ours.code, ours.stdout.as_str()), (code, out.as_str()));
+    assert_eq!(code, missionc::EXIT_INPUT);
+    assert_eq!(ours.stderr, err);
+    assert!(ours.stderr.contains("<stdin>"));
+}
+
+#[test]
+fn the_counters_start_afresh_and_usage_errors_are_exit_2() {
+    let broken = "mission m;\nregion a = box [0, 0] .. [1, 1];\nagent x { start b; }\n";
+    let line = args(&["check", "-", "--message-format", "json"]);
+    let first = missionc::run_captured(&line, Some(broken));
+    let second = missionc::run_captured(&line, Some(broken));
+    // The summary record counts this run's diagnostics, not the runs' sum.
+    assert_eq!(first.stderr, second.stderr);
+    let bad = missionc::run_captured(&args(&["plan", "-", "--search", "fastest"]), Some(""));
+    assert_eq!(bad.code, missionc::EXIT_USAGE);
+    assert!(bad.stderr.contains("fastest"), "{}", bad.stderr);
+    let help = missionc::run_captured(&args(&["--help"]), None);
+    assert_eq!(help.code, missionc::EXIT_OK);
+    assert!(help.stdout.contains("Usage"));
+}
