@@ -69,11 +69,18 @@ pub(crate) fn read_source(path: &Path) -> Result<Source, i32> {
     } else {
         path.display().to_string()
     };
+    // A captured run's text stands for standard input, under the same limit.
     let captured = input::is_stdin(path)
         .then(crate::capture::stdin)
         .flatten()
-        .map(String::into_bytes);
-    let bytes = match captured.map_or_else(|| input::read_bounded(path), Ok) {
+        .map(|t| {
+            if t.len() > missionc_diagnostics::limits::MAX_FILE_BYTES {
+                Err(input::ReadError::TooLarge(t.len() as u64))
+            } else {
+                Ok(t.into_bytes())
+            }
+        });
+    let bytes = match captured.unwrap_or_else(|| input::read_bounded(path)) {
         Ok(b) => b,
         Err(input::ReadError::TooLarge(n)) => {
             let d = missionc_grammar::parse::file_too_large(n as usize);

@@ -75,3 +75,12 @@ fn the_counters_start_afresh_and_usage_errors_are_exit_2() {
     assert_eq!(help.code, missionc::EXIT_OK);
     assert!(help.stdout.contains("Usage"));
 }
+
+#[test]
+fn a_captured_text_is_held_to_the_file_limit() {
+    let huge = "/".repeat(missionc_diagnostics::limits::MAX_FILE_BYTES + 1);
+    let line = args(&["check", "-", "--message-format", "json"]);
+    let r = missionc::run_captured(&line, Some(&huge));
+    assert_eq!(r.code, missionc::EXIT_INPUT);
+    assert!(r.stderr.contains("M0501"), "{}", r.stderr);
+}

@@ -140,7 +140,9 @@ def _command(
     name: str, mission: Mission, flags: Sequence[str], parse: bool = True
 ) -> Tuple[Any, List[Diagnostic]]:
     file, stdin = _source(mission)
-    code, out, err = run([name, file, *flags, "--message-format", "json"], stdin)
+    # Flags first, each `--flag=value`, then `--` and the file: a value or a
+    # file name that starts with `-` is never read as a flag.
+    code, out, err = run([name, *flags, "--message-format=json", "--", file], stdin)
     diags, other = _diagnostics(err)
     if code == EXIT_USAGE and not diags:
         raise ValueError(err.strip())
@@ -163,7 +165,7 @@ def check(mission: Mission) -> List[Diagnostic]:
     """The diagnostics of a mission (errors and warnings); an empty list
     when it is clean. Never raises for errors in the mission."""
     file, stdin = _source(mission)
-    code, _, err = run(["check", file, "--message-format", "json"], stdin)
+    code, _, err = run(["check", "--message-format=json", "--", file], stdin)
     diags, other = _diagnostics(err)
     if code == EXIT_USAGE and not diags:
         raise ValueError("\n".join(other) or err.strip())
@@ -179,9 +181,9 @@ def compile(
     """What ``missionc compile --emit EMIT`` writes: ``ast``, ``mitl``,
     ``wts``, ``tahd`` or ``product``; as a dict for ``format="json"``, as
     text for ``text``, ``dot`` and ``uppaal``."""
-    flags = ["--emit", emit, "--format", format]
+    flags = [f"--emit={emit}", f"--format={format}"]
     if agent is not None:
-        flags += ["--agent", agent]
+        flags.append(f"--agent={agent}")
     value, _ = _command("compile", mission, flags, parse=format == "json")
     return value
 
@@ -197,13 +199,13 @@ def plan(
     ``{"mission", "agents": [{"agent", "h", "feasible", "run", "dc", "dd",
     "dh", "stats"}, ...]}``. An infeasible agent raises MissionError, with
     the whole answer in its ``output``."""
-    flags = ["--format", "json", "--search", search]
+    flags = ["--format=json", f"--search={search}"]
     if agent is not None:
-        flags += ["--agent", agent]
+        flags.append(f"--agent={agent}")
     if h is not None:
-        flags += ["--h", repr(float(h))]
+        flags.append(f"--h={float(h)!r}")
     if max_memory_mib is not None:
-        flags += ["--max-memory", str(int(max_memory_mib))]
+        flags.append(f"--max-memory={int(max_memory_mib)}")
     value, _ = _command("plan", mission, flags)
     return value
 
@@ -213,7 +215,7 @@ def simulate(mission: Mission) -> dict:
     the trace, per agent its samples as lists (``t``, ``x``, ``u_r``, ...),
     ready for ``numpy.asarray``. A run whose task is not done raises
     MissionError with the trace in its ``output``."""
-    value, _ = _command("simulate", mission, ["--format", "json"])
+    value, _ = _command("simulate", mission, ["--format=json"])
     return value
 
 
@@ -230,9 +232,9 @@ def verify(
     """The z3 proof of the mixed-initiative controller (``missionc verify
     --format json``). A counterexample (exit code 3 on the command line)
     raises MissionError, with the report in its ``output``."""
-    flags = ["--format", "json"]
+    flags = ["--format=json"]
     if agent is not None:
-        flags += ["--agent", agent]
+        flags.append(f"--agent={agent}")
     if all:
         flags.append("--all")
     if with_shield:
@@ -240,11 +242,11 @@ def verify(
     if strict:
         flags.append("--strict")
     if dt is not None:
-        flags += ["--dt", repr(float(dt))]
+        flags.append(f"--dt={float(dt)!r}")
     if timeout_ms is not None:
-        flags += ["--timeout-ms", str(int(timeout_ms))]
+        flags.append(f"--timeout-ms={int(timeout_ms)}")
     if budget_ms is not None:
-        flags += ["--budget-ms", str(int(budget_ms))]
+        flags.append(f"--budget-ms={int(budget_ms)}")
     value, _ = _command("verify", mission, flags)
     return value
 
@@ -252,6 +254,6 @@ def verify(
 def learn(mission: Mission, agent: str, followed: Sequence[str], learner: str = "exact") -> dict:
     """The preference ``h`` learned from a followed run of regions
     (``missionc learn --format json``)."""
-    flags = ["--agent", agent, "--followed", ",".join(followed), "--learner", learner, "--format", "json"]
+    flags = [f"--agent={agent}", "--followed=" + ",".join(followed), f"--learner={learner}", "--format=json"]
     value, _ = _command("learn", mission, flags)
     return value

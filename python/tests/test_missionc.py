@@ -169,3 +169,18 @@ def test_the_readme_example_runs(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     for b in blocks:
         exec(compile(b, "README.md", "exec"), {})
+
+
+def test_a_text_past_the_file_limit_is_a_diagnostic_not_a_parse():
+    diags = missionc.check("/" * (16 * 1024 * 1024 + 1))
+    assert [d.code for d in diags] == ["M0501"]
+
+
+def test_names_that_look_like_flags_stay_names(tmp_path):
+    # An agent called `--help` is an unknown agent, not a request for help;
+    # a file whose name starts with `-` is a file.
+    with pytest.raises(ValueError, match="no agent"):
+        missionc.plan(SMALL, agent="--help")
+    f = tmp_path / "-small.mission"
+    f.write_text(SMALL)
+    assert missionc.plan(f)["agents"][0]["feasible"]
