@@ -135,6 +135,28 @@ fn run(program: &str, args: &[&str]) -> Run {
     }
 }
 
+/// Writes `text` to `file` and plans it with the paper search, then the
+/// exact one; `None` (with the reason printed) when it cannot be written.
+fn both(bin: &str, file: &std::path::Path, text: &str) -> Option<(Run, Run)> {
+    if let Err(e) = std::fs::write(file, text) {
+        println!("cannot write {}: {e}", file.display());
+        return None;
+    }
+    let f = file.to_string_lossy().to_string();
+    let paper = run(bin, &["plan", "--search", "paper", &f]);
+    let exact = run(bin, &["plan", "--search", "exact", &f]);
+    Some((paper, exact))
+}
+
+/// A run's seconds, in parentheses when it failed.
+fn secs(r: &Run) -> String {
+    if r.ok {
+        format!("{:.2}", r.seconds)
+    } else {
+        format!("({:.2})", r.seconds)
+    }
+}
+
 fn main() {
     let bin = env!("CARGO_BIN_EXE_missionc");
     let max: usize = std::env::var("MISSIONC_SCALE_MAX")
@@ -154,22 +176,11 @@ fn main() {
         .into_iter()
         .filter(|&n| n <= max)
     {
-        let file = dir.join(format!("grid{n}.mission"));
-        if let Err(e) = std::fs::write(&file, mission(n)) {
-            println!("cannot write {}: {e}", file.display());
+        let Some((paper, exact)) = both(bin, &dir.join(format!("grid{n}.mission")), &mission(n))
+        else {
             return;
-        }
-        let f = file.to_string_lossy().to_string();
-        let paper = run(bin, &["plan", "--search", "paper", &f]);
-        let exact = run(bin, &["plan", "--search", "exact", &f]);
-        let mib = |r: &Run| r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"));
-        let secs = |r: &Run| {
-            if r.ok {
-                format!("{:.2}", r.seconds)
-            } else {
-                format!("({:.2})", r.seconds)
-            }
         };
+        let mib = |r: &Run| r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"));
         println!(
             "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10} {:>10}",
             format!("{n}×{n}"),
@@ -207,19 +218,8 @@ fn main() {
     );
     for (n, k) in [(200usize, 3usize), (100, 6), (30, 12)] {
         let file = dir.join(format!("deadlines{n}_{k}.mission"));
-        if let Err(e) = std::fs::write(&file, deadlines(n, k)) {
-            println!("cannot write {}: {e}", file.display());
+        let Some((paper, exact)) = both(bin, &file, &deadlines(n, k)) else {
             return;
-        }
-        let f = file.to_string_lossy().to_string();
-        let paper = run(bin, &["plan", "--search", "paper", &f]);
-        let exact = run(bin, &["plan", "--search", "exact", &f]);
-        let secs = |r: &Run| {
-            if r.ok {
-                format!("{:.2}", r.seconds)
-            } else {
-                format!("({:.2})", r.seconds)
-            }
         };
         println!(
             "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10.2}",

@@ -116,6 +116,23 @@ def _source(mission: Mission) -> Tuple[str, Optional[str]]:
     return "-", mission
 
 
+def _flags(**options: Any) -> List[str]:
+    """Command-line flags: `name_x=v` is `--name-x=v`, `True` a bare flag,
+    `None` and `False` none."""
+    out = []
+    for name, value in options.items():
+        flag = "--" + name.replace("_", "-")
+        if value is True:
+            out.append(flag)
+        elif value is not None and value is not False:
+            out.append(f"{flag}={value}")
+    return out
+
+
+def _float(x: Optional[float]) -> Optional[str]:
+    return None if x is None else repr(float(x))
+
+
 def run(args: Sequence[str], stdin: Optional[str] = None) -> Tuple[int, str, str]:
     """Runs ``missionc ARGS...`` in process: ``(exit_code, stdout, stderr)``."""
     return _native.run([str(a) for a in args], stdin)
@@ -181,9 +198,7 @@ def compile(
     """What ``missionc compile --emit EMIT`` writes: ``ast``, ``mitl``,
     ``wts``, ``tahd`` or ``product``; as a dict for ``format="json"``, as
     text for ``text``, ``dot`` and ``uppaal``."""
-    flags = [f"--emit={emit}", f"--format={format}"]
-    if agent is not None:
-        flags.append(f"--agent={agent}")
+    flags = _flags(emit=emit, format=format, agent=agent)
     value, _ = _command("compile", mission, flags, parse=format == "json")
     return value
 
@@ -199,13 +214,8 @@ def plan(
     ``{"mission", "agents": [{"agent", "h", "feasible", "run", "dc", "dd",
     "dh", "stats"}, ...]}``. An infeasible agent raises MissionError, with
     the whole answer in its ``output``."""
-    flags = ["--format=json", f"--search={search}"]
-    if agent is not None:
-        flags.append(f"--agent={agent}")
-    if h is not None:
-        flags.append(f"--h={float(h)!r}")
-    if max_memory_mib is not None:
-        flags.append(f"--max-memory={int(max_memory_mib)}")
+    memory = None if max_memory_mib is None else int(max_memory_mib)
+    flags = _flags(format="json", search=search, agent=agent, h=_float(h), max_memory=memory)
     value, _ = _command("plan", mission, flags)
     return value
 
@@ -232,21 +242,16 @@ def verify(
     """The z3 proof of the mixed-initiative controller (``missionc verify
     --format json``). A counterexample (exit code 3 on the command line)
     raises MissionError, with the report in its ``output``."""
-    flags = ["--format=json"]
-    if agent is not None:
-        flags.append(f"--agent={agent}")
-    if all:
-        flags.append("--all")
-    if with_shield:
-        flags.append("--with-shield")
-    if strict:
-        flags.append("--strict")
-    if dt is not None:
-        flags.append(f"--dt={float(dt)!r}")
-    if timeout_ms is not None:
-        flags.append(f"--timeout-ms={int(timeout_ms)}")
-    if budget_ms is not None:
-        flags.append(f"--budget-ms={int(budget_ms)}")
+    flags = _flags(
+        format="json",
+        agent=agent,
+        all=all,
+        with_shield=with_shield,
+        strict=strict,
+        dt=_float(dt),
+        timeout_ms=None if timeout_ms is None else int(timeout_ms),
+        budget_ms=None if budget_ms is None else int(budget_ms),
+    )
     value, _ = _command("verify", mission, flags)
     return value
 

@@ -149,6 +149,11 @@ def test_verify_proves_the_small_mission():
     (a,) = r["agents"]
     assert a["agent"] == "r"
     assert all(c["status"] == "proved" for c in a["checks"])
+    # --all adds the transitions off the plan: at least as many checks.
+    everything = missionc.verify(SMALL, all=True, timeout_ms=5000, dt=0.005)
+    (b,) = everything["agents"]
+    assert len(b["checks"]) >= len(a["checks"]) and b["dt"] == 0.005
+    assert all(c["status"] == "proved" for c in b["checks"])
 
 
 def test_learn_moves_h_towards_the_followed_run():
