@@ -61,6 +61,15 @@ pub fn run_captured(args: &[String], stdin: Option<&str>) -> Captured {
             };
         }
     };
+    if matches!(cli.command, crate::Command::Lsp { .. }) {
+        // The server speaks on the process's own stdin and stdout.
+        return Captured {
+            code: crate::EXIT_USAGE,
+            stdout: String::new(),
+            stderr: "error: the language server runs as `missionc lsp`, not in process\n"
+                .to_string(),
+        };
+    }
     *lock() = Some(Sink {
         stdin: stdin.map(str::to_string),
         ..Sink::default()

@@ -43,8 +43,7 @@ impl ColorArg {
                 if set("CLICOLOR_FORCE") || set("FORCE_COLOR") {
                     true
                 } else {
-                    std::io::IsTerminal::is_terminal(&std::io::stderr())
-                        && std::env::var_os("NO_COLOR").is_none()
+                    crate::capture::stderr_is_terminal() && std::env::var_os("NO_COLOR").is_none()
                 }
             }
         }

@@ -84,3 +84,49 @@ fn a_captured_text_is_held_to_the_file_limit() {
     assert_eq!(r.code, missionc::EXIT_INPUT);
     assert!(r.stderr.contains("M0501"), "{}", r.stderr);
 }
+
+#[test]
+fn the_language_server_is_not_run_in_process() {
+    let r = missionc::run_captured(&args(&["lsp"]), None);
+    assert_eq!(r.code, missionc::EXIT_USAGE);
+    assert!(r.stderr.contains("missionc lsp"));
+}
+
+/// Every write of a command goes through `capture`: a `println!` in a
+/// command would escape a Python caller's capture.
+#[test]
+fn no_command_writes_around_the_capture() {
+    let mut files = vec![];
+    for dir in ["src", "src/commands"] {
+        for e in std::fs::read_dir(root().join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    // capture.rs is the sink; main.rs runs outside a capture; lsp.rs is
+    // refused in process (above).
+    let exempt = ["capture.rs", "main.rs", "lsp.rs"];
+    let mut found = vec![];
+    for p in files {
+        if exempt.iter().any(|x| p.ends_with(x)) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            if [
+                "println!(",
+                "print!(",
+                "std::io::stdout()",
+                "std::io::stderr()",
+            ]
+            .iter()
+            .any(|w| line.contains(w) && !line.trim_start().starts_with("//"))
+            {
+                found.push(format!("{}:{}: {}", p.display(), i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(found.is_empty(), "{}", found.join("\n"));
+}
