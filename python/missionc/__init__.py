@@ -5,8 +5,9 @@ Each function runs the missionc command of the same name in this process
 exactly what the command line does, and returns the command's JSON output
 (docs/INTERFACES.md in the repository) as Python dicts and lists.
 
-A mission is given as a path (a ``pathlib.Path``, or a ``str`` naming an
-existing file) or as its text (any other ``str``). Maps named by a mission
+A mission is given as a path (a ``pathlib.Path``, or a one-line ``str``
+naming an existing file or ending in ``.mission``) or as its text (any other
+``str``). Maps named by a mission
 text are read relative to the working directory; by a mission file,
 relative to that file.
 
@@ -111,7 +112,10 @@ def _source(mission: Mission) -> Tuple[str, Optional[str]]:
         return os.fspath(mission), None
     if not isinstance(mission, str):
         raise TypeError(f"a mission is a path or its text, not {type(mission).__name__}")
-    if "\n" not in mission and mission.strip() and os.path.isfile(mission):
+    one_line = "\n" not in mission and mission.strip()
+    if one_line and (os.path.exists(mission) or mission.endswith(".mission")):
+        # A path: an existing one (a directory for check), or a name that
+        # only a missing file would have (its error says it is missing).
         return mission, None
     return "-", mission
 

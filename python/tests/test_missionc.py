@@ -189,3 +189,16 @@ def test_names_that_look_like_flags_stay_names(tmp_path):
     f = tmp_path / "-small.mission"
     f.write_text(SMALL)
     assert missionc.plan(f)["agents"][0]["feasible"]
+
+
+def test_a_missing_file_is_named_as_missing():
+    with pytest.raises(ValueError, match="cannot read"):
+        missionc.plan("no/such/file.mission")
+
+
+
+def test_check_of_a_directory_checks_the_missions_below_it(tmp_path):
+    (tmp_path / "good.mission").write_text(SMALL)
+    (tmp_path / "bad.mission").write_text(SMALL.replace("start a;", "start nowhere;"))
+    diags = missionc.check(str(tmp_path))
+    assert diags and {d.file.rsplit("/", 1)[-1] for d in diags} == {"bad.mission"}
