@@ -243,6 +243,57 @@ pub struct CheckedMission {
     pub operators: Vec<Operator>,
     /// Simulation settings.
     pub simulation: Simulation,
+    /// The blocks of cells that `grid` and `map` items declared, for what
+    /// can go by index rather than by geometry (facet neighbours).
+    pub grids: Vec<GridBlock>,
+}
+
+/// The cells of one `grid` or `map` item: `counts[0] × counts[1] × …`
+/// regions from `first` on, consecutive, the last axis fastest, each
+/// sharing its facets exactly with its index neighbours (their corners are
+/// computed by the same expression).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GridBlock {
+    /// The first cell (index 0 on every axis).
+    pub first: RegionId,
+    /// Cells along each axis.
+    pub counts: Vec<usize>,
+}
+
+impl GridBlock {
+    /// How many cells.
+    pub fn len(&self) -> usize {
+        self.counts.iter().product()
+    }
+
+    /// Whether it has no cells.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The distance in region ids between neighbours along axis `k`.
+    pub fn stride(&self, k: usize) -> usize {
+        self.counts[k + 1..].iter().product()
+    }
+
+    /// Whether region `r` is a cell of the block.
+    pub fn contains(&self, r: RegionId) -> bool {
+        (self.first.0 as usize..self.first.0 as usize + self.len()).contains(&(r.0 as usize))
+    }
+
+    /// Whether cell `r` (of the block) lies on its boundary: the only
+    /// cells another region can share a facet with.
+    pub fn on_boundary(&self, r: RegionId) -> bool {
+        let mut rest = r.0 as usize - self.first.0 as usize;
+        for k in (0..self.counts.len()).rev() {
+            let i = rest % self.counts[k];
+            rest /= self.counts[k];
+            if i == 0 || i + 1 == self.counts[k] {
+                return true;
+            }
+        }
+        false
+    }
 }
 
 impl CheckedMission {

@@ -325,7 +325,57 @@ fn overlap_open(a0: f64, a1: f64, b0: f64, b1: f64) -> bool {
 }
 
 /// Unordered pairs of regions sharing a facet of positive measure.
+///
+/// Cells of one grid block are neighbours by index. Geometry matches the
+/// rest: every region outside the blocks and the cells on a block's
+/// boundary, since without overlaps (an error before any transition
+/// system is built) an inner cell's facets are all its neighbours'.
 fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
+    const NONE: u32 = u32::MAX;
+    let n = m.dimension;
+    let mut block_of = vec![NONE; m.regions.len()];
+    for (b, g) in m.grids.iter().enumerate() {
+        let first = g.first.0 as usize;
+        if first + g.len() <= block_of.len() && g.counts.len() == n {
+            block_of[first..first + g.len()].fill(b as u32);
+        }
+    }
+    let geometric: Vec<usize> = (0..m.regions.len())
+        .filter(|&i| {
+            let b = block_of[i];
+            b == NONE || m.grids[b as usize].on_boundary(RegionId(i as u32))
+        })
+        .collect();
+    let mut pairs = by_geometry(m, &geometric);
+    pairs.retain(|(a, b)| {
+        let (x, y) = (block_of[a.0 as usize], block_of[b.0 as usize]);
+        x == NONE || x != y
+    });
+    for (b, g) in m.grids.iter().enumerate() {
+        let first = g.first.0 as usize;
+        for cell in first..first + g.len() {
+            if block_of.get(cell) != Some(&(b as u32)) {
+                continue; // a block the geometry covers instead
+            }
+            let mut rest = cell - first;
+            for k in (0..n).rev() {
+                let i = rest % g.counts[k];
+                rest /= g.counts[k];
+                if i + 1 < g.counts[k] {
+                    let up = cell + g.stride(k);
+                    pairs.push((RegionId(cell as u32), RegionId(up as u32)));
+                }
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+/// The pairs `(below, above)` of the regions `among` sharing a facet of
+/// positive measure, by the hyperplanes of their faces.
+fn by_geometry(m: &CheckedMission, among: &[usize]) -> Vec<(RegionId, RegionId)> {
     let n = m.dimension;
     let mut pairs = Vec::new();
     let mins: Vec<&[f64]> = m.regions.iter().map(|r| r.min.as_slice()).collect();
@@ -334,7 +384,8 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
         // Boxes by the hyperplane of their upper and lower face on axis k.
         let mut upper: rustc_hash::FxHashMap<u64, Vec<usize>> = Default::default();
         let mut lower: rustc_hash::FxHashMap<u64, Vec<usize>> = Default::default();
-        for (i, r) in m.regions.iter().enumerate() {
+        for &i in among {
+            let r = &m.regions[i];
             upper.entry(key(r.max[k])).or_default().push(i);
             lower.entry(key(r.min[k])).or_default().push(i);
         }
@@ -386,8 +437,6 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
             }
         }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
     pairs
 }
 

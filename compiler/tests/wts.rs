@@ -158,3 +158,97 @@ fn a_path_that_cuts_a_third_region_between_samples_is_left_out() {
         }
     }
 }
+
+/// Brute force: the ordered pairs of regions whose boxes share a facet of
+/// positive measure (equal on one axis's face, open overlap on the rest).
+fn brute_pairs(m: &CheckedMission) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for a in &m.regions {
+        for b in &m.regions {
+            let n = a.min.len();
+            let shares = (0..n).any(|k| {
+                (a.max[k] == b.min[k] || b.max[k] == a.min[k])
+                    && (0..n)
+                        .filter(|&q| q != k)
+                        .all(|q| a.min[q] < b.max[q] && b.min[q] < a.max[q])
+            });
+            if shares {
+                out.push((a.name.clone(), b.name.clone()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn grid_cells_are_neighbours_by_index_and_meet_other_regions_by_geometry() {
+    // Grids of 1-5 cells a side in two and three dimensions, with boxes
+    // around them (touching the boundary cells, across several, or apart),
+    // a second grid beside the first, and cells of another resolution.
+    let mut seed: u64 = 7;
+    let mut next = |n: u64| {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        (seed >> 33) % n
+    };
+    for case in 0..60 {
+        let three = case % 3 == 2;
+        let (nx, ny, nz) = (1 + next(5), 1 + next(5), 1 + next(3));
+        let mut text = String::new();
+        if three {
+            text.push_str(&format!(
+                "grid g = box [0, 0, 0] .. [{nx}, {ny}, {nz}] divide [{nx}, {ny}, {nz}];\n"
+            ));
+            text.push_str(&format!(
+                "region e = box [{nx}, 0, 0] .. [{}, 1, 1];\n",
+                nx + 1
+            ));
+            text.push_str("dynamics p { A = [[0, 0, 0], [0, 0, 0], [0, 0, 0]]; B = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]; u_max = 100; gain = 2; }\n");
+        } else {
+            text.push_str(&format!(
+                "grid g = box [0, 0] .. [{nx}, {ny}] divide [{nx}, {ny}];\n"
+            ));
+            // Below the grid, across a random run of its bottom cells.
+            let x0 = next(nx);
+            let x1 = x0 + 1 + next(nx - x0);
+            text.push_str(&format!("region below = box [{x0}, -1] .. [{x1}, 0];\n"));
+            // Left of it, half a cell off the grid's rows.
+            text.push_str(&format!(
+                "region left = box [-1, 0.5] .. [0, {}];\n",
+                ny as f64 - 0.25
+            ));
+            // A finer grid to the right.
+            text.push_str(&format!(
+                "grid h = box [{nx}, 0] .. [{}, {ny}] divide [2, {}];\n",
+                nx + 1,
+                2 * ny
+            ));
+            // Apart from everything.
+            text.push_str("region far = box [100, 100] .. [101, 101];\n");
+            text.push_str(PLANT);
+        }
+        let m = mission(&text);
+        assert!(!m.grids.is_empty(), "the grids are recorded as blocks");
+        let (w, diags) = Wts::build(&m, &m.dynamics[0]);
+        let mut got: Vec<(String, String)> =
+            pairs(&m, &w).into_iter().map(|(a, b, _)| (a, b)).collect();
+        got.sort();
+        // Every facet pair is a transition, or was left out with a warning
+        // naming it (the closed loop leaves both regions, as from the tall
+        // `left` to a cell at its end); nothing else is a transition.
+        let brute = brute_pairs(&m);
+        for t in &got {
+            assert!(
+                brute.contains(t),
+                "case {case}: {t:?} is no facet pair\n{text}"
+            );
+        }
+        for (a, b) in brute.iter().filter(|t| !got.contains(t)) {
+            let named = format!("from `{a}` to `{b}`");
+            assert!(
+                diags.iter().any(|d| d.message.contains(&named)),
+                "case {case}: {a} -> {b} missing without a warning\n{text}"
+            );
+        }
+    }
+}

@@ -706,6 +706,18 @@ fn kappa_safety(
             "counterexample to induction; the run bounded model checking found ends with a step the shield stops".into(),
             Some(w),
         ),
+        // Only the envelope of κ reached the step (a search with the
+        // runtime's own κ found no run or gave up, as z3's time limit can
+        // under load): the run is not one the runtime is shown to take.
+        Ok((true, gave_up)) if !w.kappa_exact => Status::Unknown(
+            format!(
+                "the step breaks (its witness replays), but the only run bounded model checking found to it takes values of kappa the runtime does not: reachability not decided{}",
+                gave_up.map_or(String::new(), |why| format!(
+                    " (the search for a run with the runtime's kappa gave up: {why})"
+                ))
+            ),
+            Some(step_only),
+        ),
         Ok((true, _)) => Status::Step(w),
         Ok((false, _)) => Status::Unknown(
             format!(

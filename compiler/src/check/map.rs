@@ -238,6 +238,7 @@ impl Checker<'_> {
         let (res, ox, oy) = (meta.resolution, meta.origin[0], meta.origin[1]);
         let (w, h) = (occupancy.width as f64, occupancy.height as f64);
         let k = merge as f64;
+        let mut ids = Vec::with_capacity(nx * ny);
         for i in 0..nx {
             for j in 0..ny {
                 let lo = vec![ox + i as f64 * k * res, oy + j as f64 * k * res];
@@ -247,6 +248,7 @@ impl Checker<'_> {
                 ];
                 let cell = crate::model::cell_name(&name.node, [i + 1, j + 1]);
                 if let Some(id) = self.declare_region(cell, name.span, Some((lo, hi))) {
+                    ids.push(id);
                     let class = occupancy.block(i, j, merge);
                     inline.extend(
                         labels
@@ -272,5 +274,6 @@ impl Checker<'_> {
                 }
             }
         }
+        self.record_block(&ids, vec![nx, ny], true);
     }
 }

@@ -347,6 +347,8 @@ struct Checker<'s> {
     names: rustc_hash::FxHashMap<String, (Prop, Span)>,
     dimension: Option<(usize, Span)>,
     region_limit_hit: bool,
+    /// The cell blocks of `grid` and `map` items declared so far.
+    grids: Vec<crate::model::GridBlock>,
     /// Reads the files of `map` items (paths relative to the mission
     /// file); without it a map is an error.
     files: Option<Files<'s>>,
@@ -383,6 +385,7 @@ impl<'s> Checker<'s> {
             names: rustc_hash::FxHashMap::default(),
             dimension: None,
             region_limit_hit: false,
+            grids: Vec::new(),
             files: None,
         }
     }
@@ -597,6 +600,7 @@ impl<'s> Checker<'s> {
             agents: agents.into_iter().collect::<Option<Vec<_>>>()?,
             operators: operators.into_iter().collect::<Option<Vec<_>>>()?,
             simulation: simulation?,
+            grids: std::mem::take(&mut self.grids),
         })
     }
 }

@@ -275,7 +275,21 @@ impl Checker<'_> {
                 idx[k] = 0;
             }
         }
+        self.record_block(&ids, counts, bx.is_some());
         ids
+    }
+
+    /// Records the cells `ids` of a grid or map as a block when they are
+    /// all there, consecutive and boxed (a duplicate name or a bad box
+    /// leaves them to the geometric rules).
+    pub(super) fn record_block(&mut self, ids: &[RegionId], counts: Vec<usize>, boxed: bool) {
+        let total: usize = counts.iter().product();
+        let consecutive = ids.windows(2).all(|w| w[1].0 == w[0].0 + 1);
+        if let (true, true, true, Some(&first)) =
+            (boxed, ids.len() == total, consecutive, ids.first())
+        {
+            self.grids.push(crate::model::GridBlock { first, counts });
+        }
     }
 
     pub(super) fn resolve_region(&mut self, r: &Ident) -> Option<RegionId> {
