@@ -276,11 +276,6 @@ impl GridBlock {
         self.counts[k + 1..].iter().product()
     }
 
-    /// Whether region `r` is a cell of the block.
-    pub fn contains(&self, r: RegionId) -> bool {
-        (self.first.0 as usize..self.first.0 as usize + self.len()).contains(&(r.0 as usize))
-    }
-
     /// Whether cell `r` (of the block) lies on its boundary: the only
     /// cells another region can share a facet with.
     pub fn on_boundary(&self, r: RegionId) -> bool {
