@@ -158,8 +158,11 @@ def _diagnostics(stderr: str) -> Tuple[List[Diagnostic], List[str]]:
 
 
 def _command(
-    name: str, mission: Mission, flags: Sequence[str], parse: bool = True
+    name: str, mission: Mission, flags: Sequence[str], parse: bool = True, fail: bool = True
 ) -> Tuple[Any, List[Diagnostic]]:
+    """Runs command `name` on `mission`: its output (parsed when JSON) and
+    diagnostics. A usage error raises ValueError; another failing exit code
+    raises MissionError unless `fail` is false."""
     file, stdin = _source(mission)
     # Flags first, each `--flag=value`, then `--` and the file: a value or a
     # file name that starts with `-` is never read as a flag.
@@ -178,18 +181,15 @@ def _command(
         first = (errors or diags)[0].message if diags else (other[0] if other else f"exit code {code}")
         if code == EXIT_USAGE:
             raise ValueError(first)
-        raise MissionError(f"missionc {name}: {first}", diags, code, value)
+        if fail:
+            raise MissionError(f"missionc {name}: {first}", diags, code, value)
     return value, diags
 
 
 def check(mission: Mission) -> List[Diagnostic]:
     """The diagnostics of a mission (errors and warnings); an empty list
     when it is clean. Never raises for errors in the mission."""
-    file, stdin = _source(mission)
-    code, _, err = run(["check", "--message-format=json", "--", file], stdin)
-    diags, other = _diagnostics(err)
-    if code == EXIT_USAGE and not diags:
-        raise ValueError("\n".join(other) or err.strip())
+    _, diags = _command("check", mission, [], parse=False, fail=False)
     return diags
 
 

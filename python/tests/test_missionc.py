@@ -202,3 +202,8 @@ def test_check_of_a_directory_checks_the_missions_below_it(tmp_path):
     (tmp_path / "bad.mission").write_text(SMALL.replace("start a;", "start nowhere;"))
     diags = missionc.check(str(tmp_path))
     assert diags and {d.file.rsplit("/", 1)[-1] for d in diags} == {"bad.mission"}
+
+
+def test_check_of_a_directory_without_missions_is_a_value_error(tmp_path):
+    with pytest.raises(ValueError, match="no `.mission` files"):
+        missionc.check(str(tmp_path))
