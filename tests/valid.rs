@@ -53,7 +53,7 @@ fn grids_name_their_cells_and_carry_labels() {
     assert_eq!(m.regions.len(), 8);
     let c = m.regions.iter().find(|r| r.name == "cell_2_1").unwrap();
     assert_eq!(
-        (c.min.clone(), c.max.clone()),
+        (c.min.to_vec(), c.max.to_vec()),
         (vec![0.25, 0.0], vec![0.5, 0.5])
     );
     assert_eq!(m.labels[0].regions.len(), 8);

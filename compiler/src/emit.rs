@@ -438,7 +438,7 @@ pub fn tahd_json(t: &Tahd, edges: &[Edge]) -> Json {
 }
 
 fn region_labels(m: &CheckedMission, r: &crate::model::Region) -> Vec<String> {
-    std::iter::once(r.name.clone())
+    std::iter::once(r.name.to_string())
         .chain(r.labels.iter().map(|l| m.labels[l.0 as usize].name.clone()))
         .collect()
 }

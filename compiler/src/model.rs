@@ -28,19 +28,99 @@ pub enum Prop {
 
 /// The name of a grid cell: the grid's name and the cell's 1-based index
 /// along each axis, joined by `_` (`cell_2_4`; LANGUAGE.md "Items").
-pub fn cell_name(grid: &str, indices: impl IntoIterator<Item = usize>) -> String {
-    let mut name = grid.to_string();
-    for i in indices {
-        name.push('_');
-        name.push_str(&i.to_string());
+pub fn cell_name(
+    grid: &str,
+    indices: impl IntoIterator<Item = usize>,
+) -> compact_str::CompactString {
+    // Written into a buffer on the stack and copied once (a map names
+    // millions of cells); a long grid name goes through the heap.
+    let mut buf = [0u8; 96];
+    let mut len = 0;
+    let put = |bytes: &[u8], buf: &mut [u8; 96], len: &mut usize| -> bool {
+        let Some(dest) = buf.get_mut(*len..*len + bytes.len()) else {
+            return false;
+        };
+        dest.copy_from_slice(bytes);
+        *len += bytes.len();
+        true
+    };
+    let mut fits = put(grid.as_bytes(), &mut buf, &mut len);
+    let mut long = String::new();
+    if !fits {
+        long.push_str(grid);
     }
-    name
+    for i in indices {
+        let mut digits = [0u8; 21];
+        let mut at = digits.len();
+        let mut v = i;
+        loop {
+            at -= 1;
+            digits[at] = b'0' + (v % 10) as u8;
+            v /= 10;
+            if v == 0 {
+                break;
+            }
+        }
+        at -= 1;
+        digits[at] = b'_';
+        if fits && !put(&digits[at..], &mut buf, &mut len) {
+            fits = false;
+            long.push_str(std::str::from_utf8(&buf[..len]).unwrap_or_default());
+        }
+        if !fits {
+            long.push_str(std::str::from_utf8(&digits[at..]).unwrap_or_default());
+        }
+    }
+    if fits {
+        compact_str::CompactString::new(std::str::from_utf8(&buf[..len]).unwrap_or_default())
+    } else {
+        long.into()
+    }
+}
+
+/// The ways `name` reads as a cell name `prefix_i_j…` of at most
+/// `max_axes` axes, fewest axes first: the prefix and the 1-based indices
+/// in axis order. An index is written in decimal without leading zeros, as
+/// [`cell_name`] writes it. The checker and the language server resolve
+/// cells through it, without naming every cell.
+pub fn cell_splits(name: &str, max_axes: usize) -> impl Iterator<Item = (&str, Vec<usize>)> + '_ {
+    let mut end = name.len();
+    let mut parts: Vec<usize> = Vec::new();
+    std::iter::from_fn(move || {
+        if parts.len() >= max_axes {
+            return None;
+        }
+        let cut = name[..end].rfind('_')?;
+        let part = &name[cut + 1..end];
+        if part.is_empty() || part.starts_with('0') || !part.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+        parts.insert(0, part.parse().ok()?);
+        end = cut;
+        Some((&name[..end], parts.clone()))
+    })
+}
+
+/// The 0-based linear index (last axis fastest) of the cell at 1-based
+/// `indices` in a block of `counts` cells per axis, if it is one.
+pub fn cell_index(counts: &[usize], indices: &[usize]) -> Option<usize> {
+    if counts.len() != indices.len() {
+        return None;
+    }
+    let mut index = 0usize;
+    for (&count, &i) in counts.iter().zip(indices) {
+        if i == 0 || i > count {
+            return None;
+        }
+        index = index.checked_mul(count)?.checked_add(i - 1)?;
+    }
+    Some(index)
 }
 
 /// The box of a grid cell: the grid's box `lo .. hi` cut into `counts`
 /// slabs per axis, the cell at 0-based `index` along each axis (all four of
 /// the same length).
-pub fn cell_box(lo: &[f64], hi: &[f64], counts: &[usize], index: &[usize]) -> (Vec<f64>, Vec<f64>) {
+pub fn cell_box(lo: &[f64], hi: &[f64], counts: &[usize], index: &[usize]) -> (Corner, Corner) {
     let at = |k: usize, i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / counts[k] as f64;
     (
         (0..counts.len()).map(|k| at(k, index[k])).collect(),
@@ -48,15 +128,19 @@ pub fn cell_box(lo: &[f64], hi: &[f64], counts: &[usize], index: &[usize]) -> (V
     )
 }
 
+/// A box corner: its coordinates, inline up to three dimensions (a map
+/// of millions of cells allocates nothing per cell for them).
+pub type Corner = smallvec::SmallVec<[f64; 3]>;
+
 /// An axis-aligned box region.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Region {
-    /// Its name (`cell_2_3` for grid cells).
-    pub name: String,
+    /// Its name (`cell_2_3` for grid cells), inline up to 24 bytes.
+    pub name: compact_str::CompactString,
     /// Minimum corner.
-    pub min: Vec<f64>,
+    pub min: Corner,
     /// Maximum corner.
-    pub max: Vec<f64>,
+    pub max: Corner,
     /// Labels that hold in it, sorted.
     pub labels: Vec<LabelId>,
     /// Where it was declared (the grid item for cells).

@@ -563,9 +563,9 @@ mod tests {
 
     fn region(min: [f64; 2], max: [f64; 2]) -> Region {
         Region {
-            name: String::new(),
-            min: min.to_vec(),
-            max: max.to_vec(),
+            name: Default::default(),
+            min: min.into_iter().collect(),
+            max: max.into_iter().collect(),
             labels: Vec::new(),
             span: Default::default(),
         }

@@ -36,7 +36,7 @@ impl Source {
 }
 
 /// One transition `π → π'` with its duration.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transition {
     /// Source region.
     pub from: RegionId,
@@ -90,9 +90,13 @@ impl Wts {
         let mut diags = Vec::new();
         // Automatic transitions first, explicit ones after: per pair the
         // last one stays.
-        let mut map: Vec<Transition> = Vec::new();
-        if m.adjacency_auto && m.regions.len() > 1 {
-            let pairs = facet_pairs(m);
+        let pairs = if m.adjacency_auto && m.regions.len() > 1 {
+            facet_pairs(m)
+        } else {
+            Vec::new()
+        };
+        let mut map = BySource::new(m, &pairs);
+        {
             if !pairs.is_empty() {
                 match NominalLoop::new(plant, m.simulation.dt) {
                     None => diags.push(
@@ -117,8 +121,7 @@ impl Wts {
                             [u64; 3 * MEMO_DIMENSIONS],
                             Result<Bound, NoBound>,
                         > = Default::default();
-                        map.reserve(2 * pairs.len());
-                        'pairs: for (i, (a, b)) in pairs.into_iter().enumerate() {
+                        'pairs: for (i, &(a, b)) in pairs.iter().enumerate() {
                             if i % 256 == 0 && cancel.is_cancelled() {
                                 break 'pairs;
                             }
@@ -174,61 +177,89 @@ impl Wts {
                 }
             }
         }
-        map.extend(m.transitions.iter().map(|t| Transition {
-            from: t.from,
-            to: t.to,
-            duration: t.duration,
-            source: Source::Explicit,
-        }));
-        // Stable sorts keep the order of each pair's entries; the last wins.
-        // By source in one pass (a counting sort), then each source's few
-        // transitions by target.
-        let mut transitions = by_source(map, m.regions.len());
-        let mut start = 0;
-        while start < transitions.len() {
-            let from = transitions[start].from;
-            let end = start + transitions[start..].partition_point(|t| t.from == from);
+        drop(pairs);
+        for t in &m.transitions {
+            map.push(Transition {
+                from: t.from,
+                to: t.to,
+                duration: t.duration,
+                source: Source::Explicit,
+            });
+        }
+        // Placed by source in order; each source's few transitions are
+        // sorted by target, stably, and the last of each pair wins (an
+        // explicit one over the automatic).
+        let BySource {
+            slots: mut transitions,
+            first,
+            next,
+        } = map;
+        let mut out = Vec::with_capacity(m.regions.len());
+        let mut kept = 0;
+        for r in 0..m.regions.len() {
+            let (start, end) = (first[r], next[r]);
             transitions[start..end].sort_by_key(|t| t.to);
-            start = end;
-        }
-        let mut kept: Vec<Transition> = Vec::with_capacity(transitions.len());
-        for t in transitions {
-            match kept.last_mut() {
-                Some(last) if (last.from, last.to) == (t.from, t.to) => *last = t,
-                _ => kept.push(t),
+            let from = kept;
+            for i in start..end {
+                let t = transitions[i];
+                if kept > from && transitions[kept - 1].to == t.to {
+                    transitions[kept - 1] = t;
+                } else {
+                    transitions[kept] = t;
+                    kept += 1;
+                }
             }
+            out.push(from..kept);
         }
-        let transitions = kept;
-        let mut out = vec![0..0; m.regions.len()];
-        let mut i = 0;
-        while i < transitions.len() {
-            let from = transitions[i].from.0 as usize;
-            let start = i;
-            while i < transitions.len() && transitions[i].from.0 as usize == from {
-                i += 1;
-            }
-            out[from] = start..i;
-        }
+        transitions.truncate(kept);
         (Wts { transitions, out }, diags)
     }
 }
 
-/// `ts` ordered by source region (of `n`), stably: a counting sort.
-fn by_source(ts: Vec<Transition>, n: usize) -> Vec<Transition> {
-    let mut first = vec![0usize; n + 1];
-    for t in &ts {
-        first[t.from.0 as usize + 1] += 1;
+/// Transitions placed by source as they are made, in order: each source
+/// has room for as many as it has facet pairs and explicit transitions,
+/// so nothing is copied to sort them by source.
+struct BySource {
+    slots: Vec<Transition>,
+    /// Where each source's room starts (`n + 1` entries).
+    first: Vec<usize>,
+    /// Each source's next free slot.
+    next: Vec<usize>,
+}
+
+impl BySource {
+    fn new(m: &CheckedMission, pairs: &[(RegionId, RegionId)]) -> BySource {
+        let n = m.regions.len();
+        let mut first = vec![0usize; n + 1];
+        for &(a, b) in pairs {
+            first[a.0 as usize + 1] += 1;
+            first[b.0 as usize + 1] += 1;
+        }
+        for t in &m.transitions {
+            first[t.from.0 as usize + 1] += 1;
+        }
+        for i in 0..n {
+            first[i + 1] += first[i];
+        }
+        let blank = Transition {
+            from: RegionId(0),
+            to: RegionId(0),
+            duration: f64::NAN,
+            source: Source::Auto,
+        };
+        BySource {
+            slots: vec![blank; first[n]],
+            next: first[..n].to_vec(),
+            first,
+        }
     }
-    for i in 0..n {
-        first[i + 1] += first[i];
-    }
-    let mut slots: Vec<Option<Transition>> = vec![None; ts.len()];
-    for t in ts {
-        let at = &mut first[t.from.0 as usize];
-        slots[*at] = Some(t);
+
+    /// Places `t` (its source has room: one per pair or explicit entry).
+    fn push(&mut self, t: Transition) {
+        let at = &mut self.next[t.from.0 as usize];
+        self.slots[*at] = t;
         *at += 1;
     }
-    slots.into_iter().flatten().collect()
 }
 
 /// Most dimensions whose transitions are memoised by geometry (the key is
@@ -346,11 +377,25 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
             b == NONE || m.grids[b as usize].on_boundary(RegionId(i as u32))
         })
         .collect();
-    let mut pairs = by_geometry(m, &geometric);
-    pairs.retain(|(a, b)| {
+    let mut outer = by_geometry(m, &geometric);
+    outer.retain(|(a, b)| {
         let (x, y) = (block_of[a.0 as usize], block_of[b.0 as usize]);
         x == NONE || x != y
     });
+    outer.sort_unstable();
+    outer.dedup();
+    // Pairs inside the blocks, made in order: cells ascending, and per
+    // cell the neighbours above it by increasing stride.
+    let inner: usize = m
+        .grids
+        .iter()
+        .map(|g| {
+            (0..g.counts.len())
+                .map(|k| g.len() / g.counts[k] * (g.counts[k] - 1))
+                .sum::<usize>()
+        })
+        .sum();
+    let mut pairs = Vec::with_capacity(inner);
     for (b, g) in m.grids.iter().enumerate() {
         let first = g.first.0 as usize;
         for cell in first..first + g.len() {
@@ -368,9 +413,41 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
             }
         }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
-    pairs
+    if !pairs.is_sorted() {
+        pairs.sort_unstable();
+    }
+    merge_sorted(pairs, outer)
+}
+
+/// The sorted union of two sorted lists without duplicates.
+fn merge_sorted<T: Ord + Copy>(a: Vec<T>, b: Vec<T>) -> Vec<T> {
+    if b.is_empty() {
+        return a;
+    }
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let next = match (a.get(i), b.get(j)) {
+            (Some(&x), Some(&y)) if x <= y => {
+                i += 1;
+                j += usize::from(x == y);
+                x
+            }
+            (Some(_), Some(&y)) | (None, Some(&y)) => {
+                j += 1;
+                y
+            }
+            (Some(&x), None) => {
+                i += 1;
+                x
+            }
+            (None, None) => break,
+        };
+        if out.last() != Some(&next) {
+            out.push(next);
+        }
+    }
+    out
 }
 
 /// The pairs `(below, above)` of the regions `among` sharing a facet of
@@ -378,8 +455,15 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
 fn by_geometry(m: &CheckedMission, among: &[usize]) -> Vec<(RegionId, RegionId)> {
     let n = m.dimension;
     let mut pairs = Vec::new();
-    let mins: Vec<&[f64]> = m.regions.iter().map(|r| r.min.as_slice()).collect();
-    let maxs: Vec<&[f64]> = m.regions.iter().map(|r| r.max.as_slice()).collect();
+    // Corner slices for the many-dimensional matching, only when it runs.
+    let (mins, maxs): (Vec<&[f64]>, Vec<&[f64]>) = if n >= 3 {
+        m.regions
+            .iter()
+            .map(|r| (r.min.as_slice(), r.max.as_slice()))
+            .unzip()
+    } else {
+        Default::default()
+    };
     for k in 0..n {
         // Boxes by the hyperplane of their upper and lower face on axis k.
         let mut upper: rustc_hash::FxHashMap<u64, Vec<usize>> = Default::default();

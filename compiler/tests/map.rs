@@ -101,13 +101,13 @@ fn a_map_loads_into_the_cells_and_labels_of_its_pixels() {
             let (x0, x1) = (i * merge, ((i + 1) * merge).min(W));
             let (y0, y1) = (j * merge, ((j + 1) * merge).min(H));
             assert_eq!(
-                r.min,
+                r.min.as_slice(),
                 [-1.0 + 0.5 * x0 as f64, 2.0 + 0.5 * y0 as f64],
                 "{}",
                 r.name
             );
             assert_eq!(
-                r.max,
+                r.max.as_slice(),
                 [-1.0 + 0.5 * x1 as f64, 2.0 + 0.5 * y1 as f64],
                 "{}",
                 r.name
@@ -287,7 +287,7 @@ fn a_second_image_labels_the_cells_holding_its_marked_pixels() {
             .collect();
         let got: std::collections::BTreeSet<String> = (0..m.regions.len())
             .filter(|&r| holds(&m, "kitchen", r))
-            .map(|r| m.regions[r].name.clone())
+            .map(|r| m.regions[r].name.to_string())
             .collect();
         assert_eq!(got, expected, "merge {merge}");
     }

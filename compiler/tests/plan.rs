@@ -47,7 +47,7 @@ fn plan(m: &CheckedMission, h: f64, search: Search) -> Plan {
 fn names(m: &CheckedMission, p: &Plan) -> Vec<String> {
     p.steps
         .iter()
-        .map(|s| m.regions[s.state.region.0 as usize].name.clone())
+        .map(|s| m.regions[s.state.region.0 as usize].name.to_string())
         .collect()
 }
 

@@ -12,7 +12,7 @@ fn mission(body: &str) -> CheckedMission {
 }
 
 fn pairs(m: &CheckedMission, w: &Wts) -> Vec<(String, String, Source)> {
-    let name = |r: missionc_compiler::model::RegionId| m.regions[r.0 as usize].name.clone();
+    let name = |r: missionc_compiler::model::RegionId| m.regions[r.0 as usize].name.to_string();
     w.transitions
         .iter()
         .map(|t| (name(t.from), name(t.to), t.source))
@@ -173,7 +173,7 @@ fn brute_pairs(m: &CheckedMission) -> Vec<(String, String)> {
                         .all(|q| a.min[q] < b.max[q] && b.min[q] < a.max[q])
             });
             if shares {
-                out.push((a.name.clone(), b.name.clone()));
+                out.push((a.name.to_string(), b.name.to_string()));
             }
         }
     }

@@ -444,37 +444,16 @@ impl Index {
     /// Resolves `prefix_i_j…` against the grids (1-based indices written
     /// without leading zeros, as the checker names cells).
     pub fn cell(&self, name: &str) -> Option<Symbol> {
-        let mut end = name.len();
-        let mut parts: Vec<usize> = Vec::new();
-        while parts.len() < MAX_DIMENSION {
-            let cut = name[..end].rfind('_')?;
-            let part = &name[cut + 1..end];
-            if part.is_empty() || part.starts_with('0') || !part.bytes().all(|b| b.is_ascii_digit())
-            {
-                return None;
-            }
-            parts.push(part.parse().ok()?);
-            end = cut;
-            if let Some(&g) = self.grid_names.get(&name[..end]) {
-                let counts = self.grids[g as usize].counts.as_ref()?;
-                if counts.len() != parts.len() {
-                    continue;
-                }
-                let mut index = 0usize;
-                for (k, &count) in counts.iter().enumerate() {
-                    let i = parts[parts.len() - 1 - k];
-                    if i > count {
-                        return None;
-                    }
-                    index = index * count + (i - 1);
-                }
-                return Some(Symbol::Cell {
-                    grid: g,
-                    index: index as u32,
-                });
-            }
-        }
-        None
+        use missionc_compiler::model::{cell_index, cell_splits};
+        cell_splits(name, MAX_DIMENSION).find_map(|(prefix, indices)| {
+            let g = *self.grid_names.get(prefix)?;
+            let counts = self.grids[g as usize].counts.as_ref()?;
+            let index = cell_index(counts, &indices)?;
+            Some(Symbol::Cell {
+                grid: g,
+                index: index as u32,
+            })
+        })
     }
 
     /// Whether `name` is taken in the namespace of `s`'s kind: regions,
@@ -516,7 +495,8 @@ impl Index {
             Symbol::Cell { grid, index } => missionc_compiler::model::cell_name(
                 &self.grids[grid as usize].region.name,
                 self.cell_indices(grid, index),
-            ),
+            )
+            .into(),
             Symbol::Label(i) => self.labels[i as usize].name.clone(),
             Symbol::Dynamics(i) => self.dynamics[i as usize].name.clone(),
             Symbol::Agent(i) => self.agents[i as usize].name.clone(),
@@ -546,7 +526,8 @@ impl Index {
                     .iter()
                     .map(|i| i - 1)
                     .collect();
-                Some(missionc_compiler::model::cell_box(lo, hi, counts, &idx))
+                let (lo, hi) = missionc_compiler::model::cell_box(lo, hi, counts, &idx);
+                Some((lo.to_vec(), hi.to_vec()))
             }
             _ => None,
         }

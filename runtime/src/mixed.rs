@@ -127,8 +127,8 @@ mod tests {
     fn distances_to_boxes_use_the_infinity_norm() {
         let r = Region {
             name: "r".into(),
-            min: vec![0.0, 0.0],
-            max: vec![1.0, 1.0],
+            min: [0.0, 0.0].into_iter().collect(),
+            max: [1.0, 1.0].into_iter().collect(),
             labels: vec![],
             span: Span::default(),
         };
@@ -136,8 +136,8 @@ mod tests {
         assert_eq!(box_distance(&r, &DVector::from_vec(vec![1.5, 0.5])), 0.5);
         assert_eq!(box_distance(&r, &DVector::from_vec(vec![1.3, -0.4])), 0.4);
         let far = Region {
-            max: vec![3.0, 3.0],
-            min: vec![2.0, 2.0],
+            max: [3.0, 3.0].into_iter().collect(),
+            min: [2.0, 2.0].into_iter().collect(),
             ..r.clone()
         };
         let x = DVector::from_vec(vec![1.2, 0.5]);

@@ -193,9 +193,9 @@ fn plan_csv(
         p.steps.iter().enumerate().map(move |(i, st)| {
             let c = missionc_compiler::wts::center(m, st.state.region);
             let mut row = vec![
-                a.name.clone(),
+                a.name.to_string(),
                 i.to_string(),
-                m.regions[st.state.region.0 as usize].name.clone(),
+                m.regions[st.state.region.0 as usize].name.to_string(),
                 st.time.to_string(),
                 st.dc.to_string(),
                 st.dd.to_string(),

@@ -251,9 +251,9 @@ struct Agentctx<'a> {
 fn bx(m: &CheckedMission, r: RegionId) -> Bx {
     let reg = &m.regions[r.0 as usize];
     Bx {
-        name: reg.name.clone(),
-        lo: reg.min.clone(),
-        hi: reg.max.clone(),
+        name: reg.name.to_string(),
+        lo: reg.min.to_vec(),
+        hi: reg.max.to_vec(),
     }
 }
 

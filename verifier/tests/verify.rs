@@ -519,8 +519,8 @@ fn the_kappa_encoding_admits_the_runtime_kappa() {
     };
     let region = missionc_compiler::model::Region {
         name: "o".into(),
-        min: b.lo.clone(),
-        max: b.hi.clone(),
+        min: b.lo.iter().copied().collect(),
+        max: b.hi.iter().copied().collect(),
         labels: vec![],
         span: Default::default(),
     };

@@ -7,9 +7,10 @@ impl Checker<'_> {
     pub(super) fn formula_names(&mut self, f: &Formula) {
         match &f.kind {
             FormulaKind::Prop { name } => {
-                if !self.names.contains_key(name) {
+                if !self.names.contains(name) {
                     let fix = if self.may_suggest() {
-                        closest(name, self.names.keys().map(String::as_str)).map(str::to_string)
+                        let cells = self.regions.iter().map(|r| r.name.as_str());
+                        closest(name, self.names.explicit().chain(cells)).map(str::to_string)
                     } else {
                         None
                     };
@@ -57,7 +58,7 @@ impl Checker<'_> {
         let labels = &self.labels;
         let resolve = |n: &str| names.get(n).map(|p| p.0);
         let name = |p: Prop| match p {
-            Prop::Region(r) => regions[r.0 as usize].name.clone(),
+            Prop::Region(r) => regions[r.0 as usize].name.to_string(),
             Prop::Label(l) => labels[l.0 as usize].name.clone(),
         };
         let mut norm = Normaliser {

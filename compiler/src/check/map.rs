@@ -81,7 +81,7 @@ impl Checker<'_> {
     }
 
     /// The regions of a `map` item, with the labels its classes carry.
-    pub(super) fn map(&mut self, b: &ast::Block, inline: &mut Vec<(Ident, RegionId)>) {
+    pub(super) fn map(&mut self, b: &ast::Block, inline: &mut Vec<(Ident, Vec<RegionId>)>) {
         let Some(name) = &b.name else { return };
         let set = self.fields("a map", &b.fields, MAP_FIELDS);
         let Some(file) = self.required(&set, "file", "a map", name.span, "file = \"map.yaml\";")
@@ -234,46 +234,52 @@ impl Checker<'_> {
             return;
         }
         self.regions.reserve(nx * ny);
-        self.names.reserve(nx * ny);
         let (res, ox, oy) = (meta.resolution, meta.origin[0], meta.origin[1]);
         let (w, h) = (occupancy.width as f64, occupancy.height as f64);
         let k = merge as f64;
         let mut ids = Vec::with_capacity(nx * ny);
+        let by_block = !self.names.any_cell_taken(&name.node, &[nx, ny]);
+        // The cells of each occupancy label, world box and label image.
+        let mut of_class = vec![Vec::new(); labels.len()];
+        let mut of_box = vec![Vec::new(); boxes.len()];
+        let mut of_layer = vec![Vec::new(); layers.len()];
         for i in 0..nx {
             for j in 0..ny {
-                let lo = vec![ox + i as f64 * k * res, oy + j as f64 * k * res];
-                let hi = vec![
+                let lo = smallvec::smallvec![ox + i as f64 * k * res, oy + j as f64 * k * res];
+                let hi = smallvec::smallvec![
                     ox + ((i + 1) as f64 * k).min(w) * res,
                     oy + ((j + 1) as f64 * k).min(h) * res,
                 ];
                 let cell = crate::model::cell_name(&name.node, [i + 1, j + 1]);
-                if let Some(id) = self.declare_region(cell, name.span, Some((lo, hi))) {
+                if let Some(id) = self.declare_cell(by_block, cell, name.span, Some((lo, hi))) {
                     ids.push(id);
                     let class = occupancy.block(i, j, merge);
-                    inline.extend(
-                        labels
-                            .iter()
-                            .filter(|(c, _)| *c == class)
-                            .map(|(_, l)| (l.clone(), id)),
-                    );
+                    for (cells, (c, _)) in of_class.iter_mut().zip(&labels) {
+                        if *c == class {
+                            cells.push(id);
+                        }
+                    }
                     // World boxes: the cells whose interior meets them.
                     let r = &self.regions[id.0 as usize];
-                    inline.extend(
-                        boxes
-                            .iter()
-                            .filter(|(_, a)| (0..2).all(|k| r.min[k] < a[2 + k] && a[k] < r.max[k]))
-                            .map(|(l, _)| (l.clone(), id)),
-                    );
+                    for (cells, (_, a)) in of_box.iter_mut().zip(&boxes) {
+                        if (0..2).all(|k| r.min[k] < a[2 + k] && a[k] < r.max[k]) {
+                            cells.push(id);
+                        }
+                    }
                     // Label images: the cells holding a marked pixel.
-                    inline.extend(
-                        layers
-                            .iter()
-                            .filter(|(_, o)| o.block(i, j, merge) == Class::Occupied)
-                            .map(|(l, _)| (l.clone(), id)),
-                    );
+                    for (cells, (_, o)) in of_layer.iter_mut().zip(&layers) {
+                        if o.block(i, j, merge) == Class::Occupied {
+                            cells.push(id);
+                        }
+                    }
                 }
             }
         }
-        self.record_block(&ids, vec![nx, ny], true);
+        let named = labels.iter().map(|(_, l)| l);
+        let named = named.chain(boxes.iter().map(|(l, _)| l));
+        let named = named.chain(layers.iter().map(|(l, _)| l));
+        let cells = of_class.into_iter().chain(of_box).chain(of_layer);
+        inline.extend(named.cloned().zip(cells));
+        self.record_block(name, by_block, &ids, vec![nx, ny], true);
     }
 }

@@ -22,6 +22,7 @@ use std::collections::HashMap;
 mod agents;
 mod fields;
 mod map;
+mod names;
 mod regions;
 
 /// The result of checking a file.
@@ -344,7 +345,7 @@ struct Checker<'s> {
     /// Regions whose box passed its checks (the others are named only).
     valid_box: Vec<bool>,
     labels: Vec<Label>,
-    names: rustc_hash::FxHashMap<String, (Prop, Span)>,
+    names: names::Names,
     dimension: Option<(usize, Span)>,
     region_limit_hit: bool,
     /// The cell blocks of `grid` and `map` items declared so far.
@@ -382,7 +383,7 @@ impl<'s> Checker<'s> {
             regions: Vec::new(),
             valid_box: Vec::new(),
             labels: Vec::new(),
-            names: rustc_hash::FxHashMap::default(),
+            names: names::Names::default(),
             dimension: None,
             region_limit_hit: false,
             grids: Vec::new(),
@@ -417,19 +418,22 @@ impl<'s> Checker<'s> {
 
     fn run(&mut self, ast: &ast::Mission) -> Option<CheckedMission> {
         // Pass 1: regions (grids expanded), then labels.
-        let mut inline: Vec<(Ident, RegionId)> = Vec::new();
+        // Inline labels: each use with the regions it names.
+        let mut inline: Vec<(Ident, Vec<RegionId>)> = Vec::new();
         for item in &ast.items {
             match &item.node {
                 Item::Region(r) => {
                     let bx = self.check_box(&r.min, &r.max);
-                    if let Some(id) = self.declare_region(r.name.node.clone(), r.name.span, bx) {
-                        inline.extend(r.labels.iter().map(|l| (l.clone(), id)));
+                    if let Some(id) =
+                        self.declare_region(r.name.node.as_str().into(), r.name.span, bx)
+                    {
+                        inline.extend(r.labels.iter().map(|l| (l.clone(), vec![id])));
                     }
                 }
                 Item::Grid(g) => {
                     let ids = self.grid(g);
                     for l in &g.labels {
-                        inline.extend(ids.iter().map(|&id| (l.clone(), id)));
+                        inline.push((l.clone(), ids.clone()));
                     }
                 }
                 Item::Map(b) => self.map(b, &mut inline),

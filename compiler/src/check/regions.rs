@@ -2,12 +2,32 @@
 
 use super::*;
 
+/// Most block-against-box tests when looking for overlaps among grid
+/// cells by their blocks' bounding boxes (about a tenth of a second); past
+/// it, every box goes to the general search.
+const MAX_BLOCK_TESTS: usize = 10_000_000;
+
+/// The first `i` in `0..n` for which `holds` is false, where it holds on a
+/// prefix.
+fn bisect(n: usize, holds: impl Fn(usize) -> bool) -> usize {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if holds(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 impl Checker<'_> {
     pub(super) fn check_box(
         &mut self,
         min: &Node<Vec<Num>>,
         max: &Node<Vec<Num>>,
-    ) -> Option<(Vec<f64>, Vec<f64>)> {
+    ) -> Option<(Corner, Corner)> {
         let n = min.node.len();
         if n == 0 || max.node.is_empty() {
             let at = if n == 0 { min.span } else { max.span };
@@ -67,8 +87,8 @@ impl Checker<'_> {
         if !ok {
             return None;
         }
-        let lo: Vec<f64> = min.node.iter().map(|c| c.node).collect();
-        let hi: Vec<f64> = max.node.iter().map(|c| c.node).collect();
+        let lo: Corner = min.node.iter().map(|c| c.node).collect();
+        let hi: Corner = max.node.iter().map(|c| c.node).collect();
         for k in 0..n {
             if !has_extent(lo[k], hi[k]) {
                 self.push(
@@ -116,7 +136,7 @@ impl Checker<'_> {
     }
 
     pub(super) fn declare_name(&mut self, name: &str, prop: Prop, span: Span) -> bool {
-        if let Some(&(other, first)) = self.names.get(name) {
+        if let Some((other, first)) = self.names.get(name) {
             let kind = |p: Prop| {
                 if matches!(p, Prop::Region(_)) {
                     "region"
@@ -136,15 +156,15 @@ impl Checker<'_> {
             );
             return false;
         }
-        self.names.insert(name.to_string(), (prop, span));
+        self.names.insert(name, prop, span);
         true
     }
 
     pub(super) fn declare_region(
         &mut self,
-        name: String,
+        name: compact_str::CompactString,
         span: Span,
-        bx: Option<(Vec<f64>, Vec<f64>)>,
+        bx: Option<(Corner, Corner)>,
     ) -> Option<RegionId> {
         if self.regions.len() >= MAX_REGIONS {
             if !self.region_limit_hit {
@@ -164,6 +184,18 @@ impl Checker<'_> {
         if !self.declare_name(&name, Prop::Region(id), span) {
             return None;
         }
+        Some(self.push_region(name, span, bx))
+    }
+
+    /// Adds a region whose name is declared (or, for a cell, will be with
+    /// its block).
+    fn push_region(
+        &mut self,
+        name: compact_str::CompactString,
+        span: Span,
+        bx: Option<(Corner, Corner)>,
+    ) -> RegionId {
+        let id = RegionId(self.regions.len() as u32);
         let valid = bx.is_some();
         let (min, max) = bx.unwrap_or_default();
         self.regions.push(Region {
@@ -174,7 +206,24 @@ impl Checker<'_> {
             span,
         });
         self.valid_box.push(valid);
-        Some(id)
+        id
+    }
+
+    /// Declares the cell `name` of a block: by arithmetic when `by_block`
+    /// (the block's names are declared at its end, [`Checker::record_block`]),
+    /// else by name, which reports a taken one.
+    pub(super) fn declare_cell(
+        &mut self,
+        by_block: bool,
+        name: compact_str::CompactString,
+        span: Span,
+        bx: Option<(Corner, Corner)>,
+    ) -> Option<RegionId> {
+        if by_block {
+            Some(self.push_region(name, span, bx))
+        } else {
+            self.declare_region(name, span, bx)
+        }
     }
 
     pub(super) fn grid(&mut self, g: &ast::Grid) -> Vec<RegionId> {
@@ -258,12 +307,12 @@ impl Checker<'_> {
         let total = total.unwrap_or(0);
         let mut ids = Vec::with_capacity(total);
         self.regions.reserve(total);
-        self.names.reserve(total);
         let mut idx = vec![0usize; dims];
+        let by_block = !self.names.any_cell_taken(&g.name.node, &counts);
         for _ in 0..total {
             let name = cell_name(&g.name.node, idx.iter().map(|i| i + 1));
             let cell = bx.as_ref().map(|(lo, hi)| cell_box(lo, hi, &counts, &idx));
-            if let Some(id) = self.declare_region(name, g.name.span, cell) {
+            if let Some(id) = self.declare_cell(by_block, name, g.name.span, cell) {
                 ids.push(id);
             }
             // Odometer over the cell index, last axis fastest.
@@ -275,14 +324,27 @@ impl Checker<'_> {
                 idx[k] = 0;
             }
         }
-        self.record_block(&ids, counts, bx.is_some());
+        self.record_block(&g.name, by_block, &ids, counts, bx.is_some());
         ids
     }
 
-    /// Records the cells `ids` of a grid or map as a block when they are
-    /// all there, consecutive and boxed (a duplicate name or a bad box
-    /// leaves them to the geometric rules).
-    pub(super) fn record_block(&mut self, ids: &[RegionId], counts: Vec<usize>, boxed: bool) {
+    /// Records the cells `ids` of a grid or map `prefix`: their names when
+    /// they were declared `by_block` ([`Checker::declare_cell`]), and the
+    /// block for the facets by index when they are all there, consecutive
+    /// and boxed (a duplicate name or a bad box leaves them to the
+    /// geometric rules).
+    pub(super) fn record_block(
+        &mut self,
+        prefix: &Ident,
+        by_block: bool,
+        ids: &[RegionId],
+        counts: Vec<usize>,
+        boxed: bool,
+    ) {
+        if let (true, Some(&first)) = (by_block, ids.first()) {
+            self.names
+                .insert_block(&prefix.node, counts.clone(), first, prefix.span);
+        }
         let total: usize = counts.iter().product();
         let consecutive = ids.windows(2).all(|w| w[1].0 == w[0].0 + 1);
         if let (true, true, true, Some(&first)) =
@@ -294,8 +356,8 @@ impl Checker<'_> {
 
     pub(super) fn resolve_region(&mut self, r: &Ident) -> Option<RegionId> {
         match self.names.get(&r.node) {
-            Some(&(Prop::Region(id), _)) => Some(id),
-            Some(&(Prop::Label(_), decl)) => {
+            Some((Prop::Region(id), _)) => Some(id),
+            Some((Prop::Label(_), decl)) => {
                 self.push(
                     Diagnostic::new(
                         Code::LabelNotRegion,
@@ -329,18 +391,18 @@ impl Checker<'_> {
         }
     }
 
-    pub(super) fn declare_labels(&mut self, ast: &ast::Mission, inline: &[(Ident, RegionId)]) {
+    pub(super) fn declare_labels(&mut self, ast: &ast::Mission, inline: &[(Ident, Vec<RegionId>)]) {
         // Label declarations, in order of first appearance (items and inline uses).
-        /// (position, label, listed regions, inline region)
-        type Decl<'b> = (usize, &'b Ident, Option<&'b [Ident]>, Option<RegionId>);
+        /// (position, label, listed regions, inline regions)
+        type Decl<'b> = (usize, &'b Ident, Option<&'b [Ident]>, &'b [RegionId]);
         let mut order: Vec<Decl<'_>> = Vec::new();
         for item in &ast.items {
             if let Item::Label { name, regions } = &item.node {
-                order.push((name.span.start, name, Some(regions), None));
+                order.push((name.span.start, name, Some(regions), &[]));
             }
         }
-        for (name, r) in inline {
-            order.push((name.span.start, name, None, Some(*r)));
+        for (name, rs) in inline {
+            order.push((name.span.start, name, None, rs));
         }
         order.sort_by_key(|o| o.0);
         let mut ids: HashMap<String, LabelId> = HashMap::new();
@@ -363,9 +425,7 @@ impl Checker<'_> {
                     id
                 }
             };
-            if let Some(r) = region {
-                members[id.0 as usize].push(r);
-            }
+            members[id.0 as usize].extend_from_slice(region);
             for r in list.unwrap_or_default() {
                 if let Some(rid) = self.resolve_region(r) {
                     members[id.0 as usize].push(rid);
@@ -387,9 +447,7 @@ impl Checker<'_> {
     }
 
     pub(super) fn overlaps(&mut self) {
-        let ids: Vec<usize> = (0..self.regions.len())
-            .filter(|&i| self.valid_box[i])
-            .collect();
+        let ids = self.overlap_candidates();
         let mins: Vec<&[f64]> = ids
             .iter()
             .map(|&i| self.regions[i].min.as_slice())
@@ -414,6 +472,111 @@ impl Checker<'_> {
             )
             .help("regions may touch but not share interior points; shrink or move one of them");
             self.push(d);
+        }
+    }
+
+    /// The regions an overlap can involve: every valid box outside the
+    /// grid blocks, and the cells of a block whose box meets another
+    /// block's bounding box or a box outside the blocks (cells of one block
+    /// never overlap each other). Past [`MAX_BLOCK_TESTS`] block tests,
+    /// every valid box.
+    fn overlap_candidates(&self) -> Vec<usize> {
+        let all = || {
+            (0..self.regions.len())
+                .filter(|&i| self.valid_box[i])
+                .collect()
+        };
+        if self.grids.is_empty() {
+            return all();
+        }
+        let ranges: Vec<std::ops::Range<usize>> = self
+            .grids
+            .iter()
+            .map(|b| b.first.0 as usize..b.first.0 as usize + b.len())
+            .collect();
+        let mut outside = Vec::new();
+        let mut next = 0;
+        for r in &ranges {
+            outside.extend((next..r.start).filter(|&i| self.valid_box[i]));
+            next = r.end;
+        }
+        outside.extend((next..self.regions.len()).filter(|&i| self.valid_box[i]));
+        let tests = ranges.len().saturating_mul(outside.len() + ranges.len());
+        if tests > MAX_BLOCK_TESTS {
+            return all();
+        }
+        let bbox = |r: &std::ops::Range<usize>| {
+            let (a, b) = (&self.regions[r.start], &self.regions[r.end - 1]);
+            (a.min.as_slice(), b.max.as_slice())
+        };
+        let meets = |(a0, a1): (&[f64], &[f64]), (b0, b1): (&[f64], &[f64])| {
+            (0..a0.len()).all(|k| a0[k] < b1[k] && b0[k] < a1[k])
+        };
+        let mut cells = Vec::new();
+        for (b, block) in self.grids.iter().enumerate() {
+            let others = outside
+                .iter()
+                .map(|&i| {
+                    (
+                        self.regions[i].min.as_slice(),
+                        self.regions[i].max.as_slice(),
+                    )
+                })
+                .chain(
+                    ranges
+                        .iter()
+                        .enumerate()
+                        .filter(|&(c, _)| c != b)
+                        .map(|(_, r)| bbox(r)),
+                );
+            for other in others {
+                if meets(bbox(&ranges[b]), other) {
+                    self.cells_meeting(block, other, &mut cells);
+                }
+            }
+        }
+        cells.sort_unstable();
+        cells.dedup();
+        outside.extend(cells);
+        outside.sort_unstable();
+        outside
+    }
+
+    /// Pushes the cells of `block` whose open box meets the open box
+    /// `lo .. hi`: per axis, a range of indices found by bisection on the
+    /// cells' own corners.
+    fn cells_meeting(&self, block: &GridBlock, (lo, hi): (&[f64], &[f64]), out: &mut Vec<usize>) {
+        let first = block.first.0 as usize;
+        let mut ranges = Vec::with_capacity(block.counts.len());
+        for (k, &count) in block.counts.iter().enumerate() {
+            let cell = |i: usize| &self.regions[first + i * block.stride(k)];
+            let from = bisect(count, |i| cell(i).max[k] <= lo[k]);
+            let to = bisect(count, |i| cell(i).min[k] < hi[k]);
+            if from >= to {
+                return;
+            }
+            ranges.push(from..to);
+        }
+        let mut idx: Vec<usize> = ranges.iter().map(|r| r.start).collect();
+        loop {
+            out.push(
+                first
+                    + (0..idx.len())
+                        .map(|k| idx[k] * block.stride(k))
+                        .sum::<usize>(),
+            );
+            let mut k = idx.len();
+            loop {
+                if k == 0 {
+                    return;
+                }
+                k -= 1;
+                idx[k] += 1;
+                if idx[k] < ranges[k].end {
+                    break;
+                }
+                idx[k] = ranges[k].start;
+            }
         }
     }
 
