@@ -18,6 +18,7 @@ use crate::wts::Wts;
 use missionc_diagnostics::{Code, Diagnostic};
 
 mod feasibility;
+mod heap;
 mod safe;
 mod search;
 

@@ -15,12 +15,11 @@
 //! `T*(s)` on as a staircase (time ascending, `dh` strictly descending), so
 //! that a dominance test is two binary searches, not a scan of the state.
 
+use super::heap::{Entry, LabelHeap};
 use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
 use crate::mitl::TIME_EPS;
 use crate::tahd::{Eval, LocationId};
 use rustc_hash::FxHashMap as HashMap;
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 #[derive(Clone, Copy, Debug)]
 struct Label {
@@ -30,39 +29,12 @@ struct Label {
     dd: f64,
     dh: f64,
     parent: u32,
-    alive: bool,
 }
 
 const NO_PARENT: u32 = u32::MAX;
 
 /// Expansions between two polls of [`Product::cancel`].
 const CANCEL_POLL: usize = 1024;
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Entry {
-    dh: f64,
-    tau: f64,
-    key: u64,
-    label: u32,
-}
-
-impl Eq for Entry {}
-
-impl Ord for Entry {
-    fn cmp(&self, o: &Self) -> Ordering {
-        // BinaryHeap is a max-heap: reverse for (dh, τ, state) ascending.
-        o.dh.total_cmp(&self.dh)
-            .then(o.tau.total_cmp(&self.tau))
-            .then(o.key.cmp(&self.key))
-            .then(o.label.cmp(&self.label))
-    }
-}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
 
 /// A kept label: its time and cost inline, so that dominance reads no label.
 #[derive(Clone, Copy, Debug)]
@@ -254,7 +226,7 @@ impl Product<'_> {
         let mut t_stars: HashMap<u32, f64> = HashMap::default();
         let mut t_star_at =
             |loc: LocationId| *t_stars.entry(loc.0).or_insert_with(|| self.t_star_at(loc));
-        let mut heap = BinaryHeap::new();
+        let mut heap = LabelHeap::default();
         let mut stats = Stats::default();
         let first = Label {
             state: start.state,
@@ -263,7 +235,6 @@ impl Product<'_> {
             dd: start.dd,
             dh: dh(start.dc, start.dd),
             parent: NO_PARENT,
-            alive: true,
         };
         labels.push(first);
         let key = start.state.key();
@@ -284,7 +255,7 @@ impl Product<'_> {
             }
         }
         heap.push(Entry {
-            dh: first.dh,
+            prio: first.dh,
             tau: first.tau,
             key,
             label: 0,
@@ -299,9 +270,6 @@ impl Product<'_> {
         let mut killed = Vec::new();
         while let Some(e) = heap.pop() {
             let cur = labels[e.label as usize];
-            if !cur.alive {
-                continue;
-            }
             stats.labels_expanded += 1;
             if stats.labels_expanded % CANCEL_POLL == 0 && self.cancel.is_cancelled() {
                 stats.product_states = states(&paper, &fronts);
@@ -321,7 +289,6 @@ impl Product<'_> {
                     dd: cur.dd + ddd,
                     dh: dh(cur.dc + ddc, cur.dd + ddd),
                     parent: e.label,
-                    alive: true,
                 };
                 let key = next.key();
                 let id = labels.len() as u32;
@@ -342,7 +309,7 @@ impl Product<'_> {
                         let slot = paper.get_or_insert(next, || NO_PARENT);
                         let old = std::mem::replace(slot, id);
                         if old != NO_PARENT {
-                            labels[old as usize].alive = false;
+                            heap.remove(old);
                         }
                     }
                     Search::Exact => {
@@ -363,13 +330,13 @@ impl Product<'_> {
                         killed.clear();
                         front.insert(k, late, &mut killed);
                         for &i in &killed {
-                            labels[i as usize].alive = false;
+                            heap.remove(i);
                         }
                     }
                 }
                 labels.push(cand);
                 heap.push(Entry {
-                    dh: cand.dh,
+                    prio: cand.dh,
                     tau: cand.tau,
                     key,
                     label: id,
