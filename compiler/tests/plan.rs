@@ -69,6 +69,31 @@ fn a_late_deadline_costs_exactly_the_overrun() {
 }
 
 #[test]
+fn the_search_bound_never_hides_a_cheaper_late_plan() {
+    // Through the wet region `w` the agent is on time but pays 0.6 s of
+    // `dd` (dh 0.3); through `y` it is 0.5 s late (dh 0.25). The A* bound
+    // at `y` is exactly the overrun still to come (0.25): a bound 0.05
+    // larger would pop the plan through `w` first.
+    let m = mission(
+        &[("s", &[]), ("w", &["wet"]), ("y", &[]), ("g", &[])],
+        &[
+            ("s", "w", 0.5),
+            ("w", "g", 0.6),
+            ("s", "y", 1.0),
+            ("y", "g", 1.0),
+        ],
+        "s",
+        "true",
+        "G !wet && F <= 1.5 g",
+    );
+    let p = plan(&m, 0.5, Search::Exact);
+    assert_eq!(names(&m, &p), ["s", "y", "g"]);
+    assert!((p.dh - 0.25).abs() < EPS, "{p:?}");
+    // And the paper search, which has no bound, agrees.
+    assert!((plan(&m, 0.5, Search::Paper).dh - 0.25).abs() < EPS);
+}
+
+#[test]
 fn two_overdue_deadlines_are_charged_together() {
     let m = mission(
         &[("s", &[]), ("m", &[]), ("g", &[])],

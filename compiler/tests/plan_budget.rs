@@ -106,19 +106,41 @@ fn a_long_hard_window_is_undecided_by_check_with_a_warning() {
     assert!(c.diagnostics.iter().all(|d| d.severity != Severity::Error));
 }
 
+/// A ladder of `k` rungs from `s0` to `s{k}`: each through a wet region
+/// (1 s) or a dry one (3 s), under `G !wet` and a deadline of 2k s.
+fn ladder(k: usize) -> String {
+    let mut text =
+        String::from("adjacency explicit;\ndynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n");
+    let mut x = 0;
+    let mut region = |text: &mut String, name: String, label: &str| {
+        *text += &format!("region {name} = box [{x}] .. [{}]{label};\n", x + 1);
+        x += 1;
+    };
+    region(&mut text, "s0".into(), "");
+    for i in 0..k {
+        region(&mut text, format!("w{i}"), " label wet");
+        region(&mut text, format!("y{i}"), "");
+        region(&mut text, format!("s{}", i + 1), "");
+        text += &format!(
+            "transition s{i} -> w{i} : 0.5; transition w{i} -> s{} : 0.5;\n\
+             transition s{i} -> y{i} : 1.5; transition y{i} -> s{} : 1.5;\n",
+            i + 1,
+            i + 1
+        );
+    }
+    text + &format!(
+        "agent a {{ dynamics d; start s0; hard: true; soft: G !wet && F <= {} s{k}; }}\n",
+        2 * k
+    )
+}
+
 #[test]
 fn an_exact_search_over_budget_offers_the_paper_searchs_plan() {
-    // At `x` the paper keeps the later label with the lower `dh` (through
-    // `y`) and pays for it after; the exact search keeps both.
-    let m = mission(
-        "adjacency explicit;\n\
-         dynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n\
-         region s = box [0] .. [1]; region w = box [1] .. [2] label wet;\n\
-         region y = box [2] .. [3]; region x = box [3] .. [4]; region g = box [4] .. [5];\n\
-         transition s -> w : 1; transition w -> x : 1; transition s -> y : 2.25;\n\
-         transition y -> x : 2.25; transition x -> g : 2;\n\
-         agent a { dynamics d; start s; hard: true; soft: G !wet && F <= 5 g; }\n",
-    );
+    // At each rung the paper keeps the label with the lower `dh` (the dry
+    // way) and pays for it at the deadline; the exact search keeps both
+    // and, even ordered by its bound on the deadline still to miss, makes
+    // more labels.
+    let m = mission(&ladder(6));
     let agent = &m.agents[0];
     let (wts, _) = Wts::build(&m, &m.dynamics[0]);
     let tahd = Tahd::build(&m, agent);

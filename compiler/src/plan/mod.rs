@@ -5,8 +5,9 @@
 //! the time and the accrued `dc`, `dd` (guards depend on time). Two
 //! searches: the paper's `dijkstraHD` (Algorithm 1: one label per state,
 //! replaced when `(dh, τ)` is lexicographically smaller) and the exact
-//! search (every label no other label of its state dominates). Both pop in
-//! `(dh, τ, state)` order, start from any product state with any `(τ, dc,
+//! search (every label no other label of its state dominates, an A* with
+//! the bound of `bound.rs`). Both pop in a total order (`heap.rs`), start
+//! from any product state with any `(τ, dc,
 //! dd)` so that re-planning mid-mission reuses them, and stop at the first
 //! accepting label.
 
@@ -17,6 +18,7 @@ use crate::timing;
 use crate::wts::Wts;
 use missionc_diagnostics::{Code, Diagnostic};
 
+mod bound;
 mod feasibility;
 mod heap;
 mod safe;

@@ -265,6 +265,12 @@ impl Product<'_> {
             Search::Paper => paper.len(),
             Search::Exact => fronts.len(),
         };
+        // A* for the exact search: ordered by `dh` plus a lower bound on
+        // the cost still to come (`bound.rs`).
+        let mut bound = match search {
+            Search::Exact => super::bound::RemainingBound::new(self, h),
+            Search::Paper => None,
+        };
         let mut succ = Vec::new();
         let mut cache = super::StepCache::default();
         let mut killed = Vec::new();
@@ -335,8 +341,11 @@ impl Product<'_> {
                     }
                 }
                 labels.push(cand);
+                let rest = bound
+                    .as_mut()
+                    .map_or(0.0, |b| b.at(self, next.region, next.location, arrive));
                 heap.push(Entry {
-                    prio: cand.dh,
+                    prio: cand.dh + rest,
                     tau: cand.tau,
                     key,
                     label: id,
