@@ -3,7 +3,11 @@
 //! `adjacency auto`, a red wall and three deadlines, both searches, with
 //! time and peak memory (through `/usr/bin/time` when it is there), and at
 //! 200×200 the networkx peer of `benches/peer/peer.py` in the same run when
-//! Python and networkx are installed. Run with `cargo bench --bench scale`.
+//! Python and networkx are installed; then many tight deadlines, and the
+//! check of 1000×1000 and 2000×2000 occupancy maps. With
+//! `MISSIONC_BASELINE=/path/to/missionc` every row is also run with that
+//! binary (an older build) for a ratio in the same run. Run with
+//! `cargo bench --bench scale`.
 
 use std::process::Command;
 use std::time::Instant;
@@ -83,6 +87,48 @@ simulation {{ dt = 0.001; horizon = 100; }}
         cell(0, 0),
         soft.join(" && ")
     )
+}
+
+/// A `map` mission over an `n`×`n` occupancy map written beside it: a
+/// border wall and a wall every 200 pixels with a door, 5 cm a pixel.
+fn map_files(dir: &std::path::Path, n: usize) -> std::io::Result<std::path::PathBuf> {
+    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
+    for y in 0..n {
+        for x in 0..n {
+            let border = x == 0 || y == 0 || x + 1 == n || y + 1 == n;
+            let wall = x % 200 == 100 && y % 200 > 20;
+            pgm.push(if border || wall { 0 } else { 254 });
+        }
+    }
+    std::fs::write(dir.join(format!("map{n}.pgm")), pgm)?;
+    std::fs::write(
+        dir.join(format!("map{n}.yaml")),
+        format!(
+            "image: map{n}.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n\
+             occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n"
+        ),
+    )?;
+    let file = dir.join(format!("map{n}.mission"));
+    std::fs::write(
+        &file,
+        format!(
+            "mission m;\nmap m {{ file = \"map{n}.yaml\"; occupied = red; }}\nadjacency auto;\n\
+             label dock = m_{e}_{e};\n\
+             dynamics rover {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 20; }}\n\
+             agent scout {{ dynamics rover; start m_3_3; hard: G !red; soft: F <= 60 dock; }}\n\
+             simulation {{ dt = 0.005; horizon = 20; }}\n",
+            e = n - 5
+        ),
+    )?;
+    Ok(file)
+}
+
+/// The baseline binary to compare with in the same run, if given
+/// (`MISSIONC_BASELINE=/path/to/missionc`, e.g. a build of an older commit).
+fn baseline() -> Option<String> {
+    std::env::var("MISSIONC_BASELINE")
+        .ok()
+        .filter(|p| std::path::Path::new(p).is_file())
 }
 
 struct Run {
@@ -181,6 +227,8 @@ fn main() {
             return;
         };
         let mib = |r: &Run| r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"));
+        let base =
+            baseline().and_then(|b| both(&b, &dir.join(format!("grid{n}.mission")), &mission(n)));
         println!(
             "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10} {:>10}",
             format!("{n}×{n}"),
@@ -191,6 +239,17 @@ fn main() {
             secs(&exact),
             mib(&exact)
         );
+        if let Some((bp, be)) = base {
+            println!(
+                "{:>10} baseline: paper {} s ({:.2}× this), exact {} s ({:.2}× this), exact {} MiB",
+                "",
+                secs(&bp),
+                bp.seconds / paper.seconds,
+                secs(&be),
+                be.seconds / exact.seconds,
+                mib(&be)
+            );
+        }
         if n == 200 {
             let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/peer/peer.py");
             let p = run("python3", &[peer, "200", "0.01"]);
@@ -230,6 +289,50 @@ fn main() {
             secs(&exact),
             exact.seconds / paper.seconds
         );
+        if let Some((bp, be)) = baseline().and_then(|b| both(&b, &file, &deadlines(n, k))) {
+            println!(
+                "{:>10} baseline: paper {} s ({:.2}× this), exact {} s ({:.2}× this)",
+                "",
+                secs(&bp),
+                bp.seconds / paper.seconds,
+                secs(&be),
+                be.seconds / exact.seconds
+            );
+        }
+    }
+    println!();
+    println!(
+        "{:>10} {:>12} {:>10} {:>10}",
+        "map", "cells", "check s", "check MiB"
+    );
+    for n in [1000usize, 2000] {
+        let file = match map_files(&dir, n) {
+            Ok(f) => f,
+            Err(e) => {
+                println!("cannot write the map: {e}");
+                return;
+            }
+        };
+        let f = file.to_string_lossy().to_string();
+        let r = run(bin, &["check", &f]);
+        let mib = |r: &Run| r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"));
+        println!(
+            "{:>10} {:>12} {:>10} {:>10}",
+            format!("{n}×{n}"),
+            n * n,
+            secs(&r),
+            mib(&r)
+        );
+        if let Some(b) = baseline() {
+            let o = run(&b, &["check", &f]);
+            println!(
+                "{:>10} baseline: {} s ({:.2}× this), {} MiB",
+                "",
+                secs(&o),
+                o.seconds / r.seconds,
+                mib(&o)
+            );
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -257,14 +257,11 @@ impl Server {
 
     fn analyse(&self, key: &str) {
         if let Some(doc) = self.docs.get(key) {
-            let _ = self.jobs.send(Job {
-                uri: key.to_string(),
-                generation: doc.generation,
-                version: doc.version,
-                revision: doc.revision,
-                text: doc.lines.text().to_string(),
-            });
             // An older version's model stage would be thrown away: stop it.
+            // Before the new job is sent, so that the stage cancelled is
+            // never the new version's own (the worker may take the job and
+            // start its model stage at once); a job the worker took before
+            // it published its flag is caught by the worker itself.
             if let Ok(r) = self.running.lock() {
                 if let Some((uri, cancel)) = r.as_ref() {
                     if uri == key {
@@ -272,6 +269,13 @@ impl Server {
                     }
                 }
             }
+            let _ = self.jobs.send(Job {
+                uri: key.to_string(),
+                generation: doc.generation,
+                version: doc.version,
+                revision: doc.revision,
+                text: doc.lines.text().to_string(),
+            });
         }
     }
 
