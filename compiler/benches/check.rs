@@ -3,7 +3,10 @@
 //!
 //! Each mission writes its grid out as explicit `region` items (so the parser
 //! does the work, not the `grid` expander) plus 1,000 `label` declarations
-//! and two agents. Run with `cargo bench -p missionc-compiler --bench check`.
+//! and two agents. Then the load of occupancy maps (`map` items) of
+//! 1000×1000 to 2000×2000 pixels, a cell each: the language stage (read,
+//! cells, labels, overlaps) and the whole check beside it. Run with
+//! `cargo bench -p missionc-compiler --bench check`.
 
 use std::time::Instant;
 
@@ -46,4 +49,69 @@ fn main() {
             wts_ms
         );
     }
+    println!();
+    println!(
+        "{:>10} {:>12} {:>12} {:>12}",
+        "map", "cells", "load ms", "check ms"
+    );
+    for n in [1000usize, 2000] {
+        let (text, pgm, yaml) = map_mission(n);
+        let files = move |rel: &str| match rel {
+            "map.pgm" => Ok(pgm.clone()),
+            "map.yaml" => Ok(yaml.clone().into_bytes()),
+            other => Err(format!("no file {other}")),
+        };
+        let files: missionc_compiler::check::Files<'_> = &files;
+        let mut load = f64::INFINITY;
+        for _ in 0..3 {
+            let t = Instant::now();
+            let c = missionc_compiler::check::check_parsed_files(
+                &text,
+                missionc_grammar::parse(&text),
+                Some(files),
+            );
+            load = load.min(t.elapsed().as_secs_f64());
+            assert!(c.mission.is_some(), "{:?}", c.diagnostics.first());
+        }
+        let t = Instant::now();
+        let c = missionc_compiler::check::check_cached_files(
+            &text,
+            missionc_compiler::Options::default(),
+            &mut missionc_compiler::ModelCache::one_shot(),
+            Some(files),
+        );
+        let whole = t.elapsed().as_secs_f64();
+        assert!(c.mission.is_some(), "{:?}", c.diagnostics.first());
+        println!(
+            "{:>10} {:>12} {:>12.0} {:>12.0}",
+            format!("{n}×{n}"),
+            n * n,
+            load * 1e3,
+            whole * 1e3
+        );
+    }
+}
+
+/// A mission on an `n`×`n` occupancy map (border wall, a wall every 200
+/// pixels with a door), its PGM and its YAML.
+fn map_mission(n: usize) -> (String, Vec<u8>, String) {
+    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
+    for y in 0..n {
+        for x in 0..n {
+            let wall =
+                x == 0 || y == 0 || x + 1 == n || y + 1 == n || (x % 200 == 100 && y % 200 > 20);
+            pgm.push(if wall { 0 } else { 254 });
+        }
+    }
+    let yaml = "image: map.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n\
+                occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n"
+        .to_string();
+    let text = format!(
+        "mission m;\nmap m {{ file = \"map.yaml\"; occupied = red; }}\nadjacency auto;\n\
+         label dock = m_{e}_{e};\n\
+         dynamics rover {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 20; }}\n\
+         agent scout {{ dynamics rover; start m_3_3; hard: G !red; soft: F <= 60 dock; }}\n",
+        e = n - 5
+    );
+    (text, pgm, yaml)
 }
