@@ -215,8 +215,7 @@ pub fn learn(
     let agent: &Agent = product.agent;
     let pref = agent.preference;
     let mut searches = 0usize;
-    let mut solve = |h: f64| -> Result<Plan, Diagnostic> {
-        searches += 1;
+    let plan_at = |h: f64| -> Result<Plan, Diagnostic> {
         product.plan(from, h, Search::Exact).map_err(|_| {
             Diagnostic::new(
                 Code::NoAcceptingState,
@@ -228,6 +227,10 @@ pub fn learn(
     };
     let envelope = match learner {
         Learner::Exact => {
+            let mut solve = |h: f64| -> Result<Plan, Diagnostic> {
+                searches += 1;
+                plan_at(h)
+            };
             let p0 = solve(0.0)?;
             let p1 = solve(1.0)?;
             let mut segs = Vec::new();
@@ -241,9 +244,17 @@ pub fn learn(
                 .filter(|h| *h < 1.0 - EPS)
                 .collect();
             hs.push(1.0);
+            // The grid's values of h are independent searches: on every
+            // core (each with the search's own memory budget), taken in
+            // order after.
+            let plans: Vec<Result<Plan, Diagnostic>> = {
+                use rayon::prelude::*;
+                hs.par_iter().map(|&h| plan_at(h)).collect()
+            };
+            searches += hs.len();
             let mut segs: Vec<Segment> = Vec::new();
-            for &h in &hs {
-                let p = solve(h)?;
+            for (&h, p) in hs.iter().zip(plans) {
+                let p = p?;
                 let line = Line { dc: p.dc, dd: p.dd };
                 match segs.last_mut() {
                     Some(s)
@@ -332,7 +343,8 @@ pub fn learn(
         Some(h) => (h, true),
         None => (pref.h, false),
     };
-    let plan = solve(h)?;
+    searches += 1;
+    let plan = plan_at(h)?;
     Ok(Learned {
         previous_h: pref.h,
         h,
