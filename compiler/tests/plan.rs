@@ -94,6 +94,32 @@ fn the_search_bound_never_hides_a_cheaper_late_plan() {
 }
 
 #[test]
+fn ties_go_to_the_region_declared_first() {
+    // Two plans of equal cost and arrival time, through `a` or `b`: the
+    // documented pop order (dh, τ, state, label) takes the state of the
+    // lower region id first, so the region declared first wins, in both
+    // searches; declaring them the other way round swaps the plan.
+    for (first, second) in [("a", "b"), ("b", "a")] {
+        let m = mission(
+            &[("s", &[]), (first, &[]), (second, &[]), ("g", &[])],
+            &[
+                ("s", "a", 1.0),
+                ("a", "g", 1.0),
+                ("s", "b", 1.0),
+                ("b", "g", 1.0),
+            ],
+            "s",
+            "true",
+            "F <= 5 g",
+        );
+        for search in [Search::Exact, Search::Paper] {
+            let p = plan(&m, 0.5, search);
+            assert_eq!(names(&m, &p), ["s", first, "g"], "{search:?}");
+        }
+    }
+}
+
+#[test]
 fn two_overdue_deadlines_are_charged_together() {
     let m = mission(
         &[("s", &[]), ("m", &[]), ("g", &[])],
