@@ -20,9 +20,11 @@ use missionc_diagnostics::{Code, Diagnostic};
 
 mod bound;
 mod feasibility;
+mod front;
 mod heap;
 mod safe;
 mod search;
+mod states;
 
 use feasibility::diagnose_within;
 pub use feasibility::{

@@ -10,12 +10,12 @@
 //! better (the argument for the global `T*` of the paper's fix, restricted to
 //! what is still open). `T*(s)` never exceeds the global `T*`.
 //!
-//! Each state keeps its labels in a [`Front`]: those before `T*(s)`, sorted by
-//! time (only a label at the same time can dominate them), and those from
-//! `T*(s)` on as a staircase (time ascending, `dh` strictly descending), so
-//! that a dominance test is two binary searches, not a scan of the state.
+//! Each state keeps its labels in a `Front` (`front.rs`); states are found
+//! through a `StateMap` (`states.rs`).
 
+use super::front::{Front, Kept};
 use super::heap::{Entry, LabelHeap};
+use super::states::StateMap;
 use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
 use crate::mitl::TIME_EPS;
 use crate::tahd::{Eval, LocationId};
@@ -35,156 +35,6 @@ const NO_PARENT: u32 = u32::MAX;
 
 /// Expansions between two polls of [`Product::cancel`].
 const CANCEL_POLL: usize = 1024;
-
-/// A kept label: its time and cost inline, so that dominance reads no label.
-#[derive(Clone, Copy, Debug)]
-struct Kept {
-    tau: f64,
-    dh: f64,
-    id: u32,
-}
-
-/// The undominated labels of one product state (module docs).
-#[derive(Debug, Default)]
-struct Front {
-    /// Before the state's `T*`, by time.
-    early: Vec<Kept>,
-    /// From the state's `T*` on: time ascending, `dh` strictly descending.
-    late: Vec<Kept>,
-}
-
-/// The first index of `v` whose time is at least `t`.
-fn from_time(v: &[Kept], t: f64) -> usize {
-    v.partition_point(|k| k.tau < t)
-}
-
-impl Front {
-    /// Whether a kept label dominates one at `(tau, dh)`.
-    fn dominated(&self, tau: f64, dh: f64) -> bool {
-        let lo = from_time(&self.early, tau - TIME_EPS);
-        let same_time = self.early[lo..]
-            .iter()
-            .take_while(|k| k.tau <= tau + TIME_EPS)
-            .any(|k| k.dh <= dh + TIME_EPS);
-        // Every late label at or before `tau` (or at the same time) may
-        // dominate; the last of them has the least `dh`.
-        let n = self.late.partition_point(|k| k.tau <= tau + TIME_EPS);
-        same_time || (n > 0 && self.late[n - 1].dh <= dh + TIME_EPS)
-    }
-
-    /// Keeps `k` (not dominated), dropping the labels it dominates into
-    /// `killed`; `late` when `k` is at or after the state's `T*`.
-    fn insert(&mut self, k: Kept, late: bool, killed: &mut Vec<u32>) {
-        let dominated = |o: &Kept| k.dh <= o.dh + TIME_EPS;
-        // Early labels at the same time.
-        let lo = from_time(&self.early, k.tau - TIME_EPS);
-        let hi = lo
-            + self.early[lo..]
-                .iter()
-                .take_while(|o| o.tau <= k.tau + TIME_EPS)
-                .count();
-        if self.early[lo..hi].iter().any(dominated) {
-            let mut i = lo;
-            let mut end = hi;
-            while i < end {
-                if dominated(&self.early[i]) {
-                    killed.push(self.early.remove(i).id);
-                    end -= 1;
-                } else {
-                    i += 1;
-                }
-            }
-        }
-        // Late labels from `k`'s time on (or at the same time): the staircase
-        // makes those `k` dominates a contiguous run.
-        let start = if late {
-            from_time(&self.late, k.tau - TIME_EPS)
-        } else {
-            // An early `k` dominates only late labels at the same time, the
-            // first of the staircase.
-            0
-        };
-        let mut end = start;
-        while end < self.late.len()
-            && dominated(&self.late[end])
-            && (late || self.late[end].tau <= k.tau + TIME_EPS)
-        {
-            end += 1;
-        }
-        killed.extend(self.late[start..end].iter().map(|o| o.id));
-        if late {
-            self.late.splice(start..end, [k]);
-        } else {
-            self.late.drain(start..end);
-            let at = from_time(&self.early, k.tau);
-            self.early.insert(at, k);
-        }
-    }
-}
-
-/// Values by product state: a dense index (region × location, 4 bytes a
-/// state) when that is at most `max_entries`, else a hash map.
-struct StateMap<V> {
-    dense: Option<(Vec<u32>, u64)>,
-    sparse: HashMap<u64, u32>,
-    values: Vec<V>,
-}
-
-const NO_SLOT: u32 = u32::MAX;
-
-impl<V> StateMap<V> {
-    fn new(regions: usize, locations: usize, max_entries: usize) -> StateMap<V> {
-        let dense = regions
-            .checked_mul(locations)
-            .filter(|&n| n <= max_entries)
-            .map(|n| (vec![NO_SLOT; n], locations as u64));
-        StateMap {
-            dense,
-            sparse: HashMap::default(),
-            values: Vec::new(),
-        }
-    }
-
-    fn slot(&self, s: State) -> Option<usize> {
-        let i = match &self.dense {
-            Some((slots, locations)) => {
-                slots[(u64::from(s.region.0) * locations + u64::from(s.location.0)) as usize]
-            }
-            None => *self.sparse.get(&s.key())?,
-        };
-        (i != NO_SLOT).then_some(i as usize)
-    }
-
-    fn get(&self, s: State) -> Option<&V> {
-        self.slot(s).map(|i| &self.values[i])
-    }
-
-    /// The value of `s`, `make` if it had none.
-    fn get_or_insert(&mut self, s: State, make: impl FnOnce() -> V) -> &mut V {
-        let i = match self.slot(s) {
-            Some(i) => i,
-            None => {
-                let i = self.values.len();
-                self.values.push(make());
-                match &mut self.dense {
-                    Some((slots, locations)) => {
-                        slots[(u64::from(s.region.0) * *locations + u64::from(s.location.0))
-                            as usize] = i as u32;
-                    }
-                    None => {
-                        self.sparse.insert(s.key(), i as u32);
-                    }
-                }
-                i
-            }
-        };
-        &mut self.values[i]
-    }
-
-    fn len(&self) -> usize {
-        self.values.len()
-    }
-}
 
 impl Product<'_> {
     /// `T*(s)` of a location (module docs): the largest lower bound and `G`
@@ -379,39 +229,5 @@ impl Product<'_> {
             dh: h * end.dc + (1.0 - h) * end.dd,
             stats,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::RegionId;
-
-    #[test]
-    fn a_dense_and_a_sparse_state_map_agree() {
-        // 50 regions × 7 locations; the same insertions into a dense map and
-        // a hash map, in a scrambled order with repeats.
-        let (regions, locations) = (50usize, 7usize);
-        let mut dense: StateMap<u32> = StateMap::new(regions, locations, usize::MAX);
-        let mut sparse: StateMap<u32> = StateMap::new(regions, locations, 0);
-        assert!(dense.dense.is_some() && sparse.dense.is_none());
-        let state = |i: usize| State {
-            region: RegionId((i * 31 % regions) as u32),
-            location: LocationId((i * 17 % locations) as u32),
-        };
-        for i in 0..600 {
-            let s = state(i * 7 % 523);
-            *dense.get_or_insert(s, || 0) += i as u32;
-            *sparse.get_or_insert(s, || 0) += i as u32;
-            assert_eq!(dense.len(), sparse.len());
-        }
-        for i in 0..regions * locations {
-            let s = State {
-                region: RegionId((i / locations) as u32),
-                location: LocationId((i % locations) as u32),
-            };
-            assert_eq!(dense.get(s), sparse.get(s), "{s:?}");
-        }
-        assert!(dense.len() > 100 && dense.len() <= regions * locations);
     }
 }
