@@ -28,35 +28,58 @@ use std::collections::BinaryHeap;
 /// order never make it exceed the true cost.
 const SLACK: f64 = 1e-9;
 
+/// A soft deadline monitor: its index, deadline `b` and the travel times
+/// `T_β` to its target by region.
+pub(super) struct Deadline {
+    monitor: usize,
+    b: f64,
+    times: Vec<f64>,
+}
+
+/// The soft deadlines of the product's automaton with their travel times
+/// (one backward Dijkstra each over one reversed WTS).
+fn deadlines(p: &Product<'_>) -> Vec<Deadline> {
+    let targets: Vec<(usize, f64, &Beta)> = p
+        .tahd
+        .monitors
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| m.sub.part == Part::Soft && m.sub.class == Class::TemporallyBounded)
+        .filter_map(|(i, m)| match &m.sub.form {
+            Form::Eventually(b) | Form::Until(_, b) => Some((i, m.sub.b, b)),
+            _ => None,
+        })
+        .collect();
+    if targets.is_empty() {
+        return Vec::new();
+    }
+    let incoming = Incoming::of(p);
+    targets
+        .into_iter()
+        .map(|(monitor, b, target)| Deadline {
+            monitor,
+            b,
+            times: incoming.travel_times(p, target),
+        })
+        .collect()
+}
+
 /// The remaining-cost bound of one search (one `h`).
-pub(super) struct RemainingBound {
+pub(super) struct RemainingBound<'p> {
     h: f64,
-    /// Per soft deadline monitor: its index, deadline `b` and the travel
-    /// times to its target by region.
-    deadlines: Vec<(usize, f64, Vec<f64>)>,
+    deadlines: &'p [Deadline],
     /// Per location met: the deadlines (indices into `deadlines`) not
     /// `sat` there.
     pending: FxHashMap<u32, Vec<u32>>,
 }
 
-impl RemainingBound {
+impl<'p> RemainingBound<'p> {
     /// `None` when it would be 0 everywhere (`h = 0`, or no soft deadline).
-    pub(super) fn new(p: &Product<'_>, h: f64) -> Option<RemainingBound> {
+    pub(super) fn new(p: &'p Product<'_>, h: f64) -> Option<RemainingBound<'p>> {
         if h <= 0.0 {
             return None;
         }
-        let mut deadlines = Vec::new();
-        for (i, m) in p.tahd.monitors.iter().enumerate() {
-            let s = &m.sub;
-            if s.part != Part::Soft || s.class != Class::TemporallyBounded {
-                continue;
-            }
-            let target = match &s.form {
-                Form::Eventually(b) | Form::Until(_, b) => b,
-                _ => continue,
-            };
-            deadlines.push((i, s.b, travel_times(p, target)));
-        }
+        let deadlines = p.deadlines.get_or_init(|| deadlines(p));
         (!deadlines.is_empty()).then(|| RemainingBound {
             h,
             deadlines,
@@ -66,16 +89,16 @@ impl RemainingBound {
 
     /// The bound at region `r`, location `loc`, time `tau`.
     pub(super) fn at(&mut self, p: &Product<'_>, r: RegionId, loc: LocationId, tau: f64) -> f64 {
-        let deadlines = &self.deadlines;
+        let deadlines = self.deadlines;
         let pending = self.pending.entry(loc.0).or_insert_with(|| {
             let eval = p.tahd.eval(loc);
             (0..deadlines.len() as u32)
-                .filter(|&d| eval[deadlines[d as usize].0] != Eval::Sat)
+                .filter(|&d| eval[deadlines[d as usize].monitor] != Eval::Sat)
                 .collect()
         });
         let mut dc = 0.0;
         for &d in pending.iter() {
-            let (_, b, times) = &deadlines[d as usize];
+            let Deadline { b, times, .. } = &deadlines[d as usize];
             let arrive = tau + times[r.0 as usize];
             let late = arrive - tau.max(*b);
             dc += (late - SLACK * arrive.abs().max(1.0)).max(0.0);
@@ -84,47 +107,61 @@ impl RemainingBound {
     }
 }
 
-/// `T_β(r)` for every region: a Dijkstra backwards from the regions where
-/// `β` holds, over the WTS's durations (∞ where none is reachable).
-fn travel_times(p: &Product<'_>, target: &Beta) -> Vec<f64> {
-    let m = p.mission;
-    let n = m.regions.len();
-    // Incoming transitions by target region.
-    let mut first = vec![0usize; n + 1];
-    for t in &p.wts.transitions {
-        first[t.to.0 as usize + 1] += 1;
-    }
-    for i in 0..n {
-        first[i + 1] += first[i];
-    }
-    let mut at = first.clone();
-    let mut incoming = vec![(0u32, 0.0f64); p.wts.transitions.len()];
-    for t in &p.wts.transitions {
-        let slot = &mut at[t.to.0 as usize];
-        incoming[*slot] = (t.from.0, t.duration);
-        *slot += 1;
-    }
-    let mut dist = vec![f64::INFINITY; n];
-    let mut queue = BinaryHeap::new();
-    for (r, d) in dist.iter_mut().enumerate() {
-        if target.eval(&|q| m.holds(q, RegionId(r as u32))) {
-            *d = 0.0;
-            queue.push(Reverse((Time(0.0), r as u32)));
+/// The WTS's transitions by target region: `(source, duration)`.
+struct Incoming {
+    /// Where each target's entries start (`regions + 1` entries).
+    first: Vec<usize>,
+    edges: Vec<(u32, f64)>,
+}
+
+impl Incoming {
+    fn of(p: &Product<'_>) -> Incoming {
+        let n = p.mission.regions.len();
+        let mut first = vec![0usize; n + 1];
+        for t in &p.wts.transitions {
+            first[t.to.0 as usize + 1] += 1;
         }
-    }
-    while let Some(Reverse((Time(d), r))) = queue.pop() {
-        if d > dist[r as usize] {
-            continue;
+        for i in 0..n {
+            first[i + 1] += first[i];
         }
-        for &(from, duration) in &incoming[first[r as usize]..first[r as usize + 1]] {
-            let via = d + duration;
-            if via < dist[from as usize] {
-                dist[from as usize] = via;
-                queue.push(Reverse((Time(via), from)));
+        let mut at = first.clone();
+        let mut edges = vec![(0u32, 0.0f64); p.wts.transitions.len()];
+        for t in &p.wts.transitions {
+            let slot = &mut at[t.to.0 as usize];
+            edges[*slot] = (t.from.0, t.duration);
+            *slot += 1;
+        }
+        Incoming { first, edges }
+    }
+
+    /// `T_β(r)` for every region: a Dijkstra backwards from the regions
+    /// where `β` holds, over the WTS's durations (∞ where none is
+    /// reachable).
+    fn travel_times(&self, p: &Product<'_>, target: &Beta) -> Vec<f64> {
+        let m = p.mission;
+        let mut dist = vec![f64::INFINITY; m.regions.len()];
+        let mut queue = BinaryHeap::new();
+        for (r, d) in dist.iter_mut().enumerate() {
+            if target.eval(&|q| m.holds(q, RegionId(r as u32))) {
+                *d = 0.0;
+                queue.push(Reverse((Time(0.0), r as u32)));
             }
         }
+        while let Some(Reverse((Time(d), r))) = queue.pop() {
+            if d > dist[r as usize] {
+                continue;
+            }
+            let r = r as usize;
+            for &(from, duration) in &self.edges[self.first[r]..self.first[r + 1]] {
+                let via = d + duration;
+                if via < dist[from as usize] {
+                    dist[from as usize] = via;
+                    queue.push(Reverse((Time(via), from)));
+                }
+            }
+        }
+        dist
     }
-    dist
 }
 
 /// A finite time, ordered for the queue.

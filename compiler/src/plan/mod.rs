@@ -194,6 +194,11 @@ pub struct Product<'a> {
     pub from_here: Option<(RegionId, Vec<(RegionId, f64)>)>,
     /// Polled by the searches (never raised by default).
     pub cancel: crate::cancel::Cancel,
+    /// The soft deadlines' travel times of the exact search's bound
+    /// (`bound.rs`), computed by the first search that needs them: they
+    /// depend only on the WTS and the automaton, so re-plans and the
+    /// learner's values of `h` share them.
+    deadlines: std::sync::OnceLock<Vec<bound::Deadline>>,
 }
 
 /// The subformula's share of `T*` (§5): its lower bound, and for a `G` its
@@ -258,6 +263,7 @@ impl<'a> Product<'a> {
                 let steps = timing::first_steps(mission, wts, &lp, &x, agent.start, true);
                 (agent.start, steps)
             }),
+            deadlines: std::sync::OnceLock::new(),
         }
     }
 
