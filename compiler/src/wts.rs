@@ -96,62 +96,64 @@ impl Wts {
             Vec::new()
         };
         let mut map = BySource::new(m, &pairs);
-        {
-            if !pairs.is_empty() {
-                match NominalLoop::new(plant, m.simulation.dt) {
-                    None => diags.push(
-                        Diagnostic::new(
-                            Code::RankDeficientInput,
-                            plant.span,
-                            format!("`B` of dynamics `{}` does not have full row rank", plant.name),
-                        )
-                        .label("automatic transitions need B B^T invertible")
-                        .help("give durations with `transition A -> B : d;` and `adjacency explicit;`"),
-                    ),
-                    Some(lp) => {
-                        let mut budget = MAX_INTEGRATION_BUDGET;
-                        // The first unproven transition and how many there are.
-                        let (mut unproven, mut unproven_count) = (None, 0usize);
-                        // With `A = 0` the closed loop is translation
-                        // invariant: a transition's bound depends only on the
-                        // two boxes' half-widths and the offset of their
-                        // centres, which a grid repeats for every cell.
-                        let invariant = plant.a.iter().all(|v| *v == 0.0);
-                        let mut memo: rustc_hash::FxHashMap<
-                            [u64; 3 * MEMO_DIMENSIONS],
-                            Result<Bound, NoBound>,
-                        > = Default::default();
-                        'pairs: for (i, &(a, b)) in pairs.iter().enumerate() {
-                            if i % 256 == 0 && cancel.is_cancelled() {
-                                break 'pairs;
-                            }
-                            for (s, g) in [(a, b), (b, a)] {
-                                let bound = match geometry(m, s, g).filter(|_| invariant) {
-                                    Some(key) => *memo.entry(key).or_insert_with(|| {
-                                        transit_bound(m, &lp, (s, g), &mut budget)
-                                    }),
-                                    None => transit_bound(m, &lp, (s, g), &mut budget),
-                                };
-                                match bound {
-                                    Ok(bound) => {
-                                        if bound.path == Path::Leaves {
-                                            diags.push(corridor_warning(m, s, g, plant));
-                                            continue;
-                                        }
-                                        if !bound.proven || bound.path == Path::Unproven {
-                                            unproven = unproven.or(Some((s, g)));
-                                            unproven_count += 1;
-                                        }
-                                        let d = bound.samples.max(1) as f64 * m.simulation.dt;
-                                        map.push(Transition {
-                                            from: s,
-                                            to: g,
-                                            duration: d * m.overapprox,
-                                            source: Source::Auto,
-                                        });
+        if !pairs.is_empty() {
+            match NominalLoop::new(plant, m.simulation.dt) {
+                None => diags.push(
+                    Diagnostic::new(
+                        Code::RankDeficientInput,
+                        plant.span,
+                        format!(
+                            "`B` of dynamics `{}` does not have full row rank",
+                            plant.name
+                        ),
+                    )
+                    .label("automatic transitions need B B^T invertible")
+                    .help("give durations with `transition A -> B : d;` and `adjacency explicit;`"),
+                ),
+                Some(lp) => {
+                    let mut budget = MAX_INTEGRATION_BUDGET;
+                    // The first unproven transition and how many there are.
+                    let (mut unproven, mut unproven_count) = (None, 0usize);
+                    // With `A = 0` the closed loop is translation
+                    // invariant: a transition's bound depends only on the
+                    // two boxes' half-widths and the offset of their
+                    // centres, which a grid repeats for every cell.
+                    let invariant = plant.a.iter().all(|v| *v == 0.0);
+                    let mut memo: rustc_hash::FxHashMap<
+                        [u64; 3 * MEMO_DIMENSIONS],
+                        Result<Bound, NoBound>,
+                    > = Default::default();
+                    'pairs: for (i, &(a, b)) in pairs.iter().enumerate() {
+                        if i % 256 == 0 && cancel.is_cancelled() {
+                            break 'pairs;
+                        }
+                        for (s, g) in [(a, b), (b, a)] {
+                            let bound = match geometry(m, s, g).filter(|_| invariant) {
+                                Some(key) => *memo
+                                    .entry(key)
+                                    .or_insert_with(|| transit_bound(m, &lp, (s, g), &mut budget)),
+                                None => transit_bound(m, &lp, (s, g), &mut budget),
+                            };
+                            match bound {
+                                Ok(bound) => {
+                                    if bound.path == Path::Leaves {
+                                        diags.push(corridor_warning(m, s, g, plant));
+                                        continue;
                                     }
-                                    Err(NoBound::Budget) => {
-                                        diags.push(
+                                    if !bound.proven || bound.path == Path::Unproven {
+                                        unproven = unproven.or(Some((s, g)));
+                                        unproven_count += 1;
+                                    }
+                                    let d = bound.samples.max(1) as f64 * m.simulation.dt;
+                                    map.push(Transition {
+                                        from: s,
+                                        to: g,
+                                        duration: d * m.overapprox,
+                                        source: Source::Auto,
+                                    });
+                                }
+                                Err(NoBound::Budget) => {
+                                    diags.push(
                                             Diagnostic::new(
                                                 Code::IntegrationBudget,
                                                 plant.span,
@@ -162,17 +164,16 @@ impl Wts {
                                             )
                                             .help("raise `u_max` so the nominal controller is not saturated, or give the transitions explicitly"),
                                         );
-                                        break 'pairs;
-                                    }
-                                    Err(NoBound::Unreachable) => {
-                                        diags.push(unreachable_warning(m, s, g, plant))
-                                    }
+                                    break 'pairs;
+                                }
+                                Err(NoBound::Unreachable) => {
+                                    diags.push(unreachable_warning(m, s, g, plant))
                                 }
                             }
                         }
-                        if let Some((s, g)) = unproven {
-                            diags.push(unproven_warning(m, s, g, plant, unproven_count));
-                        }
+                    }
+                    if let Some((s, g)) = unproven {
+                        diags.push(unproven_warning(m, s, g, plant, unproven_count));
                     }
                 }
             }
@@ -382,10 +383,8 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
         let (x, y) = (block_of[a.0 as usize], block_of[b.0 as usize]);
         x == NONE || x != y
     });
-    outer.sort_unstable();
-    outer.dedup();
-    // Pairs inside the blocks, made in order: cells ascending, and per
-    // cell the neighbours above it by increasing stride.
+    // Pairs inside the blocks: each cell with its neighbour above it on
+    // every axis.
     let inner: usize = m
         .grids
         .iter()
@@ -413,41 +412,10 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
             }
         }
     }
-    if !pairs.is_sorted() {
-        pairs.sort_unstable();
-    }
-    merge_sorted(pairs, outer)
-}
-
-/// The sorted union of two sorted lists without duplicates.
-fn merge_sorted<T: Ord + Copy>(a: Vec<T>, b: Vec<T>) -> Vec<T> {
-    if b.is_empty() {
-        return a;
-    }
-    let mut out = Vec::with_capacity(a.len() + b.len());
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() || j < b.len() {
-        let next = match (a.get(i), b.get(j)) {
-            (Some(&x), Some(&y)) if x <= y => {
-                i += 1;
-                j += usize::from(x == y);
-                x
-            }
-            (Some(_), Some(&y)) | (None, Some(&y)) => {
-                j += 1;
-                y
-            }
-            (Some(&x), None) => {
-                i += 1;
-                x
-            }
-            (None, None) => break,
-        };
-        if out.last() != Some(&next) {
-            out.push(next);
-        }
-    }
-    out
+    pairs.append(&mut outer);
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
 }
 
 /// The pairs `(below, above)` of the regions `among` sharing a facet of
