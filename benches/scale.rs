@@ -9,6 +9,9 @@
 //! binary (an older build) for a ratio in the same run. Run with
 //! `cargo bench --bench scale`.
 
+#[path = "../compiler/benches/common/occupancy.rs"]
+mod occupancy;
+
 use std::process::Command;
 use std::time::Instant;
 
@@ -89,37 +92,15 @@ simulation {{ dt = 0.001; horizon = 100; }}
     )
 }
 
-/// A `map` mission over an `n`×`n` occupancy map written beside it: a
-/// border wall and a wall every 200 pixels with a door, 5 cm a pixel.
+/// The map mission of `occupancy.rs` for an `n`×`n` map, written with
+/// its image and YAML into `dir`.
 fn map_files(dir: &std::path::Path, n: usize) -> std::io::Result<std::path::PathBuf> {
-    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
-    for y in 0..n {
-        for x in 0..n {
-            let border = x == 0 || y == 0 || x + 1 == n || y + 1 == n;
-            let wall = x % 200 == 100 && y % 200 > 20;
-            pgm.push(if border || wall { 0 } else { 254 });
-        }
-    }
-    std::fs::write(dir.join(format!("map{n}.pgm")), pgm)?;
-    std::fs::write(
-        dir.join(format!("map{n}.yaml")),
-        format!(
-            "image: map{n}.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n\
-             occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n"
-        ),
-    )?;
-    let file = dir.join(format!("map{n}.mission"));
-    std::fs::write(
-        &file,
-        format!(
-            "mission m;\nmap m {{ file = \"map{n}.yaml\"; occupied = red; }}\nadjacency auto;\n\
-             label dock = m_{e}_{e};\n\
-             dynamics rover {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 20; }}\n\
-             agent scout {{ dynamics rover; start m_3_3; hard: G !red; soft: F <= 60 dock; }}\n\
-             simulation {{ dt = 0.005; horizon = 20; }}\n",
-            e = n - 5
-        ),
-    )?;
+    let stem = format!("map{n}");
+    let (text, pgm, yaml) = occupancy::occupancy_mission(n, &stem);
+    std::fs::write(dir.join(format!("{stem}.pgm")), pgm)?;
+    std::fs::write(dir.join(format!("{stem}.yaml")), yaml)?;
+    let file = dir.join(format!("{stem}.mission"));
+    std::fs::write(&file, text)?;
     Ok(file)
 }
 
@@ -188,10 +169,36 @@ fn both(bin: &str, file: &std::path::Path, text: &str) -> Option<(Run, Run)> {
         println!("cannot write {}: {e}", file.display());
         return None;
     }
+    Some(plan_both(bin, file))
+}
+
+/// Plans `file` with the paper search, then the exact one.
+fn plan_both(bin: &str, file: &std::path::Path) -> (Run, Run) {
     let f = file.to_string_lossy().to_string();
     let paper = run(bin, &["plan", "--search", "paper", &f]);
     let exact = run(bin, &["plan", "--search", "exact", &f]);
-    Some((paper, exact))
+    (paper, exact)
+}
+
+/// The line under a row for the same file planned by the baseline binary,
+/// if one is given: its times as ratios to this binary's `(paper, exact)`.
+fn baseline_line(file: &std::path::Path, (paper, exact): (&Run, &Run)) {
+    if let Some((bp, be)) = baseline().map(|b| plan_both(&b, file)) {
+        println!(
+            "{:>10} baseline: paper {} s ({:.2}× this), exact {} s ({:.2}× this), exact {} MiB",
+            "",
+            secs(&bp),
+            bp.seconds / paper.seconds,
+            secs(&be),
+            be.seconds / exact.seconds,
+            mib(&be)
+        );
+    }
+}
+
+/// A run's peak memory in MiB, `-` when unknown.
+fn mib(r: &Run) -> String {
+    r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"))
 }
 
 /// A run's seconds, in parentheses when it failed.
@@ -222,13 +229,10 @@ fn main() {
         .into_iter()
         .filter(|&n| n <= max)
     {
-        let Some((paper, exact)) = both(bin, &dir.join(format!("grid{n}.mission")), &mission(n))
-        else {
+        let file = dir.join(format!("grid{n}.mission"));
+        let Some((paper, exact)) = both(bin, &file, &mission(n)) else {
             return;
         };
-        let mib = |r: &Run| r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"));
-        let base =
-            baseline().and_then(|b| both(&b, &dir.join(format!("grid{n}.mission")), &mission(n)));
         println!(
             "{:>10} {:>10} {:>12} {:>10} {:>10} {:>10} {:>10}",
             format!("{n}×{n}"),
@@ -239,17 +243,7 @@ fn main() {
             secs(&exact),
             mib(&exact)
         );
-        if let Some((bp, be)) = base {
-            println!(
-                "{:>10} baseline: paper {} s ({:.2}× this), exact {} s ({:.2}× this), exact {} MiB",
-                "",
-                secs(&bp),
-                bp.seconds / paper.seconds,
-                secs(&be),
-                be.seconds / exact.seconds,
-                mib(&be)
-            );
-        }
+        baseline_line(&file, (&paper, &exact));
         if n == 200 {
             let peer = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/peer/peer.py");
             let p = run("python3", &[peer, "200", "0.01"]);
@@ -289,16 +283,7 @@ fn main() {
             secs(&exact),
             exact.seconds / paper.seconds
         );
-        if let Some((bp, be)) = baseline().and_then(|b| both(&b, &file, &deadlines(n, k))) {
-            println!(
-                "{:>10} baseline: paper {} s ({:.2}× this), exact {} s ({:.2}× this)",
-                "",
-                secs(&bp),
-                bp.seconds / paper.seconds,
-                secs(&be),
-                be.seconds / exact.seconds
-            );
-        }
+        baseline_line(&file, (&paper, &exact));
     }
     println!();
     println!(
@@ -315,7 +300,6 @@ fn main() {
         };
         let f = file.to_string_lossy().to_string();
         let r = run(bin, &["check", &f]);
-        let mib = |r: &Run| r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"));
         println!(
             "{:>10} {:>12} {:>10} {:>10}",
             format!("{n}×{n}"),

@@ -10,6 +10,8 @@
 
 use std::time::Instant;
 
+#[path = "common/occupancy.rs"]
+mod occupancy;
 #[path = "common/partition.rs"]
 mod partition;
 use partition::mission;
@@ -55,7 +57,7 @@ fn main() {
         "map", "cells", "load ms", "check ms"
     );
     for n in [1000usize, 2000] {
-        let (text, pgm, yaml) = map_mission(n);
+        let (text, pgm, yaml) = occupancy::occupancy_mission(n, "map");
         let files = move |rel: &str| match rel {
             "map.pgm" => Ok(pgm.clone()),
             "map.yaml" => Ok(yaml.clone().into_bytes()),
@@ -90,28 +92,4 @@ fn main() {
             whole * 1e3
         );
     }
-}
-
-/// A mission on an `n`×`n` occupancy map (border wall, a wall every 200
-/// pixels with a door), its PGM and its YAML.
-fn map_mission(n: usize) -> (String, Vec<u8>, String) {
-    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
-    for y in 0..n {
-        for x in 0..n {
-            let wall =
-                x == 0 || y == 0 || x + 1 == n || y + 1 == n || (x % 200 == 100 && y % 200 > 20);
-            pgm.push(if wall { 0 } else { 254 });
-        }
-    }
-    let yaml = "image: map.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n\
-                occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n"
-        .to_string();
-    let text = format!(
-        "mission m;\nmap m {{ file = \"map.yaml\"; occupied = red; }}\nadjacency auto;\n\
-         label dock = m_{e}_{e};\n\
-         dynamics rover {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 20; }}\n\
-         agent scout {{ dynamics rover; start m_3_3; hard: G !red; soft: F <= 60 dock; }}\n",
-        e = n - 5
-    );
-    (text, pgm, yaml)
 }
