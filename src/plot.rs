@@ -84,7 +84,7 @@ pub(crate) fn role(m: &CheckedMission, r: RegionId) -> Role {
 }
 
 fn centre(m: &CheckedMission, r: RegionId) -> (f64, f64) {
-    let reg = &m.regions[r.0 as usize];
+    let reg = &m.regions.get(r.0 as usize);
     (
         (reg.min[0] + reg.max[0]) / 2.0,
         (reg.min[1] + reg.max[1]) / 2.0,
@@ -94,7 +94,7 @@ fn centre(m: &CheckedMission, r: RegionId) -> (f64, f64) {
 /// A point of a region's box, `(fx, fy)` of the way from its centre to its
 /// upper corner (negative: towards the lower one).
 fn offset(m: &CheckedMission, r: RegionId, (fx, fy): (f64, f64)) -> (f64, f64) {
-    let reg = &m.regions[r.0 as usize];
+    let reg = &m.regions.get(r.0 as usize);
     let (cx, cy) = centre(m, r);
     (
         cx + fx * (reg.max[0] - reg.min[0]) / 2.0,

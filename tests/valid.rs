@@ -44,7 +44,7 @@ fn labels_union_and_inline_labels() {
     let m = ok("region a = box [0] .. [1] label red, hot;\nregion b = box [1] .. [2];\nlabel red = b;\nlabel red = a;");
     let red = m.labels.iter().find(|l| l.name == "red").unwrap();
     assert_eq!(red.regions.len(), 2);
-    assert_eq!(m.regions[0].labels.len(), 2);
+    assert_eq!(m.regions.get(0).labels.len(), 2);
 }
 
 #[test]

@@ -461,7 +461,7 @@ pub fn wts_text(m: &CheckedMission, w: &Wts, plant: &str) -> String {
             out,
             "  {} {{{}}} [{}] .. [{}]",
             r.name,
-            region_labels(m, r).join(", "),
+            region_labels(m, &r).join(", "),
             v(&r.min),
             v(&r.max)
         );
@@ -471,8 +471,8 @@ pub fn wts_text(m: &CheckedMission, w: &Wts, plant: &str) -> String {
         let _ = writeln!(
             out,
             "  {} -> {} : {:.6} ({})",
-            m.regions[t.from.0 as usize].name,
-            m.regions[t.to.0 as usize].name,
+            m.regions.get(t.from.0 as usize).name,
+            m.regions.get(t.to.0 as usize).name,
             t.duration,
             t.source.as_str()
         );
@@ -487,7 +487,7 @@ pub fn wts_dot(m: &CheckedMission, w: &Wts) -> String {
         let _ = writeln!(
             out,
             "  s{i} [label=\"{}\"];",
-            dot_label(&region_labels(m, r))
+            dot_label(&region_labels(m, &r))
         );
     }
     for t in &w.transitions {
@@ -511,13 +511,13 @@ pub fn wts_json(m: &CheckedMission, w: &Wts) -> Json {
     let states: Vec<Json> = m
         .regions
         .iter()
-        .map(|r| json!({"name": r.name, "labels": region_labels(m, r), "box": {"min": r.min, "max": r.max}}))
+        .map(|r| json!({"name": r.name, "labels": region_labels(m, &r), "box": {"min": r.min, "max": r.max}}))
         .collect();
     let transitions: Vec<Json> = w
         .transitions
         .iter()
         .map(|t| {
-            json!({"from": m.regions[t.from.0 as usize].name, "to": m.regions[t.to.0 as usize].name,
+            json!({"from": m.regions.get(t.from.0 as usize).name, "to": m.regions.get(t.to.0 as usize).name,
                    "duration": t.duration, "source": t.source.as_str()})
         })
         .collect();
@@ -530,7 +530,7 @@ pub fn wts_json(m: &CheckedMission, w: &Wts) -> Json {
 pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &str) -> String {
     let q_t: std::collections::HashSet<State> = g.q_t(t).into_iter().collect();
     let gr = &g.graph;
-    let name = |s: &State| &m.regions[s.region.0 as usize].name;
+    let name = |s: &State| m.regions.name(s.region.0 as usize);
     match format {
         "json" => {
             let states: Vec<Json> = gr

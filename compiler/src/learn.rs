@@ -94,7 +94,7 @@ pub fn follow(
         .initial()
         .ok_or("the start region violates the hard specification")?;
     let m = product.mission;
-    let name = |r: RegionId| m.regions[r.0 as usize].name.clone();
+    let name = |r: RegionId| m.regions.get(r.0 as usize).name.clone();
     let Some((&first, rest)) = regions.split_first() else {
         return Err("the followed run is empty".into());
     };

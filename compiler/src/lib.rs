@@ -16,6 +16,7 @@ pub mod mitl;
 pub mod model;
 pub mod overlap;
 pub mod plan;
+pub mod regions;
 pub mod suggest;
 pub mod tahd;
 pub mod timing;

@@ -117,11 +117,17 @@ pub fn cell_index(counts: &[usize], indices: &[usize]) -> Option<usize> {
     Some(index)
 }
 
+/// Cut point `i` of `count` slabs of `lo .. hi`: where cell `i` of a
+/// grid's axis begins (and cell `i - 1` ends).
+pub fn grid_edge(lo: f64, hi: f64, count: usize, i: usize) -> f64 {
+    lo + (hi - lo) * i as f64 / count as f64
+}
+
 /// The box of a grid cell: the grid's box `lo .. hi` cut into `counts`
 /// slabs per axis, the cell at 0-based `index` along each axis (all four of
 /// the same length).
 pub fn cell_box(lo: &[f64], hi: &[f64], counts: &[usize], index: &[usize]) -> (Corner, Corner) {
-    let at = |k: usize, i: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / counts[k] as f64;
+    let at = |k: usize, i: usize| grid_edge(lo[k], hi[k], counts[k], i);
     (
         (0..counts.len()).map(|k| at(k, index[k])).collect(),
         (0..counts.len()).map(|k| at(k, index[k] + 1)).collect(),
@@ -132,20 +138,9 @@ pub fn cell_box(lo: &[f64], hi: &[f64], counts: &[usize], index: &[usize]) -> (C
 /// of millions of cells allocates nothing per cell for them).
 pub type Corner = smallvec::SmallVec<[f64; 3]>;
 
-/// An axis-aligned box region.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Region {
-    /// Its name (`cell_2_3` for grid cells), inline up to 24 bytes.
-    pub name: compact_str::CompactString,
-    /// Minimum corner.
-    pub min: Corner,
-    /// Maximum corner.
-    pub max: Corner,
-    /// Labels that hold in it, sorted.
-    pub labels: Vec<LabelId>,
-    /// Where it was declared (the grid item for cells).
-    pub span: Span,
-}
+pub use crate::regions::{CellBlock, Region, Regions};
+/// Region names (inline up to 24 bytes).
+pub use compact_str::CompactString;
 
 /// A label and the regions it holds in.
 #[derive(Clone, Debug, PartialEq)]
@@ -310,7 +305,7 @@ pub struct CheckedMission {
     /// Dimension of every box (0 when there are no regions).
     pub dimension: usize,
     /// Regions, in declaration order (grid cells in `i, j, …` order).
-    pub regions: Vec<Region>,
+    pub regions: Regions,
     /// Labels, in order of first declaration.
     pub labels: Vec<Label>,
     /// Explicit transitions (`<->` gives two).
@@ -377,10 +372,10 @@ impl GridBlock {
 
 impl CheckedMission {
     /// The name of a proposition.
-    pub fn prop_name(&self, p: Prop) -> &str {
+    pub fn prop_name(&self, p: Prop) -> std::borrow::Cow<'_, str> {
         match p {
-            Prop::Region(r) => &self.regions[r.0 as usize].name,
-            Prop::Label(l) => &self.labels[l.0 as usize].name,
+            Prop::Region(r) => self.regions.name(r.0 as usize).into(),
+            Prop::Label(l) => self.labels[l.0 as usize].name.as_str().into(),
         }
     }
 
@@ -388,7 +383,7 @@ impl CheckedMission {
     pub fn holds(&self, p: Prop, r: RegionId) -> bool {
         match p {
             Prop::Region(q) => q == r,
-            Prop::Label(l) => self.regions[r.0 as usize].labels.binary_search(&l).is_ok(),
+            Prop::Label(l) => self.regions.labels(r.0 as usize).binary_search(&l).is_ok(),
         }
     }
 }

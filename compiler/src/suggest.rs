@@ -10,13 +10,16 @@ pub const MAX_SUGGEST_BYTES: usize = 256;
 /// alignment: a swap of two neighbouring characters is one edit, as in
 /// `lba` for `lab`), if it is close enough to be a plausible typo (at most a
 /// third of the name's length, and at least one edit allowed).
-pub fn closest<'a>(wanted: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+/// The candidates may be borrowed (`&str`) or computed (a grid cell's
+/// name).
+pub fn closest<S: AsRef<str>>(wanted: &str, candidates: impl IntoIterator<Item = S>) -> Option<S> {
     if wanted.len() > MAX_SUGGEST_BYTES {
         return None;
     }
     let limit = (wanted.chars().count() / 3).max(1);
-    let mut best: Option<(usize, &str)> = None;
-    for c in candidates {
+    let mut best: Option<(usize, S)> = None;
+    for s in candidates {
+        let c = s.as_ref();
         if c == wanted {
             continue;
         }
@@ -25,8 +28,12 @@ pub fn closest<'a>(wanted: &str, candidates: impl IntoIterator<Item = &'a str>) 
             continue;
         }
         let d = strsim::osa_distance(wanted, c);
-        if d <= limit && best.is_none_or(|(bd, bc)| (d, c) < (bd, bc)) {
-            best = Some((d, c));
+        if d <= limit
+            && best
+                .as_ref()
+                .is_none_or(|(bd, bc)| (d, c) < (*bd, bc.as_ref()))
+        {
+            best = Some((d, s));
         }
     }
     best.map(|(_, c)| c)

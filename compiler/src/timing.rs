@@ -184,7 +184,7 @@ impl<'a> NominalLoop<'a> {
         x: &DVector<f64>,
         hub: &mut bool,
     ) -> DVector<f64> {
-        if !*hub && scaled_distance(&m.regions[here.0 as usize], x) <= HUB {
+        if !*hub && scaled_distance(&m.regions.get(here.0 as usize), x) <= HUB {
             *hub = true;
         }
         if *hub {
@@ -205,7 +205,10 @@ impl<'a> NominalLoop<'a> {
         mut hub: bool,
         cap: usize,
     ) -> Transit {
-        let (rh, rn) = (&m.regions[here.0 as usize], &m.regions[next.0 as usize]);
+        let (rh, rn) = (
+            &m.regions.get(here.0 as usize),
+            &m.regions.get(next.0 as usize),
+        );
         let mut x = x.clone();
         for n in 1..=cap {
             let c = Self::target(m, here, next, &x, &mut hub);
@@ -478,7 +481,7 @@ pub fn transit_bound(
     budget: &mut usize,
 ) -> Result<Bound, NoBound> {
     let plant = lp.ctl.plant();
-    let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
+    let (rs, rg) = (&m.regions.get(s.0 as usize), &m.regions.get(g.0 as usize));
     let (ws, wg) = (half_widths(rs), half_widths(rg));
     let (cs, cg) = (center(m, s), center(m, g));
     let dt = lp.disc.dt;
@@ -561,12 +564,12 @@ pub fn transit_bound(
 mod tests {
     use super::*;
 
-    fn region(min: [f64; 2], max: [f64; 2]) -> Region {
+    fn region(min: [f64; 2], max: [f64; 2]) -> Region<'static> {
         Region {
             name: Default::default(),
             min: min.into_iter().collect(),
             max: max.into_iter().collect(),
-            labels: Vec::new(),
+            labels: &[],
             span: Default::default(),
         }
     }

@@ -11,7 +11,7 @@
 //! multiplied by the mission's `overapprox`. A transition whose closed loop
 //! is shown to leave `π_s ∪ π_g` is left out.
 
-use crate::model::{CheckedMission, Dynamics, RegionId};
+use crate::model::{CheckedMission, Corner, Dynamics, RegionId};
 use crate::timing::{transit_bound, Bound, NoBound, NominalLoop, Path};
 use missionc_diagnostics::{Code, Diagnostic};
 use nalgebra::{DMatrix, DVector};
@@ -271,14 +271,18 @@ const MEMO_DIMENSIONS: usize = 4;
 /// `s`'s, as bits: all a transition's bound depends on when `A = 0`.
 /// `None` past [`MEMO_DIMENSIONS`].
 fn geometry(m: &CheckedMission, s: RegionId, g: RegionId) -> Option<[u64; 3 * MEMO_DIMENSIONS]> {
-    let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
-    if rs.min.len() > MEMO_DIMENSIONS {
+    let (rs, rg) = (
+        m.regions.bounds(s.0 as usize),
+        m.regions.bounds(g.0 as usize),
+    );
+    if rs.0.len() > MEMO_DIMENSIONS {
         return None;
     }
-    let half = |r: &crate::model::Region, k: usize| (r.max[k] - r.min[k]) / 2.0;
-    let centre = |r: &crate::model::Region, k: usize| (r.max[k] + r.min[k]) / 2.0;
+    let half = |r: &(Corner, Corner), k: usize| (r.1[k] - r.0[k]) / 2.0;
+    let centre = |r: &(Corner, Corner), k: usize| (r.1[k] + r.0[k]) / 2.0;
+    let (rs, rg) = (&rs, &rg);
     let mut key = [0u64; 3 * MEMO_DIMENSIONS];
-    for k in 0..rs.min.len() {
+    for k in 0..rs.0.len() {
         key[3 * k] = half(rs, k).to_bits();
         key[3 * k + 1] = half(rg, k).to_bits();
         key[3 * k + 2] = (centre(rg, k) - centre(rs, k)).to_bits();
@@ -287,7 +291,7 @@ fn geometry(m: &CheckedMission, s: RegionId, g: RegionId) -> Option<[u64; 3 * ME
 }
 
 fn corridor_warning(m: &CheckedMission, s: RegionId, g: RegionId, plant: &Dynamics) -> Diagnostic {
-    let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
+    let (rs, rg) = (&m.regions.get(s.0 as usize), &m.regions.get(g.0 as usize));
     Diagnostic::new(
         Code::LeavesCorridor,
         rs.span,
@@ -309,7 +313,7 @@ fn unproven_warning(
     plant: &Dynamics,
     count: usize,
 ) -> Diagnostic {
-    let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
+    let (rs, rg) = (&m.regions.get(s.0 as usize), &m.regions.get(g.0 as usize));
     Diagnostic::new(
         Code::DurationUnproven,
         plant.span,
@@ -329,7 +333,7 @@ fn unreachable_warning(
     g: RegionId,
     plant: &Dynamics,
 ) -> Diagnostic {
-    let (rs, rg) = (&m.regions[s.0 as usize], &m.regions[g.0 as usize]);
+    let (rs, rg) = (&m.regions.get(s.0 as usize), &m.regions.get(g.0 as usize));
     Diagnostic::new(
         Code::TransitionUnreachable,
         rs.span,
@@ -423,23 +427,23 @@ fn facet_pairs(m: &CheckedMission) -> Vec<(RegionId, RegionId)> {
 fn by_geometry(m: &CheckedMission, among: &[usize]) -> Vec<(RegionId, RegionId)> {
     let n = m.dimension;
     let mut pairs = Vec::new();
-    // Corner slices for the many-dimensional matching, only when it runs.
-    let (mins, maxs): (Vec<&[f64]>, Vec<&[f64]>) = if n >= 3 {
-        m.regions
-            .iter()
-            .map(|r| (r.min.as_slice(), r.max.as_slice()))
-            .unzip()
+    // Corners for the many-dimensional matching, only when it runs.
+    let boxes: Vec<(Corner, Corner)> = if n >= 3 {
+        (0..m.regions.len()).map(|i| m.regions.bounds(i)).collect()
     } else {
-        Default::default()
+        Vec::new()
     };
+    let mins: Vec<&[f64]> = boxes.iter().map(|b| b.0.as_slice()).collect();
+    let maxs: Vec<&[f64]> = boxes.iter().map(|b| b.1.as_slice()).collect();
+    let bx = |i: usize| m.regions.bounds(i);
     for k in 0..n {
         // Boxes by the hyperplane of their upper and lower face on axis k.
         let mut upper: rustc_hash::FxHashMap<u64, Vec<usize>> = Default::default();
         let mut lower: rustc_hash::FxHashMap<u64, Vec<usize>> = Default::default();
         for &i in among {
-            let r = &m.regions[i];
-            upper.entry(key(r.max[k])).or_default().push(i);
-            lower.entry(key(r.min[k])).or_default().push(i);
+            let (min, max) = bx(i);
+            upper.entry(key(max[k])).or_default().push(i);
+            lower.entry(key(min[k])).or_default().push(i);
         }
         let j = if n > 1 { (k + 1) % n } else { k };
         for (plane, below) in &upper {
@@ -465,23 +469,26 @@ fn by_geometry(m: &CheckedMission, among: &[usize]) -> Vec<(RegionId, RegionId)>
                 continue;
             }
             // Match by a sort on axis j, then check the remaining axes.
-            let mut bs: Vec<usize> = above.clone();
-            bs.sort_by(|&x, &y| m.regions[x].min[j].total_cmp(&m.regions[y].min[j]));
-            let reach = bs
+            let mut bs: Vec<(usize, Corner, Corner)> = above
                 .iter()
-                .map(|&b| m.regions[b].max[j] - m.regions[b].min[j])
-                .fold(0.0, f64::max);
+                .map(|&b| {
+                    let (min, max) = bx(b);
+                    (b, min, max)
+                })
+                .collect();
+            bs.sort_by(|x, y| x.1[j].total_cmp(&y.1[j]));
+            let reach = bs.iter().map(|b| b.2[j] - b.1[j]).fold(0.0, f64::max);
             for &a in below {
-                let ra = &m.regions[a];
-                let from = bs.partition_point(|&b| m.regions[b].min[j] < ra.min[j] - reach);
-                for &b in &bs[from..] {
-                    let rb = &m.regions[b];
-                    if rb.min[j] >= ra.max[j] {
+                let (amin, amax) = bx(a);
+                let from = bs.partition_point(|b| b.1[j] < amin[j] - reach);
+                for (b, bmin, bmax) in &bs[from..] {
+                    let b = *b;
+                    if bmin[j] >= amax[j] {
                         break;
                     }
                     let shares = (0..n)
                         .filter(|&q| q != k)
-                        .all(|q| overlap_open(ra.min[q], ra.max[q], rb.min[q], rb.max[q]));
+                        .all(|q| overlap_open(amin[q], amax[q], bmin[q], bmax[q]));
                     if shares {
                         pairs.push((RegionId(a as u32), RegionId(b as u32)));
                     }
@@ -501,11 +508,8 @@ pub struct Controller<'a> {
 
 /// The centre of a region's box.
 pub fn center(m: &CheckedMission, r: RegionId) -> DVector<f64> {
-    let reg = &m.regions[r.0 as usize];
-    DVector::from_iterator(
-        reg.min.len(),
-        reg.min.iter().zip(&reg.max).map(|(a, b)| (a + b) / 2.0),
-    )
+    let (min, max) = m.regions.bounds(r.0 as usize);
+    DVector::from_iterator(min.len(), min.iter().zip(&max).map(|(a, b)| (a + b) / 2.0))
 }
 
 impl<'a> Controller<'a> {

@@ -141,10 +141,10 @@ fn a_mission_on_a_map_plans_through_the_door() {
         missionc_compiler::plan::Search::Exact,
     )
     .unwrap();
-    let names: Vec<&str> = plan
+    let names: Vec<_> = plan
         .steps
         .iter()
-        .map(|s| m.regions[s.state.region.0 as usize].name.as_str())
+        .map(|s| m.regions.name(s.state.region.0 as usize))
         .collect();
     // Through the door: column 7 (x = 6) at rows 3..5 from the top, that is
     // J = 5 or 6 from the bottom.
@@ -287,7 +287,7 @@ fn a_second_image_labels_the_cells_holding_its_marked_pixels() {
             .collect();
         let got: std::collections::BTreeSet<String> = (0..m.regions.len())
             .filter(|&r| holds(&m, "kitchen", r))
-            .map(|r| m.regions[r].name.to_string())
+            .map(|r| m.regions.get(r).name.to_string())
             .collect();
         assert_eq!(got, expected, "merge {merge}");
     }

@@ -47,7 +47,7 @@ fn plan(m: &CheckedMission, h: f64, search: Search) -> Plan {
 fn names(m: &CheckedMission, p: &Plan) -> Vec<String> {
     p.steps
         .iter()
-        .map(|s| m.regions[s.state.region.0 as usize].name.to_string())
+        .map(|s| m.regions.get(s.state.region.0 as usize).name.to_string())
         .collect()
 }
 
@@ -484,9 +484,9 @@ fn q_t_holds_the_states_that_cannot_reach_acceptance() {
         .materialise(product.initial().unwrap(), 0.5)
         .unwrap();
     let q_t = g.q_t_timed(&tahd);
-    let regions: Vec<&str> = q_t
+    let regions: Vec<_> = q_t
         .iter()
-        .map(|(s, _)| m.regions[s.region.0 as usize].name.as_str())
+        .map(|(s, _)| m.regions.name(s.region.0 as usize))
         .collect();
     assert_eq!(regions, ["trap"]);
     assert!((q_t[0].1 - 1.0).abs() < EPS, "entered at 1 at the earliest");

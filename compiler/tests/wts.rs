@@ -12,7 +12,7 @@ fn mission(body: &str) -> CheckedMission {
 }
 
 fn pairs(m: &CheckedMission, w: &Wts) -> Vec<(String, String, Source)> {
-    let name = |r: missionc_compiler::model::RegionId| m.regions[r.0 as usize].name.to_string();
+    let name = |r: missionc_compiler::model::RegionId| m.regions.get(r.0 as usize).name.to_string();
     w.transitions
         .iter()
         .map(|t| (name(t.from), name(t.to), t.source))
@@ -105,7 +105,7 @@ fn explicit_transitions_add_and_override() {
     let ab = w
         .transitions
         .iter()
-        .find(|t| m.regions[t.from.0 as usize].name == "a")
+        .find(|t| m.regions.get(t.from.0 as usize).name == "a")
         .unwrap();
     assert_eq!((ab.duration, ab.source), (0.25, Source::Explicit));
     assert!(got.contains(&("b".into(), "a".into(), Source::Auto)));

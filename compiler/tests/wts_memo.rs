@@ -30,9 +30,11 @@ dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = {u_max}; gain 
         let b = transit_bound(&m, &lp, (t.from, t.to), &mut budget).unwrap();
         let want = b.samples.max(1) as f64 * m.simulation.dt * m.overapprox;
         assert_eq!(
-            t.duration, want,
+            t.duration,
+            want,
             "{} -> {}",
-            m.regions[t.from.0 as usize].name, m.regions[t.to.0 as usize].name
+            m.regions.get(t.from.0 as usize).name,
+            m.regions.get(t.to.0 as usize).name
         );
         auto += 1;
     }

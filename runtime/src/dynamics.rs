@@ -12,10 +12,7 @@ pub use missionc_compiler::timing::{inside, Discretised};
 /// first declared wins). A linear scan: the runtime asks about the current
 /// and next region first and only falls back to this.
 pub fn locate(m: &CheckedMission, x: &DVector<f64>) -> Option<RegionId> {
-    m.regions
-        .iter()
-        .position(|r| inside(r, x))
-        .map(|i| RegionId(i as u32))
+    m.regions.locate(x.as_slice())
 }
 
 #[cfg(test)]

@@ -58,7 +58,10 @@ pub fn box_gap(lo1: &[f64], hi1: &[f64], lo2: &[f64], hi2: &[f64]) -> f64 {
 /// `d_t = min dist(x, (q, t))` over the `Q_T^t` states (§10): the distance to
 /// the box of `q`'s region if it can still be entered in time (`t_0 +
 /// d(π_0, π_q) > t`, given here as `reachable_by`), else ∞.
-pub fn d_t<'a>(x: &DVector<f64>, forbidden: impl IntoIterator<Item = (&'a Region, bool)>) -> f64 {
+pub fn d_t<'a>(
+    x: &DVector<f64>,
+    forbidden: impl IntoIterator<Item = (&'a Region<'a>, bool)>,
+) -> f64 {
     forbidden
         .into_iter()
         .filter(|(_, counts)| *counts)
@@ -129,7 +132,7 @@ mod tests {
             name: "r".into(),
             min: [0.0, 0.0].into_iter().collect(),
             max: [1.0, 1.0].into_iter().collect(),
-            labels: vec![],
+            labels: &[],
             span: Span::default(),
         };
         assert_eq!(box_distance(&r, &DVector::from_vec(vec![0.5, 0.5])), 0.0);

@@ -123,7 +123,7 @@ fn audit(m: &CheckedMission, t: &Trace) {
         let tahd = Tahd::build(m, a);
         let mut loc = tahd.initial();
         for &(r, time) in &tr.visited {
-            let reg = &m.regions[r.0 as usize];
+            let reg = &m.regions.get(r.0 as usize);
             let red = m.labels.iter().position(|l| l.name == "red");
             assert!(
                 red.is_none_or(|l| !reg.labels.iter().any(|x| x.0 as usize == l)),
@@ -139,7 +139,8 @@ fn audit(m: &CheckedMission, t: &Trace) {
         // Done means the goal was entered (F goal is the task).
         let goal = m.labels.iter().position(|l| l.name == g_names[i]).unwrap();
         let reached = tr.visited.iter().find(|(r, _)| {
-            m.regions[r.0 as usize]
+            m.regions
+                .get(r.0 as usize)
                 .labels
                 .iter()
                 .any(|x| x.0 as usize == goal)
@@ -399,7 +400,8 @@ fn a_soft_deadline_is_charged_honestly() {
         .visited
         .iter()
         .find(|(r, _)| {
-            m.regions[r.0 as usize]
+            m.regions
+                .get(r.0 as usize)
                 .labels
                 .iter()
                 .any(|x| x.0 as usize == goal)

@@ -24,7 +24,8 @@ fn audit_hard(m: &CheckedMission, t: &Trace) {
                 Step::To(l) => loc = l,
                 other => panic!(
                     "agent {} entered {} at {time}: {other:?}",
-                    a.name, m.regions[r.0 as usize].name
+                    a.name,
+                    m.regions.get(r.0 as usize).name
                 ),
             }
         }
@@ -258,8 +259,8 @@ fn a_dead_end_that_only_a_late_entry_makes_is_shielded() {
         missionc_runtime::sim::simulate_with(&m, &models, &[Some(script)], &mut |_| {}).unwrap();
     audit(&m, &t);
     let tr = &t.agents[0];
-    let name = |r: RegionId| m.regions[r.0 as usize].name.as_str();
-    let route: Vec<(&str, f64)> = tr.visited.iter().map(|&(r, t)| (name(r), t)).collect();
+    let name = |r: RegionId| m.regions.name(r.0 as usize);
+    let route: Vec<(_, f64)> = tr.visited.iter().map(|&(r, t)| (name(r), t)).collect();
     assert!(!route.iter().any(|v| v.0 == "d"), "{route:?}");
     let at_g = route.iter().find(|v| v.0 == "g").map(|v| v.1);
     assert!(at_g.is_some_and(|t| t <= 4.15), "{route:?}");

@@ -49,7 +49,7 @@ pub(crate) fn learn(
             return EXIT_INPUT;
         }
     };
-    let name = |r: RegionId| m.regions[r.0 as usize].name.to_string();
+    let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
     let out = match format {
         Report::Json => {
             let envelope: Vec<serde_json::Value> = l

@@ -97,7 +97,7 @@ pub(crate) fn plan(
                 let run: Vec<serde_json::Value> = p
                     .steps
                     .iter()
-                    .map(|s| serde_json::json!({"region": m.regions[s.state.region.0 as usize].name, "time": s.time}))
+                    .map(|s| serde_json::json!({"region": m.regions.get(s.state.region.0 as usize).name, "time": s.time}))
                     .collect();
                 agents_json.push(serde_json::json!({
                     "agent": a.name, "h": h, "search": search.as_str(), "feasible": true, "run": run,
@@ -158,7 +158,7 @@ pub(crate) fn plan_table(
         s.push_str(&format!(
             "  {:>4}  {:<12} {:>9.4} {:>9.4} {:>9.4} {:>9.4}\n",
             i,
-            m.regions[st.state.region.0 as usize].name,
+            m.regions.get(st.state.region.0 as usize).name,
             st.time,
             st.dc,
             st.dd,
@@ -195,7 +195,7 @@ fn plan_csv(
             let mut row = vec![
                 a.name.to_string(),
                 i.to_string(),
-                m.regions[st.state.region.0 as usize].name.to_string(),
+                m.regions.get(st.state.region.0 as usize).name.to_string(),
                 st.time.to_string(),
                 st.dc.to_string(),
                 st.dd.to_string(),
@@ -226,7 +226,7 @@ fn waypoints(m: &missionc_compiler::CheckedMission, plans: &[Planned<'_>]) -> St
             let at = |i: usize| c.get(i).copied().unwrap_or(0.0);
             s.push_str(&format!(
                 "      - region: \"{}\"\n        time: {}\n        pose:\n          position: {{x: {}, y: {}, z: {}}}\n          orientation: {{x: 0.0, y: 0.0, z: 0.0, w: 1.0}}\n",
-                m.regions[st.state.region.0 as usize].name,
+                m.regions.get(st.state.region.0 as usize).name,
                 yaml_float(st.time),
                 yaml_float(at(0)),
                 yaml_float(at(1)),

@@ -48,7 +48,7 @@ fn trace_csv(m: &CheckedMission, t: &Trace) -> Result<String, String> {
             row.extend(cols(&s.x, n));
             row.push(
                 s.region
-                    .map(|r| m.regions[r.0 as usize].name.to_string())
+                    .map(|r| m.regions.get(r.0 as usize).name.to_string())
                     .unwrap_or_default(),
             );
             row.extend(cols(&s.u_r, k));
@@ -61,7 +61,7 @@ fn trace_csv(m: &CheckedMission, t: &Trace) -> Result<String, String> {
 }
 
 fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
-    let name = |r: RegionId| m.regions[r.0 as usize].name.to_string();
+    let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
     let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>();
     let agent = |j: usize| m.agents[j].name.clone();
     let agents_of = |js: &[usize]| js.iter().map(|&j| agent(j)).collect::<Vec<_>>();
@@ -117,7 +117,7 @@ fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
 }
 
 fn summary(m: &CheckedMission, t: &Trace) -> String {
-    let name = |r: RegionId| m.regions[r.0 as usize].name.to_string();
+    let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
     let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>().join(" ");
     let agents_of = |js: &[usize]| {
         js.iter()

@@ -57,8 +57,8 @@ fn model_text(shield: bool) -> &'static str {
     }
 }
 
-fn region(m: &CheckedMission, r: RegionId) -> &str {
-    &m.regions[r.0 as usize].name
+fn region(m: &CheckedMission, r: RegionId) -> missionc_compiler::model::CompactString {
+    m.regions.name(r.0 as usize)
 }
 
 fn vector(v: &[f64]) -> String {
@@ -259,7 +259,7 @@ fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
                 x, region: inside, ..
             } => {
                 let (from, to) = c.transition.unwrap_or((RegionId(0), RegionId(0)));
-                let span = m.regions[to.0 as usize].span;
+                let span = m.regions.get(to.0 as usize).span;
                 let mut d =
                     Diagnostic::new(
                         Code::CorridorLeft,

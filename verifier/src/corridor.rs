@@ -172,7 +172,7 @@ pub(crate) fn corridor_check(
         Answer::Unsat => match between {
             Some((sample, tau, x)) => {
                 let region = locate(m, &DVector::from_vec(x.clone()))
-                    .map(|r| m.regions[r.0 as usize].name.to_string());
+                    .map(|r| m.regions.get(r.0 as usize).name.to_string());
                 Status::Leaves {
                     sample,
                     t: sample as f64 * c.lp.dt + tau,
@@ -197,7 +197,7 @@ pub(crate) fn corridor_check(
                 .find(|(_, x)| !a.contains(x, 0.0) && !b.contains(x, 0.0))
                 .unwrap_or((0, start.clone()));
             let region = locate(m, &DVector::from_vec(x.clone()))
-                .map(|r| m.regions[r.0 as usize].name.to_string());
+                .map(|r| m.regions.get(r.0 as usize).name.to_string());
             Status::Leaves {
                 sample: t,
                 t: t as f64 * c.lp.dt,

@@ -249,7 +249,7 @@ struct Agentctx<'a> {
 }
 
 fn bx(m: &CheckedMission, r: RegionId) -> Bx {
-    let reg = &m.regions[r.0 as usize];
+    let reg = &m.regions.get(r.0 as usize);
     Bx {
         name: reg.name.to_string(),
         lo: reg.min.to_vec(),
@@ -289,9 +289,9 @@ pub fn closed_loop(m: &CheckedMission, agent: &Agent, dt: f64) -> Result<Loop, S
 
 /// The largest coordinate magnitude of the mission's regions.
 fn extent(m: &CheckedMission) -> f64 {
-    m.regions
-        .iter()
-        .flat_map(|g| g.min.iter().chain(&g.max))
+    (0..m.regions.len())
+        .map(|i| m.regions.bounds(i))
+        .flat_map(|(min, max)| min.into_iter().chain(max))
         .fold(0.0_f64, |a, v| a.max(v.abs()))
 }
 
@@ -309,8 +309,8 @@ impl Agentctx<'_> {
     /// closed loop (human input included) can carry the state out of it.
     fn one_step(&self, from: RegionId, to: RegionId) -> (Vec<f64>, Vec<f64>, f64) {
         let (a, b) = (
-            &self.m.regions[from.0 as usize],
-            &self.m.regions[to.0 as usize],
+            &self.m.regions.get(from.0 as usize),
+            &self.m.regions.get(to.0 as usize),
         );
         let lo: Vec<f64> = a.min.iter().zip(&b.min).map(|(x, y)| x.min(*y)).collect();
         let hi: Vec<f64> = a.max.iter().zip(&b.max).map(|(x, y)| x.max(*y)).collect();
@@ -331,7 +331,7 @@ impl Agentctx<'_> {
             .iter()
             .copied()
             .filter(|&f| {
-                let r = &self.m.regions[f.0 as usize];
+                let r = &self.m.regions.get(f.0 as usize);
                 f != from
                     && f != to
                     && missionc_runtime::mixed::box_gap(&r.min, &r.max, &lo, &hi) <= keep
@@ -350,7 +350,7 @@ impl Agentctx<'_> {
         (0..self.m.regions.len() as u32)
             .map(RegionId)
             .filter(|&p| {
-                let r = &self.m.regions[p.0 as usize];
+                let r = &self.m.regions.get(p.0 as usize);
                 p != from
                     && p != to
                     && missionc_runtime::mixed::box_gap(&r.min, &r.max, &lo, &hi) <= near
@@ -652,7 +652,10 @@ fn kappa_safety(
     }
     let title = format!(
         "missionc verify: kappa-safety of {} -> {} for agent {} (dt = {})",
-        c.m.regions[from.0 as usize].name, c.m.regions[to.0 as usize].name, c.agent.name, c.lp.dt
+        c.m.regions.get(from.0 as usize).name,
+        c.m.regions.get(to.0 as usize).name,
+        c.agent.name,
+        c.lp.dt
     );
     let mut s = c.step(from, to, boxes, c.agent.kappa.margin, opts.with_shield);
     let mut w = match kappa_check(&mut s, &title, solver) {
@@ -800,7 +803,8 @@ fn reachability(
     for budget in budgets {
         let title = format!(
             "missionc verify: bounded model checking of agent {} from {} ({budget} samples)",
-            c.agent.name, m.regions[first.from.0 as usize].name
+            c.agent.name,
+            m.regions.get(first.from.0 as usize).name
         );
         w.bmc_steps = budget;
         // First a run whose κ is exactly the runtime's (outside the band),

@@ -63,15 +63,15 @@ fn mission(margin: &str) -> CheckedMission {
     c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
 }
 
-fn name(m: &CheckedMission, r: missionc_compiler::model::RegionId) -> &str {
-    &m.regions[r.0 as usize].name
+fn name(m: &CheckedMission, r: missionc_compiler::model::RegionId) -> String {
+    m.regions.name(r.0 as usize).to_string()
 }
 
 #[test]
 fn a_transition_a_human_pushes_the_agent_onto_is_checked_and_breaks() {
     let m = mission("0.001");
     let r = &verify(&m, &Options::default(), &Z3::default())[0];
-    let plan: Vec<&str> = r
+    let plan: Vec<String> = r
         .plan
         .as_ref()
         .unwrap()
@@ -109,7 +109,7 @@ fn a_transition_a_human_pushes_the_agent_onto_is_checked_and_breaks() {
     assert!(!broken.is_empty(), "{off:?}");
     let plant = &m.dynamics[m.agents[0].dynamics];
     let ctl = Controller::new(plant).unwrap();
-    let zbox = &m.regions[3];
+    let zbox = &m.regions.get(3);
     for (c, why, w) in broken {
         let (from, to) = c.transition.unwrap();
         // Out of p, or out of s into p (a re-plan from s may head there).
@@ -124,7 +124,7 @@ fn a_transition_a_human_pushes_the_agent_onto_is_checked_and_breaks() {
         let u_h = DVector::from_vec(w.u_h.clone());
         let d_t = box_distance(zbox, &x);
         let target = if w.before_hub {
-            assert!(inside(&m.regions[from.0 as usize], &x), "{w:?}");
+            assert!(inside(&m.regions.get(from.0 as usize), &x), "{w:?}");
             center(&m, from)
         } else {
             center(&m, to)

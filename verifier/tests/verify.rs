@@ -105,7 +105,7 @@ impl<'a> Runtime<'a> {
         let goal = self.target(k, before_hub);
         let d_t = bad
             .iter()
-            .map(|r| box_distance(&self.m.regions[r.0 as usize], x))
+            .map(|r| box_distance(&self.m.regions.get(r.0 as usize), x))
             .fold(f64::INFINITY, f64::min);
         let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
         Discretised::new(plant, tau).step(x, &(ctl.input(x, &goal) + u_h * kap))
@@ -124,7 +124,7 @@ impl<'a> Runtime<'a> {
         let goal = self.target(k.0, k.1);
         let d_t = bad
             .iter()
-            .map(|r| box_distance(&self.m.regions[r.0 as usize], x))
+            .map(|r| box_distance(&self.m.regions.get(r.0 as usize), x))
             .fold(f64::INFINITY, f64::min);
         let kap = kappa(d_t, a.kappa.margin, a.kappa.epsilon);
         self.disc.step(x, &(ctl.input(x, &goal) + u_h * kap))
@@ -142,7 +142,7 @@ fn still_before_hub(
     before: bool,
     u_h: &[f64],
 ) -> bool {
-    let r = &m.regions[region.0 as usize];
+    let r = &m.regions.get(region.0 as usize);
     let scaled = (0..x.len())
         .map(|i| (x[i] - (r.min[i] + r.max[i]) / 2.0).abs() / ((r.max[i] - r.min[i]) / 2.0))
         .fold(0.0, f64::max);
@@ -208,7 +208,7 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
             };
         }
         assert!(
-            inside(&m.regions[target.0 as usize], &x),
+            inside(&m.regions.get(target.0 as usize), &x),
             "the run ends at {x}, not in {}",
             w.enters
         );
@@ -219,13 +219,13 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
     // Heading for the source's centre needs the state in the source.
     if w.before_hub {
         assert!(
-            inside(&m.regions[rt.plan[k].0.region.0 as usize], &vec(&w.x)),
+            inside(&m.regions.get(rt.plan[k].0.region.0 as usize), &vec(&w.x)),
             "{w:?}"
         );
     }
     let next = rt.step_to((k, w.before_hub), &vec(&w.x), &vec(&w.u_h), &bad, w.at);
     assert!(
-        inside(&m.regions[target.0 as usize], &next),
+        inside(&m.regions.get(target.0 as usize), &next),
         "replayed x+ = {next} is not in {} (verifier: {:?})",
         w.enters,
         w.next
@@ -399,7 +399,7 @@ fn a_randomised_adversarial_human_never_breaks_a_proved_mission() {
         for k in 0..rt.plan.len() - 1 {
             let bad = rt.forbidden(k, rt.plan[k].1);
             let (s, g) = (rt.plan[k].0.region, rt.plan[k + 1].0.region);
-            let boxes = [&m.regions[s.0 as usize], &m.regions[g.0 as usize]];
+            let boxes = [&m.regions.get(s.0 as usize), &m.regions.get(g.0 as usize)];
             for i in 0..4000 {
                 let b = boxes[i % 2];
                 // Points anywhere, biased to the faces (where the danger is).
@@ -411,7 +411,7 @@ fn a_randomised_adversarial_human_never_breaks_a_proved_mission() {
                         lo + (hi - lo) * if rng.unit() < 0.5 { u } else { 1.0 - u }
                     }),
                 );
-                if bad.iter().any(|r| inside(&m.regions[r.0 as usize], &x)) {
+                if bad.iter().any(|r| inside(&m.regions.get(r.0 as usize), &x)) {
                     continue;
                 }
                 // Extreme human inputs (corners of the box) and random ones.
@@ -440,9 +440,9 @@ fn a_randomised_adversarial_human_never_breaks_a_proved_mission() {
                     tried += 1;
                     for r in &bad {
                         assert!(
-                            !inside(&m.regions[r.0 as usize], &next),
+                            !inside(&m.regions.get(r.0 as usize), &next),
                             "agent {agent}, step {k}: x = {x}, u_h = {u_h} (before the hub: {before_hub}) enters {}",
-                            m.regions[r.0 as usize].name
+                            m.regions.get(r.0 as usize).name
                         );
                     }
                 }
@@ -521,7 +521,7 @@ fn the_kappa_encoding_admits_the_runtime_kappa() {
         name: "o".into(),
         min: b.lo.iter().copied().collect(),
         max: b.hi.iter().copied().collect(),
-        labels: vec![],
+        labels: &[],
         span: Default::default(),
     };
     let (ds, eps) = (0.05, 0.02);
@@ -632,13 +632,13 @@ fn the_forbidden_set_covers_every_time_a_plan_step_can_run() {
         let m = missionc_compiler::check(&text(window)).mission.unwrap();
         let rec = Recorder::<Z3>::new(None);
         let r = &verify(&m, &Options::default(), &rec)[0];
-        let route: Vec<&str> = r
+        let route: Vec<String> = r
             .plan
             .as_ref()
             .unwrap()
             .steps
             .iter()
-            .map(|s| m.regions[s.state.region.0 as usize].name.as_str())
+            .map(|s| m.regions.name(s.state.region.0 as usize).to_string())
             .collect();
         assert_eq!(route, ["a", "b", "c"]);
         assert!(r.plan.as_ref().unwrap().steps[1].time > 1.0);

@@ -9,8 +9,9 @@ impl Checker<'_> {
             FormulaKind::Prop { name } => {
                 if !self.names.contains(name) {
                     let fix = if self.may_suggest() {
-                        let cells = self.regions.iter().map(|r| r.name.as_str());
-                        closest(name, self.names.explicit().chain(cells)).map(str::to_string)
+                        let explicit = self.names.explicit().map(compact_str::CompactString::from);
+                        let cells = self.regions.iter().map(|r| r.name);
+                        closest(name, explicit.chain(cells)).map(|n| n.to_string())
                     } else {
                         None
                     };
@@ -58,7 +59,7 @@ impl Checker<'_> {
         let labels = &self.labels;
         let resolve = |n: &str| names.get(n).map(|p| p.0);
         let name = |p: Prop| match p {
-            Prop::Region(r) => regions[r.0 as usize].name.to_string(),
+            Prop::Region(r) => regions.get(r.0 as usize).name.to_string(),
             Prop::Label(l) => labels[l.0 as usize].name.clone(),
         };
         let mut norm = Normaliser {
@@ -315,9 +316,13 @@ impl Checker<'_> {
         let regions = &self.regions;
         let holds = |p: Prop| match p {
             Prop::Region(q) => q == start,
-            Prop::Label(l) => regions[start.0 as usize].labels.binary_search(&l).is_ok(),
+            Prop::Label(l) => regions
+                .get(start.0 as usize)
+                .labels
+                .binary_search(&l)
+                .is_ok(),
         };
-        let sname = regions[start.0 as usize].name.clone();
+        let sname = regions.get(start.0 as usize).name.clone();
         let mut found = Vec::new();
         for s in &hard.subformulas {
             match (at_start(s, &holds), &s.form) {

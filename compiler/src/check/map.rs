@@ -233,44 +233,50 @@ impl Checker<'_> {
             );
             return;
         }
-        self.regions.reserve(nx * ny);
         let (res, ox, oy) = (meta.resolution, meta.origin[0], meta.origin[1]);
         let (w, h) = (occupancy.width as f64, occupancy.height as f64);
         let k = merge as f64;
-        let mut ids = Vec::with_capacity(nx * ny);
+        // Cut points along each axis; the last cell ends at the image's edge.
+        let ex: Vec<f64> = (0..=nx).map(|i| ox + (i as f64 * k).min(w) * res).collect();
+        let ey: Vec<f64> = (0..=ny).map(|j| oy + (j as f64 * k).min(h) * res).collect();
         let by_block = !self.names.any_cell_taken(&name.node, &[nx, ny]);
+        let block = by_block.then(|| self.push_cells(name, vec![ex.clone(), ey.clone()]));
+        let mut ids = Vec::with_capacity(if by_block { 0 } else { nx * ny });
         // The cells of each occupancy label, world box and label image.
         let mut of_class = vec![Vec::new(); labels.len()];
         let mut of_box = vec![Vec::new(); boxes.len()];
         let mut of_layer = vec![Vec::new(); layers.len()];
         for i in 0..nx {
             for j in 0..ny {
-                let lo = smallvec::smallvec![ox + i as f64 * k * res, oy + j as f64 * k * res];
-                let hi = smallvec::smallvec![
-                    ox + ((i + 1) as f64 * k).min(w) * res,
-                    oy + ((j + 1) as f64 * k).min(h) * res,
-                ];
-                let cell = crate::model::cell_name(&name.node, [i + 1, j + 1]);
-                if let Some(id) = self.declare_cell(by_block, cell, name.span, Some((lo, hi))) {
+                let (lo, hi) = ([ex[i], ey[j]], [ex[i + 1], ey[j + 1]]);
+                let id = match &block {
+                    Some(cells) => Some(cells[i * ny + j]),
+                    None => {
+                        let cell = crate::model::cell_name(&name.node, [i + 1, j + 1]);
+                        let bx = Some((lo.into_iter().collect(), hi.into_iter().collect()));
+                        self.declare_cell(false, cell, name.span, bx)
+                    }
+                };
+                let Some(id) = id else { continue };
+                if block.is_none() {
                     ids.push(id);
-                    let class = occupancy.block(i, j, merge);
-                    for (cells, (c, _)) in of_class.iter_mut().zip(&labels) {
-                        if *c == class {
-                            cells.push(id);
-                        }
+                }
+                let class = occupancy.block(i, j, merge);
+                for (cells, (c, _)) in of_class.iter_mut().zip(&labels) {
+                    if *c == class {
+                        cells.push(id);
                     }
-                    // World boxes: the cells whose interior meets them.
-                    let r = &self.regions[id.0 as usize];
-                    for (cells, (_, a)) in of_box.iter_mut().zip(&boxes) {
-                        if (0..2).all(|k| r.min[k] < a[2 + k] && a[k] < r.max[k]) {
-                            cells.push(id);
-                        }
+                }
+                // World boxes: the cells whose interior meets them.
+                for (cells, (_, a)) in of_box.iter_mut().zip(&boxes) {
+                    if (0..2).all(|k| lo[k] < a[2 + k] && a[k] < hi[k]) {
+                        cells.push(id);
                     }
-                    // Label images: the cells holding a marked pixel.
-                    for (cells, (_, o)) in of_layer.iter_mut().zip(&layers) {
-                        if o.block(i, j, merge) == Class::Occupied {
-                            cells.push(id);
-                        }
+                }
+                // Label images: the cells holding a marked pixel.
+                for (cells, (_, o)) in of_layer.iter_mut().zip(&layers) {
+                    if o.block(i, j, merge) == Class::Occupied {
+                        cells.push(id);
                     }
                 }
             }
@@ -280,6 +286,7 @@ impl Checker<'_> {
         let named = named.chain(layers.iter().map(|(l, _)| l));
         let cells = of_class.into_iter().chain(of_box).chain(of_layer);
         inline.extend(named.cloned().zip(cells));
+        let ids = block.unwrap_or(ids);
         self.record_block(name, by_block, &ids, vec![nx, ny], true);
     }
 }

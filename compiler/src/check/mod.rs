@@ -234,17 +234,14 @@ impl ModelCache {
             && i.overapprox == m.overapprox
             && i.dimension == m.dimension
             && i.transitions == m.transitions
-            && i.regions.len() == m.regions.len()
-            && i.regions.iter().zip(&m.regions).all(|(a, b)| {
-                a.name == b.name && a.min == b.min && a.max == b.max && a.span == b.span
-            })
+            && i.regions.same_geometry(&m.regions)
     }
 }
 
 /// What every plant's transition system is built from, besides the plant.
 #[derive(Debug)]
 struct WtsInputs {
-    regions: Vec<Region>,
+    regions: Regions,
     transitions: Vec<Transition>,
     adjacency_auto: bool,
     overapprox: f64,
@@ -341,7 +338,7 @@ struct Checker<'s> {
     source: &'s str,
     diags: Vec<Diagnostic>,
     suggestions_left: usize,
-    regions: Vec<Region>,
+    regions: Regions,
     /// Regions whose box passed its checks (the others are named only).
     valid_box: Vec<bool>,
     labels: Vec<Label>,
@@ -380,7 +377,7 @@ impl<'s> Checker<'s> {
             source,
             diags: Vec::new(),
             suggestions_left: MAX_SUGGESTION_SEARCHES,
-            regions: Vec::new(),
+            regions: Regions::default(),
             valid_box: Vec::new(),
             labels: Vec::new(),
             names: names::Names::default(),

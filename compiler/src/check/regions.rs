@@ -195,18 +195,22 @@ impl Checker<'_> {
         span: Span,
         bx: Option<(Corner, Corner)>,
     ) -> RegionId {
-        let id = RegionId(self.regions.len() as u32);
         let valid = bx.is_some();
         let (min, max) = bx.unwrap_or_default();
-        self.regions.push(Region {
-            name,
-            min,
-            max,
-            labels: Vec::new(),
-            span,
-        });
         self.valid_box.push(valid);
-        id
+        self.regions.push_box(name, min, max, span)
+    }
+
+    /// Adds the cells of a `grid` or `map` item named `prefix` as one
+    /// block (their names are declared with it, [`Checker::record_block`]).
+    pub(super) fn push_cells(&mut self, prefix: &Ident, edges: Vec<Vec<f64>>) -> Vec<RegionId> {
+        let first = self.regions.push_block(CellBlock {
+            prefix: prefix.node.as_str().into(),
+            edges,
+            span: prefix.span,
+        });
+        self.valid_box.resize(self.regions.len(), true);
+        (first.0..self.regions.len() as u32).map(RegionId).collect()
     }
 
     /// Declares the cell `name` of a block: by arithmetic when `by_block`
@@ -305,10 +309,22 @@ impl Checker<'_> {
             }
         }
         let total = total.unwrap_or(0);
-        let mut ids = Vec::with_capacity(total);
-        self.regions.reserve(total);
-        let mut idx = vec![0usize; dims];
         let by_block = !self.names.any_cell_taken(&g.name.node, &counts);
+        if let (true, Some((lo, hi))) = (by_block, &bx) {
+            let edges = (0..dims)
+                .map(|k| {
+                    (0..=counts[k])
+                        .map(|i| grid_edge(lo[k], hi[k], counts[k], i))
+                        .collect()
+                })
+                .collect();
+            let ids = self.push_cells(&g.name, edges);
+            self.record_block(&g.name, true, &ids, counts, true);
+            return ids;
+        }
+        // A name of the block is taken, or its box is bad: cell by cell.
+        let mut ids = Vec::with_capacity(total);
+        let mut idx = vec![0usize; dims];
         for _ in 0..total {
             let name = cell_name(&g.name.node, idx.iter().map(|i| i + 1));
             let cell = bx.as_ref().map(|(lo, hi)| cell_box(lo, hi, &counts, &idx));
@@ -372,8 +388,7 @@ impl Checker<'_> {
             }
             None => {
                 let fix = if self.may_suggest() {
-                    closest(&r.node, self.regions.iter().map(|r| r.name.as_str()))
-                        .map(str::to_string)
+                    closest(&r.node, self.regions.iter().map(|r| r.name)).map(|n| n.to_string())
                 } else {
                     None
                 };
@@ -435,31 +450,21 @@ impl Checker<'_> {
         for (i, mut m) in members.into_iter().enumerate() {
             m.sort_unstable();
             m.dedup();
-            for &r in &m {
-                self.regions[r.0 as usize].labels.push(LabelId(i as u32));
-            }
             self.labels[i].regions = m;
         }
-        for r in &mut self.regions {
-            r.labels.sort_unstable();
-            r.labels.dedup();
-        }
+        self.regions
+            .set_labels(self.labels.iter().map(|l| l.regions.as_slice()));
     }
 
     pub(super) fn overlaps(&mut self) {
         let ids = self.overlap_candidates();
-        let mins: Vec<&[f64]> = ids
-            .iter()
-            .map(|&i| self.regions[i].min.as_slice())
-            .collect();
-        let maxs: Vec<&[f64]> = ids
-            .iter()
-            .map(|&i| self.regions[i].max.as_slice())
-            .collect();
+        let boxes: Vec<(Corner, Corner)> = ids.iter().map(|&i| self.regions.bounds(i)).collect();
+        let mins: Vec<&[f64]> = boxes.iter().map(|b| b.0.as_slice()).collect();
+        let maxs: Vec<&[f64]> = boxes.iter().map(|b| b.1.as_slice()).collect();
         const SHOWN: usize = 10;
         let found = find_overlaps(&mins, &maxs, SHOWN);
         for (a, b) in found {
-            let (ra, rb) = (&self.regions[ids[a]], &self.regions[ids[b]]);
+            let (ra, rb) = (self.regions.get(ids[a]), self.regions.get(ids[b]));
             let d = Diagnostic::new(
                 Code::OverlappingRegions,
                 rb.span,
@@ -506,32 +511,26 @@ impl Checker<'_> {
             return all();
         }
         let bbox = |r: &std::ops::Range<usize>| {
-            let (a, b) = (&self.regions[r.start], &self.regions[r.end - 1]);
-            (a.min.as_slice(), b.max.as_slice())
+            (
+                self.regions.bounds(r.start).0,
+                self.regions.bounds(r.end - 1).1,
+            )
         };
-        let meets = |(a0, a1): (&[f64], &[f64]), (b0, b1): (&[f64], &[f64])| {
+        let meets = |(a0, a1): &(Corner, Corner), (b0, b1): &(Corner, Corner)| {
             (0..a0.len()).all(|k| a0[k] < b1[k] && b0[k] < a1[k])
         };
         let mut cells = Vec::new();
         for (b, block) in self.grids.iter().enumerate() {
-            let others = outside
-                .iter()
-                .map(|&i| {
-                    (
-                        self.regions[i].min.as_slice(),
-                        self.regions[i].max.as_slice(),
-                    )
-                })
-                .chain(
-                    ranges
-                        .iter()
-                        .enumerate()
-                        .filter(|&(c, _)| c != b)
-                        .map(|(_, r)| bbox(r)),
-                );
+            let others = outside.iter().map(|&i| self.regions.bounds(i)).chain(
+                ranges
+                    .iter()
+                    .enumerate()
+                    .filter(|&(c, _)| c != b)
+                    .map(|(_, r)| bbox(r)),
+            );
             for other in others {
-                if meets(bbox(&ranges[b]), other) {
-                    self.cells_meeting(block, other, &mut cells);
+                if meets(&bbox(&ranges[b]), &other) {
+                    self.cells_meeting(block, (&other.0, &other.1), &mut cells);
                 }
             }
         }
@@ -549,9 +548,9 @@ impl Checker<'_> {
         let first = block.first.0 as usize;
         let mut ranges = Vec::with_capacity(block.counts.len());
         for (k, &count) in block.counts.iter().enumerate() {
-            let cell = |i: usize| &self.regions[first + i * block.stride(k)];
-            let from = bisect(count, |i| cell(i).max[k] <= lo[k]);
-            let to = bisect(count, |i| cell(i).min[k] < hi[k]);
+            let cell = |i: usize| self.regions.bounds(first + i * block.stride(k));
+            let from = bisect(count, |i| cell(i).1[k] <= lo[k]);
+            let to = bisect(count, |i| cell(i).0[k] < hi[k]);
             if from >= to {
                 return;
             }

@@ -173,7 +173,7 @@ fn graph_cause(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Option<Diagnosti
     }
     let open = reachable(m, wts, agent.start, &forbidden);
     let any = reachable(m, wts, agent.start, &vec![false; n]);
-    let start = &m.regions[agent.start.0 as usize].name;
+    let start = &m.regions.get(agent.start.0 as usize).name;
     for s in agent.hard.subformulas.iter().chain(&agent.soft.subformulas) {
         let target = match &s.form {
             Form::Eventually(b) | Form::Until(_, b) => b,
@@ -196,7 +196,7 @@ fn graph_cause(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Option<Diagnosti
                 "the regions where it holds are reachable only through regions a hard `G` forbids"
                     .to_string();
             if let Some(b) = blocker {
-                h.push_str(&format!(", such as `{}`", m.regions[b].name));
+                h.push_str(&format!(", such as `{}`", m.regions.get(b).name));
             }
             h
         } else {

@@ -36,13 +36,13 @@ fn refresh_bad(m: &CheckedMission, a: &mut Agent<'_>, t: f64) {
     }
     let agent = &m.agents[a.index];
     let reach = agent.kappa.margin + agent.kappa.epsilon;
-    let cur = &m.regions[here.0 as usize];
+    let cur = m.regions.bounds(here.0 as usize);
     let near: Vec<RegionId> = (0..m.regions.len() as u32)
         .map(RegionId)
         .filter(|&r| {
             r != here && {
-                let q = &m.regions[r.0 as usize];
-                box_gap(&cur.min, &cur.max, &q.min, &q.max) <= reach
+                let q = m.regions.bounds(r.0 as usize);
+                box_gap(&cur.0, &cur.1, &q.0, &q.1) <= reach
             }
         })
         .filter(|&r| !a.can_finish_after(m, r, t + sim.dt))
@@ -71,7 +71,7 @@ pub(crate) fn step(
             .bad
             .4
             .iter()
-            .map(|&r| box_distance(&m.regions[r.0 as usize], &a.x))
+            .map(|&r| box_distance(&m.regions.get(r.0 as usize), &a.x))
             .fold(f64::INFINITY, f64::min);
         kap = kappa(d_t, agent.kappa.margin, agent.kappa.epsilon);
     }
@@ -126,10 +126,10 @@ fn region_of(
     here: RegionId,
     goal: RegionId,
 ) -> Option<RegionId> {
-    if inside(&m.regions[here.0 as usize], x) {
+    if inside(&m.regions.get(here.0 as usize), x) {
         return Some(here);
     }
-    if inside(&m.regions[goal.0 as usize], x) {
+    if inside(&m.regions.get(goal.0 as usize), x) {
         return Some(goal);
     }
     locate(m, x)

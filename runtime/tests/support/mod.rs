@@ -209,7 +209,7 @@ pub fn audit_collisions(m: &missionc_compiler::CheckedMission, t: &missionc_runt
                         "{} and {} both in {} around {a0}..{a1} / {b0}..{b1}",
                         t.agents[i].agent,
                         t.agents[j].agent,
-                        m.regions[r1 as usize].name
+                        m.regions.get(r1 as usize).name
                     );
                 }
             }
