@@ -108,7 +108,6 @@ fn main() {
         bench("100x100 grid", &m, |p, planned| {
             p.wts
                 .outgoing(p.agent.start)
-                .iter()
                 .map(|t| t.to)
                 .find(|&r| r != planned)
         });

@@ -109,7 +109,7 @@ fn main() {
     println!(
         "WTS + TAhd: {:.1} ms ({} transitions, {} locations)",
         build_s * 1e3,
-        wts.transitions.len(),
+        wts.len(),
         tahd.len()
     );
     let Some(start) = product.initial() else {

@@ -451,7 +451,7 @@ pub fn wts_text(m: &CheckedMission, w: &Wts, plant: &str) -> String {
         out,
         "wts for dynamics {plant}: {} states, {} transitions, dimension {}",
         m.regions.len(),
-        w.transitions.len(),
+        w.len(),
         m.dimension
     );
     let _ = writeln!(out, "states");
@@ -467,7 +467,7 @@ pub fn wts_text(m: &CheckedMission, w: &Wts, plant: &str) -> String {
         );
     }
     let _ = writeln!(out, "transitions");
-    for t in &w.transitions {
+    for t in w.transitions() {
         let _ = writeln!(
             out,
             "  {} -> {} : {:.6} ({})",
@@ -490,7 +490,7 @@ pub fn wts_dot(m: &CheckedMission, w: &Wts) -> String {
             dot_label(&region_labels(m, &r))
         );
     }
-    for t in &w.transitions {
+    for t in w.transitions() {
         let style = if t.source == crate::wts::Source::Explicit {
             ", style=bold"
         } else {
@@ -514,8 +514,7 @@ pub fn wts_json(m: &CheckedMission, w: &Wts) -> Json {
         .map(|r| json!({"name": r.name, "labels": region_labels(m, &r), "box": {"min": r.min, "max": r.max}}))
         .collect();
     let transitions: Vec<Json> = w
-        .transitions
-        .iter()
+        .transitions()
         .map(|t| {
             json!({"from": m.regions.get(t.from.0 as usize).name, "to": m.regions.get(t.to.0 as usize).name,
                    "duration": t.duration, "source": t.source.as_str()})

@@ -107,19 +107,14 @@ pub fn follow(
     }
     let mut run = vec![(first, 0.0)];
     for (i, &r) in rest.iter().enumerate() {
-        let Some(t) = product
-            .wts
-            .outgoing(cur.state.region)
-            .iter()
-            .find(|t| t.to == r)
-        else {
+        let Some(t) = product.wts.outgoing(cur.state.region).find(|t| t.to == r) else {
             return Err(format!(
                 "there is no transition from `{}` to `{}`",
                 name(cur.state.region),
                 name(r)
             ));
         };
-        let arrive = cur.tau + product.duration(t, i == 0);
+        let arrive = cur.tau + product.duration(&t, i == 0);
         let loc = match product
             .tahd
             .step(cur.state.location, &|p| m.holds(p, r), arrive)

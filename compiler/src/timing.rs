@@ -248,7 +248,6 @@ pub fn first_steps(
     let dt = lp.disc.dt;
     let mut budget = FIRST_STEP_BUDGET;
     wts.outgoing(here)
-        .iter()
         .filter(|tr| tr.source == crate::wts::Source::Auto)
         .filter_map(|tr| {
             let cap = ((4.0 * tr.duration / dt) as usize + 100)

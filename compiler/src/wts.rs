@@ -49,13 +49,56 @@ pub struct Transition {
 }
 
 /// The WTS: regions and transitions, with outgoing lists per region.
+///
+/// Stored by source (`first[r] .. first[r + 1]` are `r`'s), each entry its
+/// target and an index into the distinct `(duration, source)` pairs: 8
+/// bytes a transition, where a grid repeats a few durations millions of
+/// times.
 #[derive(Clone, Debug)]
 pub struct Wts {
-    /// Transitions, sorted by (from, to).
-    pub transitions: Vec<Transition>,
-    /// `out[r]`: indices into `transitions` of the transitions leaving `r`.
-    out: Vec<std::ops::Range<usize>>,
+    /// Where each source's transitions start (`regions + 1` entries).
+    first: Vec<usize>,
+    /// Transitions sorted by (from, to).
+    slots: Vec<Slot>,
+    /// The distinct durations and sources.
+    kinds: Vec<(f64, Source)>,
 }
+
+/// A stored transition: its target and its kind.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Slot {
+    to: RegionId,
+    kind: u32,
+}
+
+/// The transitions leaving one region, in target order.
+#[derive(Clone, Debug)]
+pub struct Outgoing<'a> {
+    from: RegionId,
+    slots: std::slice::Iter<'a, Slot>,
+    kinds: &'a [(f64, Source)],
+}
+
+impl Iterator for Outgoing<'_> {
+    type Item = Transition;
+
+    fn next(&mut self) -> Option<Transition> {
+        let s = self.slots.next()?;
+        let (duration, source) = self.kinds[s.kind as usize];
+        Some(Transition {
+            from: self.from,
+            to: s.to,
+            duration,
+            source,
+        })
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        self.slots.size_hint()
+    }
+}
+
+impl ExactSizeIterator for Outgoing<'_> {}
 
 /// Fraction of the target's smallest half-width within which the agent
 /// counts as arrived at its centre.
@@ -67,10 +110,33 @@ pub const ARRIVAL_TOLERANCE: f64 = 0.1;
 pub const MAX_INTEGRATION_BUDGET: usize = 2_000_000;
 
 impl Wts {
-    /// Transitions leaving a region.
-    pub fn outgoing(&self, r: RegionId) -> &[Transition] {
-        let range = self.out.get(r.0 as usize).cloned().unwrap_or(0..0);
-        &self.transitions[range]
+    /// Transitions leaving a region, by target.
+    pub fn outgoing(&self, r: RegionId) -> Outgoing<'_> {
+        let i = r.0 as usize;
+        let range = match (self.first.get(i), self.first.get(i + 1)) {
+            (Some(&a), Some(&b)) => a..b,
+            _ => 0..0,
+        };
+        Outgoing {
+            from: r,
+            slots: self.slots[range].iter(),
+            kinds: &self.kinds,
+        }
+    }
+
+    /// Every transition, by (from, to).
+    pub fn transitions(&self) -> impl Iterator<Item = Transition> + '_ {
+        (0..self.first.len().saturating_sub(1)).flat_map(|r| self.outgoing(RegionId(r as u32)))
+    }
+
+    /// How many transitions.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
     }
 
     /// Builds the WTS of the mission for a plant. Warnings (a closed loop
@@ -191,29 +257,41 @@ impl Wts {
         // sorted by target, stably, and the last of each pair wins (an
         // explicit one over the automatic).
         let BySource {
-            slots: mut transitions,
+            mut slots,
             first,
             next,
+            kinds,
+            ..
         } = map;
-        let mut out = Vec::with_capacity(m.regions.len());
+        let n = m.regions.len();
+        let mut kept_first = Vec::with_capacity(n + 1);
         let mut kept = 0;
-        for r in 0..m.regions.len() {
+        for r in 0..n {
             let (start, end) = (first[r], next[r]);
-            transitions[start..end].sort_by_key(|t| t.to);
+            slots[start..end].sort_by_key(|t| t.to);
+            kept_first.push(kept);
             let from = kept;
             for i in start..end {
-                let t = transitions[i];
-                if kept > from && transitions[kept - 1].to == t.to {
-                    transitions[kept - 1] = t;
+                let t = slots[i];
+                if kept > from && slots[kept - 1].to == t.to {
+                    slots[kept - 1] = t;
                 } else {
-                    transitions[kept] = t;
+                    slots[kept] = t;
                     kept += 1;
                 }
             }
-            out.push(from..kept);
         }
-        transitions.truncate(kept);
-        (Wts { transitions, out }, diags)
+        kept_first.push(kept);
+        slots.truncate(kept);
+        slots.shrink_to_fit();
+        (
+            Wts {
+                first: kept_first,
+                slots,
+                kinds,
+            },
+            diags,
+        )
     }
 }
 
@@ -221,11 +299,14 @@ impl Wts {
 /// has room for as many as it has facet pairs and explicit transitions,
 /// so nothing is copied to sort them by source.
 struct BySource {
-    slots: Vec<Transition>,
+    slots: Vec<Slot>,
     /// Where each source's room starts (`n + 1` entries).
     first: Vec<usize>,
     /// Each source's next free slot.
     next: Vec<usize>,
+    /// The distinct (duration, source) pairs, and their index by bits.
+    kinds: Vec<(f64, Source)>,
+    kind_of: rustc_hash::FxHashMap<(u64, bool), u32>,
 }
 
 impl BySource {
@@ -242,23 +323,29 @@ impl BySource {
         for i in 0..n {
             first[i + 1] += first[i];
         }
-        let blank = Transition {
-            from: RegionId(0),
+        let blank = Slot {
             to: RegionId(0),
-            duration: f64::NAN,
-            source: Source::Auto,
+            kind: u32::MAX,
         };
         BySource {
             slots: vec![blank; first[n]],
             next: first[..n].to_vec(),
             first,
+            kinds: Vec::new(),
+            kind_of: Default::default(),
         }
     }
 
     /// Places `t` (its source has room: one per pair or explicit entry).
     fn push(&mut self, t: Transition) {
+        let key = (t.duration.to_bits(), t.source == Source::Explicit);
+        let kinds = &mut self.kinds;
+        let kind = *self.kind_of.entry(key).or_insert_with(|| {
+            kinds.push((t.duration, t.source));
+            kinds.len() as u32 - 1
+        });
         let at = &mut self.next[t.from.0 as usize];
-        self.slots[*at] = t;
+        self.slots[*at] = Slot { to: t.to, kind };
         *at += 1;
     }
 }

@@ -425,7 +425,7 @@ proptest! {
             // A valid timed run of the WTS whose reported cost is its §4 cost.
             let run: Vec<(u32, f64)> = p.steps.iter().map(|s| (s.state.region.0, s.time)).collect();
             for w in run.windows(2) {
-                let t = wts.outgoing(RegionId(w[0].0)).iter().find(|t| t.to.0 == w[1].0);
+                let t = wts.outgoing(RegionId(w[0].0)).find(|t| t.to.0 == w[1].0);
                 prop_assert!(t.is_some_and(|t| (w[0].1 + t.duration - w[1].1).abs() < 1e-9));
             }
             let (dc, dd, acc) = cost_of(&tahd, &m, &run).unwrap();

@@ -13,8 +13,7 @@ fn mission(body: &str) -> CheckedMission {
 
 fn pairs(m: &CheckedMission, w: &Wts) -> Vec<(String, String, Source)> {
     let name = |r: missionc_compiler::model::RegionId| m.regions.get(r.0 as usize).name.to_string();
-    w.transitions
-        .iter()
+    w.transitions()
         .map(|t| (name(t.from), name(t.to), t.source))
         .collect()
 }
@@ -60,7 +59,7 @@ fn unsaturated_durations_are_exact_and_scaled() {
     let fewest = |from: f64, goal: f64| (0..).find(|&n| from * mu.powi(n) < goal).unwrap();
     let samples = fewest(1.0, HUB) + fewest(2.0 + HUB, 1.0);
     let expected = samples as f64 * 0.001 * 1.5;
-    for t in &w.transitions {
+    for t in w.transitions() {
         assert!(
             (t.duration - expected).abs() < 1e-9,
             "{} vs {expected}",
@@ -89,7 +88,7 @@ fn saturated_durations_are_estimated_and_said_so() {
     );
     let (w, d) = Wts::build(&m, &m.dynamics[0]);
     assert!(d.iter().any(|d| d.code.as_str() == "M0316"), "{d:?}");
-    for t in &w.transitions {
+    for t in w.transitions() {
         assert!((10.0..=10.6).contains(&t.duration), "{}", t.duration);
     }
 }
@@ -103,8 +102,7 @@ fn explicit_transitions_add_and_override() {
     let (w, _) = Wts::build(&m, &m.dynamics[0]);
     let got = pairs(&m, &w);
     let ab = w
-        .transitions
-        .iter()
+        .transitions()
         .find(|t| m.regions.get(t.from.0 as usize).name == "a")
         .unwrap();
     assert_eq!((ab.duration, ab.source), (0.25, Source::Explicit));
@@ -128,7 +126,7 @@ fn a_large_grid_abstracts() {
         "grid g = box [0, 0] .. [1, 1] divide [100, 100];\n{PLANT}"
     ));
     let (w, _) = Wts::build(&m, &m.dynamics[0]);
-    assert_eq!(w.transitions.len(), 4 * 100 * 99);
+    assert_eq!(w.len(), 4 * 100 * 99);
 }
 
 #[test]

@@ -25,7 +25,7 @@ dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = {u_max}; gain 
     let (w, _) = Wts::build(&m, plant);
     let lp = NominalLoop::new(plant, m.simulation.dt).unwrap();
     let mut auto = 0;
-    for t in w.transitions.iter().filter(|t| t.source == Source::Auto) {
+    for t in w.transitions().filter(|t| t.source == Source::Auto) {
         let mut budget = usize::MAX;
         let b = transit_bound(&m, &lp, (t.from, t.to), &mut budget).unwrap();
         let want = b.samples.max(1) as f64 * m.simulation.dt * m.overapprox;

@@ -94,7 +94,7 @@ pub(crate) fn corridor_check(
     solver: &dyn Solver,
 ) -> Status {
     let m = c.m;
-    let Some(tr) = wts.outgoing(from).iter().find(|t| t.to == to) else {
+    let Some(tr) = wts.outgoing(from).find(|t| t.to == to) else {
         return Status::Unknown("not a WTS transition".into(), None);
     };
     let samples = (tr.duration / c.lp.dt).ceil();

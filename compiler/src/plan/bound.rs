@@ -118,15 +118,15 @@ impl Incoming {
     fn of(p: &Product<'_>) -> Incoming {
         let n = p.mission.regions.len();
         let mut first = vec![0usize; n + 1];
-        for t in &p.wts.transitions {
+        for t in p.wts.transitions() {
             first[t.to.0 as usize + 1] += 1;
         }
         for i in 0..n {
             first[i + 1] += first[i];
         }
         let mut at = first.clone();
-        let mut edges = vec![(0u32, 0.0f64); p.wts.transitions.len()];
-        for t in &p.wts.transitions {
+        let mut edges = vec![(0u32, 0.0f64); p.wts.len()];
+        for t in p.wts.transitions() {
             let slot = &mut at[t.to.0 as usize];
             edges[*slot] = (t.from.0, t.duration);
             *slot += 1;

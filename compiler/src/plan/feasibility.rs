@@ -186,11 +186,7 @@ fn graph_cause(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Option<Diagnosti
             // A forbidden region on the border of what can be reached blocks the way.
             let blocker = (0..n)
                 .filter(|&r| open[r])
-                .flat_map(|r| {
-                    wts.outgoing(RegionId(r as u32))
-                        .iter()
-                        .map(|t| t.to.0 as usize)
-                })
+                .flat_map(|r| wts.outgoing(RegionId(r as u32)).map(|t| t.to.0 as usize))
                 .find(|&r| forbidden[r]);
             let mut h =
                 "the regions where it holds are reachable only through regions a hard `G` forbids"

@@ -316,7 +316,7 @@ impl<'a> Product<'a> {
             if self.blocked.contains(&t.to) {
                 continue;
             }
-            let arrive = tau + self.duration(t, first);
+            let arrive = tau + self.duration(&t, first);
             let to = t.to;
             if let Step::To(location) = self.step_cached(cache, s.location, to, arrive) {
                 out.push((

@@ -283,7 +283,7 @@ impl Agent<'_> {
         let mut queue = std::collections::VecDeque::from([start]);
         while let Some(r) = queue.pop_front() {
             let d = dist[&r];
-            for tr in wts.outgoing(r).iter().filter(|tr| !bad[tr.to.0 as usize]) {
+            for tr in wts.outgoing(r).filter(|tr| !bad[tr.to.0 as usize]) {
                 if tr.to == goal {
                     return d + 1;
                 }

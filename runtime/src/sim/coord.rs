@@ -461,7 +461,7 @@ impl Coordinator {
         for _ in 0..hops {
             let more: Vec<RegionId> = regions
                 .iter()
-                .flat_map(|&r| wts.outgoing(r).iter().map(|tr| tr.to))
+                .flat_map(|&r| wts.outgoing(r).map(|tr| tr.to))
                 .collect();
             regions.extend(more);
             regions.sort_unstable_by_key(|r| r.0);
@@ -559,7 +559,6 @@ impl Coordinator {
                         a.product
                             .wts
                             .outgoing(RegionId(r as u32))
-                            .iter()
                             .map(|tr| tr.to.0)
                             .filter(|&q| !bad[q as usize])
                             .collect()
