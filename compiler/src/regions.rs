@@ -47,12 +47,34 @@ pub struct CellBlock {
     /// The item's name.
     pub prefix: CompactString,
     /// Per axis, the `count + 1` cut points, increasing.
-    pub edges: Vec<Vec<f64>>,
+    edges: Vec<Vec<f64>>,
+    /// Per axis, the distance in ids between neighbours along it.
+    strides: Vec<usize>,
     /// The item's name.
     pub span: Span,
 }
 
 impl CellBlock {
+    /// The block of `edges.len()` axes cut at `edges` (each at least two
+    /// increasing points).
+    pub fn new(prefix: CompactString, edges: Vec<Vec<f64>>, span: Span) -> CellBlock {
+        let mut strides = vec![1usize; edges.len()];
+        for k in (0..edges.len().saturating_sub(1)).rev() {
+            strides[k] = strides[k + 1] * (edges[k + 1].len() - 1);
+        }
+        CellBlock {
+            prefix,
+            edges,
+            strides,
+            span,
+        }
+    }
+
+    /// The cut points along each axis.
+    pub fn edges(&self) -> &[Vec<f64>] {
+        &self.edges
+    }
+
     /// Cells along each axis.
     pub fn counts(&self) -> impl Iterator<Item = usize> + '_ {
         self.edges.iter().map(|e| e.len() - 1)
@@ -68,32 +90,26 @@ impl CellBlock {
         self.len() == 0
     }
 
-    /// The 0-based index along each axis of cell `offset` of the block.
-    fn index(&self, offset: usize) -> smallvec::SmallVec<[usize; 3]> {
-        let mut idx = smallvec::SmallVec::from_elem(0, self.edges.len());
-        let mut rest = offset;
-        for k in (0..self.edges.len()).rev() {
-            let c = self.edges[k].len() - 1;
-            idx[k] = rest % c;
-            rest /= c;
-        }
-        idx
+    /// The 0-based index along axis `k` of cell `offset` of the block.
+    fn index(&self, offset: usize, k: usize) -> usize {
+        (offset / self.strides[k]) % (self.edges[k].len() - 1)
     }
 
     fn name(&self, offset: usize) -> CompactString {
-        cell_name(&self.prefix, self.index(offset).iter().map(|i| i + 1))
+        cell_name(
+            &self.prefix,
+            (0..self.edges.len()).map(|k| self.index(offset, k) + 1),
+        )
     }
 
     fn bounds(&self, offset: usize) -> (Corner, Corner) {
-        let idx = self.index(offset);
-        (
-            self.edges.iter().zip(&idx).map(|(e, &i)| e[i]).collect(),
-            self.edges
-                .iter()
-                .zip(&idx)
-                .map(|(e, &i)| e[i + 1])
-                .collect(),
-        )
+        let (mut min, mut max) = (Corner::new(), Corner::new());
+        for (k, e) in self.edges.iter().enumerate() {
+            let i = self.index(offset, k);
+            min.push(e[i]);
+            max.push(e[i + 1]);
+        }
+        (min, max)
     }
 }
 
@@ -363,11 +379,11 @@ mod tests {
             smallvec![1.0, 1.0],
             Span::new(0, 1),
         );
-        rs.push_block(CellBlock {
-            prefix: "g".into(),
-            edges: vec![vec![1.0, 2.0, 3.0], vec![0.0, 0.5, 1.0, 1.5]],
-            span: Span::new(2, 3),
-        });
+        rs.push_block(CellBlock::new(
+            "g".into(),
+            vec![vec![1.0, 2.0, 3.0], vec![0.0, 0.5, 1.0, 1.5]],
+            Span::new(2, 3),
+        ));
         rs.push_box(
             "b".into(),
             smallvec![3.0, 0.0],

@@ -307,6 +307,7 @@ struct BySource {
     /// The distinct (duration, source) pairs, and their index by bits.
     kinds: Vec<(f64, Source)>,
     kind_of: rustc_hash::FxHashMap<(u64, bool), u32>,
+    last: Option<((u64, bool), u32)>,
 }
 
 impl BySource {
@@ -333,17 +334,27 @@ impl BySource {
             first,
             kinds: Vec::new(),
             kind_of: Default::default(),
+            last: None,
         }
     }
 
     /// Places `t` (its source has room: one per pair or explicit entry).
     fn push(&mut self, t: Transition) {
         let key = (t.duration.to_bits(), t.source == Source::Explicit);
-        let kinds = &mut self.kinds;
-        let kind = *self.kind_of.entry(key).or_insert_with(|| {
-            kinds.push((t.duration, t.source));
-            kinds.len() as u32 - 1
-        });
+        // A grid's transitions come in runs of one duration: the last kind
+        // first, the map after.
+        let kind = match self.last {
+            Some((k, kind)) if k == key => kind,
+            _ => {
+                let kinds = &mut self.kinds;
+                let kind = *self.kind_of.entry(key).or_insert_with(|| {
+                    kinds.push((t.duration, t.source));
+                    kinds.len() as u32 - 1
+                });
+                self.last = Some((key, kind));
+                kind
+            }
+        };
         let at = &mut self.next[t.from.0 as usize];
         self.slots[*at] = Slot { to: t.to, kind };
         *at += 1;

@@ -204,11 +204,11 @@ impl Checker<'_> {
     /// Adds the cells of a `grid` or `map` item named `prefix` as one
     /// block (their names are declared with it, [`Checker::record_block`]).
     pub(super) fn push_cells(&mut self, prefix: &Ident, edges: Vec<Vec<f64>>) -> Vec<RegionId> {
-        let first = self.regions.push_block(CellBlock {
-            prefix: prefix.node.as_str().into(),
+        let first = self.regions.push_block(CellBlock::new(
+            prefix.node.as_str().into(),
             edges,
-            span: prefix.span,
-        });
+            prefix.span,
+        ));
         self.valid_box.resize(self.regions.len(), true);
         (first.0..self.regions.len() as u32).map(RegionId).collect()
     }
