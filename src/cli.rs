@@ -179,6 +179,68 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = SimFormat::Text)]
         format: SimFormat,
     },
+    /// Run one agent of the mission as its own process, talking to the other
+    /// agents' processes over zenoh (`launch` starts them all).
+    Agent {
+        /// Mission file.
+        file: PathBuf,
+        /// The agent this process runs.
+        #[arg(long)]
+        agent: String,
+        /// A zenoh endpoint to listen on, such as `tcp/127.0.0.1:7447`
+        /// (repeatable).
+        #[arg(long)]
+        listen: Vec<String>,
+        /// Another agent's endpoint to connect to (repeatable; multicast
+        /// scouting is off).
+        #[arg(long)]
+        connect: Vec<String>,
+        /// Milliseconds without a message after which another agent is lost
+        /// (a static obstacle where it was last seen).
+        #[arg(long, default_value_t = 3000)]
+        timeout_ms: u64,
+        /// For fault tests: drop this fraction of the messages sent.
+        #[arg(long, default_value_t = 0.0)]
+        drop: f64,
+        /// For fault tests: exit at once, as if killed, after step K.
+        #[arg(long, value_name = "K")]
+        crash_after: Option<u64>,
+        /// Write the agent's trace for `launch` to this file instead of
+        /// printing its summary.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// What stdout gets: the agent's summary, or its trace as JSON or CSV.
+        #[arg(long, value_enum, default_value_t = SimFormat::Text)]
+        format: SimFormat,
+    },
+    /// Run every agent as its own process (`missionc agent`) over zenoh on
+    /// loopback; print the same summary and trace as `simulate`.
+    Launch {
+        /// Mission file.
+        file: PathBuf,
+        /// Write the trace here: CSV when the name ends in `.csv`, else JSON.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Draw the workspace, plans and trajectories to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Write a self-contained page that replays the run in a browser.
+        #[arg(long)]
+        html: Option<PathBuf>,
+        /// What stdout gets, as for `simulate`.
+        #[arg(long, value_enum, default_value_t = SimFormat::Text)]
+        format: SimFormat,
+        /// Milliseconds without a message after which an agent is lost.
+        #[arg(long, default_value_t = 3000)]
+        timeout_ms: u64,
+        /// For fault tests: each agent drops this fraction of the messages it
+        /// sends.
+        #[arg(long, default_value_t = 0.0)]
+        drop: f64,
+        /// Print each agent's message counts and rate to stderr.
+        #[arg(long)]
+        stats: bool,
+    },
     /// Print the long explanation of a diagnostic code, with an example.
     Explain {
         /// A code such as `M0203`.

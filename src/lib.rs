@@ -114,6 +114,60 @@ pub fn run(cli: Cli) -> i32 {
             },
             format,
         ),
+        #[cfg(feature = "net")]
+        Command::Agent {
+            file,
+            agent,
+            listen,
+            connect,
+            timeout_ms,
+            drop,
+            crash_after,
+            report,
+            format,
+        } => commands::agent::run(
+            fmt,
+            &file,
+            commands::agent::AgentArgs {
+                agent: &agent,
+                listen: &listen,
+                connect: &connect,
+                timeout_ms,
+                drop,
+                crash_after,
+                report: report.as_deref(),
+                format,
+            },
+        ),
+        #[cfg(feature = "net")]
+        Command::Launch {
+            file,
+            out,
+            plot,
+            html,
+            format,
+            timeout_ms,
+            drop,
+            stats,
+        } => commands::launch::run(
+            fmt,
+            &file,
+            commands::launch::LaunchArgs {
+                outputs: commands::simulate::Outputs {
+                    trace: out.as_deref(),
+                    plot: plot.as_deref(),
+                    html: html.as_deref(),
+                },
+                format,
+                timeout_ms,
+                drop,
+                stats,
+            },
+        ),
+        #[cfg(not(feature = "net"))]
+        Command::Agent { .. } | Command::Launch { .. } => crate::shared::usage_error(
+            "this build of missionc has no distributed run (built without the `net` feature)",
+        ),
         Command::Explain { code, list } => match code {
             Some(code) if !list => commands::explain::explain(&code),
             _ => commands::explain::list(),

@@ -36,7 +36,7 @@ impl Learner {
 }
 
 /// A plan's cost line: `Cost(r, h) = h·dc + (1 − h)·dd`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Line {
     /// `dc` of the plan.
     pub dc: f64,

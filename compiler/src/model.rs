@@ -10,7 +10,9 @@ use missionc_diagnostics::Span;
 use nalgebra::DMatrix;
 
 /// Index of a region (a WTS state) in [`CheckedMission::regions`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct RegionId(pub u32);
 
 /// Index of a label in [`CheckedMission::labels`].

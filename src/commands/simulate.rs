@@ -116,7 +116,7 @@ fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
     serde_json::json!({"mission": t.mission, "dt": t.dt, "end": t.end, "agents": agents})
 }
 
-fn summary(m: &CheckedMission, t: &Trace) -> String {
+pub(crate) fn summary(m: &CheckedMission, t: &Trace) -> String {
     let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
     let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>().join(" ");
     let agents_of = |js: &[usize]| {
@@ -126,7 +126,11 @@ fn summary(m: &CheckedMission, t: &Trace) -> String {
             .join(", ")
     };
     let mut s = String::new();
-    for (a, agent) in t.agents.iter().zip(&m.agents) {
+    // By name: a trace of some agents only (`missionc agent`) prints theirs.
+    for a in &t.agents {
+        let Some(agent) = m.agents.iter().find(|x| x.name == a.agent) else {
+            continue;
+        };
         s.push_str(&format!(
             "agent {} (h {} -> {}{})\n",
             a.agent,
@@ -190,56 +194,15 @@ pub(crate) struct Outputs<'a> {
 }
 
 pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format: SimFormat) -> i32 {
-    use missionc_runtime::sim::{Models, SimError};
-    let (out, plot_to) = (outputs.trace, outputs.plot);
-    let named = [
-        ("--out", out),
-        ("--plot", plot_to),
-        ("--html", outputs.html),
-    ];
-    let named: Vec<(&str, &Path)> = named
-        .iter()
-        .filter_map(|(f, p)| p.map(|p| (*f, p)))
-        .collect();
-    // Never write over the mission, nor one output over another.
-    for (i, (flag, p)) in named.iter().enumerate() {
-        if same_file(p, file) {
-            return usage_error(&format!(
-                "`{}` is the mission file; choose another output",
-                p.display()
-            ));
-        }
-        for (other, q) in &named[..i] {
-            if p == q || same_file(p, q) {
-                return usage_error(&format!("`{other}` and `{flag}` name the same file"));
-            }
-        }
+    use missionc_runtime::sim::Models;
+    if let Err(code) = check_outputs(file, &outputs) {
+        return code;
     }
-    let (_, m) = match load_mission(fmt, file, missionc_compiler::Options::default()) {
+    let (m, scripts) = match load(fmt, file) {
         Ok(x) => x,
         Err(code) => return code,
     };
     let models = Models::new(&m);
-    // Scripted operators: files relative to the mission file.
-    let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
-    for op in &m.operators {
-        if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
-            let full = file.parent().unwrap_or(Path::new(".")).join(path);
-            let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
-            let parsed =
-                read_script(&full).and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
-            match parsed {
-                Ok(sc) => scripts[op.agent] = Some(sc),
-                Err(e) => {
-                    crate::shared::report_error(&format!(
-                        "operator script `{}`: {e}",
-                        full.display()
-                    ));
-                    return EXIT_INPUT;
-                }
-            }
-        }
-    }
     // A progress bar on a terminal, for runs of more than a second or so.
     let steps = (m.simulation.horizon / m.simulation.dt) as u64;
     let bar = (crate::capture::stderr_is_terminal() && steps > 100_000).then(|| {
@@ -273,23 +236,99 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let trace = match result {
-        Ok(t) => t,
-        Err(SimError::TooManySteps(n)) => {
-            crate::shared::report_error(&format!("the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`", missionc_runtime::sim::MAX_SIM_STEPS));
-            return EXIT_INPUT;
+    match result {
+        Ok(trace) => finish(&m, &trace, &outputs, format),
+        Err(e) => sim_error(e),
+    }
+}
+
+/// Refuses outputs that name the mission file or one another.
+pub(crate) fn check_outputs(file: &Path, outputs: &Outputs<'_>) -> Result<(), i32> {
+    let named = [
+        ("--out", outputs.trace),
+        ("--plot", outputs.plot),
+        ("--html", outputs.html),
+    ];
+    let named: Vec<(&str, &Path)> = named
+        .iter()
+        .filter_map(|(f, p)| p.map(|p| (*f, p)))
+        .collect();
+    // Never write over the mission, nor one output over another.
+    for (i, (flag, p)) in named.iter().enumerate() {
+        if same_file(p, file) {
+            return Err(usage_error(&format!(
+                "`{}` is the mission file; choose another output",
+                p.display()
+            )));
         }
-        Err(SimError::NoPlan(a)) => {
-            crate::shared::report_error(&format!("agent `{a}` has no plan"));
-            return EXIT_INPUT;
+        for (other, q) in &named[..i] {
+            if p == q || same_file(p, q) {
+                return Err(usage_error(&format!(
+                    "`{other}` and `{flag}` name the same file"
+                )));
+            }
         }
-        Err(SimError::NoController(a)) => {
-            crate::shared::report_error(&format!("the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"));
-            return EXIT_INPUT;
+    }
+    Ok(())
+}
+
+/// The checked mission and its operators' scripts (files relative to the
+/// mission file).
+pub(crate) fn load(
+    fmt: MessageFormat,
+    file: &Path,
+) -> Result<(CheckedMission, Vec<Option<missionc_runtime::sim::Script>>), i32> {
+    let (_, m) = load_mission(fmt, file, missionc_compiler::Options::default())?;
+    let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
+    for op in &m.operators {
+        if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
+            let full = file.parent().unwrap_or(Path::new(".")).join(path);
+            let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
+            let parsed =
+                read_script(&full).and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            match parsed {
+                Ok(sc) => scripts[op.agent] = Some(sc),
+                Err(e) => {
+                    crate::shared::report_error(&format!(
+                        "operator script `{}`: {e}",
+                        full.display()
+                    ));
+                    return Err(EXIT_INPUT);
+                }
+            }
         }
+    }
+    Ok((m, scripts))
+}
+
+/// Reports why a run could not start; the exit code.
+pub(crate) fn sim_error(e: missionc_runtime::sim::SimError) -> i32 {
+    use missionc_runtime::sim::SimError;
+    let text = match e {
+        SimError::TooManySteps(n) => format!(
+            "the simulation would take {n} agent-steps, more than {}; raise `dt` or lower `horizon`",
+            missionc_runtime::sim::MAX_SIM_STEPS
+        ),
+        SimError::NoPlan(a) => format!("agent `{a}` has no plan"),
+        SimError::NoController(a) => format!(
+            "the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"
+        ),
     };
-    let json = trace_json(&m, &trace);
-    let csv = || trace_csv(&m, &trace);
+    crate::shared::report_error(&text);
+    EXIT_INPUT
+}
+
+/// Writes a run's trace, plot and replay, prints what stdout gets, and
+/// the exit code: 1 when an agent did not complete its task.
+pub(crate) fn finish(
+    m: &CheckedMission,
+    trace: &Trace,
+    outputs: &Outputs<'_>,
+    format: SimFormat,
+) -> i32 {
+    let (out, plot_to) = (outputs.trace, outputs.plot);
+    let json = trace_json(m, trace);
+    let csv = || trace_csv(m, trace);
     if let Some(p) = out {
         let bytes = if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
             match csv() {
@@ -304,7 +343,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
         }
     }
     if let Some(p) = plot_to {
-        match plot::svg(&m, &trace) {
+        match plot::svg(m, trace) {
             Ok(svg) => {
                 if let Err(e) = write_atomic(p, svg.as_bytes()) {
                     return usage_error(&format!("cannot write `{}`: {e}", p.display()));
@@ -314,7 +353,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
         }
     }
     if let Some(p) = outputs.html {
-        match crate::replay::html(&m, &trace, &json) {
+        match crate::replay::html(m, trace, &json) {
             Ok(page) => {
                 if let Err(e) = write_atomic(p, page.as_bytes()) {
                     return usage_error(&format!("cannot write `{}`: {e}", p.display()));
@@ -329,7 +368,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format:
             Ok(t) => t,
             Err(e) => return usage_error(&format!("cannot write the CSV: {e}")),
         },
-        SimFormat::Text => summary(&m, &trace),
+        SimFormat::Text => summary(m, trace),
     };
     let code = write_output(&None, &text);
     // A run that ends with an agent's task not done is not a success.

@@ -52,7 +52,9 @@ impl Search {
 }
 
 /// A product state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct State {
     /// The region (WTS state).
     pub region: RegionId,

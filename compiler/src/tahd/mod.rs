@@ -31,7 +31,9 @@ mod monitor;
 pub use monitor::{Eval, Monitor};
 
 /// Index of a location in a [`Tahd`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct LocationId(pub u32);
 
 /// Most monitors whose inputs and times fit the 64-bit step keys

@@ -17,7 +17,7 @@ use nalgebra::DVector;
 pub const DEAD_END_LABELS: usize = 100_000;
 
 /// What an agent is doing.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) enum Mode {
     /// Following its plan (or, when done, holding where it is).
     Plan,
@@ -37,7 +37,7 @@ pub(crate) enum Mode {
 
 /// The agent's current wait stretch: the agent in the way and the index of
 /// the stretch's event.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Waiting {
     pub on: usize,
     pub since: f64,
@@ -177,7 +177,7 @@ impl Agent<'_> {
                 self.trace.final_plan = of_plan(&p, self.h);
                 self.trace.events.push(Event {
                     t,
-                    kind: EventKind::Replan(why),
+                    kind: EventKind::Replan(why.into()),
                 });
                 true
             }
@@ -258,7 +258,7 @@ impl Agent<'_> {
 }
 
 /// How far an agent is from its goal, and since when it got no nearer.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Progress {
     pub goal: RegionId,
     pub best: u32,

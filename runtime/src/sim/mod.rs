@@ -28,12 +28,14 @@ mod group;
 mod human;
 mod motion;
 mod shield;
+mod snapshot;
 mod trace;
 
 pub use agent::DEAD_END_LABELS;
 pub use coord::LIVELOCK_WAITS;
 pub use costs::{real_costs, real_costs_until};
 pub use group::{MAX_GROUP_AGENTS, MAX_GROUP_NODES};
+pub use snapshot::Snapshot;
 pub use trace::{AgentTrace, Costs, Event, EventKind, Sample, Trace};
 
 use agent::{time_bounds, Agent, Mode};
@@ -148,20 +150,71 @@ pub fn simulate_with(
     scripts: &[Option<Script>],
     progress: &mut dyn FnMut(f64),
 ) -> Result<Trace, SimError> {
-    let mut trace = run(m, models, scripts, progress, None)?;
-    // Table II's "initial plan, real": the initial plan executed by each agent
-    // alone, with no human and no other agent in the way.
+    let mut trace = run(m, models, scripts, progress, None, None)?;
+    for (i, a) in trace.agents.iter_mut().enumerate() {
+        a.initial_real = initial_real(m, models, i)?;
+    }
+    Ok(trace)
+}
+
+/// Table II's "initial plan, real" of agent `i`: its initial plan executed
+/// alone, with no human and no other agent in the way.
+fn initial_real(m: &CheckedMission, models: &Models, i: usize) -> Result<Costs, SimError> {
     let alone = CheckedMission {
         operators: Vec::new(),
         ..m.clone()
     };
-    for (i, a) in trace.agents.iter_mut().enumerate() {
-        let plain = run(&alone, models, &[], &mut |_| {}, Some(i))?;
-        if let Some(p) = plain.agents.into_iter().next() {
-            a.initial_real = p.real;
-        }
+    let plain = run(&alone, models, &[], &mut |_| {}, Some(i), None)?;
+    Ok(plain
+        .agents
+        .into_iter()
+        .next()
+        .map_or_else(Costs::default, |p| p.real))
+}
+
+/// The other agents of a distributed run, as one agent's process sees them
+/// (`missionc agent`): it steps its own agent and takes every other agent's
+/// state after its step from the network.
+pub trait Peers {
+    /// The mission index of this process's agent.
+    fn me(&self) -> usize;
+    /// Sends the own agent's state after its step `k`.
+    fn publish(&mut self, k: usize, snapshot: &Snapshot);
+    /// Agent `s`'s state after its step `k`, waiting for it; `None` when
+    /// `s` is lost (its messages stopped): it stays where it was, a static
+    /// obstacle, for the rest of the run.
+    fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot>;
+}
+
+/// One agent's part of a distributed run: the same rounds as
+/// [`simulate_with`] (the agents step in declaration order, the
+/// coordinator acts every `wait_step`), the own agent stepped here and the
+/// others' states taken from `peers` in their turn, so with every message
+/// delivered the run is [`simulate_with`]'s. The coordinator runs in every
+/// process on the same states and so decides the same. Returns the whole
+/// trace as this process saw it; only the own agent's entry (with its
+/// samples, events and `initial_real`) is this process's to report, and
+/// the indices of the agents lost during the run.
+pub fn simulate_as(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+    peers: &mut dyn Peers,
+) -> Result<(Trace, Vec<usize>), SimError> {
+    let me = peers.me();
+    let mut lost = Vec::new();
+    let mut trace = run(
+        m,
+        models,
+        scripts,
+        &mut |_| {},
+        None,
+        Some((peers, &mut lost)),
+    )?;
+    if let Some(a) = trace.agents.get_mut(me) {
+        a.initial_real = initial_real(m, models, me)?;
     }
-    Ok(trace)
+    Ok((trace, lost))
 }
 
 fn new_agent<'a>(
@@ -252,6 +305,7 @@ fn run(
     scripts: &[Option<Script>],
     progress: &mut dyn FnMut(f64),
     only: Option<usize>,
+    mut peers: Option<(&mut dyn Peers, &mut Vec<usize>)>,
 ) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
@@ -299,7 +353,24 @@ fn run(
                 script: scripts.get(agents[s].index).and_then(|x| x.as_ref()),
                 occupied: &occupied,
             };
-            motion::step(m, &mut agents[s], &cx, want);
+            match &mut peers {
+                Some((p, lost)) if p.me() != agents[s].index => {
+                    let who = agents[s].index;
+                    if !lost.contains(&who) {
+                        let fits = p
+                            .receive(who, k)
+                            .is_some_and(|snap| snap.apply(&mut agents[s]));
+                        if !fits {
+                            lost.push(who);
+                        }
+                    }
+                }
+                Some((p, _)) => {
+                    motion::step(m, &mut agents[s], &cx, want);
+                    p.publish(k, &Snapshot::of(&agents[s]));
+                }
+                None => motion::step(m, &mut agents[s], &cx, want),
+            }
             let after = agents[s].state.region;
             if after != before {
                 occupied[before.0 as usize] = None;

@@ -4,7 +4,7 @@
 use missionc_compiler::model::RegionId;
 
 /// One recorded sample.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sample {
     /// Time.
     pub t: f64,
@@ -21,14 +21,14 @@ pub struct Sample {
 }
 
 /// What happened.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum EventKind {
     /// The human changed its input.
     HumanInput,
     /// A new estimate of h.
     HUpdate(f64),
     /// A new plan, and why.
-    Replan(&'static str),
+    Replan(std::borrow::Cow<'static, str>),
     /// A re-plan found no plan; the agent holds and tries again.
     NoPlan(String),
     /// Held position before a region another agent occupies, from the
@@ -64,7 +64,7 @@ pub enum EventKind {
 }
 
 /// A timed event.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Event {
     /// Time.
     pub t: f64,
@@ -73,7 +73,7 @@ pub struct Event {
 }
 
 /// `(dc, dd, dh)`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Costs {
     /// Deadline part.
     pub dc: f64,
@@ -84,7 +84,7 @@ pub struct Costs {
 }
 
 /// The trace of one agent.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AgentTrace {
     /// Its name.
     pub agent: String,
@@ -121,7 +121,7 @@ pub struct AgentTrace {
 }
 
 /// The whole simulation.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Trace {
     /// The mission's name.
     pub mission: Option<String>,

@@ -1,0 +1,10 @@
+//! One missionc agent per process: the messages of a distributed run
+//! ([`wire`]), what an agent has received ([`inbox`]) and their transport
+//! over zenoh ([`peers`]). The run itself is the runtime's
+//! (`missionc_runtime::sim::simulate_as`).
+
+pub mod inbox;
+pub mod peers;
+pub mod wire;
+
+pub use peers::{Counts, Options, ZenohPeers};

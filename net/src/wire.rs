@@ -1,0 +1,157 @@
+//! The messages agents exchange, serde-encoded with postcard (exact
+//! floating point, infinities included), each with the format's version,
+//! the sender and its sequence number.
+
+use missionc_runtime::sim::Snapshot;
+use serde::{Deserialize, Serialize};
+
+/// The message format's version; a message of another version is refused.
+pub const VERSION: u16 = 1;
+
+/// Largest message accepted, checked before decoding (a snapshot of an
+/// agent on a map of millions of cells stays far below it).
+pub const MAX_MESSAGE_BYTES: usize = 16 << 20;
+
+/// One message.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// [`VERSION`] of the sender.
+    pub version: u16,
+    /// The sender's mission index.
+    pub from: u32,
+    /// The sender's count of messages (a resent message keeps its number).
+    pub seq: u64,
+    /// What it says.
+    pub body: Body,
+}
+
+/// What a message says.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Body {
+    /// The sender is up and listening (sent until every agent is heard).
+    Hello,
+    /// The sender's state after its step `k`.
+    State {
+        /// The step.
+        k: u64,
+        /// The state.
+        snapshot: Box<Snapshot>,
+    },
+    /// The sender's run ended after step `k`.
+    Bye {
+        /// The last step.
+        k: u64,
+    },
+}
+
+/// Why bytes are not a message.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DecodeError {
+    /// Over [`MAX_MESSAGE_BYTES`].
+    TooLarge(usize),
+    /// Not a message of this format.
+    Malformed(String),
+    /// A message of another version.
+    Version(u16),
+}
+
+impl std::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DecodeError::TooLarge(n) => {
+                write!(f, "a message of {n} bytes, more than {MAX_MESSAGE_BYTES}")
+            }
+            DecodeError::Malformed(e) => write!(f, "a malformed message: {e}"),
+            DecodeError::Version(v) => {
+                write!(f, "a message of format version {v}, not {VERSION}")
+            }
+        }
+    }
+}
+
+/// The bytes of a message.
+pub fn encode(e: &Envelope) -> Vec<u8> {
+    // Encoding into a vector fails only for types serde cannot express.
+    postcard::to_stdvec(e).unwrap_or_default()
+}
+
+/// The message in `bytes`.
+pub fn decode(bytes: &[u8]) -> Result<Envelope, DecodeError> {
+    if bytes.len() > MAX_MESSAGE_BYTES {
+        return Err(DecodeError::TooLarge(bytes.len()));
+    }
+    // The version comes first: read it alone, so a future format that
+    // changes the rest is refused by its number, not as garbage.
+    let (version, _): (u16, _) =
+        postcard::take_from_bytes(bytes).map_err(|e| DecodeError::Malformed(e.to_string()))?;
+    if version != VERSION {
+        return Err(DecodeError::Version(version));
+    }
+    postcard::from_bytes(bytes).map_err(|e| DecodeError::Malformed(e.to_string()))
+}
+
+/// What an agent process reports to `missionc launch` at its end (a file,
+/// in this encoding).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// [`VERSION`].
+    pub version: u16,
+    /// The agent's mission index.
+    pub agent: u32,
+    /// Its own trace.
+    pub trace: missionc_runtime::sim::AgentTrace,
+    /// When the run stopped.
+    pub end: f64,
+    /// The agents it lost (by mission index).
+    pub lost: Vec<u32>,
+    /// Messages: sent, dropped by fault injection, received, duplicates,
+    /// refused.
+    pub counts: [u64; 5],
+    /// Wall-clock seconds of the run (after the join).
+    pub seconds: f64,
+}
+
+/// The bytes of a report.
+pub fn encode_report(r: &Report) -> Vec<u8> {
+    postcard::to_stdvec(r).unwrap_or_default()
+}
+
+/// The report in `bytes`.
+pub fn decode_report(bytes: &[u8]) -> Result<Report, DecodeError> {
+    let (version, _): (u16, _) =
+        postcard::take_from_bytes(bytes).map_err(|e| DecodeError::Malformed(e.to_string()))?;
+    if version != VERSION {
+        return Err(DecodeError::Version(version));
+    }
+    postcard::from_bytes(bytes).map_err(|e| DecodeError::Malformed(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_round_trip_and_other_versions_are_refused() {
+        let e = Envelope {
+            version: VERSION,
+            from: 3,
+            seq: 17,
+            body: Body::Bye { k: 99 },
+        };
+        let bytes = encode(&e);
+        assert_eq!(decode(&bytes), Ok(e.clone()));
+        let mut other = e;
+        other.version = VERSION + 1;
+        assert_eq!(
+            decode(&encode(&other)),
+            Err(DecodeError::Version(VERSION + 1))
+        );
+        assert!(matches!(decode(&[0xff; 3]), Err(DecodeError::Malformed(_))));
+        assert!(matches!(
+            decode(&bytes[..bytes.len() - 1]),
+            Err(DecodeError::Malformed(_))
+        ));
+        let big = vec![0u8; MAX_MESSAGE_BYTES + 1];
+        assert_eq!(decode(&big), Err(DecodeError::TooLarge(big.len())));
+    }
+}

@@ -1,0 +1,162 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! The distributed run (`simulate_as`, one agent per thread here, one per
+//! process in `missionc agent`) against the embedded one: with every
+//! message delivered, each agent's own trace is `simulate_with`'s, field for
+//! field; with an agent gone quiet, the others treat it as a static
+//! obstacle and never enter its region.
+
+use missionc_compiler::check;
+use missionc_compiler::model::CheckedMission;
+use missionc_runtime::sim::{
+    simulate_as, simulate_with, AgentTrace, Models, Peers, Script, Snapshot,
+};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::time::Duration;
+
+mod support;
+use support::swap;
+
+/// One message: sender, step, encoded snapshot.
+type Message = (usize, usize, Vec<u8>);
+
+/// An agent's peers over in-process channels: every message to every
+/// other agent, received in order per sender.
+struct Channels {
+    me: usize,
+    to: Vec<Option<Sender<Message>>>,
+    from: Receiver<Message>,
+    /// Messages that came before their turn: (sender, step) → snapshot.
+    early: std::collections::HashMap<(usize, usize), Vec<u8>>,
+    /// This agent goes quiet after this step (a crash).
+    quiet_after: Option<usize>,
+}
+
+impl Peers for Channels {
+    fn me(&self) -> usize {
+        self.me
+    }
+
+    fn publish(&mut self, k: usize, snapshot: &Snapshot) {
+        if self.quiet_after.is_some_and(|q| k > q) {
+            return;
+        }
+        // Encoded, as the network carries it.
+        let text = postcard::to_stdvec(snapshot).unwrap();
+        for tx in self.to.iter().flatten() {
+            let _ = tx.send((self.me, k, text.clone()));
+        }
+    }
+
+    fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot> {
+        if self.quiet_after.is_some_and(|q| k > q) {
+            return None; // crashed: it hears no one either
+        }
+        loop {
+            if let Some(text) = self.early.remove(&(s, k)) {
+                return Some(postcard::from_bytes(&text).unwrap());
+            }
+            match self.from.recv_timeout(Duration::from_millis(500)) {
+                Ok((from, at, text)) => {
+                    self.early.insert((from, at), text);
+                }
+                Err(_) => return None,
+            }
+        }
+    }
+}
+
+/// Runs every agent of `m` in its own thread; `quiet` goes quiet after
+/// step `k`. Returns each agent's own trace and what it saw lost.
+fn distributed(
+    m: &CheckedMission,
+    scripts: &[Option<Script>],
+    quiet: Option<(usize, usize)>,
+) -> Vec<(AgentTrace, Vec<usize>)> {
+    let n = m.agents.len();
+    let (txs, rxs): (Vec<_>, Vec<_>) = (0..n).map(|_| channel()).unzip();
+    let mut peers: Vec<Channels> = rxs
+        .into_iter()
+        .enumerate()
+        .map(|(me, from)| Channels {
+            me,
+            to: (0..n).map(|j| (j != me).then(|| txs[j].clone())).collect(),
+            from,
+            early: Default::default(),
+            quiet_after: quiet.filter(|q| q.0 == me).map(|q| q.1),
+        })
+        .collect();
+    drop(txs);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = peers
+            .iter_mut()
+            .map(|p| {
+                scope.spawn(move || {
+                    // Each process builds its own models.
+                    let models = Models::new(m);
+                    let me = p.me;
+                    let (trace, lost) = simulate_as(m, &models, scripts, p).unwrap();
+                    (trace.agents[me].clone(), lost)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    })
+}
+
+fn same_as_embedded(name: &str, m: &CheckedMission) {
+    let models = Models::new(m);
+    let reference = simulate_with(m, &models, &[], &mut |_| {}).unwrap();
+    let got = distributed(m, &[], None);
+    for (i, (own, lost)) in got.iter().enumerate() {
+        assert!(lost.is_empty(), "{name}: agent {i} lost {lost:?}");
+        assert_eq!(own, &reference.agents[i], "{name}: agent {i}");
+    }
+}
+
+#[test]
+fn the_case_study_runs_as_embedded() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/case_study.mission"
+    ))
+    .unwrap();
+    let m = check(&text).mission.unwrap();
+    assert!(m.agents.len() > 1);
+    same_as_embedded("case study", &m);
+}
+
+#[test]
+fn corridors_doors_and_plazas_run_as_embedded() {
+    for (name, sc) in [
+        ("corridor", swap(&["#.###.#", "A.....B"], &[1, 0], 40.0)),
+        (
+            "door",
+            swap(&["A..#..C", ".......", "B..#..D"], &[2, 3, 0, 1], 80.0),
+        ),
+        (
+            "plaza",
+            swap(&["AB..", "C...", "...D", "..E."], &[4, 3, 1, 0, 2], 60.0),
+        ),
+    ] {
+        let m = check(&sc.text()).mission.unwrap();
+        same_as_embedded(name, &m);
+    }
+}
+
+#[test]
+fn a_quiet_agent_is_a_static_obstacle() {
+    // Agent B stops talking after its first step, in the corridor's east
+    // end; A must not enter the region B was last seen in.
+    let sc = swap(&["#.###.#", "A.....B"], &[1, 0], 10.0);
+    let m = check(&sc.text()).mission.unwrap();
+    let got = distributed(&m, &[], Some((1, 0)));
+    let (a, lost) = &got[0];
+    assert_eq!(lost, &[1], "A reports B lost");
+    let b_start = m.agents[1].start;
+    assert!(
+        a.visited.iter().all(|&(r, _)| r != b_start),
+        "A entered the region of the lost B: {:?}",
+        a.visited
+    );
+    assert!(!a.done, "A's goal is where B stands");
+}

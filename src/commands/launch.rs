@@ -1,0 +1,183 @@
+//! `missionc launch`: starts one `missionc agent` process per agent of the
+//! mission on loopback, waits for them, gathers their traces into
+//! `simulate`'s trace and prints `simulate`'s summary; `--out`, `--plot`
+//! and `--html` work as there.
+
+use super::simulate::{check_outputs, finish, load, Outputs};
+use crate::render::MessageFormat;
+use crate::shared::usage_error;
+use crate::{SimFormat, EXIT_INPUT};
+use missionc_net::wire::decode_report;
+use missionc_runtime::sim::Trace;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// What `missionc launch` is given besides the mission.
+pub(crate) struct LaunchArgs<'a> {
+    pub(crate) outputs: Outputs<'a>,
+    pub(crate) format: SimFormat,
+    pub(crate) timeout_ms: u64,
+    pub(crate) drop: f64,
+    pub(crate) stats: bool,
+}
+
+/// Free TCP ports on loopback, one per agent (bound, then released for
+/// the agent to listen on).
+fn free_ports(n: usize) -> std::io::Result<Vec<u16>> {
+    let held: Vec<std::net::TcpListener> = (0..n)
+        .map(|_| std::net::TcpListener::bind("127.0.0.1:0"))
+        .collect::<Result<_, _>>()?;
+    held.iter()
+        .map(|l| l.local_addr().map(|a| a.port()))
+        .collect()
+}
+
+/// A directory of its own under the system's temporary directory.
+fn scratch() -> std::io::Result<PathBuf> {
+    let base = std::env::temp_dir();
+    for i in 0..100u32 {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let dir = base.join(format!(
+            "missionc-launch-{}-{nanos}-{i}",
+            std::process::id()
+        ));
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::other("no fresh temporary directory"))
+}
+
+pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 {
+    if let Err(code) = check_outputs(file, &args.outputs) {
+        return code;
+    }
+    if !(0.0..1.0).contains(&args.drop) {
+        return usage_error("`--drop` is a fraction in [0, 1)");
+    }
+    // Checked here once, so a bad mission is one diagnostic, not one per agent.
+    let (m, _) = match load(fmt, file) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if m.agents.is_empty() {
+        return usage_error("the mission has no agents to launch");
+    }
+    let n = m.agents.len();
+    let (ports, dir) = match (free_ports(n), scratch()) {
+        (Ok(p), Ok(d)) => (p, d),
+        (Err(e), _) | (_, Err(e)) => {
+            crate::shared::report_error(&format!("cannot prepare the agents' processes: {e}"));
+            return EXIT_INPUT;
+        }
+    };
+    let code = launch(&m, file, &args, &ports, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    code
+}
+
+fn launch(
+    m: &missionc_compiler::CheckedMission,
+    file: &Path,
+    args: &LaunchArgs<'_>,
+    ports: &[u16],
+    dir: &Path,
+) -> i32 {
+    let exe = match std::env::current_exe() {
+        Ok(e) => e,
+        Err(e) => {
+            crate::shared::report_error(&format!("cannot find the missionc binary: {e}"));
+            return EXIT_INPUT;
+        }
+    };
+    let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
+    let mut children = Vec::new();
+    for (i, a) in m.agents.iter().enumerate() {
+        let mut cmd = Command::new(&exe);
+        cmd.arg("agent")
+            .arg(file)
+            .args(["--agent", &a.name])
+            .args(["--listen", &endpoint(ports[i])])
+            .args(["--timeout-ms", &args.timeout_ms.to_string()])
+            .args(["--drop", &args.drop.to_string()])
+            .arg("--report")
+            .arg(dir.join(format!("{i}.report")))
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        for (j, &p) in ports.iter().enumerate() {
+            if j != i {
+                cmd.args(["--connect", &endpoint(p)]);
+            }
+        }
+        match cmd.spawn() {
+            Ok(c) => children.push(c),
+            Err(e) => {
+                for mut c in children {
+                    let _ = c.kill();
+                    let _ = c.wait();
+                }
+                crate::shared::report_error(&format!("cannot start agent `{}`: {e}", a.name));
+                return EXIT_INPUT;
+            }
+        }
+    }
+    let mut failed = false;
+    let mut agents = Vec::with_capacity(m.agents.len());
+    let mut end = 0.0f64;
+    let outputs: Vec<_> = children.into_iter().map(|c| c.wait_with_output()).collect();
+    let mut stats = Vec::new();
+    for (i, out) in outputs.into_iter().enumerate() {
+        let name = &m.agents[i].name;
+        let stderr = out
+            .as_ref()
+            .map(|o| String::from_utf8_lossy(&o.stderr).into_owned())
+            .unwrap_or_default();
+        // Whatever the agent said (a lost peer, a failure) goes on.
+        crate::capture::err(&stderr);
+        let report = std::fs::read(dir.join(format!("{i}.report")))
+            .map_err(|e| e.to_string())
+            .and_then(|b| decode_report(&b).map_err(|e| e.to_string()));
+        match report {
+            Ok(r) if r.agent as usize == i => {
+                end = end.max(r.end);
+                stats.push((name.clone(), r.counts, r.seconds));
+                agents.push(r.trace);
+            }
+            Ok(_) | Err(_) => {
+                let status = out.map(|o| o.status.to_string()).unwrap_or_default();
+                crate::shared::report_error(&format!(
+                    "agent `{name}`'s process ended without its trace ({status})"
+                ));
+                failed = true;
+            }
+        }
+    }
+    if failed {
+        return EXIT_INPUT;
+    }
+    if args.stats {
+        for (name, c, secs) in &stats {
+            crate::capture::err(&format!(
+                "agent {name}: {secs:.2} s, sent {} ({} dropped), received {} ({} duplicates, {} refused), {:.0} messages/s\n",
+                c[0],
+                c[1],
+                c[2],
+                c[3],
+                c[4],
+                (c[0] + c[2]) as f64 / secs.max(1e-9)
+            ));
+        }
+    }
+    let trace = Trace {
+        mission: m.name.clone(),
+        dt: m.simulation.dt,
+        agents,
+        end,
+    };
+    finish(m, &trace, &args.outputs, args.format)
+}

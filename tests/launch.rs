@@ -1,0 +1,144 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+//! `missionc launch` (one `missionc agent` process per agent, over zenoh on
+//! loopback) against `missionc simulate`, the reference: the same trace,
+//! field for field, with every message delivered and with a fraction of the
+//! messages dropped; and an agent process killed mid-run is reported, the
+//! others never entering its region.
+
+use assert_cmd::cargo::CommandCargoExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn bin() -> Command {
+    Command::cargo_bin("missionc").unwrap()
+}
+
+fn json_of(args: &[&str], file: &Path) -> (serde_json::Value, i32) {
+    let out = bin().args(args).arg(file).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let json = serde_json::from_str(&text).unwrap_or_else(|e| {
+        panic!(
+            "{args:?}: {e}\n{text}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    (json, out.status.code().unwrap_or(-1))
+}
+
+fn case_study() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/case_study.mission")
+}
+
+/// Two agents swap ends of a corridor with a pocket; a row of cells.
+fn corridor(dir: &Path, horizon: f64) -> PathBuf {
+    let mut text = String::from("mission corridor;\n");
+    // Row 0: c0..c6, the pocket c7 above c3.
+    for i in 0..7 {
+        text.push_str(&format!("region c{i} = box [{i}, 0] .. [{}, 1];\n", i + 1));
+    }
+    text.push_str("region c7 = box [3, 1] .. [4, 2];\n");
+    text.push_str("label goal0 = c6;\nlabel goal1 = c0;\nadjacency auto;\n");
+    for (i, start) in [(0, 0), (1, 6)] {
+        text.push_str(&format!(
+            "dynamics d{i} {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 5; }}\n\
+             agent ag{i} {{ dynamics d{i}; start c{start}; soft: F goal{i}; }}\n"
+        ));
+    }
+    text.push_str(&format!(
+        "simulation {{ dt = 0.01; horizon = {horizon}; wait_step = 0.1; wait_max = 0.5; }}\n"
+    ));
+    let path = dir.join("corridor.mission");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "missionc-launch-test-{name}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn launch_gives_simulates_trace_on_the_case_study() {
+    let file = case_study();
+    let (reference, code) = json_of(&["simulate", "--format", "json"], &file);
+    let (got, launched) = json_of(&["launch", "--format", "json"], &file);
+    assert_eq!(got, reference);
+    assert_eq!(launched, code);
+    // The summary too.
+    let text = |cmd: &str| {
+        let out = bin().arg(cmd).arg(&file).output().unwrap();
+        String::from_utf8(out.stdout).unwrap()
+    };
+    assert_eq!(text("launch"), text("simulate"));
+}
+
+#[test]
+fn dropped_messages_are_made_up_for() {
+    let dir = scratch("drop");
+    let file = corridor(&dir, 40.0);
+    let (reference, _) = json_of(&["simulate", "--format", "json"], &file);
+    assert!(reference["agents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|a| a["done"] == true));
+    let (got, code) = json_of(&["launch", "--format", "json", "--drop", "0.3"], &file);
+    assert_eq!(got, reference);
+    assert_eq!(code, 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_killed_agent_is_reported_and_its_region_avoided() {
+    let dir = scratch("kill");
+    let file = corridor(&dir, 20.0);
+    let ports: Vec<u16> = (0..2)
+        .map(|_| std::net::TcpListener::bind("127.0.0.1:0").unwrap())
+        .collect::<Vec<_>>()
+        .iter()
+        .map(|l| l.local_addr().unwrap().port())
+        .collect();
+    let spawn = |i: usize, extra: &[&str]| {
+        let me = format!("tcp/127.0.0.1:{}", ports[i]);
+        let other = format!("tcp/127.0.0.1:{}", ports[1 - i]);
+        bin()
+            .arg("agent")
+            .arg(&file)
+            .args(["--agent", &format!("ag{i}")])
+            .args(["--listen", &me, "--connect", &other])
+            .args(["--timeout-ms", "1000", "--format", "json"])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    // B dies after its step 5 (t = 0.05 s), still in c6, A's goal.
+    let (a, b) = (spawn(0, &[]), spawn(1, &["--crash-after", "5"]));
+    let b = b.wait_with_output().unwrap();
+    assert_eq!(b.status.code(), Some(137));
+    let out = a.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("lost agent `ag1`"), "{stderr}");
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let own = &json["agents"][0];
+    let visited: Vec<&str> = own["visited"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v["region"].as_str().unwrap())
+        .collect();
+    assert!(visited.len() > 2, "A went on: {visited:?}");
+    assert!(
+        !visited.contains(&"c6"),
+        "A entered the lost B's region: {visited:?}"
+    );
+    assert_eq!(own["done"], false);
+    assert_eq!(out.status.code(), Some(1), "A did not complete its task");
+    let _ = std::fs::remove_dir_all(&dir);
+}
