@@ -151,20 +151,26 @@ pub fn simulate_with(
     progress: &mut dyn FnMut(f64),
 ) -> Result<Trace, SimError> {
     let mut trace = run(m, models, scripts, progress, None, None)?;
+    let alone = without_humans(m);
     for (i, a) in trace.agents.iter_mut().enumerate() {
-        a.initial_real = initial_real(m, models, i)?;
+        a.initial_real = initial_real(&alone, models, i)?;
     }
     Ok(trace)
 }
 
-/// Table II's "initial plan, real" of agent `i`: its initial plan executed
-/// alone, with no human and no other agent in the way.
-fn initial_real(m: &CheckedMission, models: &Models, i: usize) -> Result<Costs, SimError> {
-    let alone = CheckedMission {
+/// The mission with no operators, for [`initial_real`].
+fn without_humans(m: &CheckedMission) -> CheckedMission {
+    CheckedMission {
         operators: Vec::new(),
         ..m.clone()
-    };
-    let plain = run(&alone, models, &[], &mut |_| {}, Some(i), None)?;
+    }
+}
+
+/// Table II's "initial plan, real" of agent `i`: its initial plan executed
+/// alone, with no human and no other agent in the way (`alone` is the
+/// mission [`without_humans`]).
+fn initial_real(alone: &CheckedMission, models: &Models, i: usize) -> Result<Costs, SimError> {
+    let plain = run(alone, models, &[], &mut |_| {}, Some(i), None)?;
     Ok(plain
         .agents
         .into_iter()
@@ -212,7 +218,7 @@ pub fn simulate_as(
         Some((peers, &mut lost)),
     )?;
     if let Some(a) = trace.agents.get_mut(me) {
-        a.initial_real = initial_real(m, models, me)?;
+        a.initial_real = initial_real(&without_humans(m), models, me)?;
     }
     Ok((trace, lost))
 }
