@@ -1,7 +1,7 @@
 //! The command line's grammar (clap): subcommands, their flags and values.
 
 use crate::render::MessageFormat;
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 /// missionc: compiler, verifier and runtime for human-in-the-loop planning of
@@ -164,20 +164,9 @@ pub enum Command {
     Simulate {
         /// Mission file.
         file: PathBuf,
-        /// Write the trace here: CSV when the name ends in `.csv`, else JSON.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Draw the workspace, plans and trajectories to this SVG file.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Write a self-contained page that replays the run in a browser.
-        #[arg(long)]
-        html: Option<PathBuf>,
-        /// What stdout gets: the summary (`text`), or the trace as JSON or
-        /// CSV (one row per agent and sample: t, agent, x…, region, u_r…,
-        /// u_h…, kappa).
-        #[arg(long, value_enum, default_value_t = SimFormat::Text)]
-        format: SimFormat,
+        /// Where the run goes.
+        #[command(flatten)]
+        run: RunOutputs,
     },
     /// Run one agent of the mission as its own process, talking to the other
     /// agents' processes over zenoh (`launch` starts them all).
@@ -218,18 +207,9 @@ pub enum Command {
     Launch {
         /// Mission file.
         file: PathBuf,
-        /// Write the trace here: CSV when the name ends in `.csv`, else JSON.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Draw the workspace, plans and trajectories to this SVG file.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Write a self-contained page that replays the run in a browser.
-        #[arg(long)]
-        html: Option<PathBuf>,
-        /// What stdout gets, as for `simulate`.
-        #[arg(long, value_enum, default_value_t = SimFormat::Text)]
-        format: SimFormat,
+        /// Where the run goes, as for `simulate`.
+        #[command(flatten)]
+        run: RunOutputs,
         /// Milliseconds without a message after which an agent is lost.
         #[arg(long, default_value_t = 3000)]
         timeout_ms: u64,
@@ -264,6 +244,25 @@ pub enum Command {
         #[arg(long)]
         stdio: bool,
     },
+}
+
+/// Where a run's trace goes and what stdout gets (`simulate`, `launch`).
+#[derive(Args, Debug)]
+pub struct RunOutputs {
+    /// Write the trace here: CSV when the name ends in `.csv`, else JSON.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Draw the workspace, plans and trajectories to this SVG file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Write a self-contained page that replays the run in a browser.
+    #[arg(long)]
+    pub html: Option<PathBuf>,
+    /// What stdout gets: the summary (`text`), or the trace as JSON or
+    /// CSV (one row per agent and sample: t, agent, x…, region, u_r…,
+    /// u_h…, kappa).
+    #[arg(long, value_enum, default_value_t = SimFormat::Text)]
+    pub format: SimFormat,
 }
 
 /// Artefacts of `compile --emit`.

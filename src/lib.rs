@@ -98,22 +98,9 @@ pub fn run(cli: Cli) -> i32 {
             learner,
             format,
         } => commands::learn::learn(fmt, &file, &agent, &followed, learner, format),
-        Command::Simulate {
-            file,
-            out,
-            plot,
-            html,
-            format,
-        } => commands::simulate::run(
-            fmt,
-            &file,
-            commands::simulate::Outputs {
-                trace: out.as_deref(),
-                plot: plot.as_deref(),
-                html: html.as_deref(),
-            },
-            format,
-        ),
+        Command::Simulate { file, run } => {
+            commands::simulate::run(fmt, &file, outputs(&run), run.format)
+        }
         #[cfg(feature = "net")]
         Command::Agent {
             file,
@@ -142,10 +129,7 @@ pub fn run(cli: Cli) -> i32 {
         #[cfg(feature = "net")]
         Command::Launch {
             file,
-            out,
-            plot,
-            html,
-            format,
+            run,
             timeout_ms,
             drop,
             stats,
@@ -153,12 +137,8 @@ pub fn run(cli: Cli) -> i32 {
             fmt,
             &file,
             commands::launch::LaunchArgs {
-                outputs: commands::simulate::Outputs {
-                    trace: out.as_deref(),
-                    plot: plot.as_deref(),
-                    html: html.as_deref(),
-                },
-                format,
+                outputs: outputs(&run),
+                format: run.format,
                 timeout_ms,
                 drop,
                 stats,
@@ -179,4 +159,13 @@ pub fn run(cli: Cli) -> i32 {
         shared::print_summary(code);
     }
     code
+}
+
+/// The files a run writes besides stdout, as its command line names them.
+fn outputs(run: &cli::RunOutputs) -> commands::simulate::Outputs<'_> {
+    commands::simulate::Outputs {
+        trace: run.out.as_deref(),
+        plot: run.plot.as_deref(),
+        html: run.html.as_deref(),
+    }
 }
