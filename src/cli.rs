@@ -188,9 +188,9 @@ pub enum Command {
         /// (a static obstacle where it was last seen).
         #[arg(long, default_value_t = 3000)]
         timeout_ms: u64,
-        /// For fault tests: drop this fraction of the messages sent.
-        #[arg(long, default_value_t = 0.0)]
-        drop: f64,
+        /// Messages dropped or held back, for fault tests.
+        #[command(flatten)]
+        faults: FaultArgs,
         /// For fault tests: exit at once, as if killed, after step K.
         #[arg(long, value_name = "K")]
         crash_after: Option<u64>,
@@ -213,10 +213,9 @@ pub enum Command {
         /// Milliseconds without a message after which an agent is lost.
         #[arg(long, default_value_t = 3000)]
         timeout_ms: u64,
-        /// For fault tests: each agent drops this fraction of the messages it
-        /// sends.
-        #[arg(long, default_value_t = 0.0)]
-        drop: f64,
+        /// Messages each agent drops or holds back, for fault tests.
+        #[command(flatten)]
+        faults: FaultArgs,
         /// Print each agent's message counts and rate to stderr.
         #[arg(long)]
         stats: bool,
@@ -263,6 +262,22 @@ pub struct RunOutputs {
     /// u_h…, kappa).
     #[arg(long, value_enum, default_value_t = SimFormat::Text)]
     pub format: SimFormat,
+}
+
+/// Faults a distributed run's processes inject into what they send
+/// (`agent`, `launch`), for tests.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct FaultArgs {
+    /// For fault tests: drop this fraction of the messages sent.
+    #[arg(long, default_value_t = 0.0)]
+    pub drop: f64,
+    /// For fault tests: hold back this fraction of the messages sent for
+    /// `--delay-ms`, so that they arrive late and out of order.
+    #[arg(long, default_value_t = 0.0)]
+    pub late: f64,
+    /// How long `--late` holds a message back.
+    #[arg(long, default_value_t = 50, value_name = "MS")]
+    pub delay_ms: u64,
 }
 
 /// Artefacts of `compile --emit`.

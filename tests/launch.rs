@@ -78,7 +78,7 @@ fn launch_gives_simulates_trace_on_the_case_study() {
 }
 
 #[test]
-fn dropped_messages_are_made_up_for() {
+fn dropped_late_and_reordered_messages_are_made_up_for() {
     let dir = scratch("drop");
     let file = corridor(&dir, 40.0);
     let (reference, _) = json_of(&["simulate", "--format", "json"], &file);
@@ -87,9 +87,48 @@ fn dropped_messages_are_made_up_for() {
         .unwrap()
         .iter()
         .all(|a| a["done"] == true));
-    let (got, code) = json_of(&["launch", "--format", "json", "--drop", "0.3"], &file);
-    assert_eq!(got, reference);
-    assert_eq!(code, 0);
+    // A tenth of the messages lost, a fifth held back 30 ms (they arrive
+    // after the answers to the requests for them, so out of order).
+    let out = bin()
+        .args(["launch", "--format", "json", "--stats"])
+        .args(["--drop", "0.1", "--late", "0.2", "--delay-ms", "30"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let stats = String::from_utf8_lossy(&out.stderr);
+    let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(got, reference, "{stats}");
+    assert_eq!(out.status.code(), Some(0), "{stats}");
+    // Each agent's counts: some of what it sent was dropped, some of what
+    // it received was a duplicate (a late copy).
+    let field = |line: &str, after: &str| -> u64 {
+        let rest = &line[line.find(after).unwrap() + after.len()..];
+        rest.split(|c: char| !c.is_ascii_digit())
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let lines: Vec<&str> = stats.lines().filter(|l| l.starts_with("agent ")).collect();
+    assert_eq!(lines.len(), 2, "{stats}");
+    for line in lines {
+        let sent = field(line, "sent ");
+        let dropped = field(line, "(");
+        assert!(dropped > 0 && dropped < sent / 4, "{line}");
+        assert!(field(line, "dropped, ") > 0, "no request made: {line}");
+        assert!(field(line, "received ") > 0, "{line}");
+    }
+    // The number before " duplicates" on each line.
+    let duplicates: u64 = stats
+        .lines()
+        .filter(|l| l.starts_with("agent "))
+        .map(|l| {
+            let head = &l[..l.find(" duplicates").unwrap()];
+            let from = head.rfind(|c: char| !c.is_ascii_digit()).unwrap() + 1;
+            head[from..].parse::<u64>().unwrap()
+        })
+        .sum();
+    assert!(duplicates > 0, "no late copy arrived: {stats}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

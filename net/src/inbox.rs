@@ -9,8 +9,8 @@ use std::time::Instant;
 /// What a received message brings.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Item<T> {
-    /// The sender is up.
-    Hello,
+    /// The sender is up (a hello, a heartbeat, a request).
+    Alive,
     /// Its state after step `k`.
     State(u64, T),
     /// Its run ended after step `k`.
@@ -64,7 +64,7 @@ impl<T> Inbox<T> {
         };
         p.heard = Some(now);
         match item {
-            Item::Hello => Fate::Kept,
+            Item::Alive => Fate::Kept,
             Item::Bye(k) => {
                 p.bye = Some(k);
                 Fate::Kept
@@ -119,7 +119,7 @@ mod tests {
         assert_eq!(inbox.take(1, 1), Some("b1"));
         assert_eq!(inbox.take(1, 2), Some("b2"));
         assert_eq!(inbox.take(2, 0), None, "nothing from agent 2");
-        assert_eq!(inbox.accept(7, Item::Hello, now), Fate::Stranger);
+        assert_eq!(inbox.accept(7, Item::Alive, now), Fate::Stranger);
     }
 
     #[test]

@@ -4,15 +4,25 @@
 //! publishes on `missionc/<mission>/agent/<name>` and subscribes to
 //! `missionc/<mission>/agent/*`.
 //!
-//! Delivery: while waiting for a peer's state, the agent sends its own
-//! last message again every [`Options::resend`], so a dropped message is
-//! made up for and a late one is a duplicate the [`Inbox`] drops. A peer
-//! silent for [`Options::timeout`] is lost: the run treats it as a static
-//! obstacle where it was last seen.
+//! Delivery is driven by the receiver: an agent that has waited for a
+//! peer's state longer than states usually take (at least
+//! [`Options::resend`]) says so (`Want`), and only that peer answers, by
+//! sending the state again; the wait before the next `Want` grows by half up to
+//! the heartbeat. A dropped message is made up for
+//! by the answer, a late one is a duplicate the [`Inbox`] drops, and an
+//! agent that waits sends nothing else, so a long chain of waiting agents
+//! is quiet. A thread of each process says `Alive` every heartbeat (a
+//! third of [`Options::timeout`]), so a long step (a re-planning on a big
+//! map) is not taken for a crash; a peer silent for the timeout is lost:
+//! the run treats it as a static obstacle where it was last seen.
 
+use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
 use crate::wire::{decode, encode, Body, Envelope, VERSION};
 use missionc_runtime::sim::{Peers, Snapshot};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -29,13 +39,20 @@ pub struct Options {
     pub connect: Vec<String>,
     /// A peer silent this long is lost.
     pub timeout: Duration,
-    /// How often the last message is sent again while waiting.
+    /// How long a state is waited for before it is asked for again (the
+    /// first wait; each next one half as long again, up to the heartbeat).
     pub resend: Duration,
     /// How long to wait for every agent at the start.
     pub join: Duration,
     /// Fault injection for tests: drop this fraction of outgoing messages
     /// (a fixed generator, so runs repeat).
     pub drop: f64,
+    /// Fault injection for tests: hold back this fraction of outgoing
+    /// messages for [`Options::delay`], so that they arrive late and out of
+    /// order.
+    pub late: f64,
+    /// How long a late message is held back.
+    pub delay: Duration,
     /// Fault injection for tests: the process exits, as if killed, right
     /// after publishing this step.
     pub crash_after: Option<u64>,
@@ -50,15 +67,25 @@ impl Default for Options {
             resend: Duration::from_millis(20),
             join: Duration::from_secs(20),
             drop: 0.0,
+            late: 0.0,
+            delay: Duration::from_millis(50),
             crash_after: None,
         }
+    }
+}
+
+impl Options {
+    /// How often a process says it is alive: a third of the timeout, so
+    /// two heartbeats may be lost before a peer is.
+    pub fn heartbeat(&self) -> Duration {
+        (self.timeout / 3).max(Duration::from_millis(1))
     }
 }
 
 /// What the agent counted on the network.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counts {
-    /// Messages published (resent ones included).
+    /// Messages published (answers to `Want` and heartbeats included).
     pub sent: u64,
     /// Of those, dropped by the fault injection.
     pub dropped: u64,
@@ -68,24 +95,114 @@ pub struct Counts {
     pub duplicates: u64,
     /// Of those, refused (another version, malformed, a stranger).
     pub refused: u64,
+    /// `Want`s sent (waits longer than the resend time).
+    pub wants: u64,
+}
+
+/// The thread that says `Alive` every heartbeat; it stops when the peers
+/// are dropped.
+struct Heartbeat {
+    stop: Option<mpsc::Sender<()>>,
+    thread: Option<JoinHandle<()>>,
+    sent: Arc<AtomicU64>,
+}
+
+impl Heartbeat {
+    fn start(
+        publisher: Publisher<'static>,
+        me: u32,
+        seq: Arc<AtomicU64>,
+        every: Duration,
+        mut faults: Faults,
+    ) -> Heartbeat {
+        let (stop, stopped) = mpsc::channel::<()>();
+        let sent = Arc::new(AtomicU64::new(0));
+        let count = Arc::clone(&sent);
+        let thread = std::thread::spawn(move || {
+            while let Err(mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(every) {
+                let bytes = encode(&Envelope {
+                    version: VERSION,
+                    from: me,
+                    seq: seq.fetch_add(1, Ordering::Relaxed) + 1,
+                    body: Body::Alive,
+                });
+                count.fetch_add(1, Ordering::Relaxed);
+                if !faults.lose() {
+                    let _ = publisher.put(bytes).wait();
+                }
+            }
+        });
+        Heartbeat {
+            stop: Some(stop),
+            thread: Some(thread),
+            sent,
+        }
+    }
+}
+
+impl Drop for Heartbeat {
+    fn drop(&mut self) {
+        self.stop.take();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 /// One agent's connection to the others.
 pub struct ZenohPeers {
     me: usize,
     agents: Vec<String>,
-    _session: zenoh::Session,
     publisher: Publisher<'static>,
     subscriber: Subscriber<FifoChannelHandler<Sample>>,
+    heartbeat: Heartbeat,
+    // Declared after the publishers, so it closes after them.
+    _session: zenoh::Session,
     prefix: String,
     inbox: Inbox<Snapshot>,
-    seq: u64,
-    last: Option<Vec<u8>>,
-    /// When something was last sent.
-    sent_at: Instant,
+    seq: Arc<AtomicU64>,
+    /// The last state sent: its step and bytes (sent again when wanted).
+    last_state: Option<(u64, Vec<u8>)>,
+    /// The bye, once said.
+    bye: Option<(u64, Vec<u8>)>,
+    /// When a wanted message was last sent again, and which (at most one
+    /// answer per resend time serves every peer that asked).
+    answered: Option<(u64, Instant)>,
     options: Options,
-    rng: u64,
+    faults: Faults,
     counts: Counts,
+    wait: WaitTime,
+}
+
+/// How long a state usually takes to come, from the waits that ended
+/// without asking (an estimate of the mean and the deviation, as TCP
+/// estimates its round trip): a state is asked for again only after the
+/// mean plus four deviations, so a long chain of agents that each wait a
+/// hop for the one before does not ask at every hop.
+#[derive(Clone, Copy, Debug)]
+struct WaitTime {
+    mean: f64,
+    deviation: f64,
+}
+
+impl WaitTime {
+    fn new(first: Duration) -> WaitTime {
+        WaitTime {
+            mean: first.as_secs_f64() / 2.0,
+            deviation: first.as_secs_f64() / 8.0,
+        }
+    }
+
+    fn note(&mut self, waited: Duration) {
+        let w = waited.as_secs_f64();
+        self.deviation = 0.75 * self.deviation + 0.25 * (w - self.mean).abs();
+        self.mean = 0.875 * self.mean + 0.125 * w;
+    }
+
+    /// How long to wait before asking: at least `least`, at most `most`.
+    fn patience(&self, least: Duration, most: Duration) -> Duration {
+        Duration::from_secs_f64(self.mean + 4.0 * self.deviation).clamp(least, most.max(least))
+    }
 }
 
 fn endpoints(list: &[String]) -> String {
@@ -123,32 +240,46 @@ impl ZenohPeers {
             .map_err(|e| format!("cannot open a zenoh session: {e}"))?;
         let prefix = format!("missionc/{mission}/agent/");
         let name = agents.get(me).cloned().unwrap_or_default();
-        let publisher = session
-            .declare_publisher(format!("{prefix}{name}"))
-            // Never block on a peer that is gone: a message dropped under
-            // congestion is sent again.
-            .congestion_control(CongestionControl::Drop)
-            // Its own messages do not come back to it.
-            .allowed_destination(Locality::Remote)
-            .wait()
-            .map_err(|e| format!("cannot publish: {e}"))?;
+        let publish = || {
+            session
+                .declare_publisher(format!("{prefix}{name}"))
+                // Never block on a peer that is gone: a message dropped
+                // under congestion is asked for again.
+                .congestion_control(CongestionControl::Drop)
+                // Its own messages do not come back to it.
+                .allowed_destination(Locality::Remote)
+                .wait()
+                .map_err(|e| format!("cannot publish: {e}"))
+        };
+        let publisher = publish()?;
         let subscriber = session
             .declare_subscriber(format!("{prefix}*"))
             .wait()
             .map_err(|e| format!("cannot subscribe: {e}"))?;
+        let seq = Arc::new(AtomicU64::new(0));
+        let heartbeat = Heartbeat::start(
+            publish()?,
+            me as u32,
+            Arc::clone(&seq),
+            options.heartbeat(),
+            Faults::new(&options, me as u64 ^ 0x5bd1_e995),
+        );
         let n = agents.len();
         Ok(ZenohPeers {
             me,
             agents,
-            _session: session,
             publisher,
             subscriber,
+            heartbeat,
+            _session: session,
             prefix,
             inbox: Inbox::new(n),
-            seq: 0,
-            last: None,
-            sent_at: Instant::now(),
-            rng: 0x9e37_79b9_7f4a_7c15 ^ me as u64,
+            seq,
+            last_state: None,
+            bye: None,
+            answered: None,
+            faults: Faults::new(&options, me as u64),
+            wait: WaitTime::new(options.resend),
             options,
             counts: Counts::default(),
         })
@@ -156,61 +287,61 @@ impl ZenohPeers {
 
     /// What was counted so far.
     pub fn counts(&self) -> Counts {
-        self.counts
+        let beats = self.heartbeat.sent.load(Ordering::Relaxed);
+        Counts {
+            sent: self.counts.sent + beats,
+            ..self.counts
+        }
     }
 
     fn send(&mut self, bytes: &[u8]) {
         self.counts.sent += 1;
-        self.sent_at = Instant::now();
-        if self.options.drop > 0.0 {
-            self.rng = self
-                .rng
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            if ((self.rng >> 11) as f64 / (1u64 << 53) as f64) < self.options.drop {
-                self.counts.dropped += 1;
-                return;
-            }
+        if self.faults.lose() {
+            self.counts.dropped += 1;
+            return;
         }
-        // A failed put is a dropped message: the resend makes up for it.
+        if self.faults.hold(bytes) {
+            return;
+        }
+        // A failed put is a dropped message: the receiver asks again.
         let _ = self.publisher.put(bytes.to_vec()).wait();
     }
 
-    fn say(&mut self, body: Body) {
-        self.seq += 1;
+    /// Sends what the fault injection held back and is now due.
+    fn release(&mut self) {
+        for bytes in self.faults.due(Instant::now()) {
+            let _ = self.publisher.put(bytes).wait();
+        }
+    }
+
+    fn say(&mut self, body: Body) -> Vec<u8> {
         let bytes = encode(&Envelope {
             version: VERSION,
             from: self.me as u32,
-            seq: self.seq,
+            seq: self.seq.fetch_add(1, Ordering::Relaxed) + 1,
             body,
         });
         self.send(&bytes);
-        self.last = Some(bytes);
+        bytes
     }
 
-    /// Files what arrives until the next resend is due, then sends
-    /// `again` (the last messages) if it is.
-    fn wait_a_little(&mut self, again: &[Vec<u8>]) {
-        let due = self.options.resend.saturating_sub(self.sent_at.elapsed());
+    /// Files what arrives until `until` (or until a held-back message is
+    /// due, whichever is first); returns at once if something came.
+    fn wait_until(&mut self, until: Instant) {
+        let until = self.faults.next_due().map_or(until, |d| d.min(until));
+        let due = until.saturating_duration_since(Instant::now());
         if let Ok(Some(sample)) = self.subscriber.recv_timeout(due) {
-            let mut next = Some(sample);
-            while let Some(s) = next {
-                self.file(&s);
-                next = self.subscriber.try_recv().ok().flatten();
-            }
+            self.file(&sample);
         }
-        if self.sent_at.elapsed() >= self.options.resend {
-            for bytes in again {
-                self.send(bytes);
-            }
-            if again.is_empty() {
-                self.sent_at = Instant::now();
-            }
-        }
+        self.drain();
+        self.release();
     }
 
-    fn last_message(&self) -> Vec<Vec<u8>> {
-        self.last.iter().cloned().collect()
+    /// Files whatever has arrived, without waiting.
+    fn drain(&mut self) {
+        while let Ok(Some(s)) = self.subscriber.try_recv() {
+            self.file(&s);
+        }
     }
 
     fn file(&mut self, s: &Sample) {
@@ -231,8 +362,22 @@ impl ZenohPeers {
             }
             return;
         }
+        let new = self.inbox.heard(from).is_none();
         let item = match e.body {
-            Body::Hello => Item::Hello,
+            Body::Hello => {
+                // A newcomer has not heard this process yet: answer at once.
+                if new {
+                    self.say(Body::Hello);
+                }
+                Item::Alive
+            }
+            Body::Alive => Item::Alive,
+            Body::Want { of, k } => {
+                if of as usize == self.me {
+                    self.answer(k);
+                }
+                Item::Alive
+            }
             Body::Bye { k } => Item::Bye(k),
             Body::State { k, snapshot } => Item::State(k, *snapshot),
         };
@@ -243,11 +388,32 @@ impl ZenohPeers {
         }
     }
 
+    /// A peer wants the state after step `k`: sends it again if it is the
+    /// last one sent, or the bye if the run ended before `k`; at most once
+    /// per resend time (one answer reaches every peer).
+    fn answer(&mut self, k: u64) {
+        let now = Instant::now();
+        let recent = self
+            .answered
+            .is_some_and(|(a, t)| a == k && now.duration_since(t) < self.options.resend / 2);
+        if recent {
+            return;
+        }
+        let bytes = match (&self.last_state, &self.bye) {
+            (Some((s, b)), _) if *s == k => b.clone(),
+            (_, Some((e, b))) if *e < k => b.clone(),
+            _ => return,
+        };
+        self.answered = Some((k, now));
+        self.send(&bytes);
+    }
+
     /// Says hello until every other agent has been heard from, within
     /// [`Options::join`]; the agents not heard from by then.
     pub fn join(&mut self) -> Vec<usize> {
         let start = Instant::now();
-        self.say(Body::Hello);
+        let mut gap = self.options.resend;
+        let mut next = start;
         loop {
             let missing: Vec<usize> = (0..self.agents.len())
                 .filter(|&j| j != self.me && self.inbox.heard(j).is_none())
@@ -255,32 +421,54 @@ impl ZenohPeers {
             if missing.is_empty() || start.elapsed() > self.options.join {
                 return missing;
             }
-            let again = self.last_message();
-            self.wait_a_little(&again);
+            if Instant::now() >= next {
+                self.say(Body::Hello);
+                next = Instant::now() + gap;
+                gap = (gap * 3 / 2).min(self.options.heartbeat());
+            }
+            self.wait_until(next);
         }
     }
 
-    /// Says bye after step `k`, and stays to answer (resending its last
-    /// state) until every other agent said bye or fell silent.
+    /// Says bye after step `k`, and stays to answer until every other
+    /// agent said bye or fell silent (asking those whose bye is missing).
     pub fn finish(&mut self, k: u64) {
-        // The others may still need the last state, then the bye.
-        let mut again = self.last_message();
-        self.say(Body::Bye { k });
-        again.extend(self.last_message());
+        let bytes = self.say(Body::Bye { k });
+        self.bye = Some((k, bytes));
+        let mut gap = self.options.resend;
+        let mut next = Instant::now() + gap;
         loop {
-            let waiting = (0..self.agents.len()).any(|j| {
-                j != self.me
-                    && self.inbox.bye(j).is_none()
-                    && self
-                        .inbox
-                        .heard(j)
-                        .is_some_and(|t| t.elapsed() < self.options.timeout)
-            });
-            if !waiting {
+            let waiting: Vec<usize> = (0..self.agents.len())
+                .filter(|&j| {
+                    j != self.me
+                        && self.inbox.bye(j).is_none()
+                        && self
+                            .inbox
+                            .heard(j)
+                            .is_some_and(|t| t.elapsed() < self.options.timeout)
+                })
+                .collect();
+            if waiting.is_empty() {
+                // What was held back goes out before the process ends.
+                for bytes in self.faults.all() {
+                    let _ = self.publisher.put(bytes).wait();
+                }
                 return;
             }
-            self.wait_a_little(&again);
+            if Instant::now() >= next {
+                for j in waiting {
+                    self.want(j, k + 1);
+                }
+                next = Instant::now() + gap;
+                gap = (gap * 3 / 2).min(self.options.heartbeat());
+            }
+            self.wait_until(next);
         }
+    }
+
+    fn want(&mut self, of: usize, k: u64) {
+        self.counts.wants += 1;
+        self.say(Body::Want { of: of as u32, k });
     }
 }
 
@@ -292,13 +480,13 @@ impl Peers for ZenohPeers {
     fn publish(&mut self, k: usize, snapshot: &Snapshot) {
         // File what came meanwhile, so the subscriber's queue never fills
         // while no state is awaited (every other agent lost).
-        while let Ok(Some(s)) = self.subscriber.try_recv() {
-            self.file(&s);
-        }
-        self.say(Body::State {
+        self.drain();
+        self.release();
+        let bytes = self.say(Body::State {
             k: k as u64,
             snapshot: Box::new(snapshot.clone()),
         });
+        self.last_state = Some((k as u64, bytes));
         if self.options.crash_after.is_some_and(|c| k as u64 >= c) {
             // No bye, no flush: what the others see of a killed process.
             std::process::exit(137);
@@ -306,20 +494,35 @@ impl Peers for ZenohPeers {
     }
 
     fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot> {
+        let k = k as u64;
+        let start = Instant::now();
+        let mut gap = self
+            .wait
+            .patience(self.options.resend, self.options.heartbeat());
+        let mut next = start + gap;
+        let mut asked = false;
         loop {
-            if let Some(snap) = self.inbox.take(s, k as u64) {
+            if let Some(snap) = self.inbox.take(s, k) {
+                if !asked {
+                    self.wait.note(start.elapsed());
+                }
                 return Some(snap);
             }
             let silent = self
                 .inbox
                 .heard(s)
                 .is_none_or(|t| t.elapsed() > self.options.timeout);
-            let ended = self.inbox.bye(s).is_some_and(|b| b < k as u64);
+            let ended = self.inbox.bye(s).is_some_and(|b| b < k);
             if silent || ended {
                 return None;
             }
-            let again = self.last_message();
-            self.wait_a_little(&again);
+            if Instant::now() >= next {
+                self.want(s, k);
+                asked = true;
+                next = Instant::now() + gap;
+                gap = (gap * 3 / 2).min(self.options.heartbeat());
+            }
+            self.wait_until(next);
         }
     }
 }

@@ -6,7 +6,7 @@ use missionc_runtime::sim::Snapshot;
 use serde::{Deserialize, Serialize};
 
 /// The message format's version; a message of another version is refused.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 
 /// Largest message accepted, checked before decoding (a snapshot of an
 /// agent on a map of millions of cells stays far below it).
@@ -42,6 +42,17 @@ pub enum Body {
         /// The last step.
         k: u64,
     },
+    /// The sender has waited a while for agent `of`'s state after step
+    /// `k`: `of` sends it again (or its bye, if it ended before `k`).
+    Want {
+        /// The agent asked.
+        of: u32,
+        /// The step.
+        k: u64,
+    },
+    /// The sender is up (sent every heartbeat, by a thread of its own, so
+    /// a long step is not taken for a crash).
+    Alive,
 }
 
 /// Why bytes are not a message.
@@ -105,8 +116,8 @@ pub struct Report {
     /// The agents it lost (by mission index).
     pub lost: Vec<u32>,
     /// Messages: sent, dropped by fault injection, received, duplicates,
-    /// refused.
-    pub counts: [u64; 5],
+    /// refused, and of those sent the wants.
+    pub counts: [u64; 6],
     /// Wall-clock seconds of the run (after the join).
     pub seconds: f64,
 }

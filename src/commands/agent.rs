@@ -4,6 +4,7 @@
 //! from the network, one round per step as `simulate` runs them.
 
 use super::simulate::{finish, load, sim_error, Outputs};
+use crate::cli::FaultArgs;
 use crate::render::MessageFormat;
 use crate::shared::usage_error;
 use crate::{SimFormat, EXIT_INPUT};
@@ -19,7 +20,7 @@ pub(crate) struct AgentArgs<'a> {
     pub(crate) listen: &'a [String],
     pub(crate) connect: &'a [String],
     pub(crate) timeout_ms: u64,
-    pub(crate) drop: f64,
+    pub(crate) faults: FaultArgs,
     pub(crate) crash_after: Option<u64>,
     pub(crate) report: Option<&'a Path>,
     pub(crate) format: SimFormat,
@@ -50,9 +51,27 @@ pub(crate) fn mission_key(name: Option<&str>, file: &Path) -> String {
     }
 }
 
+/// The fault fractions are fractions, and the delay is below a minute.
+pub(crate) fn check_faults(f: &FaultArgs) -> Result<(), String> {
+    if !(0.0..1.0).contains(&f.drop) {
+        return Err("`--drop` is a fraction in [0, 1)".into());
+    }
+    if !(0.0..=1.0).contains(&f.late) {
+        return Err("`--late` is a fraction in [0, 1]".into());
+    }
+    if f.delay_ms > MAX_DELAY_MS {
+        return Err(format!("`--delay-ms` is at most {MAX_DELAY_MS}"));
+    }
+    Ok(())
+}
+
+/// The longest `--delay-ms`: a held-back message is kept in memory, and a
+/// minute is far past any timeout a test uses.
+const MAX_DELAY_MS: u64 = 60_000;
+
 pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
-    if !(0.0..1.0).contains(&args.drop) {
-        return usage_error("`--drop` is a fraction in [0, 1)");
+    if let Err(e) = check_faults(&args.faults) {
+        return usage_error(&e);
     }
     if args
         .report
@@ -77,7 +96,9 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
         listen: args.listen.to_vec(),
         connect: args.connect.to_vec(),
         timeout: Duration::from_millis(args.timeout_ms.max(1)),
-        drop: args.drop,
+        drop: args.faults.drop,
+        late: args.faults.late,
+        delay: Duration::from_millis(args.faults.delay_ms),
         crash_after: args.crash_after,
         ..Options::default()
     };
@@ -124,7 +145,14 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
             trace: own.clone(),
             end: trace.end,
             lost: lost.iter().map(|&j| j as u32).collect(),
-            counts: [c.sent, c.dropped, c.received, c.duplicates, c.refused],
+            counts: [
+                c.sent,
+                c.dropped,
+                c.received,
+                c.duplicates,
+                c.refused,
+                c.wants,
+            ],
             seconds,
         };
         if let Err(e) = crate::output::write_atomic(path, &encode_report(&report)) {

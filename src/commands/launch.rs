@@ -4,6 +4,7 @@
 //! and `--html` work as there.
 
 use super::simulate::{check_outputs, finish, load, Outputs};
+use crate::cli::FaultArgs;
 use crate::render::MessageFormat;
 use crate::shared::usage_error;
 use crate::{SimFormat, EXIT_INPUT};
@@ -17,7 +18,7 @@ pub(crate) struct LaunchArgs<'a> {
     pub(crate) outputs: Outputs<'a>,
     pub(crate) format: SimFormat,
     pub(crate) timeout_ms: u64,
-    pub(crate) drop: f64,
+    pub(crate) faults: FaultArgs,
     pub(crate) stats: bool,
 }
 
@@ -56,8 +57,8 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 
     if let Err(code) = check_outputs(file, &args.outputs) {
         return code;
     }
-    if !(0.0..1.0).contains(&args.drop) {
-        return usage_error("`--drop` is a fraction in [0, 1)");
+    if let Err(e) = super::agent::check_faults(&args.faults) {
+        return usage_error(&e);
     }
     // Checked here once, so a bad mission is one diagnostic, not one per agent.
     let (m, _) = match load(fmt, file) {
@@ -103,7 +104,9 @@ fn launch(
             .args(["--agent", &a.name])
             .args(["--listen", &endpoint(ports[i])])
             .args(["--timeout-ms", &args.timeout_ms.to_string()])
-            .args(["--drop", &args.drop.to_string()])
+            .args(["--drop", &args.faults.drop.to_string()])
+            .args(["--late", &args.faults.late.to_string()])
+            .args(["--delay-ms", &args.faults.delay_ms.to_string()])
             .arg("--report")
             .arg(dir.join(format!("{i}.report")))
             .stdin(Stdio::null())
@@ -163,9 +166,10 @@ fn launch(
     if args.stats {
         for (name, c, secs) in &stats {
             crate::capture::err(&format!(
-                "agent {name}: {secs:.2} s, sent {} ({} dropped), received {} ({} duplicates, {} refused), {:.0} messages/s\n",
+                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {:.0} messages/s\n",
                 c[0],
                 c[1],
+                c[5],
                 c[2],
                 c[3],
                 c[4],
