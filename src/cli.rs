@@ -194,6 +194,10 @@ pub enum Command {
         /// For fault tests: exit at once, as if killed, after step K.
         #[arg(long, value_name = "K")]
         crash_after: Option<u64>,
+        /// This agent's process was restarted: ask the running agents to
+        /// take it back and resume from the state it last published.
+        #[arg(long)]
+        rejoin: bool,
         /// Write the agent's trace for `launch` to this file instead of
         /// printing its summary.
         #[arg(long)]

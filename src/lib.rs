@@ -110,6 +110,7 @@ pub fn run(cli: Cli) -> i32 {
             timeout_ms,
             faults,
             crash_after,
+            rejoin,
             report,
             format,
         } => commands::agent::run(
@@ -122,6 +123,7 @@ pub fn run(cli: Cli) -> i32 {
                 timeout_ms,
                 faults,
                 crash_after,
+                rejoin,
                 report: report.as_deref(),
                 format,
             },

@@ -132,33 +132,56 @@ fn dropped_late_and_reordered_messages_are_made_up_for() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn a_killed_agent_is_reported_and_its_region_avoided() {
-    let dir = scratch("kill");
-    let file = corridor(&dir, 20.0);
-    let ports: Vec<u16> = (0..2)
+/// Two free ports on loopback.
+fn two_ports() -> Vec<u16> {
+    (0..2)
         .map(|_| std::net::TcpListener::bind("127.0.0.1:0").unwrap())
         .collect::<Vec<_>>()
         .iter()
         .map(|l| l.local_addr().unwrap().port())
-        .collect();
-    let spawn = |i: usize, extra: &[&str]| {
-        let me = format!("tcp/127.0.0.1:{}", ports[i]);
-        let other = format!("tcp/127.0.0.1:{}", ports[1 - i]);
-        bin()
-            .arg("agent")
-            .arg(&file)
-            .args(["--agent", &format!("ag{i}")])
-            .args(["--listen", &me, "--connect", &other])
-            .args(["--timeout-ms", "1000", "--format", "json"])
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
+        .collect()
+}
+
+/// `missionc agent` for agent `ag{i}` of a two-agent mission.
+fn spawn_agent(file: &Path, ports: &[u16], i: usize, extra: &[&str]) -> std::process::Child {
+    let me = format!("tcp/127.0.0.1:{}", ports[i]);
+    let other = format!("tcp/127.0.0.1:{}", ports[1 - i]);
+    bin()
+        .arg("agent")
+        .arg(file)
+        .args(["--agent", &format!("ag{i}")])
+        .args(["--listen", &me, "--connect", &other])
+        .args(["--timeout-ms", "1000", "--format", "json"])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// The regions an agent's trace visited, with when it entered each.
+fn visits(agent: &serde_json::Value) -> Vec<(String, f64)> {
+    agent["visited"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            (
+                v["region"].as_str().unwrap().to_string(),
+                v["enter"].as_f64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn a_killed_agent_is_reported_and_its_region_avoided() {
+    let dir = scratch("kill");
+    let file = corridor(&dir, 20.0);
+    let ports = two_ports();
     // B dies after its step 5 (t = 0.05 s), still in c6, A's goal.
-    let (a, b) = (spawn(0, &[]), spawn(1, &["--crash-after", "5"]));
+    let a = spawn_agent(&file, &ports, 0, &[]);
+    let b = spawn_agent(&file, &ports, 1, &["--crash-after", "5"]);
     let b = b.wait_with_output().unwrap();
     assert_eq!(b.status.code(), Some(137));
     let out = a.wait_with_output().unwrap();
@@ -166,18 +189,74 @@ fn a_killed_agent_is_reported_and_its_region_avoided() {
     assert!(stderr.contains("lost agent `ag1`"), "{stderr}");
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let own = &json["agents"][0];
-    let visited: Vec<&str> = own["visited"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v["region"].as_str().unwrap())
-        .collect();
+    let visited: Vec<String> = visits(own).into_iter().map(|v| v.0).collect();
     assert!(visited.len() > 2, "A went on: {visited:?}");
     assert!(
-        !visited.contains(&"c6"),
+        !visited.iter().any(|r| r == "c6"),
         "A entered the lost B's region: {visited:?}"
     );
     assert_eq!(own["done"], false);
     assert_eq!(out.status.code(), Some(1), "A did not complete its task");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_restarted_agent_rejoins_from_its_last_state() {
+    let dir = scratch("rejoin");
+    let file = corridor(&dir, 20.0);
+    let ports = two_ports();
+    let a = spawn_agent(&file, &ports, 0, &[]);
+    let b = spawn_agent(&file, &ports, 1, &["--crash-after", "5"]);
+    let b = b.wait_with_output().unwrap();
+    assert_eq!(b.status.code(), Some(137));
+    // B's process starts again, on the same endpoint, and asks back in.
+    let b = spawn_agent(&file, &ports, 1, &["--rejoin"]);
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let a_err = String::from_utf8_lossy(&a.stderr);
+    let b_err = String::from_utf8_lossy(&b.stderr);
+    assert!(a_err.contains("took agent `ag1` back"), "{a_err}");
+    let traces: Vec<serde_json::Value> = [&a, &b]
+        .iter()
+        .map(|o| serde_json::from_slice(&o.stdout).unwrap())
+        .collect();
+    let (ta, tb) = (&traces[0]["agents"][0], &traces[1]["agents"][0]);
+    // Both complete their tasks, as without the crash.
+    assert_eq!(
+        (ta["done"].clone(), tb["done"].clone()),
+        (true.into(), true.into()),
+        "{a_err}\n{b_err}"
+    );
+    assert_eq!((a.status.code(), b.status.code()), (Some(0), Some(0)));
+    // B resumed where it was when it died (its visits before are kept),
+    // and says when.
+    let rejoined: Vec<f64> = tb["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "rejoined")
+        .map(|e| e["t"].as_f64().unwrap())
+        .collect();
+    assert_eq!(rejoined.len(), 1, "{tb}");
+    assert!(rejoined[0] > 0.05, "after its last step: {rejoined:?}");
+    let (va, vb) = (visits(ta), visits(tb));
+    assert_eq!(vb[0], ("c6".to_string(), 0.0));
+    assert_eq!(vb.last().unwrap().0, "c0");
+    assert_eq!(va.last().unwrap().0, "c6");
+    // Never both in one region: each stay is [enter, next enter).
+    let stays = |v: &[(String, f64)], end: f64| -> Vec<(String, f64, f64)> {
+        v.iter()
+            .enumerate()
+            .map(|(i, (r, t))| (r.clone(), *t, v.get(i + 1).map_or(end, |n| n.1)))
+            .collect()
+    };
+    let end = 1e9;
+    for (ra, a0, a1) in stays(&va, end) {
+        for (rb, b0, b1) in stays(&vb, end) {
+            assert!(
+                ra != rb || a1 <= b0 || b1 <= a0,
+                "both in {ra}: A {a0}..{a1}, B {b0}..{b1}"
+            );
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

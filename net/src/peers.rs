@@ -19,7 +19,7 @@
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
 use crate::wire::{decode, encode, Body, Envelope, VERSION};
-use missionc_runtime::sim::{Peers, Snapshot};
+use missionc_runtime::sim::{Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::thread::JoinHandle;
@@ -172,6 +172,30 @@ pub struct ZenohPeers {
     faults: Faults,
     counts: Counts,
     wait: WaitTime,
+    rejoin: Rejoin,
+}
+
+/// What a process knows of restarts (see [`ZenohPeers::rejoin`]).
+#[derive(Default)]
+struct Rejoin {
+    /// Per agent: the incarnation of its process heard last.
+    incarnation: Vec<u64>,
+    /// Per agent: the incarnation readmitted last (its later hellos are
+    /// echoes, not a new restart).
+    readmitted: Vec<u64>,
+    /// Per agent: restarted and not yet readmitted (a wait for its state
+    /// ends: its old process is gone).
+    restarted: Vec<bool>,
+    /// Agents returning, and the round they return in.
+    returning: Vec<(usize, u64)>,
+    /// In the leader: the agents readmitted, told with the next state.
+    readmit_next: Vec<u32>,
+    /// In the leader: the last state handed over, to whom, and its bytes.
+    handed: Option<(Vec<u32>, Vec<u8>)>,
+    /// In a rejoining process: the state it was handed.
+    resumed: Option<Resume>,
+    /// Agents taken back, and the round they returned in.
+    log: Vec<(usize, u64)>,
 }
 
 /// How long a state usually takes to come, from the waits that ended
@@ -280,9 +304,21 @@ impl ZenohPeers {
             answered: None,
             faults: Faults::new(&options, me as u64),
             wait: WaitTime::new(options.resend),
+            rejoin: Rejoin {
+                incarnation: vec![0; n],
+                readmitted: vec![0; n],
+                restarted: vec![false; n],
+                ..Rejoin::default()
+            },
             options,
             counts: Counts::default(),
         })
+    }
+
+    /// The agents taken back after a restart, with the round each returned
+    /// in.
+    pub fn returned(&self) -> &[(usize, u64)] {
+        &self.rejoin.log
     }
 
     /// What was counted so far.
@@ -364,10 +400,22 @@ impl ZenohPeers {
         }
         let new = self.inbox.heard(from).is_none();
         let item = match e.body {
-            Body::Hello => {
+            Body::Hello {
+                rejoin,
+                incarnation,
+            } => {
                 // A newcomer has not heard this process yet: answer at once.
                 if new {
-                    self.say(Body::Hello);
+                    self.hello(false, 0);
+                }
+                if rejoin {
+                    self.restart_of(from, incarnation);
+                }
+                Item::Alive
+            }
+            Body::Resume { to, state } => {
+                if to.contains(&(self.me as u32)) && self.rejoin.resumed.is_none() {
+                    self.rejoin.resumed = Some(*state);
                 }
                 Item::Alive
             }
@@ -379,13 +427,50 @@ impl ZenohPeers {
                 Item::Alive
             }
             Body::Bye { k } => Item::Bye(k),
-            Body::State { k, snapshot } => Item::State(k, *snapshot),
+            Body::State {
+                k,
+                snapshot,
+                readmit,
+            } => {
+                for r in readmit {
+                    let r = r as usize;
+                    if r < self.agents.len() && !self.rejoin.returning.iter().any(|x| x.0 == r) {
+                        self.rejoin.returning.push((r, k + 1));
+                    }
+                }
+                Item::State(k, *snapshot)
+            }
         };
         match self.inbox.accept(from, item, Instant::now()) {
             Fate::Kept => {}
             Fate::Duplicate => self.counts.duplicates += 1,
             Fate::Stranger => self.counts.refused += 1,
         }
+    }
+
+    fn hello(&mut self, rejoin: bool, incarnation: u64) {
+        self.say(Body::Hello {
+            rejoin,
+            incarnation,
+        });
+    }
+
+    /// Agent `from`'s process says it restarted (start `incarnation`).
+    fn restart_of(&mut self, from: usize, incarnation: u64) {
+        let r = &mut self.rejoin;
+        if incarnation == r.readmitted[from] {
+            // An echo of a rejoin already granted: the state again, in
+            // case it was lost.
+            if let Some((to, bytes)) = &r.handed {
+                if to.contains(&(from as u32)) {
+                    let bytes = bytes.clone();
+                    self.send(&bytes);
+                }
+            }
+            return;
+        }
+        r.incarnation[from] = incarnation;
+        r.restarted[from] = true;
     }
 
     /// A peer wants the state after step `k`: sends it again if it is the
@@ -422,7 +507,7 @@ impl ZenohPeers {
                 return missing;
             }
             if Instant::now() >= next {
-                self.say(Body::Hello);
+                self.hello(false, 0);
                 next = Instant::now() + gap;
                 gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
@@ -466,6 +551,34 @@ impl ZenohPeers {
         }
     }
 
+    /// For a restarted process: asks the others to take its agent back,
+    /// until the leader hands it the state of the run (within
+    /// [`Options::join`]); `None` if none came.
+    pub fn rejoin(&mut self) -> Option<Resume> {
+        let start = Instant::now();
+        // A start of its own: the time is as good as any number.
+        let incarnation = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(1, |d| d.as_nanos() as u64)
+            | 1;
+        let mut gap = self.options.resend;
+        let mut next = start;
+        loop {
+            if let Some(r) = self.rejoin.resumed.take() {
+                return Some(r);
+            }
+            if start.elapsed() > self.options.join {
+                return None;
+            }
+            if Instant::now() >= next {
+                self.hello(true, incarnation);
+                next = Instant::now() + gap;
+                gap = (gap * 3 / 2).min(self.options.heartbeat());
+            }
+            self.wait_until(next);
+        }
+    }
+
     fn want(&mut self, of: usize, k: u64) {
         self.counts.wants += 1;
         self.say(Body::Want { of: of as u32, k });
@@ -482,15 +595,55 @@ impl Peers for ZenohPeers {
         // while no state is awaited (every other agent lost).
         self.drain();
         self.release();
+        let readmit = std::mem::take(&mut self.rejoin.readmit_next);
         let bytes = self.say(Body::State {
             k: k as u64,
             snapshot: Box::new(snapshot.clone()),
+            readmit,
         });
         self.last_state = Some((k as u64, bytes));
         if self.options.crash_after.is_some_and(|c| k as u64 >= c) {
             // No bye, no flush: what the others see of a killed process.
             std::process::exit(137);
         }
+    }
+
+    fn returning(&mut self, k: usize, lost: &[usize]) -> Vec<usize> {
+        let k = k as u64;
+        let leader = (0..self.agents.len()).find(|i| !lost.contains(i));
+        let r = &mut self.rejoin;
+        if leader == Some(self.me) {
+            // Readmit who asked: they return next round, which every
+            // other process learns from this round's state.
+            for &s in lost {
+                if r.restarted[s] && !r.returning.iter().any(|x| x.0 == s) {
+                    r.returning.push((s, k + 1));
+                    r.readmit_next.push(s as u32);
+                }
+            }
+        }
+        let (now, later): (Vec<_>, Vec<_>) = r.returning.iter().partition(|x| x.1 <= k);
+        r.returning = later;
+        let back: Vec<usize> = now
+            .into_iter()
+            .map(|(s, _)| s)
+            .filter(|s| lost.contains(s))
+            .collect();
+        for &s in &back {
+            r.restarted[s] = false;
+            r.readmitted[s] = r.incarnation[s];
+            r.log.push((s, k));
+        }
+        back
+    }
+
+    fn resume(&mut self, to: &[usize], state: &Resume) {
+        let to: Vec<u32> = to.iter().map(|&s| s as u32).collect();
+        let bytes = self.say(Body::Resume {
+            to: to.clone(),
+            state: Box::new(state.clone()),
+        });
+        self.rejoin.handed = Some((to, bytes));
     }
 
     fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot> {
@@ -513,7 +666,7 @@ impl Peers for ZenohPeers {
                 .heard(s)
                 .is_none_or(|t| t.elapsed() > self.options.timeout);
             let ended = self.inbox.bye(s).is_some_and(|b| b < k);
-            if silent || ended {
+            if silent || ended || self.rejoin.restarted[s] {
                 return None;
             }
             if Instant::now() >= next {

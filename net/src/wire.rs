@@ -2,11 +2,11 @@
 //! floating point, infinities included), each with the format's version,
 //! the sender and its sequence number.
 
-use missionc_runtime::sim::Snapshot;
+use missionc_runtime::sim::{Resume, Snapshot};
 use serde::{Deserialize, Serialize};
 
 /// The message format's version; a message of another version is refused.
-pub const VERSION: u16 = 2;
+pub const VERSION: u16 = 3;
 
 /// Largest message accepted, checked before decoding (a snapshot of an
 /// agent on a map of millions of cells stays far below it).
@@ -29,13 +29,30 @@ pub struct Envelope {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Body {
     /// The sender is up and listening (sent until every agent is heard).
-    Hello,
+    Hello {
+        /// Its process was restarted and asks to rejoin the run.
+        rejoin: bool,
+        /// Which start of the process this is (a rejoin's is new each
+        /// time; a first start's is 0).
+        incarnation: u64,
+    },
     /// The sender's state after its step `k`.
     State {
         /// The step.
         k: u64,
         /// The state.
         snapshot: Box<Snapshot>,
+        /// From the leader (the lowest-numbered agent still in the run):
+        /// the lost agents it readmits, who return in round `k + 1`.
+        readmit: Vec<u32>,
+    },
+    /// From the leader to returning agents `to`: the state of the run at
+    /// the start of the round they return in.
+    Resume {
+        /// The agents it is for.
+        to: Vec<u32>,
+        /// The state.
+        state: Box<Resume>,
     },
     /// The sender's run ended after step `k`.
     Bye {

@@ -94,7 +94,7 @@ fn distributed(
                     // Each process builds its own models.
                     let models = Models::new(m);
                     let me = p.me;
-                    let (trace, lost) = simulate_as(m, &models, scripts, p).unwrap();
+                    let (trace, lost) = simulate_as(m, &models, scripts, p, None).unwrap();
                     (trace.agents[me].clone(), lost)
                 })
             })

@@ -22,6 +22,7 @@ pub(crate) struct AgentArgs<'a> {
     pub(crate) timeout_ms: u64,
     pub(crate) faults: FaultArgs,
     pub(crate) crash_after: Option<u64>,
+    pub(crate) rejoin: bool,
     pub(crate) report: Option<&'a Path>,
     pub(crate) format: SimFormat,
 }
@@ -111,7 +112,25 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
         }
     };
     let models = Models::new(&m);
-    let missing = peers.join();
+    let resume = if args.rejoin {
+        match peers.rejoin() {
+            Some(r) => Some(r),
+            None => {
+                crate::shared::report_error(&format!(
+                    "agent `{}` was not taken back within the join time; is the run still going?",
+                    args.agent
+                ));
+                return EXIT_INPUT;
+            }
+        }
+    } else {
+        None
+    };
+    let missing = if resume.is_some() {
+        Vec::new()
+    } else {
+        peers.join()
+    };
     if !missing.is_empty() {
         let who: Vec<&str> = missing.iter().map(|&j| names[j].as_str()).collect();
         crate::shared::report_error(&format!(
@@ -122,7 +141,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
         return EXIT_INPUT;
     }
     let started = Instant::now();
-    let result = simulate_as(&m, &models, &scripts, &mut peers);
+    let result = simulate_as(&m, &models, &scripts, &mut peers, resume);
     let (trace, lost) = match result {
         Ok(x) => x,
         Err(e) => return sim_error(e),
@@ -130,6 +149,14 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
     let last_step = ((trace.end / m.simulation.dt).round() as u64).saturating_sub(1);
     peers.finish(last_step);
     let seconds = started.elapsed().as_secs_f64();
+    for &(j, k) in peers.returned() {
+        crate::shared::report_error(&format!(
+            "agent `{}` took agent `{}` back at t = {:.3}: its process restarted and resumed from its last state",
+            args.agent,
+            names[j],
+            k as f64 * m.simulation.dt
+        ));
+    }
     for &j in &lost {
         crate::shared::report_error(&format!(
             "agent `{}` lost agent `{}`: its messages stopped; it was a static obstacle where last seen",

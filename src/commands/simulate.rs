@@ -83,6 +83,7 @@ fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
                 .iter()
                 .map(|e| match &e.kind {
                     EventKind::HumanInput => serde_json::json!({"t": e.t, "kind": "human_input"}),
+                    EventKind::Rejoined => serde_json::json!({"t": e.t, "kind": "rejoined"}),
                     EventKind::HUpdate(h) => serde_json::json!({"t": e.t, "kind": "h_update", "h": h}),
                     EventKind::Replan(why) => serde_json::json!({"t": e.t, "kind": "replan", "reason": why}),
                     EventKind::NoPlan(why) => serde_json::json!({"t": e.t, "kind": "no_plan", "reason": why}),
@@ -155,6 +156,7 @@ pub(crate) fn summary(m: &CheckedMission, t: &Trace) -> String {
         for e in &a.events {
             let what = match &e.kind {
                 EventKind::HumanInput => "human input".to_string(),
+                EventKind::Rejoined => "rejoined (process restarted)".to_string(),
                 EventKind::HUpdate(h) => format!("learned h = {h}"),
                 EventKind::Replan(why) => format!("re-planned ({why})"),
                 EventKind::NoPlan(why) => format!("{why}; trying again"),
@@ -310,6 +312,7 @@ pub(crate) fn sim_error(e: missionc_runtime::sim::SimError) -> i32 {
             missionc_runtime::sim::MAX_SIM_STEPS
         ),
         SimError::NoPlan(a) => format!("agent `{a}` has no plan"),
+        SimError::Resume => "the state handed to the rejoining agent is not of this mission".to_string(),
         SimError::NoController(a) => format!(
             "the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"
         ),

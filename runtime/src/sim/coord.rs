@@ -23,6 +23,7 @@ use std::collections::{HashMap, VecDeque};
 pub const LIVELOCK_WAITS: f64 = 10.0;
 
 /// A joint schedule being executed.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct GroupRun {
     /// Mission indices of its agents.
     agents: Vec<usize>,
@@ -55,7 +56,7 @@ impl GroupRun {
     }
 }
 
-#[derive(Default)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Coordinator {
     /// Slot of each mission agent in the simulation's agent list.
     pub slot: Vec<Option<usize>>,

@@ -35,7 +35,7 @@ pub use agent::DEAD_END_LABELS;
 pub use coord::LIVELOCK_WAITS;
 pub use costs::{real_costs, real_costs_until};
 pub use group::{MAX_GROUP_AGENTS, MAX_GROUP_NODES};
-pub use snapshot::Snapshot;
+pub use snapshot::{Resume, Snapshot};
 pub use trace::{AgentTrace, Costs, Event, EventKind, Sample, Trace};
 
 use agent::{time_bounds, Agent, Mode};
@@ -63,6 +63,8 @@ pub enum SimError {
     NoPlan(String),
     /// An agent's plant has no nominal controller (B not of full row rank).
     NoController(String),
+    /// The state a rejoining agent was handed is not of this mission.
+    Resume,
 }
 
 /// The TAhd and WTS of each agent, built once; the simulation borrows them.
@@ -190,6 +192,16 @@ pub trait Peers {
     /// `s` is lost (its messages stopped): it stays where it was, a static
     /// obstacle, for the rest of the run.
     fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot>;
+    /// At the start of round `k`: the lost agents that come back in it
+    /// (restarted processes that asked to rejoin, readmitted by the
+    /// lowest-numbered agent still in the run, the *leader*). `lost` is
+    /// this process's list.
+    fn returning(&mut self, _k: usize, _lost: &[usize]) -> Vec<usize> {
+        Vec::new()
+    }
+    /// In the leader's process: hands the returning agents `to` the state
+    /// at the start of the round they return in.
+    fn resume(&mut self, _to: &[usize], _state: &Resume) {}
 }
 
 /// One agent's part of a distributed run: the same rounds as
@@ -201,11 +213,16 @@ pub trait Peers {
 /// trace as this process saw it; only the own agent's entry (with its
 /// samples, events and `initial_real`) is this process's to report, and
 /// the indices of the agents lost during the run.
+///
+/// With `resume`, the agent's process was restarted: the run starts at
+/// the round the state it was handed is of, every agent as that state says
+/// (the own agent as the others last saw it), with a `Rejoined` event.
 pub fn simulate_as(
     m: &CheckedMission,
     models: &Models,
     scripts: &[Option<Script>],
     peers: &mut dyn Peers,
+    resume: Option<Resume>,
 ) -> Result<(Trace, Vec<usize>), SimError> {
     let me = peers.me();
     let mut lost = Vec::new();
@@ -215,12 +232,74 @@ pub fn simulate_as(
         scripts,
         &mut |_| {},
         None,
-        Some((peers, &mut lost)),
+        Some((peers, &mut lost, resume)),
     )?;
     if let Some(a) = trace.agents.get_mut(me) {
         a.initial_real = initial_real(&without_humans(m), models, me)?;
     }
     Ok((trace, lost))
+}
+
+/// Takes back the agents returning in round `k` (their processes
+/// restarted); the leader (the lowest-numbered agent not lost) hands them
+/// the state at the start of the round.
+fn readmit(
+    p: &mut dyn Peers,
+    lost: &mut Vec<usize>,
+    k: usize,
+    agents: &[Agent<'_>],
+    coord: &Coordinator,
+) {
+    let back = p.returning(k, lost);
+    if back.is_empty() {
+        return;
+    }
+    let leader = agents.iter().map(|a| a.index).find(|i| !lost.contains(i));
+    lost.retain(|x| !back.contains(x));
+    if leader == Some(p.me()) {
+        p.resume(
+            &back,
+            &Resume {
+                k: k as u64,
+                agents: agents.iter().map(Snapshot::of).collect(),
+                coord: coord.clone(),
+                lost: lost.clone(),
+            },
+        );
+    }
+}
+
+/// Makes the run what a rejoining agent was handed; the round it starts
+/// at.
+fn resume(
+    agents: &mut [Agent<'_>],
+    coord: &mut Coordinator,
+    occupied: &mut [Option<usize>],
+    me: usize,
+    lost: &mut Vec<usize>,
+    r: Resume,
+) -> Result<usize, SimError> {
+    if r.agents.len() != agents.len() || r.coord.slot.len() != coord.slot.len() {
+        return Err(SimError::Resume);
+    }
+    for (a, snap) in agents.iter_mut().zip(r.agents) {
+        if !snap.apply(a) {
+            return Err(SimError::Resume);
+        }
+    }
+    if agents
+        .iter()
+        .any(|a| a.state.region.0 as usize >= occupied.len())
+    {
+        return Err(SimError::Resume);
+    }
+    *coord = r.coord;
+    occupied.iter_mut().for_each(|o| *o = None);
+    for a in agents.iter() {
+        occupied[a.state.region.0 as usize] = Some(a.index);
+    }
+    *lost = r.lost.into_iter().filter(|&j| j != me).collect();
+    usize::try_from(r.k).map_err(|_| SimError::Resume)
 }
 
 fn new_agent<'a>(
@@ -311,7 +390,7 @@ fn run(
     scripts: &[Option<Script>],
     progress: &mut dyn FnMut(f64),
     only: Option<usize>,
-    mut peers: Option<(&mut dyn Peers, &mut Vec<usize>)>,
+    peers: Option<(&mut dyn Peers, &mut Vec<usize>, Option<Resume>)>,
 ) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
@@ -334,14 +413,32 @@ fn run(
     for a in &agents {
         occupied[a.state.region.0 as usize] = Some(a.index);
     }
+    let (mut peers, first) = match peers {
+        Some((p, lost, Some(r))) => {
+            let first = resume(&mut agents, &mut coord, &mut occupied, p.me(), lost, r)?;
+            let own = agents.iter_mut().find(|a| a.index == p.me());
+            if let Some(a) = own {
+                a.trace.events.push(Event {
+                    t: first as f64 * sim.dt,
+                    kind: EventKind::Rejoined,
+                });
+            }
+            (Some((p, lost)), first)
+        }
+        Some((p, lost, None)) => (Some((p, lost)), 0),
+        None => (None, 0),
+    };
     let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
     let wait_every = ((sim.wait_step / sim.dt).round() as usize).max(1);
     let report_every = (steps / 200).max(1);
     // The time the run stops at (the horizon, or when every agent is done).
     let mut end = 0.0;
-    for k in 0..=steps {
+    for k in first..=steps {
         let t = k as f64 * sim.dt;
         end = t + sim.dt;
+        if let Some((p, lost)) = &mut peers {
+            readmit(&mut **p, lost, k, &agents, &coord);
+        }
         if k % report_every == 0 {
             progress(k as f64 / steps.max(1) as f64);
         }

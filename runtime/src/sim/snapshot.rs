@@ -8,6 +8,7 @@
 //! them) and what never changes after the start (models, bounds, names).
 
 use super::agent::{Agent, Mode, Progress, Waiting};
+use super::coord::Coordinator;
 use super::Costs;
 use missionc_compiler::learn::Line;
 use missionc_compiler::model::RegionId;
@@ -121,5 +122,25 @@ impl Snapshot {
         a.trace.done_at = self.done_at;
         a.trace.why = self.why;
         true
+    }
+}
+
+/// What a restarted agent's process needs to rejoin a distributed run at
+/// the start of round `k`: every agent's state after round `k - 1` (its
+/// own as the others last saw it), the replicated coordinator's state and
+/// the agents lost by then. The lowest-numbered agent still in the run
+/// sends it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Resume {
+    pub(crate) k: u64,
+    pub(crate) agents: Vec<Snapshot>,
+    pub(crate) coord: Coordinator,
+    pub(crate) lost: Vec<usize>,
+}
+
+impl Resume {
+    /// The round it resumes at.
+    pub fn round(&self) -> u64 {
+        self.k
     }
 }

@@ -25,6 +25,9 @@ pub struct Sample {
 pub enum EventKind {
     /// The human changed its input.
     HumanInput,
+    /// The agent's process was restarted and the agent resumed from the
+    /// state it had last published (a distributed run's rejoin).
+    Rejoined,
     /// A new estimate of h.
     HUpdate(f64),
     /// A new plan, and why.
