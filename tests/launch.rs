@@ -1,13 +1,17 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 //! `missionc launch` (one `missionc agent` process per agent, over zenoh on
 //! loopback) against `missionc simulate`, the reference: the same trace,
-//! field for field, with every message delivered and with a fraction of the
-//! messages dropped; and an agent process killed mid-run is reported, the
-//! others never entering its region.
+//! field for field, on the case study, doors and a plaza, with every
+//! message delivered and with a fraction of the messages dropped or late;
+//! an agent process killed mid-run is reported, the others never entering
+//! its region; a restarted one rejoins and completes its task.
 
 use assert_cmd::cargo::CommandCargoExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+
+#[path = "../runtime/tests/support/mod.rs"]
+mod support;
 
 fn bin() -> Command {
     Command::cargo_bin("missionc").unwrap()
@@ -75,6 +79,29 @@ fn launch_gives_simulates_trace_on_the_case_study() {
         String::from_utf8(out.stdout).unwrap()
     };
     assert_eq!(text("launch"), text("simulate"));
+}
+
+#[test]
+fn launch_gives_simulates_trace_through_doors_and_plazas() {
+    let dir = scratch("suite");
+    for (name, sc) in [
+        (
+            "door",
+            support::swap(&["A..#..C", ".......", "B..#..D"], &[2, 3, 0, 1], 80.0),
+        ),
+        (
+            "plaza",
+            support::swap(&["AB..", "C...", "...D", "..E."], &[4, 3, 1, 0, 2], 60.0),
+        ),
+    ] {
+        let file = dir.join(format!("{name}.mission"));
+        std::fs::write(&file, sc.text()).unwrap();
+        let (reference, code) = json_of(&["simulate", "--format", "json"], &file);
+        let (got, launched) = json_of(&["launch", "--format", "json"], &file);
+        assert_eq!(got, reference, "{name}");
+        assert_eq!(launched, code, "{name}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -16,7 +16,10 @@
 //!   enters another agent's region;
 //! - `coord`: the wait-for graph, deadlocks, priorities and temporary tasks;
 //! - `group`: joint schedules of deadlocked groups;
-//! - `costs` and `trace`: what the run cost and what it records.
+//! - `costs` and `trace`: what the run cost and what it records;
+//! - `snapshot` and `live`: one agent per process (`missionc agent`), in
+//!   rounds on the shared clock (`simulate_as`) or on the wall clock with
+//!   claims on regions (`simulate_live`).
 //!
 //! Agents act in declaration order and the coordinator acts every
 //! `wait_step`, so runs are deterministic.
@@ -26,6 +29,7 @@ mod coord;
 mod costs;
 mod group;
 mod human;
+mod live;
 mod motion;
 mod shield;
 mod snapshot;
@@ -35,6 +39,7 @@ pub use agent::DEAD_END_LABELS;
 pub use coord::LIVELOCK_WAITS;
 pub use costs::{real_costs, real_costs_until};
 pub use group::{MAX_GROUP_AGENTS, MAX_GROUP_NODES};
+pub use live::{simulate_live, Grant, Live};
 pub use snapshot::{Resume, Snapshot};
 pub use trace::{AgentTrace, Costs, Event, EventKind, Sample, Trace};
 
@@ -455,6 +460,7 @@ fn run(
                 record: k.is_multiple_of(thin),
                 script: scripts.get(agents[s].index).and_then(|x| x.as_ref()),
                 occupied: &occupied,
+                allowed: &|_| true,
             };
             match &mut peers {
                 Some((p, lost)) if p.me() != agents[s].index => {
@@ -485,6 +491,17 @@ fn run(
             break;
         }
     }
+    Ok(Trace {
+        mission: m.name.clone(),
+        dt: sim.dt,
+        agents: traces(m, models, agents, end),
+        end,
+    })
+}
+
+/// The agents' traces at the end of a run that stopped at `end`, with
+/// what they really cost and why the unfinished ones did not finish.
+fn traces(m: &CheckedMission, models: &Models, agents: Vec<Agent<'_>>, end: f64) -> Vec<AgentTrace> {
     let mut out = Vec::new();
     for a in agents {
         let mut tr = a.trace;
@@ -504,10 +521,5 @@ fn run(
         }
         out.push(tr);
     }
-    Ok(Trace {
-        mission: m.name.clone(),
-        dt: sim.dt,
-        agents: out,
-        end,
-    })
+    out
 }

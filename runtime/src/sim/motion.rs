@@ -20,6 +20,9 @@ pub(crate) struct Ctx<'s> {
     pub script: Option<&'s Script>,
     /// The agent (by mission index) in each region, if any.
     pub occupied: &'s [Option<usize>],
+    /// Whether the agent may enter a region (in the wall-clock mode, only
+    /// the one its claim was granted for; else any free one).
+    pub allowed: &'s dyn Fn(RegionId) -> bool,
 }
 
 /// Steps agent `a`, which wants to head for `want` (`None`: hold where it
@@ -125,7 +128,9 @@ pub(crate) fn step(m: &CheckedMission, a: &mut Agent<'_>, cx: &Ctx<'_>, want: Op
     } else {
         human::update(m, a, t, cx.k, cx.human_every, cx.script);
     }
-    let s = shield::step(m, a, t, &u_r, goal_region, &|r| other_in(r).is_some());
+    let s = shield::step(m, a, t, &u_r, goal_region, &|r| {
+        other_in(r).is_some() || !(cx.allowed)(r)
+    });
     if cx.record {
         a.trace.samples.push(Sample {
             t,

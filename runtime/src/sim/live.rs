@@ -1,0 +1,135 @@
+//! One agent's part of a distributed run on the wall clock (`missionc
+//! agent --clock wall`), the mode for robots: the agent's control loop runs
+//! at `dt` of real time on the latest states received from the others, not
+//! in rounds. The others' states may be late, so a region is *claimed*
+//! before it is entered, and entered only once every agent still in the
+//! run has granted the claim (mutual exclusion per region, as Ricart and
+//! Agrawala's: an agent grants a claim unless it is in the region or claims
+//! it first). Two agents are never in one region, whatever the delays.
+//!
+//! The coordinator runs here too, on the latest states; its decisions for
+//! the own agent are carried out, and those it makes for the others'
+//! copies are overwritten by their next states. Unlike the rounds of
+//! [`super::simulate_as`], runs do not repeat exactly: they follow the
+//! network's timing.
+
+use super::agent::Agent;
+use super::coord::Coordinator;
+use super::{motion, new_agent, traces, without_humans, SimError, Snapshot, Trace};
+use super::{initial_real, Models, Script, MAX_SIM_STEPS};
+use missionc_compiler::model::{CheckedMission, RegionId};
+
+/// What became of a claim on a region.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Grant {
+    /// Every agent still in the run granted it: the region may be entered.
+    Granted,
+    /// No one is in it or claims it first, but not every grant has come.
+    Pending,
+    /// Agent `j` is in it or claims it first.
+    Held(usize),
+}
+
+/// The other agents of a wall-clock run, as one agent's process sees them.
+pub trait Live {
+    /// The mission index of this process's agent.
+    fn me(&self) -> usize;
+    /// Waits until tick `k` of the run's clock is due, filing what arrives.
+    fn tick(&mut self, k: usize);
+    /// Agent `s`'s latest state, if one came since the last call.
+    fn latest(&mut self, s: usize) -> Option<Snapshot>;
+    /// Whether agent `s` has left the run (lost, or its run ended): a
+    /// static obstacle whose grant is not needed.
+    fn gone(&self, s: usize) -> bool;
+    /// Claims region `r` for the own agent (`None`: claims nothing), and
+    /// what became of the claim.
+    fn claim(&mut self, r: Option<RegionId>) -> Grant;
+    /// Sends the own agent's state after tick `k` (with the claims it
+    /// grants, which the transport works out from the state and its claim).
+    fn publish(&mut self, k: usize, snapshot: &Snapshot);
+}
+
+/// Runs agent `live.me()` on the wall clock (see the module
+/// documentation). Returns the trace as this process saw it (only the own
+/// agent's entry is this process's to report) and the agents that left
+/// the run without ending it.
+pub fn simulate_live(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+    live: &mut dyn Live,
+) -> Result<(Trace, Vec<usize>), SimError> {
+    let sim = m.simulation;
+    let steps = (sim.horizon / sim.dt).ceil();
+    if steps.is_nan() || steps > MAX_SIM_STEPS as f64 {
+        return Err(SimError::TooManySteps(steps.min(usize::MAX as f64) as usize));
+    }
+    let steps = steps as usize;
+    let me = live.me();
+    let mut agents: Vec<Agent<'_>> = (0..m.agents.len())
+        .map(|i| new_agent(m, models, scripts, i))
+        .collect::<Result<_, _>>()?;
+    let mut coord = Coordinator::new(&agents, m.agents.len());
+    let thin = ((0.005 / sim.dt).round() as usize).max(1);
+    let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
+    let wait_every = ((sim.wait_step / sim.dt).round() as usize).max(1);
+    let mut misfits = Vec::new();
+    let mut end = 0.0;
+    for k in 0..=steps {
+        let t = k as f64 * sim.dt;
+        end = t + sim.dt;
+        live.tick(k);
+        for s in (0..agents.len()).filter(|&s| s != me) {
+            if let Some(snap) = live.latest(s) {
+                if !snap.apply(&mut agents[s]) && !misfits.contains(&s) {
+                    misfits.push(s);
+                }
+                coord.after_step(m, &mut agents, s, t);
+            }
+        }
+        let mut occupied: Vec<Option<usize>> = vec![None; m.regions.len()];
+        for a in &agents {
+            occupied[a.state.region.0 as usize] = Some(a.index);
+        }
+        if agents.len() > 1 && k.is_multiple_of(wait_every) {
+            coord.tick(m, &mut agents, &occupied, t);
+        }
+        let want = coord.want(&agents[me]);
+        let here = agents[me].state.region;
+        let claim = want.filter(|&r| r != here);
+        let grant = live.claim(claim);
+        if let (Some(r), Grant::Held(j)) = (claim, grant) {
+            // Another agent is in it or enters it first: as if occupied.
+            occupied[r.0 as usize].get_or_insert(j);
+        }
+        let allowed = |r: RegionId| grant == Grant::Granted && Some(r) == claim;
+        let cx = motion::Ctx {
+            t,
+            k,
+            human_every,
+            record: k.is_multiple_of(thin),
+            script: scripts.get(me).and_then(|x| x.as_ref()),
+            occupied: &occupied,
+            allowed: &allowed,
+        };
+        motion::step(m, &mut agents[me], &cx, want);
+        live.publish(k, &Snapshot::of(&agents[me]));
+        coord.after_step(m, &mut agents, me, t);
+        if agents.iter().all(|a| a.trace.done) {
+            break;
+        }
+    }
+    let left: Vec<usize> = (0..agents.len())
+        .filter(|&s| s != me && (misfits.contains(&s) || live.gone(s) && !agents[s].trace.done))
+        .collect();
+    let mut trace = Trace {
+        mission: m.name.clone(),
+        dt: sim.dt,
+        agents: traces(m, models, agents, end),
+        end,
+    };
+    if let Some(a) = trace.agents.get_mut(me) {
+        a.initial_real = initial_real(&without_humans(m), models, me)?;
+    }
+    Ok((trace, left))
+}
