@@ -195,9 +195,13 @@ pub enum Command {
         #[arg(long, value_name = "K")]
         crash_after: Option<u64>,
         /// This agent's process was restarted: ask the running agents to
-        /// take it back and resume from the state it last published.
+        /// take it back and resume from the state it last published
+        /// (shared clock).
         #[arg(long)]
         rejoin: bool,
+        /// The clock every agent of the run uses.
+        #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
+        clock: ClockArg,
         /// Write the agent's trace for `launch` to this file instead of
         /// printing its summary.
         #[arg(long)]
@@ -220,6 +224,9 @@ pub enum Command {
         /// Messages each agent drops or holds back, for fault tests.
         #[command(flatten)]
         faults: FaultArgs,
+        /// The clock of the run: `shared` repeats `simulate` exactly.
+        #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
+        clock: ClockArg,
         /// Print each agent's message counts and rate to stderr.
         #[arg(long)]
         stats: bool,
@@ -342,6 +349,17 @@ pub enum PlanFormat {
     Csv,
     /// YAML waypoints: per agent, the poses of the region centres in order.
     Waypoints,
+}
+
+/// The clock of a distributed run (`agent`, `launch`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ClockArg {
+    /// Rounds of simulated time, the agents in turn: the run is
+    /// `simulate`'s.
+    Shared,
+    /// Each agent at `dt` of real time on the latest states received,
+    /// entering a region only once every other agent granted its claim.
+    Wall,
 }
 
 /// The output format of `simulate`.

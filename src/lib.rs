@@ -16,7 +16,8 @@ mod shared;
 
 pub use capture::{run_captured, Captured};
 pub use cli::{
-    Cli, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg, SimFormat,
+    Cli, ClockArg, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg,
+    SimFormat,
 };
 use render::MessageFormat;
 
@@ -111,6 +112,7 @@ pub fn run(cli: Cli) -> i32 {
             faults,
             crash_after,
             rejoin,
+            clock,
             report,
             format,
         } => commands::agent::run(
@@ -124,6 +126,7 @@ pub fn run(cli: Cli) -> i32 {
                 faults,
                 crash_after,
                 rejoin,
+                clock,
                 report: report.as_deref(),
                 format,
             },
@@ -134,6 +137,7 @@ pub fn run(cli: Cli) -> i32 {
             run,
             timeout_ms,
             faults,
+            clock,
             stats,
         } => commands::launch::run(
             fmt,
@@ -143,6 +147,7 @@ pub fn run(cli: Cli) -> i32 {
                 format: run.format,
                 timeout_ms,
                 faults,
+                clock,
                 stats,
             },
         ),

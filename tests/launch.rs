@@ -287,3 +287,65 @@ fn a_restarted_agent_rejoins_from_its_last_state() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every pair of stays of two agents in one region overlaps in time; each
+/// stay is `[enter, next enter)`, the last until the end.
+fn shared_stays(trace: &serde_json::Value) -> Vec<String> {
+    let mut stays = Vec::new();
+    for a in trace["agents"].as_array().unwrap() {
+        let v = visits(a);
+        for (i, (r, t)) in v.iter().enumerate() {
+            let until = v.get(i + 1).map_or(f64::INFINITY, |n| n.1);
+            stays.push((
+                a["agent"].as_str().unwrap().to_string(),
+                r.clone(),
+                *t,
+                until,
+            ));
+        }
+    }
+    let mut both = Vec::new();
+    for p in &stays {
+        for q in &stays {
+            if p.0 < q.0 && p.1 == q.1 && p.2 < q.3 && q.2 < p.3 {
+                both.push(format!("{p:?} and {q:?}"));
+            }
+        }
+    }
+    both
+}
+
+#[test]
+fn on_the_wall_clock_no_two_agents_are_ever_in_one_region() {
+    let dir = scratch("wall");
+    let corridor = corridor(&dir, 20.0);
+    let door = dir.join("door.mission");
+    let sc = support::swap(&["A..#..C", ".......", "B..#..D"], &[2, 3, 0, 1], 40.0);
+    std::fs::write(&door, sc.text()).unwrap();
+    for file in [corridor, door] {
+        let out = bin()
+            .args(["launch", "--format", "json", "--clock", "wall"])
+            .arg(&file)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let trace: serde_json::Value = serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|e| panic!("{}: {e}\n{stderr}", file.display()));
+        let both = shared_stays(&trace);
+        assert!(both.is_empty(), "{}: {both:?}", file.display());
+        // The agents get where they go, as on the shared clock.
+        let done: Vec<&serde_json::Value> = trace["agents"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| &a["done"])
+            .collect();
+        assert!(
+            done.iter().all(|d| **d == true),
+            "{}: {done:?}\n{stderr}",
+            file.display()
+        );
+        assert_eq!(out.status.code(), Some(0), "{stderr}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,6 +3,7 @@
 //! over zenoh ([`peers`]). The run itself is the runtime's
 //! (`missionc_runtime::sim::simulate_as`).
 
+mod claims;
 mod faults;
 pub mod inbox;
 pub mod peers;

@@ -16,10 +16,12 @@
 //! map) is not taken for a crash; a peer silent for the timeout is lost:
 //! the run treats it as a static obstacle where it was last seen.
 
+use crate::claims::Claims;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
 use crate::wire::{decode, encode, Body, Envelope, VERSION};
-use missionc_runtime::sim::{Peers, Resume, Snapshot};
+use missionc_compiler::model::RegionId;
+use missionc_runtime::sim::{Grant, Live, Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::thread::JoinHandle;
@@ -173,6 +175,25 @@ pub struct ZenohPeers {
     counts: Counts,
     wait: WaitTime,
     rejoin: Rejoin,
+    /// When this process was ready (ms since the Unix epoch), and when
+    /// each other agent's was, from its hello.
+    ready_ms: u64,
+    ready: Vec<Option<u64>>,
+    /// The wall-clock run: claims and the others' latest states.
+    claims: Claims<Snapshot>,
+    /// The wall-clock run's tick, and when its tick 0 is.
+    dt: Duration,
+    epoch: Option<Instant>,
+}
+
+/// A wall-clock run starts this long after the last agent was ready, so
+/// that every agent has heard every other's hello by then.
+const START_MARGIN: Duration = Duration::from_millis(300);
+
+fn unix_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
 }
 
 /// What a process knows of restarts (see [`ZenohPeers::rejoin`]).
@@ -310,6 +331,11 @@ impl ZenohPeers {
                 restarted: vec![false; n],
                 ..Rejoin::default()
             },
+            ready_ms: unix_ms(),
+            ready: vec![None; n],
+            claims: Claims::new(n, me),
+            dt: Duration::from_millis(10),
+            epoch: None,
             options,
             counts: Counts::default(),
         })
@@ -398,15 +424,18 @@ impl ZenohPeers {
             }
             return;
         }
-        let new = self.inbox.heard(from).is_none();
         let item = match e.body {
             Body::Hello {
                 rejoin,
                 incarnation,
+                ready_ms,
+                answer,
             } => {
-                // A newcomer has not heard this process yet: answer at once.
-                if new {
-                    self.hello(false, 0);
+                self.ready[from] = Some(ready_ms);
+                // The sender may not have heard this process yet: answer
+                // at once (an answer is not answered).
+                if !answer {
+                    self.hello(false, 0, true);
                 }
                 if rejoin {
                     self.restart_of(from, incarnation);
@@ -420,6 +449,21 @@ impl ZenohPeers {
                 Item::Alive
             }
             Body::Alive => Item::Alive,
+            Body::Live {
+                k: _,
+                snapshot,
+                claim,
+                grants,
+            } => {
+                let region = snapshot.region().0;
+                if !self
+                    .claims
+                    .file(from, e.seq, region, claim, grants, *snapshot)
+                {
+                    self.counts.duplicates += 1;
+                }
+                Item::Alive
+            }
             Body::Want { of, k } => {
                 if of as usize == self.me {
                     self.answer(k);
@@ -448,10 +492,12 @@ impl ZenohPeers {
         }
     }
 
-    fn hello(&mut self, rejoin: bool, incarnation: u64) {
+    fn hello(&mut self, rejoin: bool, incarnation: u64, answer: bool) {
         self.say(Body::Hello {
             rejoin,
             incarnation,
+            ready_ms: self.ready_ms,
+            answer,
         });
     }
 
@@ -501,13 +547,13 @@ impl ZenohPeers {
         let mut next = start;
         loop {
             let missing: Vec<usize> = (0..self.agents.len())
-                .filter(|&j| j != self.me && self.inbox.heard(j).is_none())
+                .filter(|&j| j != self.me && self.ready[j].is_none())
                 .collect();
             if missing.is_empty() || start.elapsed() > self.options.join {
                 return missing;
             }
             if Instant::now() >= next {
-                self.hello(false, 0);
+                self.hello(false, 0, false);
                 next = Instant::now() + gap;
                 gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
@@ -541,8 +587,9 @@ impl ZenohPeers {
                 return;
             }
             if Instant::now() >= next {
+                // Any step: what is wanted is the bye.
                 for j in waiting {
-                    self.want(j, k + 1);
+                    self.want(j, u64::MAX);
                 }
                 next = Instant::now() + gap;
                 gap = (gap * 3 / 2).min(self.options.heartbeat());
@@ -571,7 +618,7 @@ impl ZenohPeers {
                 return None;
             }
             if Instant::now() >= next {
-                self.hello(true, incarnation);
+                self.hello(true, incarnation, false);
                 next = Instant::now() + gap;
                 gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
@@ -676,6 +723,95 @@ impl Peers for ZenohPeers {
                 gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
             self.wait_until(next);
+        }
+    }
+}
+
+impl ZenohPeers {
+    /// Sets the wall-clock run's tick (the mission's `dt`).
+    pub fn wall_clock(&mut self, dt: Duration) {
+        self.dt = dt;
+    }
+
+    /// Whether agent `s` has left the run: said bye, or silent for the
+    /// timeout.
+    fn left(&self, s: usize) -> bool {
+        self.inbox.bye(s).is_some()
+            || self
+                .inbox
+                .heard(s)
+                .is_none_or(|t| t.elapsed() > self.options.timeout)
+    }
+
+    /// Tick 0 of a wall-clock run: [`START_MARGIN`] after the last agent
+    /// was ready, by the system clock (the same instant in every process
+    /// on one machine, or on machines whose clocks agree).
+    fn epoch(&mut self) -> Instant {
+        if let Some(e) = self.epoch {
+            return e;
+        }
+        let last = self
+            .ready
+            .iter()
+            .flatten()
+            .copied()
+            .fold(self.ready_ms, u64::max);
+        let start = last as i128 + START_MARGIN.as_millis() as i128 - unix_ms() as i128;
+        let now = Instant::now();
+        let e = if start >= 0 {
+            now + Duration::from_millis(start as u64)
+        } else {
+            now.checked_sub(Duration::from_millis(start.unsigned_abs() as u64))
+                .unwrap_or(now)
+        };
+        self.epoch = Some(e);
+        e
+    }
+}
+
+impl Live for ZenohPeers {
+    fn me(&self) -> usize {
+        self.me
+    }
+
+    fn tick(&mut self, k: usize) {
+        let due = self.epoch() + self.dt.saturating_mul(k.min(u32::MAX as usize) as u32);
+        loop {
+            self.drain();
+            self.release();
+            if Instant::now() >= due {
+                return;
+            }
+            self.wait_until(due);
+        }
+    }
+
+    fn latest(&mut self, s: usize) -> Option<Snapshot> {
+        self.claims.take(s)
+    }
+
+    fn gone(&self, s: usize) -> bool {
+        self.left(s)
+    }
+
+    fn claim(&mut self, r: Option<RegionId>) -> Grant {
+        let gone: Vec<bool> = (0..self.agents.len()).map(|j| self.left(j)).collect();
+        self.claims
+            .claim(r.map(|r| r.0), &|j| gone.get(j).copied().unwrap_or(true))
+    }
+
+    fn publish(&mut self, k: usize, snapshot: &Snapshot) {
+        self.drain();
+        self.release();
+        let bytes = self.say(Body::Live {
+            k: k as u64,
+            snapshot: Box::new(snapshot.clone()),
+            claim: self.claims.mine(),
+            grants: self.claims.grants(snapshot.region().0),
+        });
+        self.last_state = Some((k as u64, bytes));
+        if self.options.crash_after.is_some_and(|c| k as u64 >= c) {
+            std::process::exit(137);
         }
     }
 }

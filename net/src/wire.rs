@@ -6,7 +6,7 @@ use missionc_runtime::sim::{Resume, Snapshot};
 use serde::{Deserialize, Serialize};
 
 /// The message format's version; a message of another version is refused.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 4;
 
 /// Largest message accepted, checked before decoding (a snapshot of an
 /// agent on a map of millions of cells stays far below it).
@@ -35,6 +35,23 @@ pub enum Body {
         /// Which start of the process this is (a rejoin's is new each
         /// time; a first start's is 0).
         incarnation: u64,
+        /// When the process was ready (milliseconds since the Unix epoch):
+        /// a wall-clock run starts shortly after the last agent was.
+        ready_ms: u64,
+        /// An answer to another's hello (not answered again).
+        answer: bool,
+    },
+    /// In a wall-clock run: the sender's latest state (after its tick
+    /// `k`), its claim on a region and the claims it grants.
+    Live {
+        /// The tick.
+        k: u64,
+        /// The state.
+        snapshot: Box<Snapshot>,
+        /// The region it claims, with the claim's stamp (a Lamport clock).
+        claim: Option<(u32, u64)>,
+        /// The claims it grants: (agent, stamp).
+        grants: Vec<(u32, u64)>,
     },
     /// The sender's state after its step `k`.
     State {

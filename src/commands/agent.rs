@@ -4,13 +4,13 @@
 //! from the network, one round per step as `simulate` runs them.
 
 use super::simulate::{finish, load, sim_error, Outputs};
-use crate::cli::FaultArgs;
+use crate::cli::{ClockArg, FaultArgs};
 use crate::render::MessageFormat;
 use crate::shared::usage_error;
 use crate::{SimFormat, EXIT_INPUT};
 use missionc_net::wire::{encode_report, Report, VERSION};
 use missionc_net::{Options, ZenohPeers};
-use missionc_runtime::sim::{simulate_as, Models, Trace};
+use missionc_runtime::sim::{simulate_as, simulate_live, Models, Trace};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -23,6 +23,7 @@ pub(crate) struct AgentArgs<'a> {
     pub(crate) faults: FaultArgs,
     pub(crate) crash_after: Option<u64>,
     pub(crate) rejoin: bool,
+    pub(crate) clock: ClockArg,
     pub(crate) report: Option<&'a Path>,
     pub(crate) format: SimFormat,
 }
@@ -73,6 +74,11 @@ const MAX_DELAY_MS: u64 = 60_000;
 pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
     if let Err(e) = check_faults(&args.faults) {
         return usage_error(&e);
+    }
+    if args.rejoin && args.clock == ClockArg::Wall {
+        return usage_error(
+            "`--rejoin` works on the shared clock; a wall-clock run has no rounds to resume",
+        );
     }
     if args
         .report
@@ -141,7 +147,13 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
         return EXIT_INPUT;
     }
     let started = Instant::now();
-    let result = simulate_as(&m, &models, &scripts, &mut peers, resume);
+    let result = match args.clock {
+        ClockArg::Shared => simulate_as(&m, &models, &scripts, &mut peers, resume),
+        ClockArg::Wall => {
+            peers.wall_clock(Duration::from_secs_f64(m.simulation.dt));
+            simulate_live(&m, &models, &scripts, &mut peers)
+        }
+    };
     let (trace, lost) = match result {
         Ok(x) => x,
         Err(e) => return sim_error(e),

@@ -4,7 +4,7 @@
 //! and `--html` work as there.
 
 use super::simulate::{check_outputs, finish, load, Outputs};
-use crate::cli::FaultArgs;
+use crate::cli::{ClockArg, FaultArgs};
 use crate::render::MessageFormat;
 use crate::shared::usage_error;
 use crate::{SimFormat, EXIT_INPUT};
@@ -19,6 +19,7 @@ pub(crate) struct LaunchArgs<'a> {
     pub(crate) format: SimFormat,
     pub(crate) timeout_ms: u64,
     pub(crate) faults: FaultArgs,
+    pub(crate) clock: ClockArg,
     pub(crate) stats: bool,
 }
 
@@ -107,6 +108,13 @@ fn launch(
             .args(["--drop", &args.faults.drop.to_string()])
             .args(["--late", &args.faults.late.to_string()])
             .args(["--delay-ms", &args.faults.delay_ms.to_string()])
+            .args([
+                "--clock",
+                match args.clock {
+                    ClockArg::Shared => "shared",
+                    ClockArg::Wall => "wall",
+                },
+            ])
             .arg("--report")
             .arg(dir.join(format!("{i}.report")))
             .stdin(Stdio::null())

@@ -15,8 +15,8 @@
 
 use super::agent::Agent;
 use super::coord::Coordinator;
-use super::{motion, new_agent, traces, without_humans, SimError, Snapshot, Trace};
 use super::{initial_real, Models, Script, MAX_SIM_STEPS};
+use super::{motion, new_agent, traces, without_humans, SimError, Snapshot, Trace};
 use missionc_compiler::model::{CheckedMission, RegionId};
 
 /// What became of a claim on a region.

@@ -501,7 +501,12 @@ fn run(
 
 /// The agents' traces at the end of a run that stopped at `end`, with
 /// what they really cost and why the unfinished ones did not finish.
-fn traces(m: &CheckedMission, models: &Models, agents: Vec<Agent<'_>>, end: f64) -> Vec<AgentTrace> {
+fn traces(
+    m: &CheckedMission,
+    models: &Models,
+    agents: Vec<Agent<'_>>,
+    end: f64,
+) -> Vec<AgentTrace> {
     let mut out = Vec::new();
     for a in agents {
         let mut tr = a.trace;
