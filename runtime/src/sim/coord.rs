@@ -79,6 +79,32 @@ impl Coordinator {
         }
     }
 
+    /// How many joint schedules there have been.
+    pub fn groups(&self) -> usize {
+        self.groups.len()
+    }
+
+    /// Whether a coordinator's state another process sent fits mission
+    /// `m`: every agent, region and schedule move it names exists.
+    pub fn fits(&self, m: &CheckedMission) -> bool {
+        let n = m.agents.len();
+        let region = |r: &RegionId| (r.0 as usize) < m.regions.len();
+        self.slot.len() == n
+            && self.slot.iter().flatten().all(|&s| s < n)
+            && self.groups.iter().all(|g| {
+                g.agents.iter().all(|&a| a < n)
+                    && g.complete.len() == g.moves.len()
+                    && g.moves
+                        .iter()
+                        .all(|(a, from, to)| *a < n && region(from) && region(to))
+            })
+            && self.attempts.keys().flatten().all(|&a| a < n)
+            && self
+                .failed
+                .iter()
+                .all(|(k, v)| k.iter().all(|&a| a < n) && v.iter().all(region))
+    }
+
     /// The region agent `a` heads for next (`None`: hold).
     pub fn want(&self, a: &Agent<'_>) -> Option<RegionId> {
         match &a.mode {

@@ -81,7 +81,7 @@ pub fn simulate_live(
         live.tick(k);
         for s in (0..agents.len()).filter(|&s| s != me) {
             if let Some(snap) = live.latest(s) {
-                if !snap.apply(&mut agents[s]) && !misfits.contains(&s) {
+                if !snap.apply(m, &mut agents[s], coord.groups()) && !misfits.contains(&s) {
                     misfits.push(s);
                 }
                 coord.after_step(m, &mut agents, s, t);

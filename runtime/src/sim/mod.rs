@@ -277,6 +277,7 @@ fn readmit(
 /// Makes the run what a rejoining agent was handed; the round it starts
 /// at.
 fn resume(
+    m: &CheckedMission,
     agents: &mut [Agent<'_>],
     coord: &mut Coordinator,
     occupied: &mut [Option<usize>],
@@ -284,19 +285,14 @@ fn resume(
     lost: &mut Vec<usize>,
     r: Resume,
 ) -> Result<usize, SimError> {
-    if r.agents.len() != agents.len() || r.coord.slot.len() != coord.slot.len() {
+    if r.agents.len() != agents.len() || r.coord.slot != coord.slot || !r.coord.fits(m) {
         return Err(SimError::Resume);
     }
+    let groups = r.coord.groups();
     for (a, snap) in agents.iter_mut().zip(r.agents) {
-        if !snap.apply(a) {
+        if !snap.apply(m, a, groups) {
             return Err(SimError::Resume);
         }
-    }
-    if agents
-        .iter()
-        .any(|a| a.state.region.0 as usize >= occupied.len())
-    {
-        return Err(SimError::Resume);
     }
     *coord = r.coord;
     occupied.iter_mut().for_each(|o| *o = None);
@@ -420,7 +416,7 @@ fn run(
     }
     let (mut peers, first) = match peers {
         Some((p, lost, Some(r))) => {
-            let first = resume(&mut agents, &mut coord, &mut occupied, p.me(), lost, r)?;
+            let first = resume(m, &mut agents, &mut coord, &mut occupied, p.me(), lost, r)?;
             let own = agents.iter_mut().find(|a| a.index == p.me());
             if let Some(a) = own {
                 a.trace.events.push(Event {
@@ -468,7 +464,7 @@ fn run(
                     if !lost.contains(&who) {
                         let fits = p
                             .receive(who, k)
-                            .is_some_and(|snap| snap.apply(&mut agents[s]));
+                            .is_some_and(|snap| snap.apply(m, &mut agents[s], coord.groups()));
                         if !fits {
                             lost.push(who);
                         }

@@ -11,6 +11,7 @@ use super::agent::{Agent, Mode, Progress, Waiting};
 use super::coord::Coordinator;
 use super::Costs;
 use missionc_compiler::learn::Line;
+use missionc_compiler::model::CheckedMission;
 use missionc_compiler::model::RegionId;
 use missionc_compiler::plan::State;
 use missionc_compiler::tahd::LocationId;
@@ -88,10 +89,55 @@ impl Snapshot {
         self.state.region
     }
 
+    /// Whether the snapshot fits agent `a` of mission `m` with `groups`
+    /// joint schedules: the plant's dimensions, and every region, location,
+    /// agent and schedule it names exists (a peer's message is input like
+    /// any other; nothing it says may index out of bounds).
+    fn fits(&self, m: &CheckedMission, a: &Agent<'_>, groups: usize) -> bool {
+        let n_regions = m.regions.len();
+        let region = |r: &RegionId| (r.0 as usize) < n_regions;
+        let regions = |v: &[RegionId]| v.iter().all(region);
+        let agent = |j: &usize| *j < m.agents.len();
+        let location = |l: &LocationId| (l.0 as usize) < a.product.tahd.len();
+        let mode = match &self.mode {
+            Mode::Plan => true,
+            Mode::Yield {
+                route,
+                yields_to,
+                area,
+                ..
+            } => regions(route) && yields_to.iter().all(agent) && regions(area),
+            Mode::Return { route, .. } => regions(route),
+            Mode::Group(id) => *id < groups,
+        };
+        self.x.len() == a.x.len()
+            && self.u_h.len() == a.u_h.len()
+            && mode
+            && region(&self.state.region)
+            && location(&self.state.location)
+            && regions(&self.plan)
+            && self.home.as_ref().is_none_or(region)
+            && self.waiting.is_none_or(|w| agent(&w.on))
+            && self.blocked_on.as_ref().is_none_or(agent)
+            && self.human_goal.as_ref().is_none_or(region)
+            && region(&self.progress.goal)
+            && region(&self.progress.region)
+            && self.blockers.iter().all(agent)
+            && (self.bad.0 .0 == u32::MAX || location(&self.bad.0))
+            && region(&self.bad.1)
+            && regions(&self.bad.4)
+            && self
+                .from_here
+                .as_ref()
+                .is_none_or(|(r, steps)| region(r) && steps.iter().all(|(q, _)| region(q)))
+            && self.visited.iter().all(|(r, _)| region(r))
+    }
+
     /// Makes `a` (another process's agent) what its owner sent; `false`
-    /// when the snapshot does not fit it (another plant's dimensions).
-    pub(crate) fn apply(self, a: &mut Agent<'_>) -> bool {
-        if self.x.len() != a.x.len() || self.u_h.len() != a.u_h.len() {
+    /// (and `a` unchanged) when the snapshot does not fit it (see
+    /// [`Snapshot::fits`]).
+    pub(crate) fn apply(self, m: &CheckedMission, a: &mut Agent<'_>, groups: usize) -> bool {
+        if !self.fits(m, a, groups) {
             return false;
         }
         a.x = DVector::from_vec(self.x);
@@ -142,5 +188,42 @@ impl Resume {
     /// The round it resumes at.
     pub fn round(&self) -> u64 {
         self.k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{new_agent, Models};
+    use super::*;
+
+    #[test]
+    fn a_snapshot_naming_what_does_not_exist_is_refused_and_changes_nothing() {
+        let text = include_str!("../../../examples/case_study.mission");
+        let m = missionc_compiler::check(text).mission.unwrap();
+        let models = Models::new(&m);
+        let mut a = new_agent(&m, &models, &[], 0).unwrap();
+        let good = Snapshot::of(&a);
+        assert!(good.clone().apply(&m, &mut a, 0), "its own state fits");
+        let bad: Vec<(&str, Box<dyn Fn(&mut Snapshot)>)> = vec![
+            ("region", Box::new(|s| s.state.region = RegionId(1_000_000))),
+            (
+                "location",
+                Box::new(|s| s.state.location = LocationId(1 << 30)),
+            ),
+            ("plan", Box::new(|s| s.plan.push(RegionId(u32::MAX)))),
+            ("blocker", Box::new(|s| s.blockers.push(99))),
+            ("group", Box::new(|s| s.mode = Mode::Group(3))),
+            (
+                "visited",
+                Box::new(|s| s.visited.push((RegionId(77_777), 1.0))),
+            ),
+            ("plant", Box::new(|s| s.x.push(0.0))),
+        ];
+        for (what, spoil) in bad {
+            let mut s = good.clone();
+            spoil(&mut s);
+            assert!(!s.apply(&m, &mut a, 0), "a bad {what} was applied");
+            assert_eq!(Snapshot::of(&a), good, "a refused {what} changed the agent");
+        }
     }
 }
