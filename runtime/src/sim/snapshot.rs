@@ -204,7 +204,8 @@ mod tests {
         let mut a = new_agent(&m, &models, &[], 0).unwrap();
         let good = Snapshot::of(&a);
         assert!(good.clone().apply(&m, &mut a, 0), "its own state fits");
-        let bad: Vec<(&str, Box<dyn Fn(&mut Snapshot)>)> = vec![
+        type Spoil = Box<dyn Fn(&mut Snapshot)>;
+        let bad: Vec<(&str, Spoil)> = vec![
             ("region", Box::new(|s| s.state.region = RegionId(1_000_000))),
             (
                 "location",
