@@ -202,6 +202,11 @@ pub enum Command {
         /// The clock every agent of the run uses.
         #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
         clock: ClockArg,
+        /// Take the human's input from the topic
+        /// `missionc/<mission>/human/<agent>` (text such as `0.5, 0`, held
+        /// until the next), as well as from the mission's script.
+        #[arg(long)]
+        human_topic: bool,
         /// Write the agent's trace for `launch` to this file instead of
         /// printing its summary.
         #[arg(long)]

@@ -113,6 +113,7 @@ pub fn run(cli: Cli) -> i32 {
             crash_after,
             rejoin,
             clock,
+            human_topic,
             report,
             format,
         } => commands::agent::run(
@@ -127,6 +128,7 @@ pub fn run(cli: Cli) -> i32 {
                 crash_after,
                 rejoin,
                 clock,
+                human_topic,
                 report: report.as_deref(),
                 format,
             },

@@ -349,3 +349,76 @@ fn on_the_wall_clock_no_two_agents_are_ever_in_one_region() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn human_input_comes_from_its_topic() {
+    let dir = scratch("human");
+    let file = dir.join("alone.mission");
+    std::fs::write(
+        &file,
+        "mission alone;\n\
+         region c0 = box [0, 0] .. [1, 1];\nregion c1 = box [1, 0] .. [2, 1];\n\
+         region c2 = box [2, 0] .. [3, 1];\nlabel goal = c2;\nadjacency auto;\n\
+         dynamics d { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 0.2; gain = 1; }\n\
+         agent ag0 { dynamics d; start c0; soft: F goal; }\n\
+         simulation { dt = 0.01; horizon = 2; }\n",
+    )
+    .unwrap();
+    let port = two_ports()[0];
+    let me = format!("tcp/127.0.0.1:{port}");
+    let agent = bin()
+        .args([
+            "agent",
+            "--agent",
+            "ag0",
+            "--clock",
+            "wall",
+            "--human-topic",
+        ])
+        .args(["--listen", &me, "--format", "json"])
+        .arg(&file)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // An operator's device: a push along y, and now and then a malformed
+    // message, until the agent's run ends (however long its start takes).
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let device = {
+        let stop = std::sync::Arc::clone(&stop);
+        std::thread::spawn(move || {
+            let device = missionc_net::human::HumanInput::open(&[me], "alone", "ag0").unwrap();
+            let mut i = 0u32;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let u: &[f64] = if i % 7 == 6 { &[1.0] } else { &[0.0, 0.05] };
+                let _ = device.send(u);
+                i += 1;
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+        })
+    };
+    let out = agent.wait_with_output().unwrap();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    device.join().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let trace: serde_json::Value =
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}\n{stderr}"));
+    let a = &trace["agents"][0];
+    assert!(
+        a["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|e| e["kind"] == "human_input"),
+        "{a}"
+    );
+    let pushed = a["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["u_h"][1].as_f64().is_some_and(|v| v > 0.0))
+        .count();
+    assert!(pushed > 10, "{pushed} samples pushed along y");
+    assert!(stderr.contains("refused a human input"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,6 +5,7 @@
 
 mod claims;
 mod faults;
+pub mod human;
 pub mod inbox;
 pub mod peers;
 pub mod wire;

@@ -159,7 +159,7 @@ pub struct ZenohPeers {
     subscriber: Subscriber<FifoChannelHandler<Sample>>,
     heartbeat: Heartbeat,
     // Declared after the publishers, so it closes after them.
-    _session: zenoh::Session,
+    session: zenoh::Session,
     prefix: String,
     inbox: Inbox<Snapshot>,
     seq: Arc<AtomicU64>,
@@ -184,6 +184,10 @@ pub struct ZenohPeers {
     /// The wall-clock run's tick, and when its tick 0 is.
     dt: Duration,
     epoch: Option<Instant>,
+    /// The own agent's human input topic, with the plant's input count.
+    human: Option<(Subscriber<FifoChannelHandler<Sample>>, usize)>,
+    /// What was wrong with the last refused human input.
+    human_refused: Option<String>,
 }
 
 /// A wall-clock run starts this long after the last agent was ready, so
@@ -250,7 +254,7 @@ impl WaitTime {
     }
 }
 
-fn endpoints(list: &[String]) -> String {
+pub(crate) fn endpoints(list: &[String]) -> String {
     let quoted: Vec<String> = list
         .iter()
         .map(|e| format!("\"{}\"", e.replace(['"', '\\'], "")))
@@ -316,7 +320,7 @@ impl ZenohPeers {
             publisher,
             subscriber,
             heartbeat,
-            _session: session,
+            session,
             prefix,
             inbox: Inbox::new(n),
             seq,
@@ -336,6 +340,8 @@ impl ZenohPeers {
             claims: Claims::new(n, me),
             dt: Duration::from_millis(10),
             epoch: None,
+            human: None,
+            human_refused: None,
             options,
             counts: Counts::default(),
         })
@@ -684,6 +690,10 @@ impl Peers for ZenohPeers {
         back
     }
 
+    fn human(&mut self) -> Option<Vec<f64>> {
+        self.human_input()
+    }
+
     fn resume(&mut self, to: &[usize], state: &Resume) {
         let to: Vec<u32> = to.iter().map(|&s| s as u32).collect();
         let bytes = self.say(Body::Resume {
@@ -728,6 +738,37 @@ impl Peers for ZenohPeers {
 }
 
 impl ZenohPeers {
+    /// Takes the own agent's human input from its topic
+    /// ([`crate::human`]), `inputs` numbers each.
+    pub fn listen_human(&mut self, mission: &str, inputs: usize) -> Result<(), String> {
+        let name = self.agents.get(self.me).cloned().unwrap_or_default();
+        let sub = self
+            .session
+            .declare_subscriber(crate::human::human_key(mission, &name))
+            .wait()
+            .map_err(|e| format!("cannot subscribe to the human input: {e}"))?;
+        self.human = Some((sub, inputs));
+        Ok(())
+    }
+
+    /// The last human input refused, and why (for the report at the end).
+    pub fn human_refused(&self) -> Option<&str> {
+        self.human_refused.as_deref()
+    }
+
+    /// The latest valid human input that came since the last call.
+    fn human_input(&mut self) -> Option<Vec<f64>> {
+        let (sub, inputs) = self.human.as_ref()?;
+        let mut last = None;
+        while let Ok(Some(s)) = sub.try_recv() {
+            match crate::human::parse_human(&s.payload().to_bytes(), *inputs) {
+                Ok(u) => last = Some(u),
+                Err(e) => self.human_refused = Some(e),
+            }
+        }
+        last
+    }
+
     /// Sets the wall-clock run's tick (the mission's `dt`).
     pub fn wall_clock(&mut self, dt: Duration) {
         self.dt = dt;
@@ -784,6 +825,10 @@ impl Live for ZenohPeers {
             }
             self.wait_until(due);
         }
+    }
+
+    fn human(&mut self) -> Option<Vec<f64>> {
+        self.human_input()
     }
 
     fn latest(&mut self, s: usize) -> Option<Snapshot> {

@@ -24,6 +24,7 @@ pub(crate) struct AgentArgs<'a> {
     pub(crate) crash_after: Option<u64>,
     pub(crate) rejoin: bool,
     pub(crate) clock: ClockArg,
+    pub(crate) human_topic: bool,
     pub(crate) report: Option<&'a Path>,
     pub(crate) format: SimFormat,
 }
@@ -86,7 +87,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
     {
         return usage_error("`--report` is the mission file; choose another output");
     }
-    let (m, scripts) = match load(fmt, file) {
+    let (m, mut scripts) = match load(fmt, file) {
         Ok(x) => x,
         Err(code) => return code,
     };
@@ -117,6 +118,19 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
             return EXIT_INPUT;
         }
     };
+    if args.human_topic {
+        let inputs = m.dynamics[m.agents[me].dynamics].b.ncols();
+        if let Err(e) = peers.listen_human(&key, inputs) {
+            crate::shared::report_error(&e);
+            return EXIT_INPUT;
+        }
+        // A human can steer it: its script (perhaps empty) grows with what
+        // the topic brings.
+        if scripts.len() <= me {
+            scripts.resize(m.agents.len(), None);
+        }
+        scripts[me].get_or_insert_with(Vec::new);
+    }
     let models = Models::new(&m);
     let resume = if args.rejoin {
         match peers.rejoin() {
@@ -161,6 +175,12 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
     let last_step = ((trace.end / m.simulation.dt).round() as u64).saturating_sub(1);
     peers.finish(last_step);
     let seconds = started.elapsed().as_secs_f64();
+    if let Some(why) = peers.human_refused() {
+        crate::shared::report_error(&format!(
+            "agent `{}` refused a human input from its topic: {why}",
+            args.agent
+        ));
+    }
     for &(j, k) in peers.returned() {
         crate::shared::report_error(&format!(
             "agent `{}` took agent `{}` back at t = {:.3}: its process restarted and resumed from its last state",

@@ -47,6 +47,11 @@ pub trait Live {
     /// Sends the own agent's state after tick `k` (with the claims it
     /// grants, which the transport works out from the state and its claim).
     fn publish(&mut self, k: usize, snapshot: &Snapshot);
+    /// The own agent's human input from the network (a topic), if one came
+    /// since the last call; it holds until the next.
+    fn human(&mut self) -> Option<Vec<f64>> {
+        None
+    }
 }
 
 /// Runs agent `live.me()` on the wall clock (see the module
@@ -74,6 +79,8 @@ pub fn simulate_live(
     let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
     let wait_every = ((sim.wait_step / sim.dt).round() as usize).max(1);
     let mut misfits = Vec::new();
+    // The own agent's script, which inputs from the network extend.
+    let mut own: Option<Script> = scripts.get(me).cloned().flatten();
     let mut end = 0.0;
     for k in 0..=steps {
         let t = k as f64 * sim.dt;
@@ -103,12 +110,15 @@ pub fn simulate_live(
             occupied[r.0 as usize].get_or_insert(j);
         }
         let allowed = |r: RegionId| grant == Grant::Granted && Some(r) == claim;
+        if let Some(u) = live.human() {
+            own.get_or_insert_with(Vec::new).push((t, u));
+        }
         let cx = motion::Ctx {
             t,
             k,
             human_every,
             record: k.is_multiple_of(thin),
-            script: scripts.get(me).and_then(|x| x.as_ref()),
+            script: own.as_ref(),
             occupied: &occupied,
             allowed: &allowed,
         };

@@ -207,6 +207,11 @@ pub trait Peers {
     /// In the leader's process: hands the returning agents `to` the state
     /// at the start of the round they return in.
     fn resume(&mut self, _to: &[usize], _state: &Resume) {}
+    /// The own agent's human input from the network (a topic), if one came
+    /// since the last call; it holds until the next.
+    fn human(&mut self) -> Option<Vec<f64>> {
+        None
+    }
 }
 
 /// One agent's part of a distributed run: the same rounds as
@@ -429,6 +434,10 @@ fn run(
         Some((p, lost, None)) => (Some((p, lost)), 0),
         None => (None, 0),
     };
+    // The own agent's script, which inputs from the network extend.
+    let mut own: Option<Script> = peers
+        .as_ref()
+        .and_then(|(p, _)| scripts.get(p.me()).cloned().flatten());
     let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
     let wait_every = ((sim.wait_step / sim.dt).round() as usize).max(1);
     let report_every = (steps / 200).max(1);
@@ -449,12 +458,26 @@ fn run(
         for s in 0..agents.len() {
             let want = coord.want(&agents[s]);
             let before = agents[s].state.region;
+            let mine = match &mut peers {
+                Some((p, _)) if p.me() == agents[s].index => {
+                    if let Some(u) = p.human() {
+                        own.get_or_insert_with(Vec::new).push((t, u));
+                    }
+                    true
+                }
+                _ => false,
+            };
+            let script = if mine {
+                own.as_ref()
+            } else {
+                scripts.get(agents[s].index).and_then(|x| x.as_ref())
+            };
             let cx = motion::Ctx {
                 t,
                 k,
                 human_every,
                 record: k.is_multiple_of(thin),
-                script: scripts.get(agents[s].index).and_then(|x| x.as_ref()),
+                script,
                 occupied: &occupied,
                 allowed: &|_| true,
             };
