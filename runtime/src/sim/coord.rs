@@ -84,6 +84,13 @@ impl Coordinator {
         self.groups.len()
     }
 
+    /// Whether agent `agent` is in joint schedule `id`.
+    pub fn member(&self, id: usize, agent: usize) -> bool {
+        self.groups
+            .get(id)
+            .is_some_and(|g| g.agents.contains(&agent))
+    }
+
     /// Whether a coordinator's state another process sent fits mission
     /// `m`: every agent, region and schedule move it names exists.
     pub fn fits(&self, m: &CheckedMission) -> bool {

@@ -87,7 +87,8 @@ pub fn simulate_live(
         end = t + sim.dt;
         live.tick(k);
         for s in (0..agents.len()).filter(|&s| s != me) {
-            if let Some(snap) = live.latest(s) {
+            if let Some(mut snap) = live.latest(s) {
+                snap.localise_group(&|id| coord.member(id, s));
                 if !snap.apply(m, &mut agents[s], coord.groups()) && !misfits.contains(&s) {
                     misfits.push(s);
                 }

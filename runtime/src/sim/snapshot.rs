@@ -89,6 +89,18 @@ impl Snapshot {
         self.state.region
     }
 
+    /// On the wall clock, each process numbers the joint schedules it
+    /// plans itself: an agent following a schedule this process does not
+    /// have (under that number, with that agent) is, to this process,
+    /// following its own plan.
+    pub(crate) fn localise_group(&mut self, known: &dyn Fn(usize) -> bool) {
+        if let Mode::Group(id) = self.mode {
+            if !known(id) {
+                self.mode = Mode::Plan;
+            }
+        }
+    }
+
     /// Whether the snapshot fits agent `a` of mission `m` with `groups`
     /// joint schedules: the plant's dimensions, and every region, location,
     /// agent and schedule it names exists (a peer's message is input like
