@@ -131,3 +131,48 @@ fn assert_examples(file: &str, blocks: &[(String, Vec<String>)]) {
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n\n"));
 }
+
+/// The README's Table II comparison: its missionc columns are what
+/// `missionc simulate` of the case study prints.
+#[test]
+fn table_two_shows_the_simulated_costs() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let out = Command::cargo_bin("missionc")
+        .unwrap()
+        .current_dir(root())
+        .args(["simulate", "examples/case_study.mission"])
+        .output()
+        .unwrap();
+    let summary = String::from_utf8(out.stdout).unwrap();
+    // Per agent and cost: the four numbers of its summary row.
+    let mut rows = std::collections::HashMap::new();
+    let mut agent = String::new();
+    for line in summary.lines() {
+        if let Some(rest) = line.strip_prefix("agent ") {
+            agent = rest.split_whitespace().next().unwrap().to_string();
+        }
+        let words: Vec<&str> = line.split_whitespace().collect();
+        if words.len() == 5 && ["dc", "dd", "dh"].contains(&words[0]) {
+            rows.insert(format!("{agent} {}", words[0]), words[1..].to_vec());
+        }
+    }
+    let mut checked = 0;
+    for line in readme.lines().filter(|l| l.starts_with("| ag")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        // | ag1 initial dc | paper est | paper real | ours est | ours real | …
+        let name: Vec<&str> = cells[1].split_whitespace().collect();
+        if name.len() != 3 || !["initial", "final"].contains(&name[1]) {
+            continue;
+        }
+        let row = &rows[&format!("{} {}", name[0], name[2])];
+        let at = if name[1] == "initial" { 0 } else { 2 };
+        let as_number = |s: &str| s.parse::<f64>().unwrap();
+        assert_eq!(
+            (as_number(cells[4]), as_number(cells[5])),
+            (as_number(row[at]), as_number(row[at + 1])),
+            "{line}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 12, "the table has a row per agent, plan and cost");
+}
