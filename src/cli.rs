@@ -195,8 +195,7 @@ pub enum Command {
         #[arg(long, value_name = "K")]
         crash_after: Option<u64>,
         /// This agent's process was restarted: ask the running agents to
-        /// take it back and resume from the state it last published
-        /// (shared clock).
+        /// take it back and resume from the state it last published.
         #[arg(long)]
         rejoin: bool,
         /// The clock every agent of the run uses.

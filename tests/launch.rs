@@ -229,15 +229,21 @@ fn a_killed_agent_is_reported_and_its_region_avoided() {
 
 #[test]
 fn a_restarted_agent_rejoins_from_its_last_state() {
-    let dir = scratch("rejoin");
+    for clock in ["shared", "wall"] {
+        restart_and_rejoin(clock);
+    }
+}
+
+fn restart_and_rejoin(clock: &str) {
+    let dir = scratch(&format!("rejoin-{clock}"));
     let file = corridor(&dir, 20.0);
     let ports = two_ports();
-    let a = spawn_agent(&file, &ports, 0, &[]);
-    let b = spawn_agent(&file, &ports, 1, &["--crash-after", "5"]);
+    let a = spawn_agent(&file, &ports, 0, &["--clock", clock]);
+    let b = spawn_agent(&file, &ports, 1, &["--clock", clock, "--crash-after", "5"]);
     let b = b.wait_with_output().unwrap();
     assert_eq!(b.status.code(), Some(137));
     // B's process starts again, on the same endpoint, and asks back in.
-    let b = spawn_agent(&file, &ports, 1, &["--rejoin"]);
+    let b = spawn_agent(&file, &ports, 1, &["--clock", clock, "--rejoin"]);
     let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
     let a_err = String::from_utf8_lossy(&a.stderr);
     let b_err = String::from_utf8_lossy(&b.stderr);

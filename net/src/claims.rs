@@ -85,6 +85,20 @@ impl<T> Claims<T> {
         true
     }
 
+    /// Forgets what agent `from` said: its process restarted, and its new
+    /// states count from 1 again.
+    pub(crate) fn forget(&mut self, from: usize) {
+        if let Some(v) = self.views.get_mut(from) {
+            *v = View {
+                seq: 0,
+                region: v.region,
+                claim: None,
+                grants: Vec::new(),
+                fresh: None,
+            };
+        }
+    }
+
     /// Agent `from`'s latest state, if it came since the last call.
     pub(crate) fn take(&mut self, from: usize) -> Option<T> {
         self.views.get_mut(from).and_then(|v| v.fresh.take())

@@ -184,6 +184,10 @@ pub struct ZenohPeers {
     /// The wall-clock run's tick, and when its tick 0 is.
     dt: Duration,
     epoch: Option<Instant>,
+    /// Tick 0 by the system clock (ms since the Unix epoch), once known.
+    epoch_ms: Option<u64>,
+    /// The wall clock's current tick.
+    tick_now: u64,
     /// The own agent's human input topic, with the plant's input count.
     human: Option<(Subscriber<FifoChannelHandler<Sample>>, usize)>,
     /// What was wrong with the last refused human input.
@@ -340,6 +344,8 @@ impl ZenohPeers {
             claims: Claims::new(n, me),
             dt: Duration::from_millis(10),
             epoch: None,
+            epoch_ms: None,
+            tick_now: 0,
             human: None,
             human_refused: None,
             options,
@@ -448,9 +454,14 @@ impl ZenohPeers {
                 }
                 Item::Alive
             }
-            Body::Resume { to, state } => {
+            Body::Resume {
+                to,
+                state,
+                epoch_ms,
+            } => {
                 if to.contains(&(self.me as u32)) && self.rejoin.resumed.is_none() {
                     self.rejoin.resumed = Some(*state);
+                    self.epoch_ms = (epoch_ms > 0).then_some(epoch_ms);
                 }
                 Item::Alive
             }
@@ -523,6 +534,8 @@ impl ZenohPeers {
         }
         r.incarnation[from] = incarnation;
         r.restarted[from] = true;
+        // Its new process numbers its states from 1 again.
+        self.claims.forget(from);
     }
 
     /// A peer wants the state after step `k`: sends it again if it is the
@@ -602,6 +615,18 @@ impl ZenohPeers {
             }
             self.wait_until(next);
         }
+    }
+
+    /// Hands `state` to the returning agents `to` (`epoch_ms`: the wall
+    /// clock's tick 0, or 0).
+    fn hand(&mut self, to: &[usize], state: &Resume, epoch_ms: u64) {
+        let to: Vec<u32> = to.iter().map(|&s| s as u32).collect();
+        let bytes = self.say(Body::Resume {
+            to: to.clone(),
+            state: Box::new(state.clone()),
+            epoch_ms,
+        });
+        self.rejoin.handed = Some((to, bytes));
     }
 
     /// For a restarted process: asks the others to take its agent back,
@@ -695,12 +720,7 @@ impl Peers for ZenohPeers {
     }
 
     fn resume(&mut self, to: &[usize], state: &Resume) {
-        let to: Vec<u32> = to.iter().map(|&s| s as u32).collect();
-        let bytes = self.say(Body::Resume {
-            to: to.clone(),
-            state: Box::new(state.clone()),
-        });
-        self.rejoin.handed = Some((to, bytes));
+        self.hand(to, state, 0);
     }
 
     fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot> {
@@ -797,7 +817,12 @@ impl ZenohPeers {
             .flatten()
             .copied()
             .fold(self.ready_ms, u64::max);
-        let start = last as i128 + START_MARGIN.as_millis() as i128 - unix_ms() as i128;
+        // A rejoining process takes the run's tick 0 from the state it
+        // was handed.
+        let epoch_ms = *self
+            .epoch_ms
+            .get_or_insert(last + START_MARGIN.as_millis() as u64);
+        let start = epoch_ms as i128 - unix_ms() as i128;
         let now = Instant::now();
         let e = if start >= 0 {
             now + Duration::from_millis(start as u64)
@@ -816,6 +841,7 @@ impl Live for ZenohPeers {
     }
 
     fn tick(&mut self, k: usize) {
+        self.tick_now = k as u64;
         let due = self.epoch() + self.dt.saturating_mul(k.min(u32::MAX as usize) as u32);
         loop {
             self.drain();
@@ -829,6 +855,23 @@ impl Live for ZenohPeers {
 
     fn human(&mut self) -> Option<Vec<f64>> {
         self.human_input()
+    }
+
+    fn returning(&mut self) -> Vec<usize> {
+        let r = &mut self.rejoin;
+        let back: Vec<usize> = (0..r.restarted.len()).filter(|&s| r.restarted[s]).collect();
+        for &s in &back {
+            r.restarted[s] = false;
+            r.readmitted[s] = r.incarnation[s];
+            r.log.push((s, self.tick_now));
+        }
+        back
+    }
+
+    fn resume(&mut self, to: &[usize], state: &Resume) {
+        self.epoch();
+        let epoch_ms = self.epoch_ms.unwrap_or(0);
+        self.hand(to, state, epoch_ms);
     }
 
     fn latest(&mut self, s: usize) -> Option<Snapshot> {

@@ -6,7 +6,7 @@ use missionc_runtime::sim::{Resume, Snapshot};
 use serde::{Deserialize, Serialize};
 
 /// The message format's version; a message of another version is refused.
-pub const VERSION: u16 = 4;
+pub const VERSION: u16 = 5;
 
 /// Largest message accepted, checked before decoding (a snapshot of an
 /// agent on a map of millions of cells stays far below it).
@@ -70,6 +70,9 @@ pub enum Body {
         to: Vec<u32>,
         /// The state.
         state: Box<Resume>,
+        /// On the wall clock, when its tick 0 was (ms since the Unix
+        /// epoch); 0 on the shared clock.
+        epoch_ms: u64,
     },
     /// The sender's run ended after step `k`.
     Bye {

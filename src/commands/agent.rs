@@ -76,11 +76,6 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
     if let Err(e) = check_faults(&args.faults) {
         return usage_error(&e);
     }
-    if args.rejoin && args.clock == ClockArg::Wall {
-        return usage_error(
-            "`--rejoin` works on the shared clock; a wall-clock run has no rounds to resume",
-        );
-    }
     if args
         .report
         .is_some_and(|p| crate::output::same_file(p, file))
@@ -165,7 +160,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
         ClockArg::Shared => simulate_as(&m, &models, &scripts, &mut peers, resume),
         ClockArg::Wall => {
             peers.wall_clock(Duration::from_secs_f64(m.simulation.dt));
-            simulate_live(&m, &models, &scripts, &mut peers)
+            simulate_live(&m, &models, &scripts, &mut peers, resume)
         }
     };
     let (trace, lost) = match result {

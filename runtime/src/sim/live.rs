@@ -15,7 +15,7 @@
 
 use super::agent::Agent;
 use super::coord::Coordinator;
-use super::{initial_real, Models, Script, MAX_SIM_STEPS};
+use super::{initial_real, resume, Event, EventKind, Models, Resume, Script, MAX_SIM_STEPS};
 use super::{motion, new_agent, traces, without_humans, SimError, Snapshot, Trace};
 use missionc_compiler::model::{CheckedMission, RegionId};
 
@@ -52,6 +52,14 @@ pub trait Live {
     fn human(&mut self) -> Option<Vec<f64>> {
         None
     }
+    /// The agents whose processes restarted and asked to rejoin since the
+    /// last call.
+    fn returning(&mut self) -> Vec<usize> {
+        Vec::new()
+    }
+    /// In the leader's process (the lowest-numbered agent still in the
+    /// run): hands the returning agents `to` the run's state now.
+    fn resume(&mut self, _to: &[usize], _state: &Resume) {}
 }
 
 /// Runs agent `live.me()` on the wall clock (see the module
@@ -63,6 +71,7 @@ pub fn simulate_live(
     models: &Models,
     scripts: &[Option<Script>],
     live: &mut dyn Live,
+    restart: Option<Resume>,
 ) -> Result<(Trace, Vec<usize>), SimError> {
     let sim = m.simulation;
     let steps = (sim.horizon / sim.dt).ceil();
@@ -82,10 +91,45 @@ pub fn simulate_live(
     // The own agent's script, which inputs from the network extend.
     let mut own: Option<Script> = scripts.get(me).cloned().flatten();
     let mut end = 0.0;
-    for k in 0..=steps {
+    let mut first = 0;
+    if let Some(r) = restart {
+        // A restarted process: the run as the leader handed it, from the
+        // tick it was handed at.
+        let mut occupied = vec![None; m.regions.len()];
+        first = resume(
+            m,
+            &mut agents,
+            &mut coord,
+            &mut occupied,
+            me,
+            &mut Vec::new(),
+            r,
+        )?;
+        agents[me].trace.events.push(Event {
+            t: first as f64 * sim.dt,
+            kind: EventKind::Rejoined,
+        });
+    }
+    for k in first..=steps {
         let t = k as f64 * sim.dt;
         end = t + sim.dt;
         live.tick(k);
+        let back = live.returning();
+        if !back.is_empty() {
+            let leader =
+                (0..agents.len()).find(|&j| !back.contains(&j) && (j == me || !live.gone(j)));
+            if leader == Some(me) {
+                let state = Resume {
+                    k: k as u64,
+                    agents: agents.iter().map(Snapshot::of).collect(),
+                    coord: coord.clone(),
+                    lost: (0..agents.len())
+                        .filter(|&j| j != me && live.gone(j))
+                        .collect(),
+                };
+                live.resume(&back, &state);
+            }
+        }
         for s in (0..agents.len()).filter(|&s| s != me) {
             if let Some(mut snap) = live.latest(s) {
                 snap.localise_group(&|id| coord.member(id, s));
