@@ -10,22 +10,16 @@ use std::collections::HashMap;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// `agents` agents crossing a `side`×`side` grid from the bottom row to
-/// the top row in reverse order (the simulation bench's grid, at
-/// `dt = 0.01`).
+#[path = "../runtime/tests/support/mod.rs"]
+mod support;
+
+/// The simulation bench's crossing grid, at `dt = 0.01`.
 fn mission(agents: usize, side: usize) -> String {
-    let mut s = format!("mission load;\ngrid g = box [0, 0] .. [1, 1] divide [{side}, {side}];\n");
-    s.push_str(
-        "dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 20; gain = 40; }\n",
-    );
-    for i in 0..agents {
-        let (sx, tx) = (1 + i * side / agents, side - i * side / agents);
-        s.push_str(&format!(
-            "agent a{i} {{ dynamics p; start g_{sx}_1; soft: F <= 2 g_{tx}_{side}; }}\n"
-        ));
-    }
-    s.push_str("simulation { dt = 0.01; horizon = 12; wait_step = 0.02; wait_max = 0.1; }\n");
-    s
+    support::crossing_grid(
+        agents,
+        side,
+        "dt = 0.01; horizon = 12; wait_step = 0.02; wait_max = 0.1;",
+    )
 }
 
 /// User + system CPU seconds of the finished children of this process.

@@ -60,21 +60,7 @@ impl HumanInput {
     /// Connects to the agent processes at `connect` (multicast scouting
     /// off).
     pub fn open(connect: &[String], mission: &str, agent: &str) -> Result<HumanInput, String> {
-        let mut config = zenoh::Config::default();
-        let set = |c: &mut zenoh::Config, key: &str, value: &str| {
-            c.insert_json5(key, value)
-                .map_err(|e| format!("zenoh configuration `{key}`: {e}"))
-        };
-        set(&mut config, "mode", "\"peer\"")?;
-        set(&mut config, "scouting/multicast/enabled", "false")?;
-        set(
-            &mut config,
-            "connect/endpoints",
-            &crate::peers::endpoints(connect),
-        )?;
-        let session = zenoh::open(config)
-            .wait()
-            .map_err(|e| format!("cannot open a zenoh session: {e}"))?;
+        let session = crate::peers::session(&[], connect)?;
         Ok(HumanInput {
             session,
             key: human_key(mission, agent),

@@ -258,7 +258,24 @@ impl WaitTime {
     }
 }
 
-pub(crate) fn endpoints(list: &[String]) -> String {
+/// A zenoh session in peer mode on the given endpoints, multicast
+/// scouting off.
+pub(crate) fn session(listen: &[String], connect: &[String]) -> Result<zenoh::Session, String> {
+    let mut config = zenoh::Config::default();
+    let set = |c: &mut zenoh::Config, key: &str, value: &str| {
+        c.insert_json5(key, value)
+            .map_err(|e| format!("zenoh configuration `{key}`: {e}"))
+    };
+    set(&mut config, "mode", "\"peer\"")?;
+    set(&mut config, "scouting/multicast/enabled", "false")?;
+    set(&mut config, "listen/endpoints", &endpoints(listen))?;
+    set(&mut config, "connect/endpoints", &endpoints(connect))?;
+    zenoh::open(config)
+        .wait()
+        .map_err(|e| format!("cannot open a zenoh session: {e}"))
+}
+
+fn endpoints(list: &[String]) -> String {
     let quoted: Vec<String> = list
         .iter()
         .map(|e| format!("\"{}\"", e.replace(['"', '\\'], "")))
@@ -275,22 +292,7 @@ impl ZenohPeers {
         me: usize,
         options: Options,
     ) -> Result<ZenohPeers, String> {
-        let mut config = zenoh::Config::default();
-        let set = |c: &mut zenoh::Config, key: &str, value: &str| {
-            c.insert_json5(key, value)
-                .map_err(|e| format!("zenoh configuration `{key}`: {e}"))
-        };
-        set(&mut config, "mode", "\"peer\"")?;
-        set(&mut config, "scouting/multicast/enabled", "false")?;
-        set(&mut config, "listen/endpoints", &endpoints(&options.listen))?;
-        set(
-            &mut config,
-            "connect/endpoints",
-            &endpoints(&options.connect),
-        )?;
-        let session = zenoh::open(config)
-            .wait()
-            .map_err(|e| format!("cannot open a zenoh session: {e}"))?;
+        let session = session(&options.listen, &options.connect)?;
         let prefix = format!("missionc/{mission}/agent/");
         let name = agents.get(me).cloned().unwrap_or_default();
         let publish = || {

@@ -52,22 +52,6 @@ fn run(name: &str, text: &str) {
     );
 }
 
-fn grid(agents: usize, side: usize) -> String {
-    let mut s = format!("grid g = box [0, 0] .. [1, 1] divide [{side}, {side}];\n");
-    s.push_str(
-        "dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 20; gain = 40; }\n",
-    );
-    for i in 0..agents {
-        // Starts along the bottom row, targets along the top row in reverse order: crossing routes.
-        let (sx, tx) = (1 + i * side / agents, side - i * side / agents);
-        s.push_str(&format!(
-            "agent a{i} {{ dynamics p; start g_{sx}_1; soft: F <= 2 g_{tx}_{side}; }}\n"
-        ));
-    }
-    s.push_str("simulation { dt = 0.001; horizon = 12; wait_step = 0.01; wait_max = 0.05; }\n");
-    s
-}
-
 fn main() {
     let cs = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -84,5 +68,12 @@ fn main() {
         200.0,
     );
     run("8 in 1 corridor", &one.text());
-    run("20 on 50x50", &grid(20, 50));
+    run(
+        "20 on 50x50",
+        &support::crossing_grid(
+            20,
+            50,
+            "dt = 0.001; horizon = 12; wait_step = 0.01; wait_max = 0.05;",
+        ),
+    );
 }

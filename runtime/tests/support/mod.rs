@@ -216,3 +216,21 @@ pub fn audit_collisions(m: &missionc_compiler::CheckedMission, t: &missionc_runt
         }
     }
 }
+
+/// `agents` agents crossing a `side`×`side` grid: starts along the bottom
+/// row, targets (by a deadline of 2) along the top row in reverse order, so
+/// the routes cross; `simulation` is the body of the simulation block.
+pub fn crossing_grid(agents: usize, side: usize, simulation: &str) -> String {
+    let mut s = format!("mission load;\ngrid g = box [0, 0] .. [1, 1] divide [{side}, {side}];\n");
+    s.push_str(
+        "dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 20; gain = 40; }\n",
+    );
+    for i in 0..agents {
+        let (sx, tx) = (1 + i * side / agents, side - i * side / agents);
+        s.push_str(&format!(
+            "agent a{i} {{ dynamics p; start g_{sx}_1; soft: F <= 2 g_{tx}_{side}; }}\n"
+        ));
+    }
+    s.push_str(&format!("simulation {{ {simulation} }}\n"));
+    s
+}
