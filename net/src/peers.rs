@@ -823,8 +823,12 @@ impl ZenohPeers {
         // was handed.
         let epoch_ms = *self
             .epoch_ms
-            .get_or_insert(last + START_MARGIN.as_millis() as u64);
-        let start = epoch_ms as i128 - unix_ms() as i128;
+            .get_or_insert(last.saturating_add(START_MARGIN.as_millis() as u64));
+        // A peer's clock may be wrong (or its message hostile): tick 0 is
+        // never later than the join time from now, so no process waits
+        // longer than it would for a missing peer.
+        let most = self.options.join.as_millis() as i128;
+        let start = (epoch_ms as i128 - unix_ms() as i128).min(most);
         let now = Instant::now();
         let e = if start >= 0 {
             now + Duration::from_millis(start as u64)
