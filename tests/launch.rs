@@ -73,12 +73,30 @@ fn launch_gives_simulates_trace_on_the_case_study() {
     let (got, launched) = json_of(&["launch", "--format", "json"], &file);
     assert_eq!(got, reference);
     assert_eq!(launched, code);
-    // The summary too.
-    let text = |cmd: &str| {
-        let out = bin().arg(cmd).arg(&file).output().unwrap();
-        String::from_utf8(out.stdout).unwrap()
+    // The summary too, and the plot and the replay page.
+    let dir = scratch("case-study");
+    let run = |cmd: &str| {
+        let (plot, html) = (dir.join(format!("{cmd}.svg")), dir.join(format!("{cmd}.html")));
+        let out = bin()
+            .arg(cmd)
+            .arg(&file)
+            .arg("--plot")
+            .arg(&plot)
+            .arg("--html")
+            .arg(&html)
+            .output()
+            .unwrap();
+        (
+            String::from_utf8(out.stdout).unwrap(),
+            std::fs::read(plot).unwrap(),
+            std::fs::read(html).unwrap(),
+        )
     };
-    assert_eq!(text("launch"), text("simulate"));
+    let (launched, simulated) = (run("launch"), run("simulate"));
+    assert_eq!(launched.0, simulated.0, "summary");
+    assert!(launched.1 == simulated.1, "the plots differ");
+    assert!(launched.2 == simulated.2, "the replay pages differ");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
