@@ -76,7 +76,10 @@ fn launch_gives_simulates_trace_on_the_case_study() {
     // The summary too, and the plot and the replay page.
     let dir = scratch("case-study");
     let run = |cmd: &str| {
-        let (plot, html) = (dir.join(format!("{cmd}.svg")), dir.join(format!("{cmd}.html")));
+        let (plot, html) = (
+            dir.join(format!("{cmd}.svg")),
+            dir.join(format!("{cmd}.html")),
+        );
         let out = bin()
             .arg(cmd)
             .arg(&file)
