@@ -888,6 +888,10 @@ impl Live for ZenohPeers {
         self.left(s)
     }
 
+    fn ended(&self, s: usize) -> bool {
+        self.inbox.bye(s).is_some()
+    }
+
     fn claim(&mut self, r: Option<RegionId>) -> Grant {
         let gone: Vec<bool> = (0..self.agents.len()).map(|j| self.left(j)).collect();
         self.claims

@@ -41,6 +41,11 @@ pub trait Live {
     /// Whether agent `s` has left the run (lost, or its run ended): a
     /// static obstacle whose grant is not needed.
     fn gone(&self, s: usize) -> bool;
+    /// Whether agent `s` said its run ended (so, as it saw it, every agent
+    /// was done or the horizon came), even if its last state was lost.
+    fn ended(&self, _s: usize) -> bool {
+        false
+    }
     /// Claims region `r` for the own agent (`None`: claims nothing), and
     /// what became of the claim.
     fn claim(&mut self, r: Option<RegionId>) -> Grant;
@@ -170,7 +175,12 @@ pub fn simulate_live(
         motion::step(m, &mut agents[me], &cx, want);
         live.publish(k, &Snapshot::of(&agents[me]));
         coord.after_step(m, &mut agents, me, t);
-        if agents.iter().all(|a| a.trace.done) {
+        // Done, as far as this process knows: an agent whose run ended was
+        // done when it ended, though its last state may not have come.
+        if agents
+            .iter()
+            .all(|a| a.trace.done || (a.index != me && live.ended(a.index)))
+        {
             break;
         }
     }
