@@ -142,9 +142,17 @@ pub enum Command {
         /// not κ alone (the default, the paper's claim).
         #[arg(long)]
         with_shield: bool,
-        /// An inconclusive check fails (exit 3).
+        /// Accepted for old scripts: an inconclusive check always exits 4.
         #[arg(long)]
         strict: bool,
+        /// Skip the search for a human input that breaks the hard part in
+        /// the runtime's own loop (the z3 checks alone).
+        #[arg(long)]
+        no_search: bool,
+        /// Write every counterexample's human input to this directory as
+        /// the operator script `simulate --script` replays.
+        #[arg(long, value_name = "DIR")]
+        witness_out: Option<PathBuf>,
         /// z3's time limit per problem, in milliseconds.
         #[arg(long, default_value_t = missionc_verifier::solver::DEFAULT_TIMEOUT_MS)]
         timeout_ms: u32,
@@ -167,6 +175,15 @@ pub enum Command {
         /// Where the run goes.
         #[command(flatten)]
         run: RunOutputs,
+        /// Run κ alone, without the runtime's shield: the controller
+        /// `verify` proves by default (replays its counterexamples).
+        #[arg(long)]
+        no_shield: bool,
+        /// Replay this operator script for this agent instead of its
+        /// operator (repeatable), such as a `verify --witness-out` script:
+        /// `--script ag1=witness/ag1-1.csv`.
+        #[arg(long = "script", value_name = "AGENT=FILE")]
+        scripts: Vec<String>,
     },
     /// Run one agent of the mission as its own process, talking to the other
     /// agents' processes over zenoh (`launch` starts them all).
@@ -293,6 +310,36 @@ pub struct FaultArgs {
     /// How long `--late` holds a message back.
     #[arg(long, default_value_t = 50, value_name = "MS")]
     pub delay_ms: u64,
+}
+
+impl FaultArgs {
+    /// The fault fractions are fractions, and the delay is below a minute.
+    pub(crate) fn check(&self) -> Result<(), String> {
+        if !(0.0..1.0).contains(&self.drop) {
+            return Err("`--drop` is a fraction in [0, 1)".into());
+        }
+        if !(0.0..=1.0).contains(&self.late) {
+            return Err("`--late` is a fraction in [0, 1]".into());
+        }
+        if self.delay_ms > MAX_DELAY_MS {
+            return Err(format!("`--delay-ms` is at most {MAX_DELAY_MS}"));
+        }
+        Ok(())
+    }
+}
+
+/// The longest `--delay-ms`: a held-back message is kept in memory, and a
+/// minute is far past any timeout a test uses.
+const MAX_DELAY_MS: u64 = 60_000;
+
+impl ClockArg {
+    /// The value's name on the command line.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            ClockArg::Shared => "shared",
+            ClockArg::Wall => "wall",
+        }
+    }
 }
 
 /// Artefacts of `compile --emit`.

@@ -72,6 +72,8 @@ pub fn run(cli: Cli) -> i32 {
             bmc_steps,
             with_shield,
             strict,
+            no_search,
+            witness_out,
             timeout_ms,
             budget_ms,
             smt_dir,
@@ -86,6 +88,8 @@ pub fn run(cli: Cli) -> i32 {
                 bmc_steps,
                 with_shield,
                 strict,
+                no_search,
+                witness_out: witness_out.as_ref(),
                 timeout_ms,
                 budget_ms,
                 smt_dir: smt_dir.as_ref(),
@@ -99,9 +103,21 @@ pub fn run(cli: Cli) -> i32 {
             learner,
             format,
         } => commands::learn::learn(fmt, &file, &agent, &followed, learner, format),
-        Command::Simulate { file, run } => {
-            commands::simulate::run(fmt, &file, outputs(&run), run.format)
-        }
+        Command::Simulate {
+            file,
+            run,
+            no_shield,
+            scripts,
+        } => commands::simulate::run(
+            fmt,
+            &file,
+            outputs(&run),
+            run.format,
+            commands::simulate::Replay {
+                no_shield,
+                scripts: &scripts,
+            },
+        ),
         #[cfg(feature = "net")]
         Command::Agent {
             file,

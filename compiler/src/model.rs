@@ -245,6 +245,9 @@ pub struct Agent {
     pub kappa: Kappa,
     /// Bound on the human input (default: the plant's `u_max`).
     pub human_u_max: f64,
+    /// `outside = allowed;`: the agent may leave the union of the regions
+    /// (by default leaving it breaks the hard part: SEMANTICS.md §11).
+    pub outside_allowed: bool,
     /// The item.
     pub span: Span,
 }
@@ -284,6 +287,12 @@ pub struct Simulation {
     pub wait_max: f64,
     /// Seed for anything random.
     pub seed: u64,
+    /// The runtime's shield (SEMANTICS.md §10): a step that would enter a
+    /// forbidden region or leave every region is taken without the human,
+    /// and held if even the nominal step would. Not a field of the
+    /// language: on by default, off with `simulate --no-shield` (the
+    /// controller `verify` proves by default, κ alone).
+    pub shield: bool,
 }
 
 impl Default for Simulation {
@@ -295,6 +304,7 @@ impl Default for Simulation {
             wait_step: 0.015,
             wait_max: 0.06,
             seed: 0,
+            shield: true,
         }
     }
 }

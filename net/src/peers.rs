@@ -20,8 +20,7 @@ use crate::claims::Claims;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
 use crate::wire::{decode, encode, Body, Envelope, VERSION};
-use missionc_compiler::model::RegionId;
-use missionc_runtime::sim::{Grant, Live, Peers, Resume, Snapshot};
+use missionc_runtime::sim::{Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::thread::JoinHandle;
@@ -31,6 +30,8 @@ use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::{Locality, Sample};
 use zenoh::Wait;
+
+mod wall;
 
 /// How an agent process reaches the others.
 #[derive(Clone, Debug)]
@@ -194,10 +195,6 @@ pub struct ZenohPeers {
     human_refused: Option<String>,
 }
 
-/// A wall-clock run starts this long after the last agent was ready, so
-/// that every agent has heard every other's hello by then.
-const START_MARGIN: Duration = Duration::from_millis(300);
-
 fn unix_ms() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -255,6 +252,38 @@ impl WaitTime {
     /// How long to wait before asking: at least `least`, at most `most`.
     fn patience(&self, least: Duration, most: Duration) -> Duration {
         Duration::from_secs_f64(self.mean + 4.0 * self.deviation).clamp(least, most.max(least))
+    }
+}
+
+/// When to send something again while waiting: first after `gap`, then
+/// after gaps half as long again each time, up to `most` (join, rejoin,
+/// asking for a state or a bye).
+struct Backoff {
+    next: Instant,
+    gap: Duration,
+    most: Duration,
+}
+
+impl Backoff {
+    /// The first sending due at `first` (now, or later), the one after it
+    /// `gap` later.
+    fn new(first: Instant, gap: Duration, most: Duration) -> Backoff {
+        Backoff {
+            next: first,
+            gap,
+            most,
+        }
+    }
+
+    /// Whether a sending is due now; if so, the next is scheduled.
+    fn due(&mut self) -> bool {
+        let now = Instant::now();
+        if now < self.next {
+            return false;
+        }
+        self.next = now + self.gap;
+        self.gap = (self.gap * 3 / 2).min(self.most);
+        true
     }
 }
 
@@ -564,8 +593,7 @@ impl ZenohPeers {
     /// [`Options::join`]; the agents not heard from by then.
     pub fn join(&mut self) -> Vec<usize> {
         let start = Instant::now();
-        let mut gap = self.options.resend;
-        let mut next = start;
+        let mut hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
         loop {
             let missing: Vec<usize> = (0..self.agents.len())
                 .filter(|&j| j != self.me && self.ready[j].is_none())
@@ -573,12 +601,10 @@ impl ZenohPeers {
             if missing.is_empty() || start.elapsed() > self.options.join {
                 return missing;
             }
-            if Instant::now() >= next {
+            if hellos.due() {
                 self.hello(false, 0, false);
-                next = Instant::now() + gap;
-                gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
-            self.wait_until(next);
+            self.wait_until(hellos.next);
         }
     }
 
@@ -587,8 +613,11 @@ impl ZenohPeers {
     pub fn finish(&mut self, k: u64) {
         let bytes = self.say(Body::Bye { k });
         self.bye = Some((k, bytes));
-        let mut gap = self.options.resend;
-        let mut next = Instant::now() + gap;
+        let mut asks = Backoff::new(
+            Instant::now() + self.options.resend,
+            self.options.resend,
+            self.options.heartbeat(),
+        );
         loop {
             let waiting: Vec<usize> = (0..self.agents.len())
                 .filter(|&j| {
@@ -607,15 +636,13 @@ impl ZenohPeers {
                 }
                 return;
             }
-            if Instant::now() >= next {
+            if asks.due() {
                 // Any step: what is wanted is the bye.
                 for j in waiting {
                     self.want(j, u64::MAX);
                 }
-                next = Instant::now() + gap;
-                gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
-            self.wait_until(next);
+            self.wait_until(asks.next);
         }
     }
 
@@ -641,8 +668,7 @@ impl ZenohPeers {
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(1, |d| d.as_nanos() as u64)
             | 1;
-        let mut gap = self.options.resend;
-        let mut next = start;
+        let mut hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
         loop {
             if let Some(r) = self.rejoin.resumed.take() {
                 return Some(r);
@@ -650,12 +676,10 @@ impl ZenohPeers {
             if start.elapsed() > self.options.join {
                 return None;
             }
-            if Instant::now() >= next {
+            if hellos.due() {
                 self.hello(true, incarnation, false);
-                next = Instant::now() + gap;
-                gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
-            self.wait_until(next);
+            self.wait_until(hellos.next);
         }
     }
 
@@ -728,10 +752,10 @@ impl Peers for ZenohPeers {
     fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot> {
         let k = k as u64;
         let start = Instant::now();
-        let mut gap = self
+        let patience = self
             .wait
             .patience(self.options.resend, self.options.heartbeat());
-        let mut next = start + gap;
+        let mut asks = Backoff::new(start + patience, patience, self.options.heartbeat());
         let mut asked = false;
         loop {
             if let Some(snap) = self.inbox.take(s, k) {
@@ -748,13 +772,11 @@ impl Peers for ZenohPeers {
             if silent || ended || self.rejoin.restarted[s] {
                 return None;
             }
-            if Instant::now() >= next {
+            if asks.due() {
                 self.want(s, k);
                 asked = true;
-                next = Instant::now() + gap;
-                gap = (gap * 3 / 2).min(self.options.heartbeat());
             }
-            self.wait_until(next);
+            self.wait_until(asks.next);
         }
     }
 }
@@ -789,127 +811,5 @@ impl ZenohPeers {
             }
         }
         last
-    }
-
-    /// Sets the wall-clock run's tick (the mission's `dt`).
-    pub fn wall_clock(&mut self, dt: Duration) {
-        self.dt = dt;
-    }
-
-    /// Whether agent `s` has left the run: said bye, or silent for the
-    /// timeout.
-    fn left(&self, s: usize) -> bool {
-        self.inbox.bye(s).is_some()
-            || self
-                .inbox
-                .heard(s)
-                .is_none_or(|t| t.elapsed() > self.options.timeout)
-    }
-
-    /// Tick 0 of a wall-clock run: [`START_MARGIN`] after the last agent
-    /// was ready, by the system clock (the same instant in every process
-    /// on one machine, or on machines whose clocks agree).
-    fn epoch(&mut self) -> Instant {
-        if let Some(e) = self.epoch {
-            return e;
-        }
-        let last = self
-            .ready
-            .iter()
-            .flatten()
-            .copied()
-            .fold(self.ready_ms, u64::max);
-        // A rejoining process takes the run's tick 0 from the state it
-        // was handed.
-        let epoch_ms = *self
-            .epoch_ms
-            .get_or_insert(last.saturating_add(START_MARGIN.as_millis() as u64));
-        // A peer's clock may be wrong (or its message hostile): tick 0 is
-        // never later than the join time from now, so no process waits
-        // longer than it would for a missing peer.
-        let most = self.options.join.as_millis() as i128;
-        let start = (epoch_ms as i128 - unix_ms() as i128).min(most);
-        let now = Instant::now();
-        let e = if start >= 0 {
-            now + Duration::from_millis(start as u64)
-        } else {
-            now.checked_sub(Duration::from_millis(start.unsigned_abs() as u64))
-                .unwrap_or(now)
-        };
-        self.epoch = Some(e);
-        e
-    }
-}
-
-impl Live for ZenohPeers {
-    fn me(&self) -> usize {
-        self.me
-    }
-
-    fn tick(&mut self, k: usize) {
-        self.tick_now = k as u64;
-        let due = self.epoch() + self.dt.saturating_mul(k.min(u32::MAX as usize) as u32);
-        loop {
-            self.drain();
-            self.release();
-            if Instant::now() >= due {
-                return;
-            }
-            self.wait_until(due);
-        }
-    }
-
-    fn human(&mut self) -> Option<Vec<f64>> {
-        self.human_input()
-    }
-
-    fn returning(&mut self) -> Vec<usize> {
-        let r = &mut self.rejoin;
-        let back: Vec<usize> = (0..r.restarted.len()).filter(|&s| r.restarted[s]).collect();
-        for &s in &back {
-            r.restarted[s] = false;
-            r.readmitted[s] = r.incarnation[s];
-            r.log.push((s, self.tick_now));
-        }
-        back
-    }
-
-    fn resume(&mut self, to: &[usize], state: &Resume) {
-        self.epoch();
-        let epoch_ms = self.epoch_ms.unwrap_or(0);
-        self.hand(to, state, epoch_ms);
-    }
-
-    fn latest(&mut self, s: usize) -> Option<Snapshot> {
-        self.claims.take(s)
-    }
-
-    fn gone(&self, s: usize) -> bool {
-        self.left(s)
-    }
-
-    fn ended(&self, s: usize) -> bool {
-        self.inbox.bye(s).is_some()
-    }
-
-    fn claim(&mut self, r: Option<RegionId>) -> Grant {
-        let gone: Vec<bool> = (0..self.agents.len()).map(|j| self.left(j)).collect();
-        self.claims
-            .claim(r.map(|r| r.0), &|j| gone.get(j).copied().unwrap_or(true))
-    }
-
-    fn publish(&mut self, k: usize, snapshot: &Snapshot) {
-        self.drain();
-        self.release();
-        let bytes = self.say(Body::Live {
-            k: k as u64,
-            snapshot: Box::new(snapshot.clone()),
-            claim: self.claims.mine(),
-            grants: self.claims.grants(snapshot.region().0),
-        });
-        self.last_state = Some((k as u64, bytes));
-        if self.options.crash_after.is_some_and(|c| k as u64 >= c) {
-            std::process::exit(137);
-        }
     }
 }

@@ -6,6 +6,7 @@
 //! The simulation loop, simulated humans and collision avoidance are issue
 //! 6; the verifier (issue 7) uses the same discretisation and `κ`.
 
+pub mod cover;
 pub mod dynamics;
 pub mod mixed;
 pub mod sim;

@@ -54,26 +54,8 @@ pub(crate) fn mission_key(name: Option<&str>, file: &Path) -> String {
     }
 }
 
-/// The fault fractions are fractions, and the delay is below a minute.
-pub(crate) fn check_faults(f: &FaultArgs) -> Result<(), String> {
-    if !(0.0..1.0).contains(&f.drop) {
-        return Err("`--drop` is a fraction in [0, 1)".into());
-    }
-    if !(0.0..=1.0).contains(&f.late) {
-        return Err("`--late` is a fraction in [0, 1]".into());
-    }
-    if f.delay_ms > MAX_DELAY_MS {
-        return Err(format!("`--delay-ms` is at most {MAX_DELAY_MS}"));
-    }
-    Ok(())
-}
-
-/// The longest `--delay-ms`: a held-back message is kept in memory, and a
-/// minute is far past any timeout a test uses.
-const MAX_DELAY_MS: u64 = 60_000;
-
 pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
-    if let Err(e) = check_faults(&args.faults) {
+    if let Err(e) = args.faults.check() {
         return usage_error(&e);
     }
     if args

@@ -58,7 +58,7 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 
     if let Err(code) = check_outputs(file, &args.outputs) {
         return code;
     }
-    if let Err(e) = super::agent::check_faults(&args.faults) {
+    if let Err(e) = args.faults.check() {
         return usage_error(&e);
     }
     // Checked here once, so a bad mission is one diagnostic, not one per agent.
@@ -108,13 +108,7 @@ fn launch(
             .args(["--drop", &args.faults.drop.to_string()])
             .args(["--late", &args.faults.late.to_string()])
             .args(["--delay-ms", &args.faults.delay_ms.to_string()])
-            .args([
-                "--clock",
-                match args.clock {
-                    ClockArg::Shared => "shared",
-                    ClockArg::Wall => "wall",
-                },
-            ])
+            .args(["--clock", args.clock.name()])
             .arg("--report")
             .arg(dir.join(format!("{i}.report")))
             .stdin(Stdio::null())

@@ -13,3 +13,4 @@ pub(crate) mod lsp;
 pub(crate) mod plan;
 pub(crate) mod simulate;
 pub(crate) mod verify;
+pub(crate) mod witness;

@@ -102,6 +102,7 @@ fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
                     }),
                     EventKind::Shield => serde_json::json!({"t": e.t, "kind": "shield"}),
                     EventKind::Done => serde_json::json!({"t": e.t, "kind": "done"}),
+                    EventKind::Broken(what) => serde_json::json!({"t": e.t, "kind": "broken", "what": what}),
                 })
                 .collect();
             let visited: Vec<serde_json::Value> =
@@ -111,6 +112,10 @@ fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
                 "initial_plan": costs(&a.initial_plan), "final_plan": costs(&a.final_plan), "real": costs(&a.real),
                 "initial_real": costs(&a.initial_real),
                 "visited": visited, "h": a.h, "done": a.done, "done_at": a.done_at, "why": a.why,
+                "broken": a.broken.as_ref().map(|b| serde_json::json!({
+                    "t": b.t, "kind": b.kind.as_str(), "region": b.region.map(name), "x": b.x,
+                    "transition": [name(b.transition.0), name(b.transition.1)],
+                })),
             })
         })
         .collect();
@@ -178,6 +183,7 @@ pub(crate) fn summary(m: &CheckedMission, t: &Trace) -> String {
                     "human input dropped to keep the hard specification".to_string()
                 }
                 EventKind::Done => "task done".to_string(),
+                EventKind::Broken(what) => format!("HARD PART BROKEN ({what})"),
             };
             s.push_str(&format!("  {:>8.3}  {what}\n", e.t));
         }
@@ -195,15 +201,52 @@ pub(crate) struct Outputs<'a> {
     pub(crate) html: Option<&'a Path>,
 }
 
-pub(crate) fn run(fmt: MessageFormat, file: &Path, outputs: Outputs<'_>, format: SimFormat) -> i32 {
+/// `simulate`'s replay flags: the runtime without its shield, and scripts
+/// that replace agents' operators.
+pub(crate) struct Replay<'a> {
+    /// `--no-shield`.
+    pub(crate) no_shield: bool,
+    /// `--script AGENT=FILE`, each as given.
+    pub(crate) scripts: &'a [String],
+}
+
+pub(crate) fn run(
+    fmt: MessageFormat,
+    file: &Path,
+    outputs: Outputs<'_>,
+    format: SimFormat,
+    replay: Replay<'_>,
+) -> i32 {
     use missionc_runtime::sim::Models;
     if let Err(code) = check_outputs(file, &outputs) {
         return code;
     }
-    let (m, scripts) = match load(fmt, file) {
+    let (mut m, mut scripts) = match load(fmt, file) {
         Ok(x) => x,
         Err(code) => return code,
     };
+    m.simulation.shield = !replay.no_shield;
+    for given in replay.scripts {
+        let Some((name, path)) = given.split_once('=') else {
+            return usage_error(&format!("`--script {given}`: expected AGENT=FILE"));
+        };
+        let Some(i) = m.agents.iter().position(|a| a.name == name) else {
+            return crate::shared::no_agent(&m, name);
+        };
+        let inputs = m.dynamics[m.agents[i].dynamics].b.ncols();
+        match read_script(Path::new(path))
+            .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs))
+        {
+            Ok(sc) => {
+                m.operators.retain(|o| o.agent != i);
+                scripts[i] = Some(sc);
+            }
+            Err(e) => {
+                crate::shared::report_error(&format!("operator script `{path}`: {e}"));
+                return EXIT_INPUT;
+            }
+        }
+    }
     let models = Models::new(&m);
     // A progress bar on a terminal, for runs of more than a second or so.
     let steps = (m.simulation.horizon / m.simulation.dt) as u64;

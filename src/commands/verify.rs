@@ -10,8 +10,10 @@ use missionc_verifier::solver::{Recorder, Z3};
 use missionc_verifier::{verify_with, AgentReport, Check, Options, Replay, Status, StepWitness};
 use std::path::{Path, PathBuf};
 
-/// Exit code: a counterexample (or, with `--strict`, an inconclusive check).
+/// Exit code: a counterexample.
 pub const EXIT_COUNTEREXAMPLE: i32 = 3;
+/// Exit code: no counterexample, but some check is inconclusive.
+pub const EXIT_UNKNOWN: i32 = 4;
 
 /// `verify`'s flags.
 pub struct Args<'a> {
@@ -27,8 +29,12 @@ pub struct Args<'a> {
     pub bmc_steps: Option<usize>,
     /// Model the runtime's shield.
     pub with_shield: bool,
-    /// Inconclusive checks fail.
+    /// Inconclusive checks fail (always so now; accepted for old scripts).
     pub strict: bool,
+    /// Skip the search of the runtime's runs under human inputs.
+    pub no_search: bool,
+    /// Write every counterexample's human input as an operator script here.
+    pub witness_out: Option<&'a PathBuf>,
     /// z3's time limit per problem.
     pub timeout_ms: u32,
     /// The whole command's time budget.
@@ -90,6 +96,9 @@ fn witness_json(w: &StepWitness) -> serde_json::Value {
     if let Some(d) = w.safe_margin {
         v["safe_margin"] = serde_json::json!(d);
     }
+    if let Some(b) = &w.runtime {
+        v["runtime"] = serde_json::json!({"t": b.t, "kind": b.kind.as_str(), "x": b.x});
+    }
     if !w.run.is_empty() {
         v["run"] = w
             .run
@@ -98,6 +107,36 @@ fn witness_json(w: &StepWitness) -> serde_json::Value {
             .collect();
     }
     v
+}
+
+fn broken_json(m: &CheckedMission, b: &missionc_runtime::sim::Broken) -> serde_json::Value {
+    serde_json::json!({
+        "t": b.t, "kind": b.kind.as_str(), "region": b.region.map(|r| region(m, r).to_string()),
+        "x": b.x, "transition": [region(m, b.transition.0).to_string(), region(m, b.transition.1).to_string()],
+    })
+}
+
+fn breach_json(m: &CheckedMission, b: &missionc_verifier::falsify::Breach) -> serde_json::Value {
+    serde_json::json!({
+        "strategy": b.strategy,
+        "start": b.start,
+        "shield": b.shield,
+        "script": b.script.iter().map(|(t, u)| serde_json::json!({"t": t, "u_h": u})).collect::<Vec<_>>(),
+        "runtime": broken_json(m, &b.broken),
+    })
+}
+
+fn broken_text(m: &CheckedMission, b: &missionc_runtime::sim::Broken) -> String {
+    format!(
+        "{} at t = {:.4}{}, x = {} (on {}->{})",
+        missionc_verifier::falsify::kind_text(b.kind),
+        b.t,
+        b.region
+            .map_or(String::new(), |r| format!(" (`{}`)", region(m, r))),
+        vector(&b.x),
+        region(m, b.transition.0),
+        region(m, b.transition.1)
+    )
 }
 
 fn check_json(m: &CheckedMission, c: &Check) -> serde_json::Value {
@@ -111,6 +150,7 @@ fn check_json(m: &CheckedMission, c: &Check) -> serde_json::Value {
     match &c.status {
         Status::Proved => {}
         Status::Step(w) => v["counterexample"] = witness_json(w),
+        Status::Run(b) => v["counterexample"] = breach_json(m, b),
         Status::Unknown(why, w) => {
             v["reason"] = serde_json::json!(why);
             if let Some(w) = w {
@@ -169,11 +209,21 @@ fn check_text(m: &CheckedMission, c: &Check) -> String {
                 Some(true) => format!(" (reachable from the start: {} samples)", w.run.len()),
                 _ => String::new(),
             },
-            match &w.replay {
-                Replay::Confirmed => ", confirmed by replay with the runtime's kappa".to_string(),
-                Replay::Spurious(why) => format!(", spurious: {why}"),
-                Replay::Pending => String::new(),
+            match (&w.runtime, &w.replay) {
+                (Some(b), _) => format!(
+                    "; the runtime's own loop replays its script and {}",
+                    broken_text(m, b)
+                ),
+                (None, Replay::Confirmed) => ", confirmed by replay with the runtime's kappa".to_string(),
+                (None, Replay::Spurious(why)) => format!(", spurious: {why}"),
+                (None, Replay::Pending) => String::new(),
             }
+        ),
+        Status::Run(b) => format!(
+            "COUNTEREXAMPLE in the runtime's own loop: under the human input \"{}\" the agent {}; replayed from its script ({} records)",
+            b.strategy,
+            broken_text(m, &b.broken),
+            b.script.len()
         ),
         Status::Unknown(why, _) => format!("unknown: {why}"),
         Status::Leaves { sample, t, x, region } => format!(
@@ -322,6 +372,10 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
         dt: a.dt,
         bmc_steps: a.bmc_steps,
         with_shield: a.with_shield,
+        no_search: a.no_search,
+        search_until: a
+            .budget_ms
+            .map(|ms| std::time::Instant::now() + std::time::Duration::from_millis(ms)),
     };
     // z3's own memory, capped so that a hard problem answers unknown rather
     // than exhaust the machine.
@@ -369,6 +423,14 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
             }
         }
     }
+    let witnesses = crate::commands::witness::witnesses(&m, &reports);
+    let mut witness_paths = Vec::new();
+    if let Some(dir) = a.witness_out {
+        match crate::commands::witness::write(&m, dir, a.file, a.with_shield, &witnesses) {
+            Ok(p) => witness_paths = p,
+            Err(e) => return usage_error(&e),
+        }
+    }
     let diags: Vec<Diagnostic> = reports.iter().flat_map(|r| diagnostics(&m, r)).collect();
     print_diagnostics(fmt, &src, &diags);
     let checks = || reports.iter().flat_map(|r| &r.checks);
@@ -384,6 +446,7 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
                         "agent": m.agents[r.agent].name, "dt": r.dt,
                         "path_tolerance": r.path_tolerance,
                         "skipped": r.skipped,
+                        "search_runs": r.search_runs,
                         "checks": r.checks.iter().map(|c| check_json(&m, c)).collect::<Vec<_>>(),
                     })
                 })
@@ -393,6 +456,8 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
                 serde_json::json!({
                     "mission": m.name, "model": model_name(a.with_shield),
                     "agents": agents, "millis": total.as_millis() as u64,
+                    "witnesses": witness_paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+                    "exit": if failed { EXIT_COUNTEREXAMPLE } else if unknown { EXIT_UNKNOWN } else { EXIT_OK },
                 })
             )
         }
@@ -437,6 +502,9 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
                 }
             }
             s.push_str(&format!("model: {}\n", model_text(a.with_shield)));
+            for p in &witness_paths {
+                s.push_str(&format!("witness: {}\n", p.display()));
+            }
             s.push_str(&format!(
                 "{} checks: {} proved, {} counterexamples, {} unknown ({:.2} s)\n",
                 checks().count(),
@@ -449,8 +517,12 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
         }
     };
     let written = write_output(&None, &out);
-    if failed || (unknown && a.strict) {
+    // `--strict` is the default now: an inconclusive check is never exit 0.
+    let _ = a.strict;
+    if failed {
         EXIT_COUNTEREXAMPLE
+    } else if unknown {
+        EXIT_UNKNOWN
     } else {
         written.max(EXIT_OK)
     }

@@ -43,6 +43,9 @@ pub(crate) struct World<'a> {
     /// The regions other than `from` and `to` a human can push the agent
     /// into in one step of `from -> to`.
     pub pushed: &'a dyn Fn(RegionId, RegionId) -> Vec<RegionId>,
+    /// The runtime's shield is modelled: it holds an arrival in `to` back
+    /// while entering it is forbidden, so `to` is left out of the sets.
+    pub shield: bool,
 }
 
 /// `dangerous` per (location, time class), computed once each.
@@ -60,17 +63,18 @@ impl Danger<'_, '_> {
     }
 
     /// The distinct relevant sets of `from -> to` over its contexts: what
-    /// is dangerous at each location and time class from its earliest on,
-    /// except the target (entering it is the step's purpose).
+    /// is dangerous at each location and time class from its earliest on
+    /// (with the shield, except the target: the shield holds it back).
     fn sets(&mut self, from: RegionId, to: RegionId, ctx: &Contexts) -> Vec<Vec<RegionId>> {
         let mut out: Vec<Vec<RegionId>> = Vec::new();
+        let shield = self.w.shield;
         for &(loc, k) in ctx {
             for i in k..self.w.times.len() {
                 let set: Vec<RegionId> = self
                     .get(loc, i)
                     .iter()
                     .copied()
-                    .filter(|&r| r != to)
+                    .filter(|&r| !shield || r != to)
                     .collect();
                 let mut kept = (self.w.relevant)(from, to, &set);
                 kept.sort();

@@ -217,6 +217,7 @@ mod tests {
             name: String::new(),
             lo: lo.to_vec(),
             hi: hi.to_vec(),
+            outside: false,
         }
     }
 

@@ -12,6 +12,7 @@ pub mod certificate;
 mod closure;
 mod corridor;
 pub mod encode;
+pub mod falsify;
 pub mod smt;
 pub mod solver;
 mod step;
@@ -64,7 +65,16 @@ pub struct Options {
     /// would be inside the forbidden set is taken without the human), not
     /// κ alone (the paper's claim, the default).
     pub with_shield: bool,
+    /// Skip the search for a human input that breaks the hard part in the
+    /// runtime itself ([`falsify`]).
+    pub no_search: bool,
+    /// When that search stops starting runs (default: a minute from the
+    /// start of each agent's search).
+    pub search_until: Option<Instant>,
 }
+
+/// The name of the boxes outside every region in counterexamples.
+pub const OUTSIDE: &str = "(outside every region)";
 
 /// Which check.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -75,6 +85,11 @@ pub enum Kind {
     Corridor,
     /// The plan's run satisfies `φ_hard` and has the reported costs.
     PlanCertificate,
+    /// Runs of the runtime itself under searched human inputs: a
+    /// counterexample is a script that breaks the hard part there.
+    HumanRun,
+    /// The hard deadlines are met under every bounded human input.
+    HardDeadlines,
 }
 
 impl Kind {
@@ -84,6 +99,8 @@ impl Kind {
             Kind::KappaSafety => "kappa_safety",
             Kind::Corridor => "corridor",
             Kind::PlanCertificate => "plan_certificate",
+            Kind::HumanRun => "human_run",
+            Kind::HardDeadlines => "hard_deadlines",
         }
     }
 }
@@ -149,6 +166,24 @@ pub struct StepWitness {
     /// The step replayed with the runtime's own κ (eq. 6) and the sampled
     /// loop in floating point.
     pub replay: Replay,
+    /// The whole run (`run`, as an operator script) replayed by the
+    /// runtime's own loop from the start: how it broke the hard part
+    /// there. A reachable witness is a counterexample only with this.
+    pub runtime: Option<missionc_runtime::sim::Broken>,
+}
+
+impl StepWitness {
+    /// The run's human inputs as an operator script: one record per
+    /// sample of `dt` from `t = 0`, where the input changes.
+    pub fn script(&self, dt: f64) -> missionc_runtime::sim::Script {
+        let mut out: missionc_runtime::sim::Script = Vec::new();
+        for (k, s) in self.run.iter().enumerate() {
+            if out.last().is_none_or(|(_, u)| *u != s.u_h) {
+                out.push((k as f64 * dt, s.u_h.clone()));
+            }
+        }
+        out
+    }
 }
 
 /// What replaying a step witness in the runtime's model gave.
@@ -189,6 +224,8 @@ pub enum Status {
         /// The planner's.
         reported: (f64, f64, f64),
     },
+    /// A run of the runtime under a human's script breaks the hard part.
+    Run(Box<falsify::Breach>),
     /// Not decided, and why (a counterexample to induction that bounded
     /// model checking did not reach keeps its witness).
     Unknown(String, Option<Box<StepWitness>>),
@@ -239,6 +276,8 @@ pub struct AgentReport {
     /// A "proved" says the path does not enter the forbidden set by more
     /// than this.
     pub path_tolerance: f64,
+    /// Runs of the runtime the search for a breaking human input made.
+    pub search_runs: usize,
 }
 
 /// The κ-safety and corridor inputs of one agent.
@@ -246,6 +285,37 @@ struct Agentctx<'a> {
     m: &'a CheckedMission,
     agent: &'a Agent,
     lp: Loop,
+    /// The runtime's shield is modelled (it holds back an entry into
+    /// `π_g` while that is forbidden); with κ alone `π_g` is forbidden
+    /// whenever the set says so.
+    shield: bool,
+    /// The agent's index.
+    index: usize,
+    /// The mission as the runtime runs it (its shield as modelled) and its
+    /// models: what a witness is replayed in.
+    runtime: &'a (CheckedMission, missionc_runtime::sim::Models),
+    /// A run of the runtime already breaks the hard part: bounded model
+    /// checking is skipped.
+    known_breach: bool,
+}
+
+impl Agentctx<'_> {
+    /// Replays a witness's run from the start in the runtime's own loop,
+    /// from its operator script: how the runtime breaks the hard part, or
+    /// why it does not.
+    fn replay_in_runtime(&self, w: &StepWitness) -> Result<missionc_runtime::sim::Broken, String> {
+        let (m, models) = self.runtime;
+        if (self.lp.dt - m.simulation.dt).abs() > 1e-12 * m.simulation.dt.max(1.0) {
+            return Err(format!(
+                "its sample period {} is not the simulation's dt {}, so the runtime cannot replay it",
+                self.lp.dt, m.simulation.dt
+            ));
+        }
+        falsify::replay(m, models, self.index, &w.script(m.simulation.dt)).ok_or_else(|| {
+            "replayed from its script in the runtime's own loop, the run does not break the hard part"
+                .to_string()
+        })
+    }
 }
 
 fn bx(m: &CheckedMission, r: RegionId) -> Bx {
@@ -254,6 +324,7 @@ fn bx(m: &CheckedMission, r: RegionId) -> Bx {
         name: reg.name.to_string(),
         lo: reg.min.to_vec(),
         hi: reg.max.to_vec(),
+        outside: false,
     }
 }
 
@@ -298,11 +369,42 @@ fn extent(m: &CheckedMission) -> f64 {
 impl Agentctx<'_> {
     /// The forbidden boxes of a step, without those one step cannot reach
     /// or be influenced by.
-    fn relevant(&self, from: RegionId, to: RegionId, forbidden: &[RegionId]) -> Vec<Bx> {
-        self.relevant_ids(from, to, forbidden)
+    ///
+    /// Leaving every region breaks the hard part too (§11): the space
+    /// outside every region within the step's reach is forbidden, as
+    /// boxes named [`OUTSIDE`]; the runtime's κ measures `d_t` to it as
+    /// well. `Err` when that space is too fragmented to list.
+    fn relevant(
+        &self,
+        from: RegionId,
+        to: RegionId,
+        forbidden: &[RegionId],
+    ) -> Result<Vec<Bx>, String> {
+        let mut out: Vec<Bx> = self
+            .relevant_ids(from, to, forbidden)
             .into_iter()
             .map(|f| bx(self.m, f))
-            .collect()
+            .collect();
+        if self.agent.outside_allowed {
+            return Ok(out);
+        }
+        let (lo, hi, reach) = self.one_step(from, to);
+        let k = &self.agent.kappa;
+        let keep = reach.max(k.margin + k.epsilon) * 1.01 + 1e-9;
+        let holes =
+            missionc_runtime::cover::holes_near(self.m, &lo, &hi, keep).ok_or_else(|| {
+                format!(
+                    "the space outside every region near the step is in more than {} pieces",
+                    missionc_runtime::cover::MAX_HOLE_PIECES
+                )
+            })?;
+        out.extend(holes.into_iter().map(|(lo, hi)| Bx {
+            name: OUTSIDE.to_string(),
+            lo,
+            hi,
+            outside: true,
+        }));
+        Ok(out)
     }
 
     /// The bounding box of `π_from ∪ π_to` and how far one step of the
@@ -333,7 +435,7 @@ impl Agentctx<'_> {
             .filter(|&f| {
                 let r = &self.m.regions.get(f.0 as usize);
                 f != from
-                    && f != to
+                    && (!self.shield || f != to)
                     && missionc_runtime::mixed::box_gap(&r.min, &r.max, &lo, &hi) <= keep
             })
             .collect()
@@ -480,6 +582,7 @@ fn verify_agent_with(
         plan: None,
         skipped: 0,
         path_tolerance: 0.0,
+        search_runs: 0,
     };
     let model = AgentModel::build(m, agent);
     let (wts, tahd) = (&model.wts, &model.tahd);
@@ -488,7 +591,36 @@ fn verify_agent_with(
     let start = product.initial();
     let plan = start.and_then(|s| product.plan(s, h, Search::Exact).ok());
     let q_t = start.map(|s| product.dead_ends(s, h)).unwrap_or_default();
-    let ctx = closed_loop(m, agent, dt).map(|lp| Agentctx { m, agent, lp });
+    // The runtime's own runs against searched human inputs first: a run
+    // that breaks the hard part settles the agent's verdict, and bounded
+    // model checking (deep and slow) is then not needed for the steps.
+    let horizon0 = plan
+        .as_ref()
+        .map_or(m.simulation.horizon, |p| windows::horizon(m, &p.steps));
+    let times0 = windows::time_classes(agent, m.simulation.dt, horizon0);
+    human_runs(m, index, tahd, plan.as_ref(), &times0, opts, &mut report);
+    let known_breach = report
+        .checks
+        .iter()
+        .any(|c| matches!(c.status, Status::Run(_)));
+    for c in &report.checks {
+        progress(index, c);
+    }
+    let runtime = {
+        let mut run = m.clone();
+        run.simulation.shield = opts.with_shield;
+        let models = missionc_runtime::sim::Models::new(&run);
+        (run, models)
+    };
+    let ctx = closed_loop(m, agent, dt).map(|lp| Agentctx {
+        m,
+        agent,
+        lp,
+        shield: opts.with_shield,
+        index,
+        runtime: &runtime,
+        known_breach,
+    });
     if let Ok(c) = &ctx {
         report.path_tolerance = c.lp.path_tolerance(extent(m), agent.human_u_max);
     }
@@ -497,7 +629,7 @@ fn verify_agent_with(
         .map_or(m.simulation.horizon, |p| windows::horizon(m, &p.steps));
     let times = windows::time_classes(agent, m.simulation.dt, horizon);
     let per_leg = plan.as_ref().map_or_else(Vec::new, |p| {
-        legs_forbidden(m, tahd, &q_t, &times, &p.steps)
+        legs_forbidden(m, tahd, &q_t, &times, &p.steps, opts.with_shield)
     });
     let legs: Vec<Leg> = plan.as_ref().map_or_else(Vec::new, |p| {
         p.steps
@@ -540,6 +672,7 @@ fn verify_agent_with(
         times: &times,
         relevant: &relevant,
         pushed: &pushed,
+        shield: opts.with_shield,
     };
     let from_start = start
         .filter(|_| opts.all)
@@ -623,8 +756,111 @@ fn verify_agent_with(
     report
         .checks
         .push(check(Kind::PlanCertificate, None, None, result));
+    // The human runs (found first) go last, after the steps they explain.
+    let (runs, rest): (Vec<Check>, Vec<Check>) = report
+        .checks
+        .drain(..)
+        .partition(|c| matches!(c.kind, Kind::HumanRun | Kind::HardDeadlines));
+    report.checks = rest.into_iter().chain(runs).collect();
     report.plan = plan;
     report
+}
+
+/// How long the search for a breaking human input runs per agent by
+/// default.
+pub const DEFAULT_SEARCH: std::time::Duration = std::time::Duration::from_secs(30);
+
+/// The runtime's runs under searched human inputs ([`falsify`]) and the
+/// hard deadlines (§11): a breach is a counterexample filed under the
+/// transition the run was on; a hard deadline a human may delay, with no
+/// breach found, is unknown.
+fn human_runs(
+    m: &CheckedMission,
+    index: usize,
+    tahd: &Tahd,
+    plan: Option<&Plan>,
+    times: &[f64],
+    opts: &Options,
+    report: &mut AgentReport,
+) {
+    let agent = &m.agents[index];
+    if agent.human_u_max <= 0.0 {
+        return;
+    }
+    let deadlines = falsify::has_hard_deadline(m, index);
+    let t0 = Instant::now();
+    let found = match plan {
+        Some(p) if !opts.no_search => {
+            let until = opts.search_until.unwrap_or(t0 + DEFAULT_SEARCH);
+            Some(falsify::search(
+                m,
+                index,
+                tahd,
+                p,
+                times,
+                opts.with_shield,
+                Some(until),
+            ))
+        }
+        _ => None,
+    };
+    let millis = t0.elapsed().as_millis() as u64;
+    let runs = found.as_ref().map_or(0, |f| f.runs);
+    report.search_runs = runs;
+    let breach = found.as_ref().and_then(|f| f.breach.clone());
+    let on_plan = |tr: (RegionId, RegionId)| {
+        plan.and_then(|p| {
+            p.steps
+                .windows(2)
+                .position(|w| (w[0].state.region, w[1].state.region) == tr)
+        })
+    };
+    match breach {
+        Some(b) => {
+            let tr = b.broken.transition;
+            let kind = if b.broken.kind == missionc_runtime::sim::BrokenKind::Deadline {
+                Kind::HardDeadlines
+            } else {
+                Kind::HumanRun
+            };
+            report.checks.push(check(
+                kind,
+                Some(tr),
+                on_plan(tr),
+                (Status::Run(Box::new(b)), millis),
+            ));
+            if deadlines && kind != Kind::HardDeadlines {
+                report.checks.push(check(
+                    Kind::HardDeadlines,
+                    None,
+                    None,
+                    (
+                        unknown("a human can delay the agent, and no bound on its latest arrival under bounded human input is computed"),
+                        0,
+                    ),
+                ));
+            }
+        }
+        None if deadlines => {
+            let skipped = found.as_ref().map_or(0, |f| f.skipped);
+            let why = format!(
+                "a human (u_max = {}) can delay the agent, and no bound on its latest arrival under bounded human input is computed; {runs} runs of the runtime under searched human inputs met every hard deadline{}",
+                agent.human_u_max,
+                if skipped > 0 {
+                    format!(" ({skipped} strategies not tried within the time budget)")
+                } else {
+                    String::new()
+                }
+            );
+            report.checks.push(check(
+                Kind::HardDeadlines,
+                None,
+                None,
+                (unknown(&why), millis),
+            ));
+        }
+        None => {}
+    }
 }
 
 /// κ-safety of one transition against `forbidden`, and for a
@@ -639,7 +875,10 @@ fn kappa_safety(
     opts: &Options,
     solver: &dyn Solver,
 ) -> Status {
-    let boxes = c.relevant(from, to, forbidden);
+    let boxes = match c.relevant(from, to, forbidden) {
+        Ok(b) => b,
+        Err(why) => return unknown(&why),
+    };
     // Nothing forbidden within a step's reach: nothing to enter.
     if boxes.is_empty() {
         return Status::Proved;
@@ -664,6 +903,9 @@ fn kappa_safety(
     };
     let step_only = w.clone();
     let reach = match legs {
+        Some(_) if c.known_breach => Err(
+            "reachability not decided: a run of the runtime that breaks the hard part is reported (human_run or hard_deadlines)".to_string(),
+        ),
         Some(legs) => {
             // Follow the path between samples only when the step enters
             // there: samples alone are much cheaper to unroll.
@@ -721,7 +963,19 @@ fn kappa_safety(
             ),
             Some(step_only),
         ),
-        Ok((true, _)) => Status::Step(w),
+        // Reached in the verifier's model: a counterexample only if the
+        // runtime's own loop, replaying the run's script, breaks the hard
+        // part too (and it is filed under the transition it breaks on).
+        Ok((true, _)) => match c.replay_in_runtime(&w) {
+            Ok(b) => {
+                w.runtime = Some(b);
+                Status::Step(w)
+            }
+            Err(why) => Status::Unknown(
+                format!("counterexample to induction, reached from the start in the verifier's model, but {why}"),
+                Some(w),
+            ),
+        },
         Ok((false, _)) => Status::Unknown(
             format!(
                 "counterexample to induction, not reachable from the start within {} samples ({} states followed per sample)",
@@ -772,15 +1026,17 @@ fn reachability(
             to: bx(m, l.to),
             goal: center(m, l.to).iter().copied().collect(),
             source: center(m, l.from).iter().copied().collect(),
-            forbidden: c.relevant(
-                l.from,
-                l.to,
-                if i + 1 == legs.len() {
-                    last_set
-                } else {
-                    &l.forbidden
-                },
-            ),
+            forbidden: c
+                .relevant(
+                    l.from,
+                    l.to,
+                    if i + 1 == legs.len() {
+                        last_set
+                    } else {
+                        &l.forbidden
+                    },
+                )
+                .unwrap_or_default(),
         })
         .collect();
     let start: Vec<f64> = center(m, first.from).iter().copied().collect();
@@ -790,6 +1046,7 @@ fn reachability(
     let d_t = modes.last().map_or(f64::INFINITY, |md| {
         md.forbidden
             .iter()
+            .filter(|b| !b.outside)
             .map(|b| missionc_runtime::mixed::box_gap(&b.lo, &b.hi, &w.x, &w.x))
             .fold(f64::INFINITY, f64::min)
     });

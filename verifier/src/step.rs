@@ -61,6 +61,7 @@ pub(crate) fn step_witness(s: &Step, values: &[f64], v: &encode::StepVars) -> St
         safe_margin: None,
         kappa_exact: false,
         replay: Replay::Pending,
+        runtime: None,
     }
 }
 
@@ -81,6 +82,7 @@ fn runtime_kappa(s: &Step, x: &[f64]) -> (f64, f64) {
     let d_t = s
         .forbidden
         .iter()
+        .filter(|b| !b.outside)
         .map(|b| missionc_runtime::mixed::box_gap(&b.lo, &b.hi, x, x))
         .fold(f64::INFINITY, f64::min);
     (

@@ -44,9 +44,10 @@ pub(crate) fn time_classes(agent: &Agent, first: f64, horizon: f64) -> Vec<f64> 
 /// The pass follows every TAhd location the plan's regions can lead to
 /// when entered at any such times (a time class each), and a step's set is
 /// the union of [`dangerous`] over its locations and the times from its
-/// start on, except `π_g`, which counts only if entering it at the planned
-/// arrival is forbidden (entering it is the step's purpose; the runtime's
-/// shield holds an early arrival back).
+/// start on. With the shield (`shield`), `π_g` counts only if entering it
+/// at the planned arrival is forbidden: the shield holds an early or late
+/// arrival back. With κ alone nothing holds it back, so `π_g` counts at
+/// every time the step can run, like every other region.
 ///
 /// Each leg comes with the union and with its contexts: the locations it
 /// can run in, each with the index into `times` of the earliest time class
@@ -57,6 +58,7 @@ pub(crate) fn legs_forbidden(
     q_t: &HashSet<State>,
     times: &[f64],
     steps: &[missionc_compiler::plan::PlanStep],
+    shield: bool,
 ) -> Vec<(Vec<RegionId>, Contexts)> {
     // (location, index of the earliest time class it can be in).
     let Some(first) = steps.first() else {
@@ -72,7 +74,7 @@ pub(crate) fn legs_forbidden(
                 set.extend(
                     dangerous(m, tahd, q_t, loc, t)
                         .into_iter()
-                        .filter(|&r| r != to),
+                        .filter(|&r| !shield || r != to),
                 );
             }
         }

@@ -12,6 +12,9 @@
 //!   y 0.0–1.0  dock (start) x 0–1     bay (goal) x 1–2, y 0–0.5
 //! ```
 //!
+//! A yard of plain regions around keeps the space outside every region
+//! (which breaks the hard part too) beyond a step's reach.
+//!
 //! From `y = 1 − d` (`d_t = d`, the wall is above) a push `ū` upward gives
 //! `y⁺ = 1 − d + dt (k (c_y − 1 + d) + κ(d) ū)`, which reaches the wall iff
 //! `κ(d) ū ≥ 18 d + 2 (1 − c_y)`. Towards the bay's centre `c_y = 0.25`;
@@ -31,6 +34,10 @@ fn mission(human: f64) -> CheckedMission {
 region dock = box [0, 0] .. [1, 1];
 region bay = box [1, 0] .. [2, 0.5];
 region wall = box [0, 1] .. [1, 2];
+region yard_w = box [-1, -1] .. [0, 2];
+region yard_s = box [0, -1] .. [2, 0];
+region yard_e = box [2, -1] .. [3, 2];
+region yard_n = box [1, 0.5] .. [2, 2];
 label red = wall;
 label green = bay;
 dynamics cart {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10.0; gain = 2.0; }}

@@ -23,7 +23,9 @@
 //! the old induction over the plan's legs alone called proved. With a
 //! margin of 0.3 the push from `d_t ≥ 0.3 + ε` is at most 0.2 (κ < 1 in the
 //! band, 0 inside the margin, where the controller pulls away), so every
-//! transition is proved.
+//! transition is proved. The human outpushes the controller anywhere, so
+//! the agent may leave the workspace here (`outside = allowed`): the test
+//! is about red.
 
 use missionc_compiler::model::CheckedMission;
 use missionc_compiler::wts::{center, Controller};
@@ -54,6 +56,7 @@ agent rover {
   soft: F <= 4 goal;
   kappa { margin = MARGIN; epsilon = 0.001; }
   human { u_max = 20.0; }
+  outside = allowed;
 }
 simulation { dt = 0.01; horizon = 4.0; }
 "#;

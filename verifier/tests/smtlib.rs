@@ -179,9 +179,13 @@ fn every_dumped_problem_is_strict_smtlib() {
         let m = missionc_compiler::check(&text).mission.unwrap();
         for all in [false, true] {
             let solver = Recorder::new(Some(Z3::default()));
+            // Few samples of bounded model checking: the problems' syntax
+            // is the point, not their answers.
             let opts = Options {
                 agent: m.agents.first().map(|a| a.name.clone()),
                 all,
+                bmc_steps: Some(20),
+                no_search: true,
                 ..Options::default()
             };
             verify(&m, &opts, &solver);

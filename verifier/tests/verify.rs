@@ -516,6 +516,7 @@ fn the_kappa_encoding_admits_the_runtime_kappa() {
         name: "o".into(),
         lo: vec![1.0, 1.0],
         hi: vec![2.0, 2.0],
+        outside: false,
     };
     let region = missionc_compiler::model::Region {
         name: "o".into(),
@@ -726,6 +727,7 @@ fn replaying_a_step_uses_the_runtime_kappa() {
         name: name.into(),
         lo: lo.to_vec(),
         hi: hi.to_vec(),
+        outside: false,
     };
     let s = missionc_verifier::encode::Step {
         lp,
@@ -758,6 +760,7 @@ fn replaying_a_step_uses_the_runtime_kappa() {
         safe_margin: None,
         kappa_exact: false,
         replay: Replay::Pending,
+        runtime: None,
     };
     // d_t = 0.12, in the band: the runtime's κ is e^{-50}/(e^{-50} +
     // e^{-33.3}) ≈ 6e-8, so x₁⁺ = 0.88 − 0.038 + 0.3 κ ≈ 0.842: spurious.
@@ -774,6 +777,7 @@ fn a_corner_shared_by_two_forbidden_boxes_names_the_one_it_is_inside() {
         name: name.into(),
         lo: lo.to_vec(),
         hi: hi.to_vec(),
+        outside: false,
     };
     // wall1 = [0,1]×[1,2], wall2 = [1,2]×[1,2]: the point is 1e-9 inside
     // wall2 and 1e-9 outside wall1, both within the naming tolerance.

@@ -95,6 +95,7 @@ impl Checker<'_> {
                 "preference",
                 "kappa",
                 "human",
+                "outside",
             ],
         );
         let what = format!("agent `{}`", name.node);
@@ -146,6 +147,20 @@ impl Checker<'_> {
             .block_of(set.get("human"), "`human`", &["u_max"])
             .and_then(|h| self.ranged(&h, "u_max", |x| x > 0.0, "positive"));
 
+        let outside_allowed = match set.get("outside") {
+            None => Some(false),
+            Some(f) => {
+                self.name_field(f, "outside = allowed;")
+                    .and_then(|v| match v.node.as_str() {
+                        "allowed" => Some(true),
+                        "forbidden" => Some(false),
+                        _ => {
+                            self.wrong_kind(f, "`allowed` or `forbidden`", "outside = allowed;");
+                            None
+                        }
+                    })
+            }
+        };
         let (mut hard, mut soft) = (hard?, soft?);
         let limit_at = soft.span.or(hard.span).unwrap_or(name.span);
         let count = hard.subformulas.len() + soft.subformulas.len();
@@ -196,6 +211,7 @@ impl Checker<'_> {
             preference,
             kappa,
             human_u_max: human.or(plant_u_max).unwrap_or(1.0),
+            outside_allowed: outside_allowed?,
             span: name.span,
         })
     }
@@ -495,6 +511,7 @@ impl Checker<'_> {
             wait_step: wait_step?,
             wait_max: wait_max?,
             seed: seed?,
+            shield: true,
         })
     }
 

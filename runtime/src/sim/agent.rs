@@ -91,6 +91,9 @@ pub(crate) struct Agent<'a> {
     /// location, the region, the epoch of the specification's time bounds
     /// and the time they were computed at, and the regions.
     pub bad: (LocationId, RegionId, usize, f64, Vec<RegionId>),
+    /// The zero-order hold at a sixteenth of `dt`, for following the path
+    /// between samples (`None` when `A = 0`: the path is the chord).
+    pub fine: Option<crate::dynamics::Discretised>,
 }
 
 impl Agent<'_> {

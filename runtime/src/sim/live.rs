@@ -15,7 +15,7 @@
 
 use super::agent::Agent;
 use super::coord::Coordinator;
-use super::{initial_real, resume, Event, EventKind, Models, Resume, Script, MAX_SIM_STEPS};
+use super::{initial_real, resume, step_count, Models, Resume, Script};
 use super::{motion, new_agent, traces, without_humans, SimError, Snapshot, Trace};
 use missionc_compiler::model::{CheckedMission, RegionId};
 
@@ -79,11 +79,8 @@ pub fn simulate_live(
     restart: Option<Resume>,
 ) -> Result<(Trace, Vec<usize>), SimError> {
     let sim = m.simulation;
-    let steps = (sim.horizon / sim.dt).ceil();
-    if steps.is_nan() || steps > MAX_SIM_STEPS as f64 {
-        return Err(SimError::TooManySteps(steps.min(usize::MAX as f64) as usize));
-    }
-    let steps = steps as usize;
+    // One agent is stepped here.
+    let steps = step_count(m, 1)?;
     let me = live.me();
     let mut agents: Vec<Agent<'_>> = (0..m.agents.len())
         .map(|i| new_agent(m, models, scripts, i))
@@ -96,25 +93,15 @@ pub fn simulate_live(
     // The own agent's script, which inputs from the network extend.
     let mut own: Option<Script> = scripts.get(me).cloned().flatten();
     let mut end = 0.0;
-    let mut first = 0;
-    if let Some(r) = restart {
-        // A restarted process: the run as the leader handed it, from the
-        // tick it was handed at.
-        let mut occupied = vec![None; m.regions.len()];
-        first = resume(
-            m,
-            &mut agents,
-            &mut coord,
-            &mut occupied,
-            me,
-            &mut Vec::new(),
-            r,
-        )?;
-        agents[me].trace.events.push(Event {
-            t: first as f64 * sim.dt,
-            kind: EventKind::Rejoined,
-        });
-    }
+    // A restarted process: the run as the leader handed it, from the tick
+    // it was handed at (who is lost follows from the network here).
+    let first = match restart {
+        Some(r) => resume(m, &mut agents, &mut coord, me, r)?.0,
+        None => 0,
+    };
+    // The agent in each region; `marked` are the entries set this tick.
+    let mut occupied: Vec<Option<usize>> = vec![None; m.regions.len()];
+    let mut marked: Vec<usize> = Vec::new();
     for k in first..=steps {
         let t = k as f64 * sim.dt;
         end = t + sim.dt;
@@ -144,9 +131,13 @@ pub fn simulate_live(
                 coord.after_step(m, &mut agents, s, t);
             }
         }
-        let mut occupied: Vec<Option<usize>> = vec![None; m.regions.len()];
+        for r in marked.drain(..) {
+            occupied[r] = None;
+        }
         for a in &agents {
-            occupied[a.state.region.0 as usize] = Some(a.index);
+            let r = a.state.region.0 as usize;
+            occupied[r] = Some(a.index);
+            marked.push(r);
         }
         if agents.len() > 1 && k.is_multiple_of(wait_every) {
             coord.tick(m, &mut agents, &occupied, t);
@@ -158,6 +149,7 @@ pub fn simulate_live(
         if let (Some(r), Grant::Held(j)) = (claim, grant) {
             // Another agent is in it or enters it first: as if occupied.
             occupied[r.0 as usize].get_or_insert(j);
+            marked.push(r.0 as usize);
         }
         let allowed = |r: RegionId| grant == Grant::Granted && Some(r) == claim;
         if let Some(u) = live.human() {
@@ -172,7 +164,7 @@ pub fn simulate_live(
             occupied: &occupied,
             allowed: &allowed,
         };
-        motion::step(m, &mut agents[me], &cx, want);
+        motion::step(m, &mut agents[me], &cx, want, None);
         live.publish(k, &Snapshot::of(&agents[me]));
         coord.after_step(m, &mut agents, me, t);
         // Done, as far as this process knows: an agent whose run ended was

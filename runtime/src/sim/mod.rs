@@ -34,6 +34,7 @@ mod motion;
 mod shield;
 mod snapshot;
 mod trace;
+mod watch;
 
 pub use agent::DEAD_END_LABELS;
 pub use coord::LIVELOCK_WAITS;
@@ -41,7 +42,8 @@ pub use costs::{real_costs, real_costs_until};
 pub use group::{MAX_GROUP_AGENTS, MAX_GROUP_NODES};
 pub use live::{simulate_live, Grant, Live};
 pub use snapshot::{Resume, Snapshot};
-pub use trace::{AgentTrace, Costs, Event, EventKind, Sample, Trace};
+pub use trace::{AgentTrace, Broken, BrokenKind, Costs, Event, EventKind, Sample, Trace};
+pub use watch::WATCH_PIECES;
 
 use agent::{time_bounds, Agent, Mode};
 use coord::Coordinator;
@@ -165,6 +167,62 @@ pub fn simulate_with(
     Ok(trace)
 }
 
+/// What an adversarial human sees when it chooses its input: the time, the
+/// agent's state, the controller's input `u_r`, the region it is in and the
+/// one it heads for.
+pub struct View<'a> {
+    /// Time.
+    pub t: f64,
+    /// State.
+    pub x: &'a [f64],
+    /// The nominal input of this step.
+    pub u_r: &'a [f64],
+    /// The region the agent is in.
+    pub region: RegionId,
+    /// The region its controller heads for.
+    pub heading: RegionId,
+}
+
+/// A human that chooses its input from what it sees (the verifier's
+/// search for a run that breaks the hard part); the runtime bounds it by
+/// the agent's `human.u_max`, weighs it by κ, and records it.
+pub trait Adversary {
+    /// The human input now.
+    fn input(&mut self, view: &View<'_>) -> Vec<f64>;
+}
+
+/// Runs the mission with agent `agent`'s human input chosen by
+/// `adversary` (in place of its operator), until that agent is done, its
+/// hard part is broken, or the horizon. No `initial_real`.
+pub fn simulate_against(
+    m: &CheckedMission,
+    models: &Models,
+    agent: usize,
+    adversary: &mut dyn Adversary,
+) -> Result<Trace, SimError> {
+    let mut m = m.clone();
+    m.operators.retain(|o| o.agent != agent);
+    run_against(
+        &m,
+        models,
+        &[],
+        &mut |_| {},
+        None,
+        None,
+        Some((agent, adversary)),
+    )
+}
+
+/// Runs the mission with these scripts, without Table II's
+/// `initial_real` runs: a replay of a human's input.
+pub fn simulate_scripted(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+) -> Result<Trace, SimError> {
+    run(m, models, scripts, &mut |_| {}, None, None)
+}
+
 /// The mission with no operators, for [`initial_real`].
 fn without_humans(m: &CheckedMission) -> CheckedMission {
     CheckedMission {
@@ -279,17 +337,16 @@ fn readmit(
     }
 }
 
-/// Makes the run what a rejoining agent was handed; the round it starts
-/// at.
+/// Makes the run what the rejoining agent `me` was handed, with a
+/// `Rejoined` event in its trace; the round it starts at and the agents
+/// lost by then.
 fn resume(
     m: &CheckedMission,
     agents: &mut [Agent<'_>],
     coord: &mut Coordinator,
-    occupied: &mut [Option<usize>],
     me: usize,
-    lost: &mut Vec<usize>,
     r: Resume,
-) -> Result<usize, SimError> {
+) -> Result<(usize, Vec<usize>), SimError> {
     if r.agents.len() != agents.len() || r.coord.slot != coord.slot || !r.coord.fits(m) {
         return Err(SimError::Resume);
     }
@@ -300,12 +357,28 @@ fn resume(
         }
     }
     *coord = r.coord;
-    occupied.iter_mut().for_each(|o| *o = None);
-    for a in agents.iter() {
-        occupied[a.state.region.0 as usize] = Some(a.index);
+    let first = usize::try_from(r.k).map_err(|_| SimError::Resume)?;
+    if let Some(a) = agents.iter_mut().find(|a| a.index == me) {
+        a.trace.events.push(Event {
+            t: first as f64 * m.simulation.dt,
+            kind: EventKind::Rejoined,
+        });
     }
-    *lost = r.lost.into_iter().filter(|&j| j != me).collect();
-    usize::try_from(r.k).map_err(|_| SimError::Resume)
+    Ok((first, r.lost.into_iter().filter(|&j| j != me).collect()))
+}
+
+/// The steps of a run of `horizon / dt`, in a process that steps
+/// `agents` agents; refused over [`MAX_SIM_STEPS`] agent-steps.
+fn step_count(m: &CheckedMission, agents: usize) -> Result<usize, SimError> {
+    let sim = m.simulation;
+    let steps = (sim.horizon / sim.dt).ceil();
+    let agent_steps = steps * agents.max(1) as f64;
+    if steps.is_nan() || agent_steps > MAX_SIM_STEPS as f64 {
+        return Err(SimError::TooManySteps(
+            agent_steps.min(usize::MAX as f64) as usize
+        ));
+    }
+    Ok(steps as usize)
 }
 
 fn new_agent<'a>(
@@ -362,6 +435,7 @@ fn new_agent<'a>(
             done: false,
             done_at: None,
             why: None,
+            broken: None,
         },
         mode: Mode::Plan,
         home: None,
@@ -386,6 +460,8 @@ fn new_agent<'a>(
             f64::NEG_INFINITY,
             Vec::new(),
         ),
+        fine: (plant.a.amax() != 0.0)
+            .then(|| crate::dynamics::Discretised::new(plant, sim.dt / watch::WATCH_PIECES as f64)),
         product,
     })
 }
@@ -398,42 +474,46 @@ fn run(
     only: Option<usize>,
     peers: Option<(&mut dyn Peers, &mut Vec<usize>, Option<Resume>)>,
 ) -> Result<Trace, SimError> {
+    run_against(m, models, scripts, progress, only, peers, None)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_against(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+    progress: &mut dyn FnMut(f64),
+    only: Option<usize>,
+    peers: Option<(&mut dyn Peers, &mut Vec<usize>, Option<Resume>)>,
+    mut adversary: Option<(usize, &mut dyn Adversary)>,
+) -> Result<Trace, SimError> {
     let sim = m.simulation;
-    let steps = (sim.horizon / sim.dt).ceil();
-    let agent_steps = steps * m.agents.len().max(1) as f64;
-    if steps.is_nan() || agent_steps > MAX_SIM_STEPS as f64 {
-        return Err(SimError::TooManySteps(
-            agent_steps.min(usize::MAX as f64) as usize
-        ));
-    }
-    let steps = steps as usize;
+    let steps = step_count(m, m.agents.len())?;
     let thin = ((0.005 / sim.dt).round() as usize).max(1);
     let mut agents: Vec<Agent<'_>> = Vec::new();
     for i in 0..m.agents.len() {
         if only.is_none_or(|j| j == i) {
-            agents.push(new_agent(m, models, scripts, i)?);
+            let mut a = new_agent(m, models, scripts, i)?;
+            if adversary.as_ref().is_some_and(|(j, _)| *j == i) {
+                a.human = true;
+            }
+            agents.push(a);
         }
     }
     let mut coord = Coordinator::new(&agents, m.agents.len());
-    let mut occupied: Vec<Option<usize>> = vec![None; m.regions.len()];
-    for a in &agents {
-        occupied[a.state.region.0 as usize] = Some(a.index);
-    }
     let (mut peers, first) = match peers {
         Some((p, lost, Some(r))) => {
-            let first = resume(m, &mut agents, &mut coord, &mut occupied, p.me(), lost, r)?;
-            let own = agents.iter_mut().find(|a| a.index == p.me());
-            if let Some(a) = own {
-                a.trace.events.push(Event {
-                    t: first as f64 * sim.dt,
-                    kind: EventKind::Rejoined,
-                });
-            }
-            (Some((p, lost)), first)
+            let first = resume(m, &mut agents, &mut coord, p.me(), r)?;
+            *lost = first.1;
+            (Some((p, lost)), first.0)
         }
         Some((p, lost, None)) => (Some((p, lost)), 0),
         None => (None, 0),
     };
+    let mut occupied: Vec<Option<usize>> = vec![None; m.regions.len()];
+    for a in &agents {
+        occupied[a.state.region.0 as usize] = Some(a.index);
+    }
     // The own agent's script, which inputs from the network extend.
     let mut own: Option<Script> = peers
         .as_ref()
@@ -494,10 +574,16 @@ fn run(
                     }
                 }
                 Some((p, _)) => {
-                    motion::step(m, &mut agents[s], &cx, want);
+                    motion::step(m, &mut agents[s], &cx, want, None);
                     p.publish(k, &Snapshot::of(&agents[s]));
                 }
-                None => motion::step(m, &mut agents[s], &cx, want),
+                None => {
+                    let adv = match &mut adversary {
+                        Some((j, adv)) if *j == agents[s].index => Some(&mut **adv),
+                        _ => None,
+                    };
+                    motion::step(m, &mut agents[s], &cx, want, adv)
+                }
             }
             let after = agents[s].state.region;
             if after != before {
@@ -506,8 +592,21 @@ fn run(
             }
             coord.after_step(m, &mut agents, s, t);
         }
-        if agents.iter().all(|a| a.trace.done) {
+        if agents
+            .iter()
+            .all(|a| a.trace.done || a.trace.broken.is_some())
+        {
             break;
+        }
+        // A run against an adversary ends when its agent is done or broken.
+        if let Some((j, _)) = &adversary {
+            if agents
+                .iter()
+                .find(|a| a.index == *j)
+                .is_some_and(|a| a.trace.done || a.trace.broken.is_some())
+            {
+                break;
+            }
         }
     }
     Ok(Trace {

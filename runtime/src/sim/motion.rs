@@ -3,7 +3,7 @@
 //! shielded step, and what entering a region means for its plan.
 
 use super::agent::{Agent, Mode, Waiting};
-use super::{human, shield, Event, EventKind, Sample, Script};
+use super::{human, shield, watch, Adversary, Event, EventKind, Sample, Script, View};
 use missionc_compiler::learn::{learn, Learner, Line};
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_compiler::plan::{step_cost, State};
@@ -26,12 +26,22 @@ pub(crate) struct Ctx<'s> {
 }
 
 /// Steps agent `a`, which wants to head for `want` (`None`: hold where it
-/// is).
-pub(crate) fn step(m: &CheckedMission, a: &mut Agent<'_>, cx: &Ctx<'_>, want: Option<RegionId>) {
+/// is); `adversary`, if any, chooses its human input.
+pub(crate) fn step<'b>(
+    m: &CheckedMission,
+    a: &mut Agent<'_>,
+    cx: &Ctx<'_>,
+    want: Option<RegionId>,
+    adversary: Option<&mut (dyn Adversary + 'b)>,
+) {
     let sim = m.simulation;
     let t = cx.t;
     let here = a.state.region;
     let me = a.index;
+    if a.trace.broken.is_some() {
+        // A broken run stops where it broke.
+        return;
+    }
     let other_in = |r: RegionId| cx.occupied[r.0 as usize].filter(|&j| j != me);
     if !a.trace.done && a.accepts(m, t) {
         a.trace.done = true;
@@ -125,6 +135,28 @@ pub(crate) fn step(m: &CheckedMission, a: &mut Agent<'_>, cx: &Ctx<'_>, want: Op
     let u_r = a.nominal.ctl.input(&a.x, &goal);
     if a.trace.done {
         a.u_h.fill(0.0);
+    } else if let Some(adv) = adversary {
+        let bound = m.agents[a.index].human_u_max;
+        let x: Vec<f64> = a.x.iter().copied().collect();
+        let ur: Vec<f64> = u_r.iter().copied().collect();
+        let v = adv.input(&View {
+            t,
+            x: &x,
+            u_r: &ur,
+            region: here,
+            heading: goal_region,
+        });
+        let next = DVector::from_iterator(
+            a.u_h.len(),
+            (0..a.u_h.len()).map(|i| v.get(i).copied().unwrap_or(0.0).clamp(-bound, bound)),
+        );
+        if next != a.u_h {
+            a.trace.events.push(Event {
+                t,
+                kind: EventKind::HumanInput,
+            });
+        }
+        a.u_h = next;
     } else {
         human::update(m, a, t, cx.k, cx.human_every, cx.script);
     }
@@ -140,6 +172,33 @@ pub(crate) fn step(m: &CheckedMission, a: &mut Agent<'_>, cx: &Ctx<'_>, want: Op
             u_h: a.u_h.iter().copied().collect(),
             kappa: s.kappa,
         });
+    }
+    let u = &u_r + &a.u_h * s.kappa;
+    if let Some(b) = watch::watch(m, a, t, (&a.x, &s.x1, &u), goal_region) {
+        a.trace.events.push(Event {
+            t: b.t,
+            kind: EventKind::Broken(b.kind.as_str().to_string()),
+        });
+        a.trace.why = Some(match (b.kind, b.region) {
+            (super::BrokenKind::Entered, Some(r)) => format!(
+                "the hard part is broken at t = {:.4}: entered `{}`",
+                b.t,
+                m.regions.get(r.0 as usize).name
+            ),
+            (super::BrokenKind::Left, _) => {
+                format!(
+                    "the hard part is broken at t = {:.4}: left every region",
+                    b.t
+                )
+            }
+            _ => format!(
+                "the hard part is broken at t = {:.4}: a hard deadline passed",
+                b.t
+            ),
+        });
+        a.x = DVector::from_vec(b.x.clone());
+        a.trace.broken = Some(b);
+        return;
     }
     a.x = s.x1;
     if s.r1 != here {

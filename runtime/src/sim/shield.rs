@@ -84,6 +84,19 @@ pub(crate) fn step(
         })
     };
     let collides = |r: Option<RegionId>| r.is_some_and(|r| r != here && occupied(r));
+    if !sim.shield {
+        // κ alone (the paper's controller, what `verify` proves by
+        // default): only the one-agent-per-region rule holds a step back.
+        if collides(r1) {
+            x1 = a.x.clone();
+            r1 = Some(here);
+        }
+        return Stepped {
+            x1,
+            r1: r1.unwrap_or(here),
+            kappa: kap,
+        };
+    }
     if kap > 0.0 {
         let dead_end = pushed
             && r1.is_some_and(|r| {

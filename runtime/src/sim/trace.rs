@@ -64,6 +64,49 @@ pub enum EventKind {
     Shield,
     /// The task is done: the agent's automaton accepts.
     Done,
+    /// The hard part was broken (the agent stops there): see
+    /// [`AgentTrace::broken`].
+    Broken(String),
+}
+
+/// How a run broke an agent's hard part (SEMANTICS.md §10): the runtime
+/// watches the continuous path between samples, not only the samples.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Broken {
+    /// When (within the sample, for an entry between samples).
+    pub t: f64,
+    /// What broke it.
+    pub kind: BrokenKind,
+    /// The region entered, for an entry.
+    pub region: Option<RegionId>,
+    /// The state there.
+    pub x: Vec<f64>,
+    /// The plan's transition the agent was on: the region it was in and
+    /// the one it was heading for.
+    pub transition: (RegionId, RegionId),
+}
+
+/// What broke the hard part.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum BrokenKind {
+    /// The path entered a region at a time the hard part forbids it.
+    Entered,
+    /// The path left the union of the workspace's regions.
+    Left,
+    /// A hard deadline passed (reading the current region now violates
+    /// the hard part).
+    Deadline,
+}
+
+impl BrokenKind {
+    /// The name in JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BrokenKind::Entered => "entered",
+            BrokenKind::Left => "left_regions",
+            BrokenKind::Deadline => "deadline",
+        }
+    }
 }
 
 /// A timed event.
@@ -121,6 +164,9 @@ pub struct AgentTrace {
     pub done_at: Option<f64>,
     /// Why an agent not done did not finish (its last obstacle), if known.
     pub why: Option<String>,
+    /// Whether and how the run broke the hard part.
+    #[serde(default)]
+    pub broken: Option<Broken>,
 }
 
 /// The whole simulation.

@@ -38,9 +38,13 @@ pub(crate) fn path_points(
 ///
 /// With `closed`, the closed boxes: their supremum is attained, which an
 /// optimisation needs.
+///
+/// The space outside every region counts closed: it is cut into boxes,
+/// and a point on a seam between two of them is in neither interior.
 pub(crate) fn path_meets(pts: &[Vec<Term>], boxes: &[Bx], closed: bool) -> Formula {
     Formula::or((0..pts.len() - 1).flat_map(|j| {
         boxes.iter().map(move |b| {
+            let closed = closed || b.outside;
             let (p, q) = (&pts[j], &pts[j + 1]);
             Formula::and((0..p.len()).flat_map(move |i| {
                 let below = move |t: &Term| {

@@ -46,6 +46,9 @@ pub fn kappa_rules(
     epsilon: f64,
     envelope: &[(f64, f64)],
 ) -> Formula {
+    // d_t measures to forbidden regions, not to the space outside them.
+    let measured: Vec<Bx> = forbidden.iter().filter(|b| !b.outside).cloned().collect();
+    let forbidden = &measured[..];
     let k = Term::var(kappa);
     let near = Formula::or(forbidden.iter().map(|b| in_box(x, b, margin)));
     let not_far = Formula::or(
@@ -71,6 +74,8 @@ pub fn kappa_rules(
 /// `d_t ≤ d_s ∨ d_t ≥ d_s + ε`: outside the band where κ is strictly
 /// between 0 and 1.
 pub fn outside_band(x: &[Var], forbidden: &[Bx], margin: f64, epsilon: f64) -> Formula {
+    let measured: Vec<Bx> = forbidden.iter().filter(|b| !b.outside).cloned().collect();
+    let forbidden = &measured[..];
     let near = Formula::or(forbidden.iter().map(|b| in_box(x, b, margin)));
     let not_far = Formula::or(
         forbidden

@@ -40,6 +40,9 @@ pub struct Bx {
     pub lo: Vec<f64>,
     /// Upper corner.
     pub hi: Vec<f64>,
+    /// Space outside every region: entering it breaks the hard part, but
+    /// κ's `d_t` does not measure to it (eq. 6 measures to regions).
+    pub outside: bool,
 }
 
 impl Bx {
@@ -69,6 +72,7 @@ impl Bx {
             name: format!("{} hub", self.name),
             lo,
             hi,
+            outside: false,
         }
     }
 

@@ -203,8 +203,17 @@ pub(crate) fn shielded(p: &mut Problem, s: &Step, v: &StepVars, pts: &[Vec<Term>
         ),
     );
     let npts = path_points(&s.lp, &v.x, &v.ur, &zero, &nom);
-    let outside =
-        |x: &[Var]| Formula::and(s.forbidden.iter().map(|b| in_open_box(x, b, 0.0).not()));
+    let outside = |x: &[Var]| {
+        // The runtime's shield acts when the sample is in a forbidden
+        // region's interior or in no region (closed: see `path_meets`).
+        Formula::and(s.forbidden.iter().map(|b| {
+            if b.outside {
+                in_box(x, b, 0.0).not()
+            } else {
+                in_open_box(x, b, 0.0).not()
+            }
+        }))
+    };
     let enters = |pts: &[Vec<Term>]| match target {
         Target::Any => path_meets(pts, &s.forbidden, false),
         _ => path_point_in(pts, &s.forbidden, BMC_DEPTH),

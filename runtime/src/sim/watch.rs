@@ -1,0 +1,208 @@
+//! The runtime's watch on the hard part (SEMANTICS.md §10): after every
+//! step, the continuous path of the sample is followed (exactly, as a
+//! chord, when `A = 0`; as sixteen chords of a finer hold otherwise) and
+//! the run is broken when it enters a region the hard part forbids at that
+//! time, leaves every region, or when a hard deadline passes.
+
+use super::agent::Agent;
+use super::{Broken, BrokenKind};
+use missionc_compiler::model::{CheckedMission, RegionId};
+use missionc_compiler::tahd::Step;
+use nalgebra::DVector;
+
+/// Chords a sample is split into when `A ≠ 0`.
+pub const WATCH_PIECES: usize = 16;
+
+/// Most regions one chord is searched through before the rest of it is
+/// taken as covered (a chord is at most one sample long).
+const MAX_CHORD_REGIONS: usize = 64;
+
+/// The parameter interval `[s0, s1] ⊆ [0, 1]` on which `p + s (q − p)` lies
+/// in the box, if any.
+fn chord_interval(lo: &[f64], hi: &[f64], p: &[f64], q: &[f64]) -> Option<(f64, f64)> {
+    let (mut s0, mut s1) = (0.0_f64, 1.0_f64);
+    for i in 0..p.len() {
+        let d = q[i] - p[i];
+        if d == 0.0 {
+            if p[i] < lo[i] || p[i] > hi[i] {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((lo[i] - p[i]) / d, (hi[i] - p[i]) / d);
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        s0 = s0.max(a);
+        s1 = s1.min(b);
+        if s0 > s1 {
+            return None;
+        }
+    }
+    Some((s0, s1))
+}
+
+/// What a chord meets: the regions other than `here` it passes through
+/// (`likely` first, the region it heads for), each with the first
+/// parameter inside it, and the first parameter found outside every
+/// region, if any.
+pub(crate) fn chord_meets(
+    m: &CheckedMission,
+    p: &[f64],
+    q: &[f64],
+    here: RegionId,
+    likely: RegionId,
+) -> (Vec<(RegionId, f64)>, Option<f64>) {
+    let mut gaps: Vec<(f64, f64)> = vec![(0.0, 1.0)];
+    let cut = |gaps: &mut Vec<(f64, f64)>, (a, b): (f64, f64)| {
+        let mut out = Vec::with_capacity(gaps.len() + 1);
+        for &(g0, g1) in gaps.iter() {
+            if b < g0 || a > g1 {
+                out.push((g0, g1));
+                continue;
+            }
+            if a > g0 {
+                out.push((g0, a));
+            }
+            if b < g1 {
+                out.push((b, g1));
+            }
+        }
+        // A gap of no length is a point two closed boxes share.
+        out.retain(|(x, y)| y - x > 1e-12);
+        *gaps = out;
+    };
+    let mut met = Vec::new();
+    for r in [here, likely] {
+        let (lo, hi) = m.regions.bounds(r.0 as usize);
+        if let Some(iv) = chord_interval(&lo, &hi, p, q) {
+            if r != here && !met.iter().any(|(x, _)| *x == r) {
+                met.push((r, iv.0));
+            }
+            cut(&mut gaps, iv);
+        }
+    }
+    let mut outside: Option<f64> = None;
+    let mut tries = 0;
+    while let Some(&(g0, g1)) = gaps.first() {
+        tries += 1;
+        if tries > MAX_CHORD_REGIONS {
+            break;
+        }
+        let s = (g0 + g1) / 2.0;
+        let x: Vec<f64> = p.iter().zip(q).map(|(a, b)| a + s * (b - a)).collect();
+        match m.regions.locate(&x) {
+            None => {
+                outside = Some(outside.map_or(s, |o: f64| o.min(s)));
+                gaps.remove(0);
+            }
+            Some(r) => {
+                let (lo, hi) = m.regions.bounds(r.0 as usize);
+                let iv = chord_interval(&lo, &hi, p, q).unwrap_or((s, s));
+                met.push((r, iv.0.max(g0)));
+                cut(&mut gaps, iv);
+            }
+        }
+    }
+    met.sort_by(|a, b| a.1.total_cmp(&b.1));
+    (met, outside)
+}
+
+/// The states along the sample from `x` under the held input `u`.
+fn path(a: &Agent<'_>, x: &DVector<f64>, x1: &DVector<f64>, u: &DVector<f64>) -> Vec<Vec<f64>> {
+    match &a.fine {
+        None => vec![x.iter().copied().collect(), x1.iter().copied().collect()],
+        Some(fine) => {
+            let mut pts = vec![x.iter().copied().collect::<Vec<f64>>()];
+            let mut y = x.clone();
+            for _ in 0..WATCH_PIECES {
+                y = fine.step(&y, u);
+                pts.push(y.iter().copied().collect());
+            }
+            // The last point is the sample itself.
+            if let Some(last) = pts.last_mut() {
+                *last = x1.iter().copied().collect();
+            }
+            pts
+        }
+    }
+}
+
+/// Whether the step of agent `a` from `x` to `x1` under `u`, starting at
+/// `t`, breaks its hard part, heading for `goal`.
+pub(crate) fn watch(
+    m: &CheckedMission,
+    a: &Agent<'_>,
+    t: f64,
+    (x, x1, u): (&DVector<f64>, &DVector<f64>, &DVector<f64>),
+    goal: RegionId,
+) -> Option<Broken> {
+    let dt = m.simulation.dt;
+    let tahd = a.product.tahd;
+    let (here, loc) = (a.state.region, a.state.location);
+    let transition = (here, goal);
+    let forbidden = |r: RegionId, at: f64| {
+        r != here && matches!(tahd.step(loc, &|p| m.holds(p, r), at), Step::Hard(_))
+    };
+    let pts = path(a, x, x1, u);
+    let pieces = pts.len() - 1;
+    for j in 0..pieces {
+        let (p, q) = (&pts[j], &pts[j + 1]);
+        let t0 = t + dt * j as f64 / pieces as f64;
+        let span = dt / pieces as f64;
+        let (met, outside) = chord_meets(m, p, q, here, goal);
+        let at = |s: f64| p.iter().zip(q).map(|(a, b)| a + s * (b - a)).collect();
+        let entry = met
+            .iter()
+            .find(|&&(r, s)| forbidden(r, t0 + s * span))
+            .copied();
+        let first_out = outside
+            .filter(|_| !m.agents[a.index].outside_allowed)
+            .filter(|o| entry.is_none_or(|(_, s)| *o < s));
+        if let Some(s) = first_out {
+            return Some(Broken {
+                t: t0 + s * span,
+                kind: BrokenKind::Left,
+                region: None,
+                x: at(s),
+                transition,
+            });
+        }
+        if let Some((r, s)) = entry {
+            return Some(Broken {
+                t: t0 + s * span,
+                kind: BrokenKind::Entered,
+                region: Some(r),
+                x: at(s),
+                transition,
+            });
+        }
+    }
+    // Staying where it is past a hard bound.
+    let t1 = t + dt;
+    let stays = missionc_compiler::timing::inside(&m.regions.get(here.0 as usize), x1);
+    if stays && matches!(tahd.step(loc, &|p| m.holds(p, here), t1), Step::Hard(_)) {
+        return Some(Broken {
+            t: t1,
+            kind: BrokenKind::Deadline,
+            region: Some(here),
+            x: x1.iter().copied().collect(),
+            transition,
+        });
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chord_interval_is_the_slab_intersection() {
+        let (lo, hi) = ([1.0, 0.0], [2.0, 1.0]);
+        let iv = chord_interval(&lo, &hi, &[0.0, 0.5], &[4.0, 0.5]).unwrap();
+        assert!((iv.0 - 0.25).abs() < 1e-12 && (iv.1 - 0.5).abs() < 1e-12);
+        assert_eq!(chord_interval(&lo, &hi, &[0.0, 2.0], &[4.0, 2.0]), None);
+        // A chord that only touches a corner meets it in one point.
+        let iv = chord_interval(&[0.0, 0.0], &[1.0, 1.0], &[0.0, 2.0], &[2.0, 0.0]).unwrap();
+        assert!((iv.0 - 0.5).abs() < 1e-12 && (iv.1 - 0.5).abs() < 1e-12);
+    }
+}
