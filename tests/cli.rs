@@ -753,20 +753,28 @@ fn simulate_plots_an_svg_figure() {
 }
 
 #[test]
-fn verify_proves_the_case_study() {
+fn verify_proves_the_case_study_with_the_shield() {
+    // With the runtime's shield every check of agent 1 is proved, and the
+    // search of the runtime's runs finds no breaking input.
     let a = missionc()
         .args([
             "verify",
-            "tests/fixtures/partition.mission",
+            "examples/case_study.mission",
+            "--agent",
+            "ag1",
+            "--with-shield",
             "--format",
             "json",
         ])
         .assert()
         .code(0);
     let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    assert_eq!(v["exit"], 0);
+    assert_eq!(v["model"], "kappa_and_shield");
     let agents = v["agents"].as_array().unwrap();
-    assert_eq!(agents.len(), 2);
+    assert_eq!(agents.len(), 1);
     for ag in agents {
+        assert!(ag["search_runs"].as_u64().unwrap() > 0, "{ag}");
         let checks = ag["checks"].as_array().unwrap();
         assert!(checks.len() >= 3);
         for c in checks {
@@ -779,22 +787,42 @@ fn verify_proves_the_case_study() {
             }
         }
     }
-    // Text: one line per check and a summary.
+    // κ alone (the default): the human cancels the controller and the
+    // unstable plant drifts out of the workspace; the witness replays.
+    let dir = tempdir();
     let a = missionc()
         .args([
             "verify",
-            "tests/fixtures/partition.mission",
+            "examples/case_study.mission",
             "--agent",
-            "ag2",
+            "ag1",
+            "--witness-out",
         ])
+        .arg(&dir)
         .assert()
-        .code(0);
+        .code(3);
     let out = stdout(&a);
+    assert!(out.contains("human_run"), "{out}");
+    assert!(out.contains("leaves every region"), "{out}");
+    assert!(stderr(&a).contains("M0605"), "{}", stderr(&a));
+    let script = dir.join("ag1-1.csv");
+    let a = missionc()
+        .args([
+            "simulate",
+            "examples/case_study.mission",
+            "--no-shield",
+            "--script",
+        ])
+        .arg(format!("ag1={}", script.display()))
+        .assert()
+        .code(1);
     assert!(
-        out.contains("agent ag2") && !out.contains("agent ag1"),
-        "{out}"
+        stdout(&a).contains("HARD PART BROKEN (left_regions)"),
+        "{}",
+        stdout(&a)
     );
-    assert!(out.contains("0 counterexamples, 0 unknown"), "{out}");
+    assert!(stderr(&a).contains("left every region"), "{}", stderr(&a));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -815,10 +843,24 @@ fn verify_reports_a_reachable_counterexample_with_a_margin() {
         .filter(|c| c["status"] == "counterexample")
         .collect();
     assert!(!cex.is_empty());
-    for c in cex {
+    // Every counterexample is one the runtime's own loop replays.
+    for c in &cex {
+        assert!(c["counterexample"]["runtime"].is_object(), "{c}");
+    }
+    let walls: Vec<&&serde_json::Value> = cex
+        .iter()
+        .filter(|c| {
+            c["check"] == "kappa_safety"
+                && c["counterexample"]["enters"]
+                    .as_str()
+                    .is_some_and(|e| e.starts_with("wall"))
+        })
+        .collect();
+    assert!(!walls.is_empty(), "{cex:?}");
+    for c in walls {
         let w = &c["counterexample"];
         assert_eq!(w["reachable"], true);
-        assert!(w["enters"].as_str().unwrap().starts_with("wall"));
+        assert_eq!(w["runtime"]["kind"], "entered");
         assert_eq!(w["x"].as_array().unwrap().len(), 2);
         assert_eq!(w["u_h"].as_array().unwrap().len(), 2);
         assert!(w["safe_margin"].as_f64().unwrap() > 0.01);
@@ -871,16 +913,32 @@ fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
         .filter(|c| c["status"] == "unknown")
         .collect();
     assert!(!unknown.is_empty());
-    // Not reachable within the bound, or (when z3's time limit bites under
-    // load) not decided: never reachable.
-    let why = unknown[0]["reason"].as_str().unwrap();
-    assert!(
-        why.contains("not reachable") || why.contains("not decided") || why.contains("gave up"),
-        "{why}"
-    );
-    assert_ne!(unknown[0]["counterexample"]["reachable"], true);
-    // With a bound of one sample no counterexample is reachable: every one
-    // is inconclusive, which passes (exit 0) unless --strict (exit 3).
+    // Not reachable within the bound, not decided, or not replayable by
+    // the runtime (its sample period is not the simulation's): never a
+    // counterexample without the runtime's replay.
+    for u in &unknown {
+        let why = u["reason"].as_str().unwrap();
+        assert!(
+            why.contains("not reachable")
+                || why.contains("not decided")
+                || why.contains("gave up")
+                || why.contains("not on the plan")
+                || why.contains("not the simulation's dt"),
+            "{why}"
+        );
+        assert!(u["counterexample"]["runtime"].is_null(), "{u}");
+    }
+    // The counterexample is the runtime's own run (its dt is the mission's).
+    let runs: Vec<&serde_json::Value> = v["agents"][0]["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["status"] == "counterexample")
+        .collect();
+    assert!(runs.iter().all(|c| c["check"] == "human_run"), "{runs:?}");
+    assert_eq!(v["exit"], 3);
+    // Without the search, every check is proved or inconclusive: exit 4,
+    // with --strict or without.
     let bounded = [
         "verify",
         "tests/fixtures/partition.mission",
@@ -890,24 +948,28 @@ fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
         "0.015",
         "--bmc-steps",
         "1",
+        "--no-search",
     ];
-    let a = missionc().args(bounded).assert().code(0);
+    let a = missionc().args(bounded).assert().code(4);
     let out = stdout(&a);
     assert!(out.contains(" 0 counterexamples, "), "{out}");
-    // Five of the plan's six legs break the induction; none is reachable
-    // in one sample.
-    assert_eq!(
-        out.matches("not reachable from the start within 1 samples")
-            .count(),
-        5,
-        "{out}"
-    );
     assert!(stderr(&a).contains("M0602"), "{}", stderr(&a));
-    missionc().args(bounded).arg("--strict").assert().code(3);
-    missionc()
-        .args(["verify", "examples/tour.mission", "--strict"])
+    missionc().args(bounded).arg("--strict").assert().code(4);
+    // The tour's human (the plant's u_max: no human block) outpushes the
+    // controller at the workspace's edge: the runtime leaves every region.
+    let a = missionc()
+        .args(["verify", "examples/tour.mission", "--format", "json"])
         .assert()
-        .code(0);
+        .code(3);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let run = v["agents"][0]["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["check"] == "human_run")
+        .unwrap()
+        .clone();
+    assert_eq!(run["counterexample"]["runtime"]["kind"], "left_regions");
     missionc()
         .args(["verify", "tests/fixtures/partition.mission", "--dt", "-1"])
         .assert()
@@ -931,10 +993,15 @@ fn verify_strict_fails_on_an_inconclusive_check_and_flags_are_checked() {
 fn verify_writes_the_smtlib_it_poses() {
     let dir = tempdir();
     missionc()
-        .args(["verify", "examples/tour.mission", "--smt-dir"])
+        .args([
+            "verify",
+            "examples/unsafe_margin.mission",
+            "--no-search",
+            "--smt-dir",
+        ])
         .arg(&dir)
         .assert()
-        .code(0);
+        .code(3);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())

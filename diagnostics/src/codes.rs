@@ -400,6 +400,19 @@ without the timed automaton, either violates the hard specification or has
 costs other than the planner reported. This is a bug in missionc; please
 report it with the mission.";
 
+    HumanBreaksRun = "M0605", Error, "a human input breaks the hard specification in the runtime", None,
+"`missionc verify` ran the runtime's own loop against bounded human strategies
+(hold the agent back, push it towards a region the hard part forbids, out of
+every region, or along a fixed direction, from a chosen time on) and one run
+broke the hard specification: it entered a region at a time the hard part
+forbids it, left every region, or missed a hard deadline. Its input, replayed
+as an operator script, breaks it again: `verify --witness-out DIR` writes it,
+and `missionc simulate FILE --no-shield --script AGENT=DIR/AGENT-1.csv`
+replays it (without `--no-shield` under `--with-shield`). Remedies: a larger
+`kappa { margin }`, a smaller `human { u_max }`, the runtime's shield
+(`--with-shield`), a deadline with slack for the delays a human can cause, or
+`outside = allowed;` where leaving the regions is harmless.";
+
     CommandFailed = "M0701", Error, "the command could not run", None,
 "A command-line error outside the mission's text: a file that cannot be read
 or written (missing, a directory, a special file such as a FIFO, a full

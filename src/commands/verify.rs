@@ -76,7 +76,7 @@ fn transition_name(m: &CheckedMission, t: Option<(RegionId, RegionId)>) -> Optio
     t.map(|(a, b)| format!("{}->{}", region(m, a), region(m, b)))
 }
 
-fn witness_json(w: &StepWitness) -> serde_json::Value {
+fn witness_json(m: &CheckedMission, w: &StepWitness) -> serde_json::Value {
     let mut v = serde_json::json!({
         "x": w.x, "u_h": w.u_h, "kappa": w.kappa, "next": w.next, "enters": w.enters,
         "at": w.at, "point": w.point, "before_hub": w.before_hub,
@@ -97,7 +97,7 @@ fn witness_json(w: &StepWitness) -> serde_json::Value {
         v["safe_margin"] = serde_json::json!(d);
     }
     if let Some(b) = &w.runtime {
-        v["runtime"] = serde_json::json!({"t": b.t, "kind": b.kind.as_str(), "x": b.x});
+        v["runtime"] = broken_json(m, b);
     }
     if !w.run.is_empty() {
         v["run"] = w
@@ -149,12 +149,12 @@ fn check_json(m: &CheckedMission, c: &Check) -> serde_json::Value {
     }
     match &c.status {
         Status::Proved => {}
-        Status::Step(w) => v["counterexample"] = witness_json(w),
+        Status::Step(w) => v["counterexample"] = witness_json(m, w),
         Status::Run(b) => v["counterexample"] = breach_json(m, b),
         Status::Unknown(why, w) => {
             v["reason"] = serde_json::json!(why);
             if let Some(w) = w {
-                v["counterexample"] = witness_json(w);
+                v["counterexample"] = witness_json(m, w);
             }
         }
         Status::Leaves {
@@ -249,9 +249,14 @@ fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
     let at = agent.kappa.span.unwrap_or(agent.span);
     let region_span = |name: &str| m.regions.iter().find(|x| x.name == name).map(|x| x.span);
     let mut out = Vec::new();
+    // With a run of the runtime that breaks the hard part, the agent has its
+    // answer: its undecided steps are one warning, not one each.
+    let has_run = r.checks.iter().any(|c| matches!(c.status, Status::Run(_)));
+    let mut undecided = 0usize;
     for c in &r.checks {
         let tr = transition_name(m, c.transition).unwrap_or_default();
         match &c.status {
+            Status::Unknown(_, Some(_)) if has_run => undecided += 1,
             Status::Step(w) => {
                 let mut d = Diagnostic::new(
                     Code::KappaCounterexample,
@@ -331,6 +336,39 @@ fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
                     "give the transition explicitly, subdivide the regions, or lower the gain",
                 ));
             }
+            Status::Run(b) => {
+                let what = match (b.broken.kind, b.broken.region) {
+                    (missionc_runtime::sim::BrokenKind::Entered, Some(r)) => {
+                        format!(
+                            "enters `{}` at t = {:.4}, when the hard part forbids it",
+                            region(m, r),
+                            b.broken.t
+                        )
+                    }
+                    (missionc_runtime::sim::BrokenKind::Left, _) => {
+                        format!("leaves every region at t = {:.4}", b.broken.t)
+                    }
+                    _ => format!("misses a hard deadline (t = {:.4})", b.broken.t),
+                };
+                let at = match b.broken.kind {
+                    missionc_runtime::sim::BrokenKind::Deadline => {
+                        agent.hard.span.unwrap_or(agent.span)
+                    }
+                    _ => at,
+                };
+                out.push(
+                    Diagnostic::new(
+                        Code::HumanBreaksRun,
+                        at,
+                        format!(
+                            "agent `{}`: under the human input \"{}\" the runtime's own run {what} (on {tr})",
+                            agent.name, b.strategy
+                        ),
+                    )
+                    .label("this bound on the human's authority does not keep the hard part")
+                    .help("`--witness-out DIR` writes the input as an operator script that `simulate --script` replays"),
+                );
+            }
             Status::Certificate { .. } => out.push(
                 Diagnostic::new(
                     Code::CertificateFailed,
@@ -341,6 +379,20 @@ fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
             ),
             _ => {}
         }
+    }
+    if undecided > 0 {
+        out.push(
+            Diagnostic::new(
+                Code::KappaInconclusive,
+                at,
+                format!(
+                    "agent `{}`: {undecided} κ-safety checks are not proved (counterexamples to induction not followed from the start: the agent's run above already breaks the hard part)",
+                    agent.name
+                ),
+            )
+            .label("from this kappa block")
+            .help("the report lists each with a state that breaks it; fix the run above first"),
+        );
     }
     out
 }
@@ -493,6 +545,13 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
                         });
                     }
                     s.push_str(&check_text(&m, c));
+                }
+                let broke = r.checks.iter().any(|c| matches!(c.status, Status::Run(_)));
+                if r.search_runs > 0 && !broke {
+                    s.push_str(&format!(
+                        "  (searched: {} runs of the runtime under bounded human strategies, none breaks the hard part; a search, not part of the proof)\n",
+                        r.search_runs
+                    ));
                 }
                 if r.skipped > 0 {
                     s.push_str(&format!(

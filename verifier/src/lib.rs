@@ -42,6 +42,10 @@ use std::time::Instant;
 pub const MAX_CHECK_BOXES: usize = 4096;
 /// Most samples bounded model checking unrolls.
 pub const MAX_BMC_STEPS: usize = 2000;
+/// Longest unrolling bounded model checking still tries once a run of the
+/// runtime already breaks the agent's hard part (longer ones time out and
+/// would decide nothing new: the agent has its counterexample).
+pub const MAX_BMC_STEPS_AFTER_BREACH: usize = 40;
 /// Most samples of a nominal closed loop the corridor check unrolls.
 pub const MAX_CORRIDOR_STEPS: usize = 20_000;
 /// Most transitions `--all` checks per agent; the rest are reported as one
@@ -903,8 +907,8 @@ fn kappa_safety(
     };
     let step_only = w.clone();
     let reach = match legs {
-        Some(_) if c.known_breach => Err(
-            "reachability not decided: a run of the runtime that breaks the hard part is reported (human_run or hard_deadlines)".to_string(),
+        Some(legs) if c.known_breach && bmc_default(c, legs) > MAX_BMC_STEPS_AFTER_BREACH => Err(
+            format!("reachability not decided: a run of the runtime that breaks the hard part is reported (human_run or hard_deadlines), and unrolling {} samples (more than {MAX_BMC_STEPS_AFTER_BREACH}) would decide nothing new", bmc_default(c, legs)),
         ),
         Some(legs) => {
             // Follow the path between samples only when the step enters
@@ -987,6 +991,15 @@ fn kappa_safety(
     }
 }
 
+/// Samples bounded model checking unrolls by default for these legs: half
+/// as long again as the plan takes to the last one.
+fn bmc_default(c: &Agentctx<'_>, legs: &[Leg]) -> usize {
+    let arrival = legs.last().map_or(0.0, |l| l.arrival);
+    ((1.5 * arrival / c.lp.dt).ceil() as usize)
+        .saturating_add(2)
+        .clamp(1, MAX_BMC_STEPS)
+}
+
 /// Bounded model checking of the plan's first transitions: fills in
 /// `w.reachable`, `w.bmc_steps` and, when reachable, `w.run` and the final
 /// step as the witness (with why a more exact search gave up, if one did).
@@ -1002,12 +1015,10 @@ fn reachability(
     w: &mut StepWitness,
 ) -> Result<(bool, Option<String>), String> {
     let m = c.m;
-    let (Some(first), Some(last)) = (legs.first(), legs.last()) else {
+    let Some(first) = legs.first() else {
         return Err("no plan".into());
     };
-    let default = ((1.5 * last.arrival / c.lp.dt).ceil() as usize)
-        .saturating_add(2)
-        .clamp(1, MAX_BMC_STEPS);
+    let default = bmc_default(c, legs);
     let asked = opts.bmc_steps.unwrap_or(default).clamp(1, MAX_BMC_STEPS);
     // A larger bound must never give a weaker answer: the default bound
     // first, then the one asked for, keeping what the smaller one decided.

@@ -178,9 +178,12 @@ fn every_dumped_problem_is_strict_smtlib() {
             std::fs::read_to_string(format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap();
         let m = missionc_compiler::check(&text).mission.unwrap();
         for all in [false, true] {
-            let solver = Recorder::new(Some(Z3::default()));
-            // Few samples of bounded model checking: the problems' syntax
-            // is the point, not their answers.
+            // Few samples of bounded model checking and a short time limit:
+            // the problems' syntax is the point, not their answers.
+            let solver = Recorder::new(Some(Z3 {
+                timeout_ms: 1000,
+                deadline: None,
+            }));
             let opts = Options {
                 agent: m.agents.first().map(|a| a.name.clone()),
                 all,

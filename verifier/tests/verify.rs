@@ -29,6 +29,15 @@ fn mission(path: &str) -> CheckedMission {
         .unwrap_or_else(|| panic!("{path}: {:?}", c.diagnostics))
 }
 
+/// `m` with every agent allowed to leave the union of the regions, for
+/// tests of the forbidden regions alone (leaving is tested on its own).
+fn allowing_outside(mut m: CheckedMission) -> CheckedMission {
+    for a in &mut m.agents {
+        a.outside_allowed = true;
+    }
+    m
+}
+
 fn region(m: &CheckedMission, name: &str) -> RegionId {
     RegionId(m.regions.iter().position(|r| r.name == name).unwrap() as u32)
 }
@@ -233,8 +242,10 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
 }
 
 #[test]
-fn the_case_study_proves() {
-    let m = mission("tests/fixtures/partition.mission");
+fn the_case_study_proves_where_leaving_the_regions_is_allowed() {
+    // κ alone keeps out of the red regions; the unstable plant can be
+    // pushed out of the workspace (a test of its own), allowed here.
+    let m = allowing_outside(mission("tests/fixtures/partition.mission"));
     let reports = verify(&m, &Options::default(), &Z3::default());
     assert_eq!(reports.len(), 2);
     for r in &reports {
@@ -258,7 +269,13 @@ fn the_case_study_proves() {
 #[test]
 fn too_small_a_margin_gives_a_reachable_counterexample_that_replays() {
     let m = mission("examples/unsafe_margin.mission");
-    let reports = verify(&m, &Options::default(), &Z3::default());
+    // The z3 checks alone: with the search's run reported, the long
+    // unrollings are not tried.
+    let z3_only = Options {
+        no_search: true,
+        ..Options::default()
+    };
+    let reports = verify(&m, &z3_only, &Z3::default());
     let r = &reports[0];
     let ws = witnesses(r);
     assert!(!ws.is_empty());
@@ -304,10 +321,14 @@ fn a_counterexample_that_bounded_model_checking_cannot_reach_is_unknown() {
     // At the human's period (0.015 s) one sample is long enough for agent 1's
     // human to break several steps; some of those states are not reachable
     // within the bound.
-    let m = mission("tests/fixtures/partition.mission");
+    // The runtime replays a run at its own dt: the simulation's is the
+    // human's period here.
+    let mut m = allowing_outside(mission("tests/fixtures/partition.mission"));
+    m.simulation.dt = 0.015;
     let opts = Options {
         agent: Some("ag1".into()),
         dt: Some(0.015),
+        no_search: true,
         ..Options::default()
     };
     let r = &verify(&m, &opts, &Z3::default())[0];
@@ -356,7 +377,11 @@ impl Solver for GivesUp {
 #[test]
 fn a_solver_that_gives_up_makes_every_check_unknown() {
     let m = mission("examples/tour.mission");
-    let r = &verify(&m, &Options::default(), &GivesUp)[0];
+    let z3_only = Options {
+        no_search: true,
+        ..Options::default()
+    };
+    let r = &verify(&m, &z3_only, &GivesUp)[0];
     assert!(!r.checks.is_empty());
     // Every check that asks the solver is unknown. Two need no question:
     // a κ check with nothing forbidden within a step, and a corridor whose
@@ -557,8 +582,9 @@ fn the_kappa_encoding_admits_the_runtime_kappa() {
 
 #[test]
 fn smtlib_of_a_small_mission() {
-    // Recorded without a solver (every problem answered unsat).
-    let m = mission("examples/tour.mission");
+    // Recorded without a solver (every problem answered unsat); the tour's
+    // drone may leave its regions here (the forbidden set is the point).
+    let m = allowing_outside(mission("examples/tour.mission"));
     let rec = Recorder::<Z3>::new(None);
     let r = &verify(&m, &Options::default(), &rec)[0];
     assert!(r.checks.iter().all(|c| c.status == Status::Proved));
@@ -617,7 +643,7 @@ fn the_forbidden_set_covers_every_time_a_plan_step_can_run() {
         region c = box [2, 0] .. [3, 1];
         region z = box [1, 1] .. [2, 2] label zone;
         dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 0.5; }}
-        agent r {{ dynamics p; start a; hard: G{window} !zone; soft: F <= 10 c; }}"
+        agent r {{ dynamics p; start a; outside = allowed; hard: G{window} !zone; soft: F <= 10 c; }}"
         )
     };
     let target = |p: &str| {
@@ -903,7 +929,7 @@ label red = wall;
 label green = bay;
 dynamics cart {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10.0; gain = 2.0; }}
 agent rover {{
-  dynamics cart; start dock;
+  dynamics cart; start dock; outside = allowed;
   hard: G !red; soft: F <= 4 green;
   kappa {{ margin = 0.1; epsilon = 0.05; }}
   human {{ u_max = {human}; }}
@@ -1022,12 +1048,17 @@ fn with_the_shield_only_the_path_between_samples_can_enter() {
 #[test]
 fn a_larger_bmc_bound_never_gives_a_weaker_answer() {
     // unsafe_margin's counterexamples are reachable within the default
-    // bound; asking for the documented maximum must keep them.
+    // bound; asking for the documented maximum must keep them (the z3
+    // checks alone: a run the search finds spares the long unrollings).
     let m = mission("examples/unsafe_margin.mission");
-    let default = verify(&m, &Options::default(), &Z3::default());
+    let z3_only = Options {
+        no_search: true,
+        ..Options::default()
+    };
+    let default = verify(&m, &z3_only, &Z3::default());
     let opts = Options {
         bmc_steps: Some(missionc_verifier::MAX_BMC_STEPS),
-        ..Options::default()
+        ..z3_only.clone()
     };
     let larger = verify(&m, &opts, &Z3::default());
     let broken = |r: &[AgentReport]| {
