@@ -5,6 +5,9 @@
 use assert_cmd::Command;
 use std::path::PathBuf;
 
+#[path = "cli/timing.rs"]
+mod timing;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }

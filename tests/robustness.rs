@@ -366,9 +366,10 @@ fn verify_keeps_to_its_time_budget_and_says_what_it_left_undecided() {
             .output()
             .unwrap()
     };
-    // A budget of 1 ms: the problems after it are not posed.
+    // A budget of 1 ms: the problems after it are not posed, and what they
+    // leave undecided is exit 4 (the search is cut by the budget too).
     let out = run(&["--budget-ms", "1"]);
-    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(out.status.code(), Some(4));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let checks: Vec<&serde_json::Value> = v["agents"]
         .as_array()
@@ -387,9 +388,10 @@ fn verify_keeps_to_its_time_budget_and_says_what_it_left_undecided() {
         .iter()
         .filter(|c| c["check"] == "plan_certificate")
         .all(|c| c["status"] == "unknown"));
-    // Under --strict, what was left undecided fails.
+    assert_eq!(v["exit"], 4);
+    // --strict is accepted and changes nothing: undecided is never exit 0.
     assert_eq!(
         run(&["--budget-ms", "1", "--strict"]).status.code(),
-        Some(3)
+        Some(4)
     );
 }

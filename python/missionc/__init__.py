@@ -44,6 +44,9 @@ Mission = Union[str, "os.PathLike[str]"]
 
 #: Exit codes of the command line (docs/INTERFACES.md).
 EXIT_OK, EXIT_INPUT, EXIT_USAGE = 0, 1, 2
+# `missionc verify`: a counterexample (3); no counterexample, but a check
+# that is not decided (4).
+EXIT_COUNTEREXAMPLE, EXIT_UNKNOWN = 3, 4
 
 
 @dataclass(frozen=True)
@@ -158,11 +161,16 @@ def _diagnostics(stderr: str) -> Tuple[List[Diagnostic], List[str]]:
 
 
 def _command(
-    name: str, mission: Mission, flags: Sequence[str], parse: bool = True, fail: bool = True
+    name: str,
+    mission: Mission,
+    flags: Sequence[str],
+    parse: bool = True,
+    fail: bool = True,
+    accept: Sequence[int] = (),
 ) -> Tuple[Any, List[Diagnostic]]:
     """Runs command `name` on `mission`: its output (parsed when JSON) and
     diagnostics. A usage error raises ValueError; another failing exit code
-    raises MissionError unless `fail` is false."""
+    raises MissionError unless `fail` is false or the code is in `accept`."""
     file, stdin = _source(mission)
     # Flags first, each `--flag=value`, then `--` and the file: a value or a
     # file name that starts with `-` is never read as a flag.
@@ -176,7 +184,7 @@ def _command(
             value = json.loads(out)
         except ValueError:
             value = out
-    if code != EXIT_OK:
+    if code != EXIT_OK and code not in accept:
         errors = [d for d in diags if d.is_error]
         first = (errors or diags)[0].message if diags else (other[0] if other else f"exit code {code}")
         if code == EXIT_USAGE:
@@ -242,21 +250,26 @@ def verify(
     dt: Optional[float] = None,
     timeout_ms: Optional[int] = None,
     budget_ms: Optional[int] = None,
+    no_search: bool = False,
 ) -> dict:
-    """The z3 proof of the mixed-initiative controller (``missionc verify
-    --format json``). A counterexample (exit code 3 on the command line)
-    raises MissionError, with the report in its ``output``."""
+    """The proof that no bounded human input breaks the hard part
+    (``missionc verify --format json``). The report's ``exit`` is the
+    command's exit code: 0 when every check is proved, 4 when none is a
+    counterexample but some are ``unknown``. A counterexample (exit code 3)
+    raises MissionError, with the report in its ``output``; so does an
+    ``unknown`` (exit code 4) when ``strict`` is true."""
     flags = _flags(
         format="json",
         agent=agent,
         all=all,
         with_shield=with_shield,
-        strict=strict,
+        no_search=no_search,
         dt=_float(dt),
         timeout_ms=None if timeout_ms is None else int(timeout_ms),
         budget_ms=None if budget_ms is None else int(budget_ms),
     )
-    value, _ = _command("verify", mission, flags)
+    accept = () if strict else (EXIT_UNKNOWN,)
+    value, _ = _command("verify", mission, flags, accept=accept)
     return value
 
 

@@ -144,16 +144,49 @@ def test_an_unfinished_run_raises_with_the_trace():
     assert any("did not complete" in d.message for d in e.value.diagnostics)
 
 
-def test_verify_proves_the_small_mission():
-    r = missionc.verify(SMALL)
+def test_verify_proves_the_small_mission_with_the_shield():
+    r = missionc.verify(SMALL, with_shield=True)
+    assert r["exit"] == 0 and r["model"] == "kappa_and_shield"
     (a,) = r["agents"]
-    assert a["agent"] == "r"
+    assert a["agent"] == "r" and a["search_runs"] > 0
     assert all(c["status"] == "proved" for c in a["checks"])
     # --all adds the transitions off the plan: at least as many checks.
-    everything = missionc.verify(SMALL, all=True, timeout_ms=5000, dt=0.005)
+    everything = missionc.verify(SMALL, with_shield=True, all=True, timeout_ms=5000, dt=0.005)
     (b,) = everything["agents"]
     assert len(b["checks"]) >= len(a["checks"]) and b["dt"] == 0.005
     assert all(c["status"] == "proved" for c in b["checks"])
+
+
+def test_verify_raises_for_a_counterexample_that_the_runtime_replays():
+    # No human block: the human has the plant's authority (30) against a
+    # controller of gain 10, and kappa alone lets it push the agent out of
+    # every region at the workspace's edge, 0.5 from the start's centre:
+    # 30 - 10 * 0.5 > 0 pushes outwards.
+    with pytest.raises(missionc.MissionError) as e:
+        missionc.verify(SMALL)
+    assert e.value.exit_code == 3
+    report = e.value.output
+    assert report["exit"] == 3
+    runs = [c for c in report["agents"][0]["checks"] if c["check"] == "human_run"]
+    assert runs and runs[0]["status"] == "counterexample"
+    broken = runs[0]["counterexample"]["runtime"]
+    assert broken["kind"] == "left_regions"
+    # Outside the workspace's box [0, 3] x [0, 1] where it broke.
+    x, y = broken["x"]
+    assert x < 0 or x > 3 or y < 0 or y > 1
+    assert any(d.code == "M0605" for d in e.value.diagnostics)
+
+
+def test_verify_returns_an_inconclusive_report_unless_strict():
+    # Without the search and with one sample of bounded model checking,
+    # the steps kappa alone cannot prove stay unknown: exit 4, returned.
+    unknown = missionc.verify(SMALL, no_search=True, budget_ms=1)
+    assert unknown["exit"] == 4
+    assert any(c["status"] == "unknown" for c in unknown["agents"][0]["checks"])
+    assert not any(c["status"] == "counterexample" for c in unknown["agents"][0]["checks"])
+    with pytest.raises(missionc.MissionError) as e:
+        missionc.verify(SMALL, no_search=True, budget_ms=1, strict=True)
+    assert e.value.exit_code == 4 and e.value.output["exit"] == 4
 
 
 def test_learn_moves_h_towards_the_followed_run():

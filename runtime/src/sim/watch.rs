@@ -87,16 +87,22 @@ pub(crate) fn chord_meets(
         if tries > MAX_CHORD_REGIONS {
             break;
         }
-        let s = (g0 + g1) / 2.0;
+        // Probe just after the gap's start: the first point of the chord
+        // no region found so far covers. Outside every region there, the
+        // chord leaves at the gap's start (the regions are closed boxes);
+        // inside one, that region's stretch is cut from the gaps.
+        let s = g0 + (g1 - g0) * 1e-6;
         let x: Vec<f64> = p.iter().zip(q).map(|(a, b)| a + s * (b - a)).collect();
         match m.regions.locate(&x) {
             None => {
-                outside = Some(outside.map_or(s, |o: f64| o.min(s)));
+                outside = Some(outside.map_or(g0, |o: f64| o.min(g0)));
                 gaps.remove(0);
             }
             Some(r) => {
                 let (lo, hi) = m.regions.bounds(r.0 as usize);
-                let iv = chord_interval(&lo, &hi, p, q).unwrap_or((s, s));
+                let iv = chord_interval(&lo, &hi, p, q)
+                    .filter(|&(a, b)| a <= s && s <= b)
+                    .unwrap_or((g0, s));
                 met.push((r, iv.0.max(g0)));
                 cut(&mut gaps, iv);
             }
@@ -204,5 +210,36 @@ mod tests {
         // A chord that only touches a corner meets it in one point.
         let iv = chord_interval(&[0.0, 0.0], &[1.0, 1.0], &[0.0, 2.0], &[2.0, 0.0]).unwrap();
         assert!((iv.0 - 0.5).abs() < 1e-12 && (iv.1 - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_chord_leaves_every_region_where_it_crosses_their_edge() {
+        // A row of four unit boxes; the chord runs right and down, and
+        // crosses y = 0 (the row's lower edge) at s = y0 / (y0 - y1), in
+        // the region it heads for as much as in the one it starts from.
+        let text = "region a = box [0, 0] .. [1, 1];
+            region b = box [1, 0] .. [2, 1];
+            region c = box [2, 0] .. [3, 1];
+            region d = box [3, 0] .. [4, 1];
+            dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 2; }
+            agent r { dynamics p; start a; soft: F <= 10 d; }";
+        let m = missionc_compiler::check(text).mission.unwrap();
+        let (b, c) = (RegionId(1), RegionId(2));
+        for (p, q) in [
+            ([1.4, 0.0115], [1.53, -0.0146]),
+            ([1.9, 0.3], [2.6, -0.4]),
+            ([0.2, 0.9], [3.9, -0.1]),
+        ] {
+            let want = p[1] / (p[1] - q[1]);
+            for likely in [b, c] {
+                let here = m.regions.locate(&p).unwrap();
+                let (_, out) = chord_meets(&m, &p, &q, here, likely);
+                let out = out.unwrap();
+                assert!((out - want).abs() < 1e-5, "{p:?} -> {q:?}: {out} vs {want}");
+            }
+        }
+        // A chord inside the row never leaves it.
+        let (_, out) = chord_meets(&m, &[0.5, 0.5], &[3.5, 0.1], RegionId(0), b);
+        assert_eq!(out, None);
     }
 }
