@@ -344,16 +344,23 @@ fn a_counterexample_that_bounded_model_checking_cannot_reach_is_unknown() {
                 if why.contains("not reachable") {
                     assert_eq!(w.reachable, Some(false));
                 } else {
+                    // Reached in the verifier's model but not broken when
+                    // the runtime replays the run (it re-plans, or its
+                    // path misses the region): unknown, never a
+                    // counterexample.
                     assert!(
-                        why.contains("not decided") || why.contains("gave up"),
+                        why.contains("not decided")
+                            || why.contains("gave up")
+                            || why.contains("the run does not break the hard part"),
                         "{why}"
                     );
-                    assert_ne!(w.reachable, Some(true));
+                    assert!(w.runtime.is_none());
                 }
                 unknown += 1;
             }
             Status::Step(w) => {
                 assert_eq!(w.reachable, Some(true));
+                assert!(w.runtime.is_some(), "{w:?}");
                 reachable += 1;
             }
             _ => {}

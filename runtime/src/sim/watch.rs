@@ -17,6 +17,10 @@ pub const WATCH_PIECES: usize = 16;
 /// taken as covered (a chord is at most one sample long).
 const MAX_CHORD_REGIONS: usize = 64;
 
+/// Points of a chord probed for regions past a stretch outside every
+/// region (a region the chord meets only between two of them is missed).
+const GAP_PROBES: usize = 16;
+
 /// The parameter interval `[s0, s1] ⊆ [0, 1]` on which `p + s (q − p)` lies
 /// in the box, if any.
 fn chord_interval(lo: &[f64], hi: &[f64], p: &[f64], q: &[f64]) -> Option<(f64, f64)> {
@@ -96,7 +100,22 @@ pub(crate) fn chord_meets(
         match m.regions.locate(&x) {
             None => {
                 outside = Some(outside.map_or(g0, |o: f64| o.min(g0)));
+                // Regions further on in the gap, past the stretch outside:
+                // probed at `GAP_PROBES` points, each found cut out with its
+                // whole stretch; the rest of the gap is outside.
                 gaps.remove(0);
+                for k in 1..=GAP_PROBES {
+                    let s = s + (g1 - s) * k as f64 / GAP_PROBES as f64;
+                    let x: Vec<f64> = p.iter().zip(q).map(|(a, b)| a + s * (b - a)).collect();
+                    if let Some(r) = m.regions.locate(&x) {
+                        let (lo, hi) = m.regions.bounds(r.0 as usize);
+                        if let Some(iv) = chord_interval(&lo, &hi, p, q) {
+                            if !met.iter().any(|&(x, _)| x == r) {
+                                met.push((r, iv.0));
+                            }
+                        }
+                    }
+                }
             }
             Some(r) => {
                 let (lo, hi) = m.regions.bounds(r.0 as usize);
@@ -238,6 +257,24 @@ mod tests {
                 assert!((out - want).abs() < 1e-5, "{p:?} -> {q:?}: {out} vs {want}");
             }
         }
+        // A chord that leaves the row and comes back into it meets the
+        // region it comes back into, from where it enters it.
+        let (met, out) = chord_meets(&m, &[0.5, 0.5], &[3.5, -0.5], RegionId(0), b);
+        assert!((out.unwrap() - 0.5).abs() < 1e-5);
+        let (met2, _) = chord_meets(&m, &[0.5, 0.5], &[3.5, 1.5], RegionId(0), b);
+        assert!(met.iter().any(|&(r, _)| r == b) && met2.iter().any(|&(r, _)| r == b));
+        let text2 = "region a = box [0, 0] .. [1, 1];
+            region e = box [2, -1] .. [3, 0];
+            region b = box [1, 0] .. [2, 1];
+            region c = box [2, 0] .. [3, 1];
+            dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 2; }
+            agent r { dynamics p; start a; soft: F <= 10 e; }";
+        let m2 = missionc_compiler::check(text2).mission.unwrap();
+        // From a, out through y = 0 at s = 1/3, into e at x = 2 (s = 2/3).
+        let (met, out) = chord_meets(&m2, &[0.5, 0.25], &[2.75, -0.5], RegionId(0), RegionId(0));
+        assert!((out.unwrap() - 1.0 / 3.0).abs() < 1e-5, "{out:?}");
+        let e = met.iter().find(|&&(r, _)| r == RegionId(1)).unwrap();
+        assert!((e.1 - 2.0 / 3.0).abs() < 1e-9, "{met:?}");
         // A chord inside the row never leaves it.
         let (_, out) = chord_meets(&m, &[0.5, 0.5], &[3.5, 0.1], RegionId(0), b);
         assert_eq!(out, None);
