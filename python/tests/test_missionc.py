@@ -171,9 +171,11 @@ def test_verify_raises_for_a_counterexample_that_the_runtime_replays():
     assert runs and runs[0]["status"] == "counterexample"
     broken = runs[0]["counterexample"]["runtime"]
     assert broken["kind"] == "left_regions"
-    # Outside the workspace's box [0, 3] x [0, 1] where it broke.
+    # It broke on the edge of the workspace's box [0, 3] x [0, 1], where
+    # the path first leaves it.
     x, y = broken["x"]
-    assert x < 0 or x > 3 or y < 0 or y > 1
+    eps = 1e-6
+    assert x <= eps or x >= 3 - eps or y <= eps or y >= 1 - eps
     assert any(d.code == "M0605" for d in e.value.diagnostics)
 
 
