@@ -112,14 +112,24 @@ fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
                 "initial_plan": costs(&a.initial_plan), "final_plan": costs(&a.final_plan), "real": costs(&a.real),
                 "initial_real": costs(&a.initial_real),
                 "visited": visited, "h": a.h, "done": a.done, "done_at": a.done_at, "why": a.why,
-                "broken": a.broken.as_ref().map(|b| serde_json::json!({
-                    "t": b.t, "kind": b.kind.as_str(), "region": b.region.map(name), "x": b.x,
-                    "transition": [name(b.transition.0), name(b.transition.1)],
-                })),
+                "broken": a.broken.as_ref().map(|b| broken_json(m, b)),
             })
         })
         .collect();
     serde_json::json!({"mission": t.mission, "dt": t.dt, "end": t.end, "agents": agents})
+}
+
+/// How a run broke the hard part (the trace's `broken`, and `verify`'s
+/// `runtime`, INTERFACES.md).
+pub(crate) fn broken_json(
+    m: &CheckedMission,
+    b: &missionc_runtime::sim::Broken,
+) -> serde_json::Value {
+    let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
+    serde_json::json!({
+        "t": b.t, "kind": b.kind.as_str(), "region": b.region.map(name), "x": b.x,
+        "transition": [name(b.transition.0), name(b.transition.1)],
+    })
 }
 
 pub(crate) fn summary(m: &CheckedMission, t: &Trace) -> String {

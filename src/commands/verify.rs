@@ -97,7 +97,7 @@ fn witness_json(m: &CheckedMission, w: &StepWitness) -> serde_json::Value {
         v["safe_margin"] = serde_json::json!(d);
     }
     if let Some(b) = &w.runtime {
-        v["runtime"] = broken_json(m, b);
+        v["runtime"] = super::simulate::broken_json(m, b);
     }
     if !w.run.is_empty() {
         v["run"] = w
@@ -109,20 +109,13 @@ fn witness_json(m: &CheckedMission, w: &StepWitness) -> serde_json::Value {
     v
 }
 
-fn broken_json(m: &CheckedMission, b: &missionc_runtime::sim::Broken) -> serde_json::Value {
-    serde_json::json!({
-        "t": b.t, "kind": b.kind.as_str(), "region": b.region.map(|r| region(m, r).to_string()),
-        "x": b.x, "transition": [region(m, b.transition.0).to_string(), region(m, b.transition.1).to_string()],
-    })
-}
-
 fn breach_json(m: &CheckedMission, b: &missionc_verifier::falsify::Breach) -> serde_json::Value {
     serde_json::json!({
         "strategy": b.strategy,
         "start": b.start,
         "shield": b.shield,
         "script": b.script.iter().map(|(t, u)| serde_json::json!({"t": t, "u_h": u})).collect::<Vec<_>>(),
-        "runtime": broken_json(m, &b.broken),
+        "runtime": super::simulate::broken_json(m, &b.broken),
     })
 }
 
