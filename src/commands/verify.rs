@@ -421,6 +421,7 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
         search_until: a
             .budget_ms
             .map(|ms| std::time::Instant::now() + std::time::Duration::from_millis(ms)),
+        no_shared_proofs: false,
     };
     // z3's own memory, capped so that a hard problem answers unknown rather
     // than exhaust the machine.
@@ -492,6 +493,7 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
                         "path_tolerance": r.path_tolerance,
                         "skipped": r.skipped,
                         "search_runs": r.search_runs,
+                        "shared_proofs": r.shared_proofs,
                         "checks": r.checks.iter().map(|c| check_json(&m, c)).collect::<Vec<_>>(),
                     })
                 })
@@ -544,6 +546,12 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
                     s.push_str(&format!(
                         "  (searched: {} runs of the runtime under bounded human strategies, none breaks the hard part; a search, not part of the proof)\n",
                         r.search_runs
+                    ));
+                }
+                if r.shared_proofs > 0 {
+                    s.push_str(&format!(
+                        "  ({} checks proved by the proof of a step they are an exact translate of: with A = 0 the closed loop commutes with translations)\n",
+                        r.shared_proofs
                     ));
                 }
                 if r.skipped > 0 {

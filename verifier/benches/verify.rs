@@ -1,7 +1,10 @@
 //! Benchmark: z3 time per check and for all checks of the case study (both
-//! agents; target under 2 s), and how one κ-safety check grows with the
-//! number of forbidden regions within reach. Run with
-//! `cargo bench -p missionc-verifier --bench verify`.
+//! agents; target under 2 s), how one κ-safety check grows with the
+//! number of forbidden regions within reach, and whole grids (every
+//! transition a human can push an agent onto; target: 30×30 with 4 agents
+//! and 50×50 with 1 within 60 s), with and without shared proofs of
+//! translated steps (the baseline, in the same run, on the smaller grids).
+//! Run with `cargo bench -p missionc-verifier --bench verify`.
 
 use missionc_verifier::solver::{Recorder, Z3};
 use missionc_verifier::{verify, Kind, Options, Status};
@@ -44,7 +47,84 @@ fn strips(n: usize) -> String {
     s
 }
 
+/// An `n`×`n` grid of unit cells with a red wall across 90 % of its middle
+/// column and `agents` agents (at most 4) that must visit two corners.
+fn grid(n: usize, agents: usize) -> String {
+    let cell = |i: usize, j: usize| format!("g_{}_{}", i + 1, j + 1);
+    let wall: Vec<String> = (0..n - n / 10).map(|j| cell(n / 2, j)).collect();
+    let mut s = format!(
+        "adjacency auto;\ngrid g = box [0, 0] .. [{n}, {n}] divide [{n}, {n}];\nlabel red = {};\nlabel t1 = {};\nlabel t2 = {};\n",
+        wall.join(", "),
+        cell(n - 1, n - 1),
+        cell(0, n - 1)
+    );
+    s.push_str(
+        "dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 5; }\n",
+    );
+    let starts = [cell(0, 0), cell(n - 1, 0), cell(1, 1), cell(n - 2, 1)];
+    for (k, start) in starts.iter().take(agents).enumerate() {
+        s.push_str(&format!(
+            "agent a{k} {{ dynamics p; start {start}; hard: G !red; soft: F t1 && F t2; kappa {{ margin = 0.2; epsilon = 0.1; }} human {{ u_max = 2; }} }}\n"
+        ));
+    }
+    s.push_str("simulation { dt = 0.01; horizon = 200; }\n");
+    s
+}
+
+/// `verify` of a grid: seconds, checks, proved, shared proofs.
+fn grid_run(n: usize, agents: usize, shared: bool) -> (f64, usize, usize, usize) {
+    let m = load(&grid(n, agents));
+    let t0 = Instant::now();
+    let reports = verify(
+        &m,
+        &Options {
+            no_shared_proofs: !shared,
+            no_search: true,
+            ..Options::default()
+        },
+        &Z3::default(),
+    );
+    let secs = t0.elapsed().as_secs_f64();
+    let checks: Vec<_> = reports.iter().flat_map(|r| &r.checks).collect();
+    let proved = checks.iter().filter(|c| c.status == Status::Proved).count();
+    let shared_proofs = reports.iter().map(|r| r.shared_proofs).sum();
+    (secs, checks.len(), proved, shared_proofs)
+}
+
+fn grids() {
+    println!("\nwhole grids, every transition a human can push the agents onto (the checks; the search, 30 s in all by default, is off):");
+    println!(
+        "  {:>7} {:>6} {:>7} {:>7} {:>8} {:>9} {:>12} {:>9}",
+        "grid", "agents", "checks", "proved", "shared", "s", "no-share s", "ratio"
+    );
+    for (n, agents, baseline) in [
+        (10, 1, true),
+        (15, 1, true),
+        (15, 4, true),
+        (30, 4, false),
+        (50, 1, false),
+    ] {
+        let (secs, checks, proved, shared) = grid_run(n, agents, true);
+        let base = baseline.then(|| grid_run(n, agents, false).0);
+        println!(
+            "  {:>7} {:>6} {:>7} {:>7} {:>8} {:>9.2} {:>12} {:>9}",
+            format!("{n}x{n}"),
+            agents,
+            checks,
+            proved,
+            shared,
+            secs,
+            base.map_or("-".to_string(), |b| format!("{b:.2}")),
+            base.map_or("-".to_string(), |b| format!("{:.1}x", b / secs))
+        );
+    }
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "grids") {
+        grids();
+        return;
+    }
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../examples/case_study.mission"
@@ -126,4 +206,5 @@ fn main() {
             first.map_or("-", |c| c.status.as_str())
         );
     }
+    grids();
 }

@@ -92,12 +92,42 @@ pub(crate) fn corridor_check(
     from: RegionId,
     to: RegionId,
     solver: &dyn Solver,
+    shapes: Option<&crate::shapes::Proved>,
 ) -> Status {
     let m = c.m;
     let Some(tr) = wts.outgoing(from).find(|t| t.to == to) else {
         return Status::Unknown("not a WTS transition".into(), None);
     };
+    // A translate of a corridor proved before is proved by it.
     let samples = (tr.duration / c.lp.dt).ceil();
+    let shape = (shapes.is_some() && samples.is_finite() && samples <= MAX_CORRIDOR_STEPS as f64)
+        .then(|| {
+            let goal: Vec<f64> = center(m, to).iter().copied().collect();
+            let start: Vec<f64> = center(m, from).iter().copied().collect();
+            let boxes = (&bx(m, from), &bx(m, to));
+            crate::shapes::corridor_key(&c.lp, boxes, &goal, &start, samples as usize)
+        })
+        .flatten();
+    if shapes.is_some_and(|p| p.known(shape.as_ref())) {
+        return Status::Proved;
+    }
+    let status = corridor_solve(c, tr.duration, from, to, solver);
+    if let (Status::Proved, Some(p)) = (&status, shapes) {
+        p.insert(shape);
+    }
+    status
+}
+
+/// [`corridor_check`] of a transition taking `duration`, solved.
+fn corridor_solve(
+    c: &Agentctx<'_>,
+    duration: f64,
+    from: RegionId,
+    to: RegionId,
+    solver: &dyn Solver,
+) -> Status {
+    let m = c.m;
+    let samples = (duration / c.lp.dt).ceil();
     if !(samples.is_finite() && samples <= MAX_CORRIDOR_STEPS as f64) {
         return Status::Unknown(
             format!(

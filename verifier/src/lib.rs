@@ -13,6 +13,7 @@ mod closure;
 mod corridor;
 mod reach;
 mod runs;
+mod shapes;
 use reach::{bmc_default, reachability};
 use runs::human_runs;
 pub mod encode;
@@ -52,9 +53,13 @@ pub const MAX_BMC_STEPS: usize = 2000;
 pub const MAX_BMC_STEPS_AFTER_BREACH: usize = 40;
 /// Most samples of a nominal closed loop the corridor check unrolls.
 pub const MAX_CORRIDOR_STEPS: usize = 20_000;
-/// Most transitions `--all` checks per agent; the rest are reported as one
-/// `unknown`.
-pub const MAX_ALL_TRANSITIONS: usize = 2_000;
+/// Most transition contexts (transition × TAhd location, from the earliest
+/// time class it can run in) the exploration off the plan follows per
+/// agent; the rest are reported as one `unknown`. Sized by the memory of
+/// the exploration (a few hundred bytes per context) and by time: steps
+/// that are translates of one another share one proof ([`shapes`]), but a
+/// map with no repeated shapes costs two solver calls per context.
+pub const MAX_ALL_TRANSITIONS: usize = 400_000;
 
 /// What to verify.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -76,9 +81,13 @@ pub struct Options {
     /// Skip the search for a human input that breaks the hard part in the
     /// runtime itself ([`falsify`]).
     pub no_search: bool,
-    /// When that search stops starting runs (default: a minute from the
-    /// start of each agent's search).
+    /// When that search stops starting runs (default: [`DEFAULT_SEARCH`]
+    /// from the start of `verify`, shared out among the agents that have
+    /// a human: each gets an equal share of what is left).
     pub search_until: Option<Instant>,
+    /// Solve every step on its own, even one that is an exact translate of
+    /// a step proved before (for checking the sharing; [`shapes`]).
+    pub no_shared_proofs: bool,
 }
 
 /// The name of the boxes outside every region in counterexamples.
@@ -286,6 +295,8 @@ pub struct AgentReport {
     pub path_tolerance: f64,
     /// Runs of the runtime the search for a breaking human input made.
     pub search_runs: usize,
+    /// Checks proved by the proof of an exact translate (`A = 0`).
+    pub shared_proofs: usize,
 }
 
 /// The κ-safety and corridor inputs of one agent.
@@ -509,18 +520,47 @@ pub fn verify_with(
     solver: &dyn Solver,
     progress: &(dyn Fn(usize, &Check) + Sync),
 ) -> Vec<AgentReport> {
-    let cache = CorridorCache::default();
-    m.agents
+    let cache = Shared::default();
+    let chosen: Vec<usize> = m
+        .agents
         .iter()
         .enumerate()
         .filter(|(_, a)| opts.agent.as_ref().is_none_or(|n| *n == a.name))
-        .map(|(i, _)| verify_agent_with(m, i, opts, solver, &cache, progress))
+        .map(|(i, _)| i)
+        .collect();
+    let end = opts
+        .search_until
+        .unwrap_or_else(|| Instant::now() + DEFAULT_SEARCH);
+    let mut searching = chosen
+        .iter()
+        .filter(|&&i| m.agents[i].human_u_max > 0.0)
+        .count();
+    chosen
+        .into_iter()
+        .map(|i| {
+            // An equal share of the search time left for each agent with a
+            // human still to come.
+            let left = end.saturating_duration_since(Instant::now());
+            let share = left / u32::try_from(searching.max(1)).unwrap_or(u32::MAX);
+            if m.agents[i].human_u_max > 0.0 {
+                searching = searching.saturating_sub(1);
+            }
+            let opts = Options {
+                search_until: Some(Instant::now() + share),
+                ..opts.clone()
+            };
+            verify_agent_with(m, i, &opts, solver, &cache, progress)
+        })
         .collect()
 }
 
-/// Corridor verdicts by plant, sample period and transition: agents that
-/// share a plant share them.
-type CorridorCache = Mutex<HashMap<(usize, u64, RegionId, RegionId), Status>>;
+/// What the agents of one `verify` run share: corridor verdicts by plant,
+/// sample period and transition, and the shapes proved up to translation.
+#[derive(Default)]
+struct Shared {
+    corridor: Mutex<HashMap<(usize, u64, RegionId, RegionId), Status>>,
+    shapes: shapes::Proved,
+}
 
 fn timed(f: impl FnOnce() -> Status) -> (Status, u64) {
     let t0 = Instant::now();
@@ -563,14 +603,7 @@ pub fn verify_agent(
     opts: &Options,
     solver: &dyn Solver,
 ) -> AgentReport {
-    verify_agent_with(
-        m,
-        index,
-        opts,
-        solver,
-        &CorridorCache::default(),
-        &|_, _| {},
-    )
+    verify_agent_with(m, index, opts, solver, &Shared::default(), &|_, _| {})
 }
 
 fn verify_agent_with(
@@ -578,7 +611,7 @@ fn verify_agent_with(
     index: usize,
     opts: &Options,
     solver: &dyn Solver,
-    cache: &CorridorCache,
+    cache: &Shared,
     progress: &(dyn Fn(usize, &Check) + Sync),
 ) -> AgentReport {
     let agent = &m.agents[index];
@@ -591,7 +624,9 @@ fn verify_agent_with(
         skipped: 0,
         path_tolerance: 0.0,
         search_runs: 0,
+        shared_proofs: 0,
     };
+    let hits0 = cache.shapes.hits();
     let model = AgentModel::build(m, agent);
     let (wts, tahd) = (&model.wts, &model.tahd);
     let product = model.product(m, agent);
@@ -715,7 +750,7 @@ fn verify_agent_with(
                 let mut verdict = Status::Proved;
                 for set in &job.sets {
                     let legs = on_plan.map(|k| &legs[..=k]);
-                    match kappa_safety(c, from, to, set, legs, opts, solver) {
+                    match kappa_safety(c, from, to, set, legs, opts, solver, &cache.shapes) {
                         Status::Proved => {}
                         s @ Status::Unknown(..) => {
                             if verdict == Status::Proved {
@@ -732,11 +767,12 @@ fn verify_agent_with(
             Err(why) => (unknown(why), 0),
             Ok(c) => timed(|| {
                 let key = (agent.dynamics, dt.to_bits(), from, to);
-                let lock = || cache.lock().unwrap_or_else(|e| e.into_inner());
+                let lock = || cache.corridor.lock().unwrap_or_else(|e| e.into_inner());
                 if let Some(known) = lock().get(&key) {
                     return known.clone();
                 }
-                let status = corridor_check(c, wts, from, to, solver);
+                let shapes = (!opts.no_shared_proofs).then_some(&cache.shapes);
+                let status = corridor_check(c, wts, from, to, solver, shapes);
                 lock().insert(key, status.clone());
                 status
             }),
@@ -771,16 +807,19 @@ fn verify_agent_with(
         .partition(|c| matches!(c.kind, Kind::HumanRun | Kind::HardDeadlines));
     report.checks = rest.into_iter().chain(runs).collect();
     report.plan = plan;
+    report.shared_proofs = cache.shapes.hits() - hits0;
     report
 }
 
-/// How long the search for a breaking human input runs per agent by
-/// default.
+/// How long the search for a breaking human input runs in all by default
+/// (shared out among the agents).
 pub const DEFAULT_SEARCH: std::time::Duration = std::time::Duration::from_secs(30);
 
 /// κ-safety of one transition against `forbidden`, and for a
 /// counterexample, bounded model checking along `legs` (the plan up to and
-/// including this transition, if it is on the plan).
+/// including this transition, if it is on the plan). A step that is an
+/// exact translate of one proved before shares its proof ([`shapes`]).
+#[allow(clippy::too_many_arguments)]
 fn kappa_safety(
     c: &Agentctx<'_>,
     from: RegionId,
@@ -789,6 +828,7 @@ fn kappa_safety(
     legs: Option<&[Leg]>,
     opts: &Options,
     solver: &dyn Solver,
+    shapes: &shapes::Proved,
 ) -> Status {
     let boxes = match c.relevant(from, to, forbidden) {
         Ok(b) => b,
@@ -812,7 +852,19 @@ fn kappa_safety(
         c.lp.dt
     );
     let mut s = c.step(from, to, boxes, c.agent.kappa.margin, opts.with_shield);
+    let shape = if opts.no_shared_proofs {
+        None
+    } else {
+        shapes::step_key(&s)
+    };
+    if shapes.known(shape.as_ref()) {
+        return Status::Proved;
+    }
     let mut w = match kappa_check(&mut s, &title, solver) {
+        Status::Proved => {
+            shapes.insert(shape);
+            return Status::Proved;
+        }
         Status::Step(w) => w,
         other => return other,
     };

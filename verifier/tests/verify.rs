@@ -593,7 +593,12 @@ fn smtlib_of_a_small_mission() {
     // drone may leave its regions here (the forbidden set is the point).
     let m = allowing_outside(mission("examples/tour.mission"));
     let rec = Recorder::<Z3>::new(None);
-    let r = &verify(&m, &Options::default(), &rec)[0];
+    // Every step posed (a translate of a proved step is not posed again).
+    let every = Options {
+        no_shared_proofs: true,
+        ..Options::default()
+    };
+    let r = &verify(&m, &every, &rec)[0];
     assert!(r.checks.iter().all(|c| c.status == Status::Proved));
     let problems = rec.take();
     // One problem per corridor, certificate and κ check with something
@@ -1076,4 +1081,63 @@ fn a_larger_bmc_bound_never_gives_a_weaker_answer() {
     };
     assert!(broken(&default) > 0);
     assert_eq!(broken(&larger), broken(&default));
+}
+
+/// An `n`×`n` grid of unit cells (A = 0) with a red wall and one red cell
+/// in the open, so that steps near red are not all translates of one
+/// another, and a margin too small near the lone cell.
+fn grid_mission(n: usize, margin: f64) -> CheckedMission {
+    let cell = |i: usize, j: usize| format!("g_{}_{}", i + 1, j + 1);
+    let mut red: Vec<String> = (0..n - 2).map(|j| cell(n / 2, j)).collect();
+    red.push(cell(1, n - 2));
+    let text = format!(
+        "adjacency auto;\ngrid g = box [0, 0] .. [{n}, {n}] divide [{n}, {n}];\nlabel red = {};\nlabel t1 = {};\n\
+         dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 5; }}\n\
+         agent a {{ dynamics p; start {}; hard: G !red; soft: F t1; kappa {{ margin = {margin}; epsilon = 0.05; }} human {{ u_max = 8; }} }}\n\
+         simulation {{ dt = 0.05; horizon = 100; }}\n",
+        red.join(", "),
+        cell(n - 1, n - 1),
+        cell(0, 0)
+    );
+    let c = missionc_compiler::check(&text);
+    c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+}
+
+#[test]
+fn shared_proofs_of_translated_steps_give_the_verdicts_of_solving_each_step() {
+    // The reference: every step solved on its own. Sharing may only save
+    // solver calls: a check is proved with it exactly when it is proved
+    // alone (what follows a broken step, bounded model checking under z3's
+    // time limit, may end as a counterexample in one run and unknown in
+    // another, with or without sharing).
+    let m = grid_mission(6, 0.02);
+    // Short unrollings: reachability is not what is compared.
+    let base = Options {
+        no_search: true,
+        bmc_steps: Some(2),
+        ..Options::default()
+    };
+    let alone = verify(
+        &m,
+        &Options {
+            no_shared_proofs: true,
+            ..base.clone()
+        },
+        &Z3::default(),
+    );
+    let shared = verify(&m, &base, &Z3::default());
+    let verdicts = |r: &[AgentReport]| {
+        r[0].checks
+            .iter()
+            .map(|c| (c.kind, c.transition, c.status == Status::Proved))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(verdicts(&alone), verdicts(&shared));
+    assert_eq!(alone[0].shared_proofs, 0);
+    assert!(shared[0].shared_proofs > 0);
+    // Steps next to red and the edge break with so small a margin and so
+    // strong a human: sharing hides none of them, and proves others.
+    let v = verdicts(&shared);
+    assert!(v.iter().any(|(k, _, p)| *k == Kind::KappaSafety && !*p));
+    assert!(v.iter().any(|(k, _, p)| *k == Kind::KappaSafety && *p));
 }
