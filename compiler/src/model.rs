@@ -222,6 +222,10 @@ pub struct Kappa {
     pub margin: f64,
     /// ε > 0.
     pub epsilon: f64,
+    /// `deadline = R`: the deadline-aware κ (SEMANTICS.md §10). The human's
+    /// authority is scaled by `clamp(σ / R, 0, 1)`, `σ` the slack of the
+    /// pending hard deadlines; `None`: eq. 6 alone.
+    pub deadline: Option<f64>,
     /// The `kappa { … }` field, if given (the verifier points at it).
     pub span: Option<Span>,
 }

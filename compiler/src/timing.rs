@@ -559,6 +559,49 @@ pub fn transit_bound(
     })
 }
 
+/// The samples from anywhere in `s`'s box to entering `g` when the
+/// controller heads for `c_g` at once (the hub rule's second phase, which a
+/// human's push switches to): fewest `n` with `ρ_gⁿ R < 1`, `R` the largest
+/// scaled distance from a point of `s` to `c_g` in `g`'s half-widths.
+/// `None` where the analysis of [`transit_bound`] does not apply.
+pub fn direct_bound(m: &CheckedMission, lp: &NominalLoop<'_>, (s, g): (RegionId, RegionId)) -> Option<usize> {
+    let plant = lp.ctl.plant();
+    let (rs, rg) = (&m.regions.get(s.0 as usize), &m.regions.get(g.0 as usize));
+    let (ws, wg) = (half_widths(rs), half_widths(rg));
+    let (cs, cg) = (center(m, s), center(m, g));
+    let lg = Scaled::new(plant, &wg, lp.disc.dt);
+    let r = (0..ws.len())
+        .map(|k| ((cs[k] - cg[k]).abs() + ws[k]) / wg[k])
+        .fold(0.0, f64::max);
+    (lg.continuous && unsaturated(lp, &cg, &wg, r.max(1.0)))
+        .then(|| lg.samples(r, 1.0))
+        .flatten()
+}
+
+/// A proven bound on the time from anywhere in `π_s`'s box, in either phase
+/// of the hub rule, to entering `π_g` under the nominal loop: the longer of
+/// the transition's duration (from anywhere towards the hub, then on) and
+/// [`direct_bound`], times `overapprox`. What the deadline-aware κ counts on
+/// once the human has no say (SEMANTICS.md §10). `None` for an explicit
+/// duration or where the duration is an estimate.
+pub fn any_entry_bound(
+    m: &CheckedMission,
+    lp: &NominalLoop<'_>,
+    tr: &crate::wts::Transition,
+) -> Option<f64> {
+    if tr.source != crate::wts::Source::Auto {
+        return None;
+    }
+    // No budget: only the closed form, never a simulated estimate.
+    let mut budget = 0;
+    let b = transit_bound(m, lp, (tr.from, tr.to), &mut budget).ok()?;
+    if !b.proven {
+        return None;
+    }
+    let direct = direct_bound(m, lp, (tr.from, tr.to))?;
+    Some(b.samples.max(direct) as f64 * lp.disc.dt * m.overapprox)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

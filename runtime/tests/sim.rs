@@ -302,3 +302,110 @@ fn an_unfinished_run_is_charged_its_pending_deadline_up_to_the_end() {
         tr.real
     );
 }
+
+/// A 5×3 grid of unit cells; the agent starts left, the hard deadline `T`
+/// is on the right-hand cell, and the human can cancel the controller.
+fn deadline_mission(deadline_kappa: bool) -> M {
+    mission(&format!(
+        "adjacency auto;\ngrid g = box [0, 0] .. [5, 3] divide [5, 3];\nlabel goal = g_5_2;\n\
+         dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 5; }}\n\
+         agent ag {{ dynamics p; start g_1_2; hard: F[0, 4] goal; \
+         kappa {{ margin = 0.05; epsilon = 0.05; {} }} human {{ u_max = 10; }} }}\n\
+         simulation {{ dt = 0.01; horizon = 12; }}\n",
+        if deadline_kappa { "deadline = 0.4;" } else { "" }
+    ))
+}
+
+/// Humans that hold the agent, pull it back towards the start cell, or
+/// push along a fixed direction from a switch time on; all within the
+/// workspace's interior (leaving it is another violation).
+struct Human {
+    kind: usize,
+    from: f64,
+    dir: [f64; 2],
+}
+
+impl missionc_runtime::sim::Adversary for Human {
+    fn input(&mut self, v: &missionc_runtime::sim::View<'_>) -> Vec<f64> {
+        if v.t < self.from {
+            return vec![0.0, 0.0];
+        }
+        let toward = |c: [f64; 2], k: f64| vec![k * (c[0] - v.x[0]), k * (c[1] - v.x[1])];
+        match self.kind {
+            // Hold: cancel the controller.
+            0 => v.u_r.iter().map(|u| -u).collect(),
+            // Pull back to the start cell's centre, against the controller.
+            1 => {
+                let pull = toward([0.5, 1.5], 20.0);
+                vec![pull[0] - v.u_r[0], pull[1] - v.u_r[1]]
+            }
+            // A fixed direction, kept off the workspace's edge.
+            _ => {
+                let inner = v.x[0] > 0.2 && v.x[0] < 4.8 && v.x[1] > 0.2 && v.x[1] < 2.8;
+                if inner {
+                    self.dir.iter().map(|d| 10.0 * d).collect()
+                } else {
+                    toward([2.5, 1.5], 20.0)
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_deadline_aware_kappa_keeps_a_hard_deadline_every_human_here_breaks_under_eq_6() {
+    use missionc_runtime::sim::{simulate_against, BrokenKind};
+    let (eq6, gated) = (deadline_mission(false), deadline_mission(true));
+    let deadline = 4.0;
+    let humans = || {
+        let mut v = Vec::new();
+        for from in [0.0, 0.3, 0.9, 1.7, 2.6] {
+            v.push(Human { kind: 0, from, dir: [0.0; 2] });
+            v.push(Human { kind: 1, from, dir: [0.0; 2] });
+            for dir in [[-1.0, 0.0], [0.0, 1.0], [-0.7, -0.7], [0.3, -1.0]] {
+                v.push(Human { kind: 2, from, dir });
+            }
+        }
+        v
+    };
+    let (mut missed_eq6, mut runs) = (0, 0);
+    let no_shield = |m: &M| {
+        let mut m = m.clone();
+        m.simulation.shield = false;
+        m
+    };
+    let (eq6_alone, gated_alone) = (no_shield(&eq6), no_shield(&gated));
+    let cases = [
+        (&eq6, false),
+        (&gated, true),
+        (&eq6_alone, false),
+        (&gated_alone, true),
+    ];
+    for (m, is_gated) in cases {
+        let models = Models::new(m);
+        for mut h in humans() {
+            let t = simulate_against(m, &models, 0, &mut h).unwrap();
+            let tr = &t.agents[0];
+            let missed = tr
+                .broken
+                .as_ref()
+                .is_some_and(|b| b.kind == BrokenKind::Deadline)
+                || !tr.done_at.is_some_and(|d| d <= deadline + 1e-9);
+            if is_gated {
+                runs += 1;
+                // The reference is the automaton: done (accepted) by the
+                // deadline, whatever the human did.
+                assert!(
+                    !missed,
+                    "kind {} from {} dir {:?}: done at {:?}, broken {:?}",
+                    h.kind, h.from, h.dir, tr.done_at, tr.broken
+                );
+            } else {
+                missed_eq6 += usize::from(missed);
+            }
+        }
+    }
+    // Under eq. 6 a hold from any time on stalls the agent for good.
+    assert!(missed_eq6 >= 20, "only {missed_eq6} runs missed under eq. 6");
+    assert_eq!(runs, 60);
+}

@@ -161,3 +161,61 @@ fn every_transition_takes_at_most_its_weight_and_at_least_four_fifths() {
         ratios[ratios.len() - 1]
     );
 }
+
+#[test]
+fn the_any_entry_bound_covers_every_start_in_the_box_in_either_hub_phase() {
+    // The deadline-aware κ counts on `any_entry_bound` from wherever a
+    // human left the agent in its region. The reference: the nominal loop
+    // simulated from a 5×5 grid of points of the box (its corners a hair
+    // inside), towards the hub first and straight for the next region.
+    use missionc_compiler::plan::AgentModel;
+    use missionc_compiler::timing::{any_entry_bound, NominalLoop, Transit};
+    use nalgebra::DVector;
+    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let (mut bounded, mut runs, mut tight) = (0usize, 0usize, 0.0f64);
+    for _ in 0..40 {
+        let (text, _) = mission(&mut rng);
+        let Some(m) = check(&text).mission else {
+            continue;
+        };
+        let agent = &m.agents[0];
+        let model = AgentModel::build(&m, agent);
+        let plant = &m.dynamics[agent.dynamics];
+        let lp = NominalLoop::new(plant, m.simulation.dt).unwrap();
+        for tr in model.wts.transitions() {
+            let Some(w) = any_entry_bound(&m, &lp, &tr) else {
+                continue;
+            };
+            assert!(w >= tr.duration, "{w} < {}", tr.duration);
+            bounded += 1;
+            let r = m.regions.get(tr.from.0 as usize);
+            let cap = (w / m.simulation.dt) as usize + 2;
+            for i in 0..5 {
+                for j in 0..5 {
+                    let at = |k: usize, f: usize| {
+                        let s = 1e-9 + (1.0 - 2e-9) * f as f64 / 4.0;
+                        r.min[k] + s * (r.max[k] - r.min[k])
+                    };
+                    let x = DVector::from_vec(vec![at(0, i), at(1, j)]);
+                    for hub in [false, true] {
+                        match lp.transit(&m, (tr.from, tr.to), &x, hub, cap) {
+                            Transit::Entered(n) => {
+                                let took = n as f64 * m.simulation.dt * m.overapprox;
+                                assert!(took <= w + 1e-9, "{took} > {w}\n{text}");
+                                tight = tight.max(took / w);
+                                runs += 1;
+                            }
+                            // Through a third region: a re-plan's matter.
+                            Transit::Left(_) => {}
+                            Transit::Timeout => panic!(
+                                "no entry within the bound {w} from {x:?} (hub {hub})\n{text}"
+                            ),
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(bounded > 100 && runs > 2_000, "{bounded} bounds, {runs} runs");
+    eprintln!("{bounded} bounded transitions, {runs} runs, the longest took {tight:.3} of its bound");
+}

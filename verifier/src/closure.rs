@@ -43,8 +43,9 @@ pub(crate) struct World<'a> {
     /// The regions other than `from` and `to` a human can push the agent
     /// into in one step of `from -> to`.
     pub pushed: &'a dyn Fn(RegionId, RegionId) -> Vec<RegionId>,
-    /// The runtime's shield is modelled: it holds an arrival in `to` back
-    /// while entering it is forbidden, so `to` is left out of the sets.
+    /// An arrival in `to` is held back while entering it is forbidden (the
+    /// runtime's shield) or kept in time (the deadline-aware κ), so `to` is
+    /// left out of the sets.
     pub shield: bool,
 }
 

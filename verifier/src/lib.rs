@@ -11,6 +11,7 @@
 pub mod certificate;
 mod closure;
 mod corridor;
+mod deadlines;
 mod reach;
 mod runs;
 mod shapes;
@@ -304,10 +305,10 @@ struct Agentctx<'a> {
     m: &'a CheckedMission,
     agent: &'a Agent,
     lp: Loop,
-    /// The runtime's shield is modelled (it holds back an entry into
-    /// `π_g` while that is forbidden); with κ alone `π_g` is forbidden
-    /// whenever the set says so.
-    shield: bool,
+    /// An arrival in `π_g` is held back while forbidden (the shield) or
+    /// kept in time (the deadline-aware κ, [`deadlines::gate_applies`]):
+    /// `π_g` is left out of the step's forbidden set.
+    target_held: bool,
     /// The agent's index.
     index: usize,
     /// The mission as the runtime runs it (its shield as modelled) and its
@@ -454,7 +455,7 @@ impl Agentctx<'_> {
             .filter(|&f| {
                 let r = &self.m.regions.get(f.0 as usize);
                 f != from
-                    && (!self.shield || f != to)
+                    && (!self.target_held || f != to)
                     && missionc_runtime::mixed::box_gap(&r.min, &r.max, &lo, &hi) <= keep
             })
             .collect()
@@ -655,11 +656,15 @@ fn verify_agent_with(
         let models = missionc_runtime::sim::Models::new(&run);
         (run, models)
     };
+    // With the deadline-aware κ (and its premises), an arrival as planned
+    // is in time: `π_g` is left out of the forbidden sets as with the shield.
+    let gate = deadlines::gate_applies(m, index, opts, dt, wts);
+    let target_held = opts.with_shield || gate.is_ok();
     let ctx = closed_loop(m, agent, dt).map(|lp| Agentctx {
         m,
         agent,
         lp,
-        shield: opts.with_shield,
+        target_held,
         index,
         runtime: &runtime,
         known_breach,
@@ -672,7 +677,7 @@ fn verify_agent_with(
         .map_or(m.simulation.horizon, |p| windows::horizon(m, &p.steps));
     let times = windows::time_classes(agent, m.simulation.dt, horizon);
     let per_leg = plan.as_ref().map_or_else(Vec::new, |p| {
-        legs_forbidden(m, tahd, &q_t, &times, &p.steps, opts.with_shield)
+        legs_forbidden(m, tahd, &q_t, &times, &p.steps, target_held)
     });
     let legs: Vec<Leg> = plan.as_ref().map_or_else(Vec::new, |p| {
         p.steps
@@ -715,7 +720,7 @@ fn verify_agent_with(
         times: &times,
         relevant: &relevant,
         pushed: &pushed,
-        shield: opts.with_shield,
+        shield: target_held,
     };
     let from_start = start
         .filter(|_| opts.all)
@@ -800,6 +805,7 @@ fn verify_agent_with(
     report
         .checks
         .push(check(Kind::PlanCertificate, None, None, result));
+    deadlines::conclude(m, index, gate, &mut report);
     // The human runs (found first) go last, after the steps they explain.
     let (runs, rest): (Vec<Check>, Vec<Check>) = report
         .checks

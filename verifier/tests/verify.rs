@@ -1141,3 +1141,189 @@ fn shared_proofs_of_translated_steps_give_the_verdicts_of_solving_each_step() {
     assert!(v.iter().any(|(k, _, p)| *k == Kind::KappaSafety && !*p));
     assert!(v.iter().any(|(k, _, p)| *k == Kind::KappaSafety && *p));
 }
+
+/// A lane of narrow cells between a wide dock and a wide goal: a human
+/// (u_max 2 against gain 5) can stall the agent in a narrow cell (it holds
+/// it 0.4 from the next centre, outside the next cell) but cannot push it
+/// out of the workspace (the controller pulls back harder at every edge).
+fn lane_mission(deadline_kappa: &str, hard: &str) -> CheckedMission {
+    let text = format!(
+        "region dock = box [0, 0] .. [3, 3];\nregion c1 = box [3, 0] .. [3.5, 3];\n\
+         region c2 = box [3.5, 0] .. [4, 3];\nregion c3 = box [4, 0] .. [4.5, 3];\n\
+         region goal = box [4.5, 0] .. [7.5, 3];\nlabel g = goal;\nlabel d = dock;\nadjacency auto;\n\
+         dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100; gain = 5; }}\n\
+         agent ag {{ dynamics p; start c1; hard: {hard}; \
+         kappa {{ margin = 0.05; epsilon = 0.05; {deadline_kappa} }} human {{ u_max = 2; }} }}\n\
+         simulation {{ dt = 0.01; horizon = 10; }}\n"
+    );
+    let c = missionc_compiler::check(&text);
+    c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+}
+
+/// Random humans: piecewise-constant inputs at full authority or less,
+/// switching at random times, and holds (cancel the controller) from a
+/// random time on.
+struct RandomHuman {
+    rng: u64,
+    next_switch: f64,
+    hold_from: f64,
+    u: [f64; 2],
+}
+
+impl RandomHuman {
+    fn new(seed: u64) -> RandomHuman {
+        let mut h = RandomHuman {
+            rng: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
+            next_switch: 0.0,
+            hold_from: f64::INFINITY,
+            u: [0.0; 2],
+        };
+        if h.uniform() < 0.5 {
+            h.hold_from = 3.0 * h.uniform();
+        }
+        h
+    }
+    fn uniform(&mut self) -> f64 {
+        self.rng ^= self.rng << 13;
+        self.rng ^= self.rng >> 7;
+        self.rng ^= self.rng << 17;
+        (self.rng >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+impl missionc_runtime::sim::Adversary for RandomHuman {
+    fn input(&mut self, v: &missionc_runtime::sim::View<'_>) -> Vec<f64> {
+        if v.t >= self.hold_from {
+            return v.u_r.iter().map(|u| -u).collect();
+        }
+        if v.t >= self.next_switch {
+            self.next_switch = v.t + 0.05 + 0.5 * self.uniform();
+            let corner = self.uniform() < 0.5;
+            for k in 0..2 {
+                let r = self.uniform();
+                self.u[k] = if corner {
+                    if r < 0.5 { -2.0 } else { 2.0 }
+                } else {
+                    4.0 * r - 2.0
+                };
+            }
+        }
+        self.u.to_vec()
+    }
+}
+
+#[test]
+fn the_deadline_aware_kappa_is_proved_where_eq_6_has_a_hold_that_misses_the_deadline() {
+    let opts = Options::default();
+    let eq6 = verify(&lane_mission("", "F[0, 3] g"), &opts, &Z3::default());
+    let deadline = |r: &AgentReport| {
+        r.checks
+            .iter()
+            .find(|c| c.kind == Kind::HardDeadlines)
+            .map(|c| c.status.clone())
+    };
+    assert!(
+        matches!(deadline(&eq6[0]), Some(Status::Run(_))),
+        "eq. 6: {:?}",
+        deadline(&eq6[0])
+    );
+    let m = lane_mission("deadline = 0.5;", "F[0, 3] g");
+    let gated = verify(&m, &opts, &Z3::default());
+    let open: Vec<_> = gated[0]
+        .checks
+        .iter()
+        .filter(|c| c.status != Status::Proved)
+        .map(|c| (c.kind, c.transition, c.status.clone()))
+        .collect();
+    assert!(open.is_empty(), "not proved: {open:?}");
+    assert_eq!(deadline(&gated[0]), Some(Status::Proved));
+    // The claim against the runtime: κ alone, random humans, none misses
+    // the deadline or breaks the hard part (the automaton accepts by 3).
+    let mut run = m.clone();
+    run.simulation.shield = false;
+    let models = missionc_runtime::sim::Models::new(&run);
+    // When the human loses its say in `c1`, by hand from docs/timing.md
+    // (A = 0, ρ = 1 − k Δt = 0.95, HUB = 0.1): `c_i -> c_{i+1}` from
+    // anywhere is n₁ + n₂ samples with 0.95^n₁ < 0.1 and 0.95^n₂ · 2.1 < 1
+    // (the hub's scaled distance to the next centre, (0.5 + 0.025) / 0.25),
+    // longer than heading there at once (0.95^n · 3 < 1); `c3 -> goal`
+    // likewise with 2.1 replaced by (1.75 + 0.025) / 1.5.
+    let rho: f64 = 0.95;
+    let fewest = |r: f64, goal: f64| (0..).find(|&n| rho.powi(n) * r < goal).unwrap() as f64;
+    let lane = (fewest(1.0, 0.1) + fewest(2.1, 1.0)) * 0.01;
+    let last = (fewest(1.0, 0.1) + fewest(1.775 / 1.5, 1.0)) * 0.01;
+    let closes = 3.0 - (2.0 * lane + last) - 0.01;
+    assert!((closes - 1.30).abs() < 1e-9, "{closes}");
+    let (mut latest, mut past): (f64, usize) = (0.0, 0);
+    for seed in 0..200 {
+        let mut h = RandomHuman::new(seed);
+        let t = missionc_runtime::sim::simulate_against(&run, &models, 0, &mut h).unwrap();
+        let tr = &t.agents[0];
+        assert!(tr.broken.is_none(), "seed {seed}: {:?}", tr.broken);
+        let c1 = RegionId(1);
+        for s in tr.samples.iter().filter(|s| s.region == Some(c1)) {
+            past += usize::from(s.t >= closes);
+            assert!(
+                s.t < closes - 1e-9 || s.kappa == 0.0,
+                "seed {seed}: kappa {} at t = {} in c1 (the say ends at {closes})",
+                s.kappa,
+                s.t
+            );
+        }
+        let done = tr.done_at.unwrap_or(f64::INFINITY);
+        assert!(done <= 3.0 + 1e-9, "seed {seed}: done at {done}");
+        latest = latest.max(done);
+    }
+    // The humans used the slack: some held the agent in `c1` until their
+    // say ended and it still finished in time.
+    assert!(latest > closes, "the latest finish is {latest}");
+    assert!(past > 0, "no run was held in c1 past {closes}");
+}
+
+#[test]
+fn outside_the_deadline_aware_kappas_premises_the_deadline_stays_unknown() {
+    let deadline = |m: &CheckedMission, opts: &Options| {
+        let r = verify(m, opts, &Z3::default());
+        r[0].checks
+            .iter()
+            .find(|c| c.kind == Kind::HardDeadlines)
+            .map(|c| c.status.clone())
+    };
+    let no_search = Options {
+        no_search: true,
+        bmc_steps: Some(2),
+        ..Options::default()
+    };
+    let gated = lane_mission("deadline = 0.5;", "F[0, 3] g");
+    // With the shield, a timed window, or another sample period: unknown,
+    // with the premise that fails.
+    let cases = [
+        (
+            gated.clone(),
+            Options {
+                with_shield: true,
+                ..no_search.clone()
+            },
+            "kappa alone",
+        ),
+        (
+            lane_mission("deadline = 0.5;", "F[0, 3] g && G[0.5, 1] !d"),
+            no_search.clone(),
+            "deadlines from 0",
+        ),
+        (
+            gated.clone(),
+            Options {
+                dt: Some(0.005),
+                ..no_search.clone()
+            },
+            "sample period",
+        ),
+    ];
+    for (m, opts, needs) in cases {
+        match deadline(&m, &opts) {
+            Some(Status::Unknown(why, _)) => assert!(why.contains(needs), "{needs}: {why}"),
+            other => panic!("{needs}: {other:?}"),
+        }
+    }
+}

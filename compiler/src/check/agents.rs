@@ -129,7 +129,11 @@ impl Checker<'_> {
         let preference = self.preference(set.get("preference"));
         let kappa_span = set.get("kappa").map(|f| f.span);
         let kappa = self
-            .block_of(set.get("kappa"), "`kappa`", &["margin", "epsilon"])
+            .block_of(
+                set.get("kappa"),
+                "`kappa`",
+                &["margin", "epsilon", "deadline"],
+            )
             .and_then(|k| {
                 let margin = self
                     .ranged(&k, "margin", |x| x >= 0.0, "non-negative")?
@@ -137,9 +141,16 @@ impl Checker<'_> {
                 let epsilon = self
                     .ranged(&k, "epsilon", |x| x > 0.0, "positive")?
                     .unwrap_or(0.02);
+                let deadline = self.ranged(
+                    &k,
+                    "deadline",
+                    |x| x > 0.0 && x.is_finite(),
+                    "positive and finite",
+                )?;
                 Some(Kappa {
                     margin,
                     epsilon,
+                    deadline,
                     span: kappa_span,
                 })
             });

@@ -64,6 +64,8 @@ pub(crate) struct Agent<'a> {
     pub state: State,
     pub tau_dc_dd: (f64, f64),
     pub plan: Vec<RegionId>,
+    /// The TAhd location after each entry of the plan.
+    pub plan_locs: Vec<LocationId>,
     /// The planned time of the plan's last entry.
     pub plan_end: f64,
     pub next: usize,
@@ -94,6 +96,13 @@ pub(crate) struct Agent<'a> {
     /// The zero-order hold at a sixteenth of `dt`, for following the path
     /// between samples (`None` when `A = 0`: the path is the chord).
     pub fine: Option<crate::dynamics::Discretised>,
+    /// The deadline-aware κ's factor this sample (1 without it).
+    pub gate: f64,
+    /// Its latest time `L`, for the plan index and location it was
+    /// computed at.
+    pub latest: Option<(usize, LocationId, f64)>,
+    /// The any-entry bound of each transition used so far.
+    pub ways: std::collections::HashMap<(RegionId, RegionId), f64>,
 }
 
 impl Agent<'_> {
@@ -174,6 +183,8 @@ impl Agent<'_> {
             Ok(p) => {
                 self.bad.0 = LocationId(u32::MAX);
                 self.plan = p.steps.iter().map(|s| s.state.region).collect();
+                self.plan_locs = p.steps.iter().map(|s| s.state.location).collect();
+                self.latest = None;
                 self.plan_end = p.steps.last().map_or(t, |s| s.time);
                 self.next = 1;
                 self.no_plan = false;

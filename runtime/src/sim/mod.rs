@@ -12,6 +12,8 @@
 //! - `motion`: one agent's step (Algorithm 3's re-plan around an occupied
 //!   region, then a wait; entering a region);
 //! - `human`: simulated humans (a script, or an operator of known `h`);
+//! - `slack`: the deadline-aware κ's factor (the slack of the pending hard
+//!   deadlines);
 //! - `shield`: κ and the shielded step that keeps the hard part and never
 //!   enters another agent's region;
 //! - `coord`: the wait-for graph, deadlocks, priorities and temporary tasks;
@@ -32,6 +34,7 @@ mod human;
 mod live;
 mod motion;
 mod shield;
+mod slack;
 mod snapshot;
 mod trace;
 mod watch;
@@ -413,6 +416,7 @@ fn new_agent<'a>(
         state: start.state,
         tau_dc_dd: (0.0, 0.0),
         plan: regions.clone(),
+        plan_locs: plan.steps.iter().map(|s| s.state.location).collect(),
         plan_end: plan.steps.last().map_or(0.0, |s| s.time),
         next: 1,
         h: a.preference.h,
@@ -462,6 +466,9 @@ fn new_agent<'a>(
         ),
         fine: (plant.a.amax() != 0.0)
             .then(|| crate::dynamics::Discretised::new(plant, sim.dt / watch::WATCH_PIECES as f64)),
+        gate: 1.0,
+        latest: None,
+        ways: std::collections::HashMap::new(),
         product,
     })
 }

@@ -54,6 +54,7 @@ pub(crate) fn step<'b>(
         });
         if a.mode == Mode::Plan {
             a.plan = vec![here];
+            a.plan_locs = vec![a.state.location];
             a.next = 1;
         }
     }
@@ -126,9 +127,11 @@ pub(crate) fn step<'b>(
             goal_region = here;
         }
     }
-    if a.u_h.amax() > 0.0 {
+    a.gate = super::slack::gate(m, a, t);
+    if a.u_h.amax() > 0.0 && a.gate > 0.0 {
         // Under a human's push the hub may be out of reach (a constant push
-        // holds the agent off the centre): head for the next region at once.
+        // holds the agent off the centre): head for the next region at once
+        // (unless the deadline-aware κ has taken the human's say).
         a.hub = true;
     }
     let goal = NominalLoop::target(m, here, goal_region, &a.x, &mut a.hub);
@@ -254,6 +257,7 @@ fn enter(m: &CheckedMission, a: &mut Agent<'_>, r: RegionId, t1: f64, kap: f64) 
         location: loc,
     };
     a.hub = false;
+    a.latest = None;
     a.trace.visited.push((r, t1));
     let done = a.trace.done;
     match &mut a.mode {

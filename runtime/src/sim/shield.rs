@@ -73,7 +73,7 @@ pub(crate) fn step(
             .iter()
             .map(|&r| box_distance(&m.regions.get(r.0 as usize), &a.x))
             .fold(f64::INFINITY, f64::min);
-        kap = kappa(d_t, agent.kappa.margin, agent.kappa.epsilon);
+        kap = kappa(d_t, agent.kappa.margin, agent.kappa.epsilon) * a.gate;
     }
     let mut x1 = a.nominal.disc.step(&a.x, &(u_r + &a.u_h * kap));
     let mut r1 = region_of(m, &x1, here, goal_region);

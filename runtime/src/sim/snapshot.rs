@@ -26,6 +26,8 @@ pub struct Snapshot {
     state: State,
     tau_dc_dd: (f64, f64),
     plan: Vec<RegionId>,
+    #[serde(default)]
+    plan_locs: Vec<LocationId>,
     plan_end: f64,
     next: usize,
     h: f64,
@@ -59,6 +61,7 @@ impl Snapshot {
             state: a.state,
             tau_dc_dd: a.tau_dc_dd,
             plan: a.plan.clone(),
+            plan_locs: a.plan_locs.clone(),
             plan_end: a.plan_end,
             next: a.next,
             h: a.h,
@@ -128,6 +131,7 @@ impl Snapshot {
             && region(&self.state.region)
             && location(&self.state.location)
             && regions(&self.plan)
+            && self.plan_locs.iter().all(location)
             && self.home.as_ref().is_none_or(region)
             && self.waiting.is_none_or(|w| agent(&w.on))
             && self.blocked_on.as_ref().is_none_or(agent)
@@ -157,6 +161,8 @@ impl Snapshot {
         a.state = self.state;
         a.tau_dc_dd = self.tau_dc_dd;
         a.plan = self.plan;
+        a.plan_locs = self.plan_locs;
+        a.latest = None;
         a.plan_end = self.plan_end;
         a.next = self.next;
         a.h = self.h;
