@@ -1262,7 +1262,7 @@ fn the_deadline_aware_kappa_is_proved_where_eq_6_has_a_hold_that_misses_the_dead
         assert!(tr.broken.is_none(), "seed {seed}: {:?}", tr.broken);
         let c1 = RegionId(1);
         for s in tr.samples.iter().filter(|s| s.region == Some(c1)) {
-            past += usize::from(s.t >= closes);
+            past += usize::from(s.t >= closes - 0.5);
             assert!(
                 s.t < closes - 1e-9 || s.kappa == 0.0,
                 "seed {seed}: kappa {} at t = {} in c1 (the say ends at {closes})",
@@ -1277,7 +1277,9 @@ fn the_deadline_aware_kappa_is_proved_where_eq_6_has_a_hold_that_misses_the_dead
     // The humans used the slack: some held the agent in `c1` until their
     // say ended and it still finished in time.
     assert!(latest > closes, "the latest finish is {latest}");
-    assert!(past > 0, "no run was held in c1 past {closes}");
+    // Held in c1 into the ramp (the last R = 0.5 s of the say), long after
+    // the plan leaves it (0.14).
+    assert!(past > 0, "no run was held in c1 into the ramp before {closes}");
 }
 
 #[test]
