@@ -564,7 +564,11 @@ pub fn transit_bound(
 /// human's push switches to): fewest `n` with `ρ_gⁿ R < 1`, `R` the largest
 /// scaled distance from a point of `s` to `c_g` in `g`'s half-widths.
 /// `None` where the analysis of [`transit_bound`] does not apply.
-pub fn direct_bound(m: &CheckedMission, lp: &NominalLoop<'_>, (s, g): (RegionId, RegionId)) -> Option<usize> {
+pub fn direct_bound(
+    m: &CheckedMission,
+    lp: &NominalLoop<'_>,
+    (s, g): (RegionId, RegionId),
+) -> Option<usize> {
     let plant = lp.ctl.plant();
     let (rs, rg) = (&m.regions.get(s.0 as usize), &m.regions.get(g.0 as usize));
     let (ws, wg) = (half_widths(rs), half_widths(rg));

@@ -312,7 +312,11 @@ fn deadline_mission(deadline_kappa: bool) -> M {
          agent ag {{ dynamics p; start g_1_2; hard: F[0, 4] goal; \
          kappa {{ margin = 0.05; epsilon = 0.05; {} }} human {{ u_max = 10; }} }}\n\
          simulation {{ dt = 0.01; horizon = 12; }}\n",
-        if deadline_kappa { "deadline = 0.4;" } else { "" }
+        if deadline_kappa {
+            "deadline = 0.4;"
+        } else {
+            ""
+        }
     ))
 }
 
@@ -360,8 +364,16 @@ fn the_deadline_aware_kappa_keeps_a_hard_deadline_every_human_here_breaks_under_
     let humans = || {
         let mut v = Vec::new();
         for from in [0.0, 0.3, 0.9, 1.7, 2.6] {
-            v.push(Human { kind: 0, from, dir: [0.0; 2] });
-            v.push(Human { kind: 1, from, dir: [0.0; 2] });
+            v.push(Human {
+                kind: 0,
+                from,
+                dir: [0.0; 2],
+            });
+            v.push(Human {
+                kind: 1,
+                from,
+                dir: [0.0; 2],
+            });
             for dir in [[-1.0, 0.0], [0.0, 1.0], [-0.7, -0.7], [0.3, -1.0]] {
                 v.push(Human { kind: 2, from, dir });
             }
@@ -406,6 +418,9 @@ fn the_deadline_aware_kappa_keeps_a_hard_deadline_every_human_here_breaks_under_
         }
     }
     // Under eq. 6 a hold from any time on stalls the agent for good.
-    assert!(missed_eq6 >= 20, "only {missed_eq6} runs missed under eq. 6");
+    assert!(
+        missed_eq6 >= 20,
+        "only {missed_eq6} runs missed under eq. 6"
+    );
     assert_eq!(runs, 60);
 }

@@ -216,6 +216,11 @@ fn the_any_entry_bound_covers_every_start_in_the_box_in_either_hub_phase() {
             }
         }
     }
-    assert!(bounded > 100 && runs > 2_000, "{bounded} bounds, {runs} runs");
-    eprintln!("{bounded} bounded transitions, {runs} runs, the longest took {tight:.3} of its bound");
+    assert!(
+        bounded > 100 && runs > 2_000,
+        "{bounded} bounds, {runs} runs"
+    );
+    eprintln!(
+        "{bounded} bounded transitions, {runs} runs, the longest took {tight:.3} of its bound"
+    );
 }

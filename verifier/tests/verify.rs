@@ -1202,7 +1202,11 @@ impl missionc_runtime::sim::Adversary for RandomHuman {
             for k in 0..2 {
                 let r = self.uniform();
                 self.u[k] = if corner {
-                    if r < 0.5 { -2.0 } else { 2.0 }
+                    if r < 0.5 {
+                        -2.0
+                    } else {
+                        2.0
+                    }
                 } else {
                     4.0 * r - 2.0
                 };
@@ -1279,7 +1283,10 @@ fn the_deadline_aware_kappa_is_proved_where_eq_6_has_a_hold_that_misses_the_dead
     assert!(latest > closes, "the latest finish is {latest}");
     // Held in c1 into the ramp (the last R = 0.5 s of the say), long after
     // the plan leaves it (0.14).
-    assert!(past > 0, "no run was held in c1 into the ramp before {closes}");
+    assert!(
+        past > 0,
+        "no run was held in c1 into the ramp before {closes}"
+    );
 }
 
 #[test]
