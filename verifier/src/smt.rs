@@ -1,5 +1,6 @@
 //! A small SMT problem language: linear real arithmetic with `ite`, Boolean
-//! structure and an optional objective. The encodings build these; a
+//! structure and an optional objective, and one nonlinear term (a product,
+//! for the exact path between samples when `A = 0`). The encodings build these; a
 //! [`Solver`](crate::solver::Solver) answers them; [`Problem::to_smtlib`]
 //! prints them as SMT-LIB 2 (deterministically, for snapshots and for
 //! running another solver by hand).
@@ -34,6 +35,10 @@ pub enum Term {
     Add(Vec<Term>),
     /// `c · t`.
     Mul(f64, Box<Term>),
+    /// `a · b`: the one nonlinear term (the exact segment of a sample for
+    /// `A = 0`, `λ (x⁺ − x)`); a problem with one is nonlinear real
+    /// arithmetic.
+    Prod(Box<Term>, Box<Term>),
 }
 
 /// Comparison operators.
@@ -122,6 +127,22 @@ impl Term {
         Term::Mul(c, Box::new(self))
     }
 
+    /// `self · other` (nonlinear).
+    pub fn product(self, other: Term) -> Term {
+        Term::Prod(Box::new(self), Box::new(other))
+    }
+
+    /// Whether the term has a product of two terms.
+    fn nonlinear(&self) -> bool {
+        match self {
+            Term::Lin(..) => false,
+            Term::Ite(f, a, b) => f.nonlinear() || a.nonlinear() || b.nonlinear(),
+            Term::Add(ts) => ts.iter().any(Term::nonlinear),
+            Term::Mul(_, t) => t.nonlinear(),
+            Term::Prod(..) => true,
+        }
+    }
+
     /// `max(self, other)`.
     pub fn max(self, other: Term) -> Term {
         Term::ite(self.clone().ge(other.clone()), self, other)
@@ -169,6 +190,7 @@ impl Term {
             Term::Ite(f, a, b) => f.finite() && a.finite() && b.finite(),
             Term::Add(ts) => ts.iter().all(Term::finite),
             Term::Mul(c, t) => c.is_finite() && t.finite(),
+            Term::Prod(a, b) => a.finite() && b.finite(),
         }
     }
 
@@ -185,6 +207,7 @@ impl Term {
             }
             Term::Add(ts) => ts.iter().map(|t| t.eval(values)).sum(),
             Term::Mul(c, t) => c * t.eval(values),
+            Term::Prod(a, b) => a.eval(values) * b.eval(values),
         }
     }
 }
@@ -247,6 +270,17 @@ impl Formula {
             Formula::And(fs) | Formula::Or(fs) => fs.iter().all(Formula::finite),
             Formula::Not(f) => f.finite(),
             Formula::Implies(a, b) | Formula::Iff(a, b) => a.finite() && b.finite(),
+        }
+    }
+
+    /// Whether a term of the formula has a product of two terms.
+    fn nonlinear(&self) -> bool {
+        match self {
+            Formula::True | Formula::False | Formula::Bool(_) => false,
+            Formula::Cmp(_, a, b) => a.nonlinear() || b.nonlinear(),
+            Formula::And(fs) | Formula::Or(fs) => fs.iter().any(Formula::nonlinear),
+            Formula::Not(f) => f.nonlinear(),
+            Formula::Implies(a, b) | Formula::Iff(a, b) => a.nonlinear() || b.nonlinear(),
         }
     }
 
@@ -349,13 +383,23 @@ impl Problem {
             }
     }
 
+    /// Whether the problem has a product of two terms (nonlinear real
+    /// arithmetic, `QF_NRA`; else linear, `QF_LRA`).
+    pub fn nonlinear(&self) -> bool {
+        self.assertions.iter().any(|(_, f)| f.nonlinear())
+    }
+
     /// The problem as an SMT-LIB 2 script.
     pub fn to_smtlib(&self) -> String {
         let mut s = String::new();
         for line in self.title.lines() {
             let _ = writeln!(s, "; {line}");
         }
-        s.push_str("(set-logic QF_LRA)\n");
+        s.push_str(if self.nonlinear() {
+            "(set-logic QF_NRA)\n"
+        } else {
+            "(set-logic QF_LRA)\n"
+        });
         for (name, sort) in &self.vars {
             let sort = match sort {
                 Sort::Real => "Real",
@@ -437,6 +481,13 @@ impl Problem {
             Term::Mul(c, t) => {
                 let _ = write!(s, "(* {} ", number(*c));
                 self.term(s, t);
+                s.push(')');
+            }
+            Term::Prod(a, b) => {
+                s.push_str("(* ");
+                self.term(s, a);
+                s.push(' ');
+                self.term(s, b);
                 s.push(')');
             }
         }

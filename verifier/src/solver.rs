@@ -127,6 +127,7 @@ impl Translation {
             Term::Add(ts) if ts.is_empty() => real_const(0.0),
             Term::Add(ts) => Real::add(&ts.iter().map(|t| self.term(t)).collect::<Vec<_>>()),
             Term::Mul(c, t) => real_const(*c) * self.term(t),
+            Term::Prod(a, b) => self.term(a) * self.term(b),
         }
     }
 

@@ -194,6 +194,7 @@ pub(crate) fn inside_any(boxes: &[Bx], x: &[f64]) -> bool {
 /// The check of one step under the shield: only the path between samples
 /// of the step it lets through can enter the forbidden set.
 fn shield_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Status {
+    let (mut tried, mut grazes) = (false, false);
     loop {
         let (p, _, _) = encode::kappa_step(s, title, Target::Any, false);
         match solver.solve(&p) {
@@ -229,25 +230,49 @@ fn shield_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Status {
                 Some(Box::new(w)),
             );
         }
-        if let Err(stop) = cut_finer(s, "with the shield, ") {
+        match segment(s, title, solver, &mut tried) {
+            Some(Answer::Unsat) => return Status::Proved,
+            Some(Answer::Sat(_)) => grazes = true,
+            _ => {}
+        }
+        if let Err(stop) = cut_finer(s, "with the shield, ", grazes) {
             return stop;
         }
     }
 }
 
+/// For `A = 0`, once per check: the exact question whether a point of the
+/// path (its chord) enters the forbidden set, asked when the enclosure
+/// meets it but no sub-sample state is found inside. Unsat proves the step;
+/// sat means the path enters by less than the sub-sample states show, and
+/// the refinement goes on looking for a witness. `None` when not asked.
+fn segment(s: &Step, title: &str, solver: &dyn Solver, tried: &mut bool) -> Option<Answer> {
+    if *tried || !s.lp.exact_chords() {
+        return None;
+    }
+    *tried = true;
+    let (p, _, _) = encode::kappa_step(s, title, Target::Segment, false);
+    Some(solver.solve(&p))
+}
+
 /// Cuts the step's samples four times finer, or, past
 /// [`encode::MAX_PATH_PIECES`], the `unknown` that ends the refinement
 /// (`prefix` starts its reason).
-fn cut_finer(s: &mut Step, prefix: &str) -> Result<(), Status> {
+fn cut_finer(s: &mut Step, prefix: &str, grazes: bool) -> Result<(), Status> {
     let pieces = s.lp.pieces() * 4;
     if pieces > encode::MAX_PATH_PIECES {
-        return Err(Status::Unknown(
+        let why = if grazes {
+            format!(
+                "{prefix}the path between samples enters the forbidden set (the exact segment meets its interior), but by less than any of its states at {} pieces per sample shows: no witness to replay",
+                s.lp.pieces()
+            )
+        } else {
             format!(
                 "{prefix}the path between samples, cut into {} pieces, may graze the forbidden set (its enclosure meets it) but no state of it enters: not decided",
                 s.lp.pieces()
-            ),
-            None,
-        ));
+            )
+        };
+        return Err(Status::Unknown(why, None));
     }
     s.lp = s.lp.refined(pieces);
     Ok(())
@@ -271,6 +296,7 @@ pub(crate) fn kappa_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Sta
     if s.shield {
         return shield_check(s, title, solver);
     }
+    let (mut tried, mut grazes) = (false, false);
     let first = loop {
         let (p, v, _) = encode::kappa_step(s, title, Target::Any, false);
         match solver.solve(&p) {
@@ -295,7 +321,12 @@ pub(crate) fn kappa_check(s: &mut Step, title: &str, solver: &dyn Solver) -> Sta
             Answer::Unknown(why) => return Status::Unknown(why, None),
             Answer::Unsat => {}
         }
-        if let Err(stop) = cut_finer(s, "") {
+        match segment(s, title, solver, &mut tried) {
+            Some(Answer::Unsat) => return Status::Proved,
+            Some(Answer::Sat(_)) => grazes = true,
+            _ => {}
+        }
+        if let Err(stop) = cut_finer(s, "", grazes) {
             return stop;
         }
     };

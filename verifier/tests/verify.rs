@@ -1336,3 +1336,174 @@ fn outside_the_deadline_aware_kappas_premises_the_deadline_stays_unknown() {
         }
     }
 }
+
+#[test]
+fn the_exact_segment_of_a_sample_is_the_segment_clipped_against_the_open_box() {
+    // For A = 0 the path of a sample is the segment from x to x⁺. With x
+    // and w fixed, the Segment problem is sat exactly when that segment
+    // meets the open forbidden box; the reference is Liang–Barsky clipping
+    // in floating point (cases within 1e-9 of touching are skipped).
+    use missionc_verifier::encode::{kappa_step, Bx, Loop, Step, Target};
+    use missionc_verifier::smt::{Formula, Term};
+    let (dt, gain) = (0.1, 10.0);
+    let kx = DMatrix::identity(2, 2) * -gain;
+    let kc = DMatrix::identity(2, 2) * gain;
+    let lp = Loop::new(
+        DMatrix::zeros(2, 2),
+        DMatrix::identity(2, 2),
+        kx,
+        kc,
+        100.0,
+        dt,
+        1,
+    );
+    let bx = |name: &str, lo: [f64; 2], hi: [f64; 2]| Bx {
+        name: name.into(),
+        lo: lo.to_vec(),
+        hi: hi.to_vec(),
+        outside: false,
+    };
+    let red = bx("red", [1.2, 0.3], [1.5, 0.55]);
+    let s = Step {
+        lp: lp.clone(),
+        from: bx("a", [0.0, 0.0], [1.0, 1.0]),
+        to: bx("b", [1.0, 0.0], [2.0, 1.0]),
+        goal: vec![1.5, 0.5],
+        source: vec![0.5, 0.5],
+        forbidden: vec![red.clone()],
+        margin: 0.0,
+        epsilon: 1e-9,
+        human: 30.0,
+        envelope: Vec::new(),
+        shield: false,
+    };
+    let mut seed = 0x1234_5678_9ABC_DEF1u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let (mut hits, mut misses) = (0, 0);
+    while hits + misses < 160 {
+        let x = [uniform(0.0, 2.0), uniform(0.0, 1.0)];
+        let clear = (0..2)
+            .map(|i| (red.lo[i] - x[i]).max(x[i] - red.hi[i]))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if clear < 1e-6 {
+            continue;
+        }
+        let w = [uniform(-25.0, 25.0), uniform(-25.0, 25.0)];
+        let next = lp.step_f64(&x, &s.goal, &w);
+        // Liang–Barsky: the λ ∈ [0, 1] strictly inside every slab.
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let mut empty = false;
+        for i in 0..2 {
+            let d = next[i] - x[i];
+            if d == 0.0 {
+                empty |= !(x[i] > red.lo[i] && x[i] < red.hi[i]);
+            } else {
+                let (a, b) = ((red.lo[i] - x[i]) / d, (red.hi[i] - x[i]) / d);
+                lo = lo.max(a.min(b));
+                hi = hi.min(a.max(b));
+            }
+        }
+        if !empty && (hi - lo).abs() < 1e-9 {
+            continue;
+        }
+        let meets = !empty && lo < hi;
+        let fixed = |target| {
+            let (mut p, v, _) = kappa_step(&s, "segment", target, false);
+            p.assert(
+                "fixed",
+                Formula::and(
+                    v.x.iter()
+                        .zip(&x)
+                        .chain(v.w.iter().zip(&w))
+                        .map(|(&var, &val)| Term::var(var).eq(Term::num(val)))
+                        .chain([Formula::Bool(v.before_hub).not()]),
+                ),
+            );
+            matches!(Z3::default().solve(&p), Answer::Sat(_))
+        };
+        let segment = fixed(Target::Segment);
+        assert_eq!(segment, meets, "x {x:?} w {w:?} next {next:?}");
+        if segment {
+            assert!(fixed(Target::Any), "the enclosure holds the segment");
+            hits += 1;
+        } else {
+            misses += 1;
+        }
+    }
+    assert!(hits > 20 && misses > 20, "{hits} hits, {misses} misses");
+}
+
+/// The nominal path from `s` heads for the centre (0, 2) of `g`; it crosses
+/// the line `y = 1` at `x = x₀ / (2 − y₀)`, inside the wall's interior
+/// exactly when `x₀ + y₀ > 2`. With `s` reaching `x = s_hi` the corner
+/// (1.5, 0.5) lies on that line: its path touches the wall's corner
+/// (1, 1) and nothing enters. The human has no say (κ = 0 within the
+/// margin), so the step is the nominal loop alone.
+fn graze_mission(s_hi: f64) -> CheckedMission {
+    let text = format!(
+        "region s = box [1, -1] .. [{s_hi}, 0.5];\nregion wall = box [1, 1] .. [2, 2];\n\
+         region g = box [-1, 1.5] .. [1, 2.5];\nadjacency explicit;\ntransition s -> g : 1.0;\n\
+         label red = wall;\nlabel green = g;\n\
+         dynamics cart {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100; gain = 4; }}\n\
+         agent rover {{ dynamics cart; start s; hard: G !red; soft: F green; outside = allowed; \
+         kappa {{ margin = 3; epsilon = 0.05; }} human {{ u_max = 0.01; }} }}\n\
+         simulation {{ dt = 0.1; horizon = 4; }}\n"
+    );
+    let c = missionc_compiler::check(&text);
+    c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+}
+
+#[test]
+fn a_path_that_touches_a_corner_between_samples_is_proved_exactly_and_one_past_it_is_not() {
+    let kappa = |m: &CheckedMission| {
+        let opts = Options {
+            no_search: true,
+            ..Options::default()
+        };
+        verify(m, &opts, &Z3::default())[0]
+            .checks
+            .iter()
+            .find(|c| c.kind == Kind::KappaSafety)
+            .map(|c| c.status.clone())
+            .unwrap()
+    };
+    // The reference, by hand (closed form above) and by dense sampling of
+    // the segments from a grid of `s`: no point inside the open wall.
+    let enters = |x0: f64, y0: f64| {
+        let (cx, cy) = (0.0, 2.0);
+        let next = (x0 + 0.4 * (cx - x0), y0 + 0.4 * (cy - y0));
+        (0..=4000).any(|i| {
+            let l = f64::from(i) / 4000.0;
+            let (x, y) = (x0 + l * (next.0 - x0), y0 + l * (next.1 - y0));
+            x > 1.0 + 1e-12 && x < 2.0 && y > 1.0 + 1e-12 && y < 2.0
+        })
+    };
+    let grid = |hi: f64| {
+        (0..=20).flat_map(move |i| {
+            (0..=20).map(move |j| {
+                (
+                    1.0 + (hi - 1.0) * f64::from(i) / 20.0,
+                    -1.0 + 1.5 * f64::from(j) / 20.0,
+                )
+            })
+        })
+    };
+    assert!(grid(1.5).all(|(x, y)| !enters(x, y)));
+    assert!(grid(1.6).any(|(x, y)| enters(x, y)));
+    assert_eq!(kappa(&graze_mission(1.5)), Status::Proved);
+    // Past the line the step breaks (not reachable from the start: a
+    // counterexample to induction, with its witness).
+    match kappa(&graze_mission(1.6)) {
+        Status::Step(w) => assert_eq!(w.enters, "wall"),
+        Status::Unknown(_, Some(w)) => {
+            assert_eq!(w.enters, "wall");
+            assert!(w.x[0] + w.x[1] > 2.0, "{w:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -72,6 +72,41 @@ pub(crate) fn path_meets(pts: &[Vec<Term>], boxes: &[Bx], closed: bool) -> Formu
     }))
 }
 
+/// Some point `p + λ (q − p)`, `λ ∈ [0, 1]`, of some piece's chord lies in
+/// a box of `boxes` (open, except the space outside every region): exact
+/// for the path itself when `A = 0`, where the path is its chords. One `λ`
+/// serves every disjunct (an existential under a disjunction). Nonlinear:
+/// `λ` times a difference of terms.
+pub(crate) fn segment_meets(p: &mut Problem, pts: &[Vec<Term>], boxes: &[Bx]) -> Formula {
+    let lambda = p.real(format!("lambda{}", p.vars().len()));
+    let l = Term::var(lambda);
+    let pieces = (0..pts.len() - 1).flat_map(|j| {
+        let (a, b) = (&pts[j], &pts[j + 1]);
+        let point: Vec<Term> = (0..a.len())
+            .map(|i| {
+                a[i].clone()
+                    .plus(l.clone().product(b[i].clone().minus(a[i].clone())))
+            })
+            .collect();
+        boxes
+            .iter()
+            .map(move |bx| {
+                let closed = bx.outside;
+                Formula::and((0..point.len()).flat_map(|i| {
+                    let (lo, hi) = (Term::num(bx.lo[i]), Term::num(bx.hi[i]));
+                    if closed {
+                        [point[i].clone().ge(lo), point[i].clone().le(hi)]
+                    } else {
+                        [point[i].clone().gt(lo), point[i].clone().lt(hi)]
+                    }
+                }))
+            })
+            .collect::<Vec<_>>()
+    });
+    let hits = Formula::or(pieces.collect::<Vec<_>>());
+    Formula::and([l.clone().ge(Term::num(0.0)), l.le(Term::num(1.0)), hits])
+}
+
 /// Some state of the path after `x` (a sub-sample or `x⁺`) lies `depth`
 /// inside a box of `boxes`: a real entry.
 pub(crate) fn path_point_in(pts: &[Vec<Term>], boxes: &[Bx], depth: f64) -> Formula {

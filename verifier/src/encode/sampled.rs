@@ -151,6 +151,12 @@ impl Loop {
         self.ad.nrows()
     }
 
+    /// Whether the path between samples is its chords (`A = 0`): a
+    /// [`Target::Segment`](super::Target::Segment) problem is then exact.
+    pub fn exact_chords(&self) -> bool {
+        self.a.iter().all(|v| *v == 0.0)
+    }
+
     /// Input dimension.
     pub fn m(&self) -> usize {
         self.bd.ncols()

@@ -96,6 +96,10 @@ pub enum Target {
     Any,
     /// A sub-sample state or `x⁺` is [`BMC_DEPTH`] inside `O`: a real entry.
     Point,
+    /// A point of a chord is inside `O` (nonlinear, [`segment_meets`]):
+    /// for `A = 0`, where the path is its chords, unsat proves exactly that
+    /// no point of the path enters.
+    Segment,
     /// A sub-sample state or `x⁺` at least `depth` inside forbidden box
     /// `i`, `x` at least `depth` clear of every forbidden box, and `depth`
     /// maximised: a counterexample that survives rounding.
@@ -157,6 +161,14 @@ pub fn kappa_step(
             );
             None
         }
+        Target::Segment => {
+            let f = segment_meets(&mut p, &pts, &s.forbidden);
+            p.assert(
+                "a point of the path (a chord) is inside the forbidden set",
+                f,
+            );
+            None
+        }
         Target::Deep(i) => {
             let d = p.real("depth");
             let b = &s.forbidden[i];
@@ -214,8 +226,9 @@ pub(crate) fn shielded(p: &mut Problem, s: &Step, v: &StepVars, pts: &[Vec<Term>
             }
         }))
     };
-    let enters = |pts: &[Vec<Term>]| match target {
+    let mut enters = |pts: &[Vec<Term>]| match target {
         Target::Any => path_meets(pts, &s.forbidden, false),
+        Target::Segment => segment_meets(p, pts, &s.forbidden),
         _ => path_point_in(pts, &s.forbidden, BMC_DEPTH),
     };
     let with_human = enters(pts);
