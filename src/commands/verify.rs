@@ -359,7 +359,15 @@ fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
                         ),
                     )
                     .label("this bound on the human's authority does not keep the hard part")
-                    .help("`--witness-out DIR` writes the input as an operator script that `simulate --script` replays"),
+                    .help(
+                        if b.broken.kind == missionc_runtime::sim::BrokenKind::Deadline
+                            && agent.kappa.deadline.is_none()
+                        {
+                            "`kappa { deadline = R; }` takes the human's say away as the deadline nears (the deadline-aware kappa, docs/SEMANTICS.md section 10); `--witness-out DIR` writes this input as an operator script that `simulate --script` replays"
+                        } else {
+                            "`--witness-out DIR` writes the input as an operator script that `simulate --script` replays"
+                        },
+                    ),
                 );
             }
             Status::Certificate { .. } => out.push(

@@ -186,6 +186,33 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
     assert!(bad.contains(&target), "{} is not forbidden", w.enters);
     // κ ∈ {0, 1} is what the runtime's κ gives at x (outside the band).
     assert!(w.kappa == 0.0 || w.kappa == 1.0, "{w:?}");
+    // Only a counterexample the verifier claims (the runtime's replay
+    // confirmed it: `runtime`) must replay here step by step, run and last
+    // step. A witness of an unknown check is the verifier's model only,
+    // which may differ from this replica (its forbidden set is the
+    // context's, κ measured to the set of the moment): it is not claimed.
+    if w.runtime.is_none() {
+        return;
+    }
+    let b = w.runtime.as_ref().unwrap();
+    assert_eq!(
+        b.region,
+        Some(target),
+        "the runtime breaks elsewhere: {b:?}"
+    );
+    assert!(
+        box_distance(&m.regions.get(target.0 as usize), &vec(&b.x)) < 1e-9,
+        "the runtime's break {b:?} is not in {}",
+        w.enters
+    );
+    let last = w.run.last().map_or(k, |s| s.plan_step);
+    if last != k {
+        // The run is still on an earlier transition (on the facet it
+        // shares with this step's source, where the runtime keeps it in its
+        // region): the witness's own step is not the one the run takes, and
+        // the runtime's replay above is what the claim rests on.
+        return;
+    }
     if w.reachable == Some(true) {
         assert!(w.kappa_exact, "the exact-κ run should exist: {w:?}");
         let mut x = center(m, rt.plan[0].0.region);
