@@ -206,6 +206,28 @@ fn huge_grids_and_numbers() {
 }
 
 #[test]
+fn durations_whose_sum_would_overflow_are_refused_at_once() {
+    let text = "region a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\n\
+                region c = box [2, 0] .. [3, 1];\nlabel g = c;\nadjacency explicit;\n\
+                transition a -> b : 1e308;\ntransition b -> c : 1e308;\n\
+                dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 1; }\n\
+                agent x { dynamics p; start a; soft: F g; }\n";
+    let t0 = std::time::Instant::now();
+    let c = check(text);
+    assert!(t0.elapsed().as_secs() < 5, "{:?}", t0.elapsed());
+    assert_well_formed(text, &c.diagnostics);
+    let codes: Vec<&str> = c.diagnostics.iter().map(|d| d.code.as_str()).collect();
+    assert_eq!(
+        codes.iter().filter(|&&c| c == "M0305").count(),
+        2,
+        "{codes:?}"
+    );
+    // At the limit itself the mission checks.
+    let c = check(&text.replace("1e308", "1e9"));
+    assert!(c.mission.is_some(), "{:?}", c.diagnostics);
+}
+
+#[test]
 fn unterminated_things_at_the_end() {
     for t in [
         "/*",

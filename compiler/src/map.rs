@@ -106,8 +106,47 @@ fn required(doc: &Yaml, key: &str) -> Result<f64, String> {
     number(doc, key)?.ok_or_else(|| format!("the map has no `{key}`"))
 }
 
+/// Deepest nesting of sequences and mappings a map YAML may have (a map
+/// server's file has one mapping and a 3-element sequence): deeper is
+/// refused before the loader's recursion could exhaust the stack.
+pub const MAX_YAML_DEPTH: usize = 16;
+
+/// Refuses, in one linear pass over the parser's events and before anything
+/// is built, what a map YAML never needs and a hostile one uses: aliases
+/// (`*name`, which the loader expands into copies: nested ones grow
+/// exponentially) and nesting deeper than [`MAX_YAML_DEPTH`].
+fn refuse_expansions(text: &str) -> Result<(), String> {
+    use yaml_rust2::parser::{Event, Parser};
+    let mut parser = Parser::new_from_str(text);
+    let mut depth = 0usize;
+    loop {
+        let (event, mark) = parser.next_token().map_err(|e| format!("not YAML: {e}"))?;
+        match event {
+            Event::StreamEnd => return Ok(()),
+            Event::Alias(_) => {
+                return Err(format!(
+                    "line {}: an alias (`*name`): a map YAML takes plain values only (an alias expands into a copy of its anchor)",
+                    mark.line()
+                ))
+            }
+            Event::SequenceStart(..) | Event::MappingStart(..) => {
+                depth += 1;
+                if depth > MAX_YAML_DEPTH {
+                    return Err(format!(
+                        "line {}: nested more than {MAX_YAML_DEPTH} deep",
+                        mark.line()
+                    ));
+                }
+            }
+            Event::SequenceEnd | Event::MappingEnd => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+}
+
 /// Reads a map's YAML description.
 pub fn parse_meta(text: &str) -> Result<Meta, String> {
+    refuse_expansions(text)?;
     let docs = YamlLoader::load_from_str(text).map_err(|e| format!("not YAML: {e}"))?;
     let doc = docs.first().ok_or("the YAML file is empty")?;
     let image = match &doc["image"] {
@@ -234,6 +273,44 @@ fn classify(v: f64, meta: &Meta) -> Class {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn aliases_and_deep_nesting_are_refused_before_anything_is_built() {
+        // The "billion laughs" of YAML: each level doubles tenfold; the
+        // loader would build 10⁹ nodes.
+        let mut bomb = String::from(
+            "a: &a [\"x\", \"x\", \"x\", \"x\", \"x\", \"x\", \"x\", \"x\", \"x\", \"x\"]\n",
+        );
+        for (i, c) in ('b'..='j').enumerate() {
+            let prev = (b'a' + i as u8) as char;
+            bomb += &format!("{c}: &{c} [*{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}, *{prev}]\n");
+        }
+        bomb += "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n";
+        let t0 = std::time::Instant::now();
+        let e = parse_meta(&bomb).unwrap_err();
+        assert!(e.contains("alias"), "{e}");
+        let deep = format!(
+            "image: m.pgm\nx: {}{}\n",
+            "[".repeat(100_000),
+            "]".repeat(100_000)
+        );
+        let e = parse_meta(&deep).unwrap_err();
+        // The scanner's own limit on flow nesting, or ours.
+        assert!(
+            e.contains("nested more than") || e.contains("recursion limit"),
+            "{e}"
+        );
+        // Block nesting, which the scanner takes: ours.
+        let block: String = (0..40)
+            .map(|i| format!("{}k{i}:\n", "  ".repeat(i)))
+            .collect();
+        let e = parse_meta(&format!("image: m.pgm\n{block}{}v: 1\n", "  ".repeat(40))).unwrap_err();
+        assert!(e.contains("nested more than"), "{e}");
+        assert!(t0.elapsed().as_secs() < 5);
+        // An anchor without an alias is harmless and still read.
+        let ok = parse_meta("image: &i m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n").unwrap();
+        assert_eq!(ok.image, "m.pgm");
+    }
 
     #[test]
     fn the_yaml_of_map_server_reads_with_its_defaults() {

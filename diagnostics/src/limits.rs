@@ -43,6 +43,11 @@ pub const MAX_SUGGESTION_SEARCHES: usize = 64;
 /// planner never enumerates them (it steps the monitors), only exports do.
 pub const MAX_TAHD_EXPORT_EDGES: usize = 200_000;
 
+/// Longest explicit transition duration, in seconds (about 32 years): a
+/// run of `MAX_REGIONS` such transitions still sums to a finite time, so no
+/// schedule, bound or cost of the planner becomes infinite.
+pub const MAX_DURATION: f64 = 1e9;
+
 /// Longest source line (in bytes) a human-readable report quotes; a
 /// diagnostic on a longer line gives its position without the snippet
 /// (quoting a megabyte line per diagnostic would print gigabytes).

@@ -10,7 +10,8 @@ use crate::model::*;
 use crate::overlap::find_overlaps;
 use crate::suggest::closest;
 use missionc_diagnostics::limits::{
-    MAX_DIMENSION, MAX_REGIONS, MAX_SUBFORMULAS, MAX_SUGGESTION_SEARCHES, MAX_TAHD_LOCATIONS,
+    MAX_DIMENSION, MAX_DURATION, MAX_REGIONS, MAX_SUBFORMULAS, MAX_SUGGESTION_SEARCHES,
+    MAX_TAHD_LOCATIONS,
 };
 use missionc_diagnostics::{Code, Diagnostic, Span};
 use missionc_grammar::ast::{
@@ -531,12 +532,19 @@ impl<'s> Checker<'s> {
                     let d = if !duration.node.is_finite() {
                         self.non_finite(duration);
                         None
-                    } else if duration.node <= 0.0 {
+                    } else if duration.node <= 0.0 || duration.node > MAX_DURATION {
                         self.push(
                             Diagnostic::new(
                                 Code::OutOfRange,
                                 duration.span,
-                                format!("a duration must be positive, found {}", duration.node),
+                                format!(
+                                    "a duration must be positive and at most {MAX_DURATION:e} s, found {}",
+                                    if duration.node.abs() >= 1e15 {
+                                        format!("{:e}", duration.node)
+                                    } else {
+                                        duration.node.to_string()
+                                    }
+                                ),
                             )
                             .help("give the time the transition takes, such as `0.05`"),
                         );
