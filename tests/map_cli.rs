@@ -67,3 +67,54 @@ fn the_map_example_plans_and_runs_from_any_directory() {
         .success()
         .stdout(predicates::str::contains("task done"));
 }
+
+#[test]
+fn hostile_map_yaml_gets_a_diagnostic_at_once() {
+    // An alias bomb, a huge origin (cells round away) and a huge
+    // resolution (cells overflow): each a map diagnostic, quickly.
+    let dir = std::env::temp_dir().join(format!("missionc-hostile-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("m.pgm"),
+        b"P2\n4 2\n255\n255 255 255 255\n255 255 255 255\n",
+    )
+    .unwrap();
+    let mut bomb = String::from("a: &a [x, x, x, x, x, x, x, x, x, x]\n");
+    for (i, c) in ('b'..='j').enumerate() {
+        let p = (b'a' + i as u8) as char;
+        bomb +=
+            &format!("{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n");
+    }
+    bomb += "image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n";
+    let cases = [
+        (bomb, "alias"),
+        (
+            "image: m.pgm\nresolution: 0.1\norigin: [1e17, 0, 0]\n".to_string(),
+            "no extent",
+        ),
+        (
+            "image: m.pgm\nresolution: 1e308\norigin: [0, 0, 0]\n".to_string(),
+            "no extent",
+        ),
+    ];
+    for (yaml, says) in cases {
+        std::fs::write(dir.join("m.yaml"), &yaml).unwrap();
+        std::fs::write(dir.join("m.mission"), "map m { file = \"m.yaml\"; }\n").unwrap();
+        let t0 = std::time::Instant::now();
+        let out = Command::cargo_bin("missionc")
+            .unwrap()
+            .args(["--message-format", "json", "check"])
+            .arg(dir.join("m.mission"))
+            .output()
+            .unwrap();
+        assert!(t0.elapsed().as_secs() < 10, "{says}: {:?}", t0.elapsed());
+        assert_eq!(out.status.code(), Some(1), "{says}");
+        // JSON diagnostics go to stderr (docs/INTERFACES.md).
+        let text = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            text.contains(says) && text.contains("M0317"),
+            "{says}: {text}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -239,6 +239,26 @@ impl Checker<'_> {
         // Cut points along each axis; the last cell ends at the image's edge.
         let ex: Vec<f64> = (0..=nx).map(|i| ox + (i as f64 * k).min(w) * res).collect();
         let ey: Vec<f64> = (0..=ny).map(|j| oy + (j as f64 * k).min(h) * res).collect();
+        // Cells arithmetic can work with: a huge origin rounds a cell away,
+        // a huge resolution makes it infinite (the boxes of `region` and
+        // `grid` are held to the same rule).
+        let thin = |e: &[f64]| e.windows(2).position(|w| !super::has_extent(w[0], w[1]));
+        if let Some((axis, i)) = thin(&ex)
+            .map(|i| (0, i))
+            .or_else(|| thin(&ey).map(|i| (1, i)))
+        {
+            let e = if axis == 0 { &ex } else { &ey };
+            return self.map_error(
+                at,
+                format!(
+                    "the cells of the map `{path}` have no extent in floating point along axis {axis}: cell {} runs from {:e} to {:e} (resolution {res:e}, origin [{ox:e}, {oy:e}])",
+                    i + 1,
+                    e[i],
+                    e[i + 1]
+                ),
+                "give the map an origin nearer 0 or a resolution that keeps the workspace finite",
+            );
+        }
         let by_block = !self.names.any_cell_taken(&name.node, &[nx, ny]);
         let block = by_block.then(|| self.push_cells(name, vec![ex.clone(), ey.clone()]));
         let mut ids = Vec::with_capacity(if by_block { 0 } else { nx * ny });
