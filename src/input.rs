@@ -3,7 +3,31 @@
 
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The files this command has read (the mission, its maps and images, its
+/// scripts): no output may be written over one of them
+/// ([`crate::output::write_atomic`] asks [`an_input`]). Reset at the start
+/// of every command ([`reset_inputs`]).
+static INPUTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Forgets the inputs of an earlier command (one process may run several:
+/// the Python package).
+pub fn reset_inputs() {
+    INPUTS.lock().unwrap_or_else(|e| e.into_inner()).clear();
+}
+
+/// The input of this command that `path` names (by path, link or inode),
+/// if any.
+pub fn an_input(path: &Path) -> Option<PathBuf> {
+    INPUTS
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .iter()
+        .find(|i| crate::output::same_file(i, path))
+        .cloned()
+}
 
 /// Why an input could not be read.
 #[derive(Debug)]
@@ -69,6 +93,10 @@ fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
         if meta.len() > limit {
             return Err(ReadError::TooLarge(meta.len()));
         }
+        INPUTS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(path.to_path_buf());
         std::fs::File::open(path)
             .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
             .map_err(|e| ReadError::Io(e.to_string()))?;

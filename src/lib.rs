@@ -30,6 +30,7 @@ pub const EXIT_USAGE: i32 = 2;
 
 /// Runs a parsed command line; returns the exit code.
 pub fn run(cli: Cli) -> i32 {
+    input::reset_inputs();
     let fmt = cli.message_format;
     shared::COLOR.store(
         cli.color.colours_stderr(),

@@ -21,11 +21,34 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     false
 }
 
+/// Whether `a` and `b` would be one file once written: [`same_file`], or,
+/// where one does not exist yet, the same name in the same (canonical)
+/// directory (`a.json` and `./a.json`).
+pub fn same_target(a: &Path, b: &Path) -> bool {
+    if same_file(a, b) {
+        return true;
+    }
+    let place = |p: &Path| {
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        Some((std::fs::canonicalize(dir).ok()?, p.file_name()?.to_owned()))
+    };
+    matches!((place(a), place(b)), (Some(x), Some(y)) if x == y)
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same directory
 /// and a rename, so a failure leaves either the old file or none, never a
 /// part. A path that is not a regular file (`/dev/stdout`, a FIFO) is
 /// written directly.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(input) = crate::input::an_input(path) {
+        return Err(std::io::Error::other(format!(
+            "it is `{}`, an input of this command; choose another output",
+            input.display()
+        )));
+    }
     let special = std::fs::metadata(path).is_ok_and(|m| !m.is_file());
     if special {
         let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
@@ -36,10 +59,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.missionc-{}.tmp", std::process::id()));
+    // A short name whatever the output's: a name near the OS's limit must
+    // still have a temporary beside it.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".missionc-{}-{n}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;

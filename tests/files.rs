@@ -110,3 +110,70 @@ fn a_full_device_is_an_error() {
         assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
 }
+
+#[test]
+fn no_output_lands_on_any_file_the_mission_names_nor_on_another_output() {
+    // The map example in a scratch directory: its YAML, its images and an
+    // operator script are inputs as much as the mission is.
+    let d = scratch("inputs");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::create_dir_all(d.join("maps")).unwrap();
+    for f in ["maps/lab.yaml", "maps/lab.pgm", "maps/lab_wet.pgm"] {
+        std::fs::copy(root.join("examples").join(f), d.join(f)).unwrap();
+    }
+    std::fs::copy(root.join("examples/map.mission"), d.join("map.mission")).unwrap();
+    let before = |f: &str| std::fs::read(d.join(f)).unwrap();
+    let kept: Vec<(&str, Vec<u8>)> = ["maps/lab.yaml", "maps/lab.pgm", "maps/lab_wet.pgm"]
+        .into_iter()
+        .map(|f| (f, before(f)))
+        .collect();
+    for (cmd, out) in [
+        (vec!["plan", "map.mission", "-o"], "maps/lab.yaml"),
+        (
+            vec!["compile", "map.mission", "--emit", "wts", "-o"],
+            "maps/lab.pgm",
+        ),
+        (
+            vec!["plan", "map.mission", "-o"],
+            "./maps/../maps/lab_wet.pgm",
+        ),
+    ] {
+        let o = missionc(&d).args(&cmd).arg(out).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{cmd:?} {out}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("an input of this command"),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    for (f, bytes) in &kept {
+        assert_eq!(&before(f), bytes, "{f} was changed");
+    }
+    // Two outputs onto one new file, named two ways.
+    let o = missionc(&d)
+        .args([
+            "simulate",
+            "m.mission",
+            "--out",
+            "a.json",
+            "--plot",
+            "./a.json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!d.join("a.json").exists());
+    // A name near the OS's limit (255 bytes) is written.
+    let long = format!("{}.txt", "n".repeat(250));
+    let o = missionc(&d)
+        .args(["compile", "m.mission", "--emit", "mitl", "-o", &long])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(d.join(&long).exists());
+}

@@ -260,3 +260,45 @@ fn the_uppaal_export_has_the_automata_locations_and_edges() {
         agents.len()
     );
 }
+
+#[test]
+fn uppaal_gets_a_system_line_for_any_mission_and_no_constant_past_32_bits() {
+    let dir = std::env::temp_dir().join(format!("missionc-uppaal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let export = |text: &str| {
+        let f = dir.join("m.mission");
+        std::fs::write(&f, text).unwrap();
+        Command::cargo_bin("missionc")
+            .unwrap()
+            .args(["compile", "--emit", "tahd", "--format", "uppaal"])
+            .arg(&f)
+            .output()
+            .unwrap()
+    };
+    // No agents: the environment alone.
+    let o = export("region a = box [0, 0] .. [1, 1];\n");
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("<system>system Env;</system>"));
+    // A bound of 10^10 fits no 32-bit constant at any scale: refused.
+    let agent = |bound: &str| {
+        format!(
+            "region a = box [0, 0] .. [1, 1];\nregion b = box [1, 0] .. [2, 1];\nlabel g = b;\nadjacency auto;\n\
+             dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; }}\n\
+             agent x {{ dynamics p; start a; soft: F[0, {bound}] g; }}\n"
+        )
+    };
+    let o = export(&agent("10000000000"));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("32-bit"));
+    assert!(o.stdout.is_empty());
+    // 2.5 at scale 10 is 25: taken, with the agent in the system line.
+    let o = export(&agent("2.5"));
+    assert_eq!(o.status.code(), Some(0));
+    let xml = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        xml.contains("<system>system tahd_x, Env;</system>"),
+        "{xml}"
+    );
+    assert!(xml.contains("25"), "{xml}");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -57,31 +57,47 @@ fn action(a: &str, aps: &mut BTreeSet<String>) -> String {
     out
 }
 
-/// The power of ten that makes every clock bound an integer (UPPAAL
-/// compares clocks with integers only), at most `10^9`.
-fn scale(automata: &[(&Tahd, Vec<Edge>)]) -> u32 {
+/// The largest constant UPPAAL takes in a clock constraint (its integers
+/// are 32-bit).
+pub const UPPAAL_MAX_CONSTANT: f64 = 2_147_483_647.0;
+
+/// The power of ten (at most `10^9`) that makes every clock bound an
+/// integer UPPAAL takes (it compares clocks with 32-bit integers only), or
+/// the first bound no such power writes exactly.
+fn scale(automata: &[(&Tahd, Vec<Edge>)]) -> Result<u32, f64> {
     let bounds: Vec<f64> = automata
         .iter()
         .flat_map(|(_, es)| es.iter().flat_map(|e| e.guard.iter().map(|c| c.bound)))
         .collect();
+    let exact = |b: f64, f: f64| {
+        let x = b * f;
+        (x - x.round()).abs() <= 1e-6 * x.abs().max(1.0) && x.abs() <= UPPAAL_MAX_CONSTANT
+    };
     (0..=9)
-        .find(|&k| {
-            let f = 10f64.powi(k);
-            bounds.iter().all(|b| {
-                let x = b * f;
-                (x - x.round()).abs() <= 1e-6 * x.abs().max(1.0) && x.abs() < 9e15
-            })
+        .find(|&k| bounds.iter().all(|&b| exact(b, 10f64.powi(k))))
+        .map(|k| k as u32)
+        .ok_or_else(|| {
+            bounds
+                .iter()
+                .copied()
+                .find(|&b| (0..=9).all(|k| !exact(b, 10f64.powi(k))))
+                .unwrap_or(bounds.iter().copied().fold(0.0, f64::max))
         })
-        .map_or(9, |k| k as u32)
 }
 
-/// The XML system of the given automata and their edges.
-pub fn tahd_uppaal(automata: &[(&Tahd, Vec<Edge>)]) -> String {
+/// The XML system of the given automata and their edges, or why UPPAAL
+/// could not take it (a clock bound no power of ten up to `10^9` writes as
+/// a 32-bit integer).
+pub fn tahd_uppaal(automata: &[(&Tahd, Vec<Edge>)]) -> Result<String, String> {
     let mut aps = BTreeSet::new();
     let mut templates = String::new();
     let mut system = Vec::new();
     let mut queries = String::new();
-    let k = scale(automata);
+    let k = scale(automata).map_err(|b| {
+        format!(
+            "the time bound {b} cannot be written as an UPPAAL clock constant: scaled by any power of ten up to 10^9 it is not an integer of at most {UPPAAL_MAX_CONSTANT} (UPPAAL's integers are 32-bit)"
+        )
+    })?;
     let factor = 10f64.powi(k as i32);
     for (t, edges) in automata {
         let name = ident("tahd_", &t.agent);
@@ -180,10 +196,12 @@ pub fn tahd_uppaal(automata: &[(&Tahd, Vec<Edge>)]) -> String {
         );
     }
     out.push_str("  </template>\n");
+    // `system Env;` alone for a mission without agents.
+    system.push("Env".to_string());
     let _ = writeln!(
         out,
-        "  <system>system {}, Env;</system>\n  <queries>\n{queries}  </queries>\n</nta>",
+        "  <system>system {};</system>\n  <queries>\n{queries}  </queries>\n</nta>",
         system.join(", ")
     );
-    out
+    Ok(out)
 }

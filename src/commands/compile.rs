@@ -244,7 +244,10 @@ pub(crate) fn tahd_output(
     if format == Format::Uppaal {
         let refs: Vec<(&Tahd, Vec<missionc_compiler::tahd::Edge>)> =
             automata.iter().map(|(t, e)| (t, e.clone())).collect();
-        return Ok(missionc_compiler::uppaal::tahd_uppaal(&refs));
+        return missionc_compiler::uppaal::tahd_uppaal(&refs).map_err(|e| {
+            crate::shared::report_error(&e);
+            EXIT_INPUT
+        });
     }
     Ok(match format {
         Format::Json if jsons.len() == 1 => format!("{:#}\n", jsons[0]),

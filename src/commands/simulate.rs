@@ -317,7 +317,7 @@ pub(crate) fn check_outputs(file: &Path, outputs: &Outputs<'_>) -> Result<(), i3
             )));
         }
         for (other, q) in &named[..i] {
-            if p == q || same_file(p, q) {
+            if p == q || crate::output::same_target(p, q) {
                 return Err(usage_error(&format!(
                     "`{other}` and `{flag}` name the same file"
                 )));
@@ -339,8 +339,14 @@ pub(crate) fn load(
         if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
             let full = file.parent().unwrap_or(Path::new(".")).join(path);
             let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
-            let parsed =
-                read_script(&full).and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            // A file the mission names is never standard input (reading it
+            // would block while stdin stays open, or take the mission's).
+            let parsed = if crate::input::is_stdin(&full) {
+                Err("standard input cannot be a script the mission names".to_string())
+            } else {
+                read_script(&full)
+            }
+            .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),
                 Err(e) => {
