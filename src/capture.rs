@@ -45,7 +45,10 @@ pub fn run_captured(args: &[String], stdin: Option<&str>) -> Captured {
     let cli = match crate::Cli::try_parse_from(argv) {
         Ok(cli) => cli,
         Err(e) => {
-            let text = e.render().to_string();
+            let mut text = e.render().to_string();
+            if e.use_stderr() && crate::wants_json(args) {
+                text = crate::usage_error_json(&text);
+            }
             return if e.use_stderr() {
                 Captured {
                     code: crate::EXIT_USAGE,

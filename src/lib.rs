@@ -28,6 +28,46 @@ pub const EXIT_INPUT: i32 = 1;
 /// Exit code: usage error (unknown flag, missing file).
 pub const EXIT_USAGE: i32 = 2;
 
+/// Whether a command line asks for JSON diagnostics (`--message-format
+/// json` or `--message-format=json` before any `--`): then even an argument
+/// the parser refuses is reported as JSON.
+pub fn wants_json<S: AsRef<str>>(args: &[S]) -> bool {
+    let args: Vec<&str> = args
+        .iter()
+        .map(AsRef::as_ref)
+        .take_while(|a| *a != "--")
+        .collect();
+    args.windows(2)
+        .any(|w| w[0] == "--message-format" && w[1] == "json")
+        || args.contains(&"--message-format=json")
+}
+
+/// The JSON lines of a usage error the argument parser found (`rendered`
+/// its own text): an `M0701` record, then the closing summary with
+/// [`EXIT_USAGE`] (docs/INTERFACES.md).
+pub fn usage_error_json(rendered: &str) -> String {
+    let message = rendered
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .trim_start_matches("error: ")
+        .to_string();
+    let record = serde_json::json!({
+        "severity": "error",
+        "code": missionc_diagnostics::Code::CommandFailed.as_str(),
+        "message": message,
+        "file": null,
+        "span": null,
+        "labels": [],
+        "help": null,
+        "rendered": rendered,
+    });
+    let summary = serde_json::json!({
+        "summary": {"errors": 1, "warnings": 0, "exit_code": EXIT_USAGE}
+    });
+    format!("{record}\n{summary}\n")
+}
+
 /// Runs a parsed command line; returns the exit code.
 pub fn run(cli: Cli) -> i32 {
     input::reset_inputs();

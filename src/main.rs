@@ -21,7 +21,12 @@ fn main() {
             } else {
                 missionc::EXIT_OK
             };
-            let _ = e.print();
+            let args: Vec<String> = std::env::args().collect();
+            if e.use_stderr() && missionc::wants_json(&args) {
+                eprint!("{}", missionc::usage_error_json(&e.render().to_string()));
+            } else {
+                let _ = e.print();
+            }
             std::process::exit(code);
         }
     };

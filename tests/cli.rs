@@ -1248,3 +1248,50 @@ fn command_errors_are_json_diagnostics_in_json_mode() {
     assert_eq!(v["severity"], "error");
     assert!(v["message"].as_str().unwrap().contains("no/such.mission"));
 }
+
+#[test]
+fn usage_errors_in_json_mode_are_json_records() {
+    for args in [
+        vec![
+            "--message-format",
+            "json",
+            "plan",
+            "examples/tour.mission",
+            "--format",
+            "yaml",
+        ],
+        vec![
+            "--message-format=json",
+            "plan",
+            "examples/tour.mission",
+            "--h",
+            "abc",
+        ],
+        vec![
+            "--message-format",
+            "json",
+            "simulate",
+            "--no-such-flag",
+            "examples/tour.mission",
+        ],
+        vec!["--message-format", "json", "no-such-command"],
+    ] {
+        let o = missionc().args(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        let lines: Vec<serde_json::Value> = err
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{args:?}: {l}: {e}")))
+            .collect();
+        assert_eq!(lines.len(), 2, "{err}");
+        assert_eq!(lines[0]["code"], "M0701");
+        assert!(!lines[0]["message"].as_str().unwrap().is_empty());
+        assert_eq!(lines[1]["summary"]["exit_code"], 2);
+    }
+    // Without JSON mode, the parser's own text.
+    let o = missionc()
+        .args(["plan", "examples/tour.mission", "--format", "yaml"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).starts_with("error: invalid value"));
+}
