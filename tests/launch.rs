@@ -449,3 +449,26 @@ fn human_input_comes_from_its_topic() {
     assert!(stderr.contains("refused a human input"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn in_json_mode_every_line_launch_prints_on_stderr_is_a_record() {
+    // The case study warns (estimated durations): each agent's warnings
+    // come through as records, and one summary closes the run.
+    let out = bin()
+        .args(["--message-format", "json", "launch"])
+        .arg(case_study())
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    let records: Vec<serde_json::Value> = err
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l}: {e}")))
+        .collect();
+    let summaries = records
+        .iter()
+        .filter(|r| r.get("summary").is_some())
+        .count();
+    assert_eq!(summaries, 1, "{err}");
+    let last = records.last().unwrap();
+    assert_eq!(last["summary"]["exit_code"], out.status.code().unwrap());
+}

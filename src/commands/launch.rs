@@ -77,12 +77,13 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 
             return EXIT_INPUT;
         }
     };
-    let code = launch(&m, file, &args, &ports, &dir);
+    let code = launch(fmt, &m, file, &args, &ports, &dir);
     let _ = std::fs::remove_dir_all(&dir);
     code
 }
 
 fn launch(
+    fmt: MessageFormat,
     m: &missionc_compiler::CheckedMission,
     file: &Path,
     args: &LaunchArgs<'_>,
@@ -98,8 +99,13 @@ fn launch(
     };
     let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
     let mut children = Vec::new();
+    let json = fmt == MessageFormat::Json;
     for (i, a) in m.agents.iter().enumerate() {
         let mut cmd = Command::new(&exe);
+        if json {
+            // The agents' diagnostics as records, passed on as they are.
+            cmd.args(["--message-format", "json"]);
+        }
         cmd.arg("agent")
             .arg(file)
             .args(["--agent", &a.name])
@@ -134,7 +140,22 @@ fn launch(
     let mut failed = false;
     let mut agents = Vec::with_capacity(m.agents.len());
     let mut end = 0.0f64;
-    let outputs: Vec<_> = children.into_iter().map(|c| c.wait_with_output()).collect();
+    // Every agent's pipe drained at once: an agent that says much would
+    // otherwise block on a full pipe while launch waits on another, which
+    // waits on it (the agents run in lockstep).
+    let outputs: Vec<std::io::Result<std::process::Output>> = std::thread::scope(|s| {
+        let waits: Vec<_> = children
+            .into_iter()
+            .map(|c| s.spawn(move || c.wait_with_output()))
+            .collect();
+        waits
+            .into_iter()
+            .map(|w| {
+                w.join()
+                    .unwrap_or_else(|_| Err(std::io::Error::other("the wait for it failed")))
+            })
+            .collect()
+    });
     let mut stats = Vec::new();
     for (i, out) in outputs.into_iter().enumerate() {
         let name = &m.agents[i].name;
@@ -142,8 +163,30 @@ fn launch(
             .as_ref()
             .map(|o| String::from_utf8_lossy(&o.stderr).into_owned())
             .unwrap_or_default();
-        // Whatever the agent said (a lost peer, a failure) goes on.
-        crate::capture::err(&stderr);
+        // Whatever the agent said (a lost peer, a failure) goes on; in JSON
+        // mode as records (its own summary line dropped: launch closes with
+        // one for the whole run), any other line wrapped into one.
+        if json {
+            for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
+                match serde_json::from_str::<serde_json::Value>(line) {
+                    Ok(v) if v.get("summary").is_some() => {}
+                    Ok(v) => {
+                        let counter = match v.get("severity").and_then(|s| s.as_str()) {
+                            Some("error") => Some(&crate::shared::ERRORS),
+                            Some("warning") => Some(&crate::shared::WARNINGS),
+                            _ => None,
+                        };
+                        if let Some(c) = counter {
+                            c.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        }
+                        crate::capture::err(&format!("{line}\n"));
+                    }
+                    Err(_) => crate::shared::report_error(&format!("agent `{name}`: {line}")),
+                }
+            }
+        } else {
+            crate::capture::err(&stderr);
+        }
         let report = std::fs::read(dir.join(format!("{i}.report")))
             .map_err(|e| e.to_string())
             .and_then(|b| decode_report(&b).map_err(|e| e.to_string()));
