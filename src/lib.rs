@@ -13,6 +13,8 @@ pub mod plot;
 pub mod render;
 mod replay;
 mod shared;
+#[cfg(feature = "net")]
+mod signals;
 
 pub use capture::{run_captured, Captured};
 pub use cli::{

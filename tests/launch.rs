@@ -472,3 +472,70 @@ fn in_json_mode_every_line_launch_prints_on_stderr_is_a_record() {
     let last = records.last().unwrap();
     assert_eq!(last["summary"]["exit_code"], out.status.code().unwrap());
 }
+
+/// The processes whose command line holds `needle` (read from /proc, so
+/// the test needs no procps).
+#[cfg(unix)]
+fn processes_with(needle: &str) -> usize {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .chars()
+                .all(|c| c.is_ascii_digit())
+        })
+        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
+        .filter(|c| String::from_utf8_lossy(c).contains(needle))
+        .count()
+}
+
+#[cfg(unix)]
+#[test]
+fn a_terminated_launch_stops_its_agents_and_leaves_no_scratch_directory() {
+    // Every message held back 30 ms: the run takes about a minute, so it
+    // is still going when the signal comes.
+    for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGINT, 130)] {
+        let mut child = bin()
+            .args(["launch", "--late", "1", "--delay-ms", "30"])
+            .arg(case_study())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pid = child.id();
+        let prefix = format!("missionc-launch-{pid}-");
+        let scratch = || {
+            std::fs::read_dir(std::env::temp_dir())
+                .unwrap()
+                .filter_map(Result::ok)
+                .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+                .count()
+        };
+        // Both agents started (their `--report` paths hold the prefix).
+        let t0 = std::time::Instant::now();
+        while processes_with(&prefix) < 2 && t0.elapsed().as_secs() < 20 {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        assert_eq!(processes_with(&prefix), 2, "two agent processes run");
+        assert_eq!(scratch(), 1, "the run has its scratch directory");
+        let t0 = std::time::Instant::now();
+        // SAFETY: a signal to the child this test started.
+        assert_eq!(unsafe { libc::kill(pid as libc::pid_t, signal) }, 0);
+        let status = child.wait().unwrap();
+        assert!(t0.elapsed().as_secs() < 10, "{:?}", t0.elapsed());
+        assert_eq!(status.code(), Some(code), "signal {signal}");
+        assert_eq!(
+            scratch(),
+            0,
+            "signal {signal}: the scratch directory is left"
+        );
+        assert_eq!(
+            processes_with(&prefix),
+            0,
+            "signal {signal}: agents outlive launch"
+        );
+    }
+}

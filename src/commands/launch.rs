@@ -98,6 +98,9 @@ fn launch(
         }
     };
     let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
+    // A SIGINT or SIGTERM stops the agents and removes the scratch
+    // directory before launch exits (130 or 143), leaving no orphans.
+    crate::signals::catch_termination();
     let mut children = Vec::new();
     let json = fmt == MessageFormat::Json;
     for (i, a) in m.agents.iter().enumerate() {
@@ -143,11 +146,30 @@ fn launch(
     // Every agent's pipe drained at once: an agent that says much would
     // otherwise block on a full pipe while launch waits on another, which
     // waits on it (the agents run in lockstep).
+    let pids: Vec<u32> = children.iter().map(std::process::Child::id).collect();
+    let left = std::sync::atomic::AtomicUsize::new(children.len());
     let outputs: Vec<std::io::Result<std::process::Output>> = std::thread::scope(|s| {
         let waits: Vec<_> = children
             .into_iter()
-            .map(|c| s.spawn(move || c.wait_with_output()))
+            .map(|c| {
+                let left = &left;
+                s.spawn(move || {
+                    let out = c.wait_with_output();
+                    left.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
+                    out
+                })
+            })
             .collect();
+        // A termination signal to launch goes on to every agent.
+        s.spawn(|| {
+            while left.load(std::sync::atomic::Ordering::SeqCst) > 0 {
+                if crate::signals::caught().is_some() {
+                    pids.iter().for_each(|&p| crate::signals::terminate(p));
+                    return;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        });
         waits
             .into_iter()
             .map(|w| {
@@ -156,6 +178,12 @@ fn launch(
             })
             .collect()
     });
+    if let Some(sig) = crate::signals::caught() {
+        crate::shared::report_error(&format!(
+            "stopped by signal {sig}: the agents were stopped and the scratch directory is removed"
+        ));
+        return 128 + sig;
+    }
     let mut stats = Vec::new();
     for (i, out) in outputs.into_iter().enumerate() {
         let name = &m.agents[i].name;
