@@ -217,6 +217,26 @@ pub fn parse_meta(text: &str) -> Result<Meta, String> {
 
 /// Decodes a PGM or PNG occupancy image by `meta`'s rules.
 pub fn decode(bytes: &[u8], meta: &Meta) -> Result<Occupancy, String> {
+    let mut budget = MAX_MISSION_PIXELS;
+    decode_within(bytes, meta, None, &mut budget)
+}
+
+/// Most pixels `check` decodes for one mission's maps and label images
+/// together: a decode takes up to 12 bytes a pixel at its peak (a 16-bit
+/// RGBA image, its 8-bit copy, the classes), so this keeps a mission with a
+/// largest map and one label image under about 1.5 GiB, and a dozen label
+/// images of a large map a diagnostic, not minutes and gigabytes.
+pub const MAX_MISSION_PIXELS: u64 = 2 * MAX_MAP_PIXELS;
+
+/// [`decode`], refusing from the header alone (before anything is
+/// decoded) an image not of `size` (when given) or with more pixels than
+/// are left in `budget`, which it then takes from.
+pub fn decode_within(
+    bytes: &[u8],
+    meta: &Meta,
+    size: Option<(usize, usize)>,
+    budget: &mut u64,
+) -> Result<Occupancy, String> {
     let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| format!("cannot read the image: {e}"))?;
@@ -234,6 +254,20 @@ pub fn decode(bytes: &[u8], meta: &Meta) -> Result<Occupancy, String> {
             "the image has {w}×{h} pixels, more than {MAX_MAP_PIXELS}"
         ));
     }
+    if let Some((ew, eh)) = size {
+        if (w as usize, h as usize) != (ew, eh) {
+            return Err(format!(
+                "the image is {w}×{h} pixels, but the map is {ew}×{eh}"
+            ));
+        }
+    }
+    let pixels = u64::from(w) * u64::from(h);
+    if pixels > *budget {
+        return Err(format!(
+            "its {pixels} pixels are more than the {budget} left of the {MAX_MISSION_PIXELS} a mission's images may have in all"
+        ));
+    }
+    *budget -= pixels;
     let img = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| format!("cannot read the image: {e}"))?
@@ -273,6 +307,31 @@ fn classify(v: f64, meta: &Meta) -> Class {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_image_of_the_wrong_size_or_past_the_pixel_budget_is_refused_from_its_header() {
+        let meta = parse_meta("image: m.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n").unwrap();
+        // A header of 4000×4000 pixels and no pixels: decoding would fail
+        // differently; the header alone decides.
+        let big = b"P5\n4000 4000\n255\n";
+        let mut budget = MAX_MISSION_PIXELS;
+        let e = decode_within(big, &meta, Some((3, 2)), &mut budget).unwrap_err();
+        assert!(e.contains("but the map is 3×2"), "{e}");
+        let mut budget = 1_000_000;
+        let e = decode_within(big, &meta, None, &mut budget).unwrap_err();
+        assert!(e.contains("more than the 1000000 left"), "{e}");
+        assert_eq!(budget, 1_000_000, "nothing taken for a refused image");
+        // A small image takes its pixels from the budget.
+        let mut budget = 100;
+        decode_within(
+            b"P2\n3 2\n255\n0 0 0\n255 255 255\n",
+            &meta,
+            Some((3, 2)),
+            &mut budget,
+        )
+        .unwrap();
+        assert_eq!(budget, 94);
+    }
 
     #[test]
     fn aliases_and_deep_nesting_are_refused_before_anything_is_built() {

@@ -160,7 +160,10 @@ impl Checker<'_> {
             );
         }
         let image_path = beside(&path, &meta.image);
-        let occupancy = match files(&image_path).and_then(|bytes| map::decode(&bytes, &meta)) {
+        let budget = &mut self.image_pixels;
+        let occupancy = match files(&image_path)
+            .and_then(|bytes| map::decode_within(&bytes, &meta, None, budget))
+        {
             Ok(o) => o,
             Err(e) => {
                 return self.map_error(
@@ -177,7 +180,9 @@ impl Checker<'_> {
             match area {
                 Area::Box(b) => boxes.push((label, b)),
                 Area::Image(p, span) => {
-                    match files(&p).and_then(|bytes| map::decode(&bytes, &meta)) {
+                    let size = Some((occupancy.width, occupancy.height));
+                    let budget = &mut self.image_pixels;
+                    match files(&p).and_then(|bytes| map::decode_within(&bytes, &meta, size, budget)) {
                         Ok(o) if (o.width, o.height) == (occupancy.width, occupancy.height) => {
                             layers.push((label, o))
                         }

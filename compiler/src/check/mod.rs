@@ -346,6 +346,9 @@ struct Checker<'s> {
     names: names::Names,
     dimension: Option<(usize, Span)>,
     region_limit_hit: bool,
+    /// Pixels the mission's map and label images may still decode
+    /// ([`crate::map::MAX_MISSION_PIXELS`] in all).
+    image_pixels: u64,
     /// The cell blocks of `grid` and `map` items declared so far.
     grids: Vec<crate::model::GridBlock>,
     /// Reads the files of `map` items (paths relative to the mission
@@ -384,6 +387,7 @@ impl<'s> Checker<'s> {
             names: names::Names::default(),
             dimension: None,
             region_limit_hit: false,
+            image_pixels: crate::map::MAX_MISSION_PIXELS,
             grids: Vec::new(),
             files: None,
         }
