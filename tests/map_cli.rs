@@ -90,10 +90,14 @@ fn hostile_map_yaml_gets_a_diagnostic_at_once() {
         (bomb, "alias"),
         (
             "image: m.pgm\nresolution: 0.1\norigin: [1e17, 0, 0]\n".to_string(),
-            "no extent",
+            "beyond",
         ),
         (
             "image: m.pgm\nresolution: 1e308\norigin: [0, 0, 0]\n".to_string(),
+            "beyond",
+        ),
+        (
+            "image: m.pgm\nresolution: 1e-6\norigin: [1e11, 0, 0]\n".to_string(),
             "no extent",
         ),
     ];

@@ -228,6 +228,23 @@ fn durations_whose_sum_would_overflow_are_refused_at_once() {
 }
 
 #[test]
+fn a_workspace_wider_than_floating_point_can_span_is_refused() {
+    // Each box is finite; together they would span 2e308 (infinite).
+    let text = "region a = box [-1e308, 0] .. [0, 1];\nregion b = box [0, 0] .. [1e308, 1];\n";
+    let c = check(text);
+    assert_well_formed(text, &c.diagnostics);
+    let far = c
+        .diagnostics
+        .iter()
+        .filter(|d| d.code.as_str() == "M0305")
+        .count();
+    assert_eq!(far, 2, "{:?}", c.diagnostics);
+    // At the limit a box is taken.
+    let c = check("region a = box [-1e12, 0] .. [1e12, 1];\n");
+    assert!(c.mission.is_some(), "{:?}", c.diagnostics);
+}
+
+#[test]
 fn unterminated_things_at_the_end() {
     for t in [
         "/*",

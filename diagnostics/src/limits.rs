@@ -43,6 +43,11 @@ pub const MAX_SUGGESTION_SEARCHES: usize = 64;
 /// planner never enumerates them (it steps the monitors), only exports do.
 pub const MAX_TAHD_EXPORT_EDGES: usize = 200_000;
 
+/// Largest coordinate of a box, in metres (a million kilometres): the
+/// workspace's extent, the distances κ measures and the plot's span stay
+/// finite and keep about 1e-4 m of precision.
+pub const MAX_COORDINATE: f64 = 1e12;
+
 /// Longest explicit transition duration, in seconds (about 32 years): a
 /// run of `MAX_REGIONS` such transitions still sums to a finite time, so no
 /// schedule, bound or cost of the planner becomes infinite.

@@ -247,6 +247,16 @@ impl Checker<'_> {
         // Cells arithmetic can work with: a huge origin rounds a cell away,
         // a huge resolution makes it infinite (the boxes of `region` and
         // `grid` are held to the same rule).
+        let far = ex.iter().chain(&ey).find(|c| c.abs() > MAX_COORDINATE);
+        if let Some(c) = far {
+            return self.map_error(
+                at,
+                format!(
+                    "the map `{path}` reaches coordinate {c:e}, beyond ±{MAX_COORDINATE:e} (resolution {res:e}, origin [{ox:e}, {oy:e}])"
+                ),
+                "give the map an origin nearer 0 or a resolution that keeps the workspace finite",
+            );
+        }
         let thin = |e: &[f64]| e.windows(2).position(|w| !super::has_extent(w[0], w[1]));
         if let Some((axis, i)) = thin(&ex)
             .map(|i| (0, i))

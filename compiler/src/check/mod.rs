@@ -10,8 +10,8 @@ use crate::model::*;
 use crate::overlap::find_overlaps;
 use crate::suggest::closest;
 use missionc_diagnostics::limits::{
-    MAX_DIMENSION, MAX_DURATION, MAX_REGIONS, MAX_SUBFORMULAS, MAX_SUGGESTION_SEARCHES,
-    MAX_TAHD_LOCATIONS,
+    MAX_COORDINATE, MAX_DIMENSION, MAX_DURATION, MAX_REGIONS, MAX_SUBFORMULAS,
+    MAX_SUGGESTION_SEARCHES, MAX_TAHD_LOCATIONS,
 };
 use missionc_diagnostics::{Code, Diagnostic, Span};
 use missionc_grammar::ast::{

@@ -82,6 +82,19 @@ impl Checker<'_> {
             if !c.node.is_finite() {
                 self.non_finite(c);
                 ok = false;
+            } else if c.node.abs() > MAX_COORDINATE {
+                self.push(
+                    Diagnostic::new(
+                        Code::OutOfRange,
+                        c.span,
+                        format!(
+                            "coordinate {:e} is beyond ±{MAX_COORDINATE:e}, the largest a box may have",
+                            c.node
+                        ),
+                    )
+                    .help("give the workspace in metres near the origin"),
+                );
+                ok = false;
             }
         }
         if !ok {
