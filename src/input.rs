@@ -12,10 +12,20 @@ use std::sync::Mutex;
 /// of every command ([`reset_inputs`]).
 static INPUTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
+/// What this command read from standard input, for a command that hands
+/// it on (`launch -` gives every agent the same mission text).
+static STDIN_TEXT: Mutex<Option<Vec<u8>>> = Mutex::new(None);
+
+/// The bytes this command read from standard input, if it did.
+pub fn stdin_text() -> Option<Vec<u8>> {
+    STDIN_TEXT.lock().unwrap_or_else(|e| e.into_inner()).clone()
+}
+
 /// Forgets the inputs of an earlier command (one process may run several:
 /// the Python package).
 pub fn reset_inputs() {
     INPUTS.lock().unwrap_or_else(|e| e.into_inner()).clear();
+    *STDIN_TEXT.lock().unwrap_or_else(|e| e.into_inner()) = None;
 }
 
 /// The input of this command that `path` names (by path, link or inode),
@@ -80,6 +90,9 @@ fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
             .take(limit + 1)
             .read_to_end(&mut bytes)
             .map_err(|e| ReadError::Io(e.to_string()))?;
+        if bytes.len() as u64 <= limit {
+            *STDIN_TEXT.lock().unwrap_or_else(|e| e.into_inner()) = Some(bytes.clone());
+        }
     } else {
         let meta = std::fs::metadata(path).map_err(|e| ReadError::Io(e.to_string()))?;
         if meta.is_dir() {

@@ -539,3 +539,37 @@ fn a_terminated_launch_stops_its_agents_and_leaves_no_scratch_directory() {
         );
     }
 }
+
+#[test]
+fn launch_from_standard_input_gives_every_agent_the_mission() {
+    // The shared clock repeats `simulate`: the run from `-` is the run
+    // from the file.
+    let text = std::fs::read_to_string(case_study()).unwrap();
+    let from_file = bin()
+        .args(["launch", "--format", "json"])
+        .arg(case_study())
+        .output()
+        .unwrap();
+    let mut child = bin()
+        .args(["launch", "--format", "json", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().unwrap();
+        stdin.write_all(text.as_bytes()).unwrap();
+    }
+    let from_stdin = child.wait_with_output().unwrap();
+    assert_eq!(
+        from_stdin.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&from_stdin.stderr)
+    );
+    let json = |b: &[u8]| -> serde_json::Value { serde_json::from_slice(b).unwrap() };
+    let (a, b) = (json(&from_file.stdout), json(&from_stdin.stdout));
+    assert_eq!(a["agents"], b["agents"]);
+}

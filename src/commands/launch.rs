@@ -103,6 +103,11 @@ fn launch(
     crate::signals::catch_termination();
     let mut children = Vec::new();
     let json = fmt == MessageFormat::Json;
+    // `launch -`: the mission was read from standard input once; every
+    // agent (given `-` too) gets the same text on its own.
+    let stdin_text = crate::input::is_stdin(file)
+        .then(crate::input::stdin_text)
+        .flatten();
     for (i, a) in m.agents.iter().enumerate() {
         let mut cmd = Command::new(&exe);
         if json {
@@ -120,7 +125,11 @@ fn launch(
             .args(["--clock", args.clock.name()])
             .arg("--report")
             .arg(dir.join(format!("{i}.report")))
-            .stdin(Stdio::null())
+            .stdin(if stdin_text.is_some() {
+                Stdio::piped()
+            } else {
+                Stdio::null()
+            })
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
         for (j, &p) in ports.iter().enumerate() {
@@ -129,7 +138,18 @@ fn launch(
             }
         }
         match cmd.spawn() {
-            Ok(c) => children.push(c),
+            Ok(mut c) => {
+                if let (Some(text), Some(mut pipe)) = (&stdin_text, c.stdin.take()) {
+                    // Written from a thread and closed: an agent reads all of
+                    // it before it starts, so the pipe never holds launch up.
+                    let text = text.clone();
+                    std::thread::spawn(move || {
+                        use std::io::Write;
+                        let _ = pipe.write_all(&text);
+                    });
+                }
+                children.push(c);
+            }
             Err(e) => {
                 for mut c in children {
                     let _ = c.kill();
