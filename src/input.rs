@@ -66,14 +66,22 @@ pub fn read_bounded(path: &Path) -> Result<Vec<u8>, ReadError> {
 /// PGM of the largest map image (`MAX_MAP_PIXELS`).
 pub const MAX_MAP_FILE_BYTES: u64 = 128 << 20;
 
+/// The path of a file a mission names, `rel` relative to the mission
+/// file's directory `base`: never standard input (reading it would block
+/// while stdin stays open, or take the mission's own text).
+pub fn named(base: &Path, rel: &str) -> Result<PathBuf, String> {
+    let path = base.join(rel);
+    if is_stdin(&path) {
+        return Err("a file the mission names cannot be standard input".into());
+    }
+    Ok(path)
+}
+
 /// A file a mission names, `rel` relative to the mission file's directory
 /// `base` (absolute paths as they are): a regular file of at most
 /// [`MAX_MAP_FILE_BYTES`], or why not.
 pub fn read_named(base: &Path, rel: &str) -> Result<Vec<u8>, String> {
-    let path = base.join(rel);
-    if is_stdin(&path) {
-        return Err("standard input is the mission".into());
-    }
+    let path = named(base, rel)?;
     read_limited(&path, MAX_MAP_FILE_BYTES).map_err(|e| match e {
         ReadError::Io(e) => e,
         ReadError::NotAFile(what) => format!("it is {what}"),

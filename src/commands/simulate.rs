@@ -337,16 +337,12 @@ pub(crate) fn load(
     let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
     for op in &m.operators {
         if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
-            let full = file.parent().unwrap_or(Path::new(".")).join(path);
+            let base = file.parent().unwrap_or(Path::new("."));
+            let full = base.join(path);
             let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
-            // A file the mission names is never standard input (reading it
-            // would block while stdin stays open, or take the mission's).
-            let parsed = if crate::input::is_stdin(&full) {
-                Err("standard input cannot be a script the mission names".to_string())
-            } else {
-                read_script(&full)
-            }
-            .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            let parsed = crate::input::named(base, path)
+                .and_then(|p| read_script(&p))
+                .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),
                 Err(e) => {

@@ -247,11 +247,7 @@ impl Agent<'_> {
         let tahd = self.product.tahd;
         let (mut hard, mut soft) = (f64::INFINITY, f64::INFINITY);
         for (mo, e) in tahd.monitors.iter().zip(tahd.eval(self.state.location)) {
-            let deadline = matches!(mo.sub.form, Form::Eventually(_) | Form::Until(..))
-                && mo.sub.b.is_finite()
-                && mo.sub.b >= t
-                && *e == missionc_compiler::tahd::Eval::Unc;
-            if deadline {
+            if pending_deadline(mo, *e, t) {
                 let slot = if mo.sub.part == Part::Hard {
                     &mut hard
                 } else {
@@ -309,6 +305,19 @@ impl Agent<'_> {
         }
         u32::MAX
     }
+}
+
+/// Whether monitor `mo`, evaluated `e`, is a deadline pending at `t`: an
+/// `F` or `U` with a finite bound not passed yet and not yet satisfied.
+pub(crate) fn pending_deadline(
+    mo: &missionc_compiler::tahd::Monitor,
+    e: missionc_compiler::tahd::Eval,
+    t: f64,
+) -> bool {
+    matches!(mo.sub.form, Form::Eventually(_) | Form::Until(..))
+        && mo.sub.b.is_finite()
+        && mo.sub.b >= t
+        && e == missionc_compiler::tahd::Eval::Unc
 }
 
 /// The finite bounds `a`, `b` of every subformula, sorted and deduplicated.

@@ -5,8 +5,8 @@
 //! deadline along the plan. A human can then hold or push the agent only
 //! while it can still make up for it, and has no say from `L − Δt` on.
 
-use super::agent::{Agent, Mode};
-use missionc_compiler::mitl::{Form, Part};
+use super::agent::{pending_deadline, Agent, Mode};
+use missionc_compiler::mitl::Part;
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_compiler::tahd::Eval;
 use missionc_compiler::timing::any_entry_bound;
@@ -50,12 +50,7 @@ pub(crate) fn latest(m: &CheckedMission, a: &mut Agent<'_>, t: f64) -> f64 {
     let evals = tahd.eval(a.state.location).to_vec();
     let mut l = f64::INFINITY;
     for (i, (mo, e)) in tahd.monitors.iter().zip(evals).enumerate() {
-        let pending = mo.sub.part == Part::Hard
-            && matches!(mo.sub.form, Form::Eventually(_) | Form::Until(..))
-            && mo.sub.b.is_finite()
-            && mo.sub.b >= t
-            && e == Eval::Unc;
-        if !pending {
+        if mo.sub.part != Part::Hard || !pending_deadline(mo, e, t) {
             continue;
         }
         let mut rest = 0.0;
