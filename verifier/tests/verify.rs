@@ -195,15 +195,18 @@ fn replay(m: &CheckedMission, rt: &Runtime<'_>, k: usize, w: &StepWitness) {
         return;
     }
     let b = w.runtime.as_ref().unwrap();
-    assert_eq!(
-        b.region,
-        Some(target),
-        "the runtime breaks elsewhere: {b:?}"
+    // The runtime enters a forbidden region there: the witness's own, or,
+    // at a corner or facet it shares with another forbidden box, that one.
+    let entered = b
+        .region
+        .unwrap_or_else(|| panic!("the runtime does not enter: {b:?}"));
+    assert!(
+        entered == target || bad.contains(&entered),
+        "the runtime enters {entered:?}, not a forbidden region: {b:?}"
     );
     assert!(
-        box_distance(&m.regions.get(target.0 as usize), &vec(&b.x)) < 1e-9,
-        "the runtime's break {b:?} is not in {}",
-        w.enters
+        box_distance(&m.regions.get(entered.0 as usize), &vec(&b.x)) < 1e-9,
+        "the runtime's break {b:?} is not in the region it names"
     );
     let last = w.run.last().map_or(k, |s| s.plan_step);
     if last != k {
