@@ -16,6 +16,11 @@ pub struct Cli {
     /// is set, or anything when `CLICOLOR_FORCE` or `FORCE_COLOR` is.
     #[arg(long, global = true, value_enum, default_value_t = ColorArg::Auto)]
     pub color: ColorArg,
+    /// The file-access root: every file a mission names (maps, images,
+    /// operator scripts) must lie inside it; default: the mission file's
+    /// directory. A path that leaves it is M0318.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub root: Option<PathBuf>,
     /// The command.
     #[command(subcommand)]
     pub command: Command,

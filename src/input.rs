@@ -1,6 +1,7 @@
 //! Reading inputs safely: regular files or standard input only (a FIFO would
 //! block, `/dev/zero` would never end), and never more than the limit.
 
+use missionc_compiler::{FileError, Root};
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -11,6 +12,49 @@ use std::sync::Mutex;
 /// ([`crate::output::write_atomic`] asks [`an_input`]). Reset at the start
 /// of every command ([`reset_inputs`]).
 static INPUTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The file-access root `--root` gave this command, if it did (else each
+/// mission's own directory, [`root_for`]). Set by [`set_root`] at the start
+/// of every command.
+static ROOT: Mutex<Option<PathBuf>> = Mutex::new(None);
+
+/// Sets this command's `--root` (`None`: each mission's own directory).
+pub fn set_root(dir: Option<PathBuf>) {
+    *ROOT.lock().unwrap_or_else(|e| e.into_inner()) = dir;
+}
+
+/// This command's `--root`, if given (`launch` hands it to its agents).
+pub fn given_root() -> Option<PathBuf> {
+    ROOT.lock().unwrap_or_else(|e| e.into_inner()).clone()
+}
+
+/// The file-access root of the mission read from `mission`: `--root`, else
+/// the mission file's directory (the working directory for standard input).
+pub fn root_for(mission: &Path) -> Root {
+    if let Some(dir) = given_root() {
+        let shown = format!("`{}` (--root)", dir.display());
+        return Root::new(&dir, shown);
+    }
+    if is_stdin(mission) {
+        return Root::new(
+            Path::new("."),
+            "the working directory (the mission is read from standard input)",
+        );
+    }
+    Root::new(&mission_dir(mission), "the mission file's directory")
+}
+
+/// The directory the files a mission names are relative to: the mission
+/// file's, or the working directory for standard input.
+pub fn mission_dir(mission: &Path) -> PathBuf {
+    if is_stdin(mission) {
+        return PathBuf::from(".");
+    }
+    match mission.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
 
 /// What this command read from standard input, for a command that hands
 /// it on (`launch -` gives every agent the same mission text).
@@ -67,25 +111,28 @@ pub fn read_bounded(path: &Path) -> Result<Vec<u8>, ReadError> {
 pub const MAX_MAP_FILE_BYTES: u64 = 128 << 20;
 
 /// The path of a file a mission names, `rel` relative to the mission
-/// file's directory `base`: never standard input (reading it would block
-/// while stdin stays open, or take the mission's own text).
-pub fn named(base: &Path, rel: &str) -> Result<PathBuf, String> {
-    let path = base.join(rel);
-    if is_stdin(&path) {
-        return Err("a file the mission names cannot be standard input".into());
+/// file's directory `base`: inside `root`, and never standard input
+/// (reading it would block while stdin stays open, or take the mission's
+/// own text).
+pub fn named(root: &Root, base: &Path, rel: &str) -> Result<PathBuf, FileError> {
+    if is_stdin(Path::new(rel)) || is_stdin(&base.join(rel)) {
+        return Err(FileError::Unreadable(
+            "a file the mission names cannot be standard input".into(),
+        ));
     }
-    Ok(path)
+    root.resolve(base, rel)
 }
 
-/// A file a mission names, `rel` relative to the mission file's directory
-/// `base` (absolute paths as they are): a regular file of at most
+/// A file a mission names ([`named`]): a regular file of at most
 /// [`MAX_MAP_FILE_BYTES`], or why not.
-pub fn read_named(base: &Path, rel: &str) -> Result<Vec<u8>, String> {
-    let path = named(base, rel)?;
-    read_limited(&path, MAX_MAP_FILE_BYTES).map_err(|e| match e {
-        ReadError::Io(e) => e,
-        ReadError::NotAFile(what) => format!("it is {what}"),
-        ReadError::TooLarge(n) => format!("{n} bytes, more than {MAX_MAP_FILE_BYTES}"),
+pub fn read_named(root: &Root, base: &Path, rel: &str) -> Result<Vec<u8>, FileError> {
+    let path = named(root, base, rel)?;
+    read_limited(&path, MAX_MAP_FILE_BYTES).map_err(|e| {
+        FileError::Unreadable(match e {
+            ReadError::Io(e) => e,
+            ReadError::NotAFile(what) => format!("it is {what}"),
+            ReadError::TooLarge(n) => format!("{n} bytes, more than {MAX_MAP_FILE_BYTES}"),
+        })
     })
 }
 

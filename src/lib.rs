@@ -73,6 +73,7 @@ pub fn usage_error_json(rendered: &str) -> String {
 /// Runs a parsed command line; returns the exit code.
 pub fn run(cli: Cli) -> i32 {
     input::reset_inputs();
+    input::set_root(cli.root.clone());
     let fmt = cli.message_format;
     shared::COLOR.store(
         cli.color.colours_stderr(),

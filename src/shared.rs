@@ -179,13 +179,9 @@ pub(crate) fn load_with_cache(
         return Err(EXIT_INPUT);
     }
     // A mission's maps are read relative to its file (to the working
-    // directory for standard input).
-    let base = if input::is_stdin(path) {
-        std::path::PathBuf::from(".")
-    } else {
-        path.parent().map_or_else(|| ".".into(), Path::to_path_buf)
-    };
-    let files = move |rel: &str| input::read_named(&base, rel);
+    // directory for standard input), inside its file-access root.
+    let (base, root) = (input::mission_dir(path), input::root_for(path));
+    let files = move |rel: &str| input::read_named(&root, &base, rel);
     let checked = missionc_compiler::check_cached_files(&src.text, options, cache, Some(&files));
     print_diagnostics(fmt, &src, &checked.diagnostics);
     Ok((src, checked))

@@ -1137,8 +1137,15 @@ fn simulate_never_writes_over_its_input_and_refuses_special_scripts() {
         format!("{text}operator r {{ script \"/dev/zero\"; }}\n"),
     )
     .unwrap();
+    // Outside the mission's directory, it is not even looked at...
     let a = missionc()
         .args(["simulate", scripted.to_str().unwrap()])
+        .assert()
+        .code(1);
+    assert!(stderr(&a).contains("M0318"), "{}", stderr(&a));
+    // ...and inside a root that holds it, refused as a device.
+    let a = missionc()
+        .args(["--root", "/", "simulate", scripted.to_str().unwrap()])
         .assert()
         .code(1);
     assert!(stderr(&a).contains("not a regular file"), "{}", stderr(&a));

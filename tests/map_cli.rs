@@ -122,3 +122,89 @@ fn hostile_map_yaml_gets_a_diagnostic_at_once() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Runs `missionc ARGS` with JSON diagnostics: exit code, stderr.
+fn json_run(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
+    let out = Command::cargo_bin("missionc")
+        .unwrap()
+        .args(["--message-format", "json"])
+        .args(args)
+        .output()
+        .unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// The JSON records on stderr with code `code`.
+fn records(stderr: &str, code: &str) -> Vec<serde_json::Value> {
+    stderr
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|r| r["code"] == code)
+        .collect()
+}
+
+#[test]
+fn files_a_mission_names_stay_inside_its_root() {
+    // tmp/site/m.mission; tmp/maps/lab.yaml and its image; tmp/secret.csv.
+    let top = std::env::temp_dir().join(format!("missionc-root-{}", std::process::id()));
+    let (site, maps) = (top.join("site"), top.join("maps"));
+    std::fs::create_dir_all(&site).unwrap();
+    std::fs::create_dir_all(&maps).unwrap();
+    let pgm = b"P2\n2 2\n255\n255 255\n255 255\n";
+    std::fs::write(maps.join("lab.pgm"), pgm).unwrap();
+    let yaml = "image: lab.pgm\nresolution: 1\norigin: [0, 0, 0]\n";
+    std::fs::write(maps.join("lab.yaml"), yaml).unwrap();
+    std::fs::write(top.join("secret.csv"), "t,u0,u1\n0,1,1\n").unwrap();
+    let mission = site.join("m.mission");
+    let m = mission.as_os_str();
+    let outside_yaml = maps.join("lab.yaml");
+    // A YAML inside the root whose image lies outside it; a link inside
+    // the root to the YAML outside it.
+    std::fs::write(
+        site.join("near.yaml"),
+        "image: ../maps/lab.pgm\nresolution: 1\norigin: [0, 0, 0]\n",
+    )
+    .unwrap();
+    let _ = std::fs::remove_file(site.join("link.yaml"));
+    std::os::unix::fs::symlink(&outside_yaml, site.join("link.yaml")).unwrap();
+    // (Its image is read beside the link, as map_server does.)
+    let _ = std::fs::remove_file(site.join("lab.pgm"));
+    std::os::unix::fs::symlink(maps.join("lab.pgm"), site.join("lab.pgm")).unwrap();
+    let agent = "agent r { dynamics p; start m_1_1; hard: true; soft: F m_2_2; }\n\
+                 dynamics p { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 2; }\n\
+                 simulation { dt = 0.01; horizon = 5; }\n";
+    for (file, says) in [
+        ("../maps/lab.yaml", "lies outside"),
+        (outside_yaml.to_str().unwrap(), "lies outside"),
+        ("link.yaml", "is a link"),
+        ("near.yaml", "lies outside"),
+        ("sub/../../maps/lab.yaml", "lies outside"),
+    ] {
+        let text = format!("map m {{ file = \"{file}\"; }}\n{agent}");
+        std::fs::write(&mission, &text).unwrap();
+        let (code, err) = json_run(&["check".as_ref(), m]);
+        assert_eq!(code, Some(1), "{file}: {err}");
+        let found = records(&err, "M0318");
+        assert_eq!(found.len(), 1, "{file}: {err}");
+        assert!(found[0]["message"].as_str().unwrap().contains(says), "{err}");
+        // On the path's string.
+        let at = found[0]["span"]["offset"].as_u64().unwrap() as usize;
+        assert_eq!(&text[at..at + file.len() + 2], format!("\"{file}\""));
+        // `--root` the parent: read, and the mission checks.
+        let (code, err) = json_run(&["--root".as_ref(), top.as_os_str(), "check".as_ref(), m]);
+        assert_eq!(code, Some(0), "{file}: {err}");
+    }
+    // An operator script outside the root: refused on its string before a
+    // byte is read; inside a wider root it replays.
+    let text = format!(
+        "map m {{ file = \"../maps/lab.yaml\"; }}\n{agent}operator r {{ script \"../secret.csv\"; }}\n"
+    );
+    std::fs::write(&mission, &text).unwrap();
+    let (code, err) = json_run(&["--root".as_ref(), maps.as_os_str(), "simulate".as_ref(), m]);
+    assert_eq!(code, Some(1), "{err}");
+    assert_eq!(records(&err, "M0318").len(), 1, "{err}");
+    let (code, err) = json_run(&["--root".as_ref(), top.as_os_str(), "simulate".as_ref(), m]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(records(&err, "M0318").is_empty(), "{err}");
+    std::fs::remove_dir_all(&top).unwrap();
+}

@@ -61,7 +61,9 @@ fn main() {
         let files = move |rel: &str| match rel {
             "map.pgm" => Ok(pgm.clone()),
             "map.yaml" => Ok(yaml.clone().into_bytes()),
-            other => Err(format!("no file {other}")),
+            other => Err(missionc_compiler::FileError::Unreadable(format!(
+                "no file {other}"
+            ))),
         };
         let files: missionc_compiler::check::Files<'_> = &files;
         let mut load = f64::INFINITY;

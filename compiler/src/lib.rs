@@ -3,8 +3,12 @@
 //! the printers of every artefact ([`emit`]).
 //!
 //! The compiler is pure: it takes text and returns values and diagnostics.
-//! Only the `missionc` binary reads files and chooses exit codes.
+//! Only the `missionc` binary reads files and chooses exit codes; the
+//! one rule of *where* they may be read, the file-access root ([`access`]),
+//! lives here so that the binary and the language server share it (it looks
+//! up links, and reads nothing).
 
+pub mod access;
 pub mod cancel;
 pub mod check;
 pub mod emit;
@@ -27,4 +31,5 @@ pub use check::{
     check, check_cached, check_cached_files, check_language, check_models, check_models_cached,
     check_parsed, check_parsed_files, check_with, Checked, Files, ModelCache, Options,
 };
+pub use access::{FileError, Root};
 pub use model::CheckedMission;

@@ -240,8 +240,19 @@ pub fn decode_within(
     let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| format!("cannot read the image: {e}"))?;
-    if reader.format().is_none() {
-        return Err("the image is neither PGM (P2/P5) nor PNG".into());
+    // The `pnm` decoder also reads PBM (P1/P4), PPM (P3/P6) and PAM (P7);
+    // maps are grey levels, as map_server's PGM and PNG.
+    let pgm = bytes.starts_with(b"P2") || bytes.starts_with(b"P5");
+    match reader.format() {
+        Some(image::ImageFormat::Png) => {}
+        Some(image::ImageFormat::Pnm) if pgm => {}
+        Some(image::ImageFormat::Pnm) => {
+            let magic = String::from_utf8_lossy(&bytes[..2.min(bytes.len())]).into_owned();
+            return Err(format!(
+                "the image is a portable bitmap of kind `{magic}`, not PGM (P2/P5) or PNG"
+            ));
+        }
+        _ => return Err("the image is neither PGM (P2/P5) nor PNG".into()),
     }
     let (w, h) = reader
         .into_dimensions()
@@ -434,5 +445,20 @@ mod tests {
         assert_eq!(o.block(1, 0, 2), Class::Occupied);
         assert!(decode(b"P5\n3 2\n255\n", &meta).is_err());
         assert!(decode(b"GIF89a", &meta).is_err());
+    }
+
+    #[test]
+    fn only_grey_portable_maps_are_read() {
+        let meta = parse_meta("image: a\nresolution: 1\norigin: [0, 0, 0]\n").unwrap();
+        assert!(decode(b"P2\n2 1\n255\n0 255\n", &meta).is_ok());
+        // The same pixels as a colour image (P3, P6) and a bitmap (P1).
+        for ppm in [
+            b"P3\n2 1\n255\n0 0 0 255 255 255\n".to_vec(),
+            [b"P6\n2 1\n255\n".to_vec(), vec![0, 0, 0, 255, 255, 255]].concat(),
+            b"P1\n2 1\n1 0\n".to_vec(),
+        ] {
+            let e = decode(&ppm, &meta).unwrap_err();
+            assert!(e.contains("not PGM"), "{e}");
+        }
     }
 }

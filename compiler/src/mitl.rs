@@ -209,10 +209,13 @@ pub struct Spec {
     pub span: Option<Span>,
 }
 
-/// Formats a number the way the language writes it.
+/// Formats a number the way the language writes it (`1e307`, not its 308
+/// digits, from 10¹⁶ on).
 pub fn num(x: f64) -> String {
     if x == f64::INFINITY {
         "inf".into()
+    } else if x.abs() >= 1e16 {
+        format!("{x:e}")
     } else {
         format!("{x}")
     }

@@ -261,8 +261,9 @@ pub struct Agent {
 pub enum OperatorKind {
     /// A human who wants this h.
     TrueH(f64),
-    /// Replays this CSV file (path as written, relative to the mission).
-    Script(String),
+    /// Replays this CSV file (path as written, relative to the mission),
+    /// named at this span (the string).
+    Script(String, Span),
 }
 
 /// A simulated human steering an agent.

@@ -46,7 +46,12 @@ simulation {{ dt = 0.01; horizon = 40; }}
 }
 
 fn check(text: &str, files: &HashMap<&str, Vec<u8>>) -> Checked {
-    let load = |p: &str| files.get(p).cloned().ok_or_else(|| format!("no file {p}"));
+    let load = |p: &str| {
+        files
+            .get(p)
+            .cloned()
+            .ok_or_else(|| missionc_compiler::FileError::Unreadable(format!("no file {p}")))
+    };
     check_cached_files(
         text,
         Options { feasibility: false },

@@ -164,3 +164,66 @@ fn an_exact_search_over_budget_offers_the_paper_searchs_plan() {
     // The paper search itself fits.
     assert!(plan_from_start(&product, 0.5, Search::Paper).is_ok());
 }
+
+#[test]
+fn a_plan_longer_than_the_budget_is_refused_before_searching() {
+    // Windows no run of 1.25 s steps reaches within 6.7M labels: refused
+    // before a label is made, naming the subformula and its time in the
+    // language's notation.
+    for (hard, soft, open) in [
+        ("true", "F[1e307, 1e308] goal", "F[1e307, 1e308] goal"),
+        ("G[0, 1e308] !goal", "F goal", "G[0, 1e308] !goal"),
+        ("true", "F[1e9, inf] goal && F[1e7, 1e8] goal", "F[1000000000, inf] goal"),
+    ] {
+        let m = mission(&line(hard, soft));
+        let agent = &m.agents[0];
+        let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+        let tahd = Tahd::build(&m, agent);
+        let product = Product::new(&m, agent, &wts, &tahd);
+        let start = product.initial().unwrap();
+        match product.plan(start, 0.5, Search::Exact) {
+            Err((missionc_compiler::plan::NoPlan::Budget, stats)) => {
+                assert_eq!(stats.labels_created, 0, "{hard} / {soft}")
+            }
+            other => panic!("{hard} / {soft}: {other:?}"),
+        }
+        let d = plan_from_start(&product, 0.5, Search::Exact).unwrap_err();
+        assert_eq!(d.code, Code::SearchBudget);
+        assert!(d.message.contains("lasts until at least"), "{}", d.message);
+        assert!(d.primary.message.contains(open), "{open}: {:?}", d.primary);
+    }
+}
+
+#[test]
+fn the_early_refusal_never_refuses_a_plan_that_fits() {
+    // Lower bounds around a small budget: whenever the search is refused
+    // before it starts, the plan a large budget finds is longer than the
+    // small budget; whenever a plan fits, it is found.
+    let budget = 12;
+    for a in [1.0, 5.0, 10.0, 13.75, 15.0, 16.25, 20.0, 40.0] {
+        let m = mission(&line("true", &format!("F[{a}, inf] goal")));
+        let agent = &m.agents[0];
+        let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+        let tahd = Tahd::build(&m, agent);
+        let mut product = Product::new(&m, agent, &wts, &tahd);
+        let start = product.initial().unwrap();
+        let full = product.plan(start, 1.0, Search::Exact).unwrap();
+        // The closed form: the plan reaches `g` at its earliest after `a`.
+        let end = full.steps.last().unwrap().time;
+        assert!((end - earliest_at_goal(a)).abs() < 1e-9, "a = {a}: {end}");
+        product.label_budget = budget;
+        let refused = product.too_long(&start, budget).is_some();
+        match product.plan(start, 1.0, Search::Exact) {
+            Ok(p) => {
+                assert!(!refused);
+                assert_eq!(p.dh, full.dh);
+            }
+            Err(_) if refused => assert!(
+                full.steps.len() > budget,
+                "a = {a}: refused, but a plan of {} steps exists",
+                full.steps.len()
+            ),
+            Err(_) => assert!(full.stats.labels_created > budget, "a = {a}"),
+        }
+    }
+}

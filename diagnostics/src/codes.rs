@@ -247,7 +247,19 @@ yaw]`, yaw 0: regions are axis-aligned); `occupied_thresh` and `free_thresh`
 lie in [0, 1], free below occupied; `negate` is 0 or 1 and `mode` trinary,
 scale or raw. Images are PGM (P2, P5) or PNG of at most 64 Mpx. A mission
 read from standard input reads maps relative to the working directory; the
-language server reads them relative to the document.";
+language server reads them relative to the document. Every file lies inside
+the file-access root (M0318).";
+
+    PathOutsideRoot = "M0318", Error, "file outside the file-access root", example!("M0318"),
+"Every file a mission names (a map's YAML file and image, label images,
+operator scripts) must lie inside the file-access root: by default the
+mission file's directory (the working directory for a mission read from
+standard input; in the language server, the workspace folder that holds the
+document). A path that leaves it, absolute (`/etc/passwd`) or through `..`,
+or a link inside it to a file outside it, is refused without being read, so
+a mission, even one merely opened in an editor, cannot make missionc read
+other files of yours. `--root DIR` widens the root for one command:
+`missionc --root .. check site/mission.mission`.";
 
     NestedTemporal = "M0401", Error, "temporal operator nested under another", example!("M0401"),
 "The supported fragment (docs/SEMANTICS.md §2) is a conjunction of subformulas

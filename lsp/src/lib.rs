@@ -23,6 +23,7 @@
 
 pub mod analysis;
 pub mod features;
+mod files;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod index;
@@ -120,6 +121,7 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
         .and_then(|o| o.get("earlyDiagnosticsMs"))
         .and_then(serde_json::Value::as_u64)
         .map_or(EARLY_DIAGNOSTICS, std::time::Duration::from_millis);
+    let roots = files::workspace_roots(&params);
     connection.initialize_finish(id, init).map_err(protocol)?;
     let (jobs, job_rx) = crossbeam_channel::unbounded();
     let (done_tx, done) = crossbeam_channel::unbounded();
@@ -129,7 +131,7 @@ pub fn serve(connection: &Connection) -> Result<(), String> {
         .stack_size(ANALYSIS_STACK_BYTES)
         .spawn({
             let running = running.clone();
-            move || worker::worker(&job_rx, &done_tx, &running)
+            move || worker::worker(&job_rx, &done_tx, &running, &roots)
         })
         .map_err(|e| format!("cannot start the analysis thread: {e}"))?;
     let mut server = Server::new(connection.sender.clone(), jobs, running, grace);

@@ -3,7 +3,7 @@
 //! unless a newer version of the document is already queued.
 
 use crate::analysis::{self, Analysis};
-use crate::{index, reparse};
+use crate::{files, index, reparse};
 use crossbeam_channel::{Receiver, Sender};
 use missionc_compiler::cancel::Cancel;
 use missionc_compiler::ModelCache;
@@ -11,6 +11,7 @@ use missionc_diagnostics::{Diagnostic, LineIndex};
 use missionc_grammar::{ast, Parsed};
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
 
 /// The document whose model stage runs now, and the flag that cancels it:
 /// the server raises it when a newer version of that document arrives.
@@ -54,7 +55,7 @@ struct Base {
 
 /// The language stage of a job: the base's AST with the changed items
 /// re-parsed when that is exact ([`crate::reparse`]), else a whole parse.
-fn language(base: Option<Base>, job: &Job) -> (Analysis, analysis::Stage) {
+fn language(base: Option<Base>, job: &Job, roots: &[PathBuf]) -> (Analysis, analysis::Stage) {
     let spliced =
         base.and_then(|mut b| reparse::reparse(&b.text, &mut b.ast, &job.text).then_some(b.ast));
     let parsed = match spliced {
@@ -64,58 +65,25 @@ fn language(base: Option<Base>, job: &Job) -> (Analysis, analysis::Stage) {
         },
         None => missionc_grammar::parse(&job.text),
     };
-    match document_dir(&job.uri) {
+    match files::document_dir(&job.uri) {
         Some(dir) => {
-            let files = move |rel: &str| read_beside(&dir, rel);
+            let root = files::root_of(&dir, roots);
+            let files = move |rel: &str| files::read_named(&root, &dir, rel);
             analysis::language_parsed(&job.text, job.version, parsed, Some(&files))
         }
         None => analysis::language_parsed(&job.text, job.version, parsed, None),
     }
 }
 
-/// Largest file a document's `map` names that the server reads (as the
-/// command line's `MAX_MAP_FILE_BYTES`).
-const MAX_NAMED_FILE_BYTES: u64 = 128 << 20;
-
-/// The directory of a `file://` document, percent-decoded.
-fn document_dir(uri: &str) -> Option<std::path::PathBuf> {
-    let path = uri.strip_prefix("file://")?;
-    let bytes = path.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
-    }
-    let path = std::path::PathBuf::from(String::from_utf8(out).ok()?);
-    path.parent().map(std::path::Path::to_path_buf)
-}
-
-/// A file named by a document, relative to its directory: a regular file
-/// of at most [`MAX_NAMED_FILE_BYTES`].
-fn read_beside(dir: &std::path::Path, rel: &str) -> Result<Vec<u8>, String> {
-    let path = dir.join(rel);
-    let meta = std::fs::metadata(&path).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file".into());
-    }
-    if meta.len() > MAX_NAMED_FILE_BYTES {
-        return Err(format!(
-            "{} bytes, more than {MAX_NAMED_FILE_BYTES}",
-            meta.len()
-        ));
-    }
-    std::fs::read(&path).map_err(|e| e.to_string())
-}
-
 /// Analyses queued versions until the job channel closes.
-pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>, running: &Running) {
+/// `roots`: the workspace folders (the file-access roots of the documents
+/// inside them).
+pub(crate) fn worker(
+    jobs: &Receiver<Job>,
+    done: &Sender<Done>,
+    running: &Running,
+    roots: &[PathBuf],
+) {
     let mut queue: Vec<Job> = Vec::new();
     let mut bases: HashMap<String, Base> = HashMap::new();
     let mut caches: HashMap<String, (u64, ModelCache)> = HashMap::new();
@@ -138,7 +106,7 @@ pub(crate) fn worker(jobs: &Receiver<Job>, done: &Sender<Done>, running: &Runnin
         let base = bases
             .remove(&job.uri)
             .filter(|b| b.generation == job.generation);
-        let stage = catch_unwind(AssertUnwindSafe(|| language(base, &job)));
+        let stage = catch_unwind(AssertUnwindSafe(|| language(base, &job, roots)));
         let (mut analysis, mission) = match stage {
             Ok((analysis, stage)) => {
                 if let Some(ast) = stage.ast {
@@ -227,20 +195,5 @@ fn empty(job: &Job) -> Analysis {
         outline: Vec::new(),
         diagnostics: Vec::new(),
         complete: true,
-    }
-}
-
-#[cfg(test)]
-mod map_tests {
-    use super::*;
-
-    #[test]
-    fn a_document_uri_gives_its_directory_percent_decoded() {
-        assert_eq!(
-            document_dir("file:///home/a%20b/m.mission"),
-            Some(std::path::PathBuf::from("/home/a b"))
-        );
-        assert_eq!(document_dir("untitled:Untitled-1"), None);
-        assert_eq!(document_dir("file:///x/%zz.mission"), None);
     }
 }

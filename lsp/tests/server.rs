@@ -448,6 +448,14 @@ fn error_examples_publish_the_cli_diagnostics() {
         let uri = format!("file:///examples/errors/{name}.mission");
         c.open(&uri, 1, &text);
         let published = c.checked(&uri, 1);
+        if name == "M0318" {
+            // The file-access root is the reader's: the text alone has
+            // none (the compiler reads no file), the server's is the
+            // document's directory here (no workspace folder).
+            assert!(published.iter().any(|p| p["code"] == "M0318"), "{published:?}");
+            insta::assert_json_snapshot!(format!("published_{name}"), published);
+            continue;
+        }
         let cli = missionc_compiler::check(&text).diagnostics;
         assert_eq!(published.len(), cli.len(), "{name}: {published:?}");
         assert!(
@@ -1091,4 +1099,49 @@ fn a_request_just_before_shutdown_is_answered_before_it() {
     );
     c.notify("exit", Value::Null);
     c.finish().unwrap();
+}
+
+/// A document's files are read inside the workspace folder that holds it
+/// (the command line's rule, with the folder as the root): `..` within the
+/// folder is read, a path out of it is M0318 on the path, unread.
+#[test]
+fn a_documents_files_stay_inside_its_workspace_folder() {
+    let top = std::env::temp_dir().join(format!("missionc-lsp-root-{}", std::process::id()));
+    let (site, maps) = (top.join("w/site"), top.join("w/maps"));
+    std::fs::create_dir_all(&site).unwrap();
+    std::fs::create_dir_all(&maps).unwrap();
+    std::fs::write(maps.join("lab.pgm"), b"P2\n2 1\n255\n255 255\n").unwrap();
+    std::fs::write(
+        maps.join("lab.yaml"),
+        "image: lab.pgm\nresolution: 1\norigin: [0, 0, 0]\n",
+    )
+    .unwrap();
+    std::fs::write(top.join("secret.yaml"), "image: x\n").unwrap();
+    let folder = format!("file://{}", top.join("w").display());
+    let uri = format!("file://{}", site.join("m.mission").display());
+    let codes = |c: &mut Client, v: i64, file: &str| {
+        let text = format!("map m {{ file = \"{file}\"; }}\n");
+        if v == 1 {
+            c.open(&uri, v, &text);
+        } else {
+            c.change_all(&uri, v, &text);
+        }
+        c.checked(&uri, v)
+            .iter()
+            .map(|d| d["code"].as_str().unwrap().to_string())
+            .collect::<Vec<_>>()
+    };
+    let mut c = Client::memory();
+    c.initialize_in(&folder);
+    assert!(codes(&mut c, 1, "../maps/lab.yaml").is_empty());
+    let secret = top.join("secret.yaml");
+    for (v, file) in [(2, "../../secret.yaml"), (3, secret.to_str().unwrap())] {
+        assert_eq!(codes(&mut c, v, file), ["M0318"], "{file}");
+    }
+    c.shutdown().unwrap();
+    // Without a workspace folder the root is the document's directory.
+    let mut c = started();
+    assert_eq!(codes(&mut c, 1, "../maps/lab.yaml"), ["M0318"]);
+    c.shutdown().unwrap();
+    std::fs::remove_dir_all(&top).unwrap();
 }

@@ -114,6 +114,10 @@ fn launch(
             // The agents' diagnostics as records, passed on as they are.
             cmd.args(["--message-format", "json"]);
         }
+        if let Some(root) = crate::input::given_root() {
+            // The same file-access root as this command's.
+            cmd.arg("--root").arg(root);
+        }
         cmd.arg("agent")
             .arg(file)
             .args(["--agent", &a.name])

@@ -333,15 +333,35 @@ pub(crate) fn load(
     fmt: MessageFormat,
     file: &Path,
 ) -> Result<(CheckedMission, Vec<Option<missionc_runtime::sim::Script>>), i32> {
-    let (_, m) = load_mission(fmt, file, missionc_compiler::Options::default())?;
+    let (src, m) = load_mission(fmt, file, missionc_compiler::Options::default())?;
     let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
+    let (base, root) = (crate::input::mission_dir(file), crate::input::root_for(file));
     for op in &m.operators {
-        if let missionc_compiler::model::OperatorKind::Script(path) = &op.kind {
-            let base = file.parent().unwrap_or(Path::new("."));
+        if let missionc_compiler::model::OperatorKind::Script(path, span) = &op.kind {
             let full = base.join(path);
             let inputs = m.dynamics[m.agents[op.agent].dynamics].b.ncols();
-            let parsed = crate::input::named(base, path)
-                .and_then(|p| read_script(&p))
+            let found = match crate::input::named(&root, &base, path) {
+                Ok(p) => p,
+                Err(missionc_compiler::FileError::Outside(e)) => {
+                    let d = missionc_diagnostics::Diagnostic::new(
+                        missionc_diagnostics::Code::PathOutsideRoot,
+                        *span,
+                        e,
+                    )
+                    .label("not read")
+                    .help("keep the script beside the mission, or widen the root: `missionc --root DIR …`");
+                    crate::shared::print_diagnostics(fmt, &src, &[d]);
+                    return Err(EXIT_INPUT);
+                }
+                Err(missionc_compiler::FileError::Unreadable(e)) => {
+                    crate::shared::report_error(&format!(
+                        "operator script `{}`: {e}",
+                        full.display()
+                    ));
+                    return Err(EXIT_INPUT);
+                }
+            };
+            let parsed = read_script(&found)
                 .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),

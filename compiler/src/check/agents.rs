@@ -434,8 +434,8 @@ impl Checker<'_> {
             (None, Some(f)) => match self.value(f) {
                 Some(Node {
                     node: Value::Str(s),
-                    ..
-                }) => OperatorKind::Script(s.clone()),
+                    span,
+                }) => OperatorKind::Script(s.clone(), *span),
                 _ => {
                     self.wrong_kind(f, "a file name string", "script \"inputs.csv\";");
                     return None;

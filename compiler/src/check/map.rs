@@ -72,6 +72,15 @@ impl Checker<'_> {
         out
     }
 
+    /// M0318: a path the mission names leaves the file-access root.
+    fn outside_root(&mut self, at: Span, message: String) {
+        self.push(
+            Diagnostic::new(Code::PathOutsideRoot, at, message)
+                .label("not read")
+                .help("keep the files beside the mission, or widen the root: `missionc --root DIR …`; in an editor, open a workspace folder that holds them"),
+        );
+    }
+
     fn map_error(&mut self, at: Span, message: String, help: &str) {
         self.push(
             Diagnostic::new(Code::MapUnreadable, at, message)
@@ -128,7 +137,8 @@ impl Checker<'_> {
         };
         let yaml = match files(&path) {
             Ok(bytes) => bytes,
-            Err(e) => {
+            Err(FileError::Outside(e)) => return self.outside_root(at, e),
+            Err(FileError::Unreadable(e)) => {
                 return self.map_error(
                     at,
                     format!("cannot read the map `{path}`: {e}"),
@@ -161,11 +171,14 @@ impl Checker<'_> {
         }
         let image_path = beside(&path, &meta.image);
         let budget = &mut self.image_pixels;
-        let occupancy = match files(&image_path)
-            .and_then(|bytes| map::decode_within(&bytes, &meta, None, budget))
-        {
+        let occupancy = match files(&image_path).and_then(|bytes| {
+            map::decode_within(&bytes, &meta, None, budget).map_err(FileError::Unreadable)
+        }) {
             Ok(o) => o,
-            Err(e) => {
+            Err(FileError::Outside(e)) => {
+                return self.outside_root(at, format!("the image of the map `{path}`: {e}"))
+            }
+            Err(FileError::Unreadable(e)) => {
                 return self.map_error(
                     at,
                     format!("cannot read the image `{image_path}` of the map `{path}`: {e}"),
@@ -182,7 +195,11 @@ impl Checker<'_> {
                 Area::Image(p, span) => {
                     let size = Some((occupancy.width, occupancy.height));
                     let budget = &mut self.image_pixels;
-                    match files(&p).and_then(|bytes| map::decode_within(&bytes, &meta, size, budget)) {
+                    let read = files(&p).and_then(|bytes| {
+                        map::decode_within(&bytes, &meta, size, budget)
+                            .map_err(FileError::Unreadable)
+                    });
+                    match read {
                         Ok(o) if (o.width, o.height) == (occupancy.width, occupancy.height) => {
                             layers.push((label, o))
                         }
@@ -196,7 +213,8 @@ impl Checker<'_> {
                                 "a label image covers the map pixel for pixel",
                             )
                         }
-                        Err(e) => {
+                        Err(FileError::Outside(e)) => return self.outside_root(span, e),
+                        Err(FileError::Unreadable(e)) => {
                             return self.map_error(
                                 span,
                                 format!("cannot read the label image `{p}`: {e}"),

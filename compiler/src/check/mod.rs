@@ -5,6 +5,7 @@
 //! then every item is checked. All problems are reported, not the first; a
 //! mission is returned only when there is no error.
 
+use crate::access::FileError;
 use crate::mitl::{self, at_start, location_bound, Normaliser, Part, Spec, StartVerdict};
 use crate::model::*;
 use crate::overlap::find_overlaps;
@@ -357,8 +358,9 @@ struct Checker<'s> {
 }
 
 /// Reads a file a mission names (a `map`'s YAML or image), by its path
-/// relative to the mission file: the bytes, or why not.
-pub type Files<'a> = &'a (dyn Fn(&str) -> Result<Vec<u8>, String> + Sync);
+/// relative to the mission file: the bytes, or why not (a path outside the
+/// file-access root, [`crate::access`], is [`FileError::Outside`]).
+pub type Files<'a> = &'a (dyn Fn(&str) -> Result<Vec<u8>, FileError> + Sync);
 
 fn field_name(f: &Node<Field>) -> &str {
     &f.node.name.node

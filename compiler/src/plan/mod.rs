@@ -22,6 +22,8 @@ mod bound;
 mod feasibility;
 mod front;
 mod heap;
+mod length;
+pub use length::TooLong;
 mod safe;
 mod search;
 mod states;
@@ -201,6 +203,8 @@ pub struct Product<'a> {
     /// depend only on the WTS and the automaton, so re-plans and the
     /// learner's values of `h` share them.
     deadlines: std::sync::OnceLock<Vec<bound::Deadline>>,
+    /// The longest step of a run ([`Product::longest_step`]), computed once.
+    longest: std::sync::OnceLock<f64>,
 }
 
 /// The subformula's share of `T*` (§5): its lower bound, and for a `G` its
@@ -266,6 +270,7 @@ impl<'a> Product<'a> {
                 (agent.start, steps)
             }),
             deadlines: std::sync::OnceLock::new(),
+            longest: std::sync::OnceLock::new(),
         }
     }
 
@@ -417,6 +422,9 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
             format!("the plan search of agent `{}` was cancelled", agent.name),
         )),
         Err((NoPlan::Budget, stats)) => {
+            if let Some(long) = product.too_long(&start, product.label_budget) {
+                return Err(too_long(&long, agent, search, product.label_budget));
+            }
             let d = Diagnostic::new(
                 Code::SearchBudget,
                 agent.span,
@@ -455,4 +463,23 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
             Err(diagnose_within(m, agent, product.wts, MAX_SEARCH_LABELS))
         }
     }
+}
+
+/// M0524 for a search no plan fits in ([`TooLong`]).
+fn too_long(long: &TooLong<'_>, agent: &Agent, search: Search, budget: usize) -> Diagnostic {
+    Diagnostic::new(
+        Code::SearchBudget,
+        long.sub.span,
+        format!(
+            "every plan of agent `{}` lasts until at least {} s, which takes at least {:e} steps of at most {} s: more than the {} plan search's {} labels",
+            agent.name,
+            crate::mitl::num(long.until),
+            long.steps,
+            long.longest,
+            search.as_str(),
+            budget,
+        ),
+    )
+    .label(format!("`{}` is open until then", long.sub.text))
+    .help("a plan ends only once every bounded subformula is met, so its time must reach each lower bound and pass each `G` window; use time bounds near the mission's length (`inf` for no upper bound), or give the search more memory (`plan --max-memory MIB`)")
 }

@@ -63,6 +63,9 @@ impl Product<'_> {
         search: Search,
         budget: usize,
     ) -> Result<Plan, (NoPlan, Stats)> {
+        if self.too_long(&start, budget).is_some() {
+            return Err((NoPlan::Budget, Stats::default()));
+        }
         let dh = |dc: f64, dd: f64| h * dc + (1.0 - h) * dd;
         let mut labels: Vec<Label> = Vec::new();
         // Paper: the one label of each state; exact: its front.

@@ -154,6 +154,17 @@ impl Client {
         r
     }
 
+    /// `initialize` with one workspace folder, and `initialized`.
+    pub fn initialize_in(&mut self, folder: &str) -> Value {
+        let r = self.call(
+            "initialize",
+            json!({"processId": null, "rootUri": folder, "capabilities": {},
+                   "workspaceFolders": [{"uri": folder, "name": "w"}]}),
+        );
+        self.notify("initialized", json!({}));
+        r
+    }
+
     /// The diagnostics publications received so far for `uri` at `version`.
     pub fn publications(&self, uri: &str, version: i64) -> Vec<Value> {
         self.notifications
@@ -192,6 +203,17 @@ impl Client {
                               "end": {"line": end.0, "character": end.1}},
                     "text": text
                 }]
+            }),
+        );
+    }
+
+    /// Replaces the whole text.
+    pub fn change_all(&mut self, uri: &str, version: i64, text: &str) {
+        self.notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": {"uri": uri, "version": version},
+                "contentChanges": [{"text": text}]
             }),
         );
     }
