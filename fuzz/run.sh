@@ -8,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 seconds="${1:-60}"
-targets=(check_bytes structured lsp_frames)
+targets=(check_bytes structured lsp_frames map_files)
 
 if ! cargo +nightly --version >/dev/null 2>&1; then
   echo "fuzz: skipped (no nightly toolchain; rustup toolchain install nightly)"
@@ -37,6 +37,16 @@ for m in msgs:
     out.write(b"Content-Length: %d\r\n\r\n" % len(body) + body)
 PY
 done
+
+# Map files: the example map's YAML, image and label image, separated as
+# missionc_compiler::fuzzing::map_files splits them; and its regressions.
+mkdir -p corpus/map_files
+python3 - > corpus/map_files/lab <<'PY'
+import sys
+parts = [open("../examples/maps/" + f, "rb").read() for f in ("lab.yaml", "lab.pgm", "lab_wet.pgm")]
+sys.stdout.buffer.write(b"\n%%\n".join(parts + [b"merge = 2;"]))
+PY
+cp regressions/map_files/* corpus/map_files/
 
 flags=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1)
 if command -v cargo-fuzz >/dev/null 2>&1; then

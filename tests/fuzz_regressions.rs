@@ -49,3 +49,25 @@ fn lsp_frames_regressions_pass() {
         );
     }
 }
+
+#[test]
+fn map_files_regressions_pass() {
+    for f in files("map_files") {
+        eprintln!("{}", f.display());
+        let d = missionc_compiler::fuzzing::map_files(&std::fs::read(&f).unwrap());
+        let errors: Vec<_> = d.iter().filter(|d| d.is_error()).collect();
+        // The one well-formed map checks; every hostile one is refused with
+        // a map diagnostic.
+        if f.ends_with("valid") {
+            assert!(errors.is_empty(), "{errors:?}");
+        } else {
+            assert!(
+                errors
+                    .iter()
+                    .any(|d| d.code == missionc_diagnostics::Code::MapUnreadable),
+                "{}: {d:?}",
+                f.display()
+            );
+        }
+    }
+}

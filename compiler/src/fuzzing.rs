@@ -30,10 +30,63 @@ pub fn check_bytes(data: &[u8]) {
     }
 }
 
+/// The separator of [`map_files`]'s parts.
+pub const MAP_PARTS: &[u8] = b"\n%%\n";
+
+/// A `map` item's files from arbitrary bytes: up to four parts separated by
+/// [`MAP_PARTS`], the YAML file, its image (whatever the YAML names it), a
+/// label image and further text inside the `map` block (`merge = 3;`).
+/// Checked (feasibility included) with an agent on the map's first cell,
+/// then planned as [`pipeline`] plans. Returns the check's diagnostics.
+pub fn map_files(data: &[u8]) -> Vec<missionc_diagnostics::Diagnostic> {
+    let mut parts: Vec<&[u8]> = Vec::new();
+    let mut rest = data;
+    while parts.len() < 3 {
+        match rest.windows(MAP_PARTS.len()).position(|w| w == MAP_PARTS) {
+            Some(i) => {
+                parts.push(&rest[..i]);
+                rest = &rest[i + MAP_PARTS.len()..];
+            }
+            None => break,
+        }
+    }
+    parts.push(rest);
+    let part = |i: usize| parts.get(i).copied().unwrap_or_default().to_vec();
+    let (yaml, image, label) = (part(0), part(1), part(2));
+    let extra = String::from_utf8_lossy(parts.get(3).copied().unwrap_or_default())
+        .replace(['{', '}'], "");
+    let text = format!(
+        "map m {{ file = \"m.yaml\"; occupied = red; unknown = grey; \
+         labels {{ wet = \"w.pgm\"; dry = [0, 0, 1, 1]; }} {extra} }}\n\
+         dynamics d {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 4; }}\n\
+         agent a {{ dynamics d; start m_1_1; hard: G !red; soft: F <= 5 wet && G !grey; }}\n"
+    );
+    let files = |rel: &str| -> Result<Vec<u8>, crate::FileError> {
+        Ok(match rel {
+            "m.yaml" => yaml.clone(),
+            "w.pgm" => label.clone(),
+            _ => image.clone(),
+        })
+    };
+    let checked = crate::check_cached_files(
+        &text,
+        crate::Options::default(),
+        &mut crate::ModelCache::default(),
+        Some(&files),
+    );
+    let diagnostics = checked.diagnostics.clone();
+    plan_checked(checked);
+    diagnostics
+}
+
 /// `check`, `compile --emit tahd` and `plan` (both searches, with
 /// [`FUZZ_SEARCH_LABELS`]) on a mission's text.
 pub fn pipeline(text: &str) {
-    let checked = crate::check(text);
+    plan_checked(crate::check(text));
+}
+
+/// The automata and plans of a checked mission, as [`pipeline`] makes them.
+fn plan_checked(checked: crate::Checked) {
     let Some(m) = checked.mission else {
         return;
     };
