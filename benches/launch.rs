@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-#[path = "../runtime/tests/support/mod.rs"]
+#[path = "../runtime/tests/it/support/mod.rs"]
 mod support;
 
 /// The simulation bench's crossing grid, at `dt = 0.01`.

@@ -125,7 +125,12 @@ mod tests {
             Ok(sub.join("maps/a.pgm"))
         );
         // `..` out of the root, an absolute path elsewhere, `..` past `/`.
-        for rel in ["../secret", "/etc/passwd", "maps/../../secret", "/../../etc"] {
+        for rel in [
+            "../secret",
+            "/etc/passwd",
+            "maps/../../secret",
+            "/../../etc",
+        ] {
             assert!(
                 matches!(root.resolve(&sub, rel), Err(FileError::Outside(_))),
                 "{rel}"
@@ -135,7 +140,9 @@ mod tests {
         let inside = sub.join("maps/lab.yaml");
         assert!(root.resolve(&sub, inside.to_str().unwrap()).is_ok());
         // A wider root admits the parent.
-        assert!(Root::new(&dir, "its parent").resolve(&sub, "../secret").is_ok());
+        assert!(Root::new(&dir, "its parent")
+            .resolve(&sub, "../secret")
+            .is_ok());
         // A link inside the root to a file outside it.
         #[cfg(unix)]
         {

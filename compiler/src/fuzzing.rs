@@ -53,8 +53,8 @@ pub fn map_files(data: &[u8]) -> Vec<missionc_diagnostics::Diagnostic> {
     parts.push(rest);
     let part = |i: usize| parts.get(i).copied().unwrap_or_default().to_vec();
     let (yaml, image, label) = (part(0), part(1), part(2));
-    let extra = String::from_utf8_lossy(parts.get(3).copied().unwrap_or_default())
-        .replace(['{', '}'], "");
+    let extra =
+        String::from_utf8_lossy(parts.get(3).copied().unwrap_or_default()).replace(['{', '}'], "");
     let text = format!(
         "map m {{ file = \"m.yaml\"; occupied = red; unknown = grey; \
          labels {{ wet = \"w.pgm\"; dry = [0, 0, 1, 1]; }} {extra} }}\n\

@@ -27,9 +27,9 @@ pub mod timing;
 pub mod uppaal;
 pub mod wts;
 
+pub use access::{FileError, Root};
 pub use check::{
     check, check_cached, check_cached_files, check_language, check_models, check_models_cached,
     check_parsed, check_parsed_files, check_with, Checked, Files, ModelCache, Options,
 };
-pub use access::{FileError, Root};
 pub use model::CheckedMission;

@@ -12,7 +12,7 @@
 //!   current analysis, and hovers sent right after an edit, away from it
 //!   (answered from the previous analysis) and on it (waits for the new one).
 
-#[path = "../tests/client/mod.rs"]
+#[path = "../tests/it/client/mod.rs"]
 mod client;
 #[path = "../../compiler/benches/common/partition.rs"]
 mod partition;

@@ -121,7 +121,10 @@ mod tests {
         );
         assert_eq!(root_of(Path::new("/w/a"), &roots).dir(), Path::new("/w"));
         // A document outside every folder: its own directory.
-        assert_eq!(root_of(Path::new("/else"), &roots).dir(), Path::new("/else"));
+        assert_eq!(
+            root_of(Path::new("/else"), &roots).dir(),
+            Path::new("/else")
+        );
         let only_root = serde_json::json!({"rootUri": "file:///r"});
         assert_eq!(workspace_roots(&only_root), [PathBuf::from("/r")]);
         assert_eq!(

@@ -6,7 +6,7 @@
 use missionc_runtime::sim::{simulate, EventKind, Models};
 use std::time::Instant;
 
-#[path = "../tests/support/mod.rs"]
+#[path = "../tests/it/support/mod.rs"]
 mod support;
 
 fn run(name: &str, text: &str) {

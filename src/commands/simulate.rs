@@ -335,7 +335,10 @@ pub(crate) fn load(
 ) -> Result<(CheckedMission, Vec<Option<missionc_runtime::sim::Script>>), i32> {
     let (src, m) = load_mission(fmt, file, missionc_compiler::Options::default())?;
     let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
-    let (base, root) = (crate::input::mission_dir(file), crate::input::root_for(file));
+    let (base, root) = (
+        crate::input::mission_dir(file),
+        crate::input::root_for(file),
+    );
     for op in &m.operators {
         if let missionc_compiler::model::OperatorKind::Script(path, span) = &op.kind {
             let full = base.join(path);
@@ -361,8 +364,8 @@ pub(crate) fn load(
                     return Err(EXIT_INPUT);
                 }
             };
-            let parsed = read_script(&found)
-                .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            let parsed =
+                read_script(&found).and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),
                 Err(e) => {

@@ -32,7 +32,7 @@ fn audit_hard(m: &CheckedMission, t: &Trace) {
     }
 }
 
-mod support;
+use crate::support;
 
 fn audit(m: &CheckedMission, t: &Trace) {
     audit_hard(m, t);

@@ -9,7 +9,7 @@ use missionc_lsp::features;
 use missionc_lsp::view::{Edit, Stale, View};
 use std::str::FromStr;
 
-const CASE_STUDY: &str = include_str!("../../tests/fixtures/partition.mission");
+const CASE_STUDY: &str = include_str!("../../../tests/fixtures/partition.mission");
 
 fn pos(text: &str, needle: &str, shift: usize) -> lsp::Position {
     let at = text.find(needle).unwrap_or_else(|| panic!("{needle}")) + shift;

@@ -4,7 +4,7 @@
 
 use missionc_compiler::{check_language, check_models, check_models_cached, ModelCache, Options};
 
-const CASE_STUDY: &str = include_str!("../../tests/fixtures/partition.mission");
+const CASE_STUDY: &str = include_str!("../../../tests/fixtures/partition.mission");
 
 fn models(text: &str, cache: &mut ModelCache) -> Vec<String> {
     let m = check_language(text).mission.expect("checks");

@@ -1,12 +1,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 //! The language server driven with JSON-RPC messages, in-process.
 
-mod client;
+use crate::client;
 
 use client::Client;
 use serde_json::{json, Value};
 
-const CASE_STUDY: &str = include_str!("../../tests/fixtures/partition.mission");
+const CASE_STUDY: &str = include_str!("../../../tests/fixtures/partition.mission");
 const URI: &str = "file:///work/case_study.mission";
 
 /// The LSP position (0-based line, UTF-16 column) of the `nth` (0-based)
@@ -275,7 +275,7 @@ fn changes_are_applied_and_rechecked() {
 fn feasibility_diagnostics_arrive_with_the_model_stage() {
     // parses and checks, but the goal region is walled off: the plan search
     // (the model stage) reports it, as `missionc check` does
-    let text = include_str!("../../examples/errors/M0520.mission");
+    let text = include_str!("../../../examples/errors/M0520.mission");
     let mut c = opened(text);
     let diags = c.checked(URI, 1);
     let cli = missionc_compiler::check(text).diagnostics;
@@ -452,7 +452,10 @@ fn error_examples_publish_the_cli_diagnostics() {
             // The file-access root is the reader's: the text alone has
             // none (the compiler reads no file), the server's is the
             // document's directory here (no workspace folder).
-            assert!(published.iter().any(|p| p["code"] == "M0318"), "{published:?}");
+            assert!(
+                published.iter().any(|p| p["code"] == "M0318"),
+                "{published:?}"
+            );
             insta::assert_json_snapshot!(format!("published_{name}"), published);
             continue;
         }
@@ -745,7 +748,7 @@ fn grid_cells_resolve_to_their_grid() {
 
 #[test]
 fn did_you_mean_is_a_quick_fix() {
-    let tour = include_str!("../../examples/tour.mission");
+    let tour = include_str!("../../../examples/tour.mission");
     let text = tour
         .replace("◇≤1.5 lab", "◇≤1.5 lba")
         .replace("gain = 4", "gian = 4");
@@ -798,7 +801,7 @@ fn did_you_mean_is_a_quick_fix() {
 #[test]
 fn a_version_is_published_once_unless_its_model_stage_is_late() {
     // M0520 comes from the model stage (the plan search)
-    let text = include_str!("../../examples/errors/M0520.mission");
+    let text = include_str!("../../../examples/errors/M0520.mission");
     // a grace far beyond the model stage: one publication, complete
     let mut c = Client::memory();
     c.initialize_with(json!({"earlyDiagnosticsMs": 600_000}));

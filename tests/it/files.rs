@@ -6,7 +6,7 @@
 use assert_cmd::Command;
 use std::path::Path;
 
-const TOUR: &str = include_str!("../examples/tour.mission");
+const TOUR: &str = include_str!("../../examples/tour.mission");
 
 fn missionc(dir: &Path) -> Command {
     let mut c = Command::cargo_bin("missionc").unwrap();

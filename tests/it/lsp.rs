@@ -2,7 +2,7 @@
 //! `missionc lsp` as an editor runs it: a child process speaking LSP over
 //! stdin/stdout with Content-Length framed JSON-RPC.
 
-#[path = "../lsp/tests/client/mod.rs"]
+#[path = "../../lsp/tests/it/client/mod.rs"]
 mod client;
 
 use client::Client;

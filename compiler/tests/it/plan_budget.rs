@@ -173,7 +173,11 @@ fn a_plan_longer_than_the_budget_is_refused_before_searching() {
     for (hard, soft, open) in [
         ("true", "F[1e307, 1e308] goal", "F[1e307, 1e308] goal"),
         ("G[0, 1e308] !goal", "F goal", "G[0, 1e308] !goal"),
-        ("true", "F[1e9, inf] goal && F[1e7, 1e8] goal", "F[1000000000, inf] goal"),
+        (
+            "true",
+            "F[1e9, inf] goal && F[1e7, 1e8] goal",
+            "F[1000000000, inf] goal",
+        ),
     ] {
         let m = mission(&line(hard, soft));
         let agent = &m.agents[0];

@@ -13,7 +13,7 @@ use missionc_runtime::sim::{
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::time::Duration;
 
-mod support;
+use crate::support;
 use support::swap;
 
 /// One message: sender, step, encoded snapshot.

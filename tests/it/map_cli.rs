@@ -131,7 +131,10 @@ fn json_run(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
         .args(args)
         .output()
         .unwrap();
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// The JSON records on stderr with code `code`.
@@ -186,7 +189,10 @@ fn files_a_mission_names_stay_inside_its_root() {
         assert_eq!(code, Some(1), "{file}: {err}");
         let found = records(&err, "M0318");
         assert_eq!(found.len(), 1, "{file}: {err}");
-        assert!(found[0]["message"].as_str().unwrap().contains(says), "{err}");
+        assert!(
+            found[0]["message"].as_str().unwrap().contains(says),
+            "{err}"
+        );
         // On the path's string.
         let at = found[0]["span"]["offset"].as_u64().unwrap() as usize;
         assert_eq!(&text[at..at + file.len() + 2], format!("\"{file}\""));

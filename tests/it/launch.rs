@@ -10,7 +10,7 @@ use assert_cmd::cargo::CommandCargoExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-#[path = "../runtime/tests/support/mod.rs"]
+#[path = "../../runtime/tests/it/support/mod.rs"]
 mod support;
 
 fn bin() -> Command {

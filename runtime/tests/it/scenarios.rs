@@ -19,7 +19,7 @@ use missionc_runtime::sim::{
 };
 use std::collections::{HashSet, VecDeque};
 
-mod support;
+use crate::support;
 use support::{plain, swap, Scenario};
 
 /// The reference: whether some sequence of single moves (to a free

@@ -197,7 +197,7 @@ fn an_infeasible_specification_still_has_its_artefacts_and_other_agents_answer()
     }
     // A second, feasible agent is answered by the per-agent commands.
     let two = std::env::temp_dir().join(format!("missionc-two-{}.mission", std::process::id()));
-    let mut t = include_str!("../examples/errors/M0520.mission").to_string();
+    let mut t = include_str!("../../examples/errors/M0520.mission").to_string();
     t.push_str("agent ag2 { dynamics p; start r1; soft: F <= 5 r3; }\n");
     std::fs::write(&two, t).unwrap();
     let two = two.to_str().unwrap();
@@ -244,4 +244,54 @@ fn spot_and_nusmv_spellings_are_understood() {
         "{err}"
     );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// ARCHITECTURE.md: one integration-test binary per crate (`tests/it/`),
+/// and every file of it a module of its `main.rs`; only
+/// `verifier/tests/memory.rs` (a process-wide z3 parameter) stands alone.
+#[test]
+fn each_crate_links_its_integration_tests_once() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut crates = 0;
+    for krate in [
+        ".",
+        "compiler",
+        "diagnostics",
+        "grammar",
+        "runtime",
+        "verifier",
+        "lsp",
+        "net",
+        "python",
+    ] {
+        let tests = root.join(krate).join("tests");
+        let Ok(entries) = std::fs::read_dir(&tests) else {
+            continue;
+        };
+        for e in entries {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            if name.ends_with(".rs") {
+                assert_eq!(
+                    (krate, name.as_str()),
+                    ("verifier", "memory.rs"),
+                    "a test binary of its own: make it a module of {krate}/tests/it/main.rs"
+                );
+            }
+        }
+        let it = tests.join("it");
+        let Ok(main) = std::fs::read_to_string(it.join("main.rs")) else {
+            continue;
+        };
+        crates += 1;
+        for e in std::fs::read_dir(&it).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            if let Some(module) = name.strip_suffix(".rs").filter(|m| *m != "main") {
+                assert!(
+                    main.contains(&format!("mod {module};")),
+                    "{krate}/tests/it/{name} is not a module of its main.rs"
+                );
+            }
+        }
+    }
+    assert!(crates >= 5, "{crates} crates with tests/it");
 }

@@ -5,7 +5,7 @@
 //! cancels the older stage then; that a cancelled stage stops and caches
 //! nothing incomplete is `compiler/tests/model_cache.rs`.)
 
-mod client;
+use crate::client;
 
 use client::Client;
 use serde_json::json;

@@ -1,0 +1,6 @@
+//! Every integration test of `missionc-grammar` in one binary: one link instead of
+//! one per file (as rust-analyzer's `tests/it` does); each file is a
+//! module of it, run with `cargo test -p missionc-grammar --test it MODULE::`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+mod parse;
