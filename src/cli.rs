@@ -333,9 +333,7 @@ impl FaultArgs {
     }
 }
 
-/// The longest `--delay-ms`: a held-back message is kept in memory, and a
-/// minute is far past any timeout a test uses.
-const MAX_DELAY_MS: u64 = 60_000;
+use missionc_diagnostics::limits::MAX_DELAY_MS;
 
 impl ClockArg {
     /// The value's name on the command line.

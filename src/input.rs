@@ -106,9 +106,7 @@ pub fn read_bounded(path: &Path) -> Result<Vec<u8>, ReadError> {
     read_limited(path, MAX_FILE_BYTES as u64)
 }
 
-/// Largest file a mission names (a `map`'s YAML or image): 128 MiB, twice a
-/// PGM of the largest map image (`MAX_MAP_PIXELS`).
-pub const MAX_MAP_FILE_BYTES: u64 = 128 << 20;
+pub use missionc_diagnostics::limits::MAX_MAP_FILE_BYTES;
 
 /// The path of a file a mission names, `rel` relative to the mission
 /// file's directory `base`: inside `root`, and never standard input

@@ -13,9 +13,7 @@
 
 use yaml_rust2::{Yaml, YamlLoader};
 
-/// Most pixels of a map image (checked from its header before decoding):
-/// 64 Mpx, a 8000×8000 map, about 64 MiB decoded.
-pub const MAX_MAP_PIXELS: u64 = 1 << 26;
+pub use missionc_diagnostics::limits::MAX_MAP_PIXELS;
 
 /// How a map's pixel values read as occupancy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -106,10 +104,7 @@ fn required(doc: &Yaml, key: &str) -> Result<f64, String> {
     number(doc, key)?.ok_or_else(|| format!("the map has no `{key}`"))
 }
 
-/// Deepest nesting of sequences and mappings a map YAML may have (a map
-/// server's file has one mapping and a 3-element sequence): deeper is
-/// refused before the loader's recursion could exhaust the stack.
-pub const MAX_YAML_DEPTH: usize = 16;
+pub use missionc_diagnostics::limits::MAX_YAML_DEPTH;
 
 /// Refuses, in one linear pass over the parser's events and before anything
 /// is built, what a map YAML never needs and a hostile one uses: aliases
@@ -221,12 +216,7 @@ pub fn decode(bytes: &[u8], meta: &Meta) -> Result<Occupancy, String> {
     decode_within(bytes, meta, None, &mut budget)
 }
 
-/// Most pixels `check` decodes for one mission's maps and label images
-/// together: a decode takes up to 12 bytes a pixel at its peak (a 16-bit
-/// RGBA image, its 8-bit copy, the classes), so this keeps a mission with a
-/// largest map and one label image under about 1.5 GiB, and a dozen label
-/// images of a large map a diagnostic, not minutes and gigabytes.
-pub const MAX_MISSION_PIXELS: u64 = 2 * MAX_MAP_PIXELS;
+pub use missionc_diagnostics::limits::MAX_MISSION_PIXELS;
 
 /// [`decode`], refusing from the header alone (before anything is
 /// decoded) an image not of `size` (when given) or with more pixels than

@@ -1,10 +1,6 @@
 //! "Did you mean …": the closest known name.
 
-/// Longest name (in bytes) that gets a "did you mean": the edit distance is
-/// quadratic in the length, and no one mistypes a name longer than this
-/// into another one (a 2 MiB identifier beside a 2 MiB declared name would
-/// otherwise take hours).
-pub const MAX_SUGGEST_BYTES: usize = 256;
+pub use missionc_diagnostics::limits::MAX_SUGGEST_BYTES;
 
 /// The candidate closest to `wanted` by edit distance (optimal string
 /// alignment: a swap of two neighbouring characters is one edit, as in

@@ -432,8 +432,7 @@ fn segments_cross_facet(
     })
 }
 
-/// Most samples one simulated transit may take.
-pub const MAX_TRANSIT_SAMPLES: usize = 50_000;
+pub use missionc_diagnostics::limits::MAX_TRANSIT_SAMPLES;
 
 /// Entry points the estimate simulates from: the corners (up to 2⁶ of them)
 /// and the facet centres of the box, a little inside.

@@ -104,10 +104,7 @@ impl ExactSizeIterator for Outgoing<'_> {}
 /// counts as arrived at its centre.
 pub const ARRIVAL_TOLERANCE: f64 = 0.1;
 
-/// Most samples simulated for the estimated durations of one transition
-/// system (where the input saturates); past it the remaining transitions are
-/// a diagnostic, not a hang.
-pub const MAX_INTEGRATION_BUDGET: usize = 2_000_000;
+pub use missionc_diagnostics::limits::MAX_INTEGRATION_BUDGET;
 
 impl Wts {
     /// Transitions leaving a region, by target.

@@ -100,7 +100,7 @@ syntax error of the file is reported at once.";
 "The file ended in the middle of an item: usually a missing `;` or `}`.";
 
     ReservedWord = "M0108", Error, "reserved word used as a name", example!("M0108"),
-"Item words (`mission region grid label transition adjacency overapprox
+"Item words (`mission region grid map label transition adjacency overapprox
 dynamics agent operator simulation box divide auto explicit hard soft`) and
 formula words (`G F U always eventually until true false inf`) cannot name a
 region, label, dynamics or agent. Rename it, for example `G_zone` for `G`.";
@@ -325,6 +325,13 @@ question is open. `missionc plan` decides it with its larger budget. Time
 bounds far larger than the transition durations make the search large: a
 point window such as `F[5000, 5000] lab`, or a long `G[0, 1e6]` window that a
 run must keep moving through.";
+
+    ProductTooLargeToExport = "M0526", Error, "product too large to export", None,
+"`compile --emit product` builds the product of an agent's transition system
+and automaton as a graph (every state at its earliest arrival) to print it.
+More than 5,000,000 states (`MAX_PRODUCT_STATES`) are not built. Planning is
+not affected: the searches explore the product without building it. Export a
+coarser partition, or fewer subformulas.";
 
     FileTooLarge = "M0501", Error, "file too large", None,
 "Mission files are limited to 16 MiB (`MAX_FILE_BYTES`). The file is refused

@@ -255,6 +255,7 @@ pub const RESERVED_WORDS: &[&str] = &[
     "mission",
     "region",
     "grid",
+    "map",
     "label",
     "transition",
     "adjacency",
@@ -544,6 +545,25 @@ mod tests {
                 "{w}: {tok:?}"
             );
         }
+        // And every keyword token of the lexer is in the list (read from
+        // this file's `#[token("…")]` attributes: the one source).
+        let source = include_str!("lexer.rs");
+        let mut tokens = 0;
+        for part in source.split("#[token(\"").skip(1) {
+            let word = &part[..part.find('"').unwrap_or(0)];
+            if !word.is_empty() && word.chars().all(|c| c.is_ascii_alphabetic()) {
+                tokens += 1;
+                assert!(
+                    RESERVED_WORDS.contains(&word),
+                    "keyword `{word}` is not reserved"
+                );
+            }
+        }
+        assert_eq!(
+            tokens,
+            RESERVED_WORDS.len(),
+            "a reserved word without a token"
+        );
         // And a name that merely starts like one is a name.
         assert!(matches!(
             Lexer::new("Gx").next(),

@@ -11,15 +11,11 @@ use lsp_types as lsp;
 use missionc_diagnostics::{Diagnostic, LineIndex, Severity, Span};
 use missionc_grammar::lexer::{Lexer, Token};
 
-/// Most uses a hover lists; the rest are counted.
-pub const MAX_HOVER_USES: usize = 20;
+pub use missionc_diagnostics::limits::MAX_HOVER_USES;
 
-/// Most regions a label's hover names; the rest are counted.
-pub const MAX_HOVER_REGIONS: usize = 40;
+pub use missionc_diagnostics::limits::MAX_HOVER_REGIONS;
 
-/// Most completion items returned at once; the list is marked incomplete
-/// beyond, so the editor asks again as the user types.
-pub const MAX_COMPLETION_ITEMS: usize = 500;
+pub use missionc_diagnostics::limits::MAX_COMPLETION_ITEMS;
 
 /// How far before the cursor completion reads to learn what the statement
 /// expects (64 KiB, far more than any item; the rest of a large file is not

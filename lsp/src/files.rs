@@ -6,9 +6,7 @@
 use missionc_compiler::{FileError, Root};
 use std::path::{Path, PathBuf};
 
-/// Largest file a document's `map` names that the server reads (as the
-/// command line's `MAX_MAP_FILE_BYTES`).
-const MAX_NAMED_FILE_BYTES: u64 = 128 << 20;
+use missionc_diagnostics::limits::MAX_MAP_FILE_BYTES;
 
 /// The path of a `file://` URI, percent-decoded.
 pub(crate) fn uri_path(uri: &str) -> Option<PathBuf> {
@@ -76,7 +74,7 @@ pub(crate) fn root_of(dir: &Path, roots: &[PathBuf]) -> Root {
 }
 
 /// A file named by a document in `dir`, inside `root`: a regular file of
-/// at most [`MAX_NAMED_FILE_BYTES`].
+/// at most [`MAX_MAP_FILE_BYTES`].
 pub(crate) fn read_named(root: &Root, dir: &Path, rel: &str) -> Result<Vec<u8>, FileError> {
     let path = root.resolve(dir, rel)?;
     let unreadable = FileError::Unreadable;
@@ -84,9 +82,9 @@ pub(crate) fn read_named(root: &Root, dir: &Path, rel: &str) -> Result<Vec<u8>, 
     if !meta.is_file() {
         return Err(unreadable("not a regular file".into()));
     }
-    if meta.len() > MAX_NAMED_FILE_BYTES {
+    if meta.len() > MAX_MAP_FILE_BYTES {
         return Err(unreadable(format!(
-            "{} bytes, more than {MAX_NAMED_FILE_BYTES}",
+            "{} bytes, more than {MAX_MAP_FILE_BYTES}",
             meta.len()
         )));
     }

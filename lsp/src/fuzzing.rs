@@ -1,7 +1,7 @@
 //! The entry point of the language server's fuzz target (`fuzz/`), also
 //! replayed on stable by `tests/fuzz_regressions.rs`.
 
-use crate::transport::{read_frame, Frame, MAX_MESSAGE_BYTES};
+use crate::transport::{read_frame, Frame, MAX_LSP_MESSAGE_BYTES};
 use lsp_server::{Connection, Message, Notification, Request, RequestId};
 
 /// A whole session on arbitrary framed input: the handshake, every frame of
@@ -27,7 +27,7 @@ pub fn session(data: &[u8]) -> usize {
         serde_json::json!({}),
     )));
     let mut input = std::io::BufReader::new(data);
-    while let Ok(Some(frame)) = read_frame(&mut input, MAX_MESSAGE_BYTES) {
+    while let Ok(Some(frame)) = read_frame(&mut input, MAX_LSP_MESSAGE_BYTES) {
         if let Frame::Message(m) = frame {
             send(m);
         }

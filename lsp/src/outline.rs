@@ -7,11 +7,7 @@ use lsp_types as lsp;
 use missionc_diagnostics::{LineIndex, Span};
 use missionc_grammar::ast::{self, FieldValue, Item, Node};
 
-/// Most items in the outline. Past it, regions and transitions (the bulk of
-/// a large partition written out) are left out first and counted in a last
-/// entry; agents, dynamics, labels and the rest stay listed. A 60,000-region
-/// outline would be 18 MB of JSON that no editor can use.
-pub const MAX_OUTLINE_SYMBOLS: usize = 5_000;
+pub use missionc_diagnostics::limits::MAX_OUTLINE_SYMBOLS;
 
 #[allow(deprecated)] // `DocumentSymbol::deprecated` must be written out
 fn symbol(

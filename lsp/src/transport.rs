@@ -1,5 +1,5 @@
 //! The language server's stdio transport: LSP's `Content-Length` framing,
-//! with the message size checked against [`MAX_MESSAGE_BYTES`] before
+//! with the message size checked against [`MAX_LSP_MESSAGE_BYTES`] before
 //! anything is allocated for it. A frame whose body is not a JSON-RPC
 //! message is skipped (the connection stays up); a broken header or an
 //! oversized message cannot be resynchronised, so the reader stops with an
@@ -10,11 +10,8 @@ use lsp_server::{Connection, Message};
 use std::io::{self, BufRead, Read, Write};
 use std::thread::JoinHandle;
 
-/// Largest message body the server reads (64 MiB: a mission file is at
-/// most `MAX_FILE_BYTES`, and its JSON-escaped text fits several times).
-pub const MAX_MESSAGE_BYTES: usize = 64 * 1024 * 1024;
-/// Largest header line.
-const MAX_HEADER_BYTES: u64 = 8 * 1024;
+use missionc_diagnostics::limits::MAX_HEADER_BYTES;
+pub use missionc_diagnostics::limits::MAX_LSP_MESSAGE_BYTES;
 
 fn invalid(why: impl Into<String>) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidData, why.into())
@@ -66,7 +63,7 @@ pub fn read_frame(inp: &mut impl BufRead, max: usize) -> io::Result<Option<Frame
                 .map_err(|_| invalid(format!("bad Content-Length `{}`", clip(value))))?;
             if v > max as u64 {
                 return Err(invalid(format!(
-                    "a message of {v} bytes is over the limit of {max} (MAX_MESSAGE_BYTES)"
+                    "a message of {v} bytes is over the limit of {max} (MAX_LSP_MESSAGE_BYTES)"
                 )));
             }
             size = Some(v as usize);
@@ -120,7 +117,7 @@ pub fn stdio() -> (Connection, Transport) {
     });
     let reader = std::thread::spawn(move || {
         let mut inp = io::stdin().lock();
-        while let Some(frame) = read_frame(&mut inp, MAX_MESSAGE_BYTES)? {
+        while let Some(frame) = read_frame(&mut inp, MAX_LSP_MESSAGE_BYTES)? {
             match frame {
                 Frame::Message(m) => {
                     let exit = matches!(&m, Message::Notification(n) if n.method == "exit");

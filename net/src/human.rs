@@ -7,8 +7,7 @@
 
 use zenoh::Wait;
 
-/// The longest human-input message accepted (a few numbers).
-pub const MAX_HUMAN_BYTES: usize = 4096;
+pub use missionc_diagnostics::limits::MAX_HUMAN_BYTES;
 
 /// The key expression of agent `agent`'s human input in mission `mission`.
 pub fn human_key(mission: &str, agent: &str) -> String {

@@ -8,9 +8,7 @@ use serde::{Deserialize, Serialize};
 /// The message format's version; a message of another version is refused.
 pub const VERSION: u16 = 5;
 
-/// Largest message accepted, checked before decoding (a snapshot of an
-/// agent on a map of millions of cells stays far below it).
-pub const MAX_MESSAGE_BYTES: usize = 16 << 20;
+pub use missionc_diagnostics::limits::MAX_NET_MESSAGE_BYTES;
 
 /// One message.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -95,7 +93,7 @@ pub enum Body {
 /// Why bytes are not a message.
 #[derive(Clone, Debug, PartialEq)]
 pub enum DecodeError {
-    /// Over [`MAX_MESSAGE_BYTES`].
+    /// Over [`MAX_NET_MESSAGE_BYTES`].
     TooLarge(usize),
     /// Not a message of this format.
     Malformed(String),
@@ -107,7 +105,10 @@ impl std::fmt::Display for DecodeError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             DecodeError::TooLarge(n) => {
-                write!(f, "a message of {n} bytes, more than {MAX_MESSAGE_BYTES}")
+                write!(
+                    f,
+                    "a message of {n} bytes, more than {MAX_NET_MESSAGE_BYTES}"
+                )
             }
             DecodeError::Malformed(e) => write!(f, "a malformed message: {e}"),
             DecodeError::Version(v) => {
@@ -125,7 +126,7 @@ pub fn encode(e: &Envelope) -> Vec<u8> {
 
 /// The message in `bytes`.
 pub fn decode(bytes: &[u8]) -> Result<Envelope, DecodeError> {
-    if bytes.len() > MAX_MESSAGE_BYTES {
+    if bytes.len() > MAX_NET_MESSAGE_BYTES {
         return Err(DecodeError::TooLarge(bytes.len()));
     }
     // The version comes first: read it alone, so a future format that
@@ -199,7 +200,7 @@ mod tests {
             decode(&bytes[..bytes.len() - 1]),
             Err(DecodeError::Malformed(_))
         ));
-        let big = vec![0u8; MAX_MESSAGE_BYTES + 1];
+        let big = vec![0u8; MAX_NET_MESSAGE_BYTES + 1];
         assert_eq!(decode(&big), Err(DecodeError::TooLarge(big.len())));
     }
 }

@@ -9,10 +9,7 @@ use missionc_compiler::model::CheckedMission;
 /// An axis-aligned box `(lo, hi)`.
 pub type Boxed = (Vec<f64>, Vec<f64>);
 
-/// Most pieces [`uncovered`] keeps; past it the cover is not computed
-/// (each piece is two vectors of the state's dimension, and every box
-/// subtracted may split each piece into `2n`).
-pub const MAX_HOLE_PIECES: usize = 4096;
+pub use missionc_diagnostics::limits::MAX_HOLE_PIECES;
 
 /// Whether the open interiors of two boxes meet.
 fn overlaps(a: &Boxed, lo: &[f64], hi: &[f64]) -> bool {

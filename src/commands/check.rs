@@ -5,8 +5,7 @@ use crate::shared::*;
 use crate::{EXIT_INPUT, EXIT_OK};
 use std::path::{Path, PathBuf};
 
-/// Directories nest at most this deep below a path given to `check`.
-const MAX_DIRECTORY_DEPTH: usize = 32;
+use missionc_diagnostics::limits::MAX_DIRECTORY_DEPTH;
 
 /// The `.mission` files below `dir`, sorted, without following symbolic
 /// links (a link cycle cannot loop).

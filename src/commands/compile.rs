@@ -174,7 +174,7 @@ pub(crate) fn product_output(
         let graph = p.initial().and_then(|s| p.materialise(s, a.preference.h));
         let Some(graph) = graph else {
             let d = Diagnostic::new(
-                Code::TooManyExportEdges,
+                Code::ProductTooLargeToExport,
                 a.span,
                 format!(
                     "the product of agent `{}` has more than {MAX_PRODUCT_STATES} states to export",

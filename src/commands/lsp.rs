@@ -7,7 +7,7 @@ use crate::{EXIT_INPUT, EXIT_OK};
 /// LSP asks).
 pub(crate) fn lsp() -> i32 {
     // Our transport caps each message before allocating for it
-    // (`missionc_lsp::transport::MAX_MESSAGE_BYTES`).
+    // (`missionc_lsp::transport::MAX_LSP_MESSAGE_BYTES`).
     let (connection, io) = missionc_lsp::transport::stdio();
     let served = missionc_lsp::serve(&connection);
     drop(connection);

@@ -295,3 +295,56 @@ fn each_crate_links_its_integration_tests_once() {
     }
     assert!(crates >= 5, "{crates} crates with tests/it");
 }
+
+/// ARCHITECTURE.md: every limit (`MAX_*`) is defined once, in
+/// `diagnostics/src/limits.rs`; a module re-exports the ones it bounds.
+#[test]
+fn every_limit_lives_in_limits_rs() {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for krate in [
+        "src",
+        "compiler/src",
+        "grammar/src",
+        "runtime/src",
+        "verifier/src",
+        "lsp/src",
+        "net/src",
+        "python/src",
+    ] {
+        if root.join(krate).is_dir() {
+            walk(&root.join(krate), &mut files);
+        }
+    }
+    assert!(files.len() > 50, "{} sources", files.len());
+    let mut outside = Vec::new();
+    for f in &files {
+        for (i, line) in std::fs::read_to_string(f).unwrap().lines().enumerate() {
+            let l = line.trim_start();
+            let l = l
+                .strip_prefix("pub(crate) ")
+                .or_else(|| l.strip_prefix("pub "))
+                .unwrap_or(l);
+            if l.starts_with("const MAX_") {
+                outside.push(format!("{}:{}: {line}", f.display(), i + 1));
+            }
+        }
+    }
+    assert!(
+        outside.is_empty(),
+        "limits outside limits.rs:\n{}",
+        outside.join("\n")
+    );
+    let limits = std::fs::read_to_string(root.join("diagnostics/src/limits.rs")).unwrap();
+    assert!(limits.matches("pub const MAX_").count() >= 50);
+}

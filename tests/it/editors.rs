@@ -77,3 +77,25 @@ fn the_vscode_manifest_starts_the_language_server() {
         serde_json::from_str(&read("editors/vscode/language-configuration.json")).unwrap();
     assert_eq!(config["comments"]["lineComment"], "//");
 }
+
+/// The reserved words have one source (the lexer's list, itself tested
+/// against the lexer's tokens); LANGUAGE.md and `explain M0108` list each,
+/// in its order.
+#[test]
+fn the_docs_list_every_reserved_word() {
+    let language = read("docs/LANGUAGE.md");
+    let start = language.find("- Reserved words: `").unwrap() + "- Reserved words: `".len();
+    let listed: Vec<&str> = language[start..][..language[start..].find('`').unwrap()]
+        .split_whitespace()
+        .collect();
+    assert_eq!(listed, RESERVED_WORDS, "docs/LANGUAGE.md");
+    let explain = missionc_diagnostics::Code::ReservedWord.explanation();
+    let quoted: Vec<&str> = explain
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .take(2)
+        .flat_map(str::split_whitespace)
+        .collect();
+    assert_eq!(quoted, RESERVED_WORDS, "explain M0108");
+}

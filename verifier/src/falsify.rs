@@ -22,12 +22,9 @@ use missionc_runtime::sim::{
 };
 use std::time::Instant;
 
-/// Most runs the search makes per agent.
-pub const MAX_SEARCH_RUNS: usize = 160;
-/// Most regions the strategies push towards (the nearest to the plan).
-const MAX_TARGETS: usize = 12;
-/// Most switch times a two-phase strategy is tried at.
-const MAX_SWITCH_TIMES: usize = 16;
+pub use missionc_diagnostics::limits::MAX_SEARCH_RUNS;
+use missionc_diagnostics::limits::MAX_SWITCH_TIMES;
+use missionc_diagnostics::limits::MAX_TARGETS;
 
 /// What the human does in one phase.
 #[derive(Clone, Debug, PartialEq)]

@@ -43,24 +43,11 @@ use std::collections::HashSet;
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Most forbidden boxes one step check takes (after dropping those one
-/// step cannot reach); beyond it the check is `unknown`.
-pub const MAX_CHECK_BOXES: usize = 4096;
-/// Most samples bounded model checking unrolls.
-pub const MAX_BMC_STEPS: usize = 2000;
-/// Longest unrolling bounded model checking still tries once a run of the
-/// runtime already breaks the agent's hard part (longer ones time out and
-/// would decide nothing new: the agent has its counterexample).
-pub const MAX_BMC_STEPS_AFTER_BREACH: usize = 40;
-/// Most samples of a nominal closed loop the corridor check unrolls.
-pub const MAX_CORRIDOR_STEPS: usize = 20_000;
-/// Most transition contexts (transition × TAhd location, from the earliest
-/// time class it can run in) the exploration off the plan follows per
-/// agent; the rest are reported as one `unknown`. Sized by the memory of
-/// the exploration (a few hundred bytes per context) and by time: steps
-/// that are translates of one another share one proof ([`shapes`]), but a
-/// map with no repeated shapes costs two solver calls per context.
-pub const MAX_ALL_TRANSITIONS: usize = 400_000;
+pub use missionc_diagnostics::limits::MAX_ALL_TRANSITIONS;
+pub use missionc_diagnostics::limits::MAX_BMC_STEPS;
+pub use missionc_diagnostics::limits::MAX_BMC_STEPS_AFTER_BREACH;
+pub use missionc_diagnostics::limits::MAX_CHECK_BOXES;
+pub use missionc_diagnostics::limits::MAX_CORRIDOR_STEPS;
 
 /// What to verify.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -54,10 +54,7 @@ pub const BUDGET_SPENT: &str = "the time budget of the command (--budget-ms) was
 /// The default time limit of one z3 problem.
 pub const DEFAULT_TIMEOUT_MS: u32 = 20_000;
 
-/// The memory z3 may take, in MiB (`memory_max_size`): with the rest of
-/// `verify`, under the 2 GiB a command may use. Past it, a problem answers
-/// unknown with z3's reason instead of exhausting the machine.
-pub const MAX_Z3_MEMORY_MB: u32 = 1536;
+pub use missionc_diagnostics::limits::MAX_Z3_MEMORY_MB;
 
 /// Caps the memory of every z3 problem this process poses, in MiB (a
 /// global z3 parameter: call it before solving).

@@ -2,10 +2,7 @@
 
 use super::*;
 
-/// Most block-against-box tests when looking for overlaps among grid
-/// cells by their blocks' bounding boxes (about a tenth of a second); past
-/// it, every box goes to the general search.
-const MAX_BLOCK_TESTS: usize = 10_000_000;
+use missionc_diagnostics::limits::MAX_BLOCK_TESTS;
 
 /// The first `i` in `0..n` for which `holds` is false, where it holds on a
 /// prefix.

@@ -122,26 +122,15 @@ pub struct Plan {
     pub stats: Stats,
 }
 
-/// Bytes one label of the exact search costs: the label, its heap entry,
-/// its place in its state's front, and the growth slack of those vectors and
-/// maps. Measured as peak memory over labels created on grids of 500×500
-/// and 1000×1000 (about 200 bytes), with a margin.
-pub const LABEL_BYTES: usize = 320;
+pub use missionc_diagnostics::limits::LABEL_BYTES;
 
 /// Bytes one label of the paper's search costs (one label per state, no
 /// front): measured about 70, with a margin.
 pub const PAPER_LABEL_BYTES: usize = 96;
 
-/// Memory one plan search may use by default (2 GiB; `plan --max-memory`
-/// changes it): past it the search stops with M0524, not an exhausted
-/// machine.
-pub const SEARCH_MEMORY_BYTES: usize = 2 << 30;
+pub use missionc_diagnostics::limits::SEARCH_MEMORY_BYTES;
 
-/// Most labels one search may create by default: [`SEARCH_MEMORY_BYTES`]
-/// over [`LABEL_BYTES`] (6,710,886; the paper's search, whose labels are
-/// smaller, gets the same count unless given its own with
-/// [`labels_for_memory`]).
-pub const MAX_SEARCH_LABELS: usize = SEARCH_MEMORY_BYTES / LABEL_BYTES;
+pub use missionc_diagnostics::limits::MAX_SEARCH_LABELS;
 
 /// The label budget of a `search` allowed `bytes` of memory (at least 1).
 pub fn labels_for_memory(bytes: u64, search: Search) -> usize {

@@ -21,8 +21,7 @@ pub struct ProductGraph {
     pub index: HashMap<State, petgraph::graph::NodeIndex>,
 }
 
-/// Most product states `materialise` builds.
-pub const MAX_PRODUCT_STATES: usize = 5_000_000;
+pub use missionc_diagnostics::limits::MAX_PRODUCT_STATES;
 
 impl Product<'_> {
     /// Materialises the reachable product (Definition 10) by a Dijkstra on

@@ -36,9 +36,7 @@ pub use monitor::{Eval, Monitor};
 )]
 pub struct LocationId(pub u32);
 
-/// Most monitors whose inputs and times fit the 64-bit step keys
-/// ([`Tahd::input_bits`], [`Tahd::time_bits`]): two bits each.
-pub const MAX_BIT_MONITORS: usize = 32;
+pub use missionc_diagnostics::limits::MAX_BIT_MONITORS;
 
 /// What reading a label set at a time does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -239,12 +237,9 @@ pub struct Tahd {
     names: HashMap<Prop, String>,
 }
 
-/// Most atoms a component of monitors may share before it is split into
-/// independent monitors (its inputs are enumerated over 2^atoms assignments).
-pub const MAX_COMPONENT_ATOMS: usize = 12;
+pub use missionc_diagnostics::limits::MAX_COMPONENT_ATOMS;
 
-/// Most monitors in one exactly-searched component.
-pub const MAX_COMPONENT_MONITORS: usize = 6;
+pub use missionc_diagnostics::limits::MAX_COMPONENT_MONITORS;
 
 fn atoms(b: &Beta, out: &mut Vec<Prop>) {
     match b {

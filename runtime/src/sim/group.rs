@@ -16,13 +16,9 @@
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap, VecDeque};
 
-/// Most joint configurations one search (one agent's part of a schedule)
-/// may store; the limit keeps a large group from exhausting memory (a
-/// configuration of 8 agents is about 100 bytes).
-pub const MAX_GROUP_NODES: usize = 300_000;
+pub use missionc_diagnostics::limits::MAX_GROUP_NODES;
 
-/// Most agents planned jointly.
-pub const MAX_GROUP_AGENTS: usize = 12;
+pub use missionc_diagnostics::limits::MAX_GROUP_AGENTS;
 
 /// One agent of the group, in priority order (the first goes first).
 pub(crate) struct Member {

@@ -59,10 +59,7 @@ use missionc_compiler::timing::NominalLoop;
 use missionc_compiler::wts::center;
 use nalgebra::DVector;
 
-/// Most agent-steps of one simulation: `agents × horizon / dt` is checked
-/// against it before anything runs, so a huge horizon or a tiny `dt` is an
-/// error, not a hang.
-pub const MAX_SIM_STEPS: usize = 20_000_000;
+pub use missionc_diagnostics::limits::MAX_SIM_STEPS;
 
 /// Why a simulation could not run.
 #[derive(Clone, Debug, PartialEq)]

@@ -13,9 +13,7 @@ use nalgebra::DVector;
 /// Chords a sample is split into when `A ≠ 0`.
 pub const WATCH_PIECES: usize = 16;
 
-/// Most regions one chord is searched through before the rest of it is
-/// taken as covered (a chord is at most one sample long).
-const MAX_CHORD_REGIONS: usize = 64;
+use missionc_diagnostics::limits::MAX_CHORD_REGIONS;
 
 /// Points of a chord probed for regions past a stretch outside every
 /// region (a region the chord meets only between two of them is missed).

@@ -6,8 +6,7 @@ use super::*;
 /// envelope of the runtime's κ.
 pub const KAPPA_PIECES: usize = 8;
 
-/// Most pieces a refinement cuts the band into.
-pub const MAX_KAPPA_PIECES: usize = 512;
+pub use missionc_diagnostics::limits::MAX_KAPPA_PIECES;
 
 /// Thresholds `(z, κ(z))` inside the band at which the runtime's κ (eq. 6,
 /// [`missionc_runtime::mixed::kappa`]) takes the values `i / pieces`

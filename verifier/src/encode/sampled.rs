@@ -11,8 +11,7 @@ pub const PATH_PIECES: usize = 1;
 /// cut into more pieces.
 pub const PATH_TOLERANCE: f64 = 1e-3;
 
-/// Most pieces a refinement cuts a sample into.
-pub const MAX_PATH_PIECES: usize = 128;
+pub use missionc_diagnostics::limits::MAX_PATH_PIECES;
 
 /// The state `τ` into a sample under a held input:
 /// `x(τ) = e^{Aτ} x + ∫_0^τ e^{As} ds B u`.
