@@ -8,23 +8,25 @@ use std::path::{Path, PathBuf};
 
 use missionc_diagnostics::limits::MAX_MAP_FILE_BYTES;
 
-/// The path of a `file://` URI, percent-decoded.
+/// The path of a `file://` URI, percent-decoded (fluent-uri, through
+/// lsp-types): `None` for another scheme, an authority other than the local
+/// host, or a path that is not UTF-8 once decoded.
 pub(crate) fn uri_path(uri: &str) -> Option<PathBuf> {
-    let path = uri.strip_prefix("file://")?;
-    let bytes = path.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
+    let uri: lsp_types::Uri = uri.parse().ok()?;
+    if !uri
+        .scheme()
+        .is_some_and(|s| s.as_str().eq_ignore_ascii_case("file"))
+    {
+        return None;
     }
-    Some(PathBuf::from(String::from_utf8(out).ok()?))
+    if uri
+        .authority()
+        .is_some_and(|a| !a.as_str().is_empty() && a.as_str() != "localhost")
+    {
+        return None;
+    }
+    let path = uri.path().as_estr().decode().into_string().ok()?;
+    Some(PathBuf::from(path.into_owned()))
 }
 
 /// The directory of a `file://` document.

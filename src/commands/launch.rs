@@ -10,7 +10,7 @@ use crate::shared::usage_error;
 use crate::{SimFormat, EXIT_INPUT};
 use missionc_net::wire::decode_report;
 use missionc_runtime::sim::Trace;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 /// What `missionc launch` is given besides the mission.
@@ -34,24 +34,12 @@ fn free_ports(n: usize) -> std::io::Result<Vec<u16>> {
         .collect()
 }
 
-/// A directory of its own under the system's temporary directory.
-fn scratch() -> std::io::Result<PathBuf> {
-    let base = std::env::temp_dir();
-    for i in 0..100u32 {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.subsec_nanos());
-        let dir = base.join(format!(
-            "missionc-launch-{}-{nanos}-{i}",
-            std::process::id()
-        ));
-        match std::fs::create_dir(&dir) {
-            Ok(()) => return Ok(dir),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e),
-        }
-    }
-    Err(std::io::Error::other("no fresh temporary directory"))
+/// A directory of its own under the system's temporary directory, named
+/// after this process, removed when dropped (tempfile).
+fn scratch() -> std::io::Result<tempfile::TempDir> {
+    tempfile::Builder::new()
+        .prefix(&format!("missionc-launch-{}-", std::process::id()))
+        .tempdir()
 }
 
 pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 {
@@ -77,8 +65,9 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 
             return EXIT_INPUT;
         }
     };
-    let code = launch(fmt, &m, file, &args, &ports, &dir);
-    let _ = std::fs::remove_dir_all(&dir);
+    let code = launch(fmt, &m, file, &args, &ports, dir.path());
+    // Removed now, not at the process's end (a signal's exit code follows).
+    let _ = dir.close();
     code
 }
 

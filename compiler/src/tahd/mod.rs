@@ -259,20 +259,8 @@ struct Component {
 
 fn components(monitors: &[Monitor]) -> Vec<Component> {
     let n = monitors.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], i: usize) -> usize {
-        let mut r = i;
-        while p[r] != r {
-            r = p[r];
-        }
-        let mut i = i;
-        while p[i] != r {
-            let next = p[i];
-            p[i] = r;
-            i = next;
-        }
-        r
-    }
+    // Monitors that share a proposition are one component (petgraph's union-find).
+    let mut sets: petgraph::unionfind::UnionFind<usize> = petgraph::unionfind::UnionFind::new(n);
     let atom_lists: Vec<Vec<Prop>> = monitors
         .iter()
         .map(|m| {
@@ -288,8 +276,7 @@ fn components(monitors: &[Monitor]) -> Vec<Component> {
         for p in atoms {
             match owner.get(p) {
                 Some(&j) => {
-                    let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-                    parent[a] = b;
+                    sets.union(i, j);
                 }
                 None => {
                     owner.insert(*p, i);
@@ -300,7 +287,7 @@ fn components(monitors: &[Monitor]) -> Vec<Component> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
     let mut root_of: HashMap<usize, usize> = HashMap::new();
     for i in 0..n {
-        let r = find(&mut parent, i);
+        let r = sets.find_mut(i);
         let g = *root_of.entry(r).or_insert_with(|| {
             groups.push(Vec::new());
             groups.len() - 1
