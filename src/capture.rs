@@ -77,7 +77,6 @@ pub fn run_captured(args: &[String], stdin: Option<&str>) -> Captured {
         stdin: stdin.map(str::to_string),
         ..Sink::default()
     });
-    crate::shared::reset_counters();
     let code = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| crate::run(cli)))
         .unwrap_or_else(|_| {
             err("error: internal error in missionc (please report it with the input file)\n");

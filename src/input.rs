@@ -79,8 +79,26 @@ pub fn an_input(path: &Path) -> Option<PathBuf> {
         .lock()
         .unwrap_or_else(|e| e.into_inner())
         .iter()
-        .find(|i| crate::output::same_file(i, path))
+        .find(|i| same_file(i, path))
         .cloned()
+}
+
+/// Whether `a` and `b` name the same existing file: the same canonical path,
+/// or (on Unix) the same device and inode, which also catches hard links.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    if let (Ok(x), Ok(y)) = (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        if x == y {
+            return true;
+        }
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+    }
+    false
 }
 
 /// Why an input could not be read.

@@ -72,7 +72,10 @@ pub fn usage_error_json(rendered: &str) -> String {
 
 /// Runs a parsed command line; returns the exit code.
 pub fn run(cli: Cli) -> i32 {
+    // Every command starts afresh (one process may run several: the Python
+    // package, through `capture`).
     input::reset_inputs();
+    shared::reset_counters();
     input::set_root(cli.root.clone());
     let fmt = cli.message_format;
     shared::COLOR.store(

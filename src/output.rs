@@ -3,23 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-/// Whether `a` and `b` name the same existing file: the same canonical path,
-/// or (on Unix) the same device and inode, which also catches hard links.
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    if let (Ok(x), Ok(y)) = (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        if x == y {
-            return true;
-        }
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
-            return x.dev() == y.dev() && x.ino() == y.ino();
-        }
-    }
-    false
-}
+pub use crate::input::same_file;
 
 /// Whether `a` and `b` would be one file once written: [`same_file`], or,
 /// where one does not exist yet, the same name in the same (canonical)

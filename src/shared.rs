@@ -31,7 +31,7 @@ pub(crate) static WARNINGS: std::sync::atomic::AtomicUsize = std::sync::atomic::
 pub(crate) static JSON_ERRORS: std::sync::atomic::AtomicBool =
     std::sync::atomic::AtomicBool::new(false);
 
-/// Zeroes [`ERRORS`] and [`WARNINGS`] (before a captured run).
+/// Zeroes [`ERRORS`] and [`WARNINGS`] (at the start of every command).
 pub(crate) fn reset_counters() {
     ERRORS.store(0, std::sync::atomic::Ordering::Relaxed);
     WARNINGS.store(0, std::sync::atomic::Ordering::Relaxed);

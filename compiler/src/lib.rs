@@ -11,9 +11,11 @@
 pub mod access;
 pub mod cancel;
 pub mod check;
+pub mod control;
 pub mod emit;
 #[doc(hidden)]
 pub mod fuzzing;
+pub mod ids;
 pub mod learn;
 pub mod map;
 pub mod mitl;
@@ -24,6 +26,7 @@ pub mod regions;
 pub mod suggest;
 pub mod tahd;
 pub mod timing;
+pub mod transition;
 pub mod uppaal;
 pub mod wts;
 

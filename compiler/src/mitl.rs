@@ -8,7 +8,7 @@
 //! conjunction is split, `F_[0,b] true` and `G_I true` are dropped, `true U_I β`
 //! is `F_I β`, and duplicates are removed (by canonical text).
 
-use crate::model::Prop;
+use crate::ids::Prop;
 use missionc_diagnostics::limits::MAX_TAHD_LOCATIONS;
 use missionc_diagnostics::{Code, Diagnostic, Span};
 use missionc_grammar::ast::{Formula, FormulaKind, Interval, Node};

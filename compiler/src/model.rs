@@ -9,24 +9,7 @@ use crate::mitl::Spec;
 use missionc_diagnostics::Span;
 use nalgebra::DMatrix;
 
-/// Index of a region (a WTS state) in [`CheckedMission::regions`].
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
-pub struct RegionId(pub u32);
-
-/// Index of a label in [`CheckedMission::labels`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct LabelId(pub u32);
-
-/// An atomic proposition: a region's own name or a label.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Prop {
-    /// True exactly in the region.
-    Region(RegionId),
-    /// True in the label's regions.
-    Label(LabelId),
-}
+pub use crate::ids::{LabelId, Prop, RegionId};
 
 /// The name of a grid cell: the grid's name and the cell's 1-based index
 /// along each axis, joined by `_` (`cell_2_4`; LANGUAGE.md "Items").

@@ -30,8 +30,9 @@
 //! simulated from the corners and facet centres of `π_s` and the duration is
 //! an estimate, reported as such.
 
+use crate::control::{center, Controller};
 use crate::model::{CheckedMission, Dynamics, Region, RegionId};
-use crate::wts::{center, Controller};
+use crate::transition::{Source, Transition};
 use nalgebra::{DMatrix, DVector};
 
 /// Fraction of a region's half-widths around its centre that the nominal
@@ -239,7 +240,7 @@ pub const FIRST_STEP_BUDGET: usize = 1_000_000;
 /// Explicit transitions keep their durations.
 pub fn first_steps(
     m: &CheckedMission,
-    wts: &crate::wts::Wts,
+    outgoing: impl Iterator<Item = Transition>,
     lp: &NominalLoop<'_>,
     x: &DVector<f64>,
     here: RegionId,
@@ -247,8 +248,8 @@ pub fn first_steps(
 ) -> Vec<(RegionId, f64)> {
     let dt = lp.disc.dt;
     let mut budget = FIRST_STEP_BUDGET;
-    wts.outgoing(here)
-        .filter(|tr| tr.source == crate::wts::Source::Auto)
+    outgoing
+        .filter(|tr| tr.source == Source::Auto)
         .filter_map(|tr| {
             let cap = ((4.0 * tr.duration / dt) as usize + 100)
                 .min(MAX_TRANSIT_SAMPLES)
@@ -587,12 +588,8 @@ pub fn direct_bound(
 /// [`direct_bound`], times `overapprox`. What the deadline-aware κ counts on
 /// once the human has no say (SEMANTICS.md §10). `None` for an explicit
 /// duration or where the duration is an estimate.
-pub fn any_entry_bound(
-    m: &CheckedMission,
-    lp: &NominalLoop<'_>,
-    tr: &crate::wts::Transition,
-) -> Option<f64> {
-    if tr.source != crate::wts::Source::Auto {
+pub fn any_entry_bound(m: &CheckedMission, lp: &NominalLoop<'_>, tr: &Transition) -> Option<f64> {
+    if tr.source != Source::Auto {
         return None;
     }
     // No budget: only the closed form, never a simulated estimate.

@@ -2,7 +2,7 @@
 //! a fraction held back for a while so that they arrive late and after
 //! later ones. A fixed generator per process, so a run repeats.
 
-use crate::peers::Options;
+use crate::config::Options;
 use std::time::{Duration, Instant};
 
 /// One sender's faults.

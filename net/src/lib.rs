@@ -4,6 +4,7 @@
 //! (`missionc_runtime::sim::simulate_as`).
 
 mod claims;
+mod config;
 mod faults;
 pub mod human;
 pub mod inbox;

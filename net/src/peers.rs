@@ -17,6 +17,8 @@
 //! the run treats it as a static obstacle where it was last seen.
 
 use crate::claims::Claims;
+use crate::config::session;
+pub use crate::config::Options;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
 use crate::wire::{decode, encode, Body, Envelope, VERSION};
@@ -32,50 +34,6 @@ use zenoh::sample::{Locality, Sample};
 use zenoh::Wait;
 
 mod wall;
-
-/// How an agent process reaches the others.
-#[derive(Clone, Debug)]
-pub struct Options {
-    /// Endpoints to listen on (`tcp/127.0.0.1:7447`).
-    pub listen: Vec<String>,
-    /// Endpoints of other agents to connect to.
-    pub connect: Vec<String>,
-    /// A peer silent this long is lost.
-    pub timeout: Duration,
-    /// How long a state is waited for before it is asked for again (the
-    /// first wait; each next one half as long again, up to the heartbeat).
-    pub resend: Duration,
-    /// How long to wait for every agent at the start.
-    pub join: Duration,
-    /// Fault injection for tests: drop this fraction of outgoing messages
-    /// (a fixed generator, so runs repeat).
-    pub drop: f64,
-    /// Fault injection for tests: hold back this fraction of outgoing
-    /// messages for [`Options::delay`], so that they arrive late and out of
-    /// order.
-    pub late: f64,
-    /// How long a late message is held back.
-    pub delay: Duration,
-    /// Fault injection for tests: the process exits, as if killed, right
-    /// after publishing this step.
-    pub crash_after: Option<u64>,
-}
-
-impl Default for Options {
-    fn default() -> Options {
-        Options {
-            listen: Vec::new(),
-            connect: Vec::new(),
-            timeout: Duration::from_secs(3),
-            resend: Duration::from_millis(20),
-            join: Duration::from_secs(20),
-            drop: 0.0,
-            late: 0.0,
-            delay: Duration::from_millis(50),
-            crash_after: None,
-        }
-    }
-}
 
 impl Options {
     /// How often a process says it is alive: a third of the timeout, so
@@ -285,31 +243,6 @@ impl Backoff {
         self.gap = (self.gap * 3 / 2).min(self.most);
         true
     }
-}
-
-/// A zenoh session in peer mode on the given endpoints, multicast
-/// scouting off.
-pub(crate) fn session(listen: &[String], connect: &[String]) -> Result<zenoh::Session, String> {
-    let mut config = zenoh::Config::default();
-    let set = |c: &mut zenoh::Config, key: &str, value: &str| {
-        c.insert_json5(key, value)
-            .map_err(|e| format!("zenoh configuration `{key}`: {e}"))
-    };
-    set(&mut config, "mode", "\"peer\"")?;
-    set(&mut config, "scouting/multicast/enabled", "false")?;
-    set(&mut config, "listen/endpoints", &endpoints(listen))?;
-    set(&mut config, "connect/endpoints", &endpoints(connect))?;
-    zenoh::open(config)
-        .wait()
-        .map_err(|e| format!("cannot open a zenoh session: {e}"))
-}
-
-fn endpoints(list: &[String]) -> String {
-    let quoted: Vec<String> = list
-        .iter()
-        .map(|e| format!("\"{}\"", e.replace(['"', '\\'], "")))
-        .collect();
-    format!("[{}]", quoted.join(", "))
 }
 
 impl ZenohPeers {

@@ -255,7 +255,14 @@ impl<'a> Product<'a> {
             )
             .map(|lp| {
                 let x = crate::wts::center(mission, agent.start);
-                let steps = timing::first_steps(mission, wts, &lp, &x, agent.start, true);
+                let steps = timing::first_steps(
+                    mission,
+                    wts.outgoing(agent.start),
+                    &lp,
+                    &x,
+                    agent.start,
+                    true,
+                );
                 (agent.start, steps)
             }),
             deadlines: std::sync::OnceLock::new(),

@@ -122,7 +122,14 @@ impl Agent<'_> {
     /// Times the search's first step from where the agent is.
     pub fn refresh_from_here(&mut self, m: &CheckedMission) {
         let here = self.state.region;
-        let steps = first_steps(m, self.product.wts, &self.nominal, &self.x, here, self.hub);
+        let steps = first_steps(
+            m,
+            self.product.wts.outgoing(here),
+            &self.nominal,
+            &self.x,
+            here,
+            self.hub,
+        );
         self.product.from_here = Some((here, steps));
     }
 
