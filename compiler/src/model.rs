@@ -86,6 +86,23 @@ pub fn cell_splits(name: &str, max_axes: usize) -> impl Iterator<Item = (&str, V
     })
 }
 
+/// A grid's cell count along one axis as written (`divide [4, 3]`), if the
+/// language accepts it: a whole number from 1 to `MAX_REGIONS`. The checker
+/// and the language server read counts through it.
+pub fn cell_count(v: f64) -> Option<usize> {
+    let max = missionc_diagnostics::limits::MAX_REGIONS;
+    (v.is_finite() && v >= 1.0 && v.fract() == 0.0 && v <= max as f64).then_some(v as usize)
+}
+
+/// The cells of a block of `counts` cells per axis, if there are at most
+/// `MAX_REGIONS` (the checker's bound on a mission's regions).
+pub fn cell_total(counts: &[usize]) -> Option<usize> {
+    counts
+        .iter()
+        .try_fold(1usize, |acc, &n| acc.checked_mul(n))
+        .filter(|&t| t <= missionc_diagnostics::limits::MAX_REGIONS)
+}
+
 /// The 0-based linear index (last axis fastest) of the cell at 1-based
 /// `indices` in a block of `counts` cells per axis, if it is one.
 pub fn cell_index(counts: &[usize], indices: &[usize]) -> Option<usize> {

@@ -240,18 +240,14 @@ impl Index {
                         .divide
                         .node
                         .iter()
-                        .map(|c| {
-                            let v = c.node;
-                            (v.is_finite() && v >= 1.0 && v.fract() == 0.0 && v <= u32::MAX as f64)
-                                .then_some(v as usize)
-                        })
+                        .map(|c| missionc_compiler::model::cell_count(c.node))
                         .collect();
+                    // The checker's rules (one implementation): counts of
+                    // 1 to MAX_REGIONS, one per axis, at most MAX_REGIONS cells.
                     let counts = counts.filter(|c| {
                         c.len() == g.min.node.len()
                             && c.len() <= MAX_DIMENSION
-                            && c.iter()
-                                .try_fold(1usize, |acc, &n| acc.checked_mul(n))
-                                .is_some_and(|t| t <= u32::MAX as usize)
+                            && missionc_compiler::model::cell_total(c).is_some()
                     });
                     self.grids.push(GridDef {
                         region: Index::region_def(&g.name, &g.min, &g.max, item.span),

@@ -580,3 +580,98 @@ fn launch_from_standard_input_gives_every_agent_the_mission() {
     let (a, b) = (json(&from_file.stdout), json(&from_stdin.stdout));
     assert_eq!(a["agents"], b["agents"]);
 }
+
+/// Agents that say much: each warns about every one of 150 corridors a
+/// straight line leaves (M0314, about 180 KB of report each, far past a
+/// pipe's 64 KiB). `launch` drains every agent's stderr at once, so none
+/// blocks on a full pipe while the others wait for it: the run ends, done,
+/// and every warning of both agents is passed on (as records in JSON mode).
+#[test]
+fn agents_that_print_much_do_not_stall_the_run() {
+    let dir = scratch("chatty");
+    let mut text = String::new();
+    for i in 0..150 {
+        let x = 3 * i;
+        text += &format!(
+            "region l{i} = box [{x}, 0] .. [{}, 10];\nregion s{i} = box [{}, 9] .. [{}, 10];\n",
+            x + 1,
+            x + 1,
+            x + 2
+        );
+    }
+    text += "region a = box [0, -2] .. [1, -1];\nregion b = box [1, -2] .. [2, -1];\n\
+             region c = box [0, -4] .. [1, -3];\nregion d = box [1, -4] .. [2, -3];\n\
+             dynamics plant { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 100.0; }\n\
+             agent x { dynamics plant; start a; soft: F b; }\n\
+             agent y { dynamics plant; start c; soft: F d; }\n\
+             simulation { dt = 0.01; horizon = 5; }\n";
+    let file = dir.join("chatty.mission");
+    std::fs::write(&file, text).unwrap();
+    for json in [false, true] {
+        let mut cmd = bin();
+        if json {
+            cmd.args(["--message-format", "json"]);
+        }
+        let mut child = cmd
+            .args(["launch", "--format", "json"])
+            .arg(&file)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Read both pipes (as any caller must) on threads, and give the run
+        // a minute before calling it stalled.
+        let mut out = child.stdout.take().unwrap();
+        let mut err = child.stderr.take().unwrap();
+        let read_out = std::thread::spawn(move || {
+            let mut s = String::new();
+            std::io::Read::read_to_string(&mut out, &mut s).map(|_| s)
+        });
+        let read_err = std::thread::spawn(move || {
+            let mut s = String::new();
+            std::io::Read::read_to_string(&mut err, &mut s).map(|_| s)
+        });
+        let t0 = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if t0.elapsed().as_secs() > 60 {
+                let _ = child.kill();
+                panic!("json = {json}: launch stalled with chatty agents");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        };
+        let (out, err) = (
+            read_out.join().unwrap().unwrap(),
+            read_err.join().unwrap().unwrap(),
+        );
+        assert_eq!(
+            status.code(),
+            Some(0),
+            "json = {json}: {}",
+            &err[err.len().saturating_sub(2000)..]
+        );
+        let trace: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert!(trace["agents"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|a| a["done"] == true));
+        assert!(err.len() > 2 * 65_536, "{} bytes", err.len());
+        if json {
+            let warnings = err
+                .lines()
+                .map(|l| {
+                    serde_json::from_str::<serde_json::Value>(l)
+                        .unwrap_or_else(|e| panic!("{l}: {e}"))
+                })
+                .filter(|r| r["code"] == "M0314")
+                .count();
+            assert!(warnings >= 2 * 150, "{warnings} warnings passed on");
+        } else {
+            assert!(err.matches("M0314").count() >= 2 * 150);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

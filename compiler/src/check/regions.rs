@@ -260,8 +260,7 @@ impl Checker<'_> {
             return Vec::new();
         }
         for c in &g.divide.node {
-            let v = c.node;
-            if !(v.is_finite() && v >= 1.0 && v.fract() == 0.0 && v <= MAX_REGIONS as f64) {
+            let Some(n) = crate::model::cell_count(c.node) else {
                 let text = self.source.get(c.span.start..c.span.end).unwrap_or("");
                 self.push(
                     Diagnostic::new(
@@ -272,9 +271,9 @@ impl Checker<'_> {
                     .help("write the number of cells along the axis, such as `4`"),
                 );
                 ok = false;
-            } else {
-                counts.push(v as usize);
-            }
+                continue;
+            };
+            counts.push(n);
         }
         if !ok {
             return Vec::new();
