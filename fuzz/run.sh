@@ -8,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 seconds="${1:-60}"
-targets=(check_bytes structured lsp_frames map_files)
+targets=(check_bytes structured lsp_frames map_files launch_signals)
 
 if ! cargo +nightly --version >/dev/null 2>&1; then
   echo "fuzz: skipped (no nightly toolchain; rustup toolchain install nightly)"
@@ -47,6 +47,13 @@ parts = [open("../examples/maps/" + f, "rb").read() for f in ("lab.yaml", "lab.p
 sys.stdout.buffer.write(b"\n%%\n".join(parts + [b"merge = 2;"]))
 PY
 cp regressions/map_files/* corpus/map_files/
+
+# launch_signals runs the missionc binary itself (a debug build, as the
+# tests leave it); its seeds are its regressions.
+export MISSIONC_BIN="$PWD/../target/debug/missionc"
+[ -x "$MISSIONC_BIN" ] || (cd .. && cargo build -q --bin missionc)
+mkdir -p corpus/launch_signals
+cp regressions/launch_signals/* corpus/launch_signals/
 
 flags=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1)
 if command -v cargo-fuzz >/dev/null 2>&1; then

@@ -43,6 +43,10 @@ fn scratch() -> std::io::Result<tempfile::TempDir> {
 }
 
 pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 {
+    // A SIGINT or SIGTERM from here on stops the agents and removes the
+    // scratch directory before launch exits (130 or 143), leaving no
+    // orphans; caught before anything is made, so that none is left.
+    crate::signals::catch_termination();
     if let Err(code) = check_outputs(file, &args.outputs) {
         return code;
     }
@@ -87,9 +91,10 @@ fn launch(
         }
     };
     let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
-    // A SIGINT or SIGTERM stops the agents and removes the scratch
-    // directory before launch exits (130 or 143), leaving no orphans.
-    crate::signals::catch_termination();
+    // A termination signal before the first agent starts: none is started.
+    if let Some(sig) = crate::signals::caught() {
+        return stopped(sig);
+    }
     let mut children = Vec::new();
     let json = fmt == MessageFormat::Json;
     // `launch -`: the mission was read from standard input once; every
@@ -192,10 +197,7 @@ fn launch(
             .collect()
     });
     if let Some(sig) = crate::signals::caught() {
-        crate::shared::report_error(&format!(
-            "stopped by signal {sig}: the agents were stopped and the scratch directory is removed"
-        ));
-        return 128 + sig;
+        return stopped(sig);
     }
     let mut stats = Vec::new();
     for (i, out) in outputs.into_iter().enumerate() {
@@ -270,4 +272,13 @@ fn launch(
         end,
     };
     finish(m, &trace, &args.outputs, args.format)
+}
+
+/// The exit of a run stopped by signal `sig` (its agents stopped; the
+/// scratch directory is removed by the caller).
+fn stopped(sig: i32) -> i32 {
+    crate::shared::report_error(&format!(
+        "stopped by signal {sig}: the agents were stopped and the scratch directory is removed"
+    ));
+    128 + sig
 }

@@ -71,3 +71,17 @@ fn map_files_regressions_pass() {
         }
     }
 }
+
+#[path = "../../fuzz/launch_session.rs"]
+mod launch_session;
+
+#[cfg(unix)]
+#[test]
+fn launch_signals_regressions_pass() {
+    let bin = assert_cmd::cargo::cargo_bin("missionc");
+    let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/case_study.mission");
+    for f in files("launch_signals") {
+        eprintln!("{}", f.display());
+        launch_session::session(&std::fs::read(&f).unwrap(), &bin, &mission);
+    }
+}
