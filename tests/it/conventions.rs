@@ -348,3 +348,61 @@ fn every_limit_lives_in_limits_rs() {
     let limits = std::fs::read_to_string(root.join("diagnostics/src/limits.rs")).unwrap();
     assert!(limits.matches("pub const MAX_").count() >= 50);
 }
+
+/// ARCHITECTURE.md's invariant: library crates do no file or console IO
+/// but in three named files (and `net`, a transport).
+#[test]
+fn library_crates_do_io_only_where_named() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let allowed = [
+        "compiler/src/access.rs",
+        "lsp/src/files.rs",
+        "lsp/src/transport.rs",
+    ];
+    let mut found = Vec::new();
+    let mut seen = 0;
+    for krate in [
+        "compiler/src",
+        "grammar/src",
+        "diagnostics/src",
+        "runtime/src",
+        "verifier/src",
+        "lsp/src",
+    ] {
+        let mut stack = vec![root.join(krate)];
+        while let Some(dir) = stack.pop() {
+            for e in std::fs::read_dir(&dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                    continue;
+                }
+                if p.extension().is_none_or(|x| x != "rs") {
+                    continue;
+                }
+                seen += 1;
+                let rel = p
+                    .strip_prefix(root)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/");
+                let text = std::fs::read_to_string(&p).unwrap();
+                // Unit tests may make scratch files.
+                let code = text.split("#[cfg(test)]").next().unwrap_or("");
+                let io = [
+                    "std::fs::",
+                    "File::open",
+                    "io::stdin",
+                    "io::stdout",
+                    "TcpStream",
+                    "TcpListener",
+                ];
+                if io.iter().any(|w| code.contains(w)) && !allowed.contains(&rel.as_str()) {
+                    found.push(rel);
+                }
+            }
+        }
+    }
+    assert!(seen > 50, "{seen} files");
+    assert!(found.is_empty(), "IO outside the named files: {found:?}");
+}
