@@ -59,137 +59,21 @@ impl ColorArg {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Parse and check mission files; print diagnostics.
-    Check {
-        /// Mission files.
-        #[arg(required = true)]
-        files: Vec<PathBuf>,
-    },
+    Check(crate::commands::check::CheckArgs),
     /// Print an artefact of the pipeline.
-    Compile {
-        /// Mission file.
-        file: PathBuf,
-        /// What to print.
-        #[arg(long, value_enum)]
-        emit: Emit,
-        /// Only this agent.
-        #[arg(long)]
-        agent: Option<String>,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Text)]
-        format: Format,
-        /// Write to this file instead of stdout.
-        #[arg(short = 'o', long = "output")]
-        output: Option<PathBuf>,
-    },
+    Compile(crate::commands::compile::CompileArgs),
     /// The least-violating plan of each agent (Problem 1).
-    Plan {
-        /// Mission file.
-        file: PathBuf,
-        /// Only this agent.
-        #[arg(long)]
-        agent: Option<String>,
-        /// Preference h in [0, 1] (default: the agent's).
-        #[arg(long)]
-        h: Option<f64>,
-        /// Which search.
-        #[arg(long, value_enum, default_value_t = SearchArg::Exact)]
-        search: SearchArg,
-        /// Memory each agent's search may use, in MiB (past it: M0524).
-        #[arg(long = "max-memory", value_name = "MIB", default_value_t = 2048,
-              value_parser = clap::value_parser!(u64).range(1..=1 << 40))]
-        max_memory: u64,
-        /// Output format: `csv` has one row per step (pandas, MATLAB),
-        /// `waypoints` a YAML list of poses per agent (a ROS navigation
-        /// client's sequence of goals).
-        #[arg(long, value_enum, default_value_t = PlanFormat::Text)]
-        format: PlanFormat,
-        /// Write to this file instead of stdout.
-        #[arg(short = 'o', long = "output")]
-        output: Option<PathBuf>,
-    },
+    Plan(crate::commands::plan::PlanArgs),
     /// One step of Algorithm 2: learn h from the run a human steered, re-plan.
-    Learn {
-        /// Mission file.
-        file: PathBuf,
-        /// The agent.
-        #[arg(long)]
-        agent: String,
-        /// The regions followed so far, from the start region: `r1,r5,r6`.
-        #[arg(long, value_delimiter = ',', required = true)]
-        followed: Vec<String>,
-        /// Which learner.
-        #[arg(long, value_enum, default_value_t = LearnerArg::Exact)]
-        learner: LearnerArg,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Report::Text)]
-        format: Report,
-    },
+    Learn(crate::commands::learn::LearnArgs),
     /// Prove with z3 that no bounded human input breaks the hard
     /// specification (docs/SEMANTICS.md §11), or give a counterexample.
-    Verify {
-        /// Mission file.
-        file: PathBuf,
-        /// Only this agent.
-        #[arg(long)]
-        agent: Option<String>,
-        /// Check every transition of the transition system, not only the plan's.
-        #[arg(long)]
-        all: bool,
-        /// Sample period of the controller (default: the simulation's `dt`).
-        #[arg(long)]
-        dt: Option<f64>,
-        /// Samples of bounded model checking (default: 1.5 × the plan's time
-        /// to the transition's end, at most 2000).
-        #[arg(long)]
-        bmc_steps: Option<usize>,
-        /// Prove the loop the runtime runs with its shield (a step that
-        /// would end inside a forbidden region is taken without the human),
-        /// not κ alone (the default, the paper's claim).
-        #[arg(long)]
-        with_shield: bool,
-        /// Accepted for old scripts: an inconclusive check always exits 4.
-        #[arg(long)]
-        strict: bool,
-        /// Skip the search for a human input that breaks the hard part in
-        /// the runtime's own loop (the z3 checks alone).
-        #[arg(long)]
-        no_search: bool,
-        /// Write every counterexample's human input to this directory as
-        /// the operator script `simulate --script` replays.
-        #[arg(long, value_name = "DIR")]
-        witness_out: Option<PathBuf>,
-        /// z3's time limit per problem, in milliseconds.
-        #[arg(long, default_value_t = missionc_verifier::solver::DEFAULT_TIMEOUT_MS)]
-        timeout_ms: u32,
-        /// Time budget of the whole command, in milliseconds: problems
-        /// that would start after it are not posed (their checks are
-        /// unknown, with the reason), none runs past it.
-        #[arg(long)]
-        budget_ms: Option<u64>,
-        /// Write every SMT-LIB problem posed to this directory.
-        #[arg(long)]
-        smt_dir: Option<PathBuf>,
-        /// Output format.
-        #[arg(long, value_enum, default_value_t = Report::Text)]
-        format: Report,
-    },
+    Verify(crate::commands::verify::VerifyArgs),
     /// Run the embedded multi-agent simulation; print the Table-II summary.
-    Simulate {
-        /// Mission file.
-        file: PathBuf,
-        /// Where the run goes.
-        #[command(flatten)]
-        run: RunOutputs,
-        /// Run κ alone, without the runtime's shield: the controller
-        /// `verify` proves by default (replays its counterexamples).
-        #[arg(long)]
-        no_shield: bool,
-        /// Replay this operator script for this agent instead of its
-        /// operator (repeatable), such as a `verify --witness-out` script:
-        /// `--script ag1=witness/ag1-1.csv`.
-        #[arg(long = "script", value_name = "AGENT=FILE")]
-        scripts: Vec<String>,
-    },
+    Simulate(crate::commands::simulate::SimulateArgs),
+    // `agent` and `launch` keep their flags here, not in their command
+    // files: those files exist only with the `net` feature, and a build
+    // without it must still parse them, to say it has no distributed run.
     /// Run one agent of the mission as its own process, talking to the other
     /// agents' processes over zenoh (`launch` starts them all).
     Agent {
@@ -258,28 +142,12 @@ pub enum Command {
         stats: bool,
     },
     /// Print the long explanation of a diagnostic code, with an example.
-    Explain {
-        /// A code such as `M0203`.
-        #[arg(required_unless_present = "list")]
-        code: Option<String>,
-        /// List every code with its severity and title.
-        #[arg(long, conflicts_with = "code")]
-        list: bool,
-    },
+    Explain(crate::commands::explain::ExplainArgs),
     /// Print a shell completion script (for example
     /// `missionc completions bash > ~/.local/share/bash-completion/completions/missionc`).
-    Completions {
-        /// The shell.
-        #[arg(value_enum)]
-        shell: clap_complete::Shell,
-    },
+    Completions(crate::commands::completions::CompletionsArgs),
     /// Run the language server (LSP over stdin/stdout) for editors.
-    Lsp {
-        /// Accepted for editor clients that pass it; stdio is the only
-        /// transport.
-        #[arg(long)]
-        stdio: bool,
-    },
+    Lsp(crate::commands::lsp::LspArgs),
 }
 
 /// Where a run's trace goes and what stdout gets (`simulate`, `launch`).
@@ -317,6 +185,7 @@ pub struct FaultArgs {
     pub delay_ms: u64,
 }
 
+#[cfg_attr(not(feature = "net"), allow(dead_code))] // used by `agent` and `launch`
 impl FaultArgs {
     /// The fault fractions are fractions, and the delay is below a minute.
     pub(crate) fn check(&self) -> Result<(), String> {
@@ -335,6 +204,7 @@ impl FaultArgs {
 
 use missionc_diagnostics::limits::MAX_DELAY_MS;
 
+#[cfg_attr(not(feature = "net"), allow(dead_code))] // used by `agent` and `launch`
 impl ClockArg {
     /// The value's name on the command line.
     pub(crate) fn name(self) -> &'static str {

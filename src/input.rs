@@ -61,6 +61,7 @@ pub fn mission_dir(mission: &Path) -> PathBuf {
 static STDIN_TEXT: Mutex<Option<Vec<u8>>> = Mutex::new(None);
 
 /// The bytes this command read from standard input, if it did.
+#[cfg_attr(not(feature = "net"), allow(dead_code))] // used by `launch`
 pub fn stdin_text() -> Option<Vec<u8>> {
     STDIN_TEXT.lock().unwrap_or_else(|e| e.into_inner()).clone()
 }

@@ -87,84 +87,12 @@ pub fn run(cli: Cli) -> i32 {
         std::sync::atomic::Ordering::Relaxed,
     );
     let code = match cli.command {
-        Command::Check { files } => commands::check::check_files(fmt, &files),
-        Command::Compile {
-            file,
-            emit,
-            agent,
-            format,
-            output,
-        } => commands::compile::compile(fmt, &file, emit, agent.as_deref(), format, &output),
-        Command::Plan {
-            file,
-            agent,
-            h,
-            search,
-            max_memory,
-            format,
-            output,
-        } => commands::plan::plan(
-            fmt,
-            &file,
-            agent.as_deref(),
-            (h, search, max_memory << 20),
-            format,
-            &output,
-        ),
-        Command::Verify {
-            file,
-            agent,
-            all,
-            dt,
-            bmc_steps,
-            with_shield,
-            strict,
-            no_search,
-            witness_out,
-            timeout_ms,
-            budget_ms,
-            smt_dir,
-            format,
-        } => commands::verify::run(
-            fmt,
-            commands::verify::Args {
-                file: &file,
-                agent: agent.as_deref(),
-                all,
-                dt,
-                bmc_steps,
-                with_shield,
-                strict,
-                no_search,
-                witness_out: witness_out.as_ref(),
-                timeout_ms,
-                budget_ms,
-                smt_dir: smt_dir.as_ref(),
-                format,
-            },
-        ),
-        Command::Learn {
-            file,
-            agent,
-            followed,
-            learner,
-            format,
-        } => commands::learn::learn(fmt, &file, &agent, &followed, learner, format),
-        Command::Simulate {
-            file,
-            run,
-            no_shield,
-            scripts,
-        } => commands::simulate::run(
-            fmt,
-            &file,
-            outputs(&run),
-            run.format,
-            commands::simulate::Replay {
-                no_shield,
-                scripts: &scripts,
-            },
-        ),
+        Command::Check(a) => commands::check::command(fmt, a),
+        Command::Compile(a) => commands::compile::command(fmt, a),
+        Command::Plan(a) => commands::plan::command(fmt, a),
+        Command::Verify(a) => commands::verify::command(fmt, a),
+        Command::Learn(a) => commands::learn::command(fmt, a),
+        Command::Simulate(a) => commands::simulate::command(fmt, a),
         #[cfg(feature = "net")]
         Command::Agent {
             file,
@@ -208,7 +136,7 @@ pub fn run(cli: Cli) -> i32 {
             fmt,
             &file,
             commands::launch::LaunchArgs {
-                outputs: outputs(&run),
+                outputs: commands::simulate::Outputs::of(&run),
                 format: run.format,
                 timeout_ms,
                 faults,
@@ -220,24 +148,12 @@ pub fn run(cli: Cli) -> i32 {
         Command::Agent { .. } | Command::Launch { .. } => crate::shared::usage_error(
             "this build of missionc has no distributed run (built without the `net` feature)",
         ),
-        Command::Explain { code, list } => match code {
-            Some(code) if !list => commands::explain::explain(&code),
-            _ => commands::explain::list(),
-        },
-        Command::Lsp { stdio: _ } => commands::lsp::lsp(),
-        Command::Completions { shell } => commands::completions::completions(shell),
+        Command::Explain(a) => commands::explain::command(a),
+        Command::Lsp(a) => commands::lsp::command(a),
+        Command::Completions(a) => commands::completions::command(a),
     };
     if fmt == MessageFormat::Json {
         shared::print_summary(code);
     }
     code
-}
-
-/// The files a run writes besides stdout, as its command line names them.
-fn outputs(run: &cli::RunOutputs) -> commands::simulate::Outputs<'_> {
-    commands::simulate::Outputs {
-        trace: run.out.as_deref(),
-        plot: run.plot.as_deref(),
-        html: run.html.as_deref(),
-    }
 }

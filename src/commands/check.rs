@@ -7,6 +7,20 @@ use std::path::{Path, PathBuf};
 
 use missionc_diagnostics::limits::MAX_DIRECTORY_DEPTH;
 
+/// The flags of `missionc check` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Check`).
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// Mission files.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(fmt: MessageFormat, a: CheckArgs) -> i32 {
+    check_files(fmt, &a.files)
+}
+
 /// The `.mission` files below `dir`, sorted, without following symbolic
 /// links (a link cycle cannot loop).
 fn missions_below(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<(), String> {

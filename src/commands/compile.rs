@@ -8,6 +8,38 @@ use missionc_compiler::emit;
 use missionc_diagnostics::{Code, Diagnostic};
 use std::path::{Path, PathBuf};
 
+/// The flags of `missionc compile` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Compile`).
+#[derive(clap::Args, Debug)]
+pub struct CompileArgs {
+    /// Mission file.
+    pub file: PathBuf,
+    /// What to print.
+    #[arg(long, value_enum)]
+    pub emit: Emit,
+    /// Only this agent.
+    #[arg(long)]
+    pub agent: Option<String>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Write to this file instead of stdout.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(fmt: MessageFormat, a: CompileArgs) -> i32 {
+    compile(
+        fmt,
+        &a.file,
+        a.emit,
+        a.agent.as_deref(),
+        a.format,
+        &a.output,
+    )
+}
+
 pub(crate) fn compile(
     fmt: MessageFormat,
     file: &Path,

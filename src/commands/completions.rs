@@ -3,6 +3,20 @@
 use crate::shared::write_output;
 use clap::CommandFactory;
 
+/// The flags of `missionc completions` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Completions`).
+#[derive(clap::Args, Debug)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(a: CompletionsArgs) -> i32 {
+    completions(a.shell)
+}
+
 pub(crate) fn completions(shell: clap_complete::Shell) -> i32 {
     let mut cmd = crate::Cli::command();
     let mut script = Vec::new();

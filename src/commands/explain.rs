@@ -3,6 +3,26 @@
 use crate::shared::*;
 use missionc_diagnostics::Code;
 
+/// The flags of `missionc explain` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Explain`).
+#[derive(clap::Args, Debug)]
+pub struct ExplainArgs {
+    /// A code such as `M0203`.
+    #[arg(required_unless_present = "list")]
+    pub code: Option<String>,
+    /// List every code with its severity and title.
+    #[arg(long, conflicts_with = "code")]
+    pub list: bool,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(a: ExplainArgs) -> i32 {
+    match a.code {
+        Some(code) if !a.list => explain(&code),
+        _ => list(),
+    }
+}
+
 /// `explain --list`: every code with its severity and title, one per line.
 pub(crate) fn list() -> i32 {
     let mut s = String::new();

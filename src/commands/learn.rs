@@ -5,6 +5,32 @@ use crate::render::MessageFormat;
 use crate::shared::*;
 use crate::EXIT_INPUT;
 use std::path::Path;
+use std::path::PathBuf;
+
+/// The flags of `missionc learn` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Learn`).
+#[derive(clap::Args, Debug)]
+pub struct LearnArgs {
+    /// Mission file.
+    pub file: PathBuf,
+    /// The agent.
+    #[arg(long)]
+    pub agent: String,
+    /// The regions followed so far, from the start region: `r1,r5,r6`.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub followed: Vec<String>,
+    /// Which learner.
+    #[arg(long, value_enum, default_value_t = LearnerArg::Exact)]
+    pub learner: LearnerArg,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Report::Text)]
+    pub format: Report,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(fmt: MessageFormat, a: LearnArgs) -> i32 {
+    learn(fmt, &a.file, &a.agent, &a.followed, a.learner, a.format)
+}
 
 pub(crate) fn learn(
     fmt: MessageFormat,

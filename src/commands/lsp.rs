@@ -2,6 +2,21 @@
 
 use crate::{EXIT_INPUT, EXIT_OK};
 
+/// The flags of `missionc lsp` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Lsp`).
+#[derive(clap::Args, Debug)]
+pub struct LspArgs {
+    /// Accepted for editor clients that pass it; stdio is the only
+    /// transport.
+    #[arg(long)]
+    pub stdio: bool,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(_: LspArgs) -> i32 {
+    lsp()
+}
+
 /// `missionc lsp`: serves on stdin/stdout until the client shuts the server
 /// down (exit 0), or exits 1 when the client leaves without `shutdown` (as
 /// LSP asks).

@@ -6,6 +6,48 @@ use crate::render::MessageFormat;
 use crate::shared::*;
 use crate::{EXIT_INPUT, EXIT_OK};
 use std::path::Path;
+use std::path::PathBuf;
+
+/// The flags of `missionc plan` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Plan`).
+#[derive(clap::Args, Debug)]
+pub struct PlanArgs {
+    /// Mission file.
+    pub file: PathBuf,
+    /// Only this agent.
+    #[arg(long)]
+    pub agent: Option<String>,
+    /// Preference h in [0, 1] (default: the agent's).
+    #[arg(long)]
+    pub h: Option<f64>,
+    /// Which search.
+    #[arg(long, value_enum, default_value_t = SearchArg::Exact)]
+    pub search: SearchArg,
+    /// Memory each agent's search may use, in MiB (past it: M0524).
+    #[arg(long = "max-memory", value_name = "MIB", default_value_t = 2048,
+          value_parser = clap::value_parser!(u64).range(1..=1 << 40))]
+    pub max_memory: u64,
+    /// Output format: `csv` has one row per step (pandas, MATLAB),
+    /// `waypoints` a YAML list of poses per agent (a ROS navigation
+    /// client's sequence of goals).
+    #[arg(long, value_enum, default_value_t = PlanFormat::Text)]
+    pub format: PlanFormat,
+    /// Write to this file instead of stdout.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(fmt: MessageFormat, a: PlanArgs) -> i32 {
+    plan(
+        fmt,
+        &a.file,
+        a.agent.as_deref(),
+        (a.h, a.search, a.max_memory << 20),
+        a.format,
+        &a.output,
+    )
+}
 
 pub(crate) fn plan(
     fmt: MessageFormat,

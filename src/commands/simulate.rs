@@ -11,6 +11,41 @@ use missionc_compiler::CheckedMission;
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use missionc_runtime::sim::{Costs, EventKind, Trace};
 use std::path::Path;
+use std::path::PathBuf;
+
+/// The flags of `missionc simulate` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Simulate`).
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// Mission file.
+    pub file: PathBuf,
+    /// Where the run goes.
+    #[command(flatten)]
+    pub run: crate::cli::RunOutputs,
+    /// Run κ alone, without the runtime's shield: the controller
+    /// `verify` proves by default (replays its counterexamples).
+    #[arg(long)]
+    pub no_shield: bool,
+    /// Replay this operator script for this agent instead of its
+    /// operator (repeatable), such as a `verify --witness-out` script:
+    /// `--script ag1=witness/ag1-1.csv`.
+    #[arg(long = "script", value_name = "AGENT=FILE")]
+    pub scripts: Vec<String>,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(fmt: MessageFormat, a: SimulateArgs) -> i32 {
+    run(
+        fmt,
+        &a.file,
+        Outputs::of(&a.run),
+        a.run.format,
+        Replay {
+            no_shield: a.no_shield,
+            scripts: &a.scripts,
+        },
+    )
+}
 
 /// The trace's samples as CSV for pandas or MATLAB: one row per agent and
 /// sample, `t, agent, x0…, region, u_r0…, u_h0…, kappa` (as many state and
@@ -209,6 +244,17 @@ pub(crate) struct Outputs<'a> {
     pub(crate) plot: Option<&'a Path>,
     /// `--html`: the replay page.
     pub(crate) html: Option<&'a Path>,
+}
+
+impl Outputs<'_> {
+    /// The files a run writes besides stdout, as its command line names them.
+    pub(crate) fn of(run: &crate::cli::RunOutputs) -> Outputs<'_> {
+        Outputs {
+            trace: run.out.as_deref(),
+            plot: run.plot.as_deref(),
+            html: run.html.as_deref(),
+        }
+    }
 }
 
 /// `simulate`'s replay flags: the runtime without its shield, and scripts

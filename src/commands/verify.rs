@@ -10,6 +10,79 @@ use missionc_verifier::solver::{Recorder, Z3};
 use missionc_verifier::{verify_with, AgentReport, Check, Options, Replay, Status, StepWitness};
 use std::path::{Path, PathBuf};
 
+/// The flags of `missionc verify` (its `--help`; the subcommand's own line
+/// is the doc comment of `Command::Verify`).
+#[derive(clap::Args, Debug)]
+pub struct VerifyArgs {
+    /// Mission file.
+    pub file: PathBuf,
+    /// Only this agent.
+    #[arg(long)]
+    pub agent: Option<String>,
+    /// Check every transition of the transition system, not only the plan's.
+    #[arg(long)]
+    pub all: bool,
+    /// Sample period of the controller (default: the simulation's `dt`).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Samples of bounded model checking (default: 1.5 × the plan's time
+    /// to the transition's end, at most 2000).
+    #[arg(long)]
+    pub bmc_steps: Option<usize>,
+    /// Prove the loop the runtime runs with its shield (a step that
+    /// would end inside a forbidden region is taken without the human),
+    /// not κ alone (the default, the paper's claim).
+    #[arg(long)]
+    pub with_shield: bool,
+    /// Accepted for old scripts: an inconclusive check always exits 4.
+    #[arg(long)]
+    pub strict: bool,
+    /// Skip the search for a human input that breaks the hard part in
+    /// the runtime's own loop (the z3 checks alone).
+    #[arg(long)]
+    pub no_search: bool,
+    /// Write every counterexample's human input to this directory as
+    /// the operator script `simulate --script` replays.
+    #[arg(long, value_name = "DIR")]
+    pub witness_out: Option<PathBuf>,
+    /// z3's time limit per problem, in milliseconds.
+    #[arg(long, default_value_t = missionc_verifier::solver::DEFAULT_TIMEOUT_MS)]
+    pub timeout_ms: u32,
+    /// Time budget of the whole command, in milliseconds: problems
+    /// that would start after it are not posed (their checks are
+    /// unknown, with the reason), none runs past it.
+    #[arg(long)]
+    pub budget_ms: Option<u64>,
+    /// Write every SMT-LIB problem posed to this directory.
+    #[arg(long)]
+    pub smt_dir: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Report::Text)]
+    pub format: Report,
+}
+
+/// Runs the subcommand.
+pub(crate) fn command(fmt: crate::render::MessageFormat, a: VerifyArgs) -> i32 {
+    run(
+        fmt,
+        Args {
+            file: &a.file,
+            agent: a.agent.as_deref(),
+            all: a.all,
+            dt: a.dt,
+            bmc_steps: a.bmc_steps,
+            with_shield: a.with_shield,
+            strict: a.strict,
+            no_search: a.no_search,
+            witness_out: a.witness_out.as_ref(),
+            timeout_ms: a.timeout_ms,
+            budget_ms: a.budget_ms,
+            smt_dir: a.smt_dir.as_ref(),
+            format: a.format,
+        },
+    )
+}
+
 /// Exit code: a counterexample.
 pub const EXIT_COUNTEREXAMPLE: i32 = 3;
 /// Exit code: no counterexample, but some check is inconclusive.
