@@ -90,11 +90,17 @@ pub fn check_feasibility(
         if cancel.is_cancelled() {
             return out;
         }
-        match hard_feasible(m, agent, wts, agent.hard.subformulas.clone(), CHECK_HARD_LABELS) {
+        match hard_feasible(
+            m,
+            agent,
+            wts,
+            agent.hard.subformulas.clone(),
+            CHECK_HARD_LABELS,
+        ) {
             Some(true) => {}
             Some(false) => out.push(timed_cause(m, agent, wts, CHECK_HARD_LABELS)),
-            None => out.push(
-                Diagnostic::new(
+            None => {
+                let d = Diagnostic::new(
                     Code::FeasibilityUndecided,
                     agent.span,
                     format!(
@@ -102,9 +108,24 @@ pub fn check_feasibility(
                         agent.name
                     ),
                 )
-                .label("`check` did not decide this agent")
-                .help("`missionc plan` decides it with a larger budget; large time bounds (a point window at a large time, a long `G` window) make the search large"),
-            ),
+                .label("`check` did not decide this agent");
+                // When no plan fits even `plan`'s budget, say so rather
+                // than promise that `plan` decides it.
+                let tahd = Tahd::build(m, agent);
+                let product = Product::new(m, agent, wts, &tahd);
+                let long = product.initial().and_then(|st| {
+                    product
+                        .too_long(&st, super::MAX_SEARCH_LABELS)
+                        .map(|l| (l.sub.text.clone(), l.until))
+                });
+                out.push(match long {
+                    Some((sub, until)) => d.help(format!(
+                        "every plan lasts until at least {} s (`{sub}` is open until then): more steps than `missionc plan` searches either; use time bounds near the mission's length",
+                        crate::mitl::num(until)
+                    )),
+                    None => d.help("`missionc plan` decides it with a larger budget; large time bounds (a point window at a large time, a long `G` window) make the search large"),
+                });
+            }
         }
     }
     out

@@ -231,3 +231,34 @@ fn the_early_refusal_never_refuses_a_plan_that_fits() {
         }
     }
 }
+
+#[test]
+fn check_says_when_no_plan_fits_plans_budget_either() {
+    // G[0, 1e6] needs 800,000 steps of 1.25 s: `plan` may decide it; G[0,
+    // 1e12] needs 8e11: it cannot, and the warning says so.
+    let near = check_with(
+        &line("G[0, 1e6] !goal", "true"),
+        Options { feasibility: true },
+    );
+    let far = check_with(
+        &line("G[0, 1e12] !goal", "true"),
+        Options { feasibility: true },
+    );
+    let help = |c: &missionc_compiler::Checked| {
+        c.diagnostics
+            .iter()
+            .find(|d| d.code == Code::FeasibilityUndecided)
+            .and_then(|d| d.help.clone())
+            .unwrap_or_else(|| panic!("{:#?}", c.diagnostics))
+    };
+    assert!(
+        help(&near).contains("decides it with a larger budget"),
+        "{}",
+        help(&near)
+    );
+    assert!(
+        help(&far).contains("at least 1000000000000 s"),
+        "{}",
+        help(&far)
+    );
+}
