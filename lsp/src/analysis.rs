@@ -66,7 +66,7 @@ pub fn language_parsed(
         diagnostics,
     } = missionc_compiler::check_parsed_files(text, parsed, files);
     let lines = LineIndex::new(text);
-    let index = Index::build(ast.as_ref());
+    let index = Index::build_with(ast.as_ref(), mission.as_ref().map(|m| &m.regions));
     let outline = crate::outline::outline(ast.as_ref(), &lines);
     let analysis = Analysis {
         version,

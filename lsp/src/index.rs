@@ -80,6 +80,21 @@ pub struct GridDef {
     pub region: RegionDef,
     /// Cells per axis, when every count is a positive whole number that fits.
     pub counts: Option<Vec<usize>>,
+    /// A `map` item's cut points per axis, as the checker read them from
+    /// its files (its cells are clipped at the image's edges, so they are
+    /// not found by dividing the box); `None` for a `grid`.
+    pub edges: Option<Vec<Vec<f64>>>,
+}
+
+impl GridDef {
+    /// `"map"` for a `map` item's cells, `"grid"` for a `grid`'s.
+    pub fn kind(&self) -> &'static str {
+        if self.edges.is_some() {
+            "map"
+        } else {
+            "grid"
+        }
+    }
 }
 
 /// A label and where it is declared.
@@ -143,11 +158,21 @@ enum Expect {
 impl Index {
     /// Indexes a (possibly recovered) AST.
     pub fn build(mission: Option<&ast::Mission>) -> Index {
+        Index::build_with(mission, None)
+    }
+
+    /// [`Index::build`], with the regions of the checked mission when there
+    /// is one: a `map` item's cells are known only once its files were read
+    /// (the checker's reading, not a second one).
+    pub fn build_with(
+        mission: Option<&ast::Mission>,
+        checked: Option<&missionc_compiler::regions::Regions>,
+    ) -> Index {
         let mut ix = Index::default();
         let Some(m) = mission else {
             return ix;
         };
-        ix.declare(m);
+        ix.declare(m, checked);
         ix.resolve(m);
         ix.occurrences.sort_by_key(|o| (o.span.start, o.span.end));
         ix.formulas.sort_by_key(|s| (s.start, s.end));
@@ -216,7 +241,7 @@ impl Index {
     }
 
     /// First pass: every declared name, so references may come first.
-    fn declare(&mut self, m: &ast::Mission) {
+    fn declare(&mut self, m: &ast::Mission, checked: Option<&missionc_compiler::regions::Regions>) {
         // Regions and grids before labels: a name declared both ways is a
         // region here (the checker reports the clash).
         for item in &m.items {
@@ -252,9 +277,45 @@ impl Index {
                     self.grids.push(GridDef {
                         region: Index::region_def(&g.name, &g.min, &g.max, item.span),
                         counts,
+                        edges: None,
                     });
                     self.grid_names.insert(g.name.node.clone(), id);
                     self.occur(g.name.span, Symbol::Grid(id), true, NO_CONTEXT);
+                }
+                Item::Map(b) => {
+                    let (Some(name), Some(regions)) = (&b.name, checked) else {
+                        continue;
+                    };
+                    if self.grid_names.contains_key(&name.node) {
+                        continue;
+                    }
+                    let Some((_, block)) = regions.blocks().find(|(_, c)| c.prefix == name.node)
+                    else {
+                        continue;
+                    };
+                    let edges = block.edges().to_vec();
+                    let id = self.grids.len() as u32;
+                    self.grids.push(GridDef {
+                        region: RegionDef {
+                            name: name.node.clone(),
+                            name_span: name.span,
+                            item: item.span,
+                            min: edges
+                                .iter()
+                                .map(|e| e.first().copied().unwrap_or(0.0))
+                                .collect(),
+                            max: edges
+                                .iter()
+                                .map(|e| e.last().copied().unwrap_or(0.0))
+                                .collect(),
+                            corners: item.span,
+                            labels: Vec::new(),
+                        },
+                        counts: Some(block.counts().collect()),
+                        edges: Some(edges),
+                    });
+                    self.grid_names.insert(name.node.clone(), id);
+                    self.occur(name.span, Symbol::Grid(id), true, NO_CONTEXT);
                 }
                 Item::Dynamics(b) | Item::Agent(b) => {
                     let Some(name) = &b.name else { continue };
@@ -513,6 +574,13 @@ impl Index {
             Symbol::Cell { grid, index } => {
                 let g = &self.grids[grid as usize];
                 let counts = g.counts.as_ref()?;
+                if let Some(edges) = &g.edges {
+                    // A map's cell: between its cut points.
+                    let idx = self.cell_indices(grid, index);
+                    let lo = idx.iter().zip(edges).map(|(&i, e)| e.get(i - 1).copied());
+                    let hi = idx.iter().zip(edges).map(|(&i, e)| e.get(i).copied());
+                    return Some((lo.collect::<Option<_>>()?, hi.collect::<Option<_>>()?));
+                }
                 let (lo, hi) = (&g.region.min, &g.region.max);
                 if lo.len() != counts.len() || hi.len() != counts.len() {
                     return None;

@@ -174,7 +174,7 @@ pub fn completion(v: &View<'_>, p: lsp::Position) -> lsp::CompletionList {
                     &mut list,
                     &label,
                     lsp::CompletionItemKind::STRUCT,
-                    format!("cell of grid `{name}`"),
+                    format!("cell of {} `{name}`", grid.kind()),
                 ) {
                     return list;
                 }

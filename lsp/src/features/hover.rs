@@ -80,10 +80,11 @@ pub(super) fn hover_markdown(v: &View<'_>, s: Symbol) -> String {
             )
         }
         Symbol::Cell { grid, .. } => {
+            let kind = ix.grids[grid as usize].kind();
             let g = &ix.grids[grid as usize].region;
             let (lo, hi) = ix.bounds(s).unwrap_or_default();
             format!(
-                "{}\n\ncell of grid `{}` (line {})\n\nlabels: {}\n\n{}",
+                "{}\n\ncell of {kind} `{}` (line {})\n\nlabels: {}\n\n{}",
                 fence(&format!(
                     "region {} = box {} .. {}",
                     ix.name(s),
@@ -111,6 +112,15 @@ pub(super) fn hover_markdown(v: &View<'_>, s: Symbol) -> String {
                 }
                 None => "cells: the `divide` counts are invalid".to_string(),
             };
+            if g.edges.is_some() {
+                // A map: its item as written; its cells' labels follow the
+                // map's classes, cell by cell.
+                return format!(
+                    "{}\n\n{cells}, read from the map's files\n\n{}",
+                    fence(a.lines.slice(g.region.item)),
+                    uses(v, s)
+                );
+            }
             format!(
                 "{}\n\n{cells}\n\nlabels of every cell: {}\n\n{}",
                 fence(&format!(

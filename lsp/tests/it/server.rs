@@ -1148,3 +1148,51 @@ fn a_documents_files_stay_inside_its_workspace_folder() {
     c.shutdown().unwrap();
     std::fs::remove_dir_all(&top).unwrap();
 }
+
+/// A `map` item's cells, once its files are read: hover gives each cell's
+/// box as the map's YAML defines it (resolution 0.1 m, merge 2: cell
+/// `lab_I_J` spans x ∈ [0.2 (I − 1), 0.2 I], y ∈ [0.2 (J − 1), 0.2 J]), and
+/// definition goes to the map item.
+#[test]
+fn a_maps_cells_are_known_once_its_files_are_read() {
+    let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let examples = std::fs::canonicalize(examples).unwrap();
+    let text = std::fs::read_to_string(examples.join("map.mission")).unwrap();
+    let uri = format!("file://{}", examples.join("map.mission").display());
+    let mut c = Client::memory();
+    c.initialize_in(&format!("file://{}", examples.display()));
+    c.open(&uri, 1, &text);
+    assert!(c.checked(&uri, 1).is_empty(), "the example checks clean");
+    for (cell, (i, j)) in [("lab_17_12", (17, 12)), ("lab_4_3", (4, 3))] {
+        let at = pos(&text, cell, 0, 1);
+        let h = c.call("textDocument/hover", Client::at(&uri, at.0, at.1));
+        let shown = h["contents"]["value"]
+            .as_str()
+            .unwrap_or_else(|| panic!("{h}"));
+        assert!(shown.contains("cell of map `lab`"), "{shown}");
+        let (x0, y0) = (0.2 * f64::from(i - 1), 0.2 * f64::from(j - 1));
+        let corners = shown
+            .split("= box ")
+            .nth(1)
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap();
+        let got: Vec<f64> = corners
+            .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+            .filter(|t| !t.is_empty() && *t != "..")
+            .map(|t| t.parse().unwrap())
+            .collect();
+        let expected = [x0, y0, x0 + 0.2, y0 + 0.2];
+        assert_eq!(got.len(), 4, "{corners}");
+        for (g, e) in got.iter().zip(expected) {
+            assert!(
+                (g - e).abs() < 1e-9,
+                "{cell}: {corners} against {expected:?}"
+            );
+        }
+        let d = c.call("textDocument/definition", Client::at(&uri, at.0, at.1));
+        assert_eq!(range_start(&d[0]), pos(&text, "lab {", 0, 0), "{cell}");
+    }
+    c.shutdown().unwrap();
+}
