@@ -23,6 +23,11 @@ pub const FINISH_BY: Duration = Duration::from_secs(4);
 /// Runs `bin launch …` on `mission` (or a path drawn from the bytes) and
 /// checks what it leaves. Panics on a finding.
 pub fn session(data: &[u8], bin: &Path, mission: &Path) {
+    // A fuzz target has libFuzzer's `main`, not Rust's, so SIGPIPE is not
+    // ignored: writing the mission to an agent that has already exited (a
+    // usage error) would end the fuzzer instead of failing the write.
+    // SAFETY: setting a signal's disposition to SIG_IGN.
+    unsafe { libc::signal(libc::SIGPIPE, libc::SIG_IGN) };
     let mut bytes = data.iter().copied();
     let mut next = move || bytes.next().unwrap_or(0);
     let scratch = std::env::temp_dir().join(format!(

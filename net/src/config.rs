@@ -28,9 +28,20 @@ pub struct Options {
     pub late: f64,
     /// How long a late message is held back.
     pub delay: Duration,
-    /// Fault injection for tests: the process exits, as if killed, right
-    /// after publishing this step.
-    pub crash_after: Option<u64>,
+    /// Fault injection for tests: the process ends, as if killed, right
+    /// after publishing a step (`missionc agent --crash-after`).
+    pub crash: Option<Crash>,
+}
+
+/// A crash injected for tests: after publishing step `after`, `exit` is
+/// called (the binary's: it ends the process with 137, as a kill does). The
+/// library never ends a process itself.
+#[derive(Clone, Copy, Debug)]
+pub struct Crash {
+    /// The last step published.
+    pub after: u64,
+    /// Ends the process.
+    pub exit: fn() -> !,
 }
 
 impl Default for Options {
@@ -44,7 +55,7 @@ impl Default for Options {
             drop: 0.0,
             late: 0.0,
             delay: Duration::from_millis(50),
-            crash_after: None,
+            crash: None,
         }
     }
 }

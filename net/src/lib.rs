@@ -9,6 +9,8 @@ mod faults;
 pub mod human;
 pub mod inbox;
 pub mod peers;
+mod protocol;
 pub mod wire;
 
+pub use config::Crash;
 pub use peers::{Counts, Options, ZenohPeers};

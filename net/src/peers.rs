@@ -21,6 +21,7 @@ use crate::config::session;
 pub use crate::config::Options;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
+use crate::protocol::{Backoff, WaitTime};
 use crate::wire::{decode, encode, Body, Envelope, VERSION};
 use missionc_runtime::sim::{Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -180,69 +181,6 @@ struct Rejoin {
     resumed: Option<Resume>,
     /// Agents taken back, and the round they returned in.
     log: Vec<(usize, u64)>,
-}
-
-/// How long a state usually takes to come, from the waits that ended
-/// without asking (an estimate of the mean and the deviation, as TCP
-/// estimates its round trip): a state is asked for again only after the
-/// mean plus four deviations, so a long chain of agents that each wait a
-/// hop for the one before does not ask at every hop.
-#[derive(Clone, Copy, Debug)]
-struct WaitTime {
-    mean: f64,
-    deviation: f64,
-}
-
-impl WaitTime {
-    fn new(first: Duration) -> WaitTime {
-        WaitTime {
-            mean: first.as_secs_f64() / 2.0,
-            deviation: first.as_secs_f64() / 8.0,
-        }
-    }
-
-    fn note(&mut self, waited: Duration) {
-        let w = waited.as_secs_f64();
-        self.deviation = 0.75 * self.deviation + 0.25 * (w - self.mean).abs();
-        self.mean = 0.875 * self.mean + 0.125 * w;
-    }
-
-    /// How long to wait before asking: at least `least`, at most `most`.
-    fn patience(&self, least: Duration, most: Duration) -> Duration {
-        Duration::from_secs_f64(self.mean + 4.0 * self.deviation).clamp(least, most.max(least))
-    }
-}
-
-/// When to send something again while waiting: first after `gap`, then
-/// after gaps half as long again each time, up to `most` (join, rejoin,
-/// asking for a state or a bye).
-struct Backoff {
-    next: Instant,
-    gap: Duration,
-    most: Duration,
-}
-
-impl Backoff {
-    /// The first sending due at `first` (now, or later), the one after it
-    /// `gap` later.
-    fn new(first: Instant, gap: Duration, most: Duration) -> Backoff {
-        Backoff {
-            next: first,
-            gap,
-            most,
-        }
-    }
-
-    /// Whether a sending is due now; if so, the next is scheduled.
-    fn due(&mut self) -> bool {
-        let now = Instant::now();
-        if now < self.next {
-            return false;
-        }
-        self.next = now + self.gap;
-        self.gap = (self.gap * 3 / 2).min(self.most);
-        true
-    }
 }
 
 impl ZenohPeers {
@@ -534,10 +472,10 @@ impl ZenohPeers {
             if missing.is_empty() || start.elapsed() > self.options.join {
                 return missing;
             }
-            if hellos.due() {
+            if hellos.due(Instant::now()) {
                 self.hello(false, 0, false);
             }
-            self.wait_until(hellos.next);
+            self.wait_until(hellos.next());
         }
     }
 
@@ -569,13 +507,13 @@ impl ZenohPeers {
                 }
                 return;
             }
-            if asks.due() {
+            if asks.due(Instant::now()) {
                 // Any step: what is wanted is the bye.
                 for j in waiting {
                     self.want(j, u64::MAX);
                 }
             }
-            self.wait_until(asks.next);
+            self.wait_until(asks.next());
         }
     }
 
@@ -609,10 +547,10 @@ impl ZenohPeers {
             if start.elapsed() > self.options.join {
                 return None;
             }
-            if hellos.due() {
+            if hellos.due(Instant::now()) {
                 self.hello(true, incarnation, false);
             }
-            self.wait_until(hellos.next);
+            self.wait_until(hellos.next());
         }
     }
 
@@ -639,9 +577,9 @@ impl Peers for ZenohPeers {
             readmit,
         });
         self.last_state = Some((k as u64, bytes));
-        if self.options.crash_after.is_some_and(|c| k as u64 >= c) {
+        if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
             // No bye, no flush: what the others see of a killed process.
-            std::process::exit(137);
+            (crash.exit)();
         }
     }
 
@@ -705,11 +643,11 @@ impl Peers for ZenohPeers {
             if silent || ended || self.rejoin.restarted[s] {
                 return None;
             }
-            if asks.due() {
+            if asks.due(Instant::now()) {
                 self.want(s, k);
                 asked = true;
             }
-            self.wait_until(asks.next);
+            self.wait_until(asks.next());
         }
     }
 }

@@ -84,7 +84,10 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
         drop: args.faults.drop,
         late: args.faults.late,
         delay: Duration::from_millis(args.faults.delay_ms),
-        crash_after: args.crash_after,
+        crash: args.crash_after.map(|after| missionc_net::Crash {
+            after,
+            exit: killed,
+        }),
         ..Options::default()
     };
     let key = mission_key(m.name.as_deref(), file);
@@ -206,4 +209,10 @@ pub(crate) fn run(fmt: MessageFormat, file: &Path, args: AgentArgs<'_>) -> i32 {
         html: None,
     };
     finish(&m, &mine, &outputs, args.format)
+}
+
+/// How `--crash-after` ends the process: at once, as a kill does (137, no
+/// bye, nothing flushed).
+fn killed() -> ! {
+    std::process::exit(137)
 }

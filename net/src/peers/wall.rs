@@ -130,8 +130,8 @@ impl Live for ZenohPeers {
             grants: self.claims.grants(snapshot.region().0),
         });
         self.last_state = Some((k as u64, bytes));
-        if self.options.crash_after.is_some_and(|c| k as u64 >= c) {
-            std::process::exit(137);
+        if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
+            (crash.exit)();
         }
     }
 }
