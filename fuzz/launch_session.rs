@@ -184,8 +184,9 @@ pub fn session(data: &[u8], bin: &Path, mission: &Path) {
     let _ = std::fs::remove_dir_all(&scratch);
 }
 
-/// The live processes whose command line holds `needle` (from /proc).
-fn processes_with(needle: &str) -> usize {
+/// The live processes whose command line holds `needle` (read from /proc,
+/// so no procps is needed; 0 without /proc).
+pub fn processes_with(needle: &str) -> usize {
     std::fs::read_dir("/proc")
         .map(|d| {
             d.filter_map(Result::ok)

@@ -72,9 +72,6 @@ fn map_files_regressions_pass() {
     }
 }
 
-#[path = "../../fuzz/launch_session.rs"]
-mod launch_session;
-
 #[cfg(unix)]
 #[test]
 fn launch_signals_regressions_pass() {
@@ -82,6 +79,6 @@ fn launch_signals_regressions_pass() {
     let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/case_study.mission");
     for f in files("launch_signals") {
         eprintln!("{}", f.display());
-        launch_session::session(&std::fs::read(&f).unwrap(), &bin, &mission);
+        crate::launch_session::session(&std::fs::read(&f).unwrap(), &bin, &mission);
     }
 }

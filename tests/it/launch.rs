@@ -480,24 +480,6 @@ fn in_json_mode_every_line_launch_prints_on_stderr_is_a_record() {
     assert_eq!(last["summary"]["exit_code"], out.status.code().unwrap());
 }
 
-/// The processes whose command line holds `needle` (read from /proc, so
-/// the test needs no procps).
-#[cfg(unix)]
-fn processes_with(needle: &str) -> usize {
-    std::fs::read_dir("/proc")
-        .unwrap()
-        .filter_map(Result::ok)
-        .filter(|e| {
-            e.file_name()
-                .to_string_lossy()
-                .chars()
-                .all(|c| c.is_ascii_digit())
-        })
-        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
-        .filter(|c| String::from_utf8_lossy(c).contains(needle))
-        .count()
-}
-
 #[cfg(unix)]
 #[test]
 fn a_terminated_launch_stops_its_agents_and_leaves_no_scratch_directory() {
@@ -522,11 +504,15 @@ fn a_terminated_launch_stops_its_agents_and_leaves_no_scratch_directory() {
         };
         // Both agents started (their `--report` paths hold the prefix).
         let t0 = std::time::Instant::now();
-        while processes_with(&prefix) < 2 && t0.elapsed().as_secs() < 20 {
+        while crate::launch_session::processes_with(&prefix) < 2 && t0.elapsed().as_secs() < 20 {
             std::thread::sleep(std::time::Duration::from_millis(50));
         }
         std::thread::sleep(std::time::Duration::from_millis(300));
-        assert_eq!(processes_with(&prefix), 2, "two agent processes run");
+        assert_eq!(
+            crate::launch_session::processes_with(&prefix),
+            2,
+            "two agent processes run"
+        );
         assert_eq!(scratch(), 1, "the run has its scratch directory");
         let t0 = std::time::Instant::now();
         // SAFETY: a signal to the child this test started.
@@ -540,7 +526,7 @@ fn a_terminated_launch_stops_its_agents_and_leaves_no_scratch_directory() {
             "signal {signal}: the scratch directory is left"
         );
         assert_eq!(
-            processes_with(&prefix),
+            crate::launch_session::processes_with(&prefix),
             0,
             "signal {signal}: agents outlive launch"
         );

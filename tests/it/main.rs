@@ -14,6 +14,11 @@ mod fuzz_regressions;
 mod interfaces_doc;
 mod interop;
 mod launch;
+// `launch`'s fuzz session, included here too: its regressions replay
+// through it, and `launch.rs` counts agent processes with it.
+#[cfg(unix)]
+#[path = "../../fuzz/launch_session.rs"]
+mod launch_session;
 mod lsp;
 mod map_cli;
 mod plot;
