@@ -296,23 +296,39 @@ fn each_crate_links_its_integration_tests_once() {
     assert!(crates >= 5, "{crates} crates with tests/it");
 }
 
+/// The `.rs` files under `dirs` (relative to the repository; missing ones
+/// skipped), with their paths relative to it.
+fn rust_sources(dirs: &[&str]) -> Vec<(String, std::path::PathBuf)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut out = Vec::new();
+    let mut stack: Vec<std::path::PathBuf> = dirs
+        .iter()
+        .map(|d| root.join(d))
+        .filter(|d| d.is_dir())
+        .collect();
+    while let Some(dir) = stack.pop() {
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let rel = p
+                    .strip_prefix(root)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/");
+                out.push((rel, p));
+            }
+        }
+    }
+    out
+}
+
 /// ARCHITECTURE.md: every limit (`MAX_*`) is defined once, in
 /// `diagnostics/src/limits.rs`; a module re-exports the ones it bounds.
 #[test]
 fn every_limit_lives_in_limits_rs() {
-    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "rs") {
-                out.push(p);
-            }
-        }
-    }
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut files = Vec::new();
-    for krate in [
+    let files = rust_sources(&[
         "src",
         "compiler/src",
         "grammar/src",
@@ -321,14 +337,10 @@ fn every_limit_lives_in_limits_rs() {
         "lsp/src",
         "net/src",
         "python/src",
-    ] {
-        if root.join(krate).is_dir() {
-            walk(&root.join(krate), &mut files);
-        }
-    }
+    ]);
     assert!(files.len() > 50, "{} sources", files.len());
     let mut outside = Vec::new();
-    for f in &files {
+    for (rel, f) in &files {
         for (i, line) in std::fs::read_to_string(f).unwrap().lines().enumerate() {
             let l = line.trim_start();
             let l = l
@@ -336,7 +348,7 @@ fn every_limit_lives_in_limits_rs() {
                 .or_else(|| l.strip_prefix("pub "))
                 .unwrap_or(l);
             if l.starts_with("const MAX_") {
-                outside.push(format!("{}:{}: {line}", f.display(), i + 1));
+                outside.push(format!("{rel}:{}: {line}", i + 1));
             }
         }
     }
@@ -345,7 +357,10 @@ fn every_limit_lives_in_limits_rs() {
         "limits outside limits.rs:\n{}",
         outside.join("\n")
     );
-    let limits = std::fs::read_to_string(root.join("diagnostics/src/limits.rs")).unwrap();
+    let limits = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("diagnostics/src/limits.rs"),
+    )
+    .unwrap();
     assert!(limits.matches("pub const MAX_").count() >= 50);
 }
 
@@ -353,56 +368,36 @@ fn every_limit_lives_in_limits_rs() {
 /// but in three named files (and `net`, a transport).
 #[test]
 fn library_crates_do_io_only_where_named() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let allowed = [
         "compiler/src/access.rs",
         "lsp/src/files.rs",
         "lsp/src/transport.rs",
     ];
-    let mut found = Vec::new();
-    let mut seen = 0;
-    for krate in [
+    let files = rust_sources(&[
         "compiler/src",
         "grammar/src",
         "diagnostics/src",
         "runtime/src",
         "verifier/src",
         "lsp/src",
-    ] {
-        let mut stack = vec![root.join(krate)];
-        while let Some(dir) = stack.pop() {
-            for e in std::fs::read_dir(&dir).unwrap() {
-                let p = e.unwrap().path();
-                if p.is_dir() {
-                    stack.push(p);
-                    continue;
-                }
-                if p.extension().is_none_or(|x| x != "rs") {
-                    continue;
-                }
-                seen += 1;
-                let rel = p
-                    .strip_prefix(root)
-                    .unwrap()
-                    .to_string_lossy()
-                    .replace('\\', "/");
-                let text = std::fs::read_to_string(&p).unwrap();
-                // Unit tests may make scratch files.
-                let code = text.split("#[cfg(test)]").next().unwrap_or("");
-                let io = [
-                    "std::fs::",
-                    "File::open",
-                    "io::stdin",
-                    "io::stdout",
-                    "TcpStream",
-                    "TcpListener",
-                ];
-                if io.iter().any(|w| code.contains(w)) && !allowed.contains(&rel.as_str()) {
-                    found.push(rel);
-                }
-            }
+    ]);
+    assert!(files.len() > 50, "{} files", files.len());
+    let io = [
+        "std::fs::",
+        "File::open",
+        "io::stdin",
+        "io::stdout",
+        "TcpStream",
+        "TcpListener",
+    ];
+    let mut found = Vec::new();
+    for (rel, p) in &files {
+        let text = std::fs::read_to_string(p).unwrap();
+        // Unit tests may make scratch files.
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        if io.iter().any(|w| code.contains(w)) && !allowed.contains(&rel.as_str()) {
+            found.push(rel.clone());
         }
     }
-    assert!(seen > 50, "{seen} files");
     assert!(found.is_empty(), "IO outside the named files: {found:?}");
 }
