@@ -10,7 +10,7 @@
 
 use super::{Product, Start};
 use crate::mitl::Subformula;
-use crate::tahd::Eval;
+use crate::tahd::{Eval, LocationId};
 
 /// Why no plan fits a search's label budget, found before searching.
 #[derive(Clone, Debug)]
@@ -43,6 +43,20 @@ impl Product<'_> {
         })
     }
 
+    /// The subformula not yet `sat` in `loc` with the largest constant a
+    /// later arrival can still matter for (its lower bound, or a `G`'s
+    /// window end), and that constant: what `T*(s)` (`search.rs`) and the
+    /// least plan length are made of.
+    pub(super) fn latest_open(&self, loc: LocationId) -> Option<(&Subformula, f64)> {
+        self.tahd
+            .monitors
+            .iter()
+            .zip(self.tahd.eval(loc))
+            .filter(|(_, e)| **e != Eval::Sat)
+            .map(|(m, _)| (&m.sub, super::later_is_never_better_after(&m.sub)))
+            .max_by(|x, y| x.1.total_cmp(&y.1))
+    }
+
     /// `Some` when every plan from `start` has more steps than `budget`
     /// labels can hold (module docs).
     pub fn too_long(&self, start: &Start, budget: usize) -> Option<TooLong<'_>> {
@@ -50,14 +64,7 @@ impl Product<'_> {
         if longest <= 0.0 {
             return None;
         }
-        let (sub, until) = self
-            .tahd
-            .monitors
-            .iter()
-            .zip(self.tahd.eval(start.state.location))
-            .filter(|(_, e)| **e != Eval::Sat)
-            .map(|(m, _)| (&m.sub, super::later_is_never_better_after(&m.sub)))
-            .max_by(|x, y| x.1.total_cmp(&y.1))?;
+        let (sub, until) = self.latest_open(start.state.location)?;
         let steps = ((until - start.tau) / longest).floor();
         // The start label is one of the budget's labels too.
         (steps >= budget as f64).then_some(TooLong {

@@ -18,7 +18,7 @@ use super::heap::{Entry, LabelHeap};
 use super::states::StateMap;
 use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
 use crate::mitl::TIME_EPS;
-use crate::tahd::{Eval, LocationId};
+use crate::tahd::LocationId;
 use rustc_hash::FxHashMap as HashMap;
 
 #[derive(Clone, Copy, Debug)]
@@ -40,13 +40,8 @@ impl Product<'_> {
     /// `T*(s)` of a location (module docs): the largest lower bound and `G`
     /// window end of the subformulas not satisfied there.
     fn t_star_at(&self, loc: LocationId) -> f64 {
-        self.tahd
-            .monitors
-            .iter()
-            .zip(self.tahd.eval(loc))
-            .filter(|(_, e)| **e != Eval::Sat)
-            .map(|(m, _)| super::later_is_never_better_after(&m.sub))
-            .fold(0.0, f64::max)
+        self.latest_open(loc)
+            .map_or(0.0, |(_, t)| t.max(0.0))
             .min(self.t_star)
     }
 
