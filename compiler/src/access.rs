@@ -31,6 +31,20 @@ impl std::fmt::Display for FileError {
     }
 }
 
+impl FileError {
+    /// M0318 on the path's string `at`, for a path outside the root (the
+    /// one form of it, whoever read the path: the checker for maps and
+    /// images, the binary for operator scripts).
+    pub fn outside(
+        at: missionc_diagnostics::Span,
+        message: String,
+    ) -> missionc_diagnostics::Diagnostic {
+        missionc_diagnostics::Diagnostic::new(missionc_diagnostics::Code::PathOutsideRoot, at, message)
+            .label("not read")
+            .help("keep the files beside the mission, or widen the root: `missionc --root DIR …`; in an editor, open a workspace folder that holds them")
+    }
+}
+
 /// The directory every file a mission names must lie in.
 #[derive(Clone, Debug)]
 pub struct Root {

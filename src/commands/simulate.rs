@@ -392,13 +392,7 @@ pub(crate) fn load(
             let found = match crate::input::named(&root, &base, path) {
                 Ok(p) => p,
                 Err(missionc_compiler::FileError::Outside(e)) => {
-                    let d = missionc_diagnostics::Diagnostic::new(
-                        missionc_diagnostics::Code::PathOutsideRoot,
-                        *span,
-                        e,
-                    )
-                    .label("not read")
-                    .help("keep the script beside the mission, or widen the root: `missionc --root DIR …`");
+                    let d = missionc_compiler::FileError::outside(*span, e);
                     crate::shared::print_diagnostics(fmt, &src, &[d]);
                     return Err(EXIT_INPUT);
                 }

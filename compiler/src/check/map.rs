@@ -74,11 +74,7 @@ impl Checker<'_> {
 
     /// M0318: a path the mission names leaves the file-access root.
     fn outside_root(&mut self, at: Span, message: String) {
-        self.push(
-            Diagnostic::new(Code::PathOutsideRoot, at, message)
-                .label("not read")
-                .help("keep the files beside the mission, or widen the root: `missionc --root DIR …`; in an editor, open a workspace folder that holds them"),
-        );
+        self.push(FileError::outside(at, message));
     }
 
     fn map_error(&mut self, at: Span, message: String, help: &str) {
