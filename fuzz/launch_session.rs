@@ -5,8 +5,9 @@
 //!
 //! Whatever the bytes, `launch` must end within [`END_WITHIN`] with a
 //! documented exit code (0, 1, 2; 130 or 143 after SIGINT or SIGTERM),
-//! leave no scratch directory and no agent process behind, and leave the
-//! mission file as it was.
+//! leave no scratch directory and no agent process behind, and leave a
+//! mission it read from its file as it was. It runs on a copy of the
+//! mission, so the one given is never touched.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -36,6 +37,13 @@ pub fn session(data: &[u8], bin: &Path, mission: &Path) {
         fastrand_u32(data)
     ));
     let _ = std::fs::create_dir_all(&scratch);
+    // A copy of the mission, so that no run can touch the one given (an
+    // output named after it is fine when the mission came from stdin).
+    let copy = scratch.join("mission.mission");
+    if let Err(e) = std::fs::copy(mission, &copy) {
+        panic!("cannot copy {}: {e}", mission.display());
+    }
+    let mission = copy.as_path();
     let before = std::fs::read(mission).ok();
     let mut args: Vec<String> = vec!["launch".into()];
     let mut stdin_text: Option<Vec<u8>> = None;
@@ -74,7 +82,11 @@ pub fn session(data: &[u8], bin: &Path, mission: &Path) {
             }
         }
     }
-    match next() % 4 {
+    let choice = next() % 4;
+    // Read from this file (not stdin, not a missing path): then it is an
+    // input, and no output may go over it.
+    let by_path = choice >= 2;
+    match choice {
         0 => {
             args.push("-".into());
             stdin_text = Some(std::fs::read(mission).unwrap_or_default());
@@ -176,11 +188,13 @@ pub fn session(data: &[u8], bin: &Path, mission: &Path) {
         "`missionc {}` left {running} agents running",
         args.join(" ")
     );
-    assert_eq!(
-        std::fs::read(mission).ok(),
-        before,
-        "the mission was changed"
-    );
+    if by_path {
+        assert_eq!(
+            std::fs::read(mission).ok(),
+            before,
+            "the mission was changed"
+        );
+    }
     let _ = std::fs::remove_dir_all(&scratch);
 }
 
