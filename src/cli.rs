@@ -38,8 +38,8 @@ pub enum ColorArg {
 }
 
 impl ColorArg {
-    /// Whether stderr gets colours.
-    pub fn colours_stderr(self) -> bool {
+    /// Whether stderr gets colours, `terminal` whether it is one.
+    pub fn colours_stderr(self, terminal: bool) -> bool {
         let set = |v: &str| std::env::var_os(v).is_some_and(|x| !x.is_empty() && x != "0");
         match self {
             ColorArg::Always => true,
@@ -48,7 +48,7 @@ impl ColorArg {
                 if set("CLICOLOR_FORCE") || set("FORCE_COLOR") {
                     true
                 } else {
-                    crate::capture::stderr_is_terminal() && std::env::var_os("NO_COLOR").is_none()
+                    terminal && std::env::var_os("NO_COLOR").is_none()
                 }
             }
         }
@@ -71,76 +71,12 @@ pub enum Command {
     Verify(crate::commands::verify::VerifyArgs),
     /// Run the embedded multi-agent simulation; print the Table-II summary.
     Simulate(crate::commands::simulate::SimulateArgs),
-    // `agent` and `launch` keep their flags here, not in their command
-    // files: those files exist only with the `net` feature, and a build
-    // without it must still parse them, to say it has no distributed run.
     /// Run one agent of the mission as its own process, talking to the other
     /// agents' processes over zenoh (`launch` starts them all).
-    Agent {
-        /// Mission file.
-        file: PathBuf,
-        /// The agent this process runs.
-        #[arg(long)]
-        agent: String,
-        /// A zenoh endpoint to listen on, such as `tcp/127.0.0.1:7447`
-        /// (repeatable).
-        #[arg(long)]
-        listen: Vec<String>,
-        /// Another agent's endpoint to connect to (repeatable; multicast
-        /// scouting is off).
-        #[arg(long)]
-        connect: Vec<String>,
-        /// Milliseconds without a message after which another agent is lost
-        /// (a static obstacle where it was last seen).
-        #[arg(long, default_value_t = 3000)]
-        timeout_ms: u64,
-        /// Messages dropped or held back, for fault tests.
-        #[command(flatten)]
-        faults: FaultArgs,
-        /// For fault tests: exit at once, as if killed, after step K.
-        #[arg(long, value_name = "K")]
-        crash_after: Option<u64>,
-        /// This agent's process was restarted: ask the running agents to
-        /// take it back and resume from the state it last published.
-        #[arg(long)]
-        rejoin: bool,
-        /// The clock every agent of the run uses.
-        #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
-        clock: ClockArg,
-        /// Take the human's input from the topic
-        /// `missionc/<mission>/human/<agent>` (text such as `0.5, 0`, held
-        /// until the next), as well as from the mission's script.
-        #[arg(long)]
-        human_topic: bool,
-        /// Write the agent's trace for `launch` to this file instead of
-        /// printing its summary.
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// What stdout gets: the agent's summary, or its trace as JSON or CSV.
-        #[arg(long, value_enum, default_value_t = SimFormat::Text)]
-        format: SimFormat,
-    },
+    Agent(crate::commands::agent::AgentArgs),
     /// Run every agent as its own process (`missionc agent`) over zenoh on
     /// loopback; print the same summary and trace as `simulate`.
-    Launch {
-        /// Mission file.
-        file: PathBuf,
-        /// Where the run goes, as for `simulate`.
-        #[command(flatten)]
-        run: RunOutputs,
-        /// Milliseconds without a message after which an agent is lost.
-        #[arg(long, default_value_t = 3000)]
-        timeout_ms: u64,
-        /// Messages each agent drops or holds back, for fault tests.
-        #[command(flatten)]
-        faults: FaultArgs,
-        /// The clock of the run: `shared` repeats `simulate` exactly.
-        #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
-        clock: ClockArg,
-        /// Print each agent's message counts and rate to stderr.
-        #[arg(long)]
-        stats: bool,
-    },
+    Launch(crate::commands::launch::LaunchArgs),
     /// Print the long explanation of a diagnostic code, with an example.
     Explain(crate::commands::explain::ExplainArgs),
     /// Print a shell completion script (for example

@@ -1,48 +1,11 @@
 //! Reading inputs safely: regular files or standard input only (a FIFO would
 //! block, `/dev/zero` would never end), and never more than the limit.
 
+use crate::ctx::Ctx;
 use missionc_compiler::{FileError, Root};
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-
-/// The files this command has read (the mission, its maps and images, its
-/// scripts): no output may be written over one of them
-/// ([`crate::output::write_atomic`] asks [`an_input`]). Reset at the start
-/// of every command ([`reset_inputs`]).
-static INPUTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-
-/// The file-access root `--root` gave this command, if it did (else each
-/// mission's own directory, [`root_for`]). Set by [`set_root`] at the start
-/// of every command.
-static ROOT: Mutex<Option<PathBuf>> = Mutex::new(None);
-
-/// Sets this command's `--root` (`None`: each mission's own directory).
-pub fn set_root(dir: Option<PathBuf>) {
-    *ROOT.lock().unwrap_or_else(|e| e.into_inner()) = dir;
-}
-
-/// This command's `--root`, if given (`launch` hands it to its agents).
-pub fn given_root() -> Option<PathBuf> {
-    ROOT.lock().unwrap_or_else(|e| e.into_inner()).clone()
-}
-
-/// The file-access root of the mission read from `mission`: `--root`, else
-/// the mission file's directory (the working directory for standard input).
-pub fn root_for(mission: &Path) -> Root {
-    if let Some(dir) = given_root() {
-        let shown = format!("`{}` (--root)", dir.display());
-        return Root::new(&dir, shown);
-    }
-    if is_stdin(mission) {
-        return Root::new(
-            Path::new("."),
-            "the working directory (the mission is read from standard input)",
-        );
-    }
-    Root::new(&mission_dir(mission), "the mission file's directory")
-}
 
 /// The directory the files a mission names are relative to: the mission
 /// file's, or the working directory for standard input.
@@ -54,34 +17,6 @@ pub fn mission_dir(mission: &Path) -> PathBuf {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     }
-}
-
-/// What this command read from standard input, for a command that hands
-/// it on (`launch -` gives every agent the same mission text).
-static STDIN_TEXT: Mutex<Option<Vec<u8>>> = Mutex::new(None);
-
-/// The bytes this command read from standard input, if it did.
-#[cfg_attr(not(feature = "net"), allow(dead_code))] // used by `launch`
-pub fn stdin_text() -> Option<Vec<u8>> {
-    STDIN_TEXT.lock().unwrap_or_else(|e| e.into_inner()).clone()
-}
-
-/// Forgets the inputs of an earlier command (one process may run several:
-/// the Python package).
-pub fn reset_inputs() {
-    INPUTS.lock().unwrap_or_else(|e| e.into_inner()).clear();
-    *STDIN_TEXT.lock().unwrap_or_else(|e| e.into_inner()) = None;
-}
-
-/// The input of this command that `path` names (by path, link or inode),
-/// if any.
-pub fn an_input(path: &Path) -> Option<PathBuf> {
-    INPUTS
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .iter()
-        .find(|i| same_file(i, path))
-        .cloned()
 }
 
 /// Whether `a` and `b` name the same existing file: the same canonical path,
@@ -121,8 +56,8 @@ pub fn is_stdin(path: &Path) -> bool {
 /// The bytes of a regular file or of standard input, at most
 /// [`MAX_FILE_BYTES`] (checked against the size first, and while reading,
 /// in case the file grows).
-pub fn read_bounded(path: &Path) -> Result<Vec<u8>, ReadError> {
-    read_limited(path, MAX_FILE_BYTES as u64)
+pub fn read_bounded(cx: &Ctx, path: &Path) -> Result<Vec<u8>, ReadError> {
+    read_limited(cx, path, MAX_FILE_BYTES as u64)
 }
 
 pub use missionc_diagnostics::limits::MAX_MAP_FILE_BYTES;
@@ -142,9 +77,9 @@ pub fn named(root: &Root, base: &Path, rel: &str) -> Result<PathBuf, FileError> 
 
 /// A file a mission names ([`named`]): a regular file of at most
 /// [`MAX_MAP_FILE_BYTES`], or why not.
-pub fn read_named(root: &Root, base: &Path, rel: &str) -> Result<Vec<u8>, FileError> {
+pub fn read_named(cx: &Ctx, root: &Root, base: &Path, rel: &str) -> Result<Vec<u8>, FileError> {
     let path = named(root, base, rel)?;
-    read_limited(&path, MAX_MAP_FILE_BYTES).map_err(|e| {
+    read_limited(cx, &path, MAX_MAP_FILE_BYTES).map_err(|e| {
         FileError::Unreadable(match e {
             ReadError::Io(e) => e,
             ReadError::NotAFile(what) => format!("it is {what}"),
@@ -154,7 +89,7 @@ pub fn read_named(root: &Root, base: &Path, rel: &str) -> Result<Vec<u8>, FileEr
 }
 
 /// [`read_bounded`] with another limit.
-fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
+fn read_limited(cx: &Ctx, path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     let mut bytes = Vec::new();
     if is_stdin(path) {
         std::io::stdin()
@@ -163,7 +98,7 @@ fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
             .read_to_end(&mut bytes)
             .map_err(|e| ReadError::Io(e.to_string()))?;
         if bytes.len() as u64 <= limit {
-            *STDIN_TEXT.lock().unwrap_or_else(|e| e.into_inner()) = Some(bytes.clone());
+            cx.note_stdin(&bytes);
         }
     } else {
         let meta = std::fs::metadata(path).map_err(|e| ReadError::Io(e.to_string()))?;
@@ -178,10 +113,7 @@ fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
         if meta.len() > limit {
             return Err(ReadError::TooLarge(meta.len()));
         }
-        INPUTS
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(path.to_path_buf());
+        cx.note_input(path);
         std::fs::File::open(path)
             .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
             .map_err(|e| ReadError::Io(e.to_string()))?;
@@ -198,16 +130,22 @@ mod tests {
 
     #[test]
     fn special_files_are_refused_without_reading() {
+        let cx = &Ctx::captured(
+            crate::render::MessageFormat::Human,
+            crate::ColorArg::Never,
+            None,
+            None,
+        );
         assert!(matches!(
-            read_bounded(Path::new("/dev/zero")),
+            read_bounded(cx, Path::new("/dev/zero")),
             Err(ReadError::NotAFile(_))
         ));
         assert!(matches!(
-            read_bounded(Path::new("/")),
+            read_bounded(cx, Path::new("/")),
             Err(ReadError::NotAFile("a directory"))
         ));
         assert!(matches!(
-            read_bounded(Path::new("/no/such/file")),
+            read_bounded(cx, Path::new("/no/such/file")),
             Err(ReadError::Io(_))
         ));
     }

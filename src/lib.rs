@@ -7,6 +7,7 @@
 mod capture;
 mod cli;
 mod commands;
+mod ctx;
 mod input;
 mod output;
 pub mod plot;
@@ -21,7 +22,6 @@ pub use cli::{
     Cli, ClockArg, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg,
     SimFormat,
 };
-use render::MessageFormat;
 
 /// Exit code: success.
 pub const EXIT_OK: i32 = 0;
@@ -70,90 +70,37 @@ pub fn usage_error_json(rendered: &str) -> String {
     format!("{record}\n{summary}\n")
 }
 
-/// Runs a parsed command line; returns the exit code.
+/// Runs a parsed command line on the process's own streams; returns the
+/// exit code.
 pub fn run(cli: Cli) -> i32 {
-    // Every command starts afresh (one process may run several: the Python
-    // package, through `capture`).
-    input::reset_inputs();
-    shared::reset_counters();
-    input::set_root(cli.root.clone());
-    let fmt = cli.message_format;
-    shared::COLOR.store(
-        cli.color.colours_stderr(),
-        std::sync::atomic::Ordering::Relaxed,
-    );
-    shared::JSON_ERRORS.store(
-        fmt == MessageFormat::Json,
-        std::sync::atomic::Ordering::Relaxed,
-    );
-    let code = match cli.command {
-        Command::Check(a) => commands::check::command(fmt, a),
-        Command::Compile(a) => commands::compile::command(fmt, a),
-        Command::Plan(a) => commands::plan::command(fmt, a),
-        Command::Verify(a) => commands::verify::command(fmt, a),
-        Command::Learn(a) => commands::learn::command(fmt, a),
-        Command::Simulate(a) => commands::simulate::command(fmt, a),
-        #[cfg(feature = "net")]
-        Command::Agent {
-            file,
-            agent,
-            listen,
-            connect,
-            timeout_ms,
-            faults,
-            crash_after,
-            rejoin,
-            clock,
-            human_topic,
-            report,
-            format,
-        } => commands::agent::run(
-            fmt,
-            &file,
-            commands::agent::AgentArgs {
-                agent: &agent,
-                listen: &listen,
-                connect: &connect,
-                timeout_ms,
-                faults,
-                crash_after,
-                rejoin,
-                clock,
-                human_topic,
-                report: report.as_deref(),
-                format,
-            },
-        ),
-        #[cfg(feature = "net")]
-        Command::Launch {
-            file,
-            run,
-            timeout_ms,
-            faults,
-            clock,
-            stats,
-        } => commands::launch::run(
-            fmt,
-            &file,
-            commands::launch::LaunchArgs {
-                outputs: commands::simulate::Outputs::of(&run),
-                format: run.format,
-                timeout_ms,
-                faults,
-                clock,
-                stats,
-            },
-        ),
-        #[cfg(not(feature = "net"))]
-        Command::Agent { .. } | Command::Launch { .. } => crate::shared::usage_error(
-            "this build of missionc has no distributed run (built without the `net` feature)",
-        ),
-        Command::Explain(a) => commands::explain::command(a),
-        Command::Lsp(a) => commands::lsp::command(a),
-        Command::Completions(a) => commands::completions::command(a),
+    let cx = ctx::Ctx::process(cli.message_format, cli.color, cli.root.clone());
+    run_in(&cx, cli.command)
+}
+
+/// Runs `command` in the context `cx`; with `--message-format json` closes
+/// with the summary record.
+fn run_in(cx: &ctx::Ctx, command: Command) -> i32 {
+    let code = match dispatch(cx, command) {
+        Ok(code) | Err(ctx::Stop(code)) => code,
     };
-    if fmt == MessageFormat::Json {
-        shared::print_summary(code);
+    if cx.json() {
+        shared::print_summary(cx, code);
     }
     code
+}
+
+fn dispatch(cx: &ctx::Ctx, command: Command) -> ctx::Exit {
+    match command {
+        Command::Check(a) => commands::check::command(cx, a),
+        Command::Compile(a) => commands::compile::command(cx, a),
+        Command::Plan(a) => commands::plan::command(cx, a),
+        Command::Verify(a) => commands::verify::command(cx, a),
+        Command::Learn(a) => commands::learn::command(cx, a),
+        Command::Simulate(a) => commands::simulate::command(cx, a),
+        Command::Agent(a) => commands::agent::command(cx, a),
+        Command::Launch(a) => commands::launch::command(cx, a),
+        Command::Explain(a) => commands::explain::command(cx, a),
+        Command::Lsp(a) => commands::lsp::command(cx, a),
+        Command::Completions(a) => commands::completions::command(cx, a),
+    }
 }

@@ -26,8 +26,8 @@ pub fn same_target(a: &Path, b: &Path) -> bool {
 /// and a rename, so a failure leaves either the old file or none, never a
 /// part. A path that is not a regular file (`/dev/stdout`, a FIFO) is
 /// written directly.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    if let Some(input) = crate::input::an_input(path) {
+pub(crate) fn write_atomic(cx: &crate::ctx::Ctx, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(input) = cx.an_input(path) {
         return Err(std::io::Error::other(format!(
             "it is `{}`, an input of this command; choose another output",
             input.display()
@@ -66,16 +66,22 @@ mod tests {
 
     #[test]
     fn writes_whole_files_and_knows_the_same_file() {
+        let cx = &crate::ctx::Ctx::captured(
+            crate::render::MessageFormat::Human,
+            crate::ColorArg::Never,
+            None,
+            None,
+        );
         let dir = std::env::temp_dir().join(format!("missionc-output-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("a.txt");
-        write_atomic(&p, b"one").unwrap();
-        write_atomic(&p, b"two").unwrap();
+        write_atomic(cx, &p, b"one").unwrap();
+        write_atomic(cx, &p, b"two").unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
         assert!(same_file(&p, &dir.join(".").join("a.txt")));
         assert!(!same_file(&p, &dir.join("b.txt")));
         // A directory that does not exist: an error, and no stray file.
-        assert!(write_atomic(&dir.join("no/such/dir/x"), b"x").is_err());
+        assert!(write_atomic(cx, &dir.join("no/such/dir/x"), b"x").is_err());
         let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
         assert_eq!(left.len(), 1);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -242,3 +242,26 @@ def test_check_of_a_directory_checks_the_missions_below_it(tmp_path):
 def test_check_of_a_directory_without_missions_is_a_value_error(tmp_path):
     with pytest.raises(ValueError, match="no `.mission` files"):
         missionc.check(str(tmp_path))
+
+
+def test_calls_from_threads_run_at_once_and_each_gives_its_own_answer():
+    """No lock serialises calls: eight threads plan and check together, and
+    each gets what the same call gives alone (its diagnostics, not another
+    call's; its plan, not another mission's)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    broken = "mission m;\nregion a = box [0, 0] .. [1, 1];\nagent x { start b; }\n"
+
+    def plan_small(h):
+        return [{k: v for k, v in a.items() if k != "stats"} for a in missionc.plan(SMALL, h=h)["agents"]]
+
+    def check_broken(_):
+        return [(d.code, d.line, d.column) for d in missionc.check(broken)]
+
+    jobs = [(plan_small, 0.1), (check_broken, 0), (plan_small, 0.9), (check_broken, 1)] * 2
+    alone = [f(x) for f, x in jobs]
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        together = list(pool.map(lambda j: j[0](j[1]), jobs))
+    assert together == alone
+    assert ("M0203", 3, 17) in alone[1]
+    assert alone[0][0]["feasible"]

@@ -1,5 +1,6 @@
 //! `missionc check`: parses and checks files, one summary line each.
 
+use crate::ctx::{Ctx, Exit, Stop};
 use crate::render::MessageFormat;
 use crate::shared::*;
 use crate::{EXIT_INPUT, EXIT_OK};
@@ -17,8 +18,8 @@ pub struct CheckArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(fmt: MessageFormat, a: CheckArgs) -> i32 {
-    check_files(fmt, &a.files)
+pub(crate) fn command(cx: &Ctx, a: CheckArgs) -> Exit {
+    check_files(cx, &a.files)
 }
 
 /// The `.mission` files below `dir`, sorted, without following symbolic
@@ -48,7 +49,7 @@ fn missions_below(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()
     Ok(())
 }
 
-pub(crate) fn check_files(fmt: MessageFormat, given: &[PathBuf]) -> i32 {
+pub(crate) fn check_files(cx: &Ctx, given: &[PathBuf]) -> Exit {
     let mut worst = EXIT_OK;
     let mut summary = Vec::new();
     // A directory stands for the `.mission` files below it.
@@ -57,17 +58,20 @@ pub(crate) fn check_files(fmt: MessageFormat, given: &[PathBuf]) -> i32 {
         if std::fs::metadata(f).is_ok_and(|m| m.is_dir()) {
             let before = files.len();
             if let Err(e) = missions_below(f, 0, &mut files) {
-                return usage_error(&e);
+                return Err(usage_error(cx, &e));
             }
             if files.len() == before {
-                return usage_error(&format!("no `.mission` files below `{}`", f.display()));
+                return Err(usage_error(
+                    cx,
+                    &format!("no `.mission` files below `{}`", f.display()),
+                ));
             }
         } else {
             files.push(f.clone());
         }
     }
     for f in &files {
-        match load(fmt, f) {
+        match load(cx, f) {
             Ok((src, checked)) => {
                 let errors = checked.diagnostics.iter().filter(|d| d.is_error()).count();
                 let warnings = checked.diagnostics.len() - errors;
@@ -95,7 +99,7 @@ pub(crate) fn check_files(fmt: MessageFormat, given: &[PathBuf]) -> i32 {
                     ),
                 });
             }
-            Err(code) => {
+            Err(Stop(code)) => {
                 // The file could not be checked (not UTF-8, too large): its
                 // one diagnostic is printed; a summary line too.
                 if code == EXIT_INPUT {
@@ -105,10 +109,10 @@ pub(crate) fn check_files(fmt: MessageFormat, given: &[PathBuf]) -> i32 {
             }
         }
     }
-    if fmt == MessageFormat::Human {
+    if cx.fmt == MessageFormat::Human {
         for s in summary {
-            crate::capture::err(&format!("{s}\n"));
+            cx.err(&format!("{s}\n"));
         }
     }
-    worst
+    Ok(worst)
 }

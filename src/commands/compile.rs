@@ -1,7 +1,7 @@
 //! `missionc compile`: every artefact of the pipeline (`--emit ast|mitl|tahd|wts|product`) in text, JSON or DOT.
 
 use crate::cli::*;
-use crate::render::MessageFormat;
+use crate::ctx::{Ctx, Exit, Stop};
 use crate::shared::*;
 use crate::EXIT_INPUT;
 use missionc_compiler::emit;
@@ -29,32 +29,26 @@ pub struct CompileArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(fmt: MessageFormat, a: CompileArgs) -> i32 {
-    compile(
-        fmt,
-        &a.file,
-        a.emit,
-        a.agent.as_deref(),
-        a.format,
-        &a.output,
-    )
+pub(crate) fn command(cx: &Ctx, a: CompileArgs) -> Exit {
+    compile(cx, &a.file, a.emit, a.agent.as_deref(), a.format, &a.output)
 }
 
 pub(crate) fn compile(
-    fmt: MessageFormat,
+    cx: &Ctx,
     file: &Path,
     emit_kind: Emit,
     agent: Option<&str>,
     format: Format,
     output: &Option<PathBuf>,
-) -> i32 {
-    if let Some(code) = output_over_input(file, output) {
-        return code;
+) -> Exit {
+    if let Some(stop) = output_over_input(cx, file, output) {
+        return Err(stop);
     }
     if format == Format::Uppaal && emit_kind != Emit::Tahd {
-        return usage_error(
+        return Err(usage_error(
+            cx,
             "`--format uppaal` exports the timed automaton: use it with `--emit tahd`",
-        );
+        ));
     }
     // Feasibility is decided after the artefact is written: an infeasible
     // specification's automaton, transition system and product are what
@@ -62,15 +56,12 @@ pub(crate) fn compile(
     // The transition systems the check builds are the ones exported and
     // searched for feasibility.
     let mut cache = missionc_compiler::ModelCache::one_shot();
-    let (src, checked) = match load_with_cache(
-        fmt,
+    let (src, checked) = load_with_cache(
+        cx,
         file,
         missionc_compiler::Options { feasibility: false },
         &mut cache,
-    ) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    )?;
     if emit_kind == Emit::Ast {
         // The AST is printable even when later checks fail, but not after
         // syntax errors.
@@ -80,56 +71,53 @@ pub(crate) fn compile(
                 .iter()
                 .any(|d| d.is_error() && d.code.as_str() < "M0200")
         }) else {
-            return EXIT_INPUT;
+            return Err(Stop(EXIT_INPUT));
         };
         let text = match format {
             Format::Text => emit::ast_text(ast),
             Format::Json => format!("{:#}\n", emit::ast_json(ast)),
             Format::Dot | Format::Uppaal => {
-                return usage_error("`--emit ast` has no DOT format; use `text` or `json`")
+                return Err(usage_error(
+                    cx,
+                    "`--emit ast` has no DOT format; use `text` or `json`",
+                ))
             }
         };
-        let code = write_output(output, &text);
+        let code = write_output(cx, output, &text)?;
         return if checked.has_errors() {
-            EXIT_INPUT
+            Err(Stop(EXIT_INPUT))
         } else {
-            code
+            Ok(code)
         };
     }
     let Some(mission) = checked.mission else {
-        return EXIT_INPUT;
+        return Err(Stop(EXIT_INPUT));
     };
     if let Some(a) = agent {
         if !mission.agents.iter().any(|x| x.name == a) {
-            return no_agent(&mission, a);
+            return Err(no_agent(cx, &mission, a));
         }
     }
     let text = match (emit_kind, format) {
         (Emit::Mitl, Format::Text) => emit::mitl_text(&mission, agent),
         (Emit::Mitl, Format::Json) => format!("{:#}\n", emit::mitl_json(&mission, agent)),
         (Emit::Mitl, Format::Dot | Format::Uppaal) => {
-            return usage_error("`--emit mitl` has no DOT format; use `text` or `json`")
+            return Err(usage_error(
+                cx,
+                "`--emit mitl` has no DOT format; use `text` or `json`",
+            ))
         }
-        (Emit::Tahd, _) => match tahd_output(fmt, &src, &mission, agent, format) {
-            Ok(text) => text,
-            Err(code) => return code,
-        },
+        (Emit::Tahd, _) => tahd_output(cx, &src, &mission, agent, format)?,
         (Emit::Wts, _) => wts_output(&mission, &cache, agent, format),
-        (Emit::Product, _) => match product_output(fmt, &src, &mission, agent, format) {
-            Ok(text) => text,
-            Err(code) => return code,
-        },
+        (Emit::Product, _) => product_output(cx, &src, &mission, agent, format)?,
         (Emit::Ast, _) => String::new(),
     };
-    let written = write_output(output, &text);
-    if written != crate::EXIT_OK {
-        return written;
-    }
+    let written = write_output(cx, output, &text)?;
     // The feasibility diagnostics `check` gives.
-    if print_diagnostics(fmt, &src, &cache.feasibility(&mission)) {
-        EXIT_INPUT
+    if print_diagnostics(cx, &src, &cache.feasibility(&mission)) {
+        Err(Stop(EXIT_INPUT))
     } else {
-        written
+        Ok(written)
     }
 }
 
@@ -188,12 +176,12 @@ pub(crate) fn wts_format(
 /// `--emit product`: the materialised product of each selected agent, at
 /// its preference `h`.
 pub(crate) fn product_output(
-    fmt: MessageFormat,
+    cx: &Ctx,
     src: &Source,
     mission: &missionc_compiler::CheckedMission,
     agent: Option<&str>,
     format: Format,
-) -> Result<String, i32> {
+) -> Result<String, Stop> {
     use missionc_compiler::plan::{AgentModel, MAX_PRODUCT_STATES};
     let mut out = Vec::new();
     for a in mission
@@ -213,8 +201,8 @@ pub(crate) fn product_output(
                     a.name
                 ),
             );
-            print_diagnostics(fmt, src, &[d]);
-            return Err(EXIT_INPUT);
+            print_diagnostics(cx, src, &[d]);
+            return Err(Stop(EXIT_INPUT));
         };
         let f = match format {
             Format::Text | Format::Uppaal => "text",
@@ -238,12 +226,12 @@ pub(crate) fn product_output(
 /// `--emit tahd`: one automaton per selected agent. With one agent the JSON
 /// is the object of INTERFACES.md; with several, `{"agents": [...]}`.
 pub(crate) fn tahd_output(
-    fmt: MessageFormat,
+    cx: &Ctx,
     src: &Source,
     mission: &missionc_compiler::CheckedMission,
     agent: Option<&str>,
     format: Format,
-) -> Result<String, i32> {
+) -> Result<String, Stop> {
     use missionc_compiler::tahd::Tahd;
     use missionc_diagnostics::limits::MAX_TAHD_EXPORT_EDGES;
     let mut texts = Vec::new();
@@ -263,8 +251,8 @@ pub(crate) fn tahd_output(
             )
             .label(format!("{} locations", t.len()))
             .help("export an agent with fewer subformulas, or use `--emit mitl`");
-            print_diagnostics(fmt, src, &[d]);
-            return Err(EXIT_INPUT);
+            print_diagnostics(cx, src, &[d]);
+            return Err(Stop(EXIT_INPUT));
         };
         match format {
             Format::Text => texts.push(emit::tahd_text(&t, &edges)),
@@ -277,8 +265,8 @@ pub(crate) fn tahd_output(
         let refs: Vec<(&Tahd, Vec<missionc_compiler::tahd::Edge>)> =
             automata.iter().map(|(t, e)| (t, e.clone())).collect();
         return missionc_compiler::uppaal::tahd_uppaal(&refs).map_err(|e| {
-            crate::shared::report_error(&e);
-            EXIT_INPUT
+            report_error(cx, &e);
+            Stop(EXIT_INPUT)
         });
     }
     Ok(match format {

@@ -1,5 +1,6 @@
 //! `missionc completions SHELL`: the shell completion script (clap_complete).
 
+use crate::ctx::{Ctx, Exit};
 use crate::shared::write_output;
 use clap::CommandFactory;
 
@@ -13,13 +14,13 @@ pub struct CompletionsArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(a: CompletionsArgs) -> i32 {
-    completions(a.shell)
+pub(crate) fn command(cx: &Ctx, a: CompletionsArgs) -> Exit {
+    completions(cx, a.shell)
 }
 
-pub(crate) fn completions(shell: clap_complete::Shell) -> i32 {
+pub(crate) fn completions(cx: &Ctx, shell: clap_complete::Shell) -> Exit {
     let mut cmd = crate::Cli::command();
     let mut script = Vec::new();
     clap_complete::generate(shell, &mut cmd, "missionc", &mut script);
-    write_output(&None, &String::from_utf8_lossy(&script))
+    write_output(cx, &None, &String::from_utf8_lossy(&script))
 }

@@ -1,5 +1,6 @@
 //! `missionc explain CODE`: a diagnostic code's long explanation and example.
 
+use crate::ctx::{Ctx, Exit};
 use crate::shared::*;
 use missionc_diagnostics::Code;
 
@@ -16,15 +17,15 @@ pub struct ExplainArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(a: ExplainArgs) -> i32 {
+pub(crate) fn command(cx: &Ctx, a: ExplainArgs) -> Exit {
     match a.code {
-        Some(code) if !a.list => explain(&code),
-        _ => list(),
+        Some(code) if !a.list => explain(cx, &code),
+        _ => list(cx),
     }
 }
 
 /// `explain --list`: every code with its severity and title, one per line.
-pub(crate) fn list() -> i32 {
+pub(crate) fn list(cx: &Ctx) -> Exit {
     let mut s = String::new();
     let mut all = Code::ALL.to_vec();
     all.sort_by_key(|c| c.as_str());
@@ -36,13 +37,14 @@ pub(crate) fn list() -> i32 {
             c.title()
         ));
     }
-    write_output(&None, &s)
+    write_output(cx, &None, &s)
 }
 
-pub(crate) fn explain(code: &str) -> i32 {
+pub(crate) fn explain(cx: &Ctx, code: &str) -> Exit {
     let Some(c) = Code::parse(code) else {
-        return usage_error(&format!(
-            "unknown diagnostic code `{code}`; codes look like `M0203`"
+        return Err(usage_error(
+            cx,
+            &format!("unknown diagnostic code `{code}`; codes look like `M0203`"),
         ));
     };
     let mut s = format!("{}: {}\n\n{}\n", c.as_str(), c.title(), c.explanation());
@@ -54,5 +56,5 @@ pub(crate) fn explain(code: &str) -> i32 {
             s.push('\n');
         }
     }
-    write_output(&None, &s)
+    write_output(cx, &None, &s)
 }

@@ -1,284 +1,45 @@
 //! `missionc launch`: starts one `missionc agent` process per agent of the
-//! mission on loopback, waits for them, gathers their traces into
-//! `simulate`'s trace and prints `simulate`'s summary; `--out`, `--plot`
-//! and `--html` work as there.
+//! mission on loopback and gathers their traces into `simulate`'s. Its
+//! flags are here in every build; the run itself (`net.rs`) only with the
+//! `net` feature, and a build without it says it has none.
 
-use super::simulate::{check_outputs, finish, load, Outputs};
-use crate::cli::{ClockArg, FaultArgs};
-use crate::render::MessageFormat;
-use crate::shared::usage_error;
-use crate::{SimFormat, EXIT_INPUT};
-use missionc_net::wire::decode_report;
-use missionc_runtime::sim::Trace;
-use std::path::Path;
-use std::process::{Command, Stdio};
+use crate::cli::{ClockArg, FaultArgs, RunOutputs};
+use crate::ctx::{Ctx, Exit};
+use clap::Args;
+use std::path::PathBuf;
 
-/// What `missionc launch` is given besides the mission.
-pub(crate) struct LaunchArgs<'a> {
-    pub(crate) outputs: Outputs<'a>,
-    pub(crate) format: SimFormat,
-    pub(crate) timeout_ms: u64,
-    pub(crate) faults: FaultArgs,
-    pub(crate) clock: ClockArg,
-    pub(crate) stats: bool,
+#[cfg(feature = "net")]
+mod net;
+
+/// `missionc launch`'s flags.
+#[derive(Args, Debug)]
+pub struct LaunchArgs {
+    /// Mission file.
+    pub file: PathBuf,
+    /// Where the run goes, as for `simulate`.
+    #[command(flatten)]
+    pub run: RunOutputs,
+    /// Milliseconds without a message after which an agent is lost.
+    #[arg(long, default_value_t = 3000)]
+    pub timeout_ms: u64,
+    /// Messages each agent drops or holds back, for fault tests.
+    #[command(flatten)]
+    pub faults: FaultArgs,
+    /// The clock of the run: `shared` repeats `simulate` exactly.
+    #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
+    pub clock: ClockArg,
+    /// Print each agent's message counts and rate to stderr.
+    #[arg(long)]
+    pub stats: bool,
 }
 
-/// Free TCP ports on loopback, one per agent (bound, then released for
-/// the agent to listen on).
-fn free_ports(n: usize) -> std::io::Result<Vec<u16>> {
-    let held: Vec<std::net::TcpListener> = (0..n)
-        .map(|_| std::net::TcpListener::bind("127.0.0.1:0"))
-        .collect::<Result<_, _>>()?;
-    held.iter()
-        .map(|l| l.local_addr().map(|a| a.port()))
-        .collect()
-}
-
-/// A directory of its own under the system's temporary directory, named
-/// after this process, removed when dropped (tempfile).
-fn scratch() -> std::io::Result<tempfile::TempDir> {
-    tempfile::Builder::new()
-        .prefix(&format!("missionc-launch-{}-", std::process::id()))
-        .tempdir()
-}
-
-pub(crate) fn run(fmt: MessageFormat, file: &Path, args: LaunchArgs<'_>) -> i32 {
-    // A SIGINT or SIGTERM from here on stops the agents and removes the
-    // scratch directory before launch exits (130 or 143), leaving no
-    // orphans; caught before anything is made, so that none is left.
-    crate::signals::catch_termination();
-    if let Err(code) = check_outputs(file, &args.outputs) {
-        return code;
+/// Runs `missionc launch`.
+pub(crate) fn command(cx: &Ctx, a: LaunchArgs) -> Exit {
+    #[cfg(feature = "net")]
+    return net::run(cx, &a);
+    #[cfg(not(feature = "net"))]
+    {
+        let _ = a;
+        Err(crate::shared::usage_error(cx, super::NO_NET))
     }
-    if let Err(e) = args.faults.check() {
-        return usage_error(&e);
-    }
-    // Checked here once, so a bad mission is one diagnostic, not one per agent.
-    let (m, _) = match load(fmt, file) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
-    if m.agents.is_empty() {
-        return usage_error("the mission has no agents to launch");
-    }
-    let n = m.agents.len();
-    let (ports, dir) = match (free_ports(n), scratch()) {
-        (Ok(p), Ok(d)) => (p, d),
-        (Err(e), _) | (_, Err(e)) => {
-            crate::shared::report_error(&format!("cannot prepare the agents' processes: {e}"));
-            return EXIT_INPUT;
-        }
-    };
-    let code = launch(fmt, &m, file, &args, &ports, dir.path());
-    // Removed now, not at the process's end (a signal's exit code follows).
-    let _ = dir.close();
-    code
-}
-
-fn launch(
-    fmt: MessageFormat,
-    m: &missionc_compiler::CheckedMission,
-    file: &Path,
-    args: &LaunchArgs<'_>,
-    ports: &[u16],
-    dir: &Path,
-) -> i32 {
-    let exe = match std::env::current_exe() {
-        Ok(e) => e,
-        Err(e) => {
-            crate::shared::report_error(&format!("cannot find the missionc binary: {e}"));
-            return EXIT_INPUT;
-        }
-    };
-    let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
-    // A termination signal before the first agent starts: none is started.
-    if let Some(sig) = crate::signals::caught() {
-        return stopped(sig);
-    }
-    let mut children = Vec::new();
-    let json = fmt == MessageFormat::Json;
-    // `launch -`: the mission was read from standard input once; every
-    // agent (given `-` too) gets the same text on its own.
-    let stdin_text = crate::input::is_stdin(file)
-        .then(crate::input::stdin_text)
-        .flatten();
-    for (i, a) in m.agents.iter().enumerate() {
-        let mut cmd = Command::new(&exe);
-        if json {
-            // The agents' diagnostics as records, passed on as they are.
-            cmd.args(["--message-format", "json"]);
-        }
-        if let Some(root) = crate::input::given_root() {
-            // The same file-access root as this command's.
-            cmd.arg("--root").arg(root);
-        }
-        cmd.arg("agent")
-            .arg(file)
-            .args(["--agent", &a.name])
-            .args(["--listen", &endpoint(ports[i])])
-            .args(["--timeout-ms", &args.timeout_ms.to_string()])
-            .args(["--drop", &args.faults.drop.to_string()])
-            .args(["--late", &args.faults.late.to_string()])
-            .args(["--delay-ms", &args.faults.delay_ms.to_string()])
-            .args(["--clock", args.clock.name()])
-            .arg("--report")
-            .arg(dir.join(format!("{i}.report")))
-            .stdin(if stdin_text.is_some() {
-                Stdio::piped()
-            } else {
-                Stdio::null()
-            })
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped());
-        for (j, &p) in ports.iter().enumerate() {
-            if j != i {
-                cmd.args(["--connect", &endpoint(p)]);
-            }
-        }
-        match cmd.spawn() {
-            Ok(mut c) => {
-                if let (Some(text), Some(mut pipe)) = (&stdin_text, c.stdin.take()) {
-                    // Written from a thread and closed: an agent reads all of
-                    // it before it starts, so the pipe never holds launch up.
-                    let text = text.clone();
-                    std::thread::spawn(move || {
-                        use std::io::Write;
-                        let _ = pipe.write_all(&text);
-                    });
-                }
-                children.push(c);
-            }
-            Err(e) => {
-                for mut c in children {
-                    let _ = c.kill();
-                    let _ = c.wait();
-                }
-                crate::shared::report_error(&format!("cannot start agent `{}`: {e}", a.name));
-                return EXIT_INPUT;
-            }
-        }
-    }
-    let mut failed = false;
-    let mut agents = Vec::with_capacity(m.agents.len());
-    let mut end = 0.0f64;
-    // Every agent's pipe drained at once: an agent that says much would
-    // otherwise block on a full pipe while launch waits on another, which
-    // waits on it (the agents run in lockstep).
-    let pids: Vec<u32> = children.iter().map(std::process::Child::id).collect();
-    let left = std::sync::atomic::AtomicUsize::new(children.len());
-    let outputs: Vec<std::io::Result<std::process::Output>> = std::thread::scope(|s| {
-        let waits: Vec<_> = children
-            .into_iter()
-            .map(|c| {
-                let left = &left;
-                s.spawn(move || {
-                    let out = c.wait_with_output();
-                    left.fetch_sub(1, std::sync::atomic::Ordering::SeqCst);
-                    out
-                })
-            })
-            .collect();
-        // A termination signal to launch goes on to every agent.
-        s.spawn(|| {
-            while left.load(std::sync::atomic::Ordering::SeqCst) > 0 {
-                if crate::signals::caught().is_some() {
-                    pids.iter().for_each(|&p| crate::signals::terminate(p));
-                    return;
-                }
-                std::thread::sleep(std::time::Duration::from_millis(20));
-            }
-        });
-        waits
-            .into_iter()
-            .map(|w| {
-                w.join()
-                    .unwrap_or_else(|_| Err(std::io::Error::other("the wait for it failed")))
-            })
-            .collect()
-    });
-    if let Some(sig) = crate::signals::caught() {
-        return stopped(sig);
-    }
-    let mut stats = Vec::new();
-    for (i, out) in outputs.into_iter().enumerate() {
-        let name = &m.agents[i].name;
-        let stderr = out
-            .as_ref()
-            .map(|o| String::from_utf8_lossy(&o.stderr).into_owned())
-            .unwrap_or_default();
-        // Whatever the agent said (a lost peer, a failure) goes on; in JSON
-        // mode as records (its own summary line dropped: launch closes with
-        // one for the whole run), any other line wrapped into one.
-        if json {
-            for line in stderr.lines().filter(|l| !l.trim().is_empty()) {
-                match serde_json::from_str::<serde_json::Value>(line) {
-                    Ok(v) if v.get("summary").is_some() => {}
-                    Ok(v) => {
-                        let counter = match v.get("severity").and_then(|s| s.as_str()) {
-                            Some("error") => Some(&crate::shared::ERRORS),
-                            Some("warning") => Some(&crate::shared::WARNINGS),
-                            _ => None,
-                        };
-                        if let Some(c) = counter {
-                            c.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        }
-                        crate::capture::err(&format!("{line}\n"));
-                    }
-                    Err(_) => crate::shared::report_error(&format!("agent `{name}`: {line}")),
-                }
-            }
-        } else {
-            crate::capture::err(&stderr);
-        }
-        let report = std::fs::read(dir.join(format!("{i}.report")))
-            .map_err(|e| e.to_string())
-            .and_then(|b| decode_report(&b).map_err(|e| e.to_string()));
-        match report {
-            Ok(r) if r.agent as usize == i => {
-                end = end.max(r.end);
-                stats.push((name.clone(), r.counts, r.seconds));
-                agents.push(r.trace);
-            }
-            Ok(_) | Err(_) => {
-                let status = out.map(|o| o.status.to_string()).unwrap_or_default();
-                crate::shared::report_error(&format!(
-                    "agent `{name}`'s process ended without its trace ({status})"
-                ));
-                failed = true;
-            }
-        }
-    }
-    if failed {
-        return EXIT_INPUT;
-    }
-    if args.stats {
-        for (name, c, secs) in &stats {
-            crate::capture::err(&format!(
-                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {:.0} messages/s\n",
-                c[0],
-                c[1],
-                c[5],
-                c[2],
-                c[3],
-                c[4],
-                (c[0] + c[2]) as f64 / secs.max(1e-9)
-            ));
-        }
-    }
-    let trace = Trace {
-        mission: m.name.clone(),
-        dt: m.simulation.dt,
-        agents,
-        end,
-    };
-    finish(m, &trace, &args.outputs, args.format)
-}
-
-/// The exit of a run stopped by signal `sig` (its agents stopped; the
-/// scratch directory is removed by the caller).
-fn stopped(sig: i32) -> i32 {
-    crate::shared::report_error(&format!(
-        "stopped by signal {sig}: the agents were stopped and the scratch directory is removed"
-    ));
-    128 + sig
 }

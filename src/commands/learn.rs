@@ -1,7 +1,7 @@
 //! `missionc learn`: the human preference `h` from a steered run, and the re-plan.
 
 use crate::cli::*;
-use crate::render::MessageFormat;
+use crate::ctx::{Ctx, Exit, Stop};
 use crate::shared::*;
 use crate::EXIT_INPUT;
 use std::path::Path;
@@ -28,37 +28,34 @@ pub struct LearnArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(fmt: MessageFormat, a: LearnArgs) -> i32 {
-    learn(fmt, &a.file, &a.agent, &a.followed, a.learner, a.format)
+pub(crate) fn command(cx: &Ctx, a: LearnArgs) -> Exit {
+    learn(cx, &a.file, &a.agent, &a.followed, a.learner, a.format)
 }
 
 pub(crate) fn learn(
-    fmt: MessageFormat,
+    cx: &Ctx,
     file: &Path,
     agent: &str,
     followed: &[String],
     learner: LearnerArg,
     format: Report,
-) -> i32 {
+) -> Exit {
     use missionc_compiler::learn::{learn_from_followed, LearnError, Learner};
     use missionc_compiler::model::RegionId;
     // As `plan`: the agent asked for is answered (or explained) on its own,
     // whether or not another agent is feasible.
-    let (src, m) = match load_mission(fmt, file, missionc_compiler::Options { feasibility: false })
-    {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    let (src, m) = load_mission(cx, file, missionc_compiler::Options { feasibility: false })?;
     let Some(a) = m.agents.iter().find(|a| a.name == agent) else {
-        return no_agent(&m, agent);
+        return Err(no_agent(cx, &m, agent));
     };
     let mut regions = Vec::new();
     for r in followed {
         match m.regions.iter().position(|x| x.name == r.trim()) {
             Some(i) => regions.push(RegionId(i as u32)),
             None => {
-                return usage_error(&format!(
-                    "--followed names `{r}`, which is not a region of the mission"
+                return Err(usage_error(
+                    cx,
+                    &format!("--followed names `{r}`, which is not a region of the mission"),
                 ))
             }
         }
@@ -69,10 +66,12 @@ pub(crate) fn learn(
     };
     let (l, run) = match learn_from_followed(&m, a, &regions, learner) {
         Ok(x) => x,
-        Err(LearnError::Followed(msg)) => return usage_error(&format!("--followed: {msg}")),
+        Err(LearnError::Followed(msg)) => {
+            return Err(usage_error(cx, &format!("--followed: {msg}")))
+        }
         Err(LearnError::NoPlan(d)) => {
-            print_diagnostics(fmt, &src, std::slice::from_ref(&d));
-            return EXIT_INPUT;
+            print_diagnostics(cx, &src, std::slice::from_ref(&d));
+            return Err(Stop(EXIT_INPUT));
         }
     };
     let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
@@ -143,5 +142,5 @@ pub(crate) fn learn(
             s
         }
     };
-    write_output(&None, &out)
+    write_output(cx, &None, &out)
 }

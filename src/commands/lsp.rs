@@ -1,5 +1,6 @@
 //! `missionc lsp`: the language server on stdin/stdout.
 
+use crate::ctx::{Ctx, Exit, Stop};
 use crate::{EXIT_INPUT, EXIT_OK};
 
 /// The flags of `missionc lsp` (its `--help`; the subcommand's own line
@@ -13,14 +14,14 @@ pub struct LspArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(_: LspArgs) -> i32 {
-    lsp()
+pub(crate) fn command(cx: &Ctx, _: LspArgs) -> Exit {
+    lsp(cx)
 }
 
 /// `missionc lsp`: serves on stdin/stdout until the client shuts the server
 /// down (exit 0), or exits 1 when the client leaves without `shutdown` (as
 /// LSP asks).
-pub(crate) fn lsp() -> i32 {
+pub(crate) fn lsp(cx: &Ctx) -> Exit {
     // Our transport caps each message before allocating for it
     // (`missionc_lsp::transport::MAX_LSP_MESSAGE_BYTES`).
     let (connection, io) = missionc_lsp::transport::stdio();
@@ -30,10 +31,10 @@ pub(crate) fn lsp() -> i32 {
     // The transport's error (an oversized or broken frame) says more than
     // the disconnection the server saw because of it.
     match joined.and(served) {
-        Ok(()) => EXIT_OK,
+        Ok(()) => Ok(EXIT_OK),
         Err(e) => {
-            eprintln!("missionc lsp: {e}");
-            EXIT_INPUT
+            cx.err(&format!("missionc lsp: {e}\n"));
+            Err(Stop(EXIT_INPUT))
         }
     }
 }

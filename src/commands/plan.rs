@@ -2,7 +2,7 @@
 //! JSON, CSV or YAML waypoints.
 
 use crate::cli::*;
-use crate::render::MessageFormat;
+use crate::ctx::{Ctx, Exit, Stop};
 use crate::shared::*;
 use crate::{EXIT_INPUT, EXIT_OK};
 use std::path::Path;
@@ -38,9 +38,9 @@ pub struct PlanArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(fmt: MessageFormat, a: PlanArgs) -> i32 {
+pub(crate) fn command(cx: &Ctx, a: PlanArgs) -> Exit {
     plan(
-        fmt,
+        cx,
         &a.file,
         a.agent.as_deref(),
         (a.h, a.search, a.max_memory << 20),
@@ -50,37 +50,34 @@ pub(crate) fn command(fmt: MessageFormat, a: PlanArgs) -> i32 {
 }
 
 pub(crate) fn plan(
-    fmt: MessageFormat,
+    cx: &Ctx,
     file: &Path,
     agent: Option<&str>,
     (h, search, max_memory): (Option<f64>, SearchArg, u64),
     format: PlanFormat,
     output: &Option<std::path::PathBuf>,
-) -> i32 {
-    if let Some(code) = output_over_input(file, output) {
-        return code;
+) -> Exit {
+    if let Some(stop) = output_over_input(cx, file, output) {
+        return Err(stop);
     }
     use missionc_compiler::plan::Search;
     if let Some(h) = h {
         if !(0.0..=1.0).contains(&h) {
-            return usage_error(&format!("--h must lie in [0, 1], got {h}"));
+            return Err(usage_error(cx, &format!("--h must lie in [0, 1], got {h}")));
         }
     }
     // Feasibility is explained per agent below, with `feasible: false`. The
     // transition systems the check builds are the ones planned on.
     let mut cache = missionc_compiler::ModelCache::one_shot();
-    let (src, m) = match load_mission_cached(
-        fmt,
+    let (src, m) = load_mission_cached(
+        cx,
         file,
         missionc_compiler::Options { feasibility: false },
         &mut cache,
-    ) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    )?;
     if let Some(a) = agent {
         if !m.agents.iter().any(|x| x.name == a) {
-            return no_agent(&m, a);
+            return Err(no_agent(cx, &m, a));
         }
     }
     let search = match search {
@@ -151,7 +148,7 @@ pub(crate) fn plan(
                 plans.push((a, h, p));
             }
             Err(d) => {
-                print_diagnostics(fmt, &src, std::slice::from_ref(&d));
+                print_diagnostics(cx, &src, std::slice::from_ref(&d));
                 code = EXIT_INPUT;
                 agents_json.push(serde_json::json!({
                     "agent": a.name, "h": h, "search": search.as_str(), "feasible": false, "reason": d.message,
@@ -167,16 +164,16 @@ pub(crate) fn plan(
         ),
         PlanFormat::Csv => match plan_csv(&m, &plans) {
             Ok(t) => t,
-            Err(e) => return usage_error(&format!("cannot write the CSV: {e}")),
+            Err(e) => return Err(usage_error(cx, &format!("cannot write the CSV: {e}"))),
         },
         PlanFormat::Waypoints => waypoints(&m, &plans),
         PlanFormat::Text => text,
     };
-    let written = write_output(output, &out);
+    let written = write_output(cx, output, &out);
     if code == EXIT_OK {
         written
     } else {
-        code
+        Err(Stop(code))
     }
 }
 

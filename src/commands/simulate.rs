@@ -2,9 +2,11 @@
 //! Table-II summary (or the trace as JSON), writes the trace and the plot,
 //! and exits 1 when an agent did not complete its task.
 
+use crate::ctx::{Ctx, Exit, Stop};
 use crate::output::{same_file, write_atomic};
-use crate::render::MessageFormat;
-use crate::shared::{load_mission, usage_error, write_output};
+use crate::shared::{
+    load_mission, no_agent, print_diagnostics, report_error, usage_error, write_output,
+};
 use crate::{plot, SimFormat, EXIT_INPUT};
 use missionc_compiler::model::RegionId;
 use missionc_compiler::CheckedMission;
@@ -34,9 +36,9 @@ pub struct SimulateArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(fmt: MessageFormat, a: SimulateArgs) -> i32 {
+pub(crate) fn command(cx: &Ctx, a: SimulateArgs) -> Exit {
     run(
-        fmt,
+        cx,
         &a.file,
         Outputs::of(&a.run),
         a.run.format,
@@ -267,30 +269,28 @@ pub(crate) struct Replay<'a> {
 }
 
 pub(crate) fn run(
-    fmt: MessageFormat,
+    cx: &Ctx,
     file: &Path,
     outputs: Outputs<'_>,
     format: SimFormat,
     replay: Replay<'_>,
-) -> i32 {
+) -> Exit {
     use missionc_runtime::sim::Models;
-    if let Err(code) = check_outputs(file, &outputs) {
-        return code;
-    }
-    let (mut m, mut scripts) = match load(fmt, file) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    check_outputs(cx, file, &outputs)?;
+    let (mut m, mut scripts) = load(cx, file)?;
     m.simulation.shield = !replay.no_shield;
     for given in replay.scripts {
         let Some((name, path)) = given.split_once('=') else {
-            return usage_error(&format!("`--script {given}`: expected AGENT=FILE"));
+            return Err(usage_error(
+                cx,
+                &format!("`--script {given}`: expected AGENT=FILE"),
+            ));
         };
         let Some(i) = m.agents.iter().position(|a| a.name == name) else {
-            return crate::shared::no_agent(&m, name);
+            return Err(no_agent(cx, &m, name));
         };
         let inputs = m.dynamics[m.agents[i].dynamics].b.ncols();
-        match read_script(Path::new(path))
+        match read_script(cx, Path::new(path))
             .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs))
         {
             Ok(sc) => {
@@ -298,15 +298,15 @@ pub(crate) fn run(
                 scripts[i] = Some(sc);
             }
             Err(e) => {
-                crate::shared::report_error(&format!("operator script `{path}`: {e}"));
-                return EXIT_INPUT;
+                report_error(cx, &format!("operator script `{path}`: {e}"));
+                return Err(Stop(EXIT_INPUT));
             }
         }
     }
     let models = Models::new(&m);
     // A progress bar on a terminal, for runs of more than a second or so.
     let steps = (m.simulation.horizon / m.simulation.dt) as u64;
-    let bar = (crate::capture::stderr_is_terminal() && steps > 100_000).then(|| {
+    let bar = (cx.stderr_is_terminal() && steps > 100_000).then(|| {
         let b = indicatif::ProgressBar::new(1000);
         // Drawn only after a second of work, so short runs do not flash.
         b.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -338,13 +338,13 @@ pub(crate) fn run(
         b.finish_and_clear();
     }
     match result {
-        Ok(trace) => finish(&m, &trace, &outputs, format),
-        Err(e) => sim_error(e),
+        Ok(trace) => finish(cx, &m, &trace, &outputs, format),
+        Err(e) => Err(sim_error(cx, e)),
     }
 }
 
 /// Refuses outputs that name the mission file or one another.
-pub(crate) fn check_outputs(file: &Path, outputs: &Outputs<'_>) -> Result<(), i32> {
+pub(crate) fn check_outputs(cx: &Ctx, file: &Path, outputs: &Outputs<'_>) -> Result<(), Stop> {
     let named = [
         ("--out", outputs.trace),
         ("--plot", outputs.plot),
@@ -357,16 +357,20 @@ pub(crate) fn check_outputs(file: &Path, outputs: &Outputs<'_>) -> Result<(), i3
     // Never write over the mission, nor one output over another.
     for (i, (flag, p)) in named.iter().enumerate() {
         if same_file(p, file) {
-            return Err(usage_error(&format!(
-                "`{}` is the mission file; choose another output",
-                p.display()
-            )));
+            return Err(usage_error(
+                cx,
+                &format!(
+                    "`{}` is the mission file; choose another output",
+                    p.display()
+                ),
+            ));
         }
         for (other, q) in &named[..i] {
             if p == q || crate::output::same_target(p, q) {
-                return Err(usage_error(&format!(
-                    "`{other}` and `{flag}` name the same file"
-                )));
+                return Err(usage_error(
+                    cx,
+                    &format!("`{other}` and `{flag}` name the same file"),
+                ));
             }
         }
     }
@@ -376,15 +380,12 @@ pub(crate) fn check_outputs(file: &Path, outputs: &Outputs<'_>) -> Result<(), i3
 /// The checked mission and its operators' scripts (files relative to the
 /// mission file).
 pub(crate) fn load(
-    fmt: MessageFormat,
+    cx: &Ctx,
     file: &Path,
-) -> Result<(CheckedMission, Vec<Option<missionc_runtime::sim::Script>>), i32> {
-    let (src, m) = load_mission(fmt, file, missionc_compiler::Options::default())?;
+) -> Result<(CheckedMission, Vec<Option<missionc_runtime::sim::Script>>), Stop> {
+    let (src, m) = load_mission(cx, file, missionc_compiler::Options::default())?;
     let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
-    let (base, root) = (
-        crate::input::mission_dir(file),
-        crate::input::root_for(file),
-    );
+    let (base, root) = (crate::input::mission_dir(file), cx.root_for(file));
     for op in &m.operators {
         if let missionc_compiler::model::OperatorKind::Script(path, span) = &op.kind {
             let full = base.join(path);
@@ -393,27 +394,21 @@ pub(crate) fn load(
                 Ok(p) => p,
                 Err(missionc_compiler::FileError::Outside(e)) => {
                     let d = missionc_compiler::FileError::outside(*span, e);
-                    crate::shared::print_diagnostics(fmt, &src, &[d]);
-                    return Err(EXIT_INPUT);
+                    print_diagnostics(cx, &src, &[d]);
+                    return Err(Stop(EXIT_INPUT));
                 }
                 Err(missionc_compiler::FileError::Unreadable(e)) => {
-                    crate::shared::report_error(&format!(
-                        "operator script `{}`: {e}",
-                        full.display()
-                    ));
-                    return Err(EXIT_INPUT);
+                    report_error(cx, &format!("operator script `{}`: {e}", full.display()));
+                    return Err(Stop(EXIT_INPUT));
                 }
             };
-            let parsed =
-                read_script(&found).and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
+            let parsed = read_script(cx, &found)
+                .and_then(|t| missionc_runtime::sim::parse_script(&t, inputs));
             match parsed {
                 Ok(sc) => scripts[op.agent] = Some(sc),
                 Err(e) => {
-                    crate::shared::report_error(&format!(
-                        "operator script `{}`: {e}",
-                        full.display()
-                    ));
-                    return Err(EXIT_INPUT);
+                    report_error(cx, &format!("operator script `{}`: {e}", full.display()));
+                    return Err(Stop(EXIT_INPUT));
                 }
             }
         }
@@ -422,7 +417,7 @@ pub(crate) fn load(
 }
 
 /// Reports why a run could not start; the exit code.
-pub(crate) fn sim_error(e: missionc_runtime::sim::SimError) -> i32 {
+pub(crate) fn sim_error(cx: &Ctx, e: missionc_runtime::sim::SimError) -> Stop {
     use missionc_runtime::sim::SimError;
     let text = match e {
         SimError::TooManySteps(n) => format!(
@@ -435,18 +430,19 @@ pub(crate) fn sim_error(e: missionc_runtime::sim::SimError) -> i32 {
             "the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"
         ),
     };
-    crate::shared::report_error(&text);
-    EXIT_INPUT
+    report_error(cx, &text);
+    Stop(EXIT_INPUT)
 }
 
 /// Writes a run's trace, plot and replay, prints what stdout gets, and
 /// the exit code: 1 when an agent did not complete its task.
 pub(crate) fn finish(
+    cx: &Ctx,
     m: &CheckedMission,
     trace: &Trace,
     outputs: &Outputs<'_>,
     format: SimFormat,
-) -> i32 {
+) -> Exit {
     let (out, plot_to) = (outputs.trace, outputs.plot);
     let json = trace_json(m, trace);
     let csv = || trace_csv(m, trace);
@@ -454,64 +450,76 @@ pub(crate) fn finish(
         let bytes = if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
             match csv() {
                 Ok(t) => t,
-                Err(e) => return usage_error(&format!("cannot write the CSV: {e}")),
+                Err(e) => return Err(usage_error(cx, &format!("cannot write the CSV: {e}"))),
             }
         } else {
             format!("{json:#}\n")
         };
-        if let Err(e) = write_atomic(p, bytes.as_bytes()) {
-            return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+        if let Err(e) = write_atomic(cx, p, bytes.as_bytes()) {
+            return Err(usage_error(
+                cx,
+                &format!("cannot write `{}`: {e}", p.display()),
+            ));
         }
     }
     if let Some(p) = plot_to {
         match plot::svg(m, trace) {
             Ok(svg) => {
-                if let Err(e) = write_atomic(p, svg.as_bytes()) {
-                    return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+                if let Err(e) = write_atomic(cx, p, svg.as_bytes()) {
+                    return Err(usage_error(
+                        cx,
+                        &format!("cannot write `{}`: {e}", p.display()),
+                    ));
                 }
             }
-            Err(e) => return usage_error(&format!("cannot plot: {e}")),
+            Err(e) => return Err(usage_error(cx, &format!("cannot plot: {e}"))),
         }
     }
     if let Some(p) = outputs.html {
         match crate::replay::html(m, trace, &json) {
             Ok(page) => {
-                if let Err(e) = write_atomic(p, page.as_bytes()) {
-                    return usage_error(&format!("cannot write `{}`: {e}", p.display()));
+                if let Err(e) = write_atomic(cx, p, page.as_bytes()) {
+                    return Err(usage_error(
+                        cx,
+                        &format!("cannot write `{}`: {e}", p.display()),
+                    ));
                 }
             }
-            Err(e) => return usage_error(&format!("cannot write the replay: {e}")),
+            Err(e) => return Err(usage_error(cx, &format!("cannot write the replay: {e}"))),
         }
     }
     let text = match format {
         SimFormat::Json => format!("{json:#}\n"),
         SimFormat::Csv => match csv() {
             Ok(t) => t,
-            Err(e) => return usage_error(&format!("cannot write the CSV: {e}")),
+            Err(e) => return Err(usage_error(cx, &format!("cannot write the CSV: {e}"))),
         },
         SimFormat::Text => summary(m, trace),
     };
-    let code = write_output(&None, &text);
+    let code = write_output(cx, &None, &text)?;
     // A run that ends with an agent's task not done is not a success.
     let unfinished: Vec<_> = trace.agents.iter().filter(|a| !a.done).collect();
-    if code == 0 && !unfinished.is_empty() {
+    if !unfinished.is_empty() {
         for a in &unfinished {
-            crate::shared::report_error(&format!(
-                "agent `{}` did not complete its task by the end of the run (horizon {}): {}",
-                a.agent,
-                m.simulation.horizon,
-                a.why.as_deref().unwrap_or("its automaton does not accept")
-            ));
+            report_error(
+                cx,
+                &format!(
+                    "agent `{}` did not complete its task by the end of the run (horizon {}): {}",
+                    a.agent,
+                    m.simulation.horizon,
+                    a.why.as_deref().unwrap_or("its automaton does not accept")
+                ),
+            );
         }
-        return EXIT_INPUT;
+        return Err(Stop(EXIT_INPUT));
     }
-    code
+    Ok(code)
 }
 
 /// An operator script's text: a regular file (or standard input) of at most
 /// `MAX_FILE_BYTES` (a FIFO or `/dev/zero` would hang or exhaust memory).
-fn read_script(path: &Path) -> Result<String, String> {
-    let bytes = crate::input::read_bounded(path).map_err(|e| match e {
+fn read_script(cx: &Ctx, path: &Path) -> Result<String, String> {
+    let bytes = crate::input::read_bounded(cx, path).map_err(|e| match e {
         crate::input::ReadError::Io(e) => e,
         crate::input::ReadError::NotAFile(what) => what.to_string(),
         crate::input::ReadError::TooLarge(_) => format!("larger than {MAX_FILE_BYTES} bytes"),

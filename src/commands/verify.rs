@@ -2,13 +2,14 @@
 //! them as text or JSON (INTERFACES.md), counterexamples also as
 //! diagnostics.
 
+use crate::ctx::{Ctx, Exit};
 use crate::shared::{load_mission, no_agent, print_diagnostics, usage_error, write_output};
 use crate::{Report, EXIT_OK};
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_diagnostics::{Code, Diagnostic};
 use missionc_verifier::solver::{Recorder, Z3};
 use missionc_verifier::{verify_with, AgentReport, Check, Options, Replay, Status, StepWitness};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The flags of `missionc verify` (its `--help`; the subcommand's own line
 /// is the doc comment of `Command::Verify`).
@@ -62,61 +63,14 @@ pub struct VerifyArgs {
 }
 
 /// Runs the subcommand.
-pub(crate) fn command(fmt: crate::render::MessageFormat, a: VerifyArgs) -> i32 {
-    run(
-        fmt,
-        Args {
-            file: &a.file,
-            agent: a.agent.as_deref(),
-            all: a.all,
-            dt: a.dt,
-            bmc_steps: a.bmc_steps,
-            with_shield: a.with_shield,
-            strict: a.strict,
-            no_search: a.no_search,
-            witness_out: a.witness_out.as_ref(),
-            timeout_ms: a.timeout_ms,
-            budget_ms: a.budget_ms,
-            smt_dir: a.smt_dir.as_ref(),
-            format: a.format,
-        },
-    )
+pub(crate) fn command(cx: &Ctx, a: VerifyArgs) -> Exit {
+    run(cx, &a)
 }
 
 /// Exit code: a counterexample.
 pub const EXIT_COUNTEREXAMPLE: i32 = 3;
 /// Exit code: no counterexample, but some check is inconclusive.
 pub const EXIT_UNKNOWN: i32 = 4;
-
-/// `verify`'s flags.
-pub struct Args<'a> {
-    /// The mission file.
-    pub file: &'a Path,
-    /// Only this agent.
-    pub agent: Option<&'a str>,
-    /// Every WTS transition.
-    pub all: bool,
-    /// Sample period.
-    pub dt: Option<f64>,
-    /// Samples of bounded model checking.
-    pub bmc_steps: Option<usize>,
-    /// Model the runtime's shield.
-    pub with_shield: bool,
-    /// Inconclusive checks fail (always so now; accepted for old scripts).
-    pub strict: bool,
-    /// Skip the search of the runtime's runs under human inputs.
-    pub no_search: bool,
-    /// Write every counterexample's human input as an operator script here.
-    pub witness_out: Option<&'a PathBuf>,
-    /// z3's time limit per problem.
-    pub timeout_ms: u32,
-    /// The whole command's time budget.
-    pub budget_ms: Option<u64>,
-    /// Write every SMT-LIB problem posed here.
-    pub smt_dir: Option<&'a PathBuf>,
-    /// Output format.
-    pub format: Report,
-}
 
 /// The closed loop the κ-safety checks are about, in JSON.
 fn model_name(shield: bool) -> &'static str {
@@ -472,28 +426,31 @@ fn diagnostics(m: &CheckedMission, r: &AgentReport) -> Vec<Diagnostic> {
 }
 
 /// Runs `verify`.
-pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
+pub(crate) fn run(cx: &Ctx, a: &VerifyArgs) -> Exit {
     if let Some(dt) = a.dt {
         if !(dt.is_finite() && dt > 0.0) {
-            return usage_error(&format!("--dt must be a positive number, got {dt}"));
+            return Err(usage_error(
+                cx,
+                &format!("--dt must be a positive number, got {dt}"),
+            ));
         }
     }
-    if let Some(dir) = a.smt_dir {
+    if let Some(dir) = &a.smt_dir {
         if let Err(e) = std::fs::create_dir_all(dir) {
-            return usage_error(&format!("cannot create `{}`: {e}", dir.display()));
+            return Err(usage_error(
+                cx,
+                &format!("cannot create `{}`: {e}", dir.display()),
+            ));
         }
     }
-    let (src, m) = match load_mission(fmt, a.file, missionc_compiler::Options::default()) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
-    if let Some(name) = a.agent {
+    let (src, m) = load_mission(cx, &a.file, missionc_compiler::Options::default())?;
+    if let Some(name) = a.agent.as_deref() {
         if !m.agents.iter().any(|x| x.name == name) {
-            return no_agent(&m, name);
+            return Err(no_agent(cx, &m, name));
         }
     }
     let opts = Options {
-        agent: a.agent.map(str::to_string),
+        agent: a.agent.clone(),
         all: a.all,
         dt: a.dt,
         bmc_steps: a.bmc_steps,
@@ -519,7 +476,7 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
     let t0 = std::time::Instant::now();
     // On a terminal, each check shows on stderr as it finishes (the report
     // itself comes at the end, in order).
-    let bar = crate::capture::stderr_is_terminal().then(|| {
+    let bar = cx.stderr_is_terminal().then(|| {
         let b = indicatif::ProgressBar::new_spinner();
         b.set_message("verifying");
         b
@@ -542,24 +499,27 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
         b.finish_and_clear();
     }
     let total = t0.elapsed();
-    if let Some(dir) = a.smt_dir {
+    if let Some(dir) = &a.smt_dir {
         for (i, p) in solver.take().iter().enumerate() {
             let path = dir.join(format!("{i:04}.smt2"));
             if let Err(e) = std::fs::write(&path, p.to_smtlib()) {
-                return usage_error(&format!("cannot write `{}`: {e}", path.display()));
+                return Err(usage_error(
+                    cx,
+                    &format!("cannot write `{}`: {e}", path.display()),
+                ));
             }
         }
     }
     let witnesses = crate::commands::witness::witnesses(&m, &reports);
     let mut witness_paths = Vec::new();
-    if let Some(dir) = a.witness_out {
-        match crate::commands::witness::write(&m, dir, a.file, a.with_shield, &witnesses) {
+    if let Some(dir) = &a.witness_out {
+        match crate::commands::witness::write(cx, &m, dir, &a.file, a.with_shield, &witnesses) {
             Ok(p) => witness_paths = p,
-            Err(e) => return usage_error(&e),
+            Err(e) => return Err(usage_error(cx, &e)),
         }
     }
     let diags: Vec<Diagnostic> = reports.iter().flat_map(|r| diagnostics(&m, r)).collect();
-    print_diagnostics(fmt, &src, &diags);
+    print_diagnostics(cx, &src, &diags);
     let checks = || reports.iter().flat_map(|r| &r.checks);
     // By the status names of the JSON: proved, counterexample, unknown.
     let count = |status: &str| checks().filter(|c| c.status.as_str() == status).count();
@@ -657,14 +617,14 @@ pub fn run(fmt: crate::render::MessageFormat, a: Args<'_>) -> i32 {
             s
         }
     };
-    let written = write_output(&None, &out);
+    let written = write_output(cx, &None, &out)?;
     // `--strict` is the default now: an inconclusive check is never exit 0.
     let _ = a.strict;
-    if failed {
+    Ok(if failed {
         EXIT_COUNTEREXAMPLE
     } else if unknown {
         EXIT_UNKNOWN
     } else {
-        written.max(EXIT_OK)
-    }
+        written
+    })
 }

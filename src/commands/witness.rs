@@ -78,6 +78,7 @@ fn text(w: &Witness, mission: &Path, path: &Path, shield: bool, inputs: usize) -
 
 /// Writes each witness to `dir` as `<agent>-<n>.csv`; the paths written.
 pub(crate) fn write(
+    cx: &crate::ctx::Ctx,
     m: &CheckedMission,
     dir: &Path,
     mission: &Path,
@@ -96,8 +97,12 @@ pub(crate) fn write(
             .iter()
             .find(|a| a.name == w.agent)
             .map_or(0, |a| m.dynamics[a.dynamics].b.ncols());
-        write_atomic(&path, text(w, mission, &path, shield, inputs).as_bytes())
-            .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+        write_atomic(
+            cx,
+            &path,
+            text(w, mission, &path, shield, inputs).as_bytes(),
+        )
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
         paths.push(path);
     }
     Ok(paths)

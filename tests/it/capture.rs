@@ -92,24 +92,17 @@ fn the_language_server_is_not_run_in_process() {
     assert!(r.stderr.contains("missionc lsp"));
 }
 
-/// Every write of a command goes through `capture`: a `println!` in a
+/// Every write of a command goes through its `Ctx`: a `println!` in a
 /// command would escape a Python caller's capture.
 #[test]
 fn no_command_writes_around_the_capture() {
-    let mut files = vec![];
-    for dir in ["src", "src/commands"] {
-        for e in std::fs::read_dir(root().join(dir)).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "rs") {
-                files.push(p);
-            }
-        }
-    }
-    // capture.rs is the sink; main.rs runs outside a capture; lsp.rs is
+    let files = crate::conventions::rust_sources(&["src"]);
+    assert!(files.len() > 20, "{} sources", files.len());
+    // ctx.rs holds the streams; main.rs runs outside a command; lsp.rs is
     // refused in process (above).
-    let exempt = ["capture.rs", "main.rs", "lsp.rs"];
+    let exempt = ["src/ctx.rs", "src/main.rs", "src/commands/lsp.rs"];
     let mut found = vec![];
-    for p in files {
+    for (_, p) in files {
         if exempt.iter().any(|x| p.ends_with(x)) {
             continue;
         }
@@ -129,4 +122,86 @@ fn no_command_writes_around_the_capture() {
         }
     }
     assert!(found.is_empty(), "{}", found.join("\n"));
+}
+
+#[test]
+fn captured_commands_run_at_once_each_give_what_it_gives_alone() {
+    // Eight commands of different kinds (diagnostics on stdin, JSON plans,
+    // usage errors, an output refused over an input), run together from
+    // eight threads, twice over: each one's code, stdout and stderr are
+    // those of the same command run alone (no shared counters, buffers,
+    // inputs or roots between runs).
+    let case = root().join("examples/case_study.mission");
+    let case = case.to_str().unwrap().to_string();
+    let broken = "mission m;\nregion a = box [0, 0] .. [1, 1];\nagent x { start b; }\n";
+    let warned = "mission w;\nregion a = box [0, 0] .. [1, 1];\nregion b = box [2, 0] .. [3, 1];\n";
+    let lines: Vec<(Vec<String>, Option<&str>)> = vec![
+        (
+            args(&["check", "-", "--message-format", "json"]),
+            Some(broken),
+        ),
+        (
+            args(&["check", "-", "--message-format", "json"]),
+            Some(warned),
+        ),
+        (
+            args(&[
+                "plan",
+                &case,
+                "--format",
+                "json",
+                "--message-format",
+                "json",
+            ]),
+            None,
+        ),
+        (
+            args(&["plan", "-", "--h", "2", "--message-format", "json"]),
+            Some(broken),
+        ),
+        (args(&["explain", "M0203"]), None),
+        (
+            args(&["compile", &case, "--emit", "mitl", "-o", &case]),
+            None,
+        ),
+        (args(&["check", &case]), None),
+        (
+            args(&["--root", "/nonexistent", "check", "-"]),
+            Some(broken),
+        ),
+    ];
+    let alone: Vec<_> = lines
+        .iter()
+        .map(|(l, s)| missionc::run_captured(l, *s))
+        .collect();
+    let normal = |c: &missionc::Captured| {
+        let out = if c.stdout.starts_with('{') && c.stdout.contains("\"agents\"") {
+            without_micros(&c.stdout).to_string()
+        } else {
+            c.stdout.clone()
+        };
+        (c.code, out, c.stderr.clone())
+    };
+    for _ in 0..2 {
+        let together: Vec<_> = std::thread::scope(|s| {
+            let handles: Vec<_> = lines
+                .iter()
+                .map(|(l, i)| s.spawn(move || missionc::run_captured(l, *i)))
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (k, (a, t)) in alone.iter().zip(&together).enumerate() {
+            assert_eq!(normal(a), normal(t), "command {k}: {:?}", lines[k].0);
+        }
+    }
+    // And the runs differ from one another, so the comparison means something.
+    assert_eq!(alone[0].code, missionc::EXIT_INPUT);
+    assert_eq!(alone[3].code, missionc::EXIT_USAGE);
+    assert_eq!(alone[5].code, missionc::EXIT_USAGE);
+    assert!(
+        alone[5].stderr.contains("over the input"),
+        "{}",
+        alone[5].stderr
+    );
+    assert_eq!(alone[2].code, missionc::EXIT_OK);
 }

@@ -298,7 +298,7 @@ fn each_crate_links_its_integration_tests_once() {
 
 /// The `.rs` files under `dirs` (relative to the repository; missing ones
 /// skipped), with their paths relative to it.
-fn rust_sources(dirs: &[&str]) -> Vec<(String, std::path::PathBuf)> {
+pub(crate) fn rust_sources(dirs: &[&str]) -> Vec<(String, std::path::PathBuf)> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut out = Vec::new();
     let mut stack: Vec<std::path::PathBuf> = dirs
@@ -400,4 +400,38 @@ fn library_crates_do_io_only_where_named() {
         }
     }
     assert!(found.is_empty(), "IO outside the named files: {found:?}");
+}
+
+/// ARCHITECTURE.md: a command keeps nothing in a process-wide static (its
+/// output, counters, inputs and root are its `Ctx`'s), so that commands can
+/// run at once in one process. The statics left are process-wide by nature,
+/// each named here with why.
+#[test]
+fn the_binary_keeps_no_command_state_in_statics() {
+    let allowed = [
+        // The global allocator.
+        ("src/main.rs", "static ALLOCATOR"),
+        // A counter that only makes temporary names unique in the process.
+        ("src/output.rs", "static NEXT"),
+        // The signal a handler caught: signals are per process.
+        ("src/signals.rs", "static CAUGHT"),
+    ];
+    let mut found = vec![];
+    for (rel, p) in rust_sources(&["src"]) {
+        let text = std::fs::read_to_string(&p).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            let code = line.trim_start();
+            if code.starts_with("//") {
+                continue;
+            }
+            let is_static = ["static ", "pub static ", "pub(crate) static "]
+                .iter()
+                .any(|w| code.starts_with(w))
+                || code.contains("thread_local!");
+            if is_static && !allowed.iter().any(|(f, w)| rel == *f && code.contains(w)) {
+                found.push(format!("{rel}:{}: {code}", i + 1));
+            }
+        }
+    }
+    assert!(found.is_empty(), "{}", found.join("\n"));
 }

@@ -1,0 +1,217 @@
+//! The run of `missionc agent` (docs/DISTRIBUTED.md): its plan, κ, human,
+//! learning and Algorithm 3 here, the others' states from the network, one
+//! round per step as `simulate` runs them.
+
+use super::AgentArgs;
+use crate::cli::ClockArg;
+use crate::commands::simulate::{finish, load, sim_error, Outputs};
+use crate::ctx::{Ctx, Exit, Stop};
+use crate::shared::{report_error, usage_error};
+use crate::EXIT_INPUT;
+use missionc_net::wire::{encode_report, Report, VERSION};
+use missionc_net::{Options, ZenohPeers};
+use missionc_runtime::sim::{simulate_as, simulate_live, Models, Trace};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// The key of a mission's topics: its name, else the file's stem, kept to
+/// the characters a zenoh key may hold.
+pub(crate) fn mission_key(name: Option<&str>, file: &Path) -> String {
+    let raw = name.map(str::to_string).unwrap_or_else(|| {
+        file.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
+    let key: String = raw
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if key.is_empty() {
+        "mission".to_string()
+    } else {
+        key
+    }
+}
+
+pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
+    let file = &args.file;
+    if let Err(e) = args.faults.check() {
+        return Err(usage_error(cx, &e));
+    }
+    if args
+        .report
+        .as_deref()
+        .is_some_and(|p| crate::output::same_file(p, file))
+    {
+        return Err(usage_error(
+            cx,
+            "`--report` is the mission file; choose another output",
+        ));
+    }
+    let (m, mut scripts) = load(cx, file)?;
+    let Some(me) = m.agents.iter().position(|a| a.name == args.agent) else {
+        let names: Vec<&str> = m.agents.iter().map(|a| a.name.as_str()).collect();
+        return Err(usage_error(
+            cx,
+            &format!(
+                "no agent `{}` in the mission (its agents: {})",
+                args.agent,
+                names.join(", ")
+            ),
+        ));
+    };
+    let names: Vec<String> = m.agents.iter().map(|a| a.name.clone()).collect();
+    let options = Options {
+        listen: args.listen.to_vec(),
+        connect: args.connect.to_vec(),
+        timeout: Duration::from_millis(args.timeout_ms.max(1)),
+        drop: args.faults.drop,
+        late: args.faults.late,
+        delay: Duration::from_millis(args.faults.delay_ms),
+        crash: args.crash_after.map(|after| missionc_net::Crash {
+            after,
+            exit: killed,
+        }),
+        ..Options::default()
+    };
+    let key = mission_key(m.name.as_deref(), file);
+    let mut peers = match ZenohPeers::open(&key, names.clone(), me, options) {
+        Ok(p) => p,
+        Err(e) => {
+            report_error(cx, &e);
+            return Err(Stop(EXIT_INPUT));
+        }
+    };
+    if args.human_topic {
+        let inputs = m.dynamics[m.agents[me].dynamics].b.ncols();
+        if let Err(e) = peers.listen_human(&key, inputs) {
+            report_error(cx, &e);
+            return Err(Stop(EXIT_INPUT));
+        }
+        // A human can steer it: its script (perhaps empty) grows with what
+        // the topic brings.
+        if scripts.len() <= me {
+            scripts.resize(m.agents.len(), None);
+        }
+        scripts[me].get_or_insert_with(Vec::new);
+    }
+    let models = Models::new(&m);
+    let resume = if args.rejoin {
+        match peers.rejoin() {
+            Some(r) => Some(r),
+            None => {
+                report_error(
+                    cx,
+                    &format!(
+                    "agent `{}` was not taken back within the join time; is the run still going?",
+                    args.agent
+                ),
+                );
+                return Err(Stop(EXIT_INPUT));
+            }
+        }
+    } else {
+        None
+    };
+    let missing = if resume.is_some() {
+        Vec::new()
+    } else {
+        peers.join()
+    };
+    if !missing.is_empty() {
+        let who: Vec<&str> = missing.iter().map(|&j| names[j].as_str()).collect();
+        report_error(cx, &format!(
+            "agent `{}` heard nothing from {} within the join time; are their processes running and connected?",
+            args.agent,
+            who.join(", ")
+        ));
+        return Err(Stop(EXIT_INPUT));
+    }
+    let started = Instant::now();
+    let result = match args.clock {
+        ClockArg::Shared => simulate_as(&m, &models, &scripts, &mut peers, resume),
+        ClockArg::Wall => {
+            peers.wall_clock(Duration::from_secs_f64(m.simulation.dt));
+            simulate_live(&m, &models, &scripts, &mut peers, resume)
+        }
+    };
+    let (trace, lost) = match result {
+        Ok(x) => x,
+        Err(e) => return Err(sim_error(cx, e)),
+    };
+    let last_step = ((trace.end / m.simulation.dt).round() as u64).saturating_sub(1);
+    peers.finish(last_step);
+    let seconds = started.elapsed().as_secs_f64();
+    if let Some(why) = peers.human_refused() {
+        report_error(
+            cx,
+            &format!(
+                "agent `{}` refused a human input from its topic: {why}",
+                args.agent
+            ),
+        );
+    }
+    for &(j, k) in peers.returned() {
+        report_error(cx, &format!(
+            "agent `{}` took agent `{}` back at t = {:.3}: its process restarted and resumed from its last state",
+            args.agent,
+            names[j],
+            k as f64 * m.simulation.dt
+        ));
+    }
+    for &j in &lost {
+        report_error(cx, &format!(
+            "agent `{}` lost agent `{}`: its messages stopped; it was a static obstacle where last seen",
+            args.agent, names[j]
+        ));
+    }
+    let own = trace.agents[me].clone();
+    if let Some(path) = &args.report {
+        let c = peers.counts();
+        let report = Report {
+            version: VERSION,
+            agent: me as u32,
+            trace: own.clone(),
+            end: trace.end,
+            lost: lost.iter().map(|&j| j as u32).collect(),
+            counts: [
+                c.sent,
+                c.dropped,
+                c.received,
+                c.duplicates,
+                c.refused,
+                c.wants,
+            ],
+            seconds,
+        };
+        if let Err(e) = crate::output::write_atomic(cx, path, &encode_report(&report)) {
+            return Err(usage_error(
+                cx,
+                &format!("cannot write `{}`: {e}", path.display()),
+            ));
+        }
+        return Ok(crate::EXIT_OK);
+    }
+    let mine = Trace {
+        agents: vec![own],
+        ..trace
+    };
+    let outputs = Outputs {
+        trace: None,
+        plot: None,
+        html: None,
+    };
+    finish(cx, &m, &mine, &outputs, args.format)
+}
+
+/// How `--crash-after` ends the process: at once, as a kill does (137, no
+/// bye, nothing flushed).
+fn killed() -> ! {
+    std::process::exit(137)
+}
