@@ -37,16 +37,7 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     false
 }
 
-/// Why an input could not be read.
-#[derive(Debug)]
-pub enum ReadError {
-    /// It could not be opened or read (the OS's reason).
-    Io(String),
-    /// A directory, or not a regular file (a FIFO, a device, a socket).
-    NotAFile(&'static str),
-    /// More than [`MAX_FILE_BYTES`]; its size as far as read.
-    TooLarge(u64),
-}
+pub use missionc_compiler::ReadError;
 
 /// Whether `path` names standard input: `-` or `/dev/stdin`.
 pub fn is_stdin(path: &Path) -> bool {
@@ -79,48 +70,30 @@ pub fn named(root: &Root, base: &Path, rel: &str) -> Result<PathBuf, FileError> 
 /// [`MAX_MAP_FILE_BYTES`], or why not.
 pub fn read_named(cx: &Ctx, root: &Root, base: &Path, rel: &str) -> Result<Vec<u8>, FileError> {
     let path = named(root, base, rel)?;
-    read_limited(cx, &path, MAX_MAP_FILE_BYTES).map_err(|e| {
-        FileError::Unreadable(match e {
-            ReadError::Io(e) => e,
-            ReadError::NotAFile(what) => format!("it is {what}"),
-            ReadError::TooLarge(n) => format!("{n} bytes, more than {MAX_MAP_FILE_BYTES}"),
-        })
-    })
+    read_limited(cx, &path, MAX_MAP_FILE_BYTES)
+        .map_err(|e| FileError::Unreadable(e.reason(MAX_MAP_FILE_BYTES)))
 }
 
-/// [`read_bounded`] with another limit.
+/// [`read_bounded`] with another limit: standard input (kept for a
+/// command that hands it on), or a regular file through the one bounded
+/// reader ([`missionc_compiler::read_regular`]), noted as an input.
 fn read_limited(cx: &Ctx, path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
-    let mut bytes = Vec::new();
-    if is_stdin(path) {
-        std::io::stdin()
-            .lock()
-            .take(limit + 1)
-            .read_to_end(&mut bytes)
-            .map_err(|e| ReadError::Io(e.to_string()))?;
-        if bytes.len() as u64 <= limit {
-            cx.note_stdin(&bytes);
+    if !is_stdin(path) {
+        if std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+            cx.note_input(path);
         }
-    } else {
-        let meta = std::fs::metadata(path).map_err(|e| ReadError::Io(e.to_string()))?;
-        if meta.is_dir() {
-            return Err(ReadError::NotAFile("a directory"));
-        }
-        if !meta.is_file() {
-            return Err(ReadError::NotAFile(
-                "not a regular file (a FIFO, a device or a socket)",
-            ));
-        }
-        if meta.len() > limit {
-            return Err(ReadError::TooLarge(meta.len()));
-        }
-        cx.note_input(path);
-        std::fs::File::open(path)
-            .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
-            .map_err(|e| ReadError::Io(e.to_string()))?;
+        return missionc_compiler::read_regular(path, limit);
     }
+    let mut bytes = Vec::new();
+    std::io::stdin()
+        .lock()
+        .take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| ReadError::Io(e.to_string()))?;
     if bytes.len() as u64 > limit {
         return Err(ReadError::TooLarge(bytes.len() as u64));
     }
+    cx.note_stdin(&bytes);
     Ok(bytes)
 }
 

@@ -102,6 +102,58 @@ impl Root {
     }
 }
 
+/// Why a bounded read ([`read_regular`]) did not give the file's bytes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ReadError {
+    /// It could not be opened or read (the operating system's reason).
+    Io(String),
+    /// A directory, or not a regular file (a FIFO, a device, a socket).
+    NotAFile(&'static str),
+    /// More than the limit; its size as far as known.
+    TooLarge(u64),
+}
+
+impl ReadError {
+    /// The reason in a message about a file a mission names (`limit` the
+    /// one it was read under).
+    pub fn reason(&self, limit: u64) -> String {
+        match self {
+            ReadError::Io(e) => e.clone(),
+            ReadError::NotAFile(what) => format!("it is {what}"),
+            ReadError::TooLarge(n) => format!("{n} bytes, more than {limit}"),
+        }
+    }
+}
+
+/// The bytes of the regular file `path`, at most `limit`: a directory, a
+/// FIFO (which would block), a device (`/dev/zero` would never end) or a
+/// file over the limit is refused before reading, and the read stops past
+/// the limit in case the file grows meanwhile. The one bounded reader of
+/// the command line and the language server.
+pub fn read_regular(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| ReadError::Io(e.to_string()))?;
+    if meta.is_dir() {
+        return Err(ReadError::NotAFile("a directory"));
+    }
+    if !meta.is_file() {
+        return Err(ReadError::NotAFile(
+            "not a regular file (a FIFO, a device or a socket)",
+        ));
+    }
+    if meta.len() > limit {
+        return Err(ReadError::TooLarge(meta.len()));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit.saturating_add(1)).read_to_end(&mut bytes))
+        .map_err(|e| ReadError::Io(e.to_string()))?;
+    if bytes.len() as u64 > limit {
+        return Err(ReadError::TooLarge(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
 /// `p` made absolute, with `.` and `..` removed by reading alone (`..` at
 /// the top stays at the top, as the OS reads it).
 fn normal(p: &Path) -> PathBuf {

@@ -30,7 +30,7 @@ pub mod transition;
 pub mod uppaal;
 pub mod wts;
 
-pub use access::{FileError, Root};
+pub use access::{read_regular, FileError, ReadError, Root};
 pub use check::{
     check, check_cached, check_cached_files, check_language, check_models, check_models_cached,
     check_parsed, check_parsed_files, check_with, Checked, Files, ModelCache, Options,

@@ -76,21 +76,11 @@ pub(crate) fn root_of(dir: &Path, roots: &[PathBuf]) -> Root {
 }
 
 /// A file named by a document in `dir`, inside `root`: a regular file of
-/// at most [`MAX_MAP_FILE_BYTES`].
+/// at most [`MAX_MAP_FILE_BYTES`] (the command line's bounded reader).
 pub(crate) fn read_named(root: &Root, dir: &Path, rel: &str) -> Result<Vec<u8>, FileError> {
     let path = root.resolve(dir, rel)?;
-    let unreadable = FileError::Unreadable;
-    let meta = std::fs::metadata(&path).map_err(|e| unreadable(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(unreadable("not a regular file".into()));
-    }
-    if meta.len() > MAX_MAP_FILE_BYTES {
-        return Err(unreadable(format!(
-            "{} bytes, more than {MAX_MAP_FILE_BYTES}",
-            meta.len()
-        )));
-    }
-    std::fs::read(&path).map_err(|e| unreadable(e.to_string()))
+    missionc_compiler::read_regular(&path, MAX_MAP_FILE_BYTES)
+        .map_err(|e| FileError::Unreadable(e.reason(MAX_MAP_FILE_BYTES)))
 }
 
 #[cfg(test)]

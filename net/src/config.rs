@@ -61,23 +61,87 @@ impl Default for Options {
 }
 
 /// A zenoh session in peer mode on the given endpoints, multicast
-/// scouting off.
+/// scouting off. Each endpoint is first read as zenoh's own
+/// [`EndPoint`](zenoh::config::EndPoint), so a malformed one is refused
+/// with its name before any session opens; the values then reach zenoh's
+/// configuration through its stable API (`insert_json5` of zenoh's types
+/// serialised by serde: zenoh 1.x keeps typed setters behind `unstable`).
 pub(crate) fn session(listen: &[String], connect: &[String]) -> Result<zenoh::Session, String> {
-    let mut config = zenoh::Config::default();
-    let set = |c: &mut zenoh::Config, key: &str, value: &str| {
-        c.insert_json5(key, value)
-            .map_err(|e| format!("zenoh configuration `{key}`: {e}"))
-    };
-    set(&mut config, "mode", "\"peer\"")?;
-    set(&mut config, "scouting/multicast/enabled", "false")?;
-    set(&mut config, "listen/endpoints", &endpoints(listen))?;
-    set(&mut config, "connect/endpoints", &endpoints(connect))?;
-    zenoh::open(config)
+    zenoh::open(config(listen, connect)?)
         .wait()
         .map_err(|e| format!("cannot open a zenoh session: {e}"))
 }
 
-/// A JSON5 list of endpoints (serde_json's quoting: JSON is JSON5).
-fn endpoints(list: &[String]) -> String {
-    serde_json::to_string(list).unwrap_or_else(|_| "[]".into())
+/// The configuration [`session`] opens.
+pub(crate) fn config(listen: &[String], connect: &[String]) -> Result<zenoh::Config, String> {
+    let listen = endpoints(listen)?;
+    let connect = endpoints(connect)?;
+    let mut config = zenoh::Config::default();
+    let mut set = |key: &str, value: serde_json::Value| {
+        config
+            .insert_json5(key, &value.to_string())
+            .map_err(|e| format!("zenoh configuration `{key}`: {e}"))
+    };
+    let peer = serde_json::to_value(zenoh::config::WhatAmI::Peer).map_err(|e| e.to_string())?;
+    set("mode", peer)?;
+    set("scouting/multicast/enabled", serde_json::Value::Bool(false))?;
+    set("listen/endpoints", listen)?;
+    set("connect/endpoints", connect)?;
+    Ok(config)
+}
+
+/// Whether every endpoint of `list` is one zenoh reads, or the message
+/// about the first that is not (for the command line's usage errors).
+pub fn check_endpoints(list: &[String]) -> Result<(), String> {
+    endpoints(list).map(|_| ())
+}
+
+/// The endpoints given, each read as zenoh's [`zenoh::config::EndPoint`],
+/// as the JSON list zenoh's configuration takes.
+fn endpoints(list: &[String]) -> Result<serde_json::Value, String> {
+    let typed: Vec<zenoh::config::EndPoint> = list
+        .iter()
+        .map(|e| {
+            e.parse().map_err(|_| {
+                format!("`{e}` is not a zenoh endpoint: write one as PROTOCOL/ADDRESS, such as `tcp/127.0.0.1:7447`")
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    serde_json::to_value(typed).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_configuration_holds_the_endpoints_given_and_refuses_a_malformed_one() {
+        let c = config(
+            &["tcp/127.0.0.1:7447".to_string()],
+            &[
+                "tcp/127.0.0.1:7448".to_string(),
+                "tcp/[::1]:7449".to_string(),
+            ],
+        )
+        .unwrap();
+        let get = |k: &str| -> serde_json::Value {
+            serde_json::from_str(&c.get_json(k).unwrap()).unwrap()
+        };
+        assert_eq!(get("mode"), serde_json::json!("peer"));
+        assert_eq!(get("scouting/multicast/enabled"), serde_json::json!(false));
+        assert_eq!(
+            get("listen/endpoints"),
+            serde_json::json!(["tcp/127.0.0.1:7447"])
+        );
+        assert_eq!(
+            get("connect/endpoints"),
+            serde_json::json!(["tcp/127.0.0.1:7448", "tcp/[::1]:7449"])
+        );
+        let bad = config(&["127.0.0.1:7447".to_string()], &[]).unwrap_err();
+        assert!(
+            bad.contains("`127.0.0.1:7447` is not a zenoh endpoint"),
+            "{bad}"
+        );
+    }
 }

@@ -12,5 +12,5 @@ pub mod peers;
 mod protocol;
 pub mod wire;
 
-pub use config::Crash;
+pub use config::{check_endpoints, Crash};
 pub use peers::{Counts, Options, ZenohPeers};

@@ -21,7 +21,7 @@ use crate::config::session;
 pub use crate::config::Options;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
-use crate::protocol::{Backoff, WaitTime};
+use crate::protocol::{others, Answers, Backoff, Next, Rejoin, Restart, Retry, WaitTime};
 use crate::wire::{decode, encode, Body, Envelope, VERSION};
 use missionc_runtime::sim::{Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -123,13 +123,8 @@ pub struct ZenohPeers {
     prefix: String,
     inbox: Inbox<Snapshot>,
     seq: Arc<AtomicU64>,
-    /// The last state sent: its step and bytes (sent again when wanted).
-    last_state: Option<(u64, Vec<u8>)>,
-    /// The bye, once said.
-    bye: Option<(u64, Vec<u8>)>,
-    /// When a wanted message was last sent again, and which (at most one
-    /// answer per resend time serves every peer that asked).
-    answered: Option<(u64, Instant)>,
+    /// The last state and the bye, sent again when wanted.
+    answers: Answers,
     options: Options,
     faults: Faults,
     counts: Counts,
@@ -158,29 +153,6 @@ fn unix_ms() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_millis() as u64)
-}
-
-/// What a process knows of restarts (see [`ZenohPeers::rejoin`]).
-#[derive(Default)]
-struct Rejoin {
-    /// Per agent: the incarnation of its process heard last.
-    incarnation: Vec<u64>,
-    /// Per agent: the incarnation readmitted last (its later hellos are
-    /// echoes, not a new restart).
-    readmitted: Vec<u64>,
-    /// Per agent: restarted and not yet readmitted (a wait for its state
-    /// ends: its old process is gone).
-    restarted: Vec<bool>,
-    /// Agents returning, and the round they return in.
-    returning: Vec<(usize, u64)>,
-    /// In the leader: the agents readmitted, told with the next state.
-    readmit_next: Vec<u32>,
-    /// In the leader: the last state handed over, to whom, and its bytes.
-    handed: Option<(Vec<u32>, Vec<u8>)>,
-    /// In a rejoining process: the state it was handed.
-    resumed: Option<Resume>,
-    /// Agents taken back, and the round they returned in.
-    log: Vec<(usize, u64)>,
 }
 
 impl ZenohPeers {
@@ -230,17 +202,10 @@ impl ZenohPeers {
             prefix,
             inbox: Inbox::new(n),
             seq,
-            last_state: None,
-            bye: None,
-            answered: None,
+            answers: Answers::default(),
             faults: Faults::new(&options, me as u64),
             wait: WaitTime::new(options.resend),
-            rejoin: Rejoin {
-                incarnation: vec![0; n],
-                readmitted: vec![0; n],
-                restarted: vec![false; n],
-                ..Rejoin::default()
-            },
+            rejoin: Rejoin::new(n),
             ready_ms: unix_ms(),
             ready: vec![None; n],
             claims: Claims::new(n, me),
@@ -395,12 +360,7 @@ impl ZenohPeers {
                 snapshot,
                 readmit,
             } => {
-                for r in readmit {
-                    let r = r as usize;
-                    if r < self.agents.len() && !self.rejoin.returning.iter().any(|x| x.0 == r) {
-                        self.rejoin.returning.push((r, k + 1));
-                    }
-                }
+                self.rejoin.readmitted_with(&readmit, k);
                 Item::State(k, *snapshot)
             }
         };
@@ -422,60 +382,39 @@ impl ZenohPeers {
 
     /// Agent `from`'s process says it restarted (start `incarnation`).
     fn restart_of(&mut self, from: usize, incarnation: u64) {
-        let r = &mut self.rejoin;
-        if incarnation == r.readmitted[from] {
-            // An echo of a rejoin already granted: the state again, in
-            // case it was lost.
-            if let Some((to, bytes)) = &r.handed {
-                if to.contains(&(from as u32)) {
-                    let bytes = bytes.clone();
-                    self.send(&bytes);
-                }
-            }
-            return;
+        match self.rejoin.restart_of(from, incarnation) {
+            Restart::Echo(Some(bytes)) => self.send(&bytes),
+            Restart::Echo(None) => {}
+            // Its new process numbers its states from 1 again.
+            Restart::New => self.claims.forget(from),
         }
-        r.incarnation[from] = incarnation;
-        r.restarted[from] = true;
-        // Its new process numbers its states from 1 again.
-        self.claims.forget(from);
     }
 
     /// A peer wants the state after step `k`: sends it again if it is the
-    /// last one sent, or the bye if the run ended before `k`; at most once
-    /// per resend time (one answer reaches every peer).
+    /// last one sent, or the bye if the run ended before `k`
+    /// ([`Answers`]).
     fn answer(&mut self, k: u64) {
-        let now = Instant::now();
-        let recent = self
-            .answered
-            .is_some_and(|(a, t)| a == k && now.duration_since(t) < self.options.resend / 2);
-        if recent {
-            return;
+        if let Some(bytes) = self.answers.answer(k, Instant::now(), self.options.resend) {
+            self.send(&bytes);
         }
-        let bytes = match (&self.last_state, &self.bye) {
-            (Some((s, b)), _) if *s == k => b.clone(),
-            (_, Some((e, b))) if *e < k => b.clone(),
-            _ => return,
-        };
-        self.answered = Some((k, now));
-        self.send(&bytes);
     }
 
     /// Says hello until every other agent has been heard from, within
     /// [`Options::join`]; the agents not heard from by then.
     pub fn join(&mut self) -> Vec<usize> {
         let start = Instant::now();
-        let mut hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
+        let hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
+        let mut wait = Retry::new(Some(start + self.options.join), hellos);
         loop {
-            let missing: Vec<usize> = (0..self.agents.len())
-                .filter(|&j| j != self.me && self.ready[j].is_none())
-                .collect();
-            if missing.is_empty() || start.elapsed() > self.options.join {
-                return missing;
+            let missing = others(self.agents.len(), self.me, |j| self.ready[j].is_none());
+            match wait.next(Instant::now(), missing.is_empty()) {
+                Next::Done | Next::Expired => return missing,
+                Next::Send(until) => {
+                    self.hello(false, 0, false);
+                    self.wait_until(until);
+                }
+                Next::Wait(until) => self.wait_until(until),
             }
-            if hellos.due(Instant::now()) {
-                self.hello(false, 0, false);
-            }
-            self.wait_until(hellos.next());
         }
     }
 
@@ -483,37 +422,37 @@ impl ZenohPeers {
     /// agent said bye or fell silent (asking those whose bye is missing).
     pub fn finish(&mut self, k: u64) {
         let bytes = self.say(Body::Bye { k });
-        self.bye = Some((k, bytes));
-        let mut asks = Backoff::new(
+        self.answers.bye = Some((k, bytes));
+        let asks = Backoff::new(
             Instant::now() + self.options.resend,
             self.options.resend,
             self.options.heartbeat(),
         );
+        // No deadline: an agent that falls silent stops being waited for.
+        let mut wait = Retry::new(None, asks);
         loop {
-            let waiting: Vec<usize> = (0..self.agents.len())
-                .filter(|&j| {
-                    j != self.me
-                        && self.inbox.bye(j).is_none()
-                        && self
-                            .inbox
-                            .heard(j)
-                            .is_some_and(|t| t.elapsed() < self.options.timeout)
-                })
-                .collect();
-            if waiting.is_empty() {
-                // What was held back goes out before the process ends.
-                for bytes in self.faults.all() {
-                    let _ = self.publisher.put(bytes).wait();
+            let waiting = others(self.agents.len(), self.me, |j| {
+                self.inbox.bye(j).is_none()
+                    && self
+                        .inbox
+                        .heard(j)
+                        .is_some_and(|t| t.elapsed() < self.options.timeout)
+            });
+            match wait.next(Instant::now(), waiting.is_empty()) {
+                Next::Done | Next::Expired => break,
+                Next::Send(until) => {
+                    // Any step: what is wanted is the bye.
+                    for j in waiting {
+                        self.want(j, u64::MAX);
+                    }
+                    self.wait_until(until);
                 }
-                return;
+                Next::Wait(until) => self.wait_until(until),
             }
-            if asks.due(Instant::now()) {
-                // Any step: what is wanted is the bye.
-                for j in waiting {
-                    self.want(j, u64::MAX);
-                }
-            }
-            self.wait_until(asks.next());
+        }
+        // What was held back goes out before the process ends.
+        for bytes in self.faults.all() {
+            let _ = self.publisher.put(bytes).wait();
         }
     }
 
@@ -539,18 +478,18 @@ impl ZenohPeers {
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(1, |d| d.as_nanos() as u64)
             | 1;
-        let mut hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
+        let hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
+        let mut wait = Retry::new(Some(start + self.options.join), hellos);
         loop {
-            if let Some(r) = self.rejoin.resumed.take() {
-                return Some(r);
+            match wait.next(Instant::now(), self.rejoin.resumed.is_some()) {
+                Next::Done => return self.rejoin.resumed.take(),
+                Next::Expired => return None,
+                Next::Send(until) => {
+                    self.hello(true, incarnation, false);
+                    self.wait_until(until);
+                }
+                Next::Wait(until) => self.wait_until(until),
             }
-            if start.elapsed() > self.options.join {
-                return None;
-            }
-            if hellos.due(Instant::now()) {
-                self.hello(true, incarnation, false);
-            }
-            self.wait_until(hellos.next());
         }
     }
 
@@ -570,13 +509,13 @@ impl Peers for ZenohPeers {
         // while no state is awaited (every other agent lost).
         self.drain();
         self.release();
-        let readmit = std::mem::take(&mut self.rejoin.readmit_next);
+        let readmit = self.rejoin.take_readmit();
         let bytes = self.say(Body::State {
             k: k as u64,
             snapshot: Box::new(snapshot.clone()),
             readmit,
         });
-        self.last_state = Some((k as u64, bytes));
+        self.answers.last_state = Some((k as u64, bytes));
         if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
             // No bye, no flush: what the others see of a killed process.
             (crash.exit)();
@@ -584,32 +523,7 @@ impl Peers for ZenohPeers {
     }
 
     fn returning(&mut self, k: usize, lost: &[usize]) -> Vec<usize> {
-        let k = k as u64;
-        let leader = (0..self.agents.len()).find(|i| !lost.contains(i));
-        let r = &mut self.rejoin;
-        if leader == Some(self.me) {
-            // Readmit who asked: they return next round, which every
-            // other process learns from this round's state.
-            for &s in lost {
-                if r.restarted[s] && !r.returning.iter().any(|x| x.0 == s) {
-                    r.returning.push((s, k + 1));
-                    r.readmit_next.push(s as u32);
-                }
-            }
-        }
-        let (now, later): (Vec<_>, Vec<_>) = r.returning.iter().partition(|x| x.1 <= k);
-        r.returning = later;
-        let back: Vec<usize> = now
-            .into_iter()
-            .map(|(s, _)| s)
-            .filter(|s| lost.contains(s))
-            .collect();
-        for &s in &back {
-            r.restarted[s] = false;
-            r.readmitted[s] = r.incarnation[s];
-            r.log.push((s, k));
-        }
-        back
+        self.rejoin.returning(self.me, k as u64, lost)
     }
 
     fn human(&mut self) -> Option<Vec<f64>> {
@@ -626,7 +540,10 @@ impl Peers for ZenohPeers {
         let patience = self
             .wait
             .patience(self.options.resend, self.options.heartbeat());
-        let mut asks = Backoff::new(start + patience, patience, self.options.heartbeat());
+        let asks = Backoff::new(start + patience, patience, self.options.heartbeat());
+        // No deadline of its own: the wait ends when the state comes or
+        // the peer is gone (silent for the timeout, ended, restarted).
+        let mut wait = Retry::new(None, asks);
         let mut asked = false;
         loop {
             if let Some(snap) = self.inbox.take(s, k) {
@@ -640,14 +557,16 @@ impl Peers for ZenohPeers {
                 .heard(s)
                 .is_none_or(|t| t.elapsed() > self.options.timeout);
             let ended = self.inbox.bye(s).is_some_and(|b| b < k);
-            if silent || ended || self.rejoin.restarted[s] {
-                return None;
+            let gone = silent || ended || self.rejoin.restarted(s);
+            match wait.next(Instant::now(), gone) {
+                Next::Done | Next::Expired => return None,
+                Next::Send(until) => {
+                    self.want(s, k);
+                    asked = true;
+                    self.wait_until(until);
+                }
+                Next::Wait(until) => self.wait_until(until),
             }
-            if asks.due(Instant::now()) {
-                self.want(s, k);
-                asked = true;
-            }
-            self.wait_until(asks.next());
         }
     }
 }

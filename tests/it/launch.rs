@@ -661,3 +661,24 @@ fn agents_that_print_much_do_not_stall_the_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_malformed_endpoint_is_a_usage_error_before_any_session_opens() {
+    // Each endpoint is read as zenoh's own `EndPoint` first: a missing
+    // protocol, or none at all, is refused by name with exit 2.
+    for (flag, bad) in [("--listen", "127.0.0.1:7447"), ("--connect", "tcp")] {
+        let out = bin()
+            .arg("agent")
+            .arg(case_study())
+            .args(["--agent", "ag1", flag, bad])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag} {bad}: {err}");
+        assert!(
+            err.contains(&format!("`{bad}` is not a zenoh endpoint")),
+            "{err}"
+        );
+        assert!(!err.contains(".rs:"), "no source paths of zenoh: {err}");
+    }
+}

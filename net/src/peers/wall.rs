@@ -86,14 +86,7 @@ impl Live for ZenohPeers {
     }
 
     fn returning(&mut self) -> Vec<usize> {
-        let r = &mut self.rejoin;
-        let back: Vec<usize> = (0..r.restarted.len()).filter(|&s| r.restarted[s]).collect();
-        for &s in &back {
-            r.restarted[s] = false;
-            r.readmitted[s] = r.incarnation[s];
-            r.log.push((s, self.tick_now));
-        }
-        back
+        self.rejoin.take_all_back(self.tick_now)
     }
 
     fn resume(&mut self, to: &[usize], state: &Resume) {
@@ -129,7 +122,7 @@ impl Live for ZenohPeers {
             claim: self.claims.mine(),
             grants: self.claims.grants(snapshot.region().0),
         });
-        self.last_state = Some((k as u64, bytes));
+        self.answers.last_state = Some((k as u64, bytes));
         if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
             (crash.exit)();
         }

@@ -44,6 +44,13 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
     if let Err(e) = args.faults.check() {
         return Err(usage_error(cx, &e));
     }
+    let endpoints = [&args.listen, &args.connect];
+    if let Some(e) = endpoints
+        .iter()
+        .find_map(|l| missionc_net::check_endpoints(l).err())
+    {
+        return Err(usage_error(cx, &e));
+    }
     if args
         .report
         .as_deref()
