@@ -101,7 +101,16 @@ fn big() {
     let parse = best(&|| drop(missionc_grammar::parse(&text)));
     let check = best(&|| drop(missionc_compiler::check_language(&text)));
     let parsed = missionc_grammar::parse(&text);
-    let index = best(&|| drop(missionc_lsp::index::Index::build(parsed.mission.as_ref())));
+    // The index from the checker's resolution (the check itself is above).
+    let checked = missionc_compiler::check_language(&text);
+    let index = best(&|| {
+        drop(missionc_lsp::index::Index::build(
+            &text,
+            checked.ast.as_ref(),
+            checked.resolution.clone(),
+            None,
+        ))
+    });
     let lines = best(&|| drop(missionc_diagnostics::LineIndex::new(&text)));
     let line_index = missionc_diagnostics::LineIndex::new(&text);
     let outline = best(&|| {

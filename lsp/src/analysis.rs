@@ -64,9 +64,15 @@ pub fn language_parsed(
         ast,
         mission,
         diagnostics,
+        resolution,
     } = missionc_compiler::check_parsed_files(text, parsed, files);
     let lines = LineIndex::new(text);
-    let index = Index::build_with(ast.as_ref(), mission.as_ref().map(|m| &m.regions));
+    let index = Index::build(
+        text,
+        ast.as_ref(),
+        resolution,
+        mission.as_ref().map(|m| &m.regions),
+    );
     let outline = crate::outline::outline(ast.as_ref(), &lines);
     let analysis = Analysis {
         version,
@@ -98,6 +104,7 @@ pub fn models(
         ast: None,
         mission: None,
         diagnostics,
+        resolution: None,
     }
     .extend(more, text)
     .diagnostics

@@ -7,7 +7,13 @@ impl Checker<'_> {
     pub(super) fn formula_names(&mut self, f: &Formula) {
         match &f.kind {
             FormulaKind::Prop { name } => {
-                if !self.names.contains(name) {
+                if let Some((p, _)) = self.names.get(name) {
+                    let target = match p {
+                        Prop::Region(r) => resolution::Target::Region(r),
+                        Prop::Label(l) => resolution::Target::Label(l),
+                    };
+                    self.resolution.refer(f.span, target);
+                } else {
                     let fix = if self.may_suggest() {
                         let explicit = self.names.explicit().map(compact_str::CompactString::from);
                         let cells = self.regions.iter().map(|r| r.name);
@@ -104,7 +110,11 @@ impl Checker<'_> {
         let dyn_id = dyn_f
             .and_then(|f| self.name_field(f, "dynamics plant;"))
             .and_then(|d| match dynamics.get(&d.node) {
-                Some(&(i, _)) => Some(i),
+                Some(&(i, _)) => {
+                    self.resolution
+                        .refer(d.span, resolution::Target::Dynamics(i as u32));
+                    Some(i)
+                }
                 None => {
                     let names: Vec<&str> = dynamics.keys().map(String::as_str).collect();
                     let fix = self.suggest(&d.node, names.iter().copied());
@@ -409,7 +419,11 @@ impl Checker<'_> {
         agents: &HashMap<String, (usize, Span)>,
     ) -> Option<Operator> {
         let agent = match agents.get(&name.node) {
-            Some(&(i, _)) => Some(i),
+            Some(&(i, _)) => {
+                self.resolution
+                    .refer(name.span, resolution::Target::Agent(i as u32));
+                Some(i)
+            }
             None => {
                 let names: Vec<&str> = agents.keys().map(String::as_str).collect();
                 let fix = self.suggest(&name.node, names.iter().copied());
@@ -564,6 +578,14 @@ impl Checker<'_> {
             return false;
         }
         map.insert(name.node.clone(), (index, name.span));
+        let target = match kind {
+            "dynamics" => Some(resolution::Target::Dynamics(index as u32)),
+            "agent" => Some(resolution::Target::Agent(index as u32)),
+            _ => None,
+        };
+        if let Some(t) = target {
+            self.resolution.declare(name.span, t);
+        }
         true
     }
 }

@@ -26,6 +26,7 @@ mod fields;
 mod map;
 mod names;
 mod regions;
+pub mod resolution;
 
 /// The result of checking a file.
 #[derive(Debug)]
@@ -36,6 +37,10 @@ pub struct Checked {
     pub mission: Option<CheckedMission>,
     /// Every diagnostic, sorted by position.
     pub diagnostics: Vec<Diagnostic>,
+    /// Every name the checker resolved, when it ran: always for a text
+    /// that parsed, and for one with syntax errors when asked
+    /// ([`check_parsed_files`], the language server's).
+    pub resolution: Option<resolution::Resolution>,
 }
 
 impl Checked {
@@ -66,11 +71,11 @@ pub fn check(source: &str) -> Checked {
 
 /// Parses and checks with the given options.
 pub fn check_with(source: &str, options: Options) -> Checked {
-    let (ast, mission, mut diagnostics) = language(source);
+    let (ast, mission, mut diagnostics, names) = language(source);
     if let Some(m) = &mission {
         diagnostics.extend(check_models(m, options));
     }
-    seal(ast, mission, diagnostics, source)
+    seal(ast, mission, diagnostics, names, source)
 }
 
 /// [`check_with`] keeping the transition systems in `cache`, for the
@@ -87,12 +92,12 @@ pub fn check_cached_files(
     cache: &mut ModelCache,
     files: Option<Files<'_>>,
 ) -> Checked {
-    let (ast, mission, mut diagnostics) =
-        language_of(source, missionc_grammar::parse(source), files);
+    let (ast, mission, mut diagnostics, names) =
+        language_of(source, missionc_grammar::parse(source), files, false);
     if let Some(m) = &mission {
         diagnostics.extend(check_models_cached(m, options, cache));
     }
-    seal(ast, mission, diagnostics, source)
+    seal(ast, mission, diagnostics, names, source)
 }
 
 /// The first stage of [`check_with`]: parsing and the language's own checks
@@ -111,13 +116,16 @@ pub fn check_parsed(source: &str, parsed: missionc_grammar::Parsed) -> Checked {
 }
 
 /// [`check_parsed`] reading the files a mission names through `files`.
+/// For an editor: with syntax errors the checker still resolves the names
+/// of what the parser recovered ([`Checked::resolution`]), so navigation
+/// keeps working, but only the syntax errors are reported.
 pub fn check_parsed_files(
     source: &str,
     parsed: missionc_grammar::Parsed,
     files: Option<Files<'_>>,
 ) -> Checked {
-    let (ast, mission, diagnostics) = language_of(source, parsed, files);
-    seal(ast, mission, diagnostics, source)
+    let (ast, mission, diagnostics, names) = language_of(source, parsed, files, true);
+    seal(ast, mission, diagnostics, names, source)
 }
 
 /// The second stage of [`check_with`], on a mission the first stage passed:
@@ -274,47 +282,62 @@ impl Checked {
         let mut diagnostics = self.diagnostics;
         diagnostics.retain(|d| d.code != Code::TooManyDiagnostics);
         diagnostics.extend(more);
-        seal(self.ast, self.mission, diagnostics, source)
+        seal(self.ast, self.mission, diagnostics, self.resolution, source)
     }
 }
 
-/// Parsing and the language checks, with unsorted diagnostics.
-fn language(
-    source: &str,
-) -> (
+/// What the language stage gives: the AST, the mission (without errors),
+/// the unsorted diagnostics and the names the checker resolved.
+type Language = (
     Option<ast::Mission>,
     Option<CheckedMission>,
     Vec<Diagnostic>,
-) {
-    language_of(source, missionc_grammar::parse(source), None)
+    Option<resolution::Resolution>,
+);
+
+/// Parsing and the language checks, with unsorted diagnostics.
+fn language(source: &str) -> Language {
+    language_of(source, missionc_grammar::parse(source), None, false)
 }
 
-/// The language checks of a parse of `source`, with unsorted diagnostics.
+/// The language checks of a parse of `source`, with unsorted diagnostics;
+/// on a tree with syntax errors only when `names_on_errors` (an editor's),
+/// and then only for the names.
 fn language_of<'s>(
     source: &'s str,
     parsed: missionc_grammar::Parsed,
     files: Option<Files<'s>>,
-) -> (
-    Option<ast::Mission>,
-    Option<CheckedMission>,
-    Vec<Diagnostic>,
-) {
+    names_on_errors: bool,
+) -> Language {
     let has_errors = parsed.has_errors();
     let Some(ast) = parsed.mission else {
-        return (None, None, parsed.diagnostics);
+        return (None, None, parsed.diagnostics, None);
     };
-    if has_errors {
+    if has_errors && !names_on_errors {
         // Semantic checks on a recovered tree would mostly repeat the
         // syntax errors; fix those first.
-        return (Some(ast), None, parsed.diagnostics);
+        return (Some(ast), None, parsed.diagnostics, None);
     }
     let mut cx = Checker::new(source);
     cx.files = files;
     let mission = cx.run(&ast);
+    let names = std::mem::take(&mut cx.names);
+    cx.resolution.seal(names);
+    let resolution = Some(cx.resolution);
+    if has_errors {
+        // The names only: the semantic diagnostics of a recovered tree
+        // would mostly repeat the syntax errors.
+        return (Some(ast), None, parsed.diagnostics, resolution);
+    }
     let mut diagnostics = parsed.diagnostics;
     diagnostics.append(&mut cx.diags);
     let no_errors = !diagnostics.iter().any(Diagnostic::is_error);
-    (Some(ast), mission.filter(|_| no_errors), diagnostics)
+    (
+        Some(ast),
+        mission.filter(|_| no_errors),
+        diagnostics,
+        resolution,
+    )
 }
 
 /// Sorts and caps the diagnostics; keeps the mission only without errors.
@@ -322,6 +345,7 @@ fn seal(
     ast: Option<ast::Mission>,
     mission: Option<CheckedMission>,
     diagnostics: Vec<Diagnostic>,
+    resolution: Option<resolution::Resolution>,
     source: &str,
 ) -> Checked {
     let diagnostics = missionc_diagnostics::finish(diagnostics, source);
@@ -330,6 +354,7 @@ fn seal(
         ast,
         mission: if ok { mission } else { None },
         diagnostics,
+        resolution,
     }
 }
 
@@ -345,6 +370,8 @@ struct Checker<'s> {
     valid_box: Vec<bool>,
     labels: Vec<Label>,
     names: names::Names,
+    /// What every name resolved to, for the language server.
+    resolution: resolution::Resolution,
     dimension: Option<(usize, Span)>,
     region_limit_hit: bool,
     /// Pixels the mission's map and label images may still decode
@@ -387,6 +414,7 @@ impl<'s> Checker<'s> {
             valid_box: Vec::new(),
             labels: Vec::new(),
             names: names::Names::default(),
+            resolution: resolution::Resolution::default(),
             dimension: None,
             region_limit_hit: false,
             image_pixels: crate::map::MAX_MISSION_PIXELS,
@@ -431,6 +459,9 @@ impl<'s> Checker<'s> {
                     if let Some(id) =
                         self.declare_region(r.name.node.as_str().into(), r.name.span, bx)
                     {
+                        self.resolution
+                            .declare(r.name.span, resolution::Target::Region(id));
+                        self.resolution.run(id, 1, r.name.span, 0);
                         inline.extend(r.labels.iter().map(|l| (l.clone(), vec![id])));
                     }
                 }
@@ -479,6 +510,7 @@ impl<'s> Checker<'s> {
                 _ => {}
             }
         }
+        self.resolution.blocks(&dyn_names, &agent_names);
         let dynamics: Vec<Option<Dynamics>> =
             dyn_items.iter().map(|(b, n)| self.dynamics(b, n)).collect();
         let plants: Vec<Option<f64>> = dynamics
@@ -603,6 +635,7 @@ impl<'s> Checker<'s> {
             || dynamics.iter().flatten().next().map_or(0, |d| d.a.nrows()),
             |d| d.0,
         );
+        self.resolution.labels(&self.labels);
         Some(CheckedMission {
             name,
             dimension,

@@ -12,6 +12,7 @@ use missionc_diagnostics::Span;
 use rustc_hash::FxHashMap;
 
 /// The cells of one grid or map item, named by arithmetic.
+#[derive(Clone, Debug)]
 struct CellNames {
     counts: Vec<usize>,
     first: RegionId,
@@ -19,7 +20,7 @@ struct CellNames {
 }
 
 /// Regions, cells and labels by name.
-#[derive(Default)]
+#[derive(Clone, Debug, Default)]
 pub(super) struct Names {
     explicit: FxHashMap<String, (Prop, Span)>,
     blocks: Vec<CellNames>,

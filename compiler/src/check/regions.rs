@@ -370,6 +370,23 @@ impl Checker<'_> {
             self.names
                 .insert_block(&prefix.node, counts.clone(), first, prefix.span);
         }
+        // Which cell each region is, for the language server: a block's in
+        // order, else by the cell's name (some may be missing).
+        if by_block {
+            if let Some(&first) = ids.first() {
+                self.resolution.run(first, ids.len() as u32, prefix.span, 0);
+            }
+        } else {
+            for &id in ids {
+                let name = self.regions.get(id.0 as usize).name;
+                let cell = crate::model::cell_splits(&name, counts.len())
+                    .filter(|(p, _)| *p == prefix.node)
+                    .find_map(|(_, indices)| crate::model::cell_index(&counts, &indices));
+                if let Some(cell) = cell {
+                    self.resolution.run(id, 1, prefix.span, cell as u32);
+                }
+            }
+        }
         let total: usize = counts.iter().product();
         let consecutive = ids.windows(2).all(|w| w[1].0 == w[0].0 + 1);
         if let (true, true, true, Some(&first)) =
@@ -381,7 +398,11 @@ impl Checker<'_> {
 
     pub(super) fn resolve_region(&mut self, r: &Ident) -> Option<RegionId> {
         match self.names.get(&r.node) {
-            Some((Prop::Region(id), _)) => Some(id),
+            Some((Prop::Region(id), _)) => {
+                self.resolution
+                    .refer(r.span, resolution::Target::Region(id));
+                Some(id)
+            }
             Some((Prop::Label(_), decl)) => {
                 self.push(
                     Diagnostic::new(
@@ -433,12 +454,18 @@ impl Checker<'_> {
         let mut members: Vec<Vec<RegionId>> = Vec::new();
         for (_, name, list, region) in order {
             let id = match ids.get(&name.node) {
-                Some(&id) => id,
+                Some(&id) => {
+                    self.resolution
+                        .declare(name.span, resolution::Target::Label(id));
+                    id
+                }
                 None => {
                     let id = LabelId(self.labels.len() as u32);
                     if !self.declare_name(&name.node, Prop::Label(id), name.span) {
                         continue;
                     }
+                    self.resolution
+                        .declare(name.span, resolution::Target::Label(id));
                     ids.insert(name.node.clone(), id);
                     self.labels.push(Label {
                         name: name.node.clone(),

@@ -5,5 +5,6 @@
 
 mod cancel;
 mod client;
+mod resolution;
 mod server;
 mod view;
