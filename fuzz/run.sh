@@ -69,9 +69,35 @@ else
   # proc macros, as cargo-fuzz does.
   host="$(rustc +nightly -vV | sed -n 's/^host: //p')"
   cargo +nightly build --release --bins --target "$host"
-  for t in "${targets[@]}"; do
-    echo "fuzz: $t for ${seconds}s"
+  # Two targets at a time (CI has two cores); launch_signals, which starts
+  # agent processes of its own, alone. Each one's output goes to its log,
+  # printed when it ends; any finding fails the script.
+  run_one() {
+    local t="$1"
     mkdir -p "artifacts/$t"
-    "target/$host/release/$t" "${flags[@]}" -artifact_prefix="artifacts/$t/" "corpus/$t"
+    "target/$host/release/$t" "${flags[@]}" -artifact_prefix="artifacts/$t/" "corpus/$t" \
+      > "artifacts/$t.log" 2>&1
+  }
+  failed=0
+  pids=()
+  finish() {
+    for p in "${pids[@]}"; do
+      local t="${p#*:}"
+      if ! wait "${p%%:*}"; then
+        echo "fuzz: $t found a failure (fuzz/artifacts/$t/)"
+        failed=1
+      fi
+      tail -n 25 "artifacts/$t.log"
+    done
+    pids=()
+  }
+  for t in "${targets[@]}"; do
+    [ "$t" = launch_signals ] && finish
+    echo "fuzz: $t for ${seconds}s"
+    run_one "$t" &
+    pids+=("$!:$t")
+    if [ "$t" = launch_signals ] || [ ${#pids[@]} -ge 2 ]; then finish; fi
   done
+  finish
+  exit "$failed"
 fi

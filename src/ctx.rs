@@ -57,7 +57,7 @@ impl Ctx {
     /// A command writing to the process's own streams.
     pub(crate) fn process(
         fmt: MessageFormat,
-        color: crate::ColorArg,
+        color: crate::args::ColorArg,
         root: Option<PathBuf>,
     ) -> Ctx {
         Ctx::with(fmt, color, root, Streams::Process)
@@ -67,7 +67,7 @@ impl Ctx {
     /// `stdin` is the text of a mission named `-`.
     pub(crate) fn captured(
         fmt: MessageFormat,
-        color: crate::ColorArg,
+        color: crate::args::ColorArg,
         root: Option<PathBuf>,
         stdin: Option<String>,
     ) -> Ctx {
@@ -81,7 +81,7 @@ impl Ctx {
 
     fn with(
         fmt: MessageFormat,
-        color: crate::ColorArg,
+        color: crate::args::ColorArg,
         root: Option<PathBuf>,
         streams: Streams,
     ) -> Ctx {
@@ -190,14 +190,14 @@ impl Ctx {
             let shown = format!("`{}` (--root)", dir.display());
             return Root::new(dir, shown);
         }
-        if crate::input::is_stdin(mission) {
+        if crate::paths::is_stdin(mission) {
             return Root::new(
                 Path::new("."),
                 "the working directory (the mission is read from standard input)",
             );
         }
         Root::new(
-            &crate::input::mission_dir(mission),
+            &crate::paths::mission_dir(mission),
             "the mission file's directory",
         )
     }
@@ -212,7 +212,7 @@ impl Ctx {
     pub(crate) fn an_input(&self, path: &Path) -> Option<PathBuf> {
         locked(&self.inputs)
             .iter()
-            .find(|i| crate::input::same_file(i, path))
+            .find(|i| crate::paths::same_file(i, path))
             .cloned()
     }
 
@@ -234,8 +234,18 @@ mod tests {
 
     #[test]
     fn two_captured_contexts_keep_their_own_output_counts_and_inputs() {
-        let a = Ctx::captured(MessageFormat::Json, crate::ColorArg::Never, None, None);
-        let b = Ctx::captured(MessageFormat::Human, crate::ColorArg::Always, None, None);
+        let a = Ctx::captured(
+            MessageFormat::Json,
+            crate::args::ColorArg::Never,
+            None,
+            None,
+        );
+        let b = Ctx::captured(
+            MessageFormat::Human,
+            crate::args::ColorArg::Always,
+            None,
+            None,
+        );
         std::thread::scope(|s| {
             s.spawn(|| {
                 for _ in 0..100 {

@@ -2,47 +2,13 @@
 //! block, `/dev/zero` would never end), and never more than the limit.
 
 use crate::ctx::Ctx;
+pub use crate::paths::{is_stdin, mission_dir};
 use missionc_compiler::{FileError, Root};
 use missionc_diagnostics::limits::MAX_FILE_BYTES;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// The directory the files a mission names are relative to: the mission
-/// file's, or the working directory for standard input.
-pub fn mission_dir(mission: &Path) -> PathBuf {
-    if is_stdin(mission) {
-        return PathBuf::from(".");
-    }
-    match mission.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// Whether `a` and `b` name the same existing file: the same canonical path,
-/// or (on Unix) the same device and inode, which also catches hard links.
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    if let (Ok(x), Ok(y)) = (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        if x == y {
-            return true;
-        }
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
-            return x.dev() == y.dev() && x.ino() == y.ino();
-        }
-    }
-    false
-}
-
 pub use missionc_compiler::ReadError;
-
-/// Whether `path` names standard input: `-` or `/dev/stdin`.
-pub fn is_stdin(path: &Path) -> bool {
-    path == Path::new("-") || path == Path::new("/dev/stdin")
-}
 
 /// The bytes of a regular file or of standard input, at most
 /// [`MAX_FILE_BYTES`] (checked against the size first, and while reading,
@@ -105,7 +71,7 @@ mod tests {
     fn special_files_are_refused_without_reading() {
         let cx = &Ctx::captured(
             crate::render::MessageFormat::Human,
-            crate::ColorArg::Never,
+            crate::args::ColorArg::Never,
             None,
             None,
         );

@@ -4,12 +4,14 @@
 //! is here: `cli` (the grammar), `shared` (loading and output), and one file
 //! per subcommand under `commands/`.
 
+mod args;
 mod capture;
 mod cli;
 mod commands;
 mod ctx;
 mod input;
 mod output;
+mod paths;
 pub mod plot;
 pub mod render;
 mod replay;
@@ -17,11 +19,11 @@ mod shared;
 #[cfg(feature = "net")]
 mod signals;
 
-pub use capture::{run_captured, Captured};
-pub use cli::{
-    Cli, ClockArg, ColorArg, Command, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg,
-    SimFormat,
+pub use args::{
+    ClockArg, ColorArg, Emit, Format, LearnerArg, PlanFormat, Report, SearchArg, SimFormat,
 };
+pub use capture::{run_captured, Captured};
+pub use cli::{Cli, Command};
 
 /// Exit code: success.
 pub const EXIT_OK: i32 = 0;

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-pub use crate::input::same_file;
+pub use crate::paths::same_file;
 
 /// Whether `a` and `b` would be one file once written: [`same_file`], or,
 /// where one does not exist yet, the same name in the same (canonical)
@@ -68,7 +68,7 @@ mod tests {
     fn writes_whole_files_and_knows_the_same_file() {
         let cx = &crate::ctx::Ctx::captured(
             crate::render::MessageFormat::Human,
-            crate::ColorArg::Never,
+            crate::args::ColorArg::Never,
             None,
             None,
         );

@@ -254,12 +254,17 @@ impl Rejoin {
         let back: Vec<usize> = (0..self.restarted.len())
             .filter(|&s| self.restarted[s])
             .collect();
-        for &s in &back {
+        self.took_back(&back, now);
+        back
+    }
+
+    /// The agents `back` are taken back at round or tick `at`.
+    fn took_back(&mut self, back: &[usize], at: u64) {
+        for &s in back {
             self.restarted[s] = false;
             self.readmitted[s] = self.incarnation[s];
-            self.log.push((s, now));
+            self.log.push((s, at));
         }
-        back
     }
 
     /// Round `k` of process `me` with the agents `lost`: the agents that
@@ -282,11 +287,7 @@ impl Rejoin {
             .map(|(s, _)| s)
             .filter(|s| lost.contains(s))
             .collect();
-        for &s in &back {
-            self.restarted[s] = false;
-            self.readmitted[s] = self.incarnation[s];
-            self.log.push((s, k));
-        }
+        self.took_back(&back, k);
         back
     }
 }

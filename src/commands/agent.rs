@@ -3,7 +3,7 @@
 //! Its flags are here in every build; the run itself (`net.rs`) only with
 //! the `net` feature, and a build without it says it has none.
 
-use crate::cli::{ClockArg, FaultArgs};
+use crate::args::{ClockArg, FaultArgs};
 use crate::ctx::{Ctx, Exit};
 use crate::SimFormat;
 use clap::Args;

@@ -1,6 +1,6 @@
 //! `missionc compile`: every artefact of the pipeline (`--emit ast|mitl|tahd|wts|product`) in text, JSON or DOT.
 
-use crate::cli::*;
+use crate::args::*;
 use crate::ctx::{Ctx, Exit, Stop};
 use crate::shared::*;
 use crate::EXIT_INPUT;

@@ -3,7 +3,7 @@
 //! flags are here in every build; the run itself (`net.rs`) only with the
 //! `net` feature, and a build without it says it has none.
 
-use crate::cli::{ClockArg, FaultArgs, RunOutputs};
+use crate::args::{ClockArg, FaultArgs, RunOutputs};
 use crate::ctx::{Ctx, Exit};
 use clap::Args;
 use std::path::PathBuf;

@@ -1,6 +1,6 @@
 //! `missionc learn`: the human preference `h` from a steered run, and the re-plan.
 
-use crate::cli::*;
+use crate::args::*;
 use crate::ctx::{Ctx, Exit, Stop};
 use crate::shared::*;
 use crate::EXIT_INPUT;

@@ -1,7 +1,7 @@
 //! `missionc plan`: the least-violating plan of each agent, as a table,
 //! JSON, CSV or YAML waypoints.
 
-use crate::cli::*;
+use crate::args::*;
 use crate::ctx::{Ctx, Exit, Stop};
 use crate::shared::*;
 use crate::{EXIT_INPUT, EXIT_OK};

@@ -23,7 +23,7 @@ pub struct SimulateArgs {
     pub file: PathBuf,
     /// Where the run goes.
     #[command(flatten)]
-    pub run: crate::cli::RunOutputs,
+    pub run: crate::args::RunOutputs,
     /// Run κ alone, without the runtime's shield: the controller
     /// `verify` proves by default (replays its counterexamples).
     #[arg(long)]
@@ -250,7 +250,7 @@ pub(crate) struct Outputs<'a> {
 
 impl Outputs<'_> {
     /// The files a run writes besides stdout, as its command line names them.
-    pub(crate) fn of(run: &crate::cli::RunOutputs) -> Outputs<'_> {
+    pub(crate) fn of(run: &crate::args::RunOutputs) -> Outputs<'_> {
         Outputs {
             trace: run.out.as_deref(),
             plot: run.plot.as_deref(),

@@ -3,7 +3,7 @@
 //! round per step as `simulate` runs them.
 
 use super::AgentArgs;
-use crate::cli::ClockArg;
+use crate::args::ClockArg;
 use crate::commands::simulate::{finish, load, sim_error, Outputs};
 use crate::ctx::{Ctx, Exit, Stop};
 use crate::shared::{report_error, usage_error};
