@@ -10,6 +10,7 @@ mod model_cache;
 mod overlap_blocks;
 mod plan;
 mod plan_budget;
+mod semantics;
 mod tahd;
 mod wts;
 mod wts_memo;

@@ -168,43 +168,59 @@ fn the_checker_knows_the_standard() {
 
 #[test]
 fn every_dumped_problem_is_strict_smtlib() {
+    // One thread per example: the test is the suite's longest, and the
+    // harness's other thread has long finished by the time it ends.
+    let counts: Vec<usize> = std::thread::scope(|s| {
+        let runs: Vec<_> = [
+            "examples/case_study.mission",
+            "examples/unsafe_margin.mission",
+            "examples/tour.mission",
+        ]
+        .into_iter()
+        .map(|path| s.spawn(move || dumped_problems_are_strict(path)))
+        .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    let checked: usize = counts.iter().sum();
+    assert!(counts.iter().all(|&c| c > 0), "{counts:?}");
+    assert!(checked > 20, "{checked} problems");
+}
+
+/// Verifies the first agent of `path` (each transition, then every one),
+/// and checks every problem posed: strict SMT-LIB, and z3 reads every
+/// assertion. How many were checked.
+fn dumped_problems_are_strict(path: &str) -> usize {
     let mut checked = 0;
-    for path in [
-        "examples/case_study.mission",
-        "examples/unsafe_margin.mission",
-        "examples/tour.mission",
-    ] {
-        let text =
-            std::fs::read_to_string(format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-        let m = missionc_compiler::check(&text).mission.unwrap();
-        for all in [false, true] {
-            // Few samples of bounded model checking and a short time limit:
-            // the problems' syntax is the point, not their answers.
-            let solver = Recorder::new(Some(Z3 {
-                timeout_ms: 1000,
-                deadline: None,
-            }));
-            let opts = Options {
-                agent: m.agents.first().map(|a| a.name.clone()),
-                all,
-                bmc_steps: Some(20),
-                no_search: true,
-                ..Options::default()
-            };
-            verify(&m, &opts, &solver);
-            for p in solver.take() {
-                let text = p.to_smtlib();
-                if let Err(e) = strict(&text) {
-                    panic!("{path}: {e}\n{text}");
-                }
-                // z3's own parser takes it too: every assertion arrives.
-                let z3 = z3::Solver::new();
-                z3.from_string(text.as_str());
-                let asserted = text.lines().filter(|l| l.starts_with("(assert ")).count();
-                assert_eq!(z3.get_assertions().len(), asserted, "{path}\n{text}");
-                checked += 1;
+    let text =
+        std::fs::read_to_string(format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let m = missionc_compiler::check(&text).mission.unwrap();
+    for all in [false, true] {
+        // Few samples of bounded model checking and a short time limit:
+        // the problems' syntax is the point, not their answers.
+        let solver = Recorder::new(Some(Z3 {
+            timeout_ms: 1000,
+            deadline: None,
+        }));
+        let opts = Options {
+            agent: m.agents.first().map(|a| a.name.clone()),
+            all,
+            bmc_steps: Some(20),
+            no_search: true,
+            ..Options::default()
+        };
+        verify(&m, &opts, &solver);
+        for p in solver.take() {
+            let text = p.to_smtlib();
+            if let Err(e) = strict(&text) {
+                panic!("{path}: {e}\n{text}");
             }
+            // z3's own parser takes it too: every assertion arrives.
+            let z3 = z3::Solver::new();
+            z3.from_string(text.as_str());
+            let asserted = text.lines().filter(|l| l.starts_with("(assert ")).count();
+            assert_eq!(z3.get_assertions().len(), asserted, "{path}\n{text}");
+            checked += 1;
         }
     }
-    assert!(checked > 20, "{checked} problems");
+    checked
 }
