@@ -45,10 +45,9 @@ pub fn read_named(cx: &Ctx, root: &Root, base: &Path, rel: &str) -> Result<Vec<u
 /// reader ([`missionc_compiler::read_regular`]), noted as an input.
 fn read_limited(cx: &Ctx, path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     if !is_stdin(path) {
-        if std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
-            cx.note_input(path);
-        }
-        return missionc_compiler::read_regular(path, limit);
+        let bytes = missionc_compiler::read_regular(path, limit)?;
+        cx.note_input(path);
+        return Ok(bytes);
     }
     let mut bytes = Vec::new();
     std::io::stdin()

@@ -81,7 +81,7 @@ impl Index {
             .map(|o| (o.span, o.target))
             .collect();
         let cells_of: std::collections::HashSet<Span> = res.runs.iter().map(|r| r.item).collect();
-        let mut grid_names: HashMap<String, ()> = HashMap::new();
+        let mut grid_names: std::collections::HashSet<String> = std::collections::HashSet::new();
         for item in &m.items {
             match &item.node {
                 Item::Region(r) => {
@@ -96,7 +96,7 @@ impl Index {
                 Item::Grid(g) => {
                     // A grid's cells are the checker's; a grid whose counts
                     // it refused is still shown, without cells.
-                    let first = grid_names.insert(g.name.node.clone(), ()).is_none();
+                    let first = grid_names.insert(g.name.node.clone());
                     if !first && !cells_of.contains(&g.name.span) {
                         continue;
                     }
