@@ -85,6 +85,15 @@ pub const MAX_YAML_DEPTH: usize = 16;
 /// images of a large map a diagnostic, not minutes and gigabytes.
 pub const MAX_MISSION_PIXELS: u64 = 2 * MAX_MAP_PIXELS;
 
+// --- compiler/src/obligations.rs
+
+/// Most pending instances of one nested subformula a state of the
+/// obligations keeps (SEMANTICS.md §12.3): each is a clock and part of the
+/// state the searches key on. Instances merge except for an `F`, `U` or
+/// `G` with a lower bound `a > 0` activated again and again (under a `G`),
+/// where one per entry inside a window is kept.
+pub const MAX_NESTED_INSTANCES: usize = 16;
+
 // --- compiler/src/plan/mod.rs
 
 /// Bytes one label of the exact search costs: the label, its heap entry,

@@ -18,6 +18,9 @@ use missionc_compiler::wts::Wts;
 use missionc_compiler::{check_with, Options};
 use proptest::prelude::*;
 
+mod distance;
+mod obligations;
+
 /// A formula, written independently of the compiler's.
 #[derive(Clone, Debug)]
 enum Phi {
@@ -25,6 +28,7 @@ enum Phi {
     P(&'static str),
     Not(Box<Phi>),
     And(Vec<Phi>),
+    Or(Vec<Phi>),
     F(f64, f64, Box<Phi>),
     G(f64, f64, Box<Phi>),
     U(f64, f64, Box<Phi>, Box<Phi>),
@@ -59,16 +63,44 @@ impl Phi {
                 .map(|f| format!("({})", f.text()))
                 .collect::<Vec<_>>()
                 .join(" && "),
+            Or(fs) => fs
+                .iter()
+                .map(|f| format!("({})", f.text()))
+                .collect::<Vec<_>>()
+                .join(" || "),
             F(a, b, f) => format!("F{}({})", iv(*a, *b), f.text()),
             G(a, b, f) => format!("G{}({})", iv(*a, *b), f.text()),
             U(a, b, l, r) => format!("({}) U{}({})", l.text(), iv(*a, *b), r.text()),
         }
     }
 
+    /// The negation normal form (§12.1): `!` only on propositions, by De
+    /// Morgan and `!F_I = G_I !`, `!G_I = F_I !` (`!` over `U` is refused,
+    /// and never generated here).
+    fn nnf(&self, neg: bool) -> Phi {
+        let b = |f: &Phi, n: bool| Box::new(f.nnf(n));
+        match (self, neg) {
+            (True, false) => True,
+            (True, true) => Not(Box::new(True)),
+            (P(p), false) => P(p),
+            (P(p), true) => Not(Box::new(P(p))),
+            (Not(f), n) => f.nnf(!n),
+            (And(fs), false) | (Or(fs), true) => And(fs.iter().map(|f| f.nnf(neg)).collect()),
+            (Or(fs), false) | (And(fs), true) => Or(fs.iter().map(|f| f.nnf(neg)).collect()),
+            (F(a, bb, f), false) | (G(a, bb, f), true) => F(*a, *bb, b(f, neg)),
+            (G(a, bb, f), false) | (F(a, bb, f), true) => G(*a, *bb, b(f, neg)),
+            (U(a, bb, l, r), _) => U(*a, *bb, b(l, false), b(r, false)),
+        }
+    }
+
     /// `(r, i) ⊨ φ` on the finite timed run `run` (region labels and entry
-    /// times): eq. (1), and a bounded `G` holds only once the run has gone
-    /// past its window (a plan keeps moving until `b` has passed, §3).
+    /// times): §12.2 on the negation normal form, eq. (1) with a bounded
+    /// `G` holding only once the run has gone past its window.
     fn holds(&self, run: &[(Vec<&str>, f64)], i: usize) -> bool {
+        self.nnf(false).holds_nnf(run, i)
+    }
+
+    fn holds_nnf(&self, run: &[(Vec<&str>, f64)], i: usize) -> bool {
         let t0 = run[i].1;
         let within = |j: usize, a: f64, b: f64| {
             let d = run[j].1 - t0;
@@ -77,15 +109,18 @@ impl Phi {
         match self {
             True => true,
             P(p) => run[i].0.contains(p),
-            Not(f) => !f.holds(run, i),
-            And(fs) => fs.iter().all(|f| f.holds(run, i)),
-            F(a, b, f) => (i..run.len()).any(|j| within(j, *a, *b) && f.holds(run, j)),
+            // In normal form `!` stands on a proposition only.
+            Not(f) => !f.holds_nnf(run, i),
+            And(fs) => fs.iter().all(|f| f.holds_nnf(run, i)),
+            Or(fs) => fs.iter().any(|f| f.holds_nnf(run, i)),
+            F(a, b, f) => (i..run.len()).any(|j| within(j, *a, *b) && f.holds_nnf(run, j)),
             G(a, b, f) => {
                 let closed = b.is_infinite() || run.last().is_some_and(|l| l.1 - t0 > *b);
-                closed && (i..run.len()).all(|j| !within(j, *a, *b) || f.holds(run, j))
+                closed && (i..run.len()).all(|j| !within(j, *a, *b) || f.holds_nnf(run, j))
             }
-            U(a, b, l, r) => (i..run.len())
-                .any(|j| within(j, *a, *b) && r.holds(run, j) && (i..j).all(|k| l.holds(run, k))),
+            U(a, b, l, r) => (i..run.len()).any(|j| {
+                within(j, *a, *b) && r.holds_nnf(run, j) && (i..j).all(|k| l.holds_nnf(run, k))
+            }),
         }
     }
 }

@@ -1,0 +1,506 @@
+//! Nested formulas read as obligations (SEMANTICS.md §12.3-§12.4): the
+//! automaton of a specification at any depth, one clock (an activation
+//! time) per pending instance of a subformula.
+//!
+//! A [`Formula`] is a tree in negation normal form; its nodes are the
+//! subformula occurrences. A [`State`] is what is pending after an entry:
+//! the instances of temporal nodes still open (each with the time it was
+//! activated), the soft windows violated at that entry, and whether a soft
+//! invariant is. [`Formula::enter`] reads the next entry (its labels and
+//! time) and gives every successor state, one per choice (an `F`'s or
+//! `U`'s witness where its body opens obligations of its own, a side of
+//! `||`); [`Formula::step_cost`] is what the step leaving a state costs,
+//! [`Formula::accepting`] whether a run may end there.
+//!
+//! Instances of one node merge where one serves for all (§12.3): an
+//! `F_[0,b]`/`U_[0,b]` keeps its oldest, a `G_[0,b]` its newest. Choices
+//! that cannot matter are not offered: a body without temporal operators
+//! is a witness as soon as it holds (earlier is never worse), and a
+//! propositional subtree is evaluated as one proposition.
+
+use crate::ids::Prop;
+use crate::mitl::{Beta, Part, TIME_EPS};
+pub use missionc_diagnostics::limits::MAX_NESTED_INSTANCES;
+
+/// Index of a node of a [`Formula`].
+pub type NodeId = u32;
+
+/// One subformula occurrence, in negation normal form.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Node {
+    /// A propositional formula.
+    Beta(Beta),
+    /// `φ && ψ && …`
+    And(Vec<NodeId>),
+    /// `φ || ψ || …`
+    Or(Vec<NodeId>),
+    /// `F_[a,b] φ`
+    F(f64, f64, NodeId),
+    /// `G_[a,b] φ`
+    G(f64, f64, NodeId),
+    /// `φ U_[a,b] ψ`
+    U(f64, f64, NodeId, NodeId),
+}
+
+/// Where a propositional node is activated (§12.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Ctx {
+    /// A witness's condition (or a top-level conjunct): it must hold.
+    Witness,
+    /// Inside the window of this bounded `G`: a failure charges `dc`.
+    Window(NodeId),
+    /// Under an unbounded `G` or on the left of a `U`: a failure charges `dd`.
+    Invariant,
+}
+
+#[derive(Clone, Debug)]
+struct Info {
+    part: Part,
+    ctx: Ctx,
+    /// No temporal operator below (the node is one proposition).
+    simple: bool,
+}
+
+/// A specification's formulas as one tree of nodes with its roots (the
+/// conjuncts of both parts).
+#[derive(Clone, Debug, Default)]
+pub struct Formula {
+    nodes: Vec<Node>,
+    info: Vec<Info>,
+    roots: Vec<NodeId>,
+}
+
+/// A pending instance: a temporal node and its activation time.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    node: NodeId,
+    since: f64,
+}
+
+/// What is pending after an entry (module docs). Equal states behave the
+/// same from then on; the searches key on them.
+#[derive(Clone, Debug, Default)]
+pub struct State {
+    pending: Vec<Pending>,
+    windows: Vec<NodeId>,
+    invariant: bool,
+}
+
+impl PartialEq for State {
+    fn eq(&self, o: &State) -> bool {
+        self.invariant == o.invariant
+            && self.windows == o.windows
+            && self.pending.len() == o.pending.len()
+            && self
+                .pending
+                .iter()
+                .zip(&o.pending)
+                .all(|(a, b)| a.node == b.node && a.since.to_bits() == b.since.to_bits())
+    }
+}
+
+impl Eq for State {}
+
+impl std::hash::Hash for State {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.invariant.hash(h);
+        self.windows.hash(h);
+        for p in &self.pending {
+            p.node.hash(h);
+            p.since.to_bits().hash(h);
+        }
+    }
+}
+
+/// A state would keep more than [`MAX_NESTED_INSTANCES`] instances of a node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TooManyInstances(pub NodeId);
+
+/// One choice being followed through an entry.
+struct Branch {
+    next: State,
+    work: Vec<Work>,
+    /// Temporal nodes with an instance from before or activated at this
+    /// entry, and nodes activated at this entry.
+    seen: Vec<NodeId>,
+    activated: Vec<NodeId>,
+}
+
+#[derive(Clone, Copy)]
+enum Work {
+    Activate(NodeId),
+    Process(Pending),
+}
+
+impl Formula {
+    /// An empty formula (always accepting).
+    pub fn new() -> Formula {
+        Formula::default()
+    }
+
+    /// Adds a node (its children added before it) and returns its id.
+    pub fn add(&mut self, n: Node) -> NodeId {
+        self.nodes.push(n);
+        (self.nodes.len() - 1) as NodeId
+    }
+
+    /// Makes `n` a conjunct of `part`; call once every node is added.
+    pub fn root(&mut self, n: NodeId, part: Part) {
+        self.roots.push(n);
+        if self.info.len() < self.nodes.len() {
+            self.info.resize(
+                self.nodes.len(),
+                Info {
+                    part: Part::Hard,
+                    ctx: Ctx::Witness,
+                    simple: true,
+                },
+            );
+        }
+        self.annotate(n, part, Ctx::Witness);
+    }
+
+    fn annotate(&mut self, n: NodeId, part: Part, ctx: Ctx) -> bool {
+        let simple = match self.nodes[n as usize].clone() {
+            Node::Beta(_) => true,
+            Node::And(cs) | Node::Or(cs) => {
+                // Every child is annotated (no short circuit).
+                let mut simple = true;
+                for c in cs {
+                    simple &= self.annotate(c, part, ctx);
+                }
+                simple
+            }
+            Node::F(_, _, body) => {
+                self.annotate(body, part, Ctx::Witness);
+                false
+            }
+            Node::G(_, b, body) => {
+                let inner = if b.is_finite() {
+                    Ctx::Window(n)
+                } else {
+                    Ctx::Invariant
+                };
+                self.annotate(body, part, inner);
+                false
+            }
+            Node::U(_, _, l, r) => {
+                self.annotate(l, part, Ctx::Invariant);
+                self.annotate(r, part, Ctx::Witness);
+                false
+            }
+        };
+        self.info[n as usize] = Info { part, ctx, simple };
+        simple
+    }
+
+    /// The nodes.
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes
+    }
+
+    fn soft(&self, n: NodeId) -> bool {
+        self.info[n as usize].part == Part::Soft
+    }
+
+    /// A propositional node's value in a region.
+    fn value(&self, n: NodeId, holds: &dyn Fn(Prop) -> bool) -> bool {
+        match &self.nodes[n as usize] {
+            Node::Beta(b) => b.eval(holds),
+            Node::And(cs) => cs.iter().all(|&c| self.value(c, holds)),
+            Node::Or(cs) => cs.iter().any(|&c| self.value(c, holds)),
+            _ => false,
+        }
+    }
+
+    /// Whether a run may end in `s`: no witness or bounded window open, no
+    /// invariant violated at the last entry.
+    pub fn accepting(&self, s: &State) -> bool {
+        !s.invariant
+            && s.windows.is_empty()
+            && s.pending.iter().all(|p| match self.nodes[p.node as usize] {
+                Node::G(_, b, _) => b.is_infinite(),
+                _ => false,
+            })
+    }
+
+    /// `(dc, dd)` rates of the step leaving `s` (entered at `t0`) until
+    /// `t1` (§12.4): `dc` the time of it past each soft deadline pending
+    /// (per node, its oldest instance) and inside each soft window violated
+    /// at the entry; `dd` whether a soft invariant is violated there.
+    pub fn step_cost(&self, s: &State, t0: f64, t1: f64) -> (f64, bool) {
+        let mut dc = 0.0;
+        let mut i = 0;
+        while i < s.pending.len() {
+            let node = s.pending[i].node;
+            // Instances are sorted by node, then by activation time.
+            let oldest = s.pending[i].since;
+            while i < s.pending.len() && s.pending[i].node == node {
+                i += 1;
+            }
+            if !self.soft(node) {
+                continue;
+            }
+            if let Node::F(_, b, _) | Node::U(_, b, _, _) = self.nodes[node as usize] {
+                dc += (t1 - t0.max(oldest + b)).max(0.0);
+            }
+        }
+        for &g in &s.windows {
+            let Node::G(a, b, _) = self.nodes[g as usize] else {
+                continue;
+            };
+            let hi = s
+                .pending
+                .iter()
+                .filter(|p| p.node == g)
+                .filter(|p| t0 - p.since >= a - TIME_EPS && t0 - p.since <= b + TIME_EPS)
+                .map(|p| p.since + b)
+                .fold(f64::NEG_INFINITY, f64::max);
+            dc += (t1.min(hi) - t0).max(0.0);
+        }
+        (dc, s.invariant)
+    }
+
+    /// The successors of `s` on entering a region (`holds` its labels) at
+    /// `tau`, one per choice, into `out` (cleared; duplicates removed).
+    /// `first` activates the roots: the start region's entry, from
+    /// [`State::default`].
+    pub fn enter(
+        &self,
+        s: &State,
+        first: bool,
+        holds: &dyn Fn(Prop) -> bool,
+        tau: f64,
+        out: &mut Vec<State>,
+    ) -> Result<(), TooManyInstances> {
+        out.clear();
+        let mut work: Vec<Work> = s.pending.iter().map(|&p| Work::Process(p)).collect();
+        if first {
+            work.extend(self.roots.iter().rev().map(|&r| Work::Activate(r)));
+        }
+        let mut branches = vec![Branch {
+            next: State::default(),
+            work,
+            seen: s.pending.iter().map(|p| p.node).collect(),
+            activated: Vec::new(),
+        }];
+        while let Some(mut br) = branches.pop() {
+            let mut alive = true;
+            while let Some(w) = br.work.pop() {
+                let forks = match w {
+                    Work::Process(p) => self.process(&mut br, p, holds, tau),
+                    Work::Activate(n) => self.activate(&mut br, n, holds, tau),
+                };
+                match forks {
+                    Some(forks) => branches.extend(forks),
+                    None => {
+                        alive = false;
+                        break;
+                    }
+                }
+            }
+            if alive {
+                let next = self.canonical(br.next)?;
+                if !out.contains(&next) {
+                    out.push(next);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Processes a pending instance at an entry at `tau`; `None` when the
+    /// branch dies, else the branches it forks (the one given goes on).
+    fn process(
+        &self,
+        br: &mut Branch,
+        p: Pending,
+        holds: &dyn Fn(Prop) -> bool,
+        tau: f64,
+    ) -> Option<Vec<Branch>> {
+        let d = tau - p.since;
+        let soft = self.soft(p.node);
+        match self.nodes[p.node as usize] {
+            Node::F(a, b, body) | Node::U(a, b, _, body) => {
+                let late = d > b + TIME_EPS;
+                if late && !soft {
+                    return None;
+                }
+                let may = d >= a - TIME_EPS;
+                let until = match self.nodes[p.node as usize] {
+                    Node::U(_, _, l, _) => Some(l),
+                    _ => None,
+                };
+                let wait = |br: &mut Branch| {
+                    br.next.pending.push(p);
+                    if let Some(l) = until {
+                        br.work.push(Work::Activate(l));
+                    }
+                };
+                if self.info[body as usize].simple {
+                    if may && self.value(body, holds) {
+                        // Witnessed: an earlier witness is never worse.
+                    } else {
+                        wait(br);
+                    }
+                    return Some(Vec::new());
+                }
+                if !may {
+                    wait(br);
+                    return Some(Vec::new());
+                }
+                // Fork: this entry is the witness, or not.
+                let mut other = Branch {
+                    next: br.next.clone(),
+                    work: br.work.clone(),
+                    seen: br.seen.clone(),
+                    activated: br.activated.clone(),
+                };
+                wait(&mut other);
+                br.work.push(Work::Activate(body));
+                Some(vec![other])
+            }
+            Node::G(a, b, body) => {
+                if d > b + TIME_EPS {
+                    return Some(Vec::new());
+                }
+                br.next.pending.push(p);
+                if d >= a - TIME_EPS {
+                    br.work.push(Work::Activate(body));
+                }
+                Some(Vec::new())
+            }
+            _ => Some(Vec::new()),
+        }
+    }
+
+    /// Activates node `n` at an entry at `tau`.
+    fn activate(
+        &self,
+        br: &mut Branch,
+        n: NodeId,
+        holds: &dyn Fn(Prop) -> bool,
+        tau: f64,
+    ) -> Option<Vec<Branch>> {
+        if br.activated.contains(&n) {
+            return Some(Vec::new());
+        }
+        br.activated.push(n);
+        let info = &self.info[n as usize];
+        if info.simple {
+            if self.value(n, holds) {
+                return Some(Vec::new());
+            }
+            if info.part == Part::Hard {
+                return None;
+            }
+            match info.ctx {
+                Ctx::Witness => return None,
+                Ctx::Window(g) => {
+                    if !br.next.windows.contains(&g) {
+                        br.next.windows.push(g);
+                    }
+                }
+                Ctx::Invariant => br.next.invariant = true,
+            }
+            return Some(Vec::new());
+        }
+        match &self.nodes[n as usize] {
+            Node::And(cs) => {
+                br.work.extend(cs.iter().map(|&c| Work::Activate(c)));
+                Some(Vec::new())
+            }
+            Node::Or(cs) => {
+                // A propositional side is taken only where it holds, and
+                // then it settles the `||` (§12.4).
+                if cs
+                    .iter()
+                    .any(|&c| self.info[c as usize].simple && self.value(c, holds))
+                {
+                    return Some(Vec::new());
+                }
+                let cs: Vec<NodeId> = cs
+                    .iter()
+                    .copied()
+                    .filter(|&c| !self.info[c as usize].simple)
+                    .collect();
+                let forks = cs[1..]
+                    .iter()
+                    .map(|&c| {
+                        let mut o = Branch {
+                            next: br.next.clone(),
+                            work: br.work.clone(),
+                            seen: br.seen.clone(),
+                            activated: br.activated.clone(),
+                        };
+                        o.work.push(Work::Activate(c));
+                        o
+                    })
+                    .collect();
+                br.work.push(Work::Activate(cs[0]));
+                Some(forks)
+            }
+            &Node::F(a, _, _) | &Node::U(a, _, _, _) => {
+                // A new instance of an F/U without lower bound is served by
+                // the witness of an older one (§12.3).
+                if a <= 0.0 && br.seen.contains(&n) {
+                    return Some(Vec::new());
+                }
+                br.seen.push(n);
+                br.work.push(Work::Process(Pending {
+                    node: n,
+                    since: tau,
+                }));
+                Some(Vec::new())
+            }
+            Node::G(..) => {
+                br.seen.push(n);
+                br.work.push(Work::Process(Pending {
+                    node: n,
+                    since: tau,
+                }));
+                Some(Vec::new())
+            }
+            Node::Beta(_) => Some(Vec::new()),
+        }
+    }
+
+    /// Sorts a state and merges instances (§12.3).
+    fn canonical(&self, mut s: State) -> Result<State, TooManyInstances> {
+        s.pending
+            .sort_by(|x, y| x.node.cmp(&y.node).then(x.since.total_cmp(&y.since)));
+        s.pending
+            .dedup_by(|x, y| x.node == y.node && x.since.to_bits() == y.since.to_bits());
+        let mut kept: Vec<Pending> = Vec::with_capacity(s.pending.len());
+        for p in s.pending {
+            let merge = match self.nodes[p.node as usize] {
+                Node::F(a, ..) | Node::U(a, ..) => a <= 0.0,
+                Node::G(a, ..) => a <= 0.0,
+                _ => false,
+            };
+            match kept.last_mut() {
+                Some(last) if merge && last.node == p.node => {
+                    // F/U: the oldest stays; G: the newest replaces it.
+                    if matches!(self.nodes[p.node as usize], Node::G(..)) {
+                        *last = p;
+                    }
+                }
+                _ => kept.push(p),
+            }
+        }
+        let mut run = 0;
+        for (i, p) in kept.iter().enumerate() {
+            if i > 0 && kept[i - 1].node == p.node {
+                run += 1;
+            } else {
+                run = 1;
+            }
+            if run > MAX_NESTED_INSTANCES {
+                return Err(TooManyInstances(p.node));
+            }
+        }
+        s.pending = kept;
+        s.windows.sort_unstable();
+        Ok(s)
+    }
+}
