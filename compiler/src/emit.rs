@@ -208,14 +208,23 @@ pub fn mitl_text(m: &CheckedMission, agent: Option<&str>) -> String {
         .filter(|a| agent.is_none_or(|n| n == a.name))
     {
         let _ = writeln!(out, "agent {}", a.name);
-        let mut id = 0;
+        let (mut id, mut nested) = (0, 0);
         for (part, spec) in spec_parts(a) {
             let _ = writeln!(out, "  {part}");
-            if spec.subformulas.is_empty() {
+            if spec.subformulas.is_empty() && spec.nested.is_empty() {
                 let _ = writeln!(out, "    (true)");
             }
             crate::mitl::write_spec(&mut out, id, spec);
             id += spec.subformulas.len();
+            // Nested conjuncts (SEMANTICS.md §12) are numbered apart: the
+            // flat ones' numbers are the TAhd's monitors.
+            for n in &spec.nested {
+                let _ = writeln!(out, "    [N{nested}] {:<39} nested", n.text);
+                for r in &n.rewrites {
+                    let _ = writeln!(out, "          rewrite: {r}");
+                }
+                nested += 1;
+            }
         }
     }
     out
@@ -242,7 +251,24 @@ pub fn mitl_json(m: &CheckedMission, agent: Option<&str>) -> Json {
                     })
                 })
                 .collect();
-            json!({"agent": a.name, "subformulas": subs})
+            let nested: Vec<Json> = spec_parts(a)
+                .flat_map(|(_, s)| s.nested.iter())
+                .enumerate()
+                .map(|(id, n)| {
+                    json!({
+                        "id": format!("N{id}"),
+                        "text": n.text,
+                        "part": n.part.as_str(),
+                        "class": "nested",
+                        "rewrites": n.rewrites,
+                    })
+                })
+                .collect();
+            if nested.is_empty() {
+                json!({"agent": a.name, "subformulas": subs})
+            } else {
+                json!({"agent": a.name, "subformulas": subs, "nested": nested})
+            }
         })
         .collect();
     json!({"mission": m.name, "agents": agents})

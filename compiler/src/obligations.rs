@@ -20,7 +20,7 @@
 
 use crate::ids::Prop;
 use crate::mitl::{Beta, Part, TIME_EPS};
-pub use missionc_diagnostics::limits::MAX_NESTED_INSTANCES;
+pub use missionc_diagnostics::limits::{MAX_NESTED_CHOICES, MAX_NESTED_INSTANCES};
 
 /// Index of a node of a [`Formula`].
 pub type NodeId = u32;
@@ -59,6 +59,8 @@ struct Info {
     ctx: Ctx,
     /// No temporal operator below (the node is one proposition).
     simple: bool,
+    /// Under a `G` or the left of a `U`: activated again and again.
+    repeated: bool,
 }
 
 /// A specification's formulas as one tree of nodes with its roots (the
@@ -70,11 +72,17 @@ pub struct Formula {
     roots: Vec<NodeId>,
 }
 
-/// A pending instance: a temporal node and its activation time.
+/// A pending instance: a temporal node and when it was activated. For a
+/// node activated once per activation of its root (under `F`s, `&&`, `||`
+/// and the right of `U`s) `t` is the activation time; for a node activated
+/// again and again (under a `G` or the left of a `U`) it is the instance's
+/// clock at the state's entry, the time since its activation, so that
+/// states do not grow with time. A time no later step can tell apart is
+/// forgotten (`−∞`, or a clock of `∞`; see `Formula::canonical`).
 #[derive(Clone, Copy, Debug)]
 struct Pending {
     node: NodeId,
-    since: f64,
+    t: f64,
 }
 
 /// What is pending after an entry (module docs). Equal states behave the
@@ -95,7 +103,7 @@ impl PartialEq for State {
                 .pending
                 .iter()
                 .zip(&o.pending)
-                .all(|(a, b)| a.node == b.node && a.since.to_bits() == b.since.to_bits())
+                .all(|(a, b)| a.node == b.node && a.t.to_bits() == b.t.to_bits())
     }
 }
 
@@ -107,14 +115,20 @@ impl std::hash::Hash for State {
         self.windows.hash(h);
         for p in &self.pending {
             p.node.hash(h);
-            p.since.to_bits().hash(h);
+            p.t.to_bits().hash(h);
         }
     }
 }
 
-/// A state would keep more than [`MAX_NESTED_INSTANCES`] instances of a node.
+/// Reading an entry would go past a limit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TooManyInstances(pub NodeId);
+pub enum Overflow {
+    /// A state would keep more than [`MAX_NESTED_INSTANCES`] instances of
+    /// this node.
+    Instances(NodeId),
+    /// One entry would offer more than [`MAX_NESTED_CHOICES`] choices.
+    Choices,
+}
 
 /// One choice being followed through an entry.
 struct Branch {
@@ -154,25 +168,26 @@ impl Formula {
                     part: Part::Hard,
                     ctx: Ctx::Witness,
                     simple: true,
+                    repeated: false,
                 },
             );
         }
-        self.annotate(n, part, Ctx::Witness);
+        self.annotate(n, part, Ctx::Witness, false);
     }
 
-    fn annotate(&mut self, n: NodeId, part: Part, ctx: Ctx) -> bool {
+    fn annotate(&mut self, n: NodeId, part: Part, ctx: Ctx, repeated: bool) -> bool {
         let simple = match self.nodes[n as usize].clone() {
             Node::Beta(_) => true,
             Node::And(cs) | Node::Or(cs) => {
                 // Every child is annotated (no short circuit).
                 let mut simple = true;
                 for c in cs {
-                    simple &= self.annotate(c, part, ctx);
+                    simple &= self.annotate(c, part, ctx, repeated);
                 }
                 simple
             }
             Node::F(_, _, body) => {
-                self.annotate(body, part, Ctx::Witness);
+                self.annotate(body, part, Ctx::Witness, repeated);
                 false
             }
             Node::G(_, b, body) => {
@@ -181,17 +196,66 @@ impl Formula {
                 } else {
                     Ctx::Invariant
                 };
-                self.annotate(body, part, inner);
+                self.annotate(body, part, inner, true);
                 false
             }
             Node::U(_, _, l, r) => {
-                self.annotate(l, part, Ctx::Invariant);
-                self.annotate(r, part, Ctx::Witness);
+                self.annotate(l, part, Ctx::Invariant, true);
+                self.annotate(r, part, Ctx::Witness, repeated);
                 false
             }
         };
-        self.info[n as usize] = Info { part, ctx, simple };
+        self.info[n as usize] = Info {
+            part,
+            ctx,
+            simple,
+            repeated,
+        };
         simple
+    }
+
+    /// An instance's clock at an entry at `tau`.
+    fn age(&self, p: &Pending, tau: f64) -> f64 {
+        if self.info[p.node as usize].repeated {
+            p.t
+        } else {
+            tau - p.t
+        }
+    }
+
+    /// A new instance of `n` activated at `tau`.
+    fn new_instance(&self, n: NodeId, tau: f64) -> Pending {
+        let t = if self.info[n as usize].repeated {
+            0.0
+        } else {
+            tau
+        };
+        Pending { node: n, t }
+    }
+
+    /// Orders instances oldest first.
+    fn oldness(&self, p: &Pending) -> f64 {
+        if self.info[p.node as usize].repeated {
+            -p.t
+        } else {
+            p.t
+        }
+    }
+
+    /// The time after which arriving later in `s` never helps it (its
+    /// share of `T*(s)`, §5): for each instance with an activation time,
+    /// that time plus its lower bound, and for a bounded `G` plus its
+    /// window end. Instances kept as clocks shift with the arrival.
+    pub fn later_is_never_better_after(&self, s: &State) -> f64 {
+        s.pending
+            .iter()
+            .filter(|p| !self.info[p.node as usize].repeated)
+            .map(|p| match self.nodes[p.node as usize] {
+                Node::G(_, b, _) if b.is_finite() => p.t + b,
+                Node::F(a, ..) | Node::U(a, ..) | Node::G(a, ..) => p.t + a,
+                _ => 0.0,
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The nodes.
@@ -233,16 +297,20 @@ impl Formula {
         let mut i = 0;
         while i < s.pending.len() {
             let node = s.pending[i].node;
-            // Instances are sorted by node, then by activation time.
-            let oldest = s.pending[i].since;
+            // Instances are sorted by node, then oldest first.
+            let oldest = t0 - self.age(&s.pending[i], t0);
             while i < s.pending.len() && s.pending[i].node == node {
                 i += 1;
             }
             if !self.soft(node) {
                 continue;
             }
-            if let Node::F(_, b, _) | Node::U(_, b, _, _) = self.nodes[node as usize] {
-                dc += (t1 - t0.max(oldest + b)).max(0.0);
+            match self.nodes[node as usize] {
+                Node::F(_, b, _) | Node::U(_, b, _, _) if b.is_finite() => {
+                    // An overdue instance's clock is forgotten (∞).
+                    dc += (t1 - t0.max(oldest + b)).max(0.0);
+                }
+                _ => {}
             }
         }
         for &g in &s.windows {
@@ -253,28 +321,46 @@ impl Formula {
                 .pending
                 .iter()
                 .filter(|p| p.node == g)
-                .filter(|p| t0 - p.since >= a - TIME_EPS && t0 - p.since <= b + TIME_EPS)
-                .map(|p| p.since + b)
+                .map(|p| self.age(p, t0))
+                .filter(|&age| age >= a - TIME_EPS && age <= b + TIME_EPS)
+                .map(|age| t0 - age + b)
                 .fold(f64::NEG_INFINITY, f64::max);
             dc += (t1.min(hi) - t0).max(0.0);
         }
         (dc, s.invariant)
     }
 
-    /// The successors of `s` on entering a region (`holds` its labels) at
-    /// `tau`, one per choice, into `out` (cleared; duplicates removed).
-    /// `first` activates the roots: the start region's entry, from
-    /// [`State::default`].
+    /// The successors of `s` (the state after an entry at `s_time`) on
+    /// entering a region (`holds` its labels) at `tau`, one per choice,
+    /// into `out` (cleared; duplicates removed). `first` activates the
+    /// roots: the start region's entry, from [`State::default`].
+    ///
+    /// A state holds the activation times of nodes activated once, whose
+    /// constants are part of the searches' `T*`
+    /// ([`Formula::later_is_never_better_after`]), and clocks of those
+    /// activated again and again, which need nothing of it.
     pub fn enter(
         &self,
         s: &State,
+        s_time: f64,
         first: bool,
         holds: &dyn Fn(Prop) -> bool,
         tau: f64,
         out: &mut Vec<State>,
-    ) -> Result<(), TooManyInstances> {
+    ) -> Result<(), Overflow> {
         out.clear();
-        let mut work: Vec<Work> = s.pending.iter().map(|&p| Work::Process(p)).collect();
+        let elapsed = tau - s_time;
+        let mut work: Vec<Work> = s
+            .pending
+            .iter()
+            .map(|&p| {
+                let repeated = self.info[p.node as usize].repeated;
+                Work::Process(Pending {
+                    node: p.node,
+                    t: if repeated { p.t + elapsed } else { p.t },
+                })
+            })
+            .collect();
         if first {
             work.extend(self.roots.iter().rev().map(|&r| Work::Activate(r)));
         }
@@ -284,7 +370,12 @@ impl Formula {
             seen: s.pending.iter().map(|p| p.node).collect(),
             activated: Vec::new(),
         }];
+        let mut followed = 0usize;
         while let Some(mut br) = branches.pop() {
+            followed += 1;
+            if followed > MAX_NESTED_CHOICES {
+                return Err(Overflow::Choices);
+            }
             let mut alive = true;
             while let Some(w) = br.work.pop() {
                 let forks = match w {
@@ -300,7 +391,7 @@ impl Formula {
                 }
             }
             if alive {
-                let next = self.canonical(br.next)?;
+                let next = self.canonical(br.next, tau)?;
                 if !out.contains(&next) {
                     out.push(next);
                 }
@@ -309,7 +400,7 @@ impl Formula {
         Ok(())
     }
 
-    /// Processes a pending instance at an entry at `tau`; `None` when the
+    /// Processes a pending instance (its clock advanced to this entry); `None` when the
     /// branch dies, else the branches it forks (the one given goes on).
     fn process(
         &self,
@@ -318,7 +409,7 @@ impl Formula {
         holds: &dyn Fn(Prop) -> bool,
         tau: f64,
     ) -> Option<Vec<Branch>> {
-        let d = tau - p.since;
+        let d = self.age(&p, tau);
         let soft = self.soft(p.node);
         match self.nodes[p.node as usize] {
             Node::F(a, b, body) | Node::U(a, b, _, body) => {
@@ -374,7 +465,7 @@ impl Formula {
         }
     }
 
-    /// Activates node `n` at an entry at `tau`.
+    /// Activates node `n` at this entry (a new instance's clock is 0).
     fn activate(
         &self,
         br: &mut Branch,
@@ -447,30 +538,48 @@ impl Formula {
                     return Some(Vec::new());
                 }
                 br.seen.push(n);
-                br.work.push(Work::Process(Pending {
-                    node: n,
-                    since: tau,
-                }));
+                br.work.push(Work::Process(self.new_instance(n, tau)));
                 Some(Vec::new())
             }
             Node::G(..) => {
                 br.seen.push(n);
-                br.work.push(Work::Process(Pending {
-                    node: n,
-                    since: tau,
-                }));
+                br.work.push(Work::Process(self.new_instance(n, tau)));
                 Some(Vec::new())
             }
             Node::Beta(_) => Some(Vec::new()),
         }
     }
 
-    /// Sorts a state and merges instances (§12.3).
-    fn canonical(&self, mut s: State) -> Result<State, TooManyInstances> {
+    /// Sorts a state and merges instances (§12.3). A clock no later step
+    /// can tell apart is forgotten (set to `∞`): an instance past its lower bound whose window never closes
+    /// (`b = ∞`), or a soft deadline already overdue (it accrues at rate 1
+    /// until its witness). So a state's clocks lie inside windows still
+    /// open, and a run that goes on for ever meets finitely many states.
+    fn canonical(&self, mut s: State, tau: f64) -> Result<State, Overflow> {
+        for p in &mut s.pending {
+            let d = self.age(p, tau);
+            let forget = match self.nodes[p.node as usize] {
+                Node::F(a, b, _) | Node::U(a, b, ..) => {
+                    d >= a - TIME_EPS && (b.is_infinite() || d > b + TIME_EPS)
+                }
+                Node::G(a, b, _) => d >= a - TIME_EPS && b.is_infinite(),
+                _ => false,
+            };
+            if forget {
+                p.t = if self.info[p.node as usize].repeated {
+                    f64::INFINITY
+                } else {
+                    f64::NEG_INFINITY
+                };
+            }
+        }
+        s.pending.sort_by(|x, y| {
+            x.node
+                .cmp(&y.node)
+                .then(self.oldness(x).total_cmp(&self.oldness(y)))
+        });
         s.pending
-            .sort_by(|x, y| x.node.cmp(&y.node).then(x.since.total_cmp(&y.since)));
-        s.pending
-            .dedup_by(|x, y| x.node == y.node && x.since.to_bits() == y.since.to_bits());
+            .dedup_by(|x, y| x.node == y.node && x.t.to_bits() == y.t.to_bits());
         let mut kept: Vec<Pending> = Vec::with_capacity(s.pending.len());
         for p in s.pending {
             let merge = match self.nodes[p.node as usize] {
@@ -496,11 +605,63 @@ impl Formula {
                 run = 1;
             }
             if run > MAX_NESTED_INSTANCES {
-                return Err(TooManyInstances(p.node));
+                return Err(Overflow::Instances(p.node));
             }
         }
         s.pending = kept;
         s.windows.sort_unstable();
         Ok(s)
+    }
+}
+
+impl Formula {
+    /// The nested conjuncts of an agent's two parts (SEMANTICS.md §12),
+    /// `None` when it has none.
+    pub fn of_agent(agent: &crate::model::Agent) -> Option<Formula> {
+        let conjuncts: Vec<&crate::mitl::Nested> =
+            agent.hard.nested.iter().chain(&agent.soft.nested).collect();
+        if conjuncts.is_empty() {
+            return None;
+        }
+        let mut f = Formula::new();
+        let roots: Vec<(NodeId, Part)> = conjuncts
+            .iter()
+            .map(|c| (f.add_tree(&c.tree), c.part))
+            .collect();
+        for (r, part) in roots {
+            f.root(r, part);
+        }
+        Some(f)
+    }
+
+    /// Adds a tree's nodes, children first; returns its root.
+    pub fn add_tree(&mut self, t: &crate::mitl::Tree) -> NodeId {
+        use crate::mitl::Tree;
+        let n = match t {
+            Tree::Beta(b) => Node::Beta(b.clone()),
+            Tree::And(ts) => Node::And(ts.iter().map(|c| self.add_tree(c)).collect()),
+            Tree::Or(ts) => Node::Or(ts.iter().map(|c| self.add_tree(c)).collect()),
+            Tree::F(a, b, c) => Node::F(*a, *b, self.add_tree(c)),
+            Tree::G(a, b, c) => Node::G(*a, *b, self.add_tree(c)),
+            Tree::U(a, b, l, r) => {
+                let l = self.add_tree(l);
+                Node::U(*a, *b, l, self.add_tree(r))
+            }
+        };
+        self.add(n)
+    }
+}
+
+/// Whether the start region (`holds` its labels) refutes a nested conjunct
+/// on its own at time 0: no choice survives its first entry (a witness
+/// condition decided at time 0 fails). Past a limit: not refuted.
+pub fn refuted_at_start(c: &crate::mitl::Nested, holds: &dyn Fn(Prop) -> bool) -> bool {
+    let mut f = Formula::new();
+    let r = f.add_tree(&c.tree);
+    f.root(r, c.part);
+    let mut out = Vec::new();
+    match f.enter(&State::default(), 0.0, true, holds, 0.0, &mut out) {
+        Ok(()) => out.is_empty(),
+        Err(_) => false,
     }
 }

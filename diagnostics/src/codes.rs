@@ -261,17 +261,23 @@ a mission, even one merely opened in an editor, cannot make missionc read
 other files of yours. `--root DIR` widens the root for one command:
 `missionc --root .. check site/mission.mission`.";
 
-    NestedTemporal = "M0401", Error, "temporal operator nested under another", example!("M0401"),
-"The supported fragment (docs/SEMANTICS.md §2) is a conjunction of subformulas
-`F[a,b] β`, `G[a,b] β`, `β1 U[a,b] β2` and propositional `β`, where `β`, `β1`,
-`β2` contain no temporal operator. A temporal operator inside another one
-(`G F a`, `F (a U b)`) is outside it.";
+    NestedTemporal = "M0401", Error, "nested formula not run by this command", None,
+"A formula with a temporal operator under another (`F[0,10] (lab && F[0,3]
+dock)`, `G (hall -> F[0,5] charger)`) or under `||` is a nested conjunct
+(docs/SEMANTICS.md §12). `check` and `plan` take it: its meaning on finite
+runs, its hybrid distance when soft, and the planner's obligations automaton
+are §12's. The runtime (`simulate`, `agent`, `launch`), `verify`, `learn` and
+the automaton exports (`compile --emit tahd`, `--emit product`) read the flat
+fragment of §2 only and refuse a mission with a nested conjunct, naming it.
+Write it flat where it can be (`F[0,3] dock && F[0,10] lab` when the order
+does not matter) to run it.";
 
-    TemporalUnderConnective = "M0402", Error, "temporal operator under `||`, `->` or `!`", example!("M0402"),
-"Subformulas are joined by `&&` only. `F a || F b`, `a -> F b` or `!(F a && F b)`
-cannot be split into the fragment's conjuncts (docs/SEMANTICS.md §2). Negations in
-front of `F`/`G` are pushed inwards (`!F a` is `G !a`), and `!(… || …)` becomes
-a conjunction, so only what cannot be rewritten is rejected.";
+    TemporalUnderConnective = "M0402", Error, "`!` over `U`", example!("M0402"),
+"Negations are pushed inwards to the propositions (docs/SEMANTICS.md §12.1):
+`!F a` is `G !a`, `!G a` is `F !a`, `!(f && g)` is `!f || !g`, at any
+depth. A negated `U` has no such rewrite: its dual, a timed release, is not
+an operator of the language. Say what must hold instead, with `G`, `F` and
+`U`.";
 
     HardFalse = "M0403", Error, "hard specification is false", example!("M0403"),
 "A hard subformula without temporal operators is decided by the start

@@ -94,6 +94,12 @@ pub const MAX_MISSION_PIXELS: u64 = 2 * MAX_MAP_PIXELS;
 /// where one per entry inside a window is kept.
 pub const MAX_NESTED_INSTANCES: usize = 16;
 
+/// Most choices (witnesses, sides of `||`) one entry may offer the nested
+/// conjuncts' obligations, each a successor the searches keep: it bounds
+/// the time and memory of one step, which grows with every `F` whose body
+/// opens obligations of its own and every `||` of temporal sides.
+pub const MAX_NESTED_CHOICES: usize = 4096;
+
 // --- compiler/src/plan/mod.rs
 
 /// Bytes one label of the exact search costs: the label, its heap entry,

@@ -98,6 +98,9 @@ pub(crate) fn compile(
             return Err(no_agent(cx, &mission, a));
         }
     }
+    if matches!(emit_kind, Emit::Tahd | Emit::Product) {
+        crate::shared::refuse_nested(cx, &src, &mission, "compile --emit tahd|product", agent)?;
+    }
     let text = match (emit_kind, format) {
         (Emit::Mitl, Format::Text) => emit::mitl_text(&mission, agent),
         (Emit::Mitl, Format::Json) => format!("{:#}\n", emit::mitl_json(&mission, agent)),

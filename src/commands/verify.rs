@@ -444,6 +444,7 @@ pub(crate) fn run(cx: &Ctx, a: &VerifyArgs) -> Exit {
         }
     }
     let (src, m) = load_mission(cx, &a.file, missionc_compiler::Options::default())?;
+    crate::shared::refuse_nested(cx, &src, &m, "verify", a.agent.as_deref())?;
     if let Some(name) = a.agent.as_deref() {
         if !m.agents.iter().any(|x| x.name == name) {
             return Err(no_agent(cx, &m, name));

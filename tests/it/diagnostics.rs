@@ -166,8 +166,7 @@ fn primary_spans_cover_the_offending_text() {
         ("M0205", "plnt"),
         ("M0207", "umax"),
         ("M0310", "transition r1 -> r1 : 0.5;"),
-        ("M0401", "F"),
-        ("M0402", "||"),
+        ("M0402", "!"),
     ];
     for (code, text) in cases {
         let rel = format!("examples/errors/{code}.mission");

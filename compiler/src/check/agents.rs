@@ -73,12 +73,14 @@ impl Checker<'_> {
             name: &name,
             source: self.source,
             diagnostics: Vec::new(),
+            nested: Vec::new(),
         };
         let subs = norm.normalise(formula, part);
         let diags = std::mem::take(&mut norm.diagnostics);
         self.diags.extend(diags);
         Some(Spec {
             subformulas: subs?,
+            nested: std::mem::take(&mut norm.nested),
             span: Some(formula.span),
         })
     }
@@ -392,6 +394,37 @@ impl Checker<'_> {
                 ),
             }
         }
+        for n in &hard.nested {
+            if crate::obligations::refuted_at_start(n, &holds) {
+                found.push(
+                    Diagnostic::new(
+                        Code::StartViolatesHard,
+                        n.span,
+                        format!("start region `{sname}` violates hard subformula `{}` at time 0", n.text),
+                    )
+                    .label("violated at time 0")
+                    .with(at, "the agent starts here")
+                    .help("a condition this subformula decides at time 0 fails in the start region (SEMANTICS.md §12.3); start the agent in a region it allows"),
+                );
+            }
+        }
+        soft.nested.retain(|n| {
+            if crate::obligations::refuted_at_start(n, &holds) {
+                found.push(
+                    Diagnostic::new(
+                        Code::SoftFalse,
+                        n.span,
+                        format!("soft subformula `{}` is false in the start region `{sname}` and is dropped", n.text),
+                    )
+                    .label("never satisfied")
+                    .with(at, "the agent starts here")
+                    .help("a condition it decides at time 0 fails in the start region (SEMANTICS.md §12.3): it costs nothing and can never be met; remove it or wrap it in `F`"),
+                );
+                false
+            } else {
+                true
+            }
+        });
         soft.subformulas.retain(|s| {
             if matches!(s.form, mitl::Form::Initial(_)) && at_start(s, &holds) == StartVerdict::Violated {
                 found.push(

@@ -2,9 +2,10 @@
 //!
 //! A formula is first put in negation normal form with the documented
 //! rewrites (`¬F_I β → G_I ¬β`, `¬G_I β → F_I ¬β`, De Morgan, `a -> b` as
-//! `¬a ∨ b`), then split at `&&` into subformulas. Each subformula must be
-//! `F_I β`, `G_I β`, `β1 U_I β2` or a propositional `β`; anything else is a
-//! diagnostic that points at the offending operator. Unbounded `G` over a
+//! `¬a ∨ b`), then split at `&&` into subformulas. A subformula of the flat
+//! fragment is `F_I β`, `G_I β`, `β1 U_I β2` or a propositional `β`;
+//! anything else is a nested conjunct ([`Nested`], SEMANTICS.md §12), and a
+//! negated `U` a diagnostic. Unbounded `G` over a
 //! conjunction is split, `F_[0,b] true` and `G_I true` are dropped, `true U_I β`
 //! is `F_I β`, and duplicates are removed (by canonical text).
 
@@ -202,11 +203,76 @@ impl Subformula {
     }
 }
 
+/// A formula in negation normal form with temporal operators at any depth
+/// (SEMANTICS.md §12): a conjunct outside the flat fragment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Tree {
+    /// A propositional formula.
+    Beta(Beta),
+    /// `φ && ψ && …`
+    And(Vec<Tree>),
+    /// `φ || ψ || …`
+    Or(Vec<Tree>),
+    /// `F_[a,b] φ`
+    F(f64, f64, Box<Tree>),
+    /// `G_[a,b] φ`
+    G(f64, f64, Box<Tree>),
+    /// `φ U_[a,b] ψ`
+    U(f64, f64, Box<Tree>, Box<Tree>),
+}
+
+impl Tree {
+    /// Canonical text (`F[0, 10] (lab && F[0, 3] dock)`).
+    pub fn text(&self, name: &dyn Fn(Prop) -> String) -> String {
+        let iv = |a: f64, b: f64| {
+            if a == 0.0 && b == f64::INFINITY {
+                String::new()
+            } else {
+                format!("[{}, {}]", num(a), num(b))
+            }
+        };
+        // Operands of `&&`, `||` and `U`, and bodies, in parentheses unless
+        // atomic or a unary operator.
+        let inner = |t: &Tree| match t {
+            Tree::Beta(b) => wrap(b, name),
+            Tree::F(..) | Tree::G(..) => t.text(name),
+            _ => format!("({})", t.text(name)),
+        };
+        match self {
+            Tree::Beta(b) => b.text(name),
+            Tree::And(ts) => ts.iter().map(inner).collect::<Vec<_>>().join(" && "),
+            Tree::Or(ts) => ts.iter().map(inner).collect::<Vec<_>>().join(" || "),
+            Tree::F(a, b, t) => format!("F{} {}", iv(*a, *b), inner(t)),
+            Tree::G(a, b, t) => format!("G{} {}", iv(*a, *b), inner(t)),
+            Tree::U(a, b, l, r) => format!("{} U{} {}", inner(l), iv(*a, *b), inner(r)),
+        }
+    }
+}
+
+/// A conjunct with a temporal operator nested under another, or under
+/// `||` (SEMANTICS.md §12): read by the obligations automaton
+/// (`crate::obligations`), not by a monitor of the TAhd.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Nested {
+    /// The formula.
+    pub tree: Tree,
+    /// Hard or soft.
+    pub part: Part,
+    /// Canonical text, as `--emit mitl` prints it.
+    pub text: String,
+    /// The source formula it came from.
+    pub span: Span,
+    /// The rewrites applied to get it.
+    pub rewrites: Vec<&'static str>,
+}
+
 /// A normalised specification part: its subformulas, in source order.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Spec {
     /// The conjuncts (empty means `true`).
     pub subformulas: Vec<Subformula>,
+    /// The conjuncts outside the flat fragment (SEMANTICS.md §12).
+    pub nested: Vec<Nested>,
     /// The `hard:`/`soft:` field, if given.
     pub span: Option<Span>,
 }
@@ -232,10 +298,10 @@ fn wrap(b: &Beta, name: &dyn Fn(Prop) -> String) -> String {
     }
 }
 
-/// The help line of every fragment diagnostic.
+/// The help line of M0402 (a negated `U`).
 pub const FRAGMENT_HELP: &str =
-    "the supported fragment is a conjunction (`&&`) of `F[a,b] β`, `G[a,b] β`, \
-`β1 U[a,b] β2` and propositional `β`, where `β`, `β1`, `β2` have no temporal operator";
+    "say what must hold instead with `F`, `G` and `U`: `!` moves inwards through `F`, `G`, `&&` and `||` \
+(SEMANTICS.md §12.1), but a negated `U` would be a timed release, which the language does not have";
 
 /// The TAhd location bound of an agent: the product of the evaluation counts
 /// of its subformulas, saturating above [`MAX_TAHD_LOCATIONS`].

@@ -60,6 +60,50 @@ impl Nn {
     }
 }
 
+/// The formula of a node at any depth (§12): propositional parts as one
+/// `β`, `&&`/`||` of the same kind spliced.
+fn tree(n: &Nn) -> Tree {
+    if n.temporal_op().is_none() {
+        return Tree::Beta(n.beta());
+    }
+    let splice = |ns: &[Nn], and: bool| {
+        let mut out = Vec::new();
+        for m in ns {
+            match (tree(m), and) {
+                (Tree::And(ts), true) | (Tree::Or(ts), false) => out.extend(ts),
+                (t, _) => out.push(t),
+            }
+        }
+        out
+    };
+    match &n.n {
+        N::And(ns) => Tree::And(splice(ns, true)),
+        N::Or(ns) => Tree::Or(splice(ns, false)),
+        N::F(a, b, body) => Tree::F(*a, *b, Box::new(tree(body))),
+        N::G(a, b, body) => Tree::G(*a, *b, Box::new(tree(body))),
+        N::U(a, b, l, r) => Tree::U(*a, *b, Box::new(tree(l)), Box::new(tree(r))),
+        _ => Tree::Beta(n.beta()),
+    }
+}
+
+/// Every rewrite applied inside a node.
+fn all_rewrites(n: &Nn, out: &mut Vec<&'static str>) {
+    for r in &n.rewrites {
+        if !out.contains(r) {
+            out.push(r);
+        }
+    }
+    match &n.n {
+        N::And(ns) | N::Or(ns) => ns.iter().for_each(|m| all_rewrites(m, out)),
+        N::F(_, _, m) | N::G(_, _, m) => all_rewrites(m, out),
+        N::U(_, _, l, r) => {
+            all_rewrites(l, out);
+            all_rewrites(r, out);
+        }
+        _ => {}
+    }
+}
+
 /// The operands of an n-ary `&&` (or `||`), with nested ones of the same kind
 /// spliced in, so that `G (a && (b && c))` splits into three.
 fn flatten(ns: &[Nn], and: bool) -> Vec<Beta> {
@@ -83,6 +127,8 @@ pub struct Normaliser<'a> {
     pub source: &'a str,
     /// Diagnostics found.
     pub diagnostics: Vec<Diagnostic>,
+    /// The conjuncts outside the flat fragment (§12), by [`Normaliser::normalise`].
+    pub nested: Vec<Nested>,
 }
 
 impl Normaliser<'_> {
@@ -223,27 +269,10 @@ impl Normaliser<'_> {
         })
     }
 
-    fn propositional(&mut self, n: &Nn, outer: Span) -> Option<Beta> {
-        match n.temporal_op() {
-            None => Some(n.beta()),
-            Some(inner) => {
-                self.diagnostics.push(
-                    Diagnostic::new(
-                        Code::NestedTemporal,
-                        inner,
-                        format!(
-                            "`{}` nested under `{}` is outside the supported MITL fragment",
-                            self.op_text(inner),
-                            self.op_text(outer)
-                        ),
-                    )
-                    .label("temporal operator inside another")
-                    .with(outer, "the outer operator")
-                    .help(FRAGMENT_HELP),
-                );
-                None
-            }
-        }
+    /// The `β` of a node without temporal operators (nested conjuncts are
+    /// taken apart before, §12).
+    fn propositional(&mut self, n: &Nn, _outer: Span) -> Option<Beta> {
+        Some(n.beta())
     }
 
     fn split(&mut self, n: Nn, part: Part, out: &mut Vec<Subformula>) {
@@ -273,6 +302,27 @@ impl Normaliser<'_> {
                 Class::TypeI
             }
         };
+        // A temporal operator under another, or under `||`: a nested
+        // conjunct (§12), read by the obligations automaton.
+        let nested = match &n.n {
+            N::F(_, _, body) | N::G(_, _, body) => body.temporal_op().is_some(),
+            N::U(_, _, l, r) => l.temporal_op().is_some() || r.temporal_op().is_some(),
+            N::Or(ns) => ns.iter().any(|m| m.temporal_op().is_some()),
+            _ => false,
+        };
+        if nested {
+            let t = tree(&n);
+            let mut rewrites = Vec::new();
+            all_rewrites(&n, &mut rewrites);
+            self.nested.push(Nested {
+                text: t.text(name),
+                tree: t,
+                part,
+                span: n.span,
+                rewrites,
+            });
+            return;
+        }
         match n.n {
             N::And(ns) => {
                 for mut m in ns {
@@ -369,29 +419,8 @@ impl Normaliser<'_> {
                 out.push(sub(Form::Until(bl, br), a, b, bounded(b), text, n.span, rw));
             }
             N::Or(_) | N::False | N::Atom(..) => {
-                // Propositional, decided at τ_0; a disjunction may hide a
-                // temporal operator.
-                let temporal = match &n.n {
-                    N::Or(ns) => ns.iter().find_map(Nn::temporal_op),
-                    _ => None,
-                };
-                if let Some(inner) = temporal {
-                    self.diagnostics.push(
-                        Diagnostic::new(
-                            Code::TemporalUnderConnective,
-                            n.op,
-                            format!(
-                                "temporal operator `{}` under `{}` is outside the supported MITL fragment",
-                                self.op_text(inner),
-                                self.op_text(n.op)
-                            ),
-                        )
-                        .label("subformulas can only be joined by `&&`")
-                        .with(inner, "temporal operator")
-                        .help(FRAGMENT_HELP),
-                    );
-                    return;
-                }
+                // Propositional, decided at τ_0 (a disjunction with a
+                // temporal operator is a nested conjunct, taken above).
                 let beta = n.beta();
                 let text = beta.text(name);
                 out.push(sub(
@@ -418,6 +447,8 @@ impl Normaliser<'_> {
         }
         let mut seen = std::collections::HashSet::new();
         out.retain(|s| seen.insert(s.text.clone()));
+        let mut seen = std::collections::HashSet::new();
+        self.nested.retain(|s| seen.insert(s.text.clone()));
         Some(out)
     }
 }

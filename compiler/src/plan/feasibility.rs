@@ -84,6 +84,10 @@ pub fn check_feasibility(
                     continue;
                 }
                 Err((NoPlan::Budget, _)) => budget = 0,
+                Err((NoPlan::Obligations(o), _)) => {
+                    out.push(super::too_many_obligations(agent, o));
+                    continue;
+                }
                 Err((NoPlan::Cancelled, _)) => return out,
             }
         }
@@ -164,6 +168,9 @@ fn timed_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> D
     if let Some(d) = hard_cause(m, agent, wts, budget) {
         return d;
     }
+    if let Some(d) = nested_cause(m, agent, wts, budget) {
+        return d;
+    }
     Diagnostic::new(
         Code::NoAcceptingState,
         agent.soft.span.unwrap_or(agent.span),
@@ -174,6 +181,35 @@ fn timed_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> D
     )
     .label("these subformulas cannot all be settled at the end of a run")
     .help("every run must end where each deadline is met and no unbounded `G` is violated")
+}
+
+/// A nested hard conjunct no run meets on its own (SEMANTICS.md §12).
+fn nested_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> Option<Diagnostic> {
+    for (i, c) in agent.hard.nested.iter().enumerate() {
+        let mut a = agent.clone();
+        a.hard.subformulas.clear();
+        a.hard.nested = vec![agent.hard.nested[i].clone()];
+        a.soft = Default::default();
+        let t = Tahd::build(m, &a);
+        let mut p = Product::new(m, &a, wts, &t);
+        p.label_budget = budget;
+        let alone = match p.initial() {
+            None => false,
+            Some(st) => !matches!(p.plan(st, 0.5, Search::Exact), Err((NoPlan::Infeasible, _))),
+        };
+        if !alone {
+            return Some(
+                Diagnostic::new(
+                    Code::HardInfeasible,
+                    c.span,
+                    format!("no run of agent `{}` meets `{}`", agent.name, c.text),
+                )
+                .label("no finite run meets this nested subformula")
+                .help("a run ends at its last entry: every eventuality needs its witness on the run and every bounded window an entry past its end (SEMANTICS.md §12.2); a patrol between places (`G F a && G F b`) needs an infinite run, which missionc does not plan yet"),
+            );
+        }
+    }
+    None
 }
 
 /// A target of an `F` or `U` that no run of the transition system can reach,
@@ -255,6 +291,7 @@ fn hard_feasible(
     let mut a = agent.clone();
     a.hard.subformulas = hard;
     a.soft.subformulas.clear();
+    a.soft.nested.clear();
     let t = Tahd::build(m, &a);
     let mut p = Product::new(m, &a, wts, &t);
     p.label_budget = budget;
@@ -264,7 +301,7 @@ fn hard_feasible(
     match p.plan(st, 0.5, Search::Exact) {
         Ok(_) => Some(true),
         Err((NoPlan::Infeasible, _)) => Some(false),
-        Err((NoPlan::Budget | NoPlan::Cancelled, _)) => None,
+        Err((NoPlan::Budget | NoPlan::Cancelled | NoPlan::Obligations(_), _)) => None,
     }
 }
 

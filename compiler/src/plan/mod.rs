@@ -24,6 +24,7 @@ mod front;
 mod heap;
 mod length;
 pub use length::TooLong;
+mod nested;
 mod safe;
 mod search;
 mod states;
@@ -161,6 +162,9 @@ pub enum NoPlan {
     Budget,
     /// [`Product::cancel`] was raised.
     Cancelled,
+    /// Reading an entry with the nested conjuncts' obligations would go
+    /// past one of their limits.
+    Obligations(crate::obligations::Overflow),
 }
 
 /// The product of an agent's WTS and TAhd, and the searches over it.
@@ -173,6 +177,10 @@ pub struct Product<'a> {
     pub wts: &'a Wts,
     /// Its automaton.
     pub tahd: &'a Tahd,
+    /// Its nested conjuncts' obligations (SEMANTICS.md §12), if any: a
+    /// search's locations are then pairs of a TAhd location and a state of
+    /// them (`nested.rs`), and it starts at the mission's start.
+    pub nested: Option<crate::obligations::Formula>,
     /// `T*`: the largest lower bound and `G` window end (§5).
     pub t_star: f64,
     /// Region pairs to avoid (collision avoidance sets their cost to ∞).
@@ -245,6 +253,7 @@ impl<'a> Product<'a> {
             agent,
             wts,
             tahd,
+            nested: crate::obligations::Formula::of_agent(agent),
             t_star,
             blocked: Vec::new(),
             label_budget: MAX_SEARCH_LABELS,
@@ -274,6 +283,11 @@ impl<'a> Product<'a> {
     /// region with the location reached by reading its labels at time 0.
     pub fn initial(&self) -> Option<Start> {
         let r = self.agent.start;
+        // Nested conjuncts broken by the start region (past a limit, the
+        // search says which).
+        if self.nested_starts(r, 0.0).is_some_and(|v| v.is_empty()) {
+            return None;
+        }
         match self
             .tahd
             .step(self.tahd.initial(), &|p| self.mission.holds(p, r), 0.0)
@@ -289,6 +303,30 @@ impl<'a> Product<'a> {
             }),
             _ => None,
         }
+    }
+
+    /// The obligations states of entering the start region `r` at `tau`
+    /// (one per choice; `Some(vec![default])` without nested conjuncts,
+    /// `None` past [`crate::obligations::MAX_NESTED_INSTANCES`]).
+    pub(crate) fn nested_starts(
+        &self,
+        r: RegionId,
+        tau: f64,
+    ) -> Option<Vec<crate::obligations::State>> {
+        let Some(f) = &self.nested else {
+            return Some(vec![crate::obligations::State::default()]);
+        };
+        let mut out = Vec::new();
+        f.enter(
+            &crate::obligations::State::default(),
+            tau,
+            true,
+            &|p| self.mission.holds(p, r),
+            tau,
+            &mut out,
+        )
+        .ok()?;
+        Some(out)
     }
 
     /// The duration of a transition; for the first step of a run from the
@@ -412,6 +450,7 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
     };
     match product.plan(start, h, search) {
         Ok(p) => Ok(p),
+        Err((NoPlan::Obligations(o), _)) => Err(too_many_obligations(agent, o)),
         Err((NoPlan::Cancelled, _)) => Err(Diagnostic::new(
             Code::SearchBudget,
             agent.span,
@@ -459,6 +498,31 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
             Err(diagnose_within(m, agent, product.wts, MAX_SEARCH_LABELS))
         }
     }
+}
+
+/// M0524 for obligations past one of their limits.
+pub(crate) fn too_many_obligations(agent: &Agent, o: crate::obligations::Overflow) -> Diagnostic {
+    use crate::obligations::{Overflow, MAX_NESTED_CHOICES, MAX_NESTED_INSTANCES};
+    let c = agent.hard.nested.iter().chain(&agent.soft.nested).next();
+    let (what, help) = match o {
+        Overflow::Instances(_) => (
+            format!("more than {MAX_NESTED_INSTANCES} pending instances of one nested subformula (`MAX_NESTED_INSTANCES`)"),
+            "an `F`, `U` or `G` with a lower bound `a > 0` under a `G` keeps one clock per entry inside its window (SEMANTICS.md §12.3); use a lower bound of 0 there, or a shorter window",
+        ),
+        Overflow::Choices => (
+            format!("more than {MAX_NESTED_CHOICES} choices at one entry (`MAX_NESTED_CHOICES`)"),
+            "every `F` whose body opens obligations of its own, and every `||` of temporal sides, doubles the choices of an entry where it is open (SEMANTICS.md §12.3); state the task with fewer of them",
+        ),
+    };
+    Diagnostic::new(
+        Code::SearchBudget,
+        c.map_or(agent.span, |c| c.span),
+        format!(
+            "the plan search of agent `{}` would keep {what}",
+            agent.name
+        ),
+    )
+    .help(help)
 }
 
 /// M0524 for a search no plan fits in ([`TooLong`]).

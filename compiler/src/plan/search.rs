@@ -15,6 +15,7 @@
 
 use super::front::{Front, Kept};
 use super::heap::{Entry, LabelHeap};
+use super::nested::Locations;
 use super::states::StateMap;
 use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
 use crate::mitl::TIME_EPS;
@@ -63,52 +64,91 @@ impl Product<'_> {
         }
         let dh = |dc: f64, dd: f64| h * dc + (1.0 - h) * dd;
         let mut labels: Vec<Label> = Vec::new();
+        // With nested conjuncts a location is a pair (`nested.rs`), the
+        // first labels every way of reading the start region.
+        let nested = self.nested.as_ref();
+        let mut pairs = Locations::default();
+        let starts: Vec<LocationId> = match nested {
+            None => vec![start.state.location],
+            Some(_) => match self.nested_starts(start.state.region, start.tau) {
+                Some(v) => v
+                    .into_iter()
+                    .map(|o| pairs.intern(start.state.location, o))
+                    .collect(),
+                None => {
+                    return Err((
+                        NoPlan::Obligations(crate::obligations::Overflow::Choices),
+                        Stats::default(),
+                    ))
+                }
+            },
+        };
         // Paper: the one label of each state; exact: its front.
         // A dense index costs 4 bytes a state, against the budget's
         // `LABEL_BYTES` a label: dense while it is at most 4 per label.
-        let (regions, locations) = (self.mission.regions.len(), self.tahd.len());
+        let locations = match nested {
+            None => self.tahd.len(),
+            Some(_) => usize::MAX,
+        };
+        let regions = self.mission.regions.len();
         let max_entries = budget.saturating_mul(4);
         let mut paper: StateMap<u32> = StateMap::new(regions, locations, max_entries);
         let mut fronts: StateMap<Front> = StateMap::new(regions, locations, max_entries);
         // `T*` of each location met, computed once.
         let mut t_stars: HashMap<u32, f64> = HashMap::default();
-        let mut t_star_at =
-            |loc: LocationId| *t_stars.entry(loc.0).or_insert_with(|| self.t_star_at(loc));
+        // `T*` of a pair: the TAhd location's and its obligations' (the
+        // activation times they keep; their clocks shift with the arrival).
+        let t_star_of = |pairs: &Locations, loc: LocationId| match nested {
+            None => self.t_star_at(loc),
+            Some(f) => self
+                .t_star_at(pairs.flat(loc))
+                .max(f.later_is_never_better_after(pairs.state(loc))),
+        };
         let mut heap = LabelHeap::default();
         let mut stats = Stats::default();
-        let first = Label {
-            state: start.state,
-            tau: start.tau,
-            dc: start.dc,
-            dd: start.dd,
-            dh: dh(start.dc, start.dd),
-            parent: NO_PARENT,
-        };
-        labels.push(first);
-        let key = start.state.key();
-        match search {
-            Search::Paper => {
-                *paper.get_or_insert(start.state, || 0) = 0;
+        for location in starts {
+            let state = State {
+                region: start.state.region,
+                location,
+            };
+            let id = labels.len() as u32;
+            let first = Label {
+                state,
+                tau: start.tau,
+                dc: start.dc,
+                dd: start.dd,
+                dh: dh(start.dc, start.dd),
+                parent: NO_PARENT,
+            };
+            labels.push(first);
+            match search {
+                Search::Paper => {
+                    *paper.get_or_insert(state, || id) = id;
+                }
+                Search::Exact => {
+                    let t = *t_stars
+                        .entry(location.0)
+                        .or_insert_with(|| t_star_of(&pairs, location));
+                    let k = Kept {
+                        tau: first.tau,
+                        dh: first.dh,
+                        id,
+                    };
+                    fronts.get_or_insert(state, Front::default).insert(
+                        k,
+                        first.tau >= t - TIME_EPS,
+                        &mut Vec::new(),
+                    );
+                }
             }
-            Search::Exact => {
-                let late = first.tau >= t_star_at(start.state.location) - TIME_EPS;
-                let k = Kept {
-                    tau: first.tau,
-                    dh: first.dh,
-                    id: 0,
-                };
-                fronts
-                    .get_or_insert(start.state, Front::default)
-                    .insert(k, late, &mut Vec::new());
-            }
+            heap.push(Entry {
+                prio: first.dh,
+                tau: first.tau,
+                key: state.key(),
+                label: id,
+            });
+            stats.labels_created += 1;
         }
-        heap.push(Entry {
-            prio: first.dh,
-            tau: first.tau,
-            key,
-            label: 0,
-        });
-        stats.labels_created = 1;
         let states = |paper: &StateMap<u32>, fronts: &StateMap<Front>| match search {
             Search::Paper => paper.len(),
             Search::Exact => fronts.len(),
@@ -120,6 +160,8 @@ impl Product<'_> {
             Search::Paper => None,
         };
         let mut succ = Vec::new();
+        let mut flat_succ = Vec::new();
+        let mut obligations = Vec::new();
         let mut cache = super::StepCache::default();
         let mut killed = Vec::new();
         while let Some(e) = heap.pop() {
@@ -129,13 +171,62 @@ impl Product<'_> {
                 stats.product_states = states(&paper, &fronts);
                 return Err((NoPlan::Cancelled, stats));
             }
-            if self.tahd.accepting(cur.state.location) {
+            let flat = match nested {
+                None => cur.state.location,
+                Some(_) => pairs.flat(cur.state.location),
+            };
+            let accepting = self.tahd.accepting(flat)
+                && nested.is_none_or(|f| f.accepting(pairs.state(cur.state.location)));
+            if accepting {
                 stats.product_states = states(&paper, &fronts);
-                return Ok(self.reconstruct(&labels, e.label, h, stats));
+                return Ok(self.reconstruct(&labels, e.label, h, stats, &pairs));
             }
-            self.successors(cur.state, cur.tau, e.label == 0, &mut succ, &mut cache);
+            let here = State {
+                region: cur.state.region,
+                location: flat,
+            };
+            let first = cur.parent == NO_PARENT;
+            match nested {
+                None => self.successors(here, cur.tau, first, &mut succ, &mut cache),
+                Some(f) => {
+                    self.successors(here, cur.tau, first, &mut flat_succ, &mut cache);
+                    succ.clear();
+                    let from = pairs.state(cur.state.location).clone();
+                    for &(next, arrive) in &flat_succ {
+                        let r = next.region;
+                        if let Err(too_many) = f.enter(
+                            &from,
+                            cur.tau,
+                            false,
+                            &|p| self.mission.holds(p, r),
+                            arrive,
+                            &mut obligations,
+                        ) {
+                            stats.product_states = states(&paper, &fronts);
+                            return Err((NoPlan::Obligations(too_many), stats));
+                        }
+                        for o in obligations.drain(..) {
+                            let location = pairs.intern(next.location, o);
+                            succ.push((
+                                State {
+                                    region: r,
+                                    location,
+                                },
+                                arrive,
+                            ));
+                        }
+                    }
+                }
+            }
             for &(next, arrive) in &succ {
-                let (ddc, ddd) = step_cost(self.tahd, cur.state.location, cur.tau, arrive);
+                let (mut ddc, mut ddd) = step_cost(self.tahd, flat, cur.tau, arrive);
+                if let Some(f) = nested {
+                    let (c, d) = f.step_cost(pairs.state(cur.state.location), cur.tau, arrive);
+                    ddc += c;
+                    if d {
+                        ddd = arrive - cur.tau;
+                    }
+                }
                 let cand = Label {
                     state: next,
                     tau: arrive,
@@ -175,7 +266,10 @@ impl Product<'_> {
                             stats.product_states = states(&paper, &fronts);
                             return Err((NoPlan::Budget, stats));
                         }
-                        let late = cand.tau >= t_star_at(next.location) - TIME_EPS;
+                        let t = *t_stars
+                            .entry(next.location.0)
+                            .or_insert_with(|| t_star_of(&pairs, next.location));
+                        let late = cand.tau >= t - TIME_EPS;
                         let k = Kept {
                             tau: cand.tau,
                             dh: cand.dh,
@@ -189,9 +283,13 @@ impl Product<'_> {
                     }
                 }
                 labels.push(cand);
+                let next_flat = match nested {
+                    None => next.location,
+                    Some(_) => pairs.flat(next.location),
+                };
                 let rest = bound
                     .as_mut()
-                    .map_or(0.0, |b| b.at(self, next.region, next.location, arrive));
+                    .map_or(0.0, |b| b.at(self, next.region, next_flat, arrive));
                 heap.push(Entry {
                     prio: cand.dh + rest,
                     tau: cand.tau,
@@ -205,13 +303,29 @@ impl Product<'_> {
         Err((NoPlan::Infeasible, stats))
     }
 
-    fn reconstruct(&self, labels: &[Label], last: u32, h: f64, stats: Stats) -> Plan {
+    /// The plan ending at label `last`; its steps name TAhd locations
+    /// (the obligations states of nested conjuncts are the search's own).
+    fn reconstruct(
+        &self,
+        labels: &[Label],
+        last: u32,
+        h: f64,
+        stats: Stats,
+        pairs: &Locations,
+    ) -> Plan {
         let mut steps = Vec::new();
         let mut i = last;
         while i != NO_PARENT {
             let l = &labels[i as usize];
+            let location = match self.nested {
+                None => l.state.location,
+                Some(_) => pairs.flat(l.state.location),
+            };
             steps.push(PlanStep {
-                state: l.state,
+                state: State {
+                    region: l.state.region,
+                    location,
+                },
                 time: l.tau,
                 dc: l.dc,
                 dd: l.dd,

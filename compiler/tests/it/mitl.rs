@@ -142,28 +142,62 @@ fn trivial_subformulas_are_dropped_and_duplicates_removed() {
     );
 }
 
+/// The nested conjuncts of a soft part (SEMANTICS.md §12), as `--emit mitl`
+/// writes them, beside its flat subformulas.
+fn nested(soft: &str) -> (Vec<String>, Vec<(String, &'static str)>) {
+    let c = check(&mission(soft));
+    assert!(!c.has_errors(), "{soft}: {:#?}", c.diagnostics);
+    let m = c.mission.unwrap();
+    let a = &m.agents[0];
+    (
+        a.soft.nested.iter().map(|n| n.text.clone()).collect(),
+        a.soft
+            .subformulas
+            .iter()
+            .map(|s| (s.text.clone(), s.class.as_str()))
+            .collect(),
+    )
+}
+
 #[test]
-fn formulas_outside_the_fragment_point_at_the_operator() {
-    assert_eq!(rejected("G F a"), (Code::NestedTemporal, "F".into()));
-    assert_eq!(rejected("F (a U b)"), (Code::NestedTemporal, "U".into()));
+fn formulas_outside_the_flat_fragment_are_nested_conjuncts() {
+    let n = |xs: &[&str]| xs.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    assert_eq!(nested("G F a"), (n(&["G F a"]), vec![]));
+    assert_eq!(nested("F (a U b)"), (n(&["F (a U b)"]), vec![]));
+    assert_eq!(nested("F a || F b"), (n(&["F a || F b"]), vec![]));
+    // `->` and `!` are rewritten into the normal form first.
+    assert_eq!(nested("s -> F b"), (n(&["!s || F b"]), vec![]));
+    assert_eq!(nested("!(F a && F b)"), (n(&["G !a || G !b"]), vec![]));
     assert_eq!(
-        rejected("F a || F b"),
-        (Code::TemporalUnderConnective, "||".into())
+        nested("G (a -> F[0, 5] (b && G[0, 1] !c))"),
+        (n(&["G (!a || F[0, 5] (b && G[0, 1] !c))"]), vec![])
     );
+    // Flat conjuncts stay monitors; duplicates go.
     assert_eq!(
-        rejected("s -> F b"),
-        (Code::TemporalUnderConnective, "->".into())
+        nested("F[0, 10] (a && F[0, 3] b) && F c && F[0, 10] (a && F[0, 3] b)"),
+        (
+            n(&["F[0, 10] (a && F[0, 3] b)"]),
+            pairs(&[("F c", "type_i")])
+        )
     );
+}
+
+#[test]
+fn what_the_normal_form_cannot_say_points_at_the_operator() {
     assert_eq!(
         rejected("!(a U b)"),
         (Code::TemporalUnderConnective, "!".into())
     );
     assert_eq!(
-        rejected("!(F a && F b)"),
+        rejected("G !(a U[0, 2] F b)"),
         (Code::TemporalUnderConnective, "!".into())
     );
     assert_eq!(rejected("F[2, 1] a"), (Code::BadInterval, "[2, 1]".into()));
     assert_eq!(rejected("F[inf, inf] a"), (Code::BadInterval, "inf".into()));
+    assert_eq!(
+        rejected("F (a && G[3, 1] b)"),
+        (Code::BadInterval, "[3, 1]".into())
+    );
 }
 
 #[test]

@@ -209,7 +209,7 @@ impl Agent<'_> {
                         NoPlan::Infeasible => {
                             "no plan from here: its hard specification can no longer be met"
                         }
-                        NoPlan::Budget | NoPlan::Cancelled => {
+                        NoPlan::Budget | NoPlan::Cancelled | NoPlan::Obligations(_) => {
                             "no plan from here within the search's label budget"
                         }
                     };

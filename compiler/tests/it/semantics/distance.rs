@@ -75,7 +75,7 @@ enum Ctx {
 }
 
 /// Whether a temporal operator occurs in `f`.
-fn temporal(f: &Phi) -> bool {
+pub fn temporal(f: &Phi) -> bool {
     match f {
         True | P(_) => false,
         Not(g) => temporal(g),

@@ -20,6 +20,7 @@ use proptest::prelude::*;
 
 mod distance;
 mod obligations;
+mod search;
 
 /// A formula, written independently of the compiler's.
 #[derive(Clone, Debug)]
@@ -214,6 +215,16 @@ fn mission(
     hard: &Phi,
     soft: &[Phi],
 ) -> Option<CheckedMission> {
+    checked(&mission_text(labels, edges, hard, soft)).mission
+}
+
+/// The text of [`mission`].
+fn mission_text(
+    labels: &[Vec<&'static str>],
+    edges: &[(usize, usize, f64)],
+    hard: &Phi,
+    soft: &[Phi],
+) -> String {
     let mut text =
         String::from("adjacency explicit;\ndynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n");
     for (i, l) in labels.iter().enumerate() {
@@ -246,7 +257,12 @@ fn mission(
         "agent x {{ dynamics d; start s; hard: {}; soft: {soft}; }}\n",
         hard.text()
     ));
-    check_with(&text, Options { feasibility: false }).mission
+    text
+}
+
+/// [`mission`]'s text checked (without feasibility).
+fn checked(text: &str) -> missionc_compiler::Checked {
+    check_with(text, Options { feasibility: false })
 }
 
 /// Every run of the WTS from the start with at most `max_len` positions.

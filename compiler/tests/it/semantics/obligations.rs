@@ -69,7 +69,8 @@ fn read(f: &Formula, run: &[(Vec<&str>, f64)]) -> Option<Vec<(State, f64, f64)>>
                 f.step_cost(&s, run[i - 1].1, *tau)
             };
             let (dc, dd) = (dc + c, dd + if d { tau - run[i - 1].1 } else { 0.0 });
-            f.enter(&s, i == 0, &holds, *tau, &mut out).ok()?;
+            let before = if i == 0 { *tau } else { run[i - 1].1 };
+            f.enter(&s, before, i == 0, &holds, *tau, &mut out).ok()?;
             for t in out.drain(..) {
                 if !next
                     .iter()

@@ -1,0 +1,109 @@
+//! The planner on nested formulas against the definitions (SEMANTICS.md
+//! §12): on tiny random transition systems, the exact search's plan is the
+//! cheapest run (up to a length) whose hard part §12.2 says holds and whose
+//! soft part's least distance (§12.4, `super::distance`) is least, with the
+//! costs it reports; a plan exists exactly when such a run does.
+
+use super::distance::{distance, temporal};
+use super::obligations::nested;
+use super::Phi::{self, *};
+use super::{checked, labelled, mission_text, runs};
+use missionc_compiler::plan::{Product, Search};
+use missionc_compiler::tahd::Tahd;
+use missionc_compiler::wts::Wts;
+use proptest::prelude::*;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_exact_plan_of_a_nested_specification_is_the_cheapest_run(
+        edges in prop::collection::vec((0usize..4, 0usize..4, prop::sample::select(vec![0.5, 1.0, 1.5])), 3..9),
+        labels in prop::collection::vec((any::<bool>(), any::<bool>()), 4),
+        hard in prop::option::of(nested()),
+        soft in prop::collection::vec(nested(), 1..3),
+        h in prop::sample::select(vec![0.0, 0.3, 1.0]),
+    ) {
+        let labels: Vec<Vec<&'static str>> = labels
+            .iter()
+            .map(|(p, q)| [(*p, "p"), (*q, "q")].iter().filter(|x| x.0).map(|x| x.1).collect())
+            .collect();
+        prop_assume!(labels.iter().any(|l| l.contains(&"p")) && labels.iter().any(|l| l.contains(&"q")));
+        let mut edges: Vec<(usize, usize, f64)> = edges.into_iter().filter(|(a, b, _)| a != b).collect();
+        edges.sort_by_key(|x| (x.0, x.1));
+        edges.dedup_by(|x, y| x.0 == y.0 && x.1 == y.1);
+        prop_assume!(!edges.is_empty());
+        let hard = hard.unwrap_or(True);
+        let c = checked(&mission_text(&labels, &edges, &hard, &soft));
+        // A soft conjunct the start refutes is dropped with a warning
+        // (M0404), as a flat propositional one is: not a planning question.
+        prop_assume!(!c.diagnostics.iter().any(|d| d.code == missionc_diagnostics::Code::SoftFalse));
+        let Some(m) = c.mission else { return Ok(()) };
+        let a = &m.agents[0];
+        let (wts, _) = Wts::build(&m, &m.dynamics[0]);
+        let tahd = Tahd::build(&m, a);
+        let mut product = Product::new(&m, a, &wts, &tahd);
+        product.label_budget = 200_000;
+        let Some(start) = product.initial() else {
+            // The start breaks the hard part: then no run holds it.
+            for run in runs(&m, &wts, 4) {
+                prop_assert!(!hard.holds(&labelled(&run, &labels), 0), "{}: start refused", hard.text());
+            }
+            return Ok(());
+        };
+        // A part is its conjuncts with duplicates removed (§2); a soft
+        // propositional conjunct false at the start is dropped with a
+        // warning, so those are left out here.
+        fn propositional_conjunct(f: &Phi) -> bool {
+            match f {
+                And(fs) => fs.iter().any(propositional_conjunct),
+                f => !temporal(f),
+            }
+        }
+        prop_assume!(!soft.iter().any(|s| propositional_conjunct(&s.nnf(false))));
+        let mut kept: Vec<Phi> = Vec::new();
+        for s in &soft {
+            if !kept.iter().any(|k| k.text() == s.text()) {
+                kept.push(s.clone());
+            }
+        }
+        let soft = kept;
+        let max_len = 6;
+        let mut best: Option<f64> = None;
+        for run in runs(&m, &wts, max_len) {
+            let run = labelled(&run, &labels);
+            if !hard.holds(&run, 0) {
+                continue;
+            }
+            if let Some((dh, _, _)) = distance(&soft, &run, h) {
+                best = Some(best.map_or(dh, |b: f64| b.min(dh)));
+            }
+        }
+        let exact = product.plan(start, h, Search::Exact);
+        let texts = || (hard.text(), soft.iter().map(Phi::text).collect::<Vec<_>>());
+        match (&exact, best) {
+            (Ok(p), Some(b)) => {
+                prop_assert!(p.dh <= b + 1e-9, "{:?}: exact {} worse than a run at {}", texts(), p.dh, b);
+                if p.steps.len() <= max_len {
+                    prop_assert!((p.dh - b).abs() <= 1e-9, "{:?}: exact {} vs cheapest run {}", texts(), p.dh, b);
+                }
+            }
+            (Ok(p), None) => prop_assert!(p.steps.len() > max_len, "{:?}: a plan of {} steps, but no run", texts(), p.steps.len()),
+            (Err(d), Some(b)) => {
+                // Past the label budget is not a wrong answer.
+                prop_assert!(!matches!(d.0, missionc_compiler::plan::NoPlan::Infeasible),
+                    "{:?}: a run at {} is accepted, but no plan", texts(), b);
+            }
+            (Err(_), None) => {}
+        }
+        if let Ok(p) = &exact {
+            let run: Vec<(usize, f64)> = p.steps.iter().map(|s| (s.state.region.0 as usize, s.time)).collect();
+            let run = labelled(&run, &labels);
+            prop_assert!(hard.holds(&run, 0), "{:?}: the plan breaks the hard part", texts());
+            let got = distance(&soft, &run, h);
+            prop_assert!(got.is_some(), "{:?}: the plan's soft part may not end there", texts());
+            let (dh, _, _) = got.unwrap_or_default();
+            prop_assert!((dh - p.dh).abs() < 1e-9, "{:?}: plan reports dh {}, definition {}", texts(), p.dh, dh);
+        }
+    }
+}

@@ -1,0 +1,136 @@
+//! Nested formulas at the command line (SEMANTICS.md §12): `check` and
+//! `plan` take them, the commands that run or prove a mission refuse them
+//! with M0401 naming the conjunct, and limits answer with M0524.
+
+use super::{missionc, stderr, stdout};
+
+fn json_lines(s: &str) -> Vec<serde_json::Value> {
+    s.lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
+#[test]
+fn an_ordered_delivery_is_planned_and_charged_against_its_own_activation() {
+    let a = missionc()
+        .args(["plan", "examples/delivery.mission", "--format", "json"])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let plan = &v["agents"][0];
+    let steps = plan["run"].as_array().unwrap();
+    let at = |name: &str| {
+        steps
+            .iter()
+            .find(|s| s["region"] == name)
+            .and_then(|s| s["time"].as_f64())
+            .unwrap()
+    };
+    let (depot, office) = (at("depot"), at("office"));
+    // Hard: depot within 3, office within 2 of it; no pit.
+    assert!(depot <= 3.0 && office - depot <= 2.0 + 1e-9);
+    assert!(steps.iter().all(|s| s["region"] != "pit"));
+    // Soft F[0,1] (depot && F[0,1] office): the outer deadline is met, the
+    // inner one is due a second after the pick-up.
+    let late = (depot - 1.0).max(0.0) + (office - (depot + 1.0)).max(0.0);
+    assert!((plan["dc"].as_f64().unwrap() - late).abs() < 1e-9, "{v}");
+}
+
+#[test]
+fn commands_that_run_a_mission_refuse_a_nested_conjunct_by_name() {
+    for args in [
+        vec!["simulate", "examples/response.mission"],
+        vec!["verify", "examples/response.mission"],
+        vec![
+            "learn",
+            "examples/response.mission",
+            "--agent",
+            "keeper",
+            "--followed",
+            "dock,hall",
+        ],
+        vec!["compile", "examples/response.mission", "--emit", "tahd"],
+        vec!["compile", "examples/response.mission", "--emit", "product"],
+    ] {
+        let mut full = vec!["--message-format", "json"];
+        full.extend(&args);
+        let a = missionc().args(&full).assert().code(1);
+        let diags = json_lines(&stderr(&a));
+        let refused: Vec<&serde_json::Value> =
+            diags.iter().filter(|d| d["code"] == "M0401").collect();
+        assert_eq!(refused.len(), 2, "{args:?}: {}", stderr(&a));
+        assert!(
+            refused[0]["message"]
+                .as_str()
+                .unwrap()
+                .contains("G (!hall || F[0, 2] charger)"),
+            "{args:?}"
+        );
+    }
+    // `check`, `plan` and `--emit mitl` take it.
+    missionc()
+        .args(["check", "examples/response.mission"])
+        .assert()
+        .success();
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/response.mission",
+            "--emit",
+            "mitl",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let nested = v["agents"][0]["nested"].as_array().unwrap();
+    assert_eq!(nested.len(), 2);
+    assert_eq!(nested[1]["part"], "soft");
+    assert_eq!(nested[1]["class"], "nested");
+}
+
+fn mission(spec: &str) -> String {
+    format!(
+        "region s = box [0, 0] .. [1, 1];\n\
+         region a = box [1, 0] .. [2, 1] label p;\n\
+         region b = box [2, 0] .. [3, 1] label q;\n\
+         region c = box [3, 0] .. [4, 1];\n\
+         adjacency auto;\n\
+         dynamics d {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 20; gain = 4; }}\n\
+         agent x {{ dynamics d; start s; {spec} }}\n"
+    )
+}
+
+fn plan_codes(spec: &str) -> Vec<String> {
+    let a = missionc()
+        .args(["--message-format", "json", "plan", "-"])
+        .write_stdin(mission(spec))
+        .assert()
+        .code(1);
+    json_lines(&stderr(&a))
+        .iter()
+        .filter_map(|d| d["code"].as_str().map(String::from))
+        .collect()
+}
+
+#[test]
+fn a_nested_part_no_finite_run_meets_is_decided_not_searched_out() {
+    // Every entry opens an obligation the last entry cannot discharge;
+    // the clocks forgotten where no later step tells them apart keep the
+    // states finite, so the search ends with the reason.
+    let codes = plan_codes(
+        "soft: G (F (p && F q) || F (q && F p) || F (c && F s) || F (s && F c) || F (p && G[0, 3] !q));",
+    );
+    assert!(codes.contains(&"M0522".to_string()), "{codes:?}");
+    // A patrol between two places: no finite plan (lassos are not planned).
+    let codes = plan_codes("hard: G F[0, 5] p && G F[0, 5] q;");
+    assert!(codes.contains(&"M0520".to_string()), "{codes:?}");
+}
+
+#[test]
+fn too_many_clocks_of_one_subformula_is_a_named_limit() {
+    // F[1, 20] p under a G: one instance per entry inside 20 s, kept apart.
+    let codes = plan_codes("hard: F[0, 30] c && G (s || F[1, 20] p);");
+    assert!(codes.contains(&"M0524".to_string()), "{codes:?}");
+}
