@@ -10,31 +10,13 @@ use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::Wts;
 use std::time::Instant;
 
+#[path = "common/grid.rs"]
+mod grid;
+use grid::{cell, explicit_grid};
+
 fn mission(side: usize, hard: &str, soft: &str) -> String {
     let mut s = String::with_capacity(side * side * 64);
-    s.push_str("adjacency explicit;\n");
-    s.push_str(&format!(
-        "grid g = box [0, 0] .. [{side}, {side}] divide [{side}, {side}];\n"
-    ));
-    let cell = |i: usize, j: usize| format!("g_{}_{}", i + 1, j + 1);
-    for i in 0..side {
-        for j in 0..side {
-            if i + 1 < side {
-                s.push_str(&format!(
-                    "transition {} <-> {} : 0.01;\n",
-                    cell(i, j),
-                    cell(i + 1, j)
-                ));
-            }
-            if j + 1 < side {
-                s.push_str(&format!(
-                    "transition {} <-> {} : 0.01;\n",
-                    cell(i, j),
-                    cell(i, j + 1)
-                ));
-            }
-        }
-    }
+    explicit_grid(&mut s, side, 0.01);
     let mid = side / 2;
     let red: Vec<String> = (0..side - side / 10).map(|j| cell(mid, j)).collect();
     s.push_str(&format!("label red = {};\n", red.join(", ")));

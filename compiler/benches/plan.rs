@@ -12,31 +12,13 @@ use std::time::Instant;
 
 const SIDE: usize = 200;
 
+#[path = "common/grid.rs"]
+mod grid;
+use grid::{cell, explicit_grid};
+
 fn mission() -> String {
     let mut s = String::with_capacity(8 << 20);
-    s.push_str("adjacency explicit;\n");
-    s.push_str(&format!(
-        "grid g = box [0, 0] .. [{SIDE}, {SIDE}] divide [{SIDE}, {SIDE}];\n"
-    ));
-    let cell = |i: usize, j: usize| format!("g_{}_{}", i + 1, j + 1);
-    for i in 0..SIDE {
-        for j in 0..SIDE {
-            if i + 1 < SIDE {
-                s.push_str(&format!(
-                    "transition {} <-> {} : 0.01;\n",
-                    cell(i, j),
-                    cell(i + 1, j)
-                ));
-            }
-            if j + 1 < SIDE {
-                s.push_str(&format!(
-                    "transition {} <-> {} : 0.01;\n",
-                    cell(i, j),
-                    cell(i, j + 1)
-                ));
-            }
-        }
-    }
+    explicit_grid(&mut s, SIDE, 0.01);
     // A red wall at i = 100 with a gap near the top; a yellow block near the gap.
     let red: Vec<String> = (0..SIDE - 20).map(|j| cell(100, j)).collect();
     s.push_str(&format!("label red = {};\n", red.join(", ")));

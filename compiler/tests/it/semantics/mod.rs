@@ -314,27 +314,82 @@ fn flat() -> impl Strategy<Value = Phi> {
     ]
 }
 
+/// Each region's labels (`p`, `q`) and durations: 4 regions, both
+/// propositions declared (each by a region that carries it), at least one
+/// transition, no self-loop, one transition per ordered pair.
+#[allow(clippy::type_complexity)]
+fn system() -> impl Strategy<Value = (Vec<Vec<&'static str>>, Vec<(usize, usize, f64)>)> {
+    (
+        prop::collection::vec((any::<bool>(), any::<bool>()), 4),
+        prop::collection::vec(
+            (
+                0usize..4,
+                0usize..4,
+                prop::sample::select(vec![0.5, 1.0, 1.5]),
+            ),
+            3..9,
+        ),
+    )
+        .prop_map(|(labels, edges)| {
+            let labels: Vec<Vec<&'static str>> = labels
+                .iter()
+                .map(|(p, q)| {
+                    [(*p, "p"), (*q, "q")]
+                        .iter()
+                        .filter(|x| x.0)
+                        .map(|x| x.1)
+                        .collect()
+                })
+                .collect();
+            let mut edges: Vec<(usize, usize, f64)> =
+                edges.into_iter().filter(|(a, b, _)| a != b).collect();
+            edges.sort_by_key(|x| (x.0, x.1));
+            edges.dedup_by(|x, y| x.0 == y.0 && x.1 == y.1);
+            (labels, edges)
+        })
+        .prop_filter("p and q declared, a transition", |(labels, edges)| {
+            labels.iter().any(|l| l.contains(&"p"))
+                && labels.iter().any(|l| l.contains(&"q"))
+                && !edges.is_empty()
+        })
+}
+
+/// A timed run of 1 to 6 entries with random labels over `p`, `q` and
+/// steps drawn from `steps`.
+fn timed_run(steps: Vec<f64>) -> impl Strategy<Value = Vec<(Vec<&'static str>, f64)>> {
+    prop::collection::vec(
+        (any::<bool>(), any::<bool>(), prop::sample::select(steps)),
+        1..7,
+    )
+    .prop_map(|v| {
+        let mut t = 0.0;
+        v.into_iter()
+            .enumerate()
+            .map(|(i, (p, q, d))| {
+                if i > 0 {
+                    t += d;
+                }
+                let l = [(p, "p"), (q, "q")]
+                    .iter()
+                    .filter(|x| x.0)
+                    .map(|x| x.1)
+                    .collect();
+                (l, t)
+            })
+            .collect()
+    })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
     #[test]
     fn the_exact_plan_is_the_cheapest_run_eq_1_accepts(
-        edges in prop::collection::vec((0usize..4, 0usize..4, prop::sample::select(vec![0.5, 1.0, 1.5])), 3..9),
-        labels in prop::collection::vec((any::<bool>(), any::<bool>()), 4),
+        (labels, edges) in system(),
         hard in prop::option::of(flat()),
         soft in prop::collection::vec(flat(), 1..4),
         h in prop::sample::select(vec![0.0, 0.3, 1.0]),
     ) {
-        let labels: Vec<Vec<&'static str>> = labels
-            .iter()
-            .map(|(p, q)| [(*p, "p"), (*q, "q")].iter().filter(|x| x.0).map(|x| x.1).collect())
-            .collect();
-        // p and q are declared by the regions that carry them.
-        prop_assume!(labels.iter().any(|l| l.contains(&"p")) && labels.iter().any(|l| l.contains(&"q")));
-        let mut edges: Vec<(usize, usize, f64)> = edges.into_iter().filter(|(a, b, _)| a != b).collect();
-        edges.sort_by_key(|x| (x.0, x.1));
-        edges.dedup_by(|x, y| x.0 == y.0 && x.1 == y.1);
-        prop_assume!(!edges.is_empty());
         let hard = hard.unwrap_or(True);
         // A mission the checker refuses (a hard part false at the start,
         // a soft one that can never be met) is not a planning question.

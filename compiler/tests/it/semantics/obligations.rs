@@ -148,31 +148,7 @@ pub fn touches_a_bound(f: &Phi, run: &[(Vec<&str>, f64)]) -> bool {
 }
 
 fn run() -> impl Strategy<Value = Vec<(Vec<&'static str>, f64)>> {
-    prop::collection::vec(
-        (
-            any::<bool>(),
-            any::<bool>(),
-            prop::sample::select(vec![0.5, 0.75, 1.0, 1.5]),
-        ),
-        1..7,
-    )
-    .prop_map(|v| {
-        let mut t = 0.0;
-        v.into_iter()
-            .enumerate()
-            .map(|(i, (p, q, d))| {
-                if i > 0 {
-                    t += d;
-                }
-                let l = [(p, "p"), (q, "q")]
-                    .iter()
-                    .filter(|x| x.0)
-                    .map(|x| x.1)
-                    .collect();
-                (l, t)
-            })
-            .collect()
-    })
+    super::timed_run(vec![0.5, 0.75, 1.0, 1.5])
 }
 
 proptest! {

@@ -7,7 +7,7 @@
 use super::distance::{distance, temporal};
 use super::obligations::nested;
 use super::Phi::{self, *};
-use super::{checked, labelled, mission_text, runs};
+use super::{checked, labelled, mission_text, runs, system};
 use missionc_compiler::plan::{Product, Search};
 use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::Wts;
@@ -18,21 +18,11 @@ proptest! {
 
     #[test]
     fn the_exact_plan_of_a_nested_specification_is_the_cheapest_run(
-        edges in prop::collection::vec((0usize..4, 0usize..4, prop::sample::select(vec![0.5, 1.0, 1.5])), 3..9),
-        labels in prop::collection::vec((any::<bool>(), any::<bool>()), 4),
+        (labels, edges) in system(),
         hard in prop::option::of(nested()),
         soft in prop::collection::vec(nested(), 1..3),
         h in prop::sample::select(vec![0.0, 0.3, 1.0]),
     ) {
-        let labels: Vec<Vec<&'static str>> = labels
-            .iter()
-            .map(|(p, q)| [(*p, "p"), (*q, "q")].iter().filter(|x| x.0).map(|x| x.1).collect())
-            .collect();
-        prop_assume!(labels.iter().any(|l| l.contains(&"p")) && labels.iter().any(|l| l.contains(&"q")));
-        let mut edges: Vec<(usize, usize, f64)> = edges.into_iter().filter(|(a, b, _)| a != b).collect();
-        edges.sort_by_key(|x| (x.0, x.1));
-        edges.dedup_by(|x, y| x.0 == y.0 && x.1 == y.1);
-        prop_assume!(!edges.is_empty());
         let hard = hard.unwrap_or(True);
         let c = checked(&mission_text(&labels, &edges, &hard, &soft));
         // A soft conjunct the start refutes is dropped with a warning
