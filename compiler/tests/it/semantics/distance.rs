@@ -88,6 +88,14 @@ fn id(f: &Phi) -> usize {
     f as *const Phi as usize
 }
 
+/// Most alternatives one product may list: past it the enumeration is
+/// abandoned ([`distance_within`] says so) rather than exhaust memory.
+const MAX_ALTERNATIVES: usize = 20_000;
+
+thread_local! {
+    static TOO_MANY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// Every product of one alternative from each list.
 fn product(lists: Vec<Vec<Charges>>) -> Vec<Charges> {
     let mut out = vec![Charges::default()];
@@ -97,6 +105,10 @@ fn product(lists: Vec<Vec<Charges>>) -> Vec<Charges> {
             for b in &l {
                 next.push(a.join(b));
             }
+        }
+        if next.len() > MAX_ALTERNATIVES {
+            TOO_MANY.with(|t| t.set(true));
+            return Vec::new();
         }
         out = next;
         if out.is_empty() {
@@ -189,6 +201,19 @@ fn activate(f: &Phi, run: &Run, i: usize, ctx: Ctx) -> Vec<Charges> {
                     .collect(),
             )
         }
+    }
+}
+
+/// [`distance`], or `Err(())` when a product of alternatives would pass
+/// [`MAX_ALTERNATIVES`] (the case is too large for brute force).
+#[allow(clippy::result_unit_err)]
+pub fn distance_within(soft: &[Phi], run: &Run, h: f64) -> Result<Option<(f64, f64, f64)>, ()> {
+    TOO_MANY.with(|t| t.set(false));
+    let d = distance(soft, run, h);
+    if TOO_MANY.with(|t| t.get()) {
+        Err(())
+    } else {
+        Ok(d)
     }
 }
 
@@ -357,7 +382,7 @@ mod tests {
             f in super::super::obligations::nested(),
             run in run(),
         ) {
-            let d = distance(std::slice::from_ref(&f), &run, 0.5);
+            let Ok(d) = distance_within(std::slice::from_ref(&f), &run, 0.5) else { return Ok(()) };
             let holds = f.holds(&run, 0);
             let at_end = super::super::obligations::touches_a_bound(&f, &run);
             if holds {

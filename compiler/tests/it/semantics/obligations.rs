@@ -4,7 +4,7 @@
 //! holds, and a soft one's least `dh` over the automaton's choices is the
 //! definition's (`super::distance`), for several `h`.
 
-use super::distance::distance;
+use super::distance::distance_within;
 use super::Phi::{self, *};
 use missionc_compiler::ids::{LabelId, Prop};
 use missionc_compiler::mitl::{Beta, Part};
@@ -181,7 +181,8 @@ proptest! {
             .filter(|(s, _, _)| f.accepting(s))
             .map(|(_, dc, dd)| h * dc + (1.0 - h) * dd)
             .min_by(f64::total_cmp);
-        let want = distance(&fs, &run, h).map(|x| x.0);
+        let Ok(want) = distance_within(&fs, &run, h) else { return Ok(()) };
+        let want = want.map(|x| x.0);
         match (got, want) {
             (Some(g), Some(w)) => prop_assert!((g - w).abs() < 1e-9,
                 "{:?} on {:?}: automaton {} vs definition {}", fs.iter().map(Phi::text).collect::<Vec<_>>(), run, g, w),

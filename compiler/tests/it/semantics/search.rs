@@ -4,7 +4,7 @@
 //! soft part's least distance (§12.4, `super::distance`) is least, with the
 //! costs it reports; a plan exists exactly when such a run does.
 
-use super::distance::{distance, temporal};
+use super::distance::{distance, distance_within, temporal};
 use super::obligations::nested;
 use super::Phi::{self, *};
 use super::{checked, labelled, mission_text, runs, system};
@@ -14,7 +14,7 @@ use missionc_compiler::wts::Wts;
 use proptest::prelude::*;
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 300, max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
 
     #[test]
     fn the_exact_plan_of_a_nested_specification_is_the_cheapest_run(
@@ -51,11 +51,21 @@ proptest! {
             }
         }
         prop_assume!(!soft.iter().any(|s| propositional_conjunct(&s.nnf(false))));
+        // The part's conjuncts, `&&` split at the top of each formula and
+        // duplicates removed, as the checker splits them (§2).
+        fn conjuncts(f: Phi, out: &mut Vec<Phi>) {
+            match f {
+                And(fs) => fs.into_iter().for_each(|g| conjuncts(g, out)),
+                f => {
+                    if !out.iter().any(|k| k.text() == f.text()) {
+                        out.push(f);
+                    }
+                }
+            }
+        }
         let mut kept: Vec<Phi> = Vec::new();
         for s in &soft {
-            if !kept.iter().any(|k| k.text() == s.text()) {
-                kept.push(s.clone());
-            }
+            conjuncts(s.nnf(false), &mut kept);
         }
         let soft = kept;
         let max_len = 6;
@@ -65,7 +75,11 @@ proptest! {
             if !hard.holds(&run, 0) {
                 continue;
             }
-            if let Some((dh, _, _)) = distance(&soft, &run, h) {
+            let Ok(d) = distance_within(&soft, &run, h) else {
+                // Too large for brute force: not a case this test decides.
+                return Ok(());
+            };
+            if let Some((dh, _, _)) = d {
                 best = Some(best.map_or(dh, |b: f64| b.min(dh)));
             }
         }
