@@ -2,9 +2,10 @@
 //! §12): on tiny random transition systems, the exact search's plan is the
 //! cheapest run (up to a length) whose hard part §12.2 says holds and whose
 //! soft part's least distance (§12.4, `super::distance`) is least, with the
-//! costs it reports; a plan exists exactly when such a run does.
+//! costs it reports; a plan exists exactly when such a run does. The
+//! paper's search returns plans only, never below the exact optimum.
 
-use super::distance::{distance, distance_within, temporal};
+use super::distance::{distance_within, temporal};
 use super::obligations::nested;
 use super::Phi::{self, *};
 use super::{checked, labelled, mission_text, runs, system};
@@ -104,10 +105,26 @@ proptest! {
             let run: Vec<(usize, f64)> = p.steps.iter().map(|s| (s.state.region.0 as usize, s.time)).collect();
             let run = labelled(&run, &labels);
             prop_assert!(hard.holds(&run, 0), "{:?}: the plan breaks the hard part", texts());
-            let got = distance(&soft, &run, h);
+            // A plan longer than the runs enumerated may be too long for
+            // brute force.
+            let Ok(got) = distance_within(&soft, &run, h) else { return Ok(()) };
             prop_assert!(got.is_some(), "{:?}: the plan's soft part may not end there", texts());
             let (dh, _, _) = got.unwrap_or_default();
             prop_assert!((dh - p.dh).abs() < 1e-9, "{:?}: plan reports dh {}, definition {}", texts(), p.dh, dh);
+        }
+        // The paper's search (one label per state) may miss a plan or the
+        // optimum, but what it returns is a plan, at no less than the exact
+        // search's cost and no less than its own run's least distance.
+        if let Ok(q) = product.plan(start, h, Search::Paper) {
+            let run: Vec<(usize, f64)> = q.steps.iter().map(|s| (s.state.region.0 as usize, s.time)).collect();
+            let run = labelled(&run, &labels);
+            prop_assert!(hard.holds(&run, 0), "{:?}: the paper plan breaks the hard part", texts());
+            let Ok(got) = distance_within(&soft, &run, h) else { return Ok(()) };
+            prop_assert!(got.is_some_and(|(d, _, _)| d <= q.dh + 1e-9),
+                "{:?}: the paper plan reports dh {}, its run's least is {:?}", texts(), q.dh, got);
+            if let Ok(p) = &exact {
+                prop_assert!(q.dh >= p.dh - 1e-9, "{:?}: paper {} below exact {}", texts(), q.dh, p.dh);
+            }
         }
     }
 }
