@@ -316,6 +316,95 @@ fn clocks_text(m: &crate::tahd::Monitor) -> String {
     }
 }
 
+/// The nodes of an agent's nested conjuncts (SEMANTICS.md §12.3) reachable
+/// from its roots, depth first: `(node, depth)`.
+fn obligation_nodes(f: &crate::obligations::Formula) -> Vec<(u32, usize)> {
+    use crate::obligations::Node;
+    fn walk(f: &crate::obligations::Formula, n: u32, d: usize, out: &mut Vec<(u32, usize)>) {
+        out.push((n, d));
+        match &f.nodes()[n as usize] {
+            Node::And(cs) | Node::Or(cs) => cs.iter().for_each(|&c| walk(f, c, d + 1, out)),
+            &Node::F(_, _, c) | &Node::G(_, _, c) => walk(f, c, d + 1, out),
+            &Node::U(_, _, l, r) => {
+                walk(f, l, d + 1, out);
+                walk(f, r, d + 1, out);
+            }
+            Node::Beta(_) => {}
+        }
+    }
+    let mut out = Vec::new();
+    for &r in f.roots() {
+        walk(f, r, 0, &mut out);
+    }
+    out
+}
+
+/// `--emit tahd` text of an agent's nested conjuncts: not locations of the
+/// TAhd but the obligations the searches read them as (§12.3), a node a
+/// line with its clock, how its instances merge and a proposition's role.
+pub fn obligations_text(m: &CheckedMission, a: &crate::model::Agent) -> String {
+    let mut out = String::new();
+    let Some(f) = crate::obligations::Formula::of_agent(a) else {
+        return out;
+    };
+    let name = |p| m.prop_name(p).into_owned();
+    let _ = writeln!(
+        out,
+        "obligations {} (nested conjuncts, SEMANTICS.md §12.3; searched by `plan`, not in the TAhd)",
+        a.name
+    );
+    for (n, depth) in obligation_nodes(&f) {
+        let r = f.reading(n);
+        let what = [
+            r.clock,
+            r.merge,
+            r.role.map(|x| match x {
+                "witness" => "must hold",
+                "window" => "a failure charges dc",
+                "side" => "taken where it holds",
+                _ => "a failure charges dd",
+            }),
+        ]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join("; ");
+        let line = format!(
+            "  {}[o{n}] {} {:<w$} {what}",
+            "  ".repeat(depth),
+            r.part.as_str(),
+            f.node_text(n, &name),
+            w = 36usize.saturating_sub(2 * depth)
+        );
+        let _ = writeln!(out, "{}", line.trim_end());
+    }
+    out
+}
+
+/// `--emit tahd` JSON of an agent's nested conjuncts (`null` without).
+pub fn obligations_json(m: &CheckedMission, a: &crate::model::Agent) -> Json {
+    let Some(f) = crate::obligations::Formula::of_agent(a) else {
+        return Json::Null;
+    };
+    let name = |p| m.prop_name(p).into_owned();
+    let nodes: Vec<Json> = obligation_nodes(&f)
+        .into_iter()
+        .map(|(n, depth)| {
+            let r = f.reading(n);
+            json!({
+                "id": format!("o{n}"),
+                "depth": depth,
+                "text": f.node_text(n, &name),
+                "part": r.part.as_str(),
+                "clock": r.clock,
+                "merge": r.merge,
+                "role": r.role,
+            })
+        })
+        .collect();
+    json!({"roots": f.roots().iter().map(|r| format!("o{r}")).collect::<Vec<_>>(), "nodes": nodes})
+}
+
 /// `--emit tahd` text: subformulas with their clocks, locations with their
 /// evaluation, flags and derivatives, then edges.
 pub fn tahd_text(t: &Tahd, edges: &[Edge]) -> String {

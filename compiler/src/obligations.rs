@@ -665,3 +665,82 @@ pub fn refuted_at_start(c: &crate::mitl::Nested, holds: &dyn Fn(Prop) -> bool) -
         Err(_) => false,
     }
 }
+
+/// How the automaton reads one node (for `compile --emit tahd`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeReading {
+    /// Hard or soft.
+    pub part: Part,
+    /// A temporal node's clock: `"activation time"` (activated once per
+    /// activation of its root) or `"clock"` (activated again and again);
+    /// `None` for `&&`, `||` and propositions.
+    pub clock: Option<&'static str>,
+    /// How a temporal node's instances merge (§12.3).
+    pub merge: Option<&'static str>,
+    /// A proposition's role: `"witness"` (must hold), `"window"` (a failure
+    /// charges `dc`), `"invariant"` (a failure charges `dd`), `"side"` (a
+    /// side of `||` taken where it holds).
+    pub role: Option<&'static str>,
+}
+
+impl Formula {
+    /// The roots (one per nested conjunct, in order).
+    pub fn roots(&self) -> &[NodeId] {
+        &self.roots
+    }
+
+    /// How node `n` is read.
+    pub fn reading(&self, n: NodeId) -> NodeReading {
+        let info = &self.info[n as usize];
+        let temporal = !matches!(
+            self.nodes[n as usize],
+            Node::Beta(_) | Node::And(_) | Node::Or(_)
+        );
+        let merge = match self.nodes[n as usize] {
+            Node::F(a, ..) | Node::U(a, ..) if a <= 0.0 => Some("one instance: the oldest"),
+            Node::G(a, b, _) if a <= 0.0 && b.is_infinite() => Some("one instance"),
+            Node::G(a, ..) if a <= 0.0 => Some("one instance: the newest window"),
+            Node::F(..) | Node::U(..) | Node::G(..) => Some("instances apart"),
+            _ => None,
+        };
+        // A propositional side of a `||` with a temporal side is only a
+        // way to settle it; a hard proposition is never charged.
+        let side = self.nodes.iter().enumerate().any(|(o, node)| {
+            matches!(node, Node::Or(cs) if cs.contains(&n)) && !self.info[o].simple
+        });
+        let role = (!temporal && info.simple).then_some(match info.ctx {
+            _ if side => "side",
+            Ctx::Witness => "witness",
+            _ if info.part == Part::Hard => "witness",
+            Ctx::Window(_) => "window",
+            Ctx::Invariant => "invariant",
+        });
+        NodeReading {
+            part: info.part,
+            clock: temporal.then_some(if info.repeated {
+                "clock"
+            } else {
+                "activation time"
+            }),
+            merge,
+            role,
+        }
+    }
+
+    /// The text of node `n` (propositions named by `name`).
+    pub fn node_text(&self, n: NodeId, name: &dyn Fn(Prop) -> String) -> String {
+        self.tree(n).text(name)
+    }
+
+    fn tree(&self, n: NodeId) -> crate::mitl::Tree {
+        use crate::mitl::Tree;
+        match &self.nodes[n as usize] {
+            Node::Beta(b) => Tree::Beta(b.clone()),
+            Node::And(cs) => Tree::And(cs.iter().map(|&c| self.tree(c)).collect()),
+            Node::Or(cs) => Tree::Or(cs.iter().map(|&c| self.tree(c)).collect()),
+            &Node::F(a, b, c) => Tree::F(a, b, Box::new(self.tree(c))),
+            &Node::G(a, b, c) => Tree::G(a, b, Box::new(self.tree(c))),
+            &Node::U(a, b, l, r) => Tree::U(a, b, Box::new(self.tree(l)), Box::new(self.tree(r))),
+        }
+    }
+}

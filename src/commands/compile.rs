@@ -98,8 +98,20 @@ pub(crate) fn compile(
             return Err(no_agent(cx, &mission, a));
         }
     }
-    if matches!(emit_kind, Emit::Tahd | Emit::Product) {
-        crate::shared::refuse_nested(cx, &src, &mission, "compile --emit tahd|product", agent)?;
+    // The TAhd's text and JSON list nested conjuncts as obligations; DOT,
+    // UPPAAL and the product have no form for them yet.
+    match (emit_kind, format) {
+        (Emit::Tahd, Format::Dot | Format::Uppaal) => crate::shared::refuse_nested(
+            cx,
+            &src,
+            &mission,
+            "compile --emit tahd --format dot|uppaal",
+            agent,
+        )?,
+        (Emit::Product, _) => {
+            crate::shared::refuse_nested(cx, &src, &mission, "compile --emit product", agent)?
+        }
+        _ => {}
     }
     let text = match (emit_kind, format) {
         (Emit::Mitl, Format::Text) => emit::mitl_text(&mission, agent),
@@ -257,10 +269,21 @@ pub(crate) fn tahd_output(
             print_diagnostics(cx, src, &[d]);
             return Err(Stop(EXIT_INPUT));
         };
+        // Nested conjuncts are obligations, not locations (SEMANTICS.md
+        // §12.3): listed after the TAhd in text and JSON.
         match format {
-            Format::Text => texts.push(emit::tahd_text(&t, &edges)),
+            Format::Text => {
+                texts.push(emit::tahd_text(&t, &edges) + &emit::obligations_text(mission, a))
+            }
             Format::Dot => texts.push(emit::tahd_dot(&t, &edges)),
-            Format::Json => jsons.push(emit::tahd_json(&t, &edges)),
+            Format::Json => {
+                let mut j = emit::tahd_json(&t, &edges);
+                let o = emit::obligations_json(mission, a);
+                if !o.is_null() {
+                    j["obligations"] = o;
+                }
+                jsons.push(j)
+            }
             Format::Uppaal => automata.push((t, edges)),
         }
     }

@@ -1,6 +1,7 @@
 //! Nested formulas at the command line (SEMANTICS.md §12): `check` and
-//! `plan` take them, the commands that run or prove a mission refuse them
-//! with M0401 naming the conjunct, and limits answer with M0524.
+//! `plan` take them, `--emit tahd` lists their obligations, the commands
+//! that run or prove a mission refuse them with M0401 naming the conjunct,
+//! and limits answer with M0524.
 
 use super::{missionc, stderr, stdout};
 
@@ -49,7 +50,22 @@ fn commands_that_run_a_mission_refuse_a_nested_conjunct_by_name() {
             "--followed",
             "dock,hall",
         ],
-        vec!["compile", "examples/response.mission", "--emit", "tahd"],
+        vec![
+            "compile",
+            "examples/response.mission",
+            "--emit",
+            "tahd",
+            "--format",
+            "dot",
+        ],
+        vec![
+            "compile",
+            "examples/response.mission",
+            "--emit",
+            "tahd",
+            "--format",
+            "uppaal",
+        ],
         vec!["compile", "examples/response.mission", "--emit", "product"],
     ] {
         let mut full = vec!["--message-format", "json"];
@@ -67,6 +83,30 @@ fn commands_that_run_a_mission_refuse_a_nested_conjunct_by_name() {
             "{args:?}"
         );
     }
+    // The TAhd's text lists the nested conjuncts' obligations after it:
+    // each node with its clock and how a proposition counts.
+    let a = missionc()
+        .args(["compile", "examples/response.mission", "--emit", "tahd"])
+        .assert()
+        .success();
+    let text = stdout(&a);
+    let obligations = text.split("obligations keeper").nth(1).unwrap_or_default();
+    assert!(
+        obligations.contains("hard G (!hall || F[0, 2] charger)"),
+        "{text}"
+    );
+    let line = |needle: &str| {
+        obligations
+            .lines()
+            .find(|l| l.contains(needle) && !l.contains("||"))
+            .unwrap_or_default()
+            .to_string()
+    };
+    // Under the G the F is activated again and again: a clock, the oldest
+    // instance kept; `!hall` only settles the `||`; `charger` must hold.
+    assert!(line("hard F[0, 2] charger").contains("clock; one instance: the oldest"));
+    assert!(line("hard !hall").contains("taken where it holds"));
+    assert!(line("soft charger").contains("must hold"));
     // `check`, `plan` and `--emit mitl` take it.
     missionc()
         .args(["check", "examples/response.mission"])
