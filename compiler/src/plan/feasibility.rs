@@ -335,7 +335,11 @@ fn hard_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> Op
                 format!("{what} by agent `{}`", agent.name),
             )
             .label("no run of the transition system satisfies it")
-            .help("make it soft, relax its interval, or add transitions"),
+            .help(if agent.hard.nested.is_empty() {
+                "make it soft, relax its interval, or add transitions"
+            } else {
+                "make it soft, relax its interval, or add transitions; a run ends at its last entry, so a patrol between places (`G F a && G F b`) has no finite run, and missionc does not plan infinite ones yet (SEMANTICS.md §12.2)"
+            }),
         );
     }
     None

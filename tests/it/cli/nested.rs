@@ -142,13 +142,17 @@ fn mission(spec: &str) -> String {
     )
 }
 
-fn plan_codes(spec: &str) -> Vec<String> {
+fn plan_diagnostics(spec: &str) -> Vec<serde_json::Value> {
     let a = missionc()
         .args(["--message-format", "json", "plan", "-"])
         .write_stdin(mission(spec))
         .assert()
         .code(1);
     json_lines(&stderr(&a))
+}
+
+fn plan_codes(spec: &str) -> Vec<String> {
+    plan_diagnostics(spec)
         .iter()
         .filter_map(|d| d["code"].as_str().map(String::from))
         .collect()
@@ -164,8 +168,12 @@ fn a_nested_part_no_finite_run_meets_is_decided_not_searched_out() {
     );
     assert!(codes.contains(&"M0522".to_string()), "{codes:?}");
     // A patrol between two places: no finite plan (lassos are not planned).
-    let codes = plan_codes("hard: G F[0, 5] p && G F[0, 5] q;");
-    assert!(codes.contains(&"M0520".to_string()), "{codes:?}");
+    let diags = plan_diagnostics("hard: G F[0, 5] p && G F[0, 5] q;");
+    let d = diags.iter().find(|d| d["code"] == "M0520");
+    assert!(
+        d.is_some_and(|d| d["help"].as_str().is_some_and(|h| h.contains("patrol"))),
+        "{diags:?}"
+    );
 }
 
 #[test]
