@@ -130,13 +130,15 @@ pub enum Overflow {
     Choices,
 }
 
-/// One choice being followed through an entry.
+/// One choice being followed through an entry; a fork is a clone.
+#[derive(Clone)]
 struct Branch {
     next: State,
     work: Vec<Work>,
     /// Temporal nodes with an instance from before or activated at this
-    /// entry, and nodes activated at this entry.
+    /// entry.
     seen: Vec<NodeId>,
+    /// Nodes activated at this entry.
     activated: Vec<NodeId>,
 }
 
@@ -441,12 +443,7 @@ impl Formula {
                     return Some(Vec::new());
                 }
                 // Fork: this entry is the witness, or not.
-                let mut other = Branch {
-                    next: br.next.clone(),
-                    work: br.work.clone(),
-                    seen: br.seen.clone(),
-                    activated: br.activated.clone(),
-                };
+                let mut other = br.clone();
                 wait(&mut other);
                 br.work.push(Work::Activate(body));
                 Some(vec![other])
@@ -518,12 +515,7 @@ impl Formula {
                 let forks = cs[1..]
                     .iter()
                     .map(|&c| {
-                        let mut o = Branch {
-                            next: br.next.clone(),
-                            work: br.work.clone(),
-                            seen: br.seen.clone(),
-                            activated: br.activated.clone(),
-                        };
+                        let mut o = br.clone();
                         o.work.push(Work::Activate(c));
                         o
                     })

@@ -307,7 +307,7 @@ impl<'a> Product<'a> {
 
     /// The obligations states of entering the start region `r` at `tau`
     /// (one per choice; `Some(vec![default])` without nested conjuncts,
-    /// `None` past [`crate::obligations::MAX_NESTED_INSTANCES`]).
+    /// `None` past one of the obligations' limits).
     pub(crate) fn nested_starts(
         &self,
         r: RegionId,

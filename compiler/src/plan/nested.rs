@@ -36,8 +36,12 @@ impl Locations {
         LocationId(id)
     }
 
-    /// The TAhd location of a pair.
+    /// The TAhd location of a pair; without nested conjuncts nothing is
+    /// interned and a location is the TAhd's own.
     pub(super) fn flat(&self, l: LocationId) -> LocationId {
+        if self.pairs.is_empty() {
+            return l;
+        }
         self.pairs[l.0 as usize].0
     }
 

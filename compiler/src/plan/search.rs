@@ -171,10 +171,7 @@ impl Product<'_> {
                 stats.product_states = states(&paper, &fronts);
                 return Err((NoPlan::Cancelled, stats));
             }
-            let flat = match nested {
-                None => cur.state.location,
-                Some(_) => pairs.flat(cur.state.location),
-            };
+            let flat = pairs.flat(cur.state.location);
             let accepting = self.tahd.accepting(flat)
                 && nested.is_none_or(|f| f.accepting(pairs.state(cur.state.location)));
             if accepting {
@@ -283,10 +280,7 @@ impl Product<'_> {
                     }
                 }
                 labels.push(cand);
-                let next_flat = match nested {
-                    None => next.location,
-                    Some(_) => pairs.flat(next.location),
-                };
+                let next_flat = pairs.flat(next.location);
                 let rest = bound
                     .as_mut()
                     .map_or(0.0, |b| b.at(self, next.region, next_flat, arrive));
@@ -317,10 +311,7 @@ impl Product<'_> {
         let mut i = last;
         while i != NO_PARENT {
             let l = &labels[i as usize];
-            let location = match self.nested {
-                None => l.state.location,
-                Some(_) => pairs.flat(l.state.location),
-            };
+            let location = pairs.flat(l.state.location);
             steps.push(PlanStep {
                 state: State {
                     region: l.state.region,
