@@ -19,14 +19,15 @@ use missionc_runtime::sim::{real_costs_until, Trace};
 const COST_POINTS: usize = 400;
 
 /// `[t, dc, dd, dh]` of the run so far at evenly spaced times and at each
-/// region entry, for every agent (by the agent's TAhd and final `h`).
+/// region entry, for every agent (by the agent's automaton and final `h`).
 fn accrued(m: &CheckedMission, trace: &Trace) -> serde_json::Value {
     let mut out = serde_json::Map::new();
     for a in &trace.agents {
         let Some(agent) = m.agents.iter().find(|x| x.name == a.agent) else {
             continue;
         };
-        let tahd = missionc_compiler::tahd::Tahd::build(m, agent);
+        let model = missionc_compiler::plan::AgentModel::build(m, agent);
+        let product = model.product(m, agent);
         let mut times: Vec<f64> = (0..=COST_POINTS)
             .map(|i| trace.end * i as f64 / COST_POINTS as f64)
             .chain(a.visited.iter().map(|v| v.1))
@@ -37,7 +38,7 @@ fn accrued(m: &CheckedMission, trace: &Trace) -> serde_json::Value {
             .iter()
             .filter_map(|&t| {
                 let n = a.visited.iter().take_while(|v| v.1 <= t).count();
-                let c = real_costs_until(m, &tahd, &a.visited[..n], a.h, Some(t))?;
+                let c = real_costs_until(&product, &a.visited[..n], a.h, Some(t))?;
                 Some(serde_json::json!([t, c.dc, c.dd, c.dh]))
             })
             .collect();

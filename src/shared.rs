@@ -212,7 +212,7 @@ pub(crate) fn refuse_nested(
                 format!("`{command}` does not run nested formulas yet: `{}`", n.text),
             )
             .label("a temporal operator under another, or under `||`")
-            .help("`check` and `plan` take nested formulas, and `compile --emit tahd` lists their obligations (SEMANTICS.md §12); the runtime, `verify`, `learn`, the DOT and UPPAAL automata and the product read the flat fragment of §2 only")
+            .help("`check`, `plan`, `simulate`, `agent`, `launch` and `learn` take nested formulas, and `compile --emit tahd` lists their obligations (SEMANTICS.md §12); `verify`, the DOT and UPPAAL automata and the product read the flat fragment of §2 only")
         })
         .collect();
     if diags.is_empty() {

@@ -44,7 +44,7 @@ fn bench(
     let Some(start) = product.initial() else {
         return;
     };
-    let Ok(suggested) = product.plan(start, a.preference.h, Search::Exact) else {
+    let Ok(suggested) = product.plan(&start, a.preference.h, Search::Exact) else {
         println!("{name}: no plan");
         return;
     };
@@ -64,7 +64,7 @@ fn bench(
     }];
     for learner in [Learner::Exact, Learner::Grid] {
         let t = Instant::now();
-        let Ok(l) = learn(&product, from, &earlier, learner) else {
+        let Ok(l) = learn(&product, &from, &earlier, learner) else {
             println!("{name}: no plan after steering");
             return;
         };

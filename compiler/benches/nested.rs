@@ -96,7 +96,7 @@ fn main() {
                 continue;
             };
             let t = Instant::now();
-            match product.plan(start, 0.5, Search::Exact) {
+            match product.plan(&start, 0.5, Search::Exact) {
                 Ok(p) => {
                     let ms = t.elapsed().as_secs_f64() * 1e3;
                     let ratio =

@@ -101,7 +101,7 @@ fn main() {
     let h = agent.preference.h;
     for search in [Search::Paper, Search::Exact] {
         let t = Instant::now();
-        let Ok(p) = product.plan(start, h, search) else {
+        let Ok(p) = product.plan(&start, h, search) else {
             println!("{}: no plan", search.as_str());
             return;
         };

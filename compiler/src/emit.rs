@@ -350,7 +350,7 @@ pub fn obligations_text(m: &CheckedMission, a: &crate::model::Agent) -> String {
     let name = |p| m.prop_name(p).into_owned();
     let _ = writeln!(
         out,
-        "obligations {} (nested conjuncts, SEMANTICS.md §12.3; searched by `plan`, not in the TAhd)",
+        "obligations {} (nested conjuncts, SEMANTICS.md §12.3; read by `plan` and the runtime, not in the TAhd)",
         a.name
     );
     for (n, depth) in obligation_nodes(&f) {

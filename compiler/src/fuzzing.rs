@@ -110,8 +110,8 @@ fn plan_checked(checked: crate::Checked) {
         let Some(start) = product.initial() else {
             continue;
         };
-        let exact = product.plan(start, agent.preference.h, Search::Exact);
-        let paper = product.plan(start, agent.preference.h, Search::Paper);
+        let exact = product.plan(&start, agent.preference.h, Search::Exact);
+        let paper = product.plan(&start, agent.preference.h, Search::Paper);
         if let (Ok(e), Ok(p)) = (&exact, &paper) {
             // The exact search is never worse than the paper's.
             assert!(

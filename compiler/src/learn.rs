@@ -12,8 +12,7 @@
 //! lies because every term is linear between breakpoints.
 
 use crate::model::{Agent, CheckedMission, Prior, RegionId};
-use crate::plan::{Plan, Product, Search, Start, State};
-use crate::tahd::Step;
+use crate::plan::{Plan, Product, Search, Start};
 use missionc_diagnostics::{Code, Diagnostic};
 
 /// Which learner.
@@ -91,8 +90,8 @@ pub fn follow(
     regions: &[RegionId],
 ) -> Result<(Start, Vec<(RegionId, f64)>), String> {
     let mut cur = product
-        .initial()
-        .ok_or("the start region violates the hard specification")?;
+        .begin()
+        .map_err(|_| "the start region violates the hard specification")?;
     let m = product.mission;
     let name = |r: RegionId| m.regions.get(r.0 as usize).name.clone();
     let Some((&first, rest)) = regions.split_first() else {
@@ -115,29 +114,27 @@ pub fn follow(
             ));
         };
         let arrive = cur.tau + product.duration(&t, i == 0);
-        let loc = match product
-            .tahd
-            .step(cur.state.location, &|p| m.holds(p, r), arrive)
-        {
-            Step::To(l) => l,
-            Step::Hard(i) => {
+        cur = match product.advance(&cur, r, arrive) {
+            Ok(next) => next,
+            Err(crate::plan::Broken::Flat(i)) => {
                 return Err(format!(
                     "entering `{}` at {arrive:.4} violates hard subformula `{}`",
                     name(r),
                     product.tahd.monitors[i].sub.text
                 ))
             }
-            Step::Unreachable => return Err("the automaton cannot follow this run".into()),
-        };
-        let (dc, dd) = crate::plan::step_cost(product.tahd, cur.state.location, cur.tau, arrive);
-        cur = Start {
-            state: State {
-                region: r,
-                location: loc,
-            },
-            tau: arrive,
-            dc: cur.dc + dc,
-            dd: cur.dd + dd,
+            Err(crate::plan::Broken::Nested) => {
+                return Err(format!(
+                    "entering `{}` at {arrive:.4} violates the nested hard part",
+                    name(r)
+                ))
+            }
+            Err(crate::plan::Broken::Overflow(_)) => {
+                return Err("reading this run goes past a limit of the nested obligations".into())
+            }
+            Err(crate::plan::Broken::Unreachable) => {
+                return Err("the automaton cannot follow this run".into())
+            }
         };
         run.push((r, arrive));
     }
@@ -203,7 +200,7 @@ fn choose(cands: &[(f64, f64)], prior: Prior, current: f64) -> Option<f64> {
 /// (the initial plan first), `from` the state after the followed run.
 pub fn learn(
     product: &Product<'_>,
-    from: Start,
+    from: &Start,
     earlier: &[Line],
     learner: Learner,
 ) -> Result<Learned, Diagnostic> {
@@ -451,7 +448,7 @@ pub fn learn_from_followed(
     let (from, run) = follow(&product, followed).map_err(LearnError::Followed)?;
     let learned = learn(
         &product,
-        from,
+        &from,
         &[Line {
             dc: initial.dc,
             dd: initial.dd,

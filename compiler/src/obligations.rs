@@ -79,7 +79,7 @@ pub struct Formula {
 /// clock at the state's entry, the time since its activation, so that
 /// states do not grow with time. A time no later step can tell apart is
 /// forgotten (`−∞`, or a clock of `∞`; see `Formula::canonical`).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Pending {
     node: NodeId,
     t: f64,
@@ -87,7 +87,7 @@ struct Pending {
 
 /// What is pending after an entry (module docs). Equal states behave the
 /// same from then on; the searches key on them.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct State {
     pending: Vec<Pending>,
     windows: Vec<NodeId>,
@@ -330,6 +330,51 @@ impl Formula {
             dc += (t1.min(hi) - t0).max(0.0);
         }
         (dc, s.invariant)
+    }
+
+    /// Whether every node `s` names is one of this formula's temporal
+    /// nodes (a state from elsewhere, such as a peer's message, is input).
+    pub fn fits(&self, s: &State) -> bool {
+        let temporal = |n: NodeId| {
+            matches!(
+                self.nodes.get(n as usize),
+                Some(Node::F(..) | Node::G(..) | Node::U(..))
+            )
+        };
+        s.pending.iter().all(|p| temporal(p.node) && !p.t.is_nan())
+            && s.windows
+                .iter()
+                .all(|&g| matches!(self.nodes.get(g as usize), Some(Node::G(..))))
+    }
+
+    /// `s` as if its entry were `dt` later: the clocks of instances
+    /// activated again and again advanced by `dt` (a stay in the region
+    /// entered, read by a search that starts at the end of it).
+    pub fn shifted(&self, s: &State, dt: f64) -> State {
+        let mut out = s.clone();
+        for p in &mut out.pending {
+            if self.info[p.node as usize].repeated {
+                p.t += dt;
+            }
+        }
+        out
+    }
+
+    /// Whether a hard deadline pending in `s` (entered at `s_time`) has
+    /// passed by `t`: an instance of a hard `F` or `U` older than its upper
+    /// bound, which no later entry can witness.
+    pub fn hard_overdue(&self, s: &State, s_time: f64, t: f64) -> bool {
+        s.pending.iter().any(|p| {
+            let age = match self.info[p.node as usize].repeated {
+                true => p.t + (t - s_time),
+                false => t - p.t,
+            };
+            !self.soft(p.node)
+                && match self.nodes[p.node as usize] {
+                    Node::F(_, b, _) | Node::U(_, b, _, _) => age > b + TIME_EPS,
+                    _ => false,
+                }
+        })
     }
 
     /// The successors of `s` (the state after an entry at `s_time`) on

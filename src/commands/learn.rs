@@ -45,7 +45,6 @@ pub(crate) fn learn(
     // As `plan`: the agent asked for is answered (or explained) on its own,
     // whether or not another agent is feasible.
     let (src, m) = load_mission(cx, file, missionc_compiler::Options { feasibility: false })?;
-    crate::shared::refuse_nested(cx, &src, &m, "learn", None)?;
     let Some(a) = m.agents.iter().find(|a| a.name == agent) else {
         return Err(no_agent(cx, &m, agent));
     };

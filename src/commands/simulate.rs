@@ -384,7 +384,6 @@ pub(crate) fn load(
     file: &Path,
 ) -> Result<(CheckedMission, Vec<Option<missionc_runtime::sim::Script>>), Stop> {
     let (src, m) = load_mission(cx, file, missionc_compiler::Options::default())?;
-    crate::shared::refuse_nested(cx, &src, &m, "simulate", None)?;
     let mut scripts: Vec<Option<missionc_runtime::sim::Script>> = vec![None; m.agents.len()];
     let (base, root) = (crate::input::mission_dir(file), cx.root_for(file));
     for op in &m.operators {

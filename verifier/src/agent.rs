@@ -286,8 +286,13 @@ pub(crate) fn verify_agent_with(
     let product = model.product(m, agent);
     let h = agent.preference.h;
     let start = product.initial();
-    let plan = start.and_then(|s| product.plan(s, h, Search::Exact).ok());
-    let q_t = start.map(|s| product.dead_ends(s, h)).unwrap_or_default();
+    let plan = start
+        .as_ref()
+        .and_then(|s| product.plan(s, h, Search::Exact).ok());
+    let q_t = start
+        .clone()
+        .map(|s| product.dead_ends(s, h))
+        .unwrap_or_default();
     // The runtime's own runs against searched human inputs first: a run
     // that breaks the hard part settles the agent's verdict, and bounded
     // model checking (deep and slow) is then not needed for the steps.

@@ -73,7 +73,7 @@ pub fn check_feasibility(
             let Some(start) = product.initial() else {
                 continue;
             };
-            match product.plan(start, agent.preference.h, Search::Exact) {
+            match product.plan(&start, agent.preference.h, Search::Exact) {
                 Ok(p) => {
                     budget = budget.saturating_sub(p.stats.labels_created);
                     continue;
@@ -195,7 +195,10 @@ fn nested_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> 
         p.label_budget = budget;
         let alone = match p.initial() {
             None => false,
-            Some(st) => !matches!(p.plan(st, 0.5, Search::Exact), Err((NoPlan::Infeasible, _))),
+            Some(st) => !matches!(
+                p.plan(&st, 0.5, Search::Exact),
+                Err((NoPlan::Infeasible, _))
+            ),
         };
         if !alone {
             return Some(
@@ -298,7 +301,7 @@ fn hard_feasible(
     let Some(st) = p.initial() else {
         return Some(false);
     };
-    match p.plan(st, 0.5, Search::Exact) {
+    match p.plan(&st, 0.5, Search::Exact) {
         Ok(_) => Some(true),
         Err((NoPlan::Infeasible, _)) => Some(false),
         Err((NoPlan::Budget | NoPlan::Cancelled | NoPlan::Obligations(_), _)) => None,

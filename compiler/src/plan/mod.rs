@@ -25,6 +25,8 @@ mod heap;
 mod length;
 pub use length::TooLong;
 mod nested;
+mod run;
+pub use run::{Branch, Broken};
 mod safe;
 mod search;
 mod states;
@@ -71,8 +73,9 @@ impl State {
     }
 }
 
-/// Where a search starts: a product state and the accrued time and costs.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Where a search starts: a product state and the accrued time and costs
+/// (`run.rs` follows a real run into one).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Start {
     /// The product state.
     pub state: State,
@@ -82,6 +85,11 @@ pub struct Start {
     pub dc: f64,
     /// `dd` accrued so far.
     pub dd: f64,
+    /// With nested conjuncts, the readings of the run so far, each with
+    /// its own costs (which then stand for `dc`, `dd`: those are the flat
+    /// part's); `None` reads the region of `state` as the mission's first
+    /// entry at `tau`.
+    pub obligations: Option<Vec<Branch>>,
 }
 
 /// One step of a plan.
@@ -300,6 +308,7 @@ impl<'a> Product<'a> {
                 tau: 0.0,
                 dc: 0.0,
                 dd: 0.0,
+                obligations: None,
             }),
             _ => None,
         }
@@ -448,7 +457,7 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
             "the start region violates the hard specification",
         ));
     };
-    match product.plan(start, h, search) {
+    match product.plan(&start, h, search) {
         Ok(p) => Ok(p),
         Err((NoPlan::Obligations(o), _)) => Err(too_many_obligations(agent, o)),
         Err((NoPlan::Cancelled, _)) => Err(Diagnostic::new(
@@ -475,7 +484,7 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
             // The paper's search keeps one label per state: it ends quickly,
             // and may have a plan where the exact search is too large.
             let fallback = (search == Search::Exact)
-                .then(|| product.plan(start, h, Search::Paper).ok())
+                .then(|| product.plan(&start, h, Search::Paper).ok())
                 .flatten();
             Err(match fallback {
                 Some(p) => d.help(format!(
@@ -487,7 +496,7 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
             })
         }
         Err((NoPlan::Infeasible, _)) => {
-            if search == Search::Paper && product.plan(start, h, Search::Exact).is_ok() {
+            if search == Search::Paper && product.plan(&start, h, Search::Exact).is_ok() {
                 return Err(Diagnostic::new(
                     Code::PaperSearchMissed,
                     agent.span,

@@ -47,19 +47,19 @@ impl Product<'_> {
     }
 
     /// The least-violating plan from `start` for preference `h`.
-    pub fn plan(&self, start: Start, h: f64, search: Search) -> Result<Plan, (NoPlan, Stats)> {
+    pub fn plan(&self, start: &Start, h: f64, search: Search) -> Result<Plan, (NoPlan, Stats)> {
         self.plan_within(start, h, search, self.label_budget)
     }
 
     /// [`Product::plan`] with at most `budget` labels.
     pub fn plan_within(
         &self,
-        start: Start,
+        start: &Start,
         h: f64,
         search: Search,
         budget: usize,
     ) -> Result<Plan, (NoPlan, Stats)> {
-        if self.too_long(&start, budget).is_some() {
+        if self.too_long(start, budget).is_some() {
             return Err((NoPlan::Budget, Stats::default()));
         }
         let dh = |dc: f64, dd: f64| h * dc + (1.0 - h) * dd;
@@ -68,12 +68,20 @@ impl Product<'_> {
         // first labels every way of reading the start region.
         let nested = self.nested.as_ref();
         let mut pairs = Locations::default();
-        let starts: Vec<LocationId> = match nested {
-            None => vec![start.state.location],
-            Some(_) => match self.nested_starts(start.state.region, start.tau) {
+        // Each first label: a location and its accrued costs.
+        let starts: Vec<(LocationId, f64, f64)> = match (nested, &start.obligations) {
+            (None, _) => vec![(start.state.location, start.dc, start.dd)],
+            (Some(_), Some(branches)) => branches
+                .iter()
+                .map(|b| {
+                    let l = pairs.intern(start.state.location, b.obligations.clone());
+                    (l, b.dc, b.dd)
+                })
+                .collect(),
+            (Some(_), None) => match self.nested_starts(start.state.region, start.tau) {
                 Some(v) => v
                     .into_iter()
-                    .map(|o| pairs.intern(start.state.location, o))
+                    .map(|o| (pairs.intern(start.state.location, o), start.dc, start.dd))
                     .collect(),
                 None => {
                     return Err((
@@ -106,7 +114,7 @@ impl Product<'_> {
         };
         let mut heap = LabelHeap::default();
         let mut stats = Stats::default();
-        for location in starts {
+        for (location, dc, dd) in starts {
             let state = State {
                 region: start.state.region,
                 location,
@@ -115,9 +123,9 @@ impl Product<'_> {
             let first = Label {
                 state,
                 tau: start.tau,
-                dc: start.dc,
-                dd: start.dd,
-                dh: dh(start.dc, start.dd),
+                dc,
+                dd,
+                dh: dh(dc, dd),
                 parent: NO_PARENT,
             };
             labels.push(first);

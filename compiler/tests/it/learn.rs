@@ -53,8 +53,8 @@ impl Setup {
         let tahd = Tahd::build(m, a);
         let product = Product::new(m, a, &wts, &tahd);
         let start = product.initial().unwrap();
-        let suggested = product.plan(start, a.preference.h, Search::Exact).unwrap();
-        let wanted = product.plan(start, h_star, Search::Exact).unwrap();
+        let suggested = product.plan(&start, a.preference.h, Search::Exact).unwrap();
+        let wanted = product.plan(&start, h_star, Search::Exact).unwrap();
         if wanted.steps[1].state.region == suggested.steps[1].state.region {
             return None; // the human agrees with the plan: nothing to learn
         }
@@ -65,9 +65,9 @@ impl Setup {
             dc: suggested.dc,
             dd: suggested.dd,
         }];
-        let l = learn(&product, from, &earlier, learner).unwrap();
+        let l = learn(&product, &from, &earlier, learner).unwrap();
         // Cost*(h) at the learned h, by a fresh search.
-        let star = product.plan(from, l.h, Search::Exact).unwrap().dh;
+        let star = product.plan(&from, l.h, Search::Exact).unwrap().dh;
         Some((
             l,
             Line {
@@ -171,7 +171,13 @@ fn an_input_no_h_explains_keeps_the_estimate() {
     let product = Product::new(m, a, &wts, &tahd);
     let m1 = m.regions.iter().position(|r| r.name == "m1").unwrap() as u32;
     let (from, _) = follow(&product, &[m.agents[0].start, RegionId(m1)]).unwrap();
-    let l = learn(&product, from, &[Line { dc: 0.0, dd: 0.0 }], Learner::Exact).unwrap();
+    let l = learn(
+        &product,
+        &from,
+        &[Line { dc: 0.0, dd: 0.0 }],
+        Learner::Exact,
+    )
+    .unwrap();
     assert!(!l.consistent);
     assert_eq!(l.h, 0.5);
 }
@@ -191,14 +197,14 @@ fn an_interval_of_optimal_h_breaks_ties_towards_the_current_estimate() {
     let product = Product::new(m, a, &wts, &tahd);
     let m0 = m.regions.iter().position(|r| r.name == "m0").unwrap() as u32;
     let (from, _) = follow(&product, &[a.start, RegionId(m0)]).unwrap();
-    let star0 = product.plan(from, 0.0, Search::Exact).unwrap();
+    let star0 = product.plan(&from, 0.0, Search::Exact).unwrap();
     let earlier = [Line {
         dc: star0.dc + 0.25,
         dd: star0.dd + 0.25,
     }];
-    let l = learn(&product, from, &earlier, Learner::Exact).unwrap();
+    let l = learn(&product, &from, &earlier, Learner::Exact).unwrap();
     assert!(l.consistent);
     assert!((l.h - 0.4).abs() < 1e-12, "learned {}", l.h);
-    let g = learn(&product, from, &earlier, Learner::Grid).unwrap();
+    let g = learn(&product, &from, &earlier, Learner::Grid).unwrap();
     assert!((g.h - 0.4).abs() < 1e-9, "grid learned {}", g.h);
 }

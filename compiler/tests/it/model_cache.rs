@@ -103,10 +103,10 @@ fn a_cancelled_search_ends_early() {
     let tahd = Tahd::build(&m, &m.agents[0]);
     let mut product = Product::new(&m, &m.agents[0], &wts, &tahd);
     let start = product.initial().unwrap();
-    let full = product.plan(start, 0.5, Search::Exact).unwrap();
+    let full = product.plan(&start, 0.5, Search::Exact).unwrap();
     product.cancel = Cancel::new();
     product.cancel.cancel();
-    match product.plan(start, 0.5, Search::Exact) {
+    match product.plan(&start, 0.5, Search::Exact) {
         Err((NoPlan::Cancelled, stats)) => assert!(
             stats.labels_expanded < full.stats.labels_expanded,
             "{stats:?} vs {:?}",

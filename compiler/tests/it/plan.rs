@@ -287,7 +287,7 @@ fn planning_resumes_from_a_mid_mission_state() {
     let tahd = Tahd::build(&m, a);
     let product = Product::new(&m, a, &wts, &tahd);
     let full = product
-        .plan(product.initial().unwrap(), 0.5, Search::Exact)
+        .plan(&product.initial().unwrap(), 0.5, Search::Exact)
         .unwrap();
     // Resume from the second state with its accrued time and costs: same end, same cost.
     let mid = full.steps[1];
@@ -296,8 +296,9 @@ fn planning_resumes_from_a_mid_mission_state() {
         tau: mid.time,
         dc: mid.dc,
         dd: mid.dd,
+        obligations: None,
     };
-    let rest = product.plan(start, 0.5, Search::Exact).unwrap();
+    let rest = product.plan(&start, 0.5, Search::Exact).unwrap();
     assert_eq!(rest.steps.len(), 2);
     assert!((rest.dh - full.dh).abs() < EPS);
 }
@@ -406,8 +407,8 @@ proptest! {
         let tahd = Tahd::build(&m, a);
         let product = Product::new(&m, a, &wts, &tahd);
         let Some(start) = product.initial() else { return Ok(()) };
-        let exact = product.plan(start, h, Search::Exact);
-        let paper = product.plan(start, h, Search::Paper);
+        let exact = product.plan(&start, h, Search::Exact);
+        let paper = product.plan(&start, h, Search::Paper);
         let max_len = 7;
         let brute = brute_force(&m, &wts, &tahd, h, max_len);
         match (&exact, brute) {
@@ -508,9 +509,9 @@ fn a_search_beyond_its_label_budget_stops() {
     product.label_budget = 2;
     let start = product.initial().unwrap();
     assert!(matches!(
-        product.plan(start, 0.5, Search::Exact),
+        product.plan(&start, 0.5, Search::Exact),
         Err((missionc_compiler::plan::NoPlan::Budget, _))
     ));
     product.label_budget = 1000;
-    assert!(product.plan(start, 0.5, Search::Exact).is_ok());
+    assert!(product.plan(&start, 0.5, Search::Exact).is_ok());
 }

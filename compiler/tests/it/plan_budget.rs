@@ -146,8 +146,8 @@ fn an_exact_search_over_budget_offers_the_paper_searchs_plan() {
     let tahd = Tahd::build(&m, agent);
     let mut product = Product::new(&m, agent, &wts, &tahd);
     let start = product.initial().unwrap();
-    let paper = product.plan(start, 0.5, Search::Paper).unwrap();
-    let exact = product.plan(start, 0.5, Search::Exact).unwrap();
+    let paper = product.plan(&start, 0.5, Search::Paper).unwrap();
+    let exact = product.plan(&start, 0.5, Search::Exact).unwrap();
     assert!(
         exact.stats.labels_created > paper.stats.labels_created,
         "exact {:?} paper {:?}",
@@ -185,7 +185,7 @@ fn a_plan_longer_than_the_budget_is_refused_before_searching() {
         let tahd = Tahd::build(&m, agent);
         let product = Product::new(&m, agent, &wts, &tahd);
         let start = product.initial().unwrap();
-        match product.plan(start, 0.5, Search::Exact) {
+        match product.plan(&start, 0.5, Search::Exact) {
             Err((missionc_compiler::plan::NoPlan::Budget, stats)) => {
                 assert_eq!(stats.labels_created, 0, "{hard} / {soft}")
             }
@@ -211,13 +211,13 @@ fn the_early_refusal_never_refuses_a_plan_that_fits() {
         let tahd = Tahd::build(&m, agent);
         let mut product = Product::new(&m, agent, &wts, &tahd);
         let start = product.initial().unwrap();
-        let full = product.plan(start, 1.0, Search::Exact).unwrap();
+        let full = product.plan(&start, 1.0, Search::Exact).unwrap();
         // The closed form: the plan reaches `g` at its earliest after `a`.
         let end = full.steps.last().unwrap().time;
         assert!((end - earliest_at_goal(a)).abs() < 1e-9, "a = {a}: {end}");
         product.label_budget = budget;
         let refused = product.too_long(&start, budget).is_some();
-        match product.plan(start, 1.0, Search::Exact) {
+        match product.plan(&start, 1.0, Search::Exact) {
             Ok(p) => {
                 assert!(!refused);
                 assert_eq!(p.dh, full.dh);

@@ -7,7 +7,7 @@ use super::{AgentTrace, Event, EventKind};
 use missionc_compiler::learn::Line;
 use missionc_compiler::mitl::{Form, Part};
 use missionc_compiler::model::{CheckedMission, RegionId};
-use missionc_compiler::plan::{step_cost, NoPlan, Product, Search, Start, State};
+use missionc_compiler::plan::{Branch, Broken, NoPlan, Product, Search, Start, State};
 use missionc_compiler::tahd::{LocationId, Step, Tahd};
 use missionc_compiler::timing::{first_steps, NominalLoop};
 use nalgebra::DVector;
@@ -62,7 +62,12 @@ pub(crate) struct Agent<'a> {
     /// entered it (the controller then heads for the next one).
     pub hub: bool,
     pub state: State,
+    /// The costs accrued up to the last entry (with nested conjuncts, the
+    /// flat part's: each reading has its own, `obligations`).
     pub tau_dc_dd: (f64, f64),
+    /// With nested conjuncts, every reading of the entries so far
+    /// (`missionc_compiler::plan::Branch`); `None` without them.
+    pub obligations: Option<Vec<Branch>>,
     pub plan: Vec<RegionId>,
     /// The TAhd location after each entry of the plan.
     pub plan_locs: Vec<LocationId>,
@@ -106,17 +111,58 @@ pub(crate) struct Agent<'a> {
 }
 
 impl Agent<'_> {
+    /// The run at its last entry: the automaton state, the entry's time
+    /// and the costs accrued up to it.
+    pub fn at_entry(&self) -> Start {
+        Start {
+            state: self.state,
+            tau: self.trace.visited.last().map_or(0.0, |v| v.1),
+            dc: self.tau_dc_dd.0,
+            dd: self.tau_dc_dd.1,
+            obligations: self.obligations.clone(),
+        }
+    }
+
     /// The search start now: the costs accrued up to the last region entry
     /// plus those of the stay since (charged by the current location).
     pub fn start_at(&self, t: f64) -> Start {
-        let entered = self.trace.visited.last().map_or(0.0, |v| v.1);
-        let (dc, dd) = step_cost(self.product.tahd, self.state.location, entered, t);
-        Start {
-            state: self.state,
-            tau: t,
-            dc: self.tau_dc_dd.0 + dc,
-            dd: self.tau_dc_dd.1 + dd,
+        self.product.stay(&self.at_entry(), t)
+    }
+
+    /// Whether entering `r` at `t` breaks the hard part: a flat hard
+    /// subformula, or every reading of the nested ones (past one of their
+    /// limits it counts as broken).
+    pub fn breaks(&self, m: &CheckedMission, r: RegionId, t: f64) -> bool {
+        let tahd = self.product.tahd;
+        if matches!(
+            tahd.step(self.state.location, &|p| m.holds(p, r), t),
+            Step::Hard(_)
+        ) {
+            return true;
         }
+        self.obligations.is_some()
+            && matches!(
+                self.product.advance(&self.at_entry(), r, t),
+                Err(Broken::Nested | Broken::Overflow(_))
+            )
+    }
+
+    /// Whether staying in its region until `t` passes a hard deadline.
+    pub fn stay_breaks(&self, m: &CheckedMission, t: f64) -> bool {
+        let here = self.state.region;
+        matches!(
+            self.product
+                .tahd
+                .step(self.state.location, &|p| m.holds(p, here), t),
+            Step::Hard(_)
+        ) || self.product.nested_deadline_passed(&self.at_entry(), t)
+    }
+
+    /// Regions whose entry at `t` would break the hard part.
+    pub fn forbidden(&self, m: &CheckedMission, t: f64) -> Vec<bool> {
+        (0..m.regions.len() as u32)
+            .map(|r| self.breaks(m, RegionId(r), t))
+            .collect()
     }
 
     /// Times the search's first step from where the agent is.
@@ -137,37 +183,27 @@ impl Agent<'_> {
     /// the entry keeps the hard part, and a plan exists from the state it
     /// leads to at that time (the timed `Q_T^t`, decided by a search on the
     /// timed product; a search over its label budget counts as yes).
-    pub fn can_finish_after(&self, m: &CheckedMission, r: RegionId, t: f64) -> bool {
-        let tahd = self.product.tahd;
-        let Step::To(location) = tahd.step(self.state.location, &|p| m.holds(p, r), t) else {
+    pub fn can_finish_after(&self, r: RegionId, t: f64) -> bool {
+        let Ok(start) = self.product.advance(&self.at_entry(), r, t) else {
             return false;
-        };
-        let now = self.start_at(t);
-        let start = Start {
-            state: State {
-                region: r,
-                location,
-            },
-            tau: t,
-            dc: now.dc,
-            dd: now.dd,
         };
         !matches!(
             self.product
-                .plan_within(start, self.h, Search::Exact, DEAD_END_LABELS),
+                .plan_within(&start, self.h, Search::Exact, DEAD_END_LABELS),
             Err((NoPlan::Infeasible, _))
         )
     }
 
-    /// Whether the automaton accepts now: in an accepting location, or in
-    /// one reached by reading the current region again at `t` (a time
-    /// window that has closed while the agent stayed).
-    pub fn accepts(&self, m: &CheckedMission, t: f64) -> bool {
-        let tahd = self.product.tahd;
-        let loc = self.state.location;
-        tahd.accepting(loc)
-            || matches!(tahd.step(loc, &|p| m.holds(p, self.state.region), t),
-                Step::To(l) if tahd.accepting(l))
+    /// Whether the automaton accepts now: at the last entry, or on reading
+    /// the current region again at `t` (a time window that has closed
+    /// while the agent stayed, SEMANTICS.md §12.6).
+    pub fn accepts(&self, t: f64) -> bool {
+        let now = self.at_entry();
+        self.product.run_accepts(&now)
+            || self
+                .product
+                .advance(&now, self.state.region, t)
+                .is_ok_and(|s| self.product.run_accepts(&s))
     }
 
     /// Plans the task from the agent's state at `t`, avoiding `blocked`;
@@ -183,7 +219,7 @@ impl Agent<'_> {
         let start = self.start_at(t);
         self.product.blocked = blocked;
         self.refresh_from_here(m);
-        let result = self.product.plan(start, self.h, Search::Exact);
+        let result = self.product.plan(&start, self.h, Search::Exact);
         let avoided = !self.product.blocked.is_empty();
         self.product.blocked.clear();
         match result {
@@ -293,7 +329,7 @@ impl Agent<'_> {
         if start == goal {
             return 0;
         }
-        let bad = forbidden(m, self.product.tahd, self.state.location, t);
+        let bad = self.forbidden(m, t);
         let wts = self.product.wts;
         let mut dist: std::collections::HashMap<RegionId, u32> =
             std::collections::HashMap::from([(start, 0)]);
@@ -338,12 +374,4 @@ pub(crate) fn time_bounds(tahd: &Tahd) -> Vec<f64> {
     v.sort_by(f64::total_cmp);
     v.dedup();
     v
-}
-
-/// Regions whose entry at time `t` would violate the hard specification.
-pub(crate) fn forbidden(m: &CheckedMission, tahd: &Tahd, loc: LocationId, t: f64) -> Vec<bool> {
-    (0..m.regions.len() as u32)
-        .map(RegionId)
-        .map(|r| matches!(tahd.step(loc, &|p| m.holds(p, r), t), Step::Hard(_)))
-        .collect()
 }

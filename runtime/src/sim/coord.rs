@@ -11,7 +11,7 @@
 //! schedule into or out of its target region is complete, so agents move in
 //! parallel and never block each other.
 
-use super::agent::{forbidden, Agent, Mode, Progress};
+use super::agent::{Agent, Mode, Progress};
 use super::group::{schedule, Member, NoSchedule, MAX_GROUP_AGENTS};
 use super::{Event, EventKind};
 use missionc_compiler::model::{CheckedMission, RegionId};
@@ -285,7 +285,7 @@ impl Coordinator {
                     if !a.trace.done {
                         a.replan(m, t, "resume", Vec::new());
                     } else if let Some(home) = a.home.filter(|&h| h != a.state.region) {
-                        let bad = forbidden(m, a.product.tahd, a.state.location, t);
+                        let bad = a.forbidden(m, t);
                         if let Some(route) = route_to(a, occupied, &bad, &|r| r == home) {
                             a.trace.events.push(Event {
                                 t,
@@ -544,7 +544,7 @@ impl Coordinator {
             }
             let s = order[c];
             let a = &agents[s];
-            let bad = forbidden(m, a.product.tahd, a.state.location, t);
+            let bad = a.forbidden(m, t);
             let Some(route) = route_to(a, occupied, &bad, &|r| !avoid.contains(&r)) else {
                 continue;
             };
@@ -587,7 +587,7 @@ impl Coordinator {
             .map(|&s| {
                 let a = &agents[s];
                 fixed[a.state.region.0 as usize] = false;
-                let bad = forbidden(m, a.product.tahd, a.state.location, t);
+                let bad = a.forbidden(m, t);
                 let next = (0..n)
                     .map(|r| {
                         a.product

@@ -51,7 +51,7 @@ pub(crate) fn update(
     let new_goal = if own {
         let start = a.start_at(t);
         a.refresh_from_here(m);
-        let wanted = a.product.plan(start, h_star, Search::Exact).ok();
+        let wanted = a.product.plan(&start, h_star, Search::Exact).ok();
         let pref = wanted.and_then(|p| p.steps.get(1).map(|s| s.state.region));
         pref.filter(|r| Some(r) != a.plan.get(a.next))
     } else {

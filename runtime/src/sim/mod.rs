@@ -394,10 +394,10 @@ fn new_agent<'a>(
     let nominal =
         NominalLoop::new(plant, sim.dt).ok_or_else(|| SimError::NoController(a.name.clone()))?;
     let start = product
-        .initial()
-        .ok_or_else(|| SimError::NoPlan(a.name.clone()))?;
+        .begin()
+        .map_err(|_| SimError::NoPlan(a.name.clone()))?;
     let plan = product
-        .plan(start, a.preference.h, Search::Exact)
+        .plan(&start, a.preference.h, Search::Exact)
         .map_err(|_| SimError::NoPlan(a.name.clone()))?;
     let regions: Vec<RegionId> = plan.steps.iter().map(|s| s.state.region).collect();
     let c = of_plan(&plan, a.preference.h);
@@ -412,6 +412,7 @@ fn new_agent<'a>(
         hub: true,
         state: start.state,
         tau_dc_dd: (0.0, 0.0),
+        obligations: start.obligations.clone(),
         plan: regions.clone(),
         plan_locs: plan.steps.iter().map(|s| s.state.location).collect(),
         plan_end: plan.steps.last().map_or(0.0, |s| s.time),
@@ -616,26 +617,21 @@ fn run_against(
     Ok(Trace {
         mission: m.name.clone(),
         dt: sim.dt,
-        agents: traces(m, models, agents, end),
+        agents: traces(m, agents, end),
         end,
     })
 }
 
 /// The agents' traces at the end of a run that stopped at `end`, with
 /// what they really cost and why the unfinished ones did not finish.
-fn traces(
-    m: &CheckedMission,
-    models: &Models,
-    agents: Vec<Agent<'_>>,
-    end: f64,
-) -> Vec<AgentTrace> {
+fn traces(m: &CheckedMission, agents: Vec<Agent<'_>>, end: f64) -> Vec<AgentTrace> {
     let mut out = Vec::new();
     for a in agents {
-        let mut tr = a.trace;
         // An agent still under way at the end is charged up to the end.
-        let until = (!tr.done).then_some(end);
-        tr.real = real_costs_until(m, &models.0[a.index].tahd, &tr.visited, a.h, until)
-            .unwrap_or_default();
+        let until = (!a.trace.done).then_some(end);
+        let real = real_costs_until(&a.product, &a.trace.visited, a.h, until).unwrap_or_default();
+        let mut tr = a.trace;
+        tr.real = real;
         tr.h = a.h;
         if !tr.done && tr.why.is_none() {
             tr.why = Some(match a.waiting {

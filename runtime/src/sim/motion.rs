@@ -6,8 +6,6 @@ use super::agent::{Agent, Mode, Waiting};
 use super::{human, shield, watch, Adversary, Event, EventKind, Sample, Script, View};
 use missionc_compiler::learn::{learn, Learner, Line};
 use missionc_compiler::model::{CheckedMission, RegionId};
-use missionc_compiler::plan::{step_cost, State};
-use missionc_compiler::tahd::Step;
 use missionc_compiler::timing::NominalLoop;
 use nalgebra::DVector;
 
@@ -43,7 +41,7 @@ pub(crate) fn step<'b>(
         return;
     }
     let other_in = |r: RegionId| cx.occupied[r.0 as usize].filter(|&j| j != me);
-    if !a.trace.done && a.accepts(m, t) {
+    if !a.trace.done && a.accepts(t) {
         a.trace.done = true;
         a.trace.done_at = Some(t);
         a.trace.why = None;
@@ -242,20 +240,12 @@ fn wait_on(a: &mut Agent<'_>, j: usize, t: f64, dt: f64) {
 /// and advances the plan, the route, or learns and re-plans when the human
 /// changed the region sequence.
 fn enter(m: &CheckedMission, a: &mut Agent<'_>, r: RegionId, t1: f64, kap: f64) {
-    let Step::To(loc) = a
-        .product
-        .tahd
-        .step(a.state.location, &|p| m.holds(p, r), t1)
-    else {
+    let Ok(next) = a.product.advance(&a.at_entry(), r, t1) else {
         return;
     };
-    let entered = a.trace.visited.last().map_or(0.0, |v| v.1);
-    let (dc, dd) = step_cost(a.product.tahd, a.state.location, entered, t1);
-    a.tau_dc_dd = (a.tau_dc_dd.0 + dc, a.tau_dc_dd.1 + dd);
-    a.state = State {
-        region: r,
-        location: loc,
-    };
+    a.tau_dc_dd = (next.dc, next.dd);
+    a.state = next.state;
+    a.obligations = next.obligations;
     a.hub = false;
     a.latest = None;
     a.trace.visited.push((r, t1));
@@ -268,7 +258,7 @@ fn enter(m: &CheckedMission, a: &mut Agent<'_>, r: RegionId, t1: f64, kap: f64) 
             let start = a.start_at(t1);
             let saved = a.h;
             a.refresh_from_here(m);
-            if let Ok(l) = learn(&a.product, start, &a.earlier, Learner::Exact) {
+            if let Ok(l) = learn(&a.product, &start, &a.earlier, Learner::Exact) {
                 a.h = l.h;
                 a.trace.events.push(Event {
                     t: t1,

@@ -9,7 +9,6 @@ use super::{Event, EventKind};
 use crate::dynamics::{inside, locate};
 use crate::mixed::{box_distance, box_gap, kappa};
 use missionc_compiler::model::{CheckedMission, RegionId};
-use missionc_compiler::tahd::Step;
 use nalgebra::DVector;
 
 /// The result of one shielded step.
@@ -45,7 +44,7 @@ fn refresh_bad(m: &CheckedMission, a: &mut Agent<'_>, t: f64) {
                 box_gap(&cur.0, &cur.1, &q.0, &q.1) <= reach
             }
         })
-        .filter(|&r| !a.can_finish_after(m, r, t + sim.dt))
+        .filter(|&r| !a.can_finish_after(r, t + sim.dt))
         .collect();
     a.bad = (a.state.location, here, epoch, t, near);
 }
@@ -77,12 +76,9 @@ pub(crate) fn step(
     }
     let mut x1 = a.nominal.disc.step(&a.x, &(u_r + &a.u_h * kap));
     let mut r1 = region_of(m, &x1, here, goal_region);
-    let (tahd, loc, t1) = (a.product.tahd, a.state.location, t + sim.dt);
-    let violates = |r: Option<RegionId>| {
-        r.is_some_and(|r| {
-            r != here && matches!(tahd.step(loc, &|p| m.holds(p, r), t1), Step::Hard(_))
-        })
-    };
+    let t1 = t + sim.dt;
+    let violates =
+        |a: &Agent<'_>, r: Option<RegionId>| r.is_some_and(|r| r != here && a.breaks(m, r, t1));
     let collides = |r: Option<RegionId>| r.is_some_and(|r| r != here && occupied(r));
     if !sim.shield {
         // κ alone (the paper's controller, what `verify` proves by
@@ -99,10 +95,9 @@ pub(crate) fn step(
     }
     if kap > 0.0 {
         let dead_end = pushed
-            && r1.is_some_and(|r| {
-                r != here && (a.bad.4.contains(&r) || !a.can_finish_after(m, r, t1))
-            });
-        if violates(r1) || dead_end || collides(r1) || r1.is_none() {
+            && r1
+                .is_some_and(|r| r != here && (a.bad.4.contains(&r) || !a.can_finish_after(r, t1)));
+        if violates(a, r1) || dead_end || collides(r1) || r1.is_none() {
             kap = 0.0;
             x1 = a.nominal.disc.step(&a.x, u_r);
             r1 = region_of(m, &x1, here, goal_region);
@@ -117,7 +112,7 @@ pub(crate) fn step(
             }
         }
     }
-    if violates(r1) || collides(r1) || r1.is_none() {
+    if violates(a, r1) || collides(r1) || r1.is_none() {
         // Even the nominal step would leave safety: hold (the sample period
         // is too coarse for the closed loop here).
         x1 = a.x.clone();

@@ -13,7 +13,7 @@ use super::Costs;
 use missionc_compiler::learn::Line;
 use missionc_compiler::model::CheckedMission;
 use missionc_compiler::model::RegionId;
-use missionc_compiler::plan::State;
+use missionc_compiler::plan::{Branch, State};
 use missionc_compiler::tahd::LocationId;
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -25,6 +25,8 @@ pub struct Snapshot {
     hub: bool,
     state: State,
     tau_dc_dd: (f64, f64),
+    #[serde(default)]
+    obligations: Option<Vec<Branch>>,
     plan: Vec<RegionId>,
     #[serde(default)]
     plan_locs: Vec<LocationId>,
@@ -60,6 +62,7 @@ impl Snapshot {
             hub: a.hub,
             state: a.state,
             tau_dc_dd: a.tau_dc_dd,
+            obligations: a.obligations.clone(),
             plan: a.plan.clone(),
             plan_locs: a.plan_locs.clone(),
             plan_end: a.plan_end,
@@ -125,7 +128,13 @@ impl Snapshot {
             Mode::Return { route, .. } => regions(route),
             Mode::Group(id) => *id < groups,
         };
+        let obligations = match (&a.product.nested, &self.obligations) {
+            (None, None) => true,
+            (Some(f), Some(bs)) => bs.iter().all(|b| f.fits(&b.obligations)),
+            _ => false,
+        };
         self.x.len() == a.x.len()
+            && obligations
             && self.u_h.len() == a.u_h.len()
             && mode
             && region(&self.state.region)
@@ -160,6 +169,7 @@ impl Snapshot {
         a.hub = self.hub;
         a.state = self.state;
         a.tau_dc_dd = self.tau_dc_dd;
+        a.obligations = self.obligations;
         a.plan = self.plan;
         a.plan_locs = self.plan_locs;
         a.latest = None;

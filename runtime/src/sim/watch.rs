@@ -7,7 +7,6 @@
 use super::agent::Agent;
 use super::{Broken, BrokenKind};
 use missionc_compiler::model::{CheckedMission, RegionId};
-use missionc_compiler::tahd::Step;
 use nalgebra::DVector;
 
 /// Chords a sample is split into when `A ≠ 0`.
@@ -159,12 +158,9 @@ pub(crate) fn watch(
     goal: RegionId,
 ) -> Option<Broken> {
     let dt = m.simulation.dt;
-    let tahd = a.product.tahd;
-    let (here, loc) = (a.state.region, a.state.location);
+    let here = a.state.region;
     let transition = (here, goal);
-    let forbidden = |r: RegionId, at: f64| {
-        r != here && matches!(tahd.step(loc, &|p| m.holds(p, r), at), Step::Hard(_))
-    };
+    let forbidden = |r: RegionId, at: f64| r != here && a.breaks(m, r, at);
     let pts = path(a, x, x1, u);
     let pieces = pts.len() - 1;
     for j in 0..pieces {
@@ -202,7 +198,7 @@ pub(crate) fn watch(
     // Staying where it is past a hard bound.
     let t1 = t + dt;
     let stays = missionc_compiler::timing::inside(&m.regions.get(here.0 as usize), x1);
-    if stays && matches!(tahd.step(loc, &|p| m.holds(p, here), t1), Step::Hard(_)) {
+    if stays && a.stay_breaks(m, t1) {
         return Some(Broken {
             t: t1,
             kind: BrokenKind::Deadline,

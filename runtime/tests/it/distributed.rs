@@ -126,6 +126,30 @@ fn the_case_study_runs_as_embedded() {
 }
 
 #[test]
+fn nested_specifications_run_as_embedded() {
+    // Two agents with nested parts that meet in a corridor (a wait, a
+    // temporary task and a joint schedule): each agent's snapshot carries
+    // its readings of the obligations, and every agent's trace is the
+    // embedded run's.
+    let m = check(
+        "region w  = box [0, 0] .. [1, 1];
+         region c1 = box [1, 0] .. [2, 1] label depot;
+         region c2 = box [2, 0] .. [3, 1];
+         region e  = box [3, 0] .. [4, 1] label office;
+         region n1 = box [1, 1] .. [2, 2] label charger;
+         region n2 = box [2, 1] .. [3, 2];
+         dynamics drone { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 20.0; gain = 4; }
+         agent x { dynamics drone; start w; hard: F[0, 6] (depot && F[0, 3] office);
+                   soft: F[0, 1] (depot && F[0, 1] office); }
+         agent y { dynamics drone; start e; hard: F depot && G (c2 -> F[0, 2] charger); }",
+    )
+    .mission
+    .unwrap();
+    assert!(m.agents.iter().all(|a| !a.hard.nested.is_empty()));
+    same_as_embedded("nested", &m);
+}
+
+#[test]
 fn corridors_doors_and_plazas_run_as_embedded() {
     for (name, sc) in [
         ("corridor", swap(&["#.###.#", "A.....B"], &[1, 0], 40.0)),

@@ -157,7 +157,8 @@ fn audit(m: &CheckedMission, t: &Trace) {
         }
         // Costs: the recorded real costs are the §4 costs of the run.
         let until = (!tr.done).then_some(t.end);
-        let real = real_costs_until(m, &tahd, &tr.visited, tr.h, until).unwrap();
+        let model = missionc_compiler::plan::AgentModel::build(m, a);
+        let real = real_costs_until(&model.product(m, a), &tr.visited, tr.h, until).unwrap();
         assert!((real.dc - tr.real.dc).abs() < 1e-9 && (real.dd - tr.real.dd).abs() < 1e-9);
     }
     // No two agents in one region at once.

@@ -38,9 +38,9 @@ fn audit(m: &CheckedMission, t: &Trace) {
     audit_hard(m, t);
     support::audit_collisions(m, t);
     for (a, tr) in m.agents.iter().zip(&t.agents) {
-        let tahd = Tahd::build(m, a);
         let until = (!tr.done).then_some(t.end);
-        let real = real_costs_until(m, &tahd, &tr.visited, tr.h, until).unwrap();
+        let model = missionc_compiler::plan::AgentModel::build(m, a);
+        let real = real_costs_until(&model.product(m, a), &tr.visited, tr.h, until).unwrap();
         assert!((real.dc - tr.real.dc).abs() < 1e-9 && (real.dd - tr.real.dd).abs() < 1e-9);
         assert_eq!(tr.visited[0], (a.start, 0.0));
     }

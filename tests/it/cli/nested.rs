@@ -1,7 +1,8 @@
 //! Nested formulas at the command line (SEMANTICS.md §12): `check` and
-//! `plan` take them, `--emit tahd` lists their obligations, the commands
-//! that run or prove a mission refuse them with M0401 naming the conjunct,
-//! and limits answer with M0524.
+//! `plan` take them, `simulate` runs them and `learn` learns on them,
+//! `--emit tahd` lists their obligations, the commands that prove or
+//! export a mission's automaton refuse them with M0401 naming the
+//! conjunct, and limits answer with M0524.
 
 use super::{missionc, stderr, stdout};
 
@@ -38,18 +39,74 @@ fn an_ordered_delivery_is_planned_and_charged_against_its_own_activation() {
 }
 
 #[test]
-fn commands_that_run_a_mission_refuse_a_nested_conjunct_by_name() {
-    for args in [
-        vec!["simulate", "examples/response.mission"],
-        vec!["verify", "examples/response.mission"],
-        vec![
+fn a_nested_mission_runs_and_learns() {
+    // simulate: done, the trace's entries meet the response.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("trace.json");
+    let a = missionc()
+        .args(["simulate", "examples/response.mission", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(stdout(&a).contains("task done"), "{}", stdout(&a));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let agent = &v["agents"][0];
+    assert_eq!(agent["done"], true);
+    let visited: Vec<(String, f64)> = agent["visited"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["region"].as_str().unwrap().to_string(),
+                e["enter"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    let charger = |r: &str| r == "dock" || r == "bay";
+    for (r, t) in &visited {
+        if r == "hall" {
+            assert!(
+                visited
+                    .iter()
+                    .any(|(c, u)| charger(c) && u >= t && u - t <= 2.0 + 1e-9),
+                "{visited:?}"
+            );
+        }
+    }
+    // learn: the plan goes on from the followed run and answers its hall
+    // entry within 2 s.
+    let a = missionc()
+        .args([
             "learn",
             "examples/response.mission",
             "--agent",
             "keeper",
             "--followed",
             "dock,hall",
-        ],
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let run = v["plan"]["run"].as_array().unwrap();
+    assert_eq!(run[1]["region"], "hall");
+    let hall = run[1]["time"].as_f64().unwrap();
+    assert!(
+        run[2..]
+            .iter()
+            .any(|s| charger(s["region"].as_str().unwrap())
+                && s["time"].as_f64().unwrap() - hall <= 2.0 + 1e-9),
+        "{v}"
+    );
+}
+
+#[test]
+fn commands_that_prove_or_export_a_mission_refuse_a_nested_conjunct_by_name() {
+    for args in [
+        vec!["verify", "examples/response.mission"],
         vec![
             "compile",
             "examples/response.mission",

@@ -60,7 +60,7 @@ impl<'a> Runtime<'a> {
         let (plan, q_t) = {
             let product = model.product(m, a);
             let start = product.initial().unwrap();
-            let plan = product.plan(start, a.preference.h, Search::Exact).unwrap();
+            let plan = product.plan(&start, a.preference.h, Search::Exact).unwrap();
             let q_t = product
                 .materialise(start, a.preference.h)
                 .unwrap()

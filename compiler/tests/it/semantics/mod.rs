@@ -20,6 +20,7 @@ use proptest::prelude::*;
 
 mod distance;
 mod obligations;
+mod run;
 mod search;
 
 /// A formula, written independently of the compiler's.
@@ -414,7 +415,7 @@ proptest! {
                 best = Some(best.map_or(dh, |b: f64| b.min(dh)));
             }
         }
-        let exact = product.plan(start, h, Search::Exact);
+        let exact = product.plan(&start, h, Search::Exact);
         match (&exact, best) {
             (Ok(p), Some(b)) => {
                 prop_assert!(p.dh <= b + 1e-9, "exact {} worse than a run eq. (1) accepts at {}", p.dh, b);

@@ -84,7 +84,7 @@ proptest! {
                 best = Some(best.map_or(dh, |b: f64| b.min(dh)));
             }
         }
-        let exact = product.plan(start, h, Search::Exact);
+        let exact = product.plan(&start, h, Search::Exact);
         let texts = || (hard.text(), soft.iter().map(Phi::text).collect::<Vec<_>>());
         match (&exact, best) {
             (Ok(p), Some(b)) => {
@@ -115,7 +115,7 @@ proptest! {
         // The paper's search (one label per state) may miss a plan or the
         // optimum, but what it returns is a plan, at no less than the exact
         // search's cost and no less than its own run's least distance.
-        if let Ok(q) = product.plan(start, h, Search::Paper) {
+        if let Ok(q) = product.plan(&start, h, Search::Paper) {
             let run: Vec<(usize, f64)> = q.steps.iter().map(|s| (s.state.region.0 as usize, s.time)).collect();
             let run = labelled(&run, &labels);
             prop_assert!(hard.holds(&run, 0), "{:?}: the paper plan breaks the hard part", texts());
