@@ -22,6 +22,11 @@ use crate::ids::Prop;
 use crate::mitl::{Beta, Part, TIME_EPS};
 pub use missionc_diagnostics::limits::{MAX_NESTED_CHOICES, MAX_NESTED_INSTANCES};
 
+/// The grain clocks are kept to (s): far below `TIME_EPS`, the tolerance
+/// every bound is compared with, and far above the rounding of a sum of
+/// durations.
+pub const CLOCK_GRAIN: f64 = 1e-10;
+
 /// Index of a node of a [`Formula`].
 pub type NodeId = u32;
 
@@ -90,14 +95,22 @@ struct Pending {
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct State {
     pending: Vec<Pending>,
-    windows: Vec<NodeId>,
+    /// The soft windows violated at the entry, each with how long its
+    /// charge lasts from the entry (the last of its instances' window ends
+    /// among those inside their window there).
+    windows: Vec<(NodeId, f64)>,
     invariant: bool,
 }
 
 impl PartialEq for State {
     fn eq(&self, o: &State) -> bool {
         self.invariant == o.invariant
-            && self.windows == o.windows
+            && self.windows.len() == o.windows.len()
+            && self
+                .windows
+                .iter()
+                .zip(&o.windows)
+                .all(|(a, b)| a.0 == b.0 && a.1.to_bits() == b.1.to_bits())
             && self.pending.len() == o.pending.len()
             && self
                 .pending
@@ -112,7 +125,10 @@ impl Eq for State {}
 impl std::hash::Hash for State {
     fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
         self.invariant.hash(h);
-        self.windows.hash(h);
+        for w in &self.windows {
+            w.0.hash(h);
+            w.1.to_bits().hash(h);
+        }
         for p in &self.pending {
             p.node.hash(h);
             p.t.to_bits().hash(h);
@@ -315,21 +331,41 @@ impl Formula {
                 _ => {}
             }
         }
-        for &g in &s.windows {
-            let Node::G(a, b, _) = self.nodes[g as usize] else {
-                continue;
-            };
-            let hi = s
-                .pending
-                .iter()
-                .filter(|p| p.node == g)
-                .map(|p| self.age(p, t0))
-                .filter(|&age| age >= a - TIME_EPS && age <= b + TIME_EPS)
-                .map(|age| t0 - age + b)
-                .fold(f64::NEG_INFINITY, f64::max);
-            dc += (t1.min(hi) - t0).max(0.0);
+        for &(_, rest) in &s.windows {
+            dc += (t1 - t0).min(rest).max(0.0);
         }
         (dc, s.invariant)
+    }
+
+    /// Whether the formula has an unbounded `G` over a temporal operator:
+    /// a patrol, which may need an infinite run (§12.5).
+    pub fn has_recurrence(&self) -> bool {
+        self.nodes.iter().any(|n| match *n {
+            Node::G(_, b, body) => b.is_infinite() && !self.info[body as usize].simple,
+            _ => false,
+        })
+    }
+
+    /// Whether `s` behaves the same whenever it is entered: no pending
+    /// instance keeps an activation time (each is a clock, or forgotten).
+    pub fn time_invariant(&self, s: &State) -> bool {
+        s.pending
+            .iter()
+            .all(|p| self.info[p.node as usize].repeated || p.t == f64::NEG_INFINITY)
+    }
+
+    /// The `F` and `U` nodes: on an infinite run each instance needs its
+    /// witness, however late (§12.5).
+    pub fn eventualities(&self) -> Vec<NodeId> {
+        (0..self.nodes.len() as NodeId)
+            .filter(|&n| matches!(self.nodes[n as usize], Node::F(..) | Node::U(..)))
+            .collect()
+    }
+
+    /// Whether `s` has an instance of `n` whose clock is forgotten (one
+    /// that waits for its witness with no time left to tell).
+    pub fn waits_forever(&self, s: &State, n: NodeId) -> bool {
+        s.pending.iter().any(|p| p.node == n && p.t.is_infinite())
     }
 
     /// Whether every node `s` names is one of this formula's temporal
@@ -342,9 +378,9 @@ impl Formula {
             )
         };
         s.pending.iter().all(|p| temporal(p.node) && !p.t.is_nan())
-            && s.windows
-                .iter()
-                .all(|&g| matches!(self.nodes.get(g as usize), Some(Node::G(..))))
+            && s.windows.iter().all(|&(g, rest)| {
+                matches!(self.nodes.get(g as usize), Some(Node::G(..))) && !rest.is_nan()
+            })
     }
 
     /// `s` as if its entry were `dt` later: the clocks of instances
@@ -356,6 +392,9 @@ impl Formula {
             if self.info[p.node as usize].repeated {
                 p.t += dt;
             }
+        }
+        for w in &mut out.windows {
+            w.1 = (w.1 - dt).max(0.0);
         }
         out
     }
@@ -530,8 +569,9 @@ impl Formula {
             match info.ctx {
                 Ctx::Witness => return None,
                 Ctx::Window(g) => {
-                    if !br.next.windows.contains(&g) {
-                        br.next.windows.push(g);
+                    if !br.next.windows.iter().any(|w| w.0 == g) {
+                        // How long it lasts is settled with the state.
+                        br.next.windows.push((g, 0.0));
                     }
                 }
                 Ctx::Invariant => br.next.invariant = true,
@@ -608,6 +648,11 @@ impl Formula {
                 } else {
                     f64::NEG_INFINITY
                 };
+            } else if self.info[p.node as usize].repeated {
+                // A clock is kept to `CLOCK_GRAIN`, so that a state met
+                // again after a cycle (its clocks sums of other times) is
+                // the same state (§12.3).
+                p.t = (p.t / CLOCK_GRAIN).round() * CLOCK_GRAIN;
             }
         }
         s.pending.sort_by(|x, y| {
@@ -646,7 +691,21 @@ impl Formula {
             }
         }
         s.pending = kept;
-        s.windows.sort_unstable();
+        for w in &mut s.windows {
+            let Node::G(a, b, _) = self.nodes[w.0 as usize] else {
+                continue;
+            };
+            let rest = s
+                .pending
+                .iter()
+                .filter(|p| p.node == w.0)
+                .map(|p| self.age(p, tau))
+                .filter(|&age| age >= a - TIME_EPS && age <= b + TIME_EPS)
+                .map(|age| b - age)
+                .fold(0.0, f64::max);
+            w.1 = (rest / CLOCK_GRAIN).round() * CLOCK_GRAIN;
+        }
+        s.windows.sort_unstable_by_key(|w| w.0);
         Ok(s)
     }
 }

@@ -138,12 +138,21 @@ pub(crate) fn plan(
                     .iter()
                     .map(|s| serde_json::json!({"region": m.regions.get(s.state.region.0 as usize).name, "time": s.time}))
                     .collect();
-                agents_json.push(serde_json::json!({
+                let mut json = serde_json::json!({
                     "agent": a.name, "h": h, "search": search.as_str(), "feasible": true, "run": run,
                     "dc": p.dc, "dd": p.dd, "dh": p.dh,
                     "stats": {"product_states": p.stats.product_states, "labels_created": p.stats.labels_created,
                               "labels_expanded": p.stats.labels_expanded, "micros": micros},
-                }));
+                });
+                if let Some(period) = period(&p) {
+                    json["cycle"] = p
+                        .cycle
+                        .iter()
+                        .map(|s| serde_json::json!({"region": m.regions.get(s.state.region.0 as usize).name, "time": s.time}))
+                        .collect();
+                    json["period"] = period.into();
+                }
+                agents_json.push(json);
                 text.push_str(&plan_table(&m, a, h, search.as_str(), &p));
                 plans.push((a, h, p));
             }
@@ -204,11 +213,33 @@ pub(crate) fn plan_table(
             h * st.dc + (1.0 - h) * st.dd
         ));
     }
+    if let Some(period) = period(p) {
+        s.push_str(&format!(
+            "  then repeated forever (a lasso, period {period:.4} s; dc, dd and dh above count one period):\n"
+        ));
+        for (i, st) in p.cycle.iter().enumerate() {
+            s.push_str(&format!(
+                "  {:>4}  {:<12} {:>9.4} {:>9.4} {:>9.4} {:>9.4}\n",
+                p.steps.len() + i,
+                m.regions.get(st.state.region.0 as usize).name,
+                st.time,
+                st.dc,
+                st.dd,
+                h * st.dc + (1.0 - h) * st.dd
+            ));
+        }
+    }
     s.push_str(&format!(
         "  {} product states, {} labels created, {} expanded\n",
         p.stats.product_states, p.stats.labels_created, p.stats.labels_expanded
     ));
     s
+}
+
+/// A lasso's period: its cycle's duration (`None` for a finite plan).
+fn period(p: &missionc_compiler::plan::Plan) -> Option<f64> {
+    let (last, end) = (p.cycle.last()?, p.steps.last()?);
+    Some(last.time - end.time)
 }
 
 type Planned<'a> = (

@@ -139,6 +139,7 @@ fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
                     }),
                     EventKind::Shield => serde_json::json!({"t": e.t, "kind": "shield"}),
                     EventKind::Done => serde_json::json!({"t": e.t, "kind": "done"}),
+                    EventKind::Period { k, kept } => serde_json::json!({"t": e.t, "kind": "period", "period": k, "kept": kept}),
                     EventKind::Broken(what) => serde_json::json!({"t": e.t, "kind": "broken", "what": what}),
                 })
                 .collect();
@@ -230,6 +231,10 @@ pub(crate) fn summary(m: &CheckedMission, t: &Trace) -> String {
                     "human input dropped to keep the hard specification".to_string()
                 }
                 EventKind::Done => "task done".to_string(),
+                EventKind::Period { k, kept: true } => format!("patrol period {k} kept"),
+                EventKind::Period { k, kept: false } => {
+                    format!("patrol period {k} ended with an eventuality still waiting")
+                }
                 EventKind::Broken(what) => format!("HARD PART BROKEN ({what})"),
             };
             s.push_str(&format!("  {:>8.3}  {what}\n", e.t));

@@ -207,8 +207,8 @@ fn nested_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> 
                     c.span,
                     format!("no run of agent `{}` meets `{}`", agent.name, c.text),
                 )
-                .label("no finite run meets this nested subformula")
-                .help("a run ends at its last entry: every eventuality needs its witness on the run and every bounded window an entry past its end (SEMANTICS.md §12.2); a patrol between places (`G F a && G F b`) needs an infinite run, which missionc does not plan yet"),
+                .label("no run meets this nested subformula")
+                .help("a finite run ends at its last entry: every eventuality needs its witness on the run and every bounded window an entry past its end (SEMANTICS.md §12.2); a patrol (an unbounded `G` over a temporal operator) may also be met by a lasso, a cycle repeated forever (§12.5), and none meets this one"),
             );
         }
     }
@@ -341,7 +341,7 @@ fn hard_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> Op
             .help(if agent.hard.nested.is_empty() {
                 "make it soft, relax its interval, or add transitions"
             } else {
-                "make it soft, relax its interval, or add transitions; a run ends at its last entry, so a patrol between places (`G F a && G F b`) has no finite run, and missionc does not plan infinite ones yet (SEMANTICS.md §12.2)"
+                "make it soft, relax its interval, or add transitions; a finite run ends at its last entry (SEMANTICS.md §12.2), and a patrol between places (`G F a && G F b`) is planned as a lasso, a cycle repeated forever (§12.5): neither meets this hard part"
             }),
         );
     }

@@ -22,6 +22,7 @@ mod bound;
 mod feasibility;
 mod front;
 mod heap;
+mod lasso;
 mod length;
 pub use length::TooLong;
 mod nested;
@@ -119,9 +120,13 @@ pub struct Stats {
 /// A least-violating plan.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
-    /// The timed run, from the start state.
+    /// The timed run, from the start state (for a lasso, its prefix).
     pub steps: Vec<PlanStep>,
-    /// Total `dc`.
+    /// For a lasso (SEMANTICS.md §12.5), the cycle repeated after the
+    /// prefix: its entries, the last back in the prefix's last state; times
+    /// and costs go on from the prefix's end. Empty for a finite plan.
+    pub cycle: Vec<PlanStep>,
+    /// Total `dc` (for a lasso, the prefix's and one period's).
     pub dc: f64,
     /// Total `dd`.
     pub dd: f64,

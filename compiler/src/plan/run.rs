@@ -186,6 +186,21 @@ impl Product<'_> {
         }
     }
 
+    /// For each `F` and `U` of the nested conjuncts (in node order),
+    /// whether some reading of `s` has no instance of it waiting with its
+    /// clock forgotten: on an infinite run each must reach such a state
+    /// again and again (§12.5). Empty without nested conjuncts.
+    pub fn eventualities_fed(&self, s: &Start) -> Vec<bool> {
+        match (&self.nested, &s.obligations) {
+            (Some(f), Some(bs)) => f
+                .eventualities()
+                .into_iter()
+                .map(|n| bs.iter().any(|b| !f.waits_forever(&b.obligations, n)))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// The run's `(dc, dd)` for preference `h`: with nested conjuncts, its
     /// cheapest reading's among those that accept, or among all of them
     /// when none does (a run still under way).

@@ -51,13 +51,44 @@ impl Product<'_> {
         self.plan_within(start, h, search, self.label_budget)
     }
 
-    /// [`Product::plan`] with at most `budget` labels.
+    /// [`Product::plan`] with at most `budget` labels. A patrol that no
+    /// finite plan meets gets a lasso (`lasso.rs`).
     pub fn plan_within(
         &self,
         start: &Start,
         h: f64,
         search: Search,
         budget: usize,
+    ) -> Result<Plan, (NoPlan, Stats)> {
+        match self.search_within(start, h, search, budget, None) {
+            Err((NoPlan::Infeasible, stats)) => match &self.nested {
+                Some(f) if f.has_recurrence() => {
+                    let lassos = super::lasso::Lassos::new(self, f, h, budget);
+                    self.search_within(start, h, search, budget, Some(lassos))
+                        .map_err(|(e, more)| {
+                            let s = Stats {
+                                product_states: stats.product_states.max(more.product_states),
+                                labels_created: stats.labels_created + more.labels_created,
+                                labels_expanded: stats.labels_expanded + more.labels_expanded,
+                            };
+                            (e, s)
+                        })
+                }
+                _ => Err((NoPlan::Infeasible, stats)),
+            },
+            r => r,
+        }
+    }
+
+    /// One search: to an accepting label, or with `lassos` to the least
+    /// lasso.
+    fn search_within(
+        &self,
+        start: &Start,
+        h: f64,
+        search: Search,
+        budget: usize,
+        mut lassos: Option<super::lasso::Lassos<'_>>,
     ) -> Result<Plan, (NoPlan, Stats)> {
         if self.too_long(start, budget).is_some() {
             return Err((NoPlan::Budget, Stats::default()));
@@ -180,6 +211,35 @@ impl Product<'_> {
                 return Err((NoPlan::Cancelled, stats));
             }
             let flat = pairs.flat(cur.state.location);
+            if let Some(l) = lassos.as_mut() {
+                if let Some((prefix, cycle)) = l.terminals.remove(&e.label) {
+                    stats.product_states = states(&paper, &fronts);
+                    let p = self.reconstruct(&labels, prefix, h, stats, &pairs);
+                    return Ok(self.lasso_plan(p, &cycle, h));
+                }
+                let o = pairs.state(cur.state.location);
+                if l.may_start(self, flat, o, cur.tau) {
+                    let o = o.clone();
+                    match l.cycle(self, cur.state.region, flat, &o, cur.tau) {
+                        Ok(Some(c)) => {
+                            let id = labels.len() as u32;
+                            heap.push(Entry {
+                                prio: cur.dh + c.dh,
+                                tau: cur.tau,
+                                key: cur.state.key(),
+                                label: id,
+                            });
+                            labels.push(cur);
+                            l.terminals.insert(id, (e.label, c));
+                        }
+                        Ok(None) => {}
+                        Err(err) => {
+                            stats.product_states = states(&paper, &fronts);
+                            return Err((err, stats));
+                        }
+                    }
+                }
+            }
             let accepting = self.tahd.accepting(flat)
                 && nested.is_none_or(|f| f.accepting(pairs.state(cur.state.location)));
             if accepting {
@@ -335,6 +395,7 @@ impl Product<'_> {
         let end = &labels[last as usize];
         Plan {
             steps,
+            cycle: Vec::new(),
             dc: end.dc,
             dd: end.dd,
             dh: h * end.dc + (1.0 - h) * end.dd,

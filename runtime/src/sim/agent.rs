@@ -68,6 +68,8 @@ pub(crate) struct Agent<'a> {
     /// With nested conjuncts, every reading of the entries so far
     /// (`missionc_compiler::plan::Branch`); `None` without them.
     pub obligations: Option<Vec<Branch>>,
+    /// The lasso it runs, when its plan is one (`patrol.rs`).
+    pub patrol: Option<super::patrol::Patrol>,
     pub plan: Vec<RegionId>,
     /// The TAhd location after each entry of the plan.
     pub plan_locs: Vec<LocationId>,
@@ -227,6 +229,7 @@ impl Agent<'_> {
                 self.bad.0 = LocationId(u32::MAX);
                 self.plan = p.steps.iter().map(|s| s.state.region).collect();
                 self.plan_locs = p.steps.iter().map(|s| s.state.location).collect();
+                self.patrol = super::patrol::Patrol::of_plan(&p);
                 self.latest = None;
                 self.plan_end = p.steps.last().map_or(t, |s| s.time);
                 self.next = 1;

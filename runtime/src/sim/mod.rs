@@ -33,6 +33,7 @@ mod group;
 mod human;
 mod live;
 mod motion;
+mod patrol;
 mod shield;
 mod slack;
 mod snapshot;
@@ -413,6 +414,7 @@ fn new_agent<'a>(
         state: start.state,
         tau_dc_dd: (0.0, 0.0),
         obligations: start.obligations.clone(),
+        patrol: patrol::Patrol::of_plan(&plan),
         plan: regions.clone(),
         plan_locs: plan.steps.iter().map(|s| s.state.location).collect(),
         plan_end: plan.steps.last().map_or(0.0, |s| s.time),
@@ -633,6 +635,23 @@ fn traces(m: &CheckedMission, agents: Vec<Agent<'_>>, end: f64) -> Vec<AgentTrac
         let mut tr = a.trace;
         tr.real = real;
         tr.h = a.h;
+        // A patrol runs until the horizon: done at its first period kept
+        // (SEMANTICS.md §12.6), unless the run broke.
+        let kept = a.patrol.as_ref().and_then(|p| p.first_kept);
+        if let (Some(at), false, None) = (kept, tr.done, &tr.broken) {
+            tr.done = true;
+            tr.done_at = Some(at);
+            tr.why = None;
+        }
+        if !tr.done && tr.why.is_none() {
+            if let Some(p) = a.patrol.as_ref().filter(|_| tr.broken.is_none()) {
+                tr.why = Some(match p.begun {
+                    0 | 1 => "patrolling: no period of its cycle completed when the run ended"
+                        .to_string(),
+                    _ => "patrolling: no period of its cycle fed every eventuality".to_string(),
+                });
+            }
+        }
         if !tr.done && tr.why.is_none() {
             tr.why = Some(match a.waiting {
                 Some(w) => format!(

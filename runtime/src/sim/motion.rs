@@ -71,11 +71,18 @@ pub(crate) fn step<'b>(
         && a.next >= a.plan.len()
         && t >= a.retry_at
     {
-        // The plan is used up but the automaton does not accept (a real time
-        // fell outside a window the estimate met): plan the rest again.
-        a.retry_at = t + sim.wait_step;
-        if a.replan(m, t, "resume", Vec::new()) {
+        if a.patrol.is_some() {
+            // A lasso: back where its cycle starts, one more period.
+            super::patrol::wrap(a, t);
             want = a.plan.get(a.next).copied();
+        } else {
+            // The plan is used up but the automaton does not accept (a real
+            // time fell outside a window the estimate met): plan the rest
+            // again.
+            a.retry_at = t + sim.wait_step;
+            if a.replan(m, t, "resume", Vec::new()) {
+                want = a.plan.get(a.next).copied();
+            }
         }
     }
     let mut goal_region = want.unwrap_or(here);
@@ -246,6 +253,7 @@ fn enter(m: &CheckedMission, a: &mut Agent<'_>, r: RegionId, t1: f64, kap: f64) 
     a.tau_dc_dd = (next.dc, next.dd);
     a.state = next.state;
     a.obligations = next.obligations;
+    super::patrol::entered(a);
     a.hub = false;
     a.latest = None;
     a.trace.visited.push((r, t1));

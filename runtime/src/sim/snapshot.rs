@@ -27,6 +27,8 @@ pub struct Snapshot {
     tau_dc_dd: (f64, f64),
     #[serde(default)]
     obligations: Option<Vec<Branch>>,
+    #[serde(default)]
+    patrol: Option<super::patrol::Patrol>,
     plan: Vec<RegionId>,
     #[serde(default)]
     plan_locs: Vec<LocationId>,
@@ -63,6 +65,7 @@ impl Snapshot {
             state: a.state,
             tau_dc_dd: a.tau_dc_dd,
             obligations: a.obligations.clone(),
+            patrol: a.patrol.clone(),
             plan: a.plan.clone(),
             plan_locs: a.plan_locs.clone(),
             plan_end: a.plan_end,
@@ -140,6 +143,9 @@ impl Snapshot {
             && region(&self.state.region)
             && location(&self.state.location)
             && regions(&self.plan)
+            && self.patrol.as_ref().is_none_or(|p| {
+                regions(&p.cycle) && p.cycle_locs.iter().all(location) && p.period.is_finite()
+            })
             && self.plan_locs.iter().all(location)
             && self.home.as_ref().is_none_or(region)
             && self.waiting.is_none_or(|w| agent(&w.on))
@@ -170,6 +176,7 @@ impl Snapshot {
         a.state = self.state;
         a.tau_dc_dd = self.tau_dc_dd;
         a.obligations = self.obligations;
+        a.patrol = self.patrol;
         a.plan = self.plan;
         a.plan_locs = self.plan_locs;
         a.latest = None;

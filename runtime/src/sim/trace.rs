@@ -64,6 +64,14 @@ pub enum EventKind {
     Shield,
     /// The task is done: the agent's automaton accepts.
     Done,
+    /// A patrol's period `k` (from 1) ended where its cycle starts; `kept`
+    /// when every eventuality was fed during it (SEMANTICS.md §12.6).
+    Period {
+        /// Which period.
+        k: usize,
+        /// Whether it met the patrol's obligations.
+        kept: bool,
+    },
     /// The hard part was broken (the agent stops there): see
     /// [`AgentTrace::broken`].
     Broken(String),

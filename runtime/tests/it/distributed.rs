@@ -147,6 +147,12 @@ fn nested_specifications_run_as_embedded() {
     .unwrap();
     assert!(m.agents.iter().all(|a| !a.hard.nested.is_empty()));
     same_as_embedded("nested", &m);
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/patrol.mission"
+    ))
+    .unwrap();
+    same_as_embedded("patrol", &check(&text).mission.unwrap());
 }
 
 #[test]

@@ -277,3 +277,51 @@ fn h_is_learned_from_a_human_on_a_nested_soft_part() {
     assert!((tr.real.dd - dd).abs() < 1e-9, "{} vs {dd}", tr.real.dd);
     assert!((tr.real.dc - dc).abs() < 1e-9, "{} vs {dc}", tr.real.dc);
 }
+
+#[test]
+fn a_patrol_runs_its_cycle_until_the_horizon_and_keeps_each_period() {
+    let m = example("patrol.mission");
+    let t = run(&m);
+    let tr = &t.agents[0];
+    assert!(tr.broken.is_none(), "{tr:?}");
+    let periods: Vec<(f64, bool)> = tr
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            missionc_runtime::sim::EventKind::Period { kept, .. } => Some((e.t, kept)),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        periods.len() >= 2 && periods.iter().all(|p| p.1),
+        "{periods:?}"
+    );
+    // Done at the first period kept, and the run went on to the horizon.
+    assert!(tr.done && tr.done_at == Some(periods[0].0), "{tr:?}");
+    let horizon = m.simulation.horizon;
+    assert!(t.end >= horizon - 1e-9, "ended at {}", t.end);
+    // G F[0, 4] charger && G F[0, 4] lab on every entry the run can judge.
+    let charger = entries(&m, tr, &|n| n == "dock");
+    let lab = entries(&m, tr, &|n| n == "lab");
+    for &(_, at) in tr.visited.iter().filter(|v| v.1 <= t.end - 4.0) {
+        for (name, xs) in [("dock", &charger), ("lab", &lab)] {
+            assert!(
+                xs.iter().any(|&x| x >= at && x - at <= 4.0 + 1e-9),
+                "no {name} within 4 s of {at}: {:?}",
+                tr.visited
+            );
+        }
+    }
+    // Soft G !wet: dd is the time in the hall, up to the end of the run.
+    let mut dd = 0.0;
+    for (i, &(r, at)) in tr.visited.iter().enumerate() {
+        if m.regions.get(r.0 as usize).name == "hall" {
+            dd += tr.visited.get(i + 1).map_or(t.end, |v| v.1) - at;
+        }
+    }
+    assert!(
+        dd > 0.0 && (tr.real.dd - dd).abs() < 1e-9,
+        "{} vs {dd}",
+        tr.real.dd
+    );
+}

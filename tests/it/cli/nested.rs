@@ -216,19 +216,64 @@ fn plan_codes(spec: &str) -> Vec<String> {
 }
 
 #[test]
-fn a_nested_part_no_finite_run_meets_is_decided_not_searched_out() {
-    // Every entry opens an obligation the last entry cannot discharge;
-    // the clocks forgotten where no later step tells them apart keep the
-    // states finite, so the search ends with the reason.
-    let codes = plan_codes(
+fn a_patrol_no_finite_run_meets_is_planned_as_a_lasso() {
+    // Every entry opens an obligation the last entry cannot discharge: no
+    // finite plan (decided, the states are finite), so a lasso.
+    let lasso = |spec: &str| {
+        let a = missionc()
+            .args(["plan", "-", "--format", "json"])
+            .write_stdin(mission(spec))
+            .assert()
+            .success();
+        let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+        v["agents"][0].clone()
+    };
+    let p = lasso(
         "soft: G (F (p && F q) || F (q && F p) || F (c && F s) || F (s && F c) || F (p && G[0, 3] !q));",
     );
-    assert!(codes.contains(&"M0522".to_string()), "{codes:?}");
-    // A patrol between two places: no finite plan (lassos are not planned).
-    let diags = plan_diagnostics("hard: G F[0, 5] p && G F[0, 5] q;");
+    assert!(p["cycle"].as_array().is_some_and(|c| !c.is_empty()), "{p}");
+    // A patrol between two places: the cycle visits both, and on the
+    // infinite run every entry sees each within 5 s.
+    let p = lasso("hard: G F[0, 5] p && G F[0, 5] q;");
+    let entries = |key: &str| -> Vec<(String, f64)> {
+        p[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| {
+                (
+                    s["region"].as_str().unwrap().to_string(),
+                    s["time"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let (prefix, cycle) = (entries("run"), entries("cycle"));
+    let period = p["period"].as_f64().unwrap();
+    assert_eq!(cycle.last().unwrap().0, prefix.last().unwrap().0);
+    assert!((cycle.last().unwrap().1 - prefix.last().unwrap().1 - period).abs() < 1e-9);
+    let mut run = prefix.clone();
+    for k in 0..4 {
+        run.extend(
+            cycle
+                .iter()
+                .map(|(r, t)| (r.clone(), t + k as f64 * period)),
+        );
+    }
+    let horizon = run.last().unwrap().1 - 5.0;
+    for (i, (_, t)) in run.iter().enumerate().filter(|(_, e)| e.1 <= horizon) {
+        for x in ["a", "b"] {
+            assert!(
+                run[i..].iter().any(|(r, u)| r == x && u - t <= 5.0 + 1e-9),
+                "no `{x}` within 5 s of {t}: {run:?}"
+            );
+        }
+    }
+    // Places too far apart for any cycle: M0520, the help naming lassos.
+    let diags = plan_diagnostics("hard: G F[0, 0.5] p && G F[0, 0.5] q;");
     let d = diags.iter().find(|d| d["code"] == "M0520");
     assert!(
-        d.is_some_and(|d| d["help"].as_str().is_some_and(|h| h.contains("patrol"))),
+        d.is_some_and(|d| d["help"].as_str().is_some_and(|h| h.contains("lasso"))),
         "{diags:?}"
     );
 }

@@ -19,6 +19,7 @@ use missionc_compiler::{check_with, Options};
 use proptest::prelude::*;
 
 mod distance;
+mod lasso;
 mod obligations;
 mod run;
 mod search;

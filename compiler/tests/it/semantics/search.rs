@@ -86,6 +86,14 @@ proptest! {
         }
         let exact = product.plan(&start, h, Search::Exact);
         let texts = || (hard.text(), soft.iter().map(Phi::text).collect::<Vec<_>>());
+        if let Ok(p) = &exact {
+            if !p.cycle.is_empty() {
+                // A lasso (`lasso.rs` holds them to the definitions) only
+                // where no finite plan exists.
+                prop_assert!(best.is_none(), "{:?}: a lasso, but a run at {:?}", texts(), best);
+                return Ok(());
+            }
+        }
         match (&exact, best) {
             (Ok(p), Some(b)) => {
                 prop_assert!(p.dh <= b + 1e-9, "{:?}: exact {} worse than a run at {}", texts(), p.dh, b);
@@ -115,7 +123,8 @@ proptest! {
         // The paper's search (one label per state) may miss a plan or the
         // optimum, but what it returns is a plan, at no less than the exact
         // search's cost and no less than its own run's least distance.
-        if let Ok(q) = product.plan(&start, h, Search::Paper) {
+        let paper = product.plan(&start, h, Search::Paper).ok();
+        if let Some(q) = paper.filter(|q| q.cycle.is_empty()) {
             let run: Vec<(usize, f64)> = q.steps.iter().map(|s| (s.state.region.0 as usize, s.time)).collect();
             let run = labelled(&run, &labels);
             prop_assert!(hard.holds(&run, 0), "{:?}: the paper plan breaks the hard part", texts());
