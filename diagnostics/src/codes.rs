@@ -265,10 +265,11 @@ other files of yours. `--root DIR` widens the root for one command:
 "A formula with a temporal operator under another (`F[0,10] (lab && F[0,3]
 dock)`, `G (hall -> F[0,5] charger)`) or under `||` is a nested conjunct
 (docs/SEMANTICS.md §12). `check`, `plan`, the runtime (`simulate`, `agent`,
-`launch`) and `learn` take it: its meaning on finite runs, its hybrid
-distance when soft, and the obligations automaton the planner and the
-runtime's monitor read are §12's, and `compile --emit tahd` lists its
-obligations in text and JSON. `verify`, the DOT and UPPAAL automata and
+`launch`), `learn` and `verify` take it: its meaning on finite runs and
+lassos, its hybrid distance when soft, and the obligations automaton the
+planner and the runtime's monitor read are §12's, and `compile --emit tahd`
+lists its obligations in text and JSON (`verify` never proves a nested hard
+conjunct, and says what it does not cover). The DOT and UPPAAL automata and
 `compile --emit product` read the flat fragment of §2 only and refuse a
 mission with a nested conjunct, naming it.
 Write it flat where it can be (`F[0,3] dock && F[0,10] lab` when the order

@@ -444,7 +444,6 @@ pub(crate) fn run(cx: &Ctx, a: &VerifyArgs) -> Exit {
         }
     }
     let (src, m) = load_mission(cx, &a.file, missionc_compiler::Options::default())?;
-    crate::shared::refuse_nested(cx, &src, &m, "verify", a.agent.as_deref())?;
     if let Some(name) = a.agent.as_deref() {
         if !m.agents.iter().any(|x| x.name == name) {
             return Err(no_agent(cx, &m, name));
@@ -536,6 +535,7 @@ pub(crate) fn run(cx: &Ctx, a: &VerifyArgs) -> Exit {
                         "skipped": r.skipped,
                         "search_runs": r.search_runs,
                         "shared_proofs": r.shared_proofs,
+                        "not_covered": r.not_covered,
                         "checks": r.checks.iter().map(|c| check_json(&m, c)).collect::<Vec<_>>(),
                     })
                 })
@@ -601,6 +601,9 @@ pub(crate) fn run(cx: &Ctx, a: &VerifyArgs) -> Exit {
                         "  ({} transitions no run can take skipped: into or out of regions forbidden whenever a run could enter them)\n",
                         r.skipped
                     ));
+                }
+                for what in &r.not_covered {
+                    s.push_str(&format!("  not covered: {what}\n"));
                 }
             }
             s.push_str(&format!("model: {}\n", model_text(a.with_shield)));

@@ -279,6 +279,7 @@ pub(crate) fn verify_agent_with(
         path_tolerance: 0.0,
         search_runs: 0,
         shared_proofs: 0,
+        not_covered: Vec::new(),
     };
     let hits0 = cache.shapes.hits();
     let model = AgentModel::build(m, agent);
@@ -286,9 +287,17 @@ pub(crate) fn verify_agent_with(
     let product = model.product(m, agent);
     let h = agent.preference.h;
     let start = product.initial();
+    // A lasso is checked over its prefix and one period of its cycle (its
+    // steps then both, `cycle` kept for the certificate).
     let plan = start
         .as_ref()
-        .and_then(|s| product.plan(s, h, Search::Exact).ok());
+        .and_then(|s| product.plan(s, h, Search::Exact).ok())
+        .map(|mut p| {
+            let cycle = p.cycle.clone();
+            p.steps.extend(cycle);
+            p
+        });
+    report.not_covered = not_covered(agent, plan.as_ref());
     let q_t = start
         .clone()
         .map(|s| product.dead_ends(s, h))
@@ -463,12 +472,29 @@ pub(crate) fn verify_agent_with(
     report
         .checks
         .push(check(Kind::PlanCertificate, None, None, result));
+    if !agent.hard.nested.is_empty() {
+        let texts: Vec<&str> = agent.hard.nested.iter().map(|n| n.text.as_str()).collect();
+        report.checks.push(check(
+            Kind::NestedHard,
+            None,
+            None,
+            (
+                unknown(&format!(
+                    "the step checks read the flat part of the hard part; `{}` is kept by the runtime's monitor and its shield and searched for by the human runs, not proved (SEMANTICS.md §11)",
+                    texts.join("`, `")
+                )),
+                0,
+            ),
+        ));
+    }
     deadlines::conclude(m, index, gate, &mut report);
     // The human runs (found first) go last, after the steps they explain.
-    let (runs, rest): (Vec<Check>, Vec<Check>) = report
-        .checks
-        .drain(..)
-        .partition(|c| matches!(c.kind, Kind::HumanRun | Kind::HardDeadlines));
+    let (runs, rest): (Vec<Check>, Vec<Check>) = report.checks.drain(..).partition(|c| {
+        matches!(
+            c.kind,
+            Kind::HumanRun | Kind::HardDeadlines | Kind::NestedHard
+        )
+    });
     report.checks = rest.into_iter().chain(runs).collect();
     report.plan = plan;
     report.shared_proofs = cache.shapes.hits() - hits0;
@@ -629,16 +655,38 @@ pub(crate) fn plan_certificate(
     let holds = |b: &missionc_compiler::mitl::Beta, j: usize| {
         b.eval(&|p| m.holds(p, plan.steps[j].state.region))
     };
+    // Nested hard conjuncts, read from the definition on the run (a
+    // lasso's on its infinite run, `nested.rs`).
+    let split = plan.steps.len() - plan.cycle.len().min(plan.steps.len());
+    let run = crate::nested::Run {
+        times: &times[..split],
+        cycle: &times[split..],
+        holds: &holds,
+    };
+    let nested_violated: Vec<String> = agent
+        .hard
+        .nested
+        .iter()
+        .filter(|n| !run.holds(&n.tree, 0))
+        .map(|n| n.text.clone())
+        .collect();
     let subs: Vec<&missionc_compiler::mitl::Subformula> = agent
         .hard
         .subformulas
         .iter()
         .chain(&agent.soft.subformulas)
         .collect();
+    // With nested soft conjuncts the certificate charges the flat part's
+    // costs (§4), against the flat part's costs of the run.
+    let (dc, dd) = if agent.soft.nested.is_empty() {
+        (plan.dc, plan.dd)
+    } else {
+        flat_costs(m, agent, plan)
+    };
     let reported = certificate::Reported {
-        dc: plan.dc,
-        dd: plan.dd,
-        dh: plan.dh,
+        dc,
+        dd,
+        dh: h * dc + (1.0 - h) * dd,
         h,
     };
     let title = format!(
@@ -647,7 +695,12 @@ pub(crate) fn plan_certificate(
     );
     let (p, v) = certificate::certificate(&subs, &times, &holds, reported, &title);
     match solver.solve(&p) {
-        Answer::Unsat => Status::Proved,
+        Answer::Unsat if nested_violated.is_empty() => Status::Proved,
+        Answer::Unsat => Status::Certificate {
+            violated: nested_violated,
+            encoded: (dc, dd, reported.dh),
+            reported: (dc, dd, reported.dh),
+        },
         Answer::Unknown(why) => Status::Unknown(why, None),
         Answer::Sat(values) => Status::Certificate {
             violated: v
@@ -655,9 +708,44 @@ pub(crate) fn plan_certificate(
                 .iter()
                 .filter(|(_, b)| values[b.0] == 0.0)
                 .map(|(t, _)| t.clone())
+                .chain(nested_violated)
                 .collect(),
             encoded: (values[v.dc.0], values[v.dd.0], values[v.dh.0]),
-            reported: (plan.dc, plan.dd, plan.dh),
+            reported: (dc, dd, reported.dh),
         },
     }
+}
+
+/// The flat part's `(dc, dd)` of the plan's run (its TAhd's charges, §4).
+fn flat_costs(m: &CheckedMission, agent: &Agent, plan: &Plan) -> (f64, f64) {
+    use missionc_compiler::tahd::Step;
+    let tahd = missionc_compiler::tahd::Tahd::build(m, agent);
+    let mut loc = tahd.initial();
+    let (mut dc, mut dd) = (0.0, 0.0);
+    for (j, s) in plan.steps.iter().enumerate() {
+        if let Step::To(l) = tahd.step(loc, &|p| m.holds(p, s.state.region), s.time) {
+            loc = l;
+        }
+        if let Some(next) = plan.steps.get(j + 1) {
+            let (c, d) = missionc_compiler::plan::step_cost(&tahd, loc, s.time, next.time);
+            dc += c;
+            dd += d;
+        }
+    }
+    (dc, dd)
+}
+
+/// What the checks of `agent` do not cover, in words.
+fn not_covered(agent: &Agent, plan: Option<&Plan>) -> Vec<String> {
+    let mut out = Vec::new();
+    if !agent.hard.nested.is_empty() {
+        out.push("the nested conjuncts of the hard part: the step checks and Q_T read the flat part (check `nested_hard`)".to_string());
+    }
+    if !agent.soft.nested.is_empty() {
+        out.push("the costs of the nested soft conjuncts (the certificate charges the flat part's), and Q_T's dead ends where only a nested soft witness is out of reach".to_string());
+    }
+    if plan.is_some_and(|p| !p.cycle.is_empty()) {
+        out.push("the lasso's later periods: its prefix and one period of its cycle are checked, at the times of the first period".to_string());
+    }
+    out
 }

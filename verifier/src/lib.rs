@@ -20,6 +20,7 @@ pub use agent::{verify_agent, DEFAULT_SEARCH};
 pub use report::*;
 pub mod encode;
 pub mod falsify;
+mod nested;
 mod runs;
 mod shapes;
 pub mod smt;

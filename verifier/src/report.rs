@@ -23,6 +23,10 @@ pub enum Kind {
     HumanRun,
     /// The hard deadlines are met under every bounded human input.
     HardDeadlines,
+    /// The nested conjuncts of the hard part (SEMANTICS.md §12): kept by
+    /// the runtime's monitor and searched for by the human runs, never
+    /// proved by the step checks.
+    NestedHard,
 }
 
 impl Kind {
@@ -34,6 +38,7 @@ impl Kind {
             Kind::PlanCertificate => "plan_certificate",
             Kind::HumanRun => "human_run",
             Kind::HardDeadlines => "hard_deadlines",
+            Kind::NestedHard => "nested_hard",
         }
     }
 }
@@ -213,4 +218,7 @@ pub struct AgentReport {
     pub search_runs: usize,
     /// Checks proved by the proof of an exact translate (`A = 0`).
     pub shared_proofs: usize,
+    /// What the checks do not cover for this agent, in words (nested
+    /// conjuncts, SEMANTICS.md §12): a "proved" is about the rest.
+    pub not_covered: Vec<String>,
 }

@@ -1,8 +1,8 @@
 //! Nested formulas at the command line (SEMANTICS.md §12): `check` and
-//! `plan` take them, `simulate` runs them and `learn` learns on them,
-//! `--emit tahd` lists their obligations, the commands that prove or
-//! export a mission's automaton refuse them with M0401 naming the
-//! conjunct, and limits answer with M0524.
+//! `plan` take them, `simulate` runs them, `learn` learns on them and
+//! `verify` checks what it can, `--emit tahd` lists their obligations, the
+//! commands that export a mission's automaton refuse them with M0401
+//! naming the conjunct, and limits answer with M0524.
 
 use super::{missionc, stderr, stdout};
 
@@ -104,9 +104,8 @@ fn a_nested_mission_runs_and_learns() {
 }
 
 #[test]
-fn commands_that_prove_or_export_a_mission_refuse_a_nested_conjunct_by_name() {
+fn commands_that_export_an_automaton_refuse_a_nested_conjunct_by_name() {
     for args in [
-        vec!["verify", "examples/response.mission"],
         vec![
             "compile",
             "examples/response.mission",

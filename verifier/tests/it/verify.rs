@@ -1537,3 +1537,46 @@ fn a_path_that_touches_a_corner_between_samples_is_proved_exactly_and_one_past_i
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_nested_soft_part_is_proved_and_what_is_not_covered_is_said() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/deadline.mission"
+    ))
+    .unwrap()
+    .replace(
+        "hard: F[0, 3] goal;",
+        "hard: F[0, 3] goal;\n  soft: F[0, 2] (c3 && F[0, 1] goal);",
+    );
+    let m = missionc_compiler::check(&text).mission.unwrap();
+    assert_eq!(m.agents[0].soft.nested.len(), 1);
+    let r = verify(&m, &Options::default(), &Z3::default());
+    assert!(
+        r[0].checks.iter().all(|c| c.status == Status::Proved),
+        "{:?}",
+        r[0].checks
+    );
+    assert_eq!(r[0].not_covered.len(), 1, "{:?}", r[0].not_covered);
+    assert!(r[0].not_covered[0].contains("nested soft"));
+}
+
+#[test]
+fn a_nested_hard_part_is_never_proved_and_a_human_who_stalls_breaks_it() {
+    let m = mission("examples/delivery.mission");
+    let r = verify(&m, &Options::default(), &Z3::default());
+    let kinds = |k: Kind| r[0].checks.iter().filter(move |c| c.kind == k);
+    assert!(kinds(Kind::NestedHard).all(|c| c.status.as_str() == "unknown"));
+    assert_eq!(kinds(Kind::NestedHard).count(), 1);
+    // Held back, the courier misses the ordered task's deadline: a run of
+    // the runtime's own loop, replayed.
+    assert!(
+        r[0].checks
+            .iter()
+            .any(|c| matches!(&c.status, Status::Run(_))),
+        "{:?}",
+        r[0].checks
+    );
+    // The plan itself meets it (the certificate reads §12.2).
+    assert!(kinds(Kind::PlanCertificate).all(|c| c.status == Status::Proved));
+}
