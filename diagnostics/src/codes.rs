@@ -294,6 +294,20 @@ never be met and costs nothing (docs/SEMANTICS.md §2); it is dropped.";
 "At time 0 the agent is in its start region, and reading that region's labels
 already violates a hard subformula (for example `G !red` with a red start).";
 
+    NestedNeverMet = "M0406", Warning, "nested subformula can never be met", example!("M0406"),
+"An `F` or `U` inside a nested formula (docs/SEMANTICS.md §12) whose target
+holds in no region of the mission, such as `F (dock && lab)` where no region
+is both: no run ever has its witness. In a hard part the agent is then
+infeasible (an error follows); in a soft part no plan can end (an eventuality
+must still be met, §12.4). Label a region with the target, or fix it.";
+
+    NestedAlwaysHolds = "M0407", Warning, "nested subformula always holds", example!("M0407"),
+"An unbounded `G` inside a nested formula (docs/SEMANTICS.md §12) whose body
+is true in every region of the mission, such as `G (hall || !hall)`: every
+run meets it, so it constrains nothing. Say what must not happen, or remove
+it. (A bounded `G` is not reported: on a finite run it still needs an entry
+past its window.)";
+
     HardInfeasible = "M0520", Error, "hard specification cannot be met", example!("M0520"),
 "No run of the transition system satisfies the hard specification: a hard
 deadline is out of reach in time, or a hard target can only be reached

@@ -206,6 +206,19 @@ impl Checker<'_> {
                 start_ident.as_ref().map_or(name.span, |s| s.span),
             );
         }
+        if !hard.nested.is_empty() || !soft.nested.is_empty() {
+            let (regions, labels) = (&self.regions, &self.labels);
+            let prop_name = |p: Prop| match p {
+                Prop::Region(r) => regions.get(r.0 as usize).name.to_string(),
+                Prop::Label(l) => labels[l.0 as usize].name.clone(),
+            };
+            let found = super::vacuity::findings(
+                regions,
+                hard.nested.iter().chain(&soft.nested),
+                &prop_name,
+            );
+            self.diags.extend(found);
+        }
         let bound = location_bound(hard.subformulas.iter().chain(&soft.subformulas));
         if bound > MAX_TAHD_LOCATIONS {
             self.push(

@@ -27,6 +27,7 @@ mod map;
 mod names;
 mod regions;
 pub mod resolution;
+mod vacuity;
 
 /// The result of checking a file.
 #[derive(Debug)]

@@ -283,3 +283,43 @@ fn too_many_clocks_of_one_subformula_is_a_named_limit() {
     let codes = plan_codes("hard: F[0, 30] c && G (s || F[1, 20] p);");
     assert!(codes.contains(&"M0524".to_string()), "{codes:?}");
 }
+
+#[test]
+fn the_regions_decide_a_nested_part_only_where_they_do() {
+    // The examples' nested parts are neither: no warning.
+    for f in ["delivery", "response", "patrol"] {
+        let a = missionc()
+            .args(["--message-format", "json", "check"])
+            .arg(format!("examples/{f}.mission"))
+            .assert()
+            .success();
+        let warned: Vec<_> = json_lines(&stderr(&a))
+            .into_iter()
+            .filter(|d| d["severity"] == "warning")
+            .collect();
+        assert!(warned.is_empty(), "{f}: {warned:?}");
+    }
+    let codes = |spec: &str| -> Vec<String> {
+        let a = missionc()
+            .args(["--message-format", "json", "check", "-"])
+            .write_stdin(mission(spec))
+            .assert();
+        json_lines(&stderr(&a))
+            .iter()
+            .filter_map(|d| d["code"].as_str().map(String::from))
+            .collect()
+    };
+    // A region named as a target is one region; `a && b` is no region.
+    assert!(codes("soft: F (c && F a);").iter().all(|c| c != "M0406"));
+    assert!(codes("soft: F (c && F (a && b));").contains(&"M0406".to_string()));
+    assert!(codes("soft: F (c && F (p && q));").contains(&"M0406".to_string()));
+    // `!c || p` fails only in c; `s || a || b || c` holds everywhere.
+    assert!(codes("soft: F (a && G (!c || p));")
+        .iter()
+        .all(|c| c != "M0407"));
+    assert!(codes("soft: F (a && G (s || a || b || c));").contains(&"M0407".to_string()));
+    // A bounded window is never "always": it still needs an entry past it.
+    assert!(codes("soft: F (a && G[0, 1] (s || a || b || c));")
+        .iter()
+        .all(|c| c != "M0407"));
+}
