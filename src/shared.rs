@@ -212,7 +212,7 @@ pub(crate) fn refuse_nested(
                 format!("`{command}` does not run nested formulas yet: `{}`", n.text),
             )
             .label("a temporal operator under another, or under `||`")
-            .help("`check`, `plan`, `simulate`, `agent`, `launch`, `learn` and `verify` take nested formulas, and `compile --emit tahd` lists their obligations (SEMANTICS.md §12); the DOT and UPPAAL automata and the product read the flat fragment of §2 only")
+            .help("`check`, `plan`, `simulate`, `agent`, `launch`, `learn` and `verify` take nested formulas, and `compile --emit tahd` lists their obligations in text, JSON and DOT (SEMANTICS.md §12); the UPPAAL automaton and the product read the flat fragment of §2 only")
         })
         .collect();
     if diags.is_empty() {

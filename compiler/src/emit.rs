@@ -355,20 +355,11 @@ pub fn obligations_text(m: &CheckedMission, a: &crate::model::Agent) -> String {
     );
     for (n, depth) in obligation_nodes(&f) {
         let r = f.reading(n);
-        let what = [
-            r.clock,
-            r.merge,
-            r.role.map(|x| match x {
-                "witness" => "must hold",
-                "window" => "a failure charges dc",
-                "side" => "taken where it holds",
-                _ => "a failure charges dd",
-            }),
-        ]
-        .into_iter()
-        .flatten()
-        .collect::<Vec<_>>()
-        .join("; ");
+        let what = [r.clock, r.merge, r.role.map(role_text)]
+            .into_iter()
+            .flatten()
+            .collect::<Vec<_>>()
+            .join("; ");
         let line = format!(
             "  {}[o{n}] {} {:<w$} {what}",
             "  ".repeat(depth),
@@ -378,6 +369,59 @@ pub fn obligations_text(m: &CheckedMission, a: &crate::model::Agent) -> String {
         );
         let _ = writeln!(out, "{}", line.trim_end());
     }
+    out
+}
+
+/// What a proposition's role means, in words.
+fn role_text(role: &str) -> &'static str {
+    match role {
+        "witness" => "must hold",
+        "window" => "a failure charges dc",
+        "side" => "taken where it holds",
+        _ => "a failure charges dd",
+    }
+}
+
+/// `--emit tahd` DOT of an agent's nested conjuncts: a cluster of the
+/// formula's nodes (each with its reading, as the text shows it), an edge
+/// from each node to its operands; empty without nested conjuncts.
+pub fn obligations_dot(m: &CheckedMission, a: &crate::model::Agent) -> String {
+    use crate::obligations::Node;
+    let mut out = String::new();
+    let Some(f) = crate::obligations::Formula::of_agent(a) else {
+        return out;
+    };
+    let name = |p| m.prop_name(p).into_owned();
+    let _ = writeln!(
+        out,
+        "  subgraph cluster_obligations {{\n    label=\"{}\";\n    node [shape=box];",
+        dot_escape("obligations of the nested conjuncts (SEMANTICS.md §12.3)")
+    );
+    for (n, _) in obligation_nodes(&f) {
+        let r = f.reading(n);
+        let what: Vec<&str> = [r.clock, r.merge, r.role.map(role_text)]
+            .into_iter()
+            .flatten()
+            .collect();
+        let _ = writeln!(
+            out,
+            "    o{n} [label=\"{}\"];",
+            dot_label(&[
+                format!("o{n} {} {}", r.part.as_str(), f.node_text(n, &name)),
+                what.join("; "),
+            ])
+        );
+        let children: Vec<(u32, &str)> = match &f.nodes()[n as usize] {
+            Node::And(cs) | Node::Or(cs) => cs.iter().map(|&c| (c, "")).collect(),
+            &Node::F(_, _, c) | &Node::G(_, _, c) => vec![(c, "")],
+            &Node::U(_, _, l, r) => vec![(l, "left"), (r, "right")],
+            Node::Beta(_) => Vec::new(),
+        };
+        for (c, label) in children {
+            let _ = writeln!(out, "    o{n} -> o{c} [label=\"{label}\"];");
+        }
+    }
+    out.push_str("  }\n");
     out
 }
 

@@ -268,8 +268,8 @@ dock)`, `G (hall -> F[0,5] charger)`) or under `||` is a nested conjunct
 `launch`), `learn` and `verify` take it: its meaning on finite runs and
 lassos, its hybrid distance when soft, and the obligations automaton the
 planner and the runtime's monitor read are §12's, and `compile --emit tahd`
-lists its obligations in text and JSON (`verify` never proves a nested hard
-conjunct, and says what it does not cover). The DOT and UPPAAL automata and
+lists its obligations in text, JSON and DOT (`verify` never proves a nested
+hard conjunct, and says what it does not cover). The UPPAAL automaton and
 `compile --emit product` read the flat fragment of §2 only and refuse a
 mission with a nested conjunct, naming it.
 Write it flat where it can be (`F[0,3] dock && F[0,10] lab` when the order

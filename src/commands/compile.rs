@@ -98,14 +98,14 @@ pub(crate) fn compile(
             return Err(no_agent(cx, &mission, a));
         }
     }
-    // The TAhd's text and JSON list nested conjuncts as obligations; DOT,
+    // The TAhd's text, JSON and DOT list nested conjuncts as obligations;
     // UPPAAL and the product have no form for them yet.
     match (emit_kind, format) {
-        (Emit::Tahd, Format::Dot | Format::Uppaal) => crate::shared::refuse_nested(
+        (Emit::Tahd, Format::Uppaal) => crate::shared::refuse_nested(
             cx,
             &src,
             &mission,
-            "compile --emit tahd --format dot|uppaal",
+            "compile --emit tahd --format uppaal",
             agent,
         )?,
         (Emit::Product, _) => {
@@ -275,7 +275,17 @@ pub(crate) fn tahd_output(
             Format::Text => {
                 texts.push(emit::tahd_text(&t, &edges) + &emit::obligations_text(mission, a))
             }
-            Format::Dot => texts.push(emit::tahd_dot(&t, &edges)),
+            Format::Dot => {
+                // The obligations as a cluster of the same graph.
+                let mut d = emit::tahd_dot(&t, &edges);
+                let o = emit::obligations_dot(mission, a);
+                if !o.is_empty() && d.ends_with("}\n") {
+                    d.truncate(d.len() - 2);
+                    d.push_str(&o);
+                    d.push_str("}\n");
+                }
+                texts.push(d);
+            }
             Format::Json => {
                 let mut j = emit::tahd_json(&t, &edges);
                 let o = emit::obligations_json(mission, a);

@@ -112,14 +112,6 @@ fn commands_that_export_an_automaton_refuse_a_nested_conjunct_by_name() {
             "--emit",
             "tahd",
             "--format",
-            "dot",
-        ],
-        vec![
-            "compile",
-            "examples/response.mission",
-            "--emit",
-            "tahd",
-            "--format",
             "uppaal",
         ],
         vec!["compile", "examples/response.mission", "--emit", "product"],
@@ -163,6 +155,47 @@ fn commands_that_export_an_automaton_refuse_a_nested_conjunct_by_name() {
     assert!(line("hard F[0, 2] charger").contains("clock; one instance: the oldest"));
     assert!(line("hard !hall").contains("taken where it holds"));
     assert!(line("soft charger").contains("must hold"));
+    // DOT: the obligations as a cluster of the TAhd's graph, one node each
+    // with its reading, an edge to each operand; graphviz reads it.
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/response.mission",
+            "--emit",
+            "tahd",
+            "--format",
+            "dot",
+        ])
+        .assert()
+        .success();
+    let dot = stdout(&a);
+    assert!(dot.contains("subgraph cluster_obligations"), "{dot}");
+    let nodes = dot
+        .lines()
+        .filter(|l| l.trim_start().starts_with('o') && l.contains("[label=") && !l.contains("->"))
+        .count();
+    assert_eq!(
+        nodes,
+        obligations.lines().filter(|l| l.contains("[o")).count(),
+        "{dot}"
+    );
+    assert!(
+        dot.contains("o2 hard F[0, 2] charger\\nclock; one instance: the oldest"),
+        "{dot}"
+    );
+    let svg = std::process::Command::new("dot")
+        .arg("-Tsvg")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut c| {
+            use std::io::Write;
+            c.stdin.take().unwrap().write_all(dot.as_bytes())?;
+            c.wait_with_output()
+        });
+    if let Ok(out) = svg {
+        assert!(out.status.success(), "graphviz refused the DOT");
+    }
     // `check`, `plan` and `--emit mitl` take it.
     missionc()
         .args(["check", "examples/response.mission"])
