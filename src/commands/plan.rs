@@ -259,21 +259,26 @@ fn plan_csv(
         .map(|s| s.to_string())
         .collect();
     header.extend((0..m.dimension).map(|i| format!("x{i}")));
+    // A lasso's cycle follows its prefix, once, its step numbers going on.
     let rows = plans.iter().flat_map(|(a, h, p)| {
-        p.steps.iter().enumerate().map(move |(i, st)| {
-            let c = missionc_compiler::wts::center(m, st.state.region);
-            let mut row = vec![
-                a.name.to_string(),
-                i.to_string(),
-                m.regions.get(st.state.region.0 as usize).name.to_string(),
-                st.time.to_string(),
-                st.dc.to_string(),
-                st.dd.to_string(),
-                (h * st.dc + (1.0 - h) * st.dd).to_string(),
-            ];
-            row.extend(c.iter().map(|x| x.to_string()));
-            row
-        })
+        p.steps
+            .iter()
+            .chain(&p.cycle)
+            .enumerate()
+            .map(move |(i, st)| {
+                let c = missionc_compiler::wts::center(m, st.state.region);
+                let mut row = vec![
+                    a.name.to_string(),
+                    i.to_string(),
+                    m.regions.get(st.state.region.0 as usize).name.to_string(),
+                    st.time.to_string(),
+                    st.dc.to_string(),
+                    st.dd.to_string(),
+                    (h * st.dc + (1.0 - h) * st.dd).to_string(),
+                ];
+                row.extend(c.iter().map(|x| x.to_string()));
+                row
+            })
     });
     csv_text(std::iter::once(header).chain(rows))
 }
@@ -291,10 +296,18 @@ fn waypoints(m: &missionc_compiler::CheckedMission, plans: &[Planned<'_>]) -> St
     s.push_str("frame_id: \"map\"\nagents:\n");
     for (a, _, p) in plans {
         s.push_str(&format!("  - agent: \"{}\"\n    waypoints:\n", a.name));
-        for st in &p.steps {
-            let c = missionc_compiler::wts::center(m, st.state.region);
-            let at = |i: usize| c.get(i).copied().unwrap_or(0.0);
-            s.push_str(&format!(
+        let parts: &[(&str, &[missionc_compiler::plan::PlanStep])] = if p.cycle.is_empty() {
+            &[("", &p.steps)]
+        } else {
+            // A lasso: its cycle, repeated for ever after the waypoints.
+            &[("", &p.steps), ("    cycle:\n", &p.cycle)]
+        };
+        for &(head, steps) in parts {
+            s.push_str(head);
+            for st in steps {
+                let c = missionc_compiler::wts::center(m, st.state.region);
+                let at = |i: usize| c.get(i).copied().unwrap_or(0.0);
+                s.push_str(&format!(
                 "      - region: \"{}\"\n        time: {}\n        pose:\n          position: {{x: {}, y: {}, z: {}}}\n          orientation: {{x: 0.0, y: 0.0, z: 0.0, w: 1.0}}\n",
                 m.regions.get(st.state.region.0 as usize).name,
                 yaml_float(st.time),
@@ -302,6 +315,7 @@ fn waypoints(m: &missionc_compiler::CheckedMission, plans: &[Planned<'_>]) -> St
                 yaml_float(at(1)),
                 yaml_float(at(2)),
             ));
+            }
         }
     }
     s

@@ -301,6 +301,21 @@ fn a_patrol_no_finite_run_meets_is_planned_as_a_lasso() {
             );
         }
     }
+    // CSV: the cycle's rows after the prefix's; waypoints: a `cycle:` list.
+    let out = |format: &str| {
+        let a = missionc()
+            .args(["plan", "-", "--format", format])
+            .write_stdin(mission("hard: G F[0, 5] p && G F[0, 5] q;"))
+            .assert()
+            .success();
+        stdout(&a)
+    };
+    let csv = out("csv");
+    assert_eq!(csv.lines().count(), 1 + prefix.len() + cycle.len(), "{csv}");
+    let yaml = out("waypoints");
+    let cycle_at = yaml.find("    cycle:\n").unwrap();
+    assert_eq!(yaml[..cycle_at].matches("- region:").count(), prefix.len());
+    assert_eq!(yaml[cycle_at..].matches("- region:").count(), cycle.len());
     // Places too far apart for any cycle: M0520, the help naming lassos.
     let diags = plan_diagnostics("hard: G F[0, 0.5] p && G F[0, 0.5] q;");
     let d = diags.iter().find(|d| d["code"] == "M0520");
