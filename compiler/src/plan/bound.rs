@@ -164,9 +164,9 @@ impl Incoming {
     }
 }
 
-/// A finite time, ordered for the queue.
+/// A finite time (or cost), ordered for a queue.
 #[derive(Clone, Copy, PartialEq)]
-struct Time(f64);
+pub(super) struct Time(pub(super) f64);
 
 impl Eq for Time {}
 

@@ -18,6 +18,7 @@
 //! such a state is offered once more, as a lasso, at its `dh` plus the
 //! cycle's; the first lasso popped is the least.
 
+use super::bound::Time;
 use super::{step_cost, NoPlan, PlanStep, Product, State};
 use crate::mitl::Form;
 use crate::mitl::TIME_EPS;
@@ -156,12 +157,12 @@ impl<'f> Lassos<'f> {
         }];
         let mut best: HashMap<(u32, u32, usize, usize), f64> = HashMap::default();
         let mut heap = BinaryHeap::new();
-        heap.push((Reverse(Ordered(0.0)), 0usize));
+        heap.push((Reverse(Time(0.0)), 0usize));
         let mut flat_succ = Vec::new();
         let mut next = Vec::new();
         let mut cache = super::StepCache::default();
         let mut settled: std::collections::HashSet<(u32, u32, usize, usize)> = Default::default();
-        while let Some((Reverse(Ordered(dh)), i)) = heap.pop() {
+        while let Some((Reverse(Time(dh)), i)) = heap.pop() {
             let (region, flat, oi, counter, tau) = {
                 let n = &nodes[i];
                 (n.region, n.flat, n.o, n.counter, n.tau)
@@ -233,7 +234,7 @@ impl<'f> Lassos<'f> {
                         dd: ndd,
                         parent: i,
                     });
-                    heap.push((Reverse(Ordered(ndh)), nodes.len() - 1));
+                    heap.push((Reverse(Time(ndh)), nodes.len() - 1));
                 }
             }
         }
@@ -270,24 +271,6 @@ impl<'f> Lassos<'f> {
         steps.reverse();
         let &(_, _, dc, dd, _) = &nodes[last];
         Cycle { steps, dc, dd, dh }
-    }
-}
-
-/// An `f64` ordered totally (costs are never NaN).
-#[derive(Clone, Copy, PartialEq)]
-struct Ordered(f64);
-
-impl Eq for Ordered {}
-
-impl PartialOrd for Ordered {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-
-impl Ord for Ordered {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&o.0)
     }
 }
 

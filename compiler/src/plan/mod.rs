@@ -294,28 +294,16 @@ impl<'a> Product<'a> {
 
     /// The product state at the start of the mission: the agent's start
     /// region with the location reached by reading its labels at time 0.
+    /// The search reads the start region's nested conjuncts itself
+    /// (`obligations` is `None`); past one of their limits it says which.
     pub fn initial(&self) -> Option<Start> {
-        let r = self.agent.start;
-        // Nested conjuncts broken by the start region (past a limit, the
-        // search says which).
-        if self.nested_starts(r, 0.0).is_some_and(|v| v.is_empty()) {
-            return None;
-        }
-        match self
-            .tahd
-            .step(self.tahd.initial(), &|p| self.mission.holds(p, r), 0.0)
-        {
-            Step::To(location) => Some(Start {
-                state: State {
-                    region: r,
-                    location,
-                },
-                tau: 0.0,
-                dc: 0.0,
-                dd: 0.0,
+        match self.begin() {
+            Ok(s) => Some(Start {
                 obligations: None,
+                ..s
             }),
-            _ => None,
+            Err(run::Broken::Overflow(_)) => self.flat_start().ok(),
+            Err(_) => None,
         }
     }
 

@@ -44,15 +44,8 @@ impl Product<'_> {
     /// The run at the mission's start: the start region entered at 0, with
     /// every reading of it by the nested conjuncts.
     pub fn begin(&self) -> Result<Start, Broken> {
-        let r = self.agent.start;
-        let location = match self
-            .tahd
-            .step(self.tahd.initial(), &|p| self.mission.holds(p, r), 0.0)
-        {
-            Step::To(l) => l,
-            Step::Hard(i) => return Err(Broken::Flat(i)),
-            Step::Unreachable => return Err(Broken::Unreachable),
-        };
+        let start = self.flat_start()?;
+        let r = start.state.region;
         let obligations = match &self.nested {
             None => None,
             Some(_) => {
@@ -74,6 +67,23 @@ impl Product<'_> {
             }
         };
         Ok(Start {
+            obligations,
+            ..start
+        })
+    }
+
+    /// The start region entered at 0 by the TAhd alone.
+    pub(super) fn flat_start(&self) -> Result<Start, Broken> {
+        let r = self.agent.start;
+        let location = match self
+            .tahd
+            .step(self.tahd.initial(), &|p| self.mission.holds(p, r), 0.0)
+        {
+            Step::To(l) => l,
+            Step::Hard(i) => return Err(Broken::Flat(i)),
+            Step::Unreachable => return Err(Broken::Unreachable),
+        };
+        Ok(Start {
             state: State {
                 region: r,
                 location,
@@ -81,7 +91,7 @@ impl Product<'_> {
             tau: 0.0,
             dc: 0.0,
             dd: 0.0,
-            obligations,
+            obligations: None,
         })
     }
 

@@ -8,8 +8,7 @@
 //! entry's place in the cycle. A window then needs entries only until it
 //! ends, and an unbounded one until one period past its start.
 
-use super::{labelled, mission, runs, system, Phi};
-use missionc_compiler::model::RegionId;
+use super::{labelled, mission, runs, runs_from, system, Phi};
 use missionc_compiler::plan::{NoPlan, Product, Search};
 use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::Wts;
@@ -149,23 +148,6 @@ fn region_lassos(
                 out.push((prefix.clone(), tail[1..].to_vec()));
             }
         }
-    }
-    out
-}
-
-fn runs_from(wts: &Wts, r: usize, t: f64, max_len: usize) -> Vec<Vec<(usize, f64)>> {
-    let mut out = Vec::new();
-    let mut stack = vec![vec![(r, t)]];
-    while let Some(run) = stack.pop() {
-        if run.len() < max_len {
-            let &(r, t) = run.last().unwrap();
-            for tr in wts.outgoing(RegionId(r as u32)) {
-                let mut next = run.clone();
-                next.push((tr.to.0 as usize, t + tr.duration));
-                stack.push(next);
-            }
-        }
-        out.push(run);
     }
     out
 }

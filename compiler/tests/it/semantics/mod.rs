@@ -269,8 +269,14 @@ fn checked(text: &str) -> missionc_compiler::Checked {
 
 /// Every run of the WTS from the start with at most `max_len` positions.
 fn runs(m: &CheckedMission, wts: &Wts, max_len: usize) -> Vec<Vec<(usize, f64)>> {
+    runs_from(wts, m.agents[0].start.0 as usize, 0.0, max_len)
+}
+
+/// Every run of the WTS from region `r` entered at `t` with at most
+/// `max_len` positions.
+fn runs_from(wts: &Wts, r: usize, t: f64, max_len: usize) -> Vec<Vec<(usize, f64)>> {
     let mut out = Vec::new();
-    let mut stack = vec![vec![(m.agents[0].start.0 as usize, 0.0)]];
+    let mut stack = vec![vec![(r, t)]];
     while let Some(run) = stack.pop() {
         if run.len() < max_len {
             let &(r, t) = run.last().unwrap_or(&(0, 0.0));
