@@ -93,11 +93,18 @@ pub(crate) fn step(
             kappa: kap,
         };
     }
+    // The path between the samples, as the watch follows it: a step that
+    // ends in a region may still cross a gap or a forbidden region on the
+    // way (a corner with nothing beyond it).
+    let path_breaks = |a: &Agent<'_>, x1: &DVector<f64>, u: &DVector<f64>| {
+        super::watch::watch(m, a, t, (&a.x, x1, u), goal_region).is_some()
+    };
     if kap > 0.0 {
         let dead_end = pushed
             && r1
                 .is_some_and(|r| r != here && (a.bad.4.contains(&r) || !a.can_finish_after(r, t1)));
-        if violates(a, r1) || dead_end || collides(r1) || r1.is_none() {
+        let u = u_r + &a.u_h * kap;
+        if violates(a, r1) || dead_end || collides(r1) || r1.is_none() || path_breaks(a, &x1, &u) {
             kap = 0.0;
             x1 = a.nominal.disc.step(&a.x, u_r);
             r1 = region_of(m, &x1, here, goal_region);

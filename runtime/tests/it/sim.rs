@@ -424,3 +424,41 @@ fn the_deadline_aware_kappa_keeps_a_hard_deadline_every_human_here_breaks_under_
     );
     assert_eq!(runs, 60);
 }
+
+#[test]
+fn the_shield_holds_a_step_whose_path_crosses_a_gap_between_regions() {
+    // A corner with nothing above `w`: pushed up near it, a step from `w`
+    // that ends in `n1` crosses the gap above `w` on the way. κ alone lets
+    // it (the watch breaks the run: left every region); the shield, which
+    // follows the path as the watch does, holds it.
+    let text = "region w  = box [0, 0] .. [1, 1];
+        region c1 = box [1, 0] .. [2, 1];
+        region c2 = box [2, 0] .. [3, 1];
+        region e  = box [3, 0] .. [4, 1] label office;
+        region n1 = box [1, 1] .. [2, 2];
+        region n2 = box [2, 1] .. [3, 2];
+        dynamics drone { A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 20.0; gain = 4; }
+        agent x { dynamics drone; start w; hard: F office && G !n2; human { u_max = 10; } }";
+    let script = vec![(0.0, vec![0.0, 10.0]), (1.0, vec![0.0, 0.0])];
+    let run = |shield: bool| {
+        let mut m = mission(text);
+        m.simulation.shield = shield;
+        missionc_runtime::sim::simulate_with(
+            &m,
+            &Models::new(&m),
+            &[Some(script.clone())],
+            &mut |_| {},
+        )
+        .unwrap()
+    };
+    let alone = run(false);
+    assert!(
+        alone.agents[0].broken.is_some(),
+        "κ alone should cross the gap: {:?}",
+        alone.agents[0].visited
+    );
+    let shielded = run(true);
+    let a = &shielded.agents[0];
+    assert!(a.broken.is_none() && a.done, "{a:?}");
+    assert!(a.events.iter().any(|e| e.kind == EventKind::Shield));
+}
