@@ -355,11 +355,7 @@ pub fn obligations_text(m: &CheckedMission, a: &crate::model::Agent) -> String {
     );
     for (n, depth) in obligation_nodes(&f) {
         let r = f.reading(n);
-        let what = [r.clock, r.merge, r.role.map(role_text)]
-            .into_iter()
-            .flatten()
-            .collect::<Vec<_>>()
-            .join("; ");
+        let what = reading_text(&r);
         let line = format!(
             "  {}[o{n}] {} {:<w$} {what}",
             "  ".repeat(depth),
@@ -370,6 +366,16 @@ pub fn obligations_text(m: &CheckedMission, a: &crate::model::Agent) -> String {
         let _ = writeln!(out, "{}", line.trim_end());
     }
     out
+}
+
+/// How the automaton reads a node, in words: its clock, how its instances
+/// merge and what a proposition's role means (text and DOT).
+fn reading_text(r: &crate::obligations::NodeReading) -> String {
+    [r.clock, r.merge, r.role.map(role_text)]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// What a proposition's role means, in words.
@@ -399,16 +405,12 @@ pub fn obligations_dot(m: &CheckedMission, a: &crate::model::Agent) -> String {
     );
     for (n, _) in obligation_nodes(&f) {
         let r = f.reading(n);
-        let what: Vec<&str> = [r.clock, r.merge, r.role.map(role_text)]
-            .into_iter()
-            .flatten()
-            .collect();
         let _ = writeln!(
             out,
             "    o{n} [label=\"{}\"];",
             dot_label(&[
                 format!("o{n} {} {}", r.part.as_str(), f.node_text(n, &name)),
-                what.join("; "),
+                reading_text(&r),
             ])
         );
         let children: Vec<(u32, &str)> = match &f.nodes()[n as usize] {

@@ -16,7 +16,7 @@ use crate::{
     windows, Options, MAX_ALL_TRANSITIONS, MAX_BMC_STEPS_AFTER_BREACH, MAX_CHECK_BOXES,
 };
 use missionc_compiler::model::{Agent, CheckedMission, RegionId};
-use missionc_compiler::plan::{AgentModel, Plan, Search};
+use missionc_compiler::plan::{AgentModel, Plan, Product, Search};
 use missionc_compiler::wts::center;
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -467,7 +467,7 @@ pub(crate) fn verify_agent_with(
     report.checks.extend(done.into_iter().flatten());
     let result = match &plan {
         None => (unknown("there is no plan to certify"), 0),
-        Some(p) => timed(|| plan_certificate(m, agent, p, h, solver)),
+        Some(p) => timed(|| plan_certificate(&product, p, h, solver)),
     };
     report
         .checks
@@ -645,12 +645,12 @@ pub(crate) fn kappa_safety(
 }
 
 pub(crate) fn plan_certificate(
-    m: &CheckedMission,
-    agent: &Agent,
+    product: &Product<'_>,
     plan: &Plan,
     h: f64,
     solver: &dyn Solver,
 ) -> Status {
+    let (m, agent) = (product.mission, product.agent);
     let times: Vec<f64> = plan.steps.iter().map(|s| s.time).collect();
     let holds = |b: &missionc_compiler::mitl::Beta, j: usize| {
         b.eval(&|p| m.holds(p, plan.steps[j].state.region))
@@ -681,7 +681,7 @@ pub(crate) fn plan_certificate(
     let (dc, dd) = if agent.soft.nested.is_empty() {
         (plan.dc, plan.dd)
     } else {
-        flat_costs(m, agent, plan)
+        flat_costs(product, plan)
     };
     let reported = certificate::Reported {
         dc,
@@ -717,22 +717,18 @@ pub(crate) fn plan_certificate(
 }
 
 /// The flat part's `(dc, dd)` of the plan's run (its TAhd's charges, §4).
-fn flat_costs(m: &CheckedMission, agent: &Agent, plan: &Plan) -> (f64, f64) {
-    use missionc_compiler::tahd::Step;
-    let tahd = missionc_compiler::tahd::Tahd::build(m, agent);
-    let mut loc = tahd.initial();
-    let (mut dc, mut dd) = (0.0, 0.0);
-    for (j, s) in plan.steps.iter().enumerate() {
-        if let Step::To(l) = tahd.step(loc, &|p| m.holds(p, s.state.region), s.time) {
-            loc = l;
-        }
-        if let Some(next) = plan.steps.get(j + 1) {
-            let (c, d) = missionc_compiler::plan::step_cost(&tahd, loc, s.time, next.time);
-            dc += c;
-            dd += d;
+/// The run followed without its nested readings (`Start::obligations`
+/// `None`), so its `dc`, `dd` are the flat part's.
+fn flat_costs(product: &Product<'_>, plan: &Plan) -> (f64, f64) {
+    let Some(mut run) = product.initial() else {
+        return (0.0, 0.0);
+    };
+    for s in plan.steps.iter().skip(1) {
+        if let Ok(next) = product.advance(&run, s.state.region, s.time) {
+            run = next;
         }
     }
-    (dc, dd)
+    (run.dc, run.dd)
 }
 
 /// What the checks of `agent` do not cover, in words.

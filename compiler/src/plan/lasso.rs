@@ -19,7 +19,7 @@
 //! cycle's; the first lasso popped is the least.
 
 use super::bound::Time;
-use super::{step_cost, NoPlan, PlanStep, Product, State};
+use super::{NoPlan, PlanStep, Product, State};
 use crate::mitl::Form;
 use crate::mitl::TIME_EPS;
 use crate::model::RegionId;
@@ -189,12 +189,7 @@ impl<'f> Lassos<'f> {
             product.successors(at, tau, false, &mut flat_succ, &mut cache);
             let from = states[oi].clone();
             for &(s, arrive) in &flat_succ {
-                let (mut dc, mut dd) = step_cost(product.tahd, flat, tau, arrive);
-                let (c, inv) = self.f.step_cost(&from, tau, arrive);
-                dc += c;
-                if inv {
-                    dd = arrive - tau;
-                }
+                let (dc, dd) = product.pair_step_cost(flat, Some(&from), tau, arrive);
                 let to = s.region;
                 self.f
                     .enter(

@@ -248,6 +248,30 @@ pub fn step_cost(tahd: &Tahd, loc: LocationId, t0: f64, t1: f64) -> (f64, f64) {
     (dc, dd)
 }
 
+impl Product<'_> {
+    /// The cost increments of one step leaving a TAhd location `loc` and,
+    /// with nested conjuncts, an obligations state `o` (§12.4: `dd` runs at
+    /// rate 1 while a nested invariant is violated, whatever the flat
+    /// part's rate). The one rule of the searches, lassos and followed runs.
+    pub(crate) fn pair_step_cost(
+        &self,
+        loc: LocationId,
+        o: Option<&crate::obligations::State>,
+        t0: f64,
+        t1: f64,
+    ) -> (f64, f64) {
+        let (mut dc, mut dd) = step_cost(self.tahd, loc, t0, t1);
+        if let (Some(f), Some(o)) = (&self.nested, o) {
+            let (c, invariant) = f.step_cost(o, t0, t1);
+            dc += c;
+            if invariant {
+                dd = t1 - t0;
+            }
+        }
+        (dc, dd)
+    }
+}
+
 impl<'a> Product<'a> {
     /// The product of an agent's transition system and automaton.
     pub fn new(

@@ -105,7 +105,7 @@ impl Product<'_> {
             (Some(f), Some(bs)) => Some(
                 bs.iter()
                     .map(|b| {
-                        let (c, d) = self.branch_cost(b, s, t, (dc, dd));
+                        let (c, d) = self.branch_cost(b, s, t);
                         Branch {
                             obligations: f.shifted(&b.obligations, t - s.tau),
                             dc: c,
@@ -140,7 +140,7 @@ impl Product<'_> {
                 let mut out: Vec<Branch> = Vec::new();
                 let mut next = Vec::new();
                 for b in bs {
-                    let (dc, dd) = self.branch_cost(b, s, t, flat);
+                    let (dc, dd) = self.branch_cost(b, s, t);
                     f.enter(&b.obligations, s.tau, false, &holds, t, &mut next)
                         .map_err(Broken::Overflow)?;
                     for o in next.drain(..) {
@@ -228,16 +228,10 @@ impl Product<'_> {
         }
     }
 
-    /// A branch's costs after the step from `s`'s last entry to `t`, whose
-    /// flat part costs `flat` (§12.4: `dd` runs at rate 1 while a nested
-    /// invariant is violated, whatever the flat part's rate).
-    fn branch_cost(&self, b: &Branch, s: &Start, t: f64, flat: (f64, f64)) -> (f64, f64) {
-        let Some(f) = &self.nested else {
-            return (b.dc + flat.0, b.dd + flat.1);
-        };
-        let (c, invariant) = f.step_cost(&b.obligations, s.tau, t);
-        let dd = if invariant { t - s.tau } else { flat.1 };
-        (b.dc + flat.0 + c, b.dd + dd)
+    /// A branch's costs after the step from `s`'s last entry to `t`.
+    fn branch_cost(&self, b: &Branch, s: &Start, t: f64) -> (f64, f64) {
+        let (dc, dd) = self.pair_step_cost(s.state.location, Some(&b.obligations), s.tau, t);
+        (b.dc + dc, b.dd + dd)
     }
 }
 

@@ -17,7 +17,7 @@ use super::front::{Front, Kept};
 use super::heap::{Entry, LabelHeap};
 use super::nested::Locations;
 use super::states::StateMap;
-use super::{step_cost, NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
+use super::{NoPlan, Plan, PlanStep, Product, Search, Start, State, Stats};
 use crate::mitl::TIME_EPS;
 use crate::tahd::LocationId;
 use rustc_hash::FxHashMap as HashMap;
@@ -284,14 +284,8 @@ impl Product<'_> {
                 }
             }
             for &(next, arrive) in &succ {
-                let (mut ddc, mut ddd) = step_cost(self.tahd, flat, cur.tau, arrive);
-                if let Some(f) = nested {
-                    let (c, d) = f.step_cost(pairs.state(cur.state.location), cur.tau, arrive);
-                    ddc += c;
-                    if d {
-                        ddd = arrive - cur.tau;
-                    }
-                }
+                let pending = nested.map(|_| pairs.state(cur.state.location));
+                let (ddc, ddd) = self.pair_step_cost(flat, pending, cur.tau, arrive);
                 let cand = Label {
                     state: next,
                     tau: arrive,
