@@ -135,6 +135,17 @@ impl Agent<'_> {
     /// subformula, or every reading of the nested ones (past one of their
     /// limits it counts as broken).
     pub fn breaks(&self, m: &CheckedMission, r: RegionId, t: f64) -> bool {
+        self.breaks_from(
+            m,
+            self.obligations.as_ref().map(|_| self.at_entry()).as_ref(),
+            r,
+            t,
+        )
+    }
+
+    /// [`Agent::breaks`] with the run at the last entry already read
+    /// (`Some` only with nested conjuncts).
+    fn breaks_from(&self, m: &CheckedMission, now: Option<&Start>, r: RegionId, t: f64) -> bool {
         let tahd = self.product.tahd;
         if matches!(
             tahd.step(self.state.location, &|p| m.holds(p, r), t),
@@ -142,11 +153,12 @@ impl Agent<'_> {
         ) {
             return true;
         }
-        self.obligations.is_some()
-            && matches!(
-                self.product.advance(&self.at_entry(), r, t),
+        now.is_some_and(|now| {
+            matches!(
+                self.product.advance(now, r, t),
                 Err(Broken::Nested | Broken::Overflow(_))
             )
+        })
     }
 
     /// Whether staying in its region until `t` passes a hard deadline.
@@ -162,8 +174,9 @@ impl Agent<'_> {
 
     /// Regions whose entry at `t` would break the hard part.
     pub fn forbidden(&self, m: &CheckedMission, t: f64) -> Vec<bool> {
+        let now = self.obligations.as_ref().map(|_| self.at_entry());
         (0..m.regions.len() as u32)
-            .map(|r| self.breaks(m, RegionId(r), t))
+            .map(|r| self.breaks_from(m, now.as_ref(), RegionId(r), t))
             .collect()
     }
 

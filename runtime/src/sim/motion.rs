@@ -182,7 +182,12 @@ pub(crate) fn step<'b>(
         });
     }
     let u = &u_r + &a.u_h * s.kappa;
-    if let Some(b) = watch::watch(m, a, t, (&a.x, &s.x1, &u), goal_region) {
+    // The shield may have followed this very step already.
+    let broken = match s.watched {
+        true => None,
+        false => watch::watch(m, a, t, (&a.x, &s.x1, &u), goal_region),
+    };
+    if let Some(b) = broken {
         a.trace.events.push(Event {
             t: b.t,
             kind: EventKind::Broken(b.kind.as_str().to_string()),

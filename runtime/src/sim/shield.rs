@@ -16,6 +16,9 @@ pub(crate) struct Stepped {
     pub x1: DVector<f64>,
     pub r1: RegionId,
     pub kappa: f64,
+    /// The step taken is one the watch has already followed and found
+    /// clean (the shield's check of a step under the human's input).
+    pub watched: bool,
 }
 
 /// The regions near the agent whose entry at `t` is forbidden or a dead
@@ -91,6 +94,7 @@ pub(crate) fn step(
             x1,
             r1: r1.unwrap_or(here),
             kappa: kap,
+            watched: false,
         };
     }
     // The path between the samples, as the watch follows it: a step that
@@ -99,12 +103,18 @@ pub(crate) fn step(
     let path_breaks = |a: &Agent<'_>, x1: &DVector<f64>, u: &DVector<f64>| {
         super::watch::watch(m, a, t, (&a.x, x1, u), goal_region).is_some()
     };
+    let mut watched = false;
     if kap > 0.0 {
         let dead_end = pushed
             && r1
                 .is_some_and(|r| r != here && (a.bad.4.contains(&r) || !a.can_finish_after(r, t1)));
         let u = u_r + &a.u_h * kap;
-        if violates(a, r1) || dead_end || collides(r1) || r1.is_none() || path_breaks(a, &x1, &u) {
+        watched = !(violates(a, r1)
+            || dead_end
+            || collides(r1)
+            || r1.is_none()
+            || path_breaks(a, &x1, &u));
+        if !watched {
             kap = 0.0;
             x1 = a.nominal.disc.step(&a.x, u_r);
             r1 = region_of(m, &x1, here, goal_region);
@@ -124,11 +134,13 @@ pub(crate) fn step(
         // is too coarse for the closed loop here).
         x1 = a.x.clone();
         r1 = Some(here);
+        watched = false;
     }
     Stepped {
         x1,
         r1: r1.unwrap_or(here),
         kappa: kap,
+        watched,
     }
 }
 
