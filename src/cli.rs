@@ -51,6 +51,9 @@ pub enum Command {
     /// Run every agent as its own process (`missionc agent`) over zenoh on
     /// loopback; print the same summary and trace as `simulate`.
     Launch(crate::commands::launch::LaunchArgs),
+    /// Write a `.mission` from another tool's files (MovingAI benchmark maps
+    /// and scenarios).
+    Import(crate::commands::import::ImportArgs),
     /// Print the long explanation of a diagnostic code, with an example.
     Explain(crate::commands::explain::ExplainArgs),
     /// Print a shell completion script (for example

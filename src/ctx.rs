@@ -63,6 +63,12 @@ impl Ctx {
         Ctx::with(fmt, color, root, Streams::Process)
     }
 
+    /// Whether the command runs as the process itself (not captured inside
+    /// another program, such as Python, whose signals are its own).
+    pub(crate) fn owns_process(&self) -> bool {
+        matches!(self.streams, Streams::Process)
+    }
+
     /// A command whose streams are buffers ([`Ctx::into_captured`]);
     /// `stdin` is the text of a mission named `-`.
     pub(crate) fn captured(

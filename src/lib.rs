@@ -102,6 +102,7 @@ fn dispatch(cx: &ctx::Ctx, command: Command) -> ctx::Exit {
         Command::Agent(a) => commands::agent::command(cx, a),
         Command::Launch(a) => commands::launch::command(cx, a),
         Command::Explain(a) => commands::explain::command(cx, a),
+        Command::Import(a) => commands::import::command(cx, a),
         Command::Lsp(a) => commands::lsp::command(cx, a),
         Command::Completions(a) => commands::completions::command(cx, a),
     }

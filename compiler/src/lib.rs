@@ -20,6 +20,7 @@ pub mod learn;
 pub mod map;
 pub mod mitl;
 pub mod model;
+pub mod movingai;
 pub mod obligations;
 pub mod overlap;
 pub mod plan;

@@ -13,6 +13,11 @@ pub const MAX_FILE_BYTES: usize = 16 * 1024 * 1024;
 /// Most regions in a mission, counting every cell of every `grid`.
 pub const MAX_REGIONS: usize = 1 << 22;
 
+/// Most cells of a MovingAI benchmark map `missionc import movingai`
+/// reads: every cell becomes a region, so [`MAX_REGIONS`]; checked from the
+/// header before the rows are stored.
+pub const MAX_MOVINGAI_CELLS: usize = MAX_REGIONS;
+
 /// Largest dimension of the workspace (the length of a box corner).
 pub const MAX_DIMENSION: usize = 16;
 
@@ -213,6 +218,13 @@ pub const MAX_GROUP_NODES: usize = 300_000;
 
 /// Most agents planned jointly.
 pub const MAX_GROUP_AGENTS: usize = 12;
+
+/// Most memory the crowd search (LaCAM over every agent's configuration,
+/// `runtime/src/sim/lacam.rs`) may hold: its configurations, their
+/// priorities and the constraints still to try. 256 MiB is some 50,000
+/// configurations of 400 agents; a first schedule of 400 agents on a
+/// 64×64 warehouse takes a few hundred.
+pub const MAX_CROWD_BYTES: usize = 256 << 20;
 
 // --- runtime/src/sim/mod.rs
 

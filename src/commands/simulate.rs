@@ -338,7 +338,26 @@ pub(crate) fn run(
             b.set_position((f * 1000.0) as u64);
         }
     };
-    let result = missionc_runtime::sim::simulate_with(&m, &models, &scripts, &mut progress);
+    // The samples are kept only for what shows them: a summary alone
+    // needs the events and region entries.
+    let samples = outputs.trace.is_some()
+        || outputs.plot.is_some()
+        || outputs.html.is_some()
+        || format != SimFormat::Text;
+    // A signal stops the run where it is: the summary, the trace and each
+    // unfinished agent's reason are written all the same.
+    // (Only as the process itself: a host program's signals are its own.)
+    let own = cx.owns_process();
+    if own {
+        crate::signals::catch_termination();
+    }
+    let stop = || own && crate::signals::caught().is_some();
+    let control = missionc_runtime::sim::Control {
+        samples,
+        stop: &stop,
+    };
+    let result =
+        missionc_runtime::sim::simulate_keeping(&m, &models, &scripts, &mut progress, control);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -449,7 +468,9 @@ pub(crate) fn finish(
     format: SimFormat,
 ) -> Exit {
     let (out, plot_to) = (outputs.trace, outputs.plot);
-    let json = trace_json(m, trace);
+    // Built once, and only when something writes it.
+    let json_cell = std::cell::OnceCell::new();
+    let json = || json_cell.get_or_init(|| trace_json(m, trace));
     let csv = || trace_csv(m, trace);
     if let Some(p) = out {
         let bytes = if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
@@ -458,7 +479,7 @@ pub(crate) fn finish(
                 Err(e) => return Err(usage_error(cx, &format!("cannot write the CSV: {e}"))),
             }
         } else {
-            format!("{json:#}\n")
+            format!("{:#}\n", json())
         };
         if let Err(e) = write_atomic(cx, p, bytes.as_bytes()) {
             return Err(usage_error(
@@ -481,7 +502,7 @@ pub(crate) fn finish(
         }
     }
     if let Some(p) = outputs.html {
-        match crate::replay::html(m, trace, &json) {
+        match crate::replay::html(m, trace, json()) {
             Ok(page) => {
                 if let Err(e) = write_atomic(cx, p, page.as_bytes()) {
                     return Err(usage_error(
@@ -494,7 +515,7 @@ pub(crate) fn finish(
         }
     }
     let text = match format {
-        SimFormat::Json => format!("{json:#}\n"),
+        SimFormat::Json => format!("{:#}\n", json()),
         SimFormat::Csv => match csv() {
             Ok(t) => t,
             Err(e) => return Err(usage_error(cx, &format!("cannot write the CSV: {e}"))),
@@ -515,6 +536,10 @@ pub(crate) fn finish(
                     a.why.as_deref().unwrap_or("its automaton does not accept")
                 ),
             );
+        }
+        // Stopped by a signal: its usual exit code, after what was asked.
+        if let Some(sig) = crate::signals::caught().filter(|_| cx.owns_process()) {
+            return Err(Stop(128 + sig));
         }
         return Err(Stop(EXIT_INPUT));
     }

@@ -5,6 +5,8 @@
 use assert_cmd::Command;
 use std::path::PathBuf;
 
+#[path = "cli/import.rs"]
+mod import;
 #[path = "cli/nested.rs"]
 mod nested;
 #[path = "cli/timing.rs"]

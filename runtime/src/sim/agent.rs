@@ -292,6 +292,34 @@ impl Agent<'_> {
     }
 
     /// Where the agent's task ends: the last region of its plan.
+    /// Whether the agent's task is only to reach one region (a single `F β`
+    /// without a deadline, `G β` invariants, start conditions; no human to
+    /// steer it, no nested conjunct): then any route over the regions its
+    /// hard part allows that ends in its plan's last region does it, at no
+    /// cost, and the crowd may plan it jointly from the start.
+    pub fn reach_only(&self) -> bool {
+        use missionc_compiler::mitl::{Class, Form};
+        let monitors = &self.product.tahd.monitors;
+        let reach = monitors
+            .iter()
+            .filter(|mo| matches!(mo.sub.form, Form::Eventually(_)))
+            .count();
+        !self.human
+            && self.obligations.is_none()
+            && self.patrol.is_none()
+            && reach == 1
+            && monitors
+                .iter()
+                .all(|mo| match (&mo.sub.form, mo.sub.class) {
+                    (Form::Eventually(_), Class::TypeI) => mo.sub.a == 0.0,
+                    (Form::Always(_), Class::TypeII) => {
+                        mo.sub.part == Part::Hard && mo.sub.a == 0.0
+                    }
+                    (Form::Initial(_), _) => true,
+                    _ => false,
+                })
+    }
+
     pub fn goal(&self) -> Option<RegionId> {
         (!self.trace.done).then(|| *self.plan.last().unwrap_or(&self.state.region))
     }

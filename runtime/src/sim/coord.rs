@@ -13,6 +13,7 @@
 
 use super::agent::{Agent, Mode, Progress};
 use super::group::{schedule, Member, NoSchedule, MAX_GROUP_AGENTS};
+use super::lacam;
 use super::{Event, EventKind};
 use missionc_compiler::model::{CheckedMission, RegionId};
 use std::collections::{HashMap, VecDeque};
@@ -21,6 +22,10 @@ use std::collections::{HashMap, VecDeque};
 /// nearer its goal, while it waited for others on the way, before its
 /// neighbourhood is planned jointly.
 pub const LIVELOCK_WAITS: f64 = 10.0;
+
+/// How many agents, every one with only a region to reach, make a crowd
+/// that is planned jointly from the start (`Coordinator::crowd_start`).
+pub const CROWD_START_AGENTS: usize = 8;
 
 /// A joint schedule being executed.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -63,8 +68,13 @@ pub(crate) struct Coordinator {
     groups: Vec<GroupRun>,
     /// Evacuations tried per deadlock (its agents, sorted).
     attempts: HashMap<Vec<usize>, usize>,
-    /// Deadlocks with no joint schedule, with the regions they were in.
-    failed: HashMap<Vec<usize>, Vec<RegionId>>,
+    /// Deadlocks with no joint schedule, with where every agent connected
+    /// to them was (nothing elsewhere can change that).
+    failed: HashMap<Vec<usize>, Vec<(usize, RegionId)>>,
+    /// Whether the first turn has been taken (a crowd of reach tasks is
+    /// planned jointly then).
+    #[serde(default)]
+    started: bool,
 }
 
 impl Coordinator {
@@ -106,10 +116,9 @@ impl Coordinator {
                         .all(|(a, from, to)| *a < n && region(from) && region(to))
             })
             && self.attempts.keys().flatten().all(|&a| a < n)
-            && self
-                .failed
-                .iter()
-                .all(|(k, v)| k.iter().all(|&a| a < n) && v.iter().all(region))
+            && self.failed.iter().all(|(k, v)| {
+                k.iter().all(|&a| a < n) && v.iter().all(|(a, r)| *a < n && region(r))
+            })
     }
 
     /// The region agent `a` heads for next (`None`: hold).
@@ -167,6 +176,10 @@ impl Coordinator {
         occupied: &[Option<usize>],
         t: f64,
     ) {
+        if !self.started {
+            self.started = true;
+            self.crowd_start(m, agents, occupied, t);
+        }
         self.release_yields(m, agents, occupied, t);
         let mut deadlocks = self.stalled_groups(m, agents, t);
         deadlocks.extend(self.deadlocks(agents));
@@ -396,10 +409,11 @@ impl Coordinator {
         t: f64,
         livelock: bool,
     ) {
-        let config = |agents: &[Agent<'_>]| -> Vec<RegionId> {
-            agents.iter().map(|a| a.state.region).collect()
+        let unchanged = |c: &[(usize, RegionId)]| {
+            c.iter()
+                .all(|&(j, r)| self.slot[j].is_some_and(|s| agents[s].state.region == r))
         };
-        if self.failed.get(&d) == Some(&config(agents)) {
+        if self.failed.get(&d).is_some_and(|c| unchanged(c)) {
             return;
         }
         let in_group = d
@@ -434,26 +448,40 @@ impl Coordinator {
         let busy = |a: &Agent<'_>| matches!(a.mode, Mode::Group(id) if self.groups[id].active);
         let mut near = self.near(agents, &members, 2);
         near.retain(|&j| self.slot[j].is_some_and(|s| !busy(&agents[s])));
-        let everyone: Vec<usize> = agents
-            .iter()
-            .filter(|a| !busy(a))
-            .map(|a| a.index)
-            .collect();
-        let mut last = NoSchedule::None;
         let mut tried: Vec<Vec<usize>> = Vec::new();
-        for set in [members.clone(), near, everyone] {
+        for set in [members.clone(), near] {
             if set.len() > MAX_GROUP_AGENTS || tried.contains(&set) {
                 continue;
             }
             tried.push(set.clone());
-            match self.plan_group(m, agents, occupied, &set, t) {
+            if self.plan_group(m, agents, occupied, &set, t, false).is_ok() {
+                return;
+            }
+        }
+        // The crowd search over every agent that can meet the group, then
+        // (where it is small enough) the one-at-a-time search over them
+        // with its whole budget.
+        let Crowd {
+            order,
+            bads,
+            around,
+        } = self.crowd_of(m, agents, &members, t);
+        let everyone: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
+        let crowd = match self.plan_crowd(m, agents, occupied, &members, &order, bads, t) {
+            Ok(()) => return,
+            Err(e) => e,
+        };
+        let mut last = None;
+        if everyone.len() <= MAX_GROUP_AGENTS {
+            match self.plan_group(m, agents, occupied, &everyone, t, true) {
                 Ok(()) => return,
-                Err(e) => last = e,
+                Err(e) => last = Some(e),
             }
         }
         // No joint schedule: the agents stay, and try again when anything
         // has moved; those taken off a schedule plan their task again.
-        self.failed.insert(d.clone(), config(agents));
+        let busy_any = around.len() > everyone.len();
+        self.failed.insert(d.clone(), around);
         for &j in &members {
             if let Some(s) = self.slot[j] {
                 let a = &mut agents[s];
@@ -466,13 +494,31 @@ impl Coordinator {
             .iter()
             .map(|&j| format!("`{}`", m.agents[j].name))
             .collect();
-        let why = match last {
-            NoSchedule::Budget => format!(
-                "deadlocked with {}: no joint schedule found within the group search's budget",
+        let why = match (crowd, last) {
+            (_, Some(NoSchedule::Unreachable(_))) | (NoCrowd::Alone(_), _) => {
+                let who = match crowd {
+                    NoCrowd::Alone(j) => format!("`{}`", m.agents[j].name),
+                    _ => "an agent".into(),
+                };
+                format!(
+                    "deadlocked with {}: {who} cannot reach its goal from where it is even alone",
+                    names.join(", ")
+                )
+            }
+            (NoCrowd::Search(lacam::NoCrowd::Budget), _) | (_, Some(NoSchedule::Budget)) => format!(
+                "deadlocked with {}: no joint schedule found within the search's budget",
+                names.join(", ")
+            ),
+            (_, Some(NoSchedule::None)) if !busy_any => format!(
+                "deadlocked with {}: no joint schedule exists: every configuration the agents can reach was searched",
+                names.join(", ")
+            ),
+            _ if busy_any => format!(
+                "deadlocked with {}: no joint schedule exists while the agents of the schedules under way hold where they are",
                 names.join(", ")
             ),
             _ => format!(
-                "deadlocked with {}: no joint schedule exists with the agents where they are",
+                "deadlocked with {}: no configuration reachable from here has every agent on its goal at once, and the one-at-a-time search is too large to run",
                 names.join(", ")
             ),
         };
@@ -578,6 +624,7 @@ impl Coordinator {
         occupied: &[Option<usize>],
         set: &[usize],
         t: f64,
+        full: bool,
     ) -> Result<(), NoSchedule> {
         let order = self.by_priority(agents, set, t);
         let n = m.regions.len();
@@ -605,27 +652,42 @@ impl Coordinator {
                 }
             })
             .collect();
-        let moves = schedule(&members, &fixed)?;
+        let moves = schedule(&members, &fixed, full)?;
+        let order: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
+        self.start_group(m, agents, order, moves, t);
+        Ok(())
+    }
+
+    /// Runs the schedule `moves` (`(member, from, to)`, members indexed
+    /// into `order`, mission agents) as a new group.
+    fn start_group(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        order: Vec<usize>,
+        moves: Vec<(usize, u32, u32)>,
+        t: f64,
+    ) {
         let id = self.groups.len();
-        let agents_idx: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
         let moves: Vec<(usize, RegionId, RegionId)> = moves
             .into_iter()
-            .map(|(i, f, to)| (agents_idx[i], RegionId(f), RegionId(to)))
+            .map(|(i, f, to)| (order[i], RegionId(f), RegionId(to)))
             .collect();
-        for &s in &order {
+        for &j in &order {
+            let Some(s) = self.slot[j] else { continue };
             let a = &mut agents[s];
             a.mode = Mode::Group(id);
             a.waiting = None;
             a.trace.events.push(Event {
                 t,
                 kind: EventKind::GroupPlan {
-                    agents: agents_idx.clone(),
+                    agents: order.clone(),
                     moves: moves.len(),
                 },
             });
         }
         self.groups.push(GroupRun {
-            agents: agents_idx,
+            agents: order,
             complete: vec![false; moves.len()],
             moves,
             active: true,
@@ -635,8 +697,177 @@ impl Coordinator {
         if self.groups[id].moves.is_empty() {
             self.end_group(m, agents, id, t);
         }
+    }
+
+    /// At the first turn: when at least [`CROWD_START_AGENTS`] agents share
+    /// the workspace and every one's task is to reach a region
+    /// (`Agent::reach_only`), their plans cross often enough that one
+    /// joint schedule beats repairing them as they meet: the crowd search
+    /// plans them all. Otherwise, or without a schedule, each follows its
+    /// plan.
+    fn crowd_start(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        occupied: &[Option<usize>],
+        t: f64,
+    ) {
+        if agents.len() < CROWD_START_AGENTS
+            || agents.len() != m.agents.len()
+            || !agents
+                .iter()
+                .all(|a| a.reach_only() && a.mode == Mode::Plan && !a.no_plan)
+        {
+            return;
+        }
+        let everyone: Vec<usize> = agents.iter().map(|a| a.index).collect();
+        let Crowd { order, bads, .. } = self.crowd_of(m, agents, &everyone, t);
+        let _ = self.plan_crowd(m, agents, occupied, &everyone, &order, bads, t);
+    }
+
+    /// The agents that can meet `members`: every agent not in a schedule
+    /// under way whose region is connected to one of theirs over regions
+    /// some agent may enter now (a wall for everyone separates), highest
+    /// priority first, as slots, with the regions each may not enter; and
+    /// where every agent in those regions is (busy or not).
+    fn crowd_of(
+        &self,
+        m: &CheckedMission,
+        agents: &[Agent<'_>],
+        members: &[usize],
+        t: f64,
+    ) -> Crowd {
+        let wts = agents[0].product.wts;
+        let n = m.regions.len();
+        let busy = |a: &Agent<'_>| matches!(a.mode, Mode::Group(id) if self.groups[id].active);
+        let candidates: Vec<usize> = self
+            .by_priority(agents, &(0..m.agents.len()).collect::<Vec<_>>(), t)
+            .into_iter()
+            .filter(|&s| !busy(&agents[s]))
+            .collect();
+        let bads: Vec<Vec<bool>> = candidates
+            .iter()
+            .map(|&s| agents[s].forbidden(m, t))
+            .collect();
+        let open: Vec<bool> = (0..n).map(|r| bads.iter().any(|b| !b[r])).collect();
+        let mut reach = vec![false; n];
+        let mut queue: VecDeque<u32> = members
+            .iter()
+            .filter_map(|&j| self.slot[j].map(|s| agents[s].state.region.0))
+            .collect();
+        for &r in &queue {
+            reach[r as usize] = true;
+        }
+        while let Some(r) = queue.pop_front() {
+            for tr in wts.outgoing(RegionId(r)) {
+                let q = tr.to.0 as usize;
+                if !reach[q] && open[q] {
+                    reach[q] = true;
+                    queue.push_back(q as u32);
+                }
+            }
+        }
+        let around = agents
+            .iter()
+            .filter(|a| reach[a.state.region.0 as usize])
+            .map(|a| (a.index, a.state.region))
+            .collect();
+        let (order, bads) = candidates
+            .into_iter()
+            .zip(bads)
+            .filter(|(s, _)| reach[agents[*s].state.region.0 as usize])
+            .unzip();
+        Crowd {
+            order,
+            bads,
+            around,
+        }
+    }
+
+    /// The crowd search (`lacam`) over `order` (slots, highest priority
+    /// first; `bads` the regions each may not enter): each agent that still
+    /// has a task to its goal, the finished ones back to where they are.
+    /// An agent that cannot reach its goal even alone is not searched for
+    /// (it is the reason, if nothing else needs to move).
+    #[allow(clippy::too_many_arguments)]
+    fn plan_crowd(
+        &mut self,
+        m: &CheckedMission,
+        agents: &mut [Agent<'_>],
+        occupied: &[Option<usize>],
+        members: &[usize],
+        order: &[usize],
+        bads: Vec<Vec<bool>>,
+        t: f64,
+    ) -> Result<(), NoCrowd> {
+        let wts = agents[0].product.wts;
+        let n = m.regions.len();
+        let next: Vec<Vec<u32>> = (0..n)
+            .map(|r| wts.outgoing(RegionId(r as u32)).map(|tr| tr.to.0).collect())
+            .collect();
+        let mut fixed: Vec<bool> = occupied.iter().map(Option::is_some).collect();
+        let mut goals_taken = vec![false; n];
+        let mut walkers = Vec::with_capacity(order.len());
+        let mut alone = None;
+        for (&s, bad) in order.iter().zip(bads) {
+            let a = &agents[s];
+            fixed[a.state.region.0 as usize] = false;
+            // A goal another agent (higher first) already has is left to
+            // that one; a finished agent comes back to where it is.
+            let goal = a
+                .goal()
+                .or(Some(a.state.region))
+                .map(|g| g.0)
+                .filter(|&g| !std::mem::replace(&mut goals_taken[g as usize], true));
+            walkers.push(lacam::Walker {
+                start: a.state.region.0,
+                goal,
+                bad,
+                urgent: a.priority(t).0 == 0,
+            });
+        }
+        // An agent whose goal is out of its reach even alone keeps no goal
+        // here.
+        for (k, w) in walkers.iter_mut().enumerate() {
+            let Some(g) = w.goal else { continue };
+            if !lacam::connects(&next, &fixed, &w.bad, w.start, g) {
+                w.goal = None;
+                if members.contains(&agents[order[k]].index) {
+                    alone.get_or_insert(agents[order[k]].index);
+                }
+            }
+        }
+        let configs = lacam::solve(&next, &fixed, &walkers).map_err(NoCrowd::Search)?;
+        let moves = lacam::moves(&configs);
+        if moves.is_empty() {
+            if let Some(j) = alone {
+                return Err(NoCrowd::Alone(j));
+            }
+        }
+        let order: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
+        self.start_group(m, agents, order, moves, t);
         Ok(())
     }
+}
+
+/// The agents that can meet a group (`Coordinator::crowd_of`).
+struct Crowd {
+    /// Their slots, highest priority first.
+    order: Vec<usize>,
+    /// The regions each may not enter.
+    bads: Vec<Vec<bool>>,
+    /// Every agent in the regions connected to the group's, with its
+    /// region.
+    around: Vec<(usize, RegionId)>,
+}
+
+/// Why the crowd search gave no schedule.
+#[derive(Clone, Copy, Debug)]
+enum NoCrowd {
+    Search(lacam::NoCrowd),
+    /// This agent cannot reach its goal even alone, and nothing else needs
+    /// to move.
+    Alone(usize),
 }
 
 /// A shortest route (excluding the start) over free regions `a` may enter

@@ -91,7 +91,15 @@ fn distances(next: &[Vec<u32>], goal: u32) -> Vec<u32> {
 
 /// A joint schedule of `members` among the regions `fixed` (occupied by
 /// agents outside the group), or why there is none.
-pub(crate) fn schedule(members: &[Member], fixed: &[bool]) -> Result<Vec<Move>, NoSchedule> {
+///
+/// `full`: after the first A* (at most [`MAX_GROUP_NODES`]/30
+/// configurations, the fewest moves) runs out, a greedier one gets the
+/// whole budget; without it the caller has the crowd search to try next.
+pub(crate) fn schedule(
+    members: &[Member],
+    fixed: &[bool],
+    full: bool,
+) -> Result<Vec<Move>, NoSchedule> {
     let dist: Vec<Option<Vec<u32>>> = members
         .iter()
         .map(|mb| mb.goal.map(|g| distances(&mb.next, g)))
@@ -115,7 +123,9 @@ pub(crate) fn schedule(members: &[Member], fixed: &[bool]) -> Result<Vec<Move>, 
         let Some(d) = dist[i].as_ref() else { continue };
         // Shortest first; when that is too large, greedier.
         let part = match reach(members, fixed, &pos, i, d, 1, MAX_GROUP_NODES / 30) {
-            Err(NoSchedule::Budget) => reach(members, fixed, &pos, i, d, 4, MAX_GROUP_NODES)?,
+            Err(NoSchedule::Budget) if full => {
+                reach(members, fixed, &pos, i, d, 4, MAX_GROUP_NODES)?
+            }
             r => r?,
         };
         for &(j, _, to) in &part {
@@ -277,7 +287,7 @@ mod tests {
             },
         ];
         let fixed = vec![false; 6];
-        let moves = schedule(&members, &fixed).unwrap();
+        let moves = schedule(&members, &fixed, true).unwrap();
         check(&members, &fixed, &moves);
         let next = corridor(5, None);
         let members: Vec<Member> = members
@@ -287,7 +297,7 @@ mod tests {
                 ..m
             })
             .collect();
-        assert_eq!(schedule(&members, &[false; 5]), Err(NoSchedule::None));
+        assert_eq!(schedule(&members, &[false; 5], true), Err(NoSchedule::None));
     }
 
     #[test]
@@ -310,7 +320,7 @@ mod tests {
             .collect();
         let fixed = vec![false; 15];
         let t0 = std::time::Instant::now();
-        let moves = schedule(&members, &fixed).unwrap();
+        let moves = schedule(&members, &fixed, true).unwrap();
         check(&members, &fixed, &moves);
         eprintln!("{} moves in {:?}", moves.len(), t0.elapsed());
     }

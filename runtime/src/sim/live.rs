@@ -182,7 +182,7 @@ pub fn simulate_live(
     let mut trace = Trace {
         mission: m.name.clone(),
         dt: sim.dt,
-        agents: traces(m, agents, end),
+        agents: traces(m, agents, end, None),
         end,
     };
     if let Some(a) = trace.agents.get_mut(me) {

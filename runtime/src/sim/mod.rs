@@ -31,6 +31,7 @@ mod coord;
 mod costs;
 mod group;
 mod human;
+mod lacam;
 mod live;
 mod motion;
 mod patrol;
@@ -160,7 +161,38 @@ pub fn simulate_with(
     scripts: &[Option<Script>],
     progress: &mut dyn FnMut(f64),
 ) -> Result<Trace, SimError> {
-    let mut trace = run(m, models, scripts, progress, None, None)?;
+    simulate_keeping(m, models, scripts, progress, Control::ALL)
+}
+
+/// What a run keeps and when it stops early.
+#[derive(Clone, Copy)]
+pub struct Control<'a> {
+    /// Whether the samples are kept: without them (a summary, no trace
+    /// written) the run's memory does not grow with simulated time, only
+    /// with its events and region entries.
+    pub samples: bool,
+    /// Asked before every step: `true` stops the run there (a signal); the
+    /// trace is whole up to then, and each agent not done says so.
+    pub stop: &'a dyn Fn() -> bool,
+}
+
+impl Control<'static> {
+    /// Every sample, never stopped.
+    pub const ALL: Control<'static> = Control {
+        samples: true,
+        stop: &|| false,
+    };
+}
+
+/// [`simulate_with`] under `control`.
+pub fn simulate_keeping(
+    m: &CheckedMission,
+    models: &Models,
+    scripts: &[Option<Script>],
+    progress: &mut dyn FnMut(f64),
+    control: Control<'_>,
+) -> Result<Trace, SimError> {
+    let mut trace = run(m, models, scripts, progress, None, None, control)?;
     let alone = without_humans(m);
     for (i, a) in trace.agents.iter_mut().enumerate() {
         a.initial_real = initial_real(&alone, models, i)?;
@@ -211,6 +243,7 @@ pub fn simulate_against(
         None,
         None,
         Some((agent, adversary)),
+        Control::ALL,
     )
 }
 
@@ -221,7 +254,7 @@ pub fn simulate_scripted(
     models: &Models,
     scripts: &[Option<Script>],
 ) -> Result<Trace, SimError> {
-    run(m, models, scripts, &mut |_| {}, None, None)
+    run(m, models, scripts, &mut |_| {}, None, None, Control::ALL)
 }
 
 /// The mission with no operators, for [`initial_real`].
@@ -236,7 +269,11 @@ fn without_humans(m: &CheckedMission) -> CheckedMission {
 /// alone, with no human and no other agent in the way (`alone` is the
 /// mission [`without_humans`]).
 fn initial_real(alone: &CheckedMission, models: &Models, i: usize) -> Result<Costs, SimError> {
-    let plain = run(alone, models, &[], &mut |_| {}, Some(i), None)?;
+    let control = Control {
+        samples: false,
+        stop: &|| false,
+    };
+    let plain = run(alone, models, &[], &mut |_| {}, Some(i), None, control)?;
     Ok(plain
         .agents
         .into_iter()
@@ -302,6 +339,7 @@ pub fn simulate_as(
         &mut |_| {},
         None,
         Some((peers, &mut lost, resume)),
+        Control::ALL,
     )?;
     if let Some(a) = trace.agents.get_mut(me) {
         a.initial_real = initial_real(&without_humans(m), models, me)?;
@@ -480,8 +518,9 @@ fn run(
     progress: &mut dyn FnMut(f64),
     only: Option<usize>,
     peers: Option<(&mut dyn Peers, &mut Vec<usize>, Option<Resume>)>,
+    control: Control<'_>,
 ) -> Result<Trace, SimError> {
-    run_against(m, models, scripts, progress, only, peers, None)
+    run_against(m, models, scripts, progress, only, peers, None, control)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -493,6 +532,7 @@ fn run_against(
     only: Option<usize>,
     peers: Option<(&mut dyn Peers, &mut Vec<usize>, Option<Resume>)>,
     mut adversary: Option<(usize, &mut dyn Adversary)>,
+    control: Control<'_>,
 ) -> Result<Trace, SimError> {
     let sim = m.simulation;
     let steps = step_count(m, m.agents.len())?;
@@ -530,8 +570,14 @@ fn run_against(
     let report_every = (steps / 200).max(1);
     // The time the run stops at (the horizon, or when every agent is done).
     let mut end = 0.0;
+    let mut stopped = None;
     for k in first..=steps {
         let t = k as f64 * sim.dt;
+        if (control.stop)() {
+            stopped = Some(t);
+            end = t;
+            break;
+        }
         end = t + sim.dt;
         if let Some((p, lost)) = &mut peers {
             readmit(&mut **p, lost, k, &agents, &coord);
@@ -563,7 +609,7 @@ fn run_against(
                 t,
                 k,
                 human_every,
-                record: k.is_multiple_of(thin),
+                record: control.samples && k.is_multiple_of(thin),
                 script,
                 occupied: &occupied,
                 allowed: &|_| true,
@@ -619,14 +665,19 @@ fn run_against(
     Ok(Trace {
         mission: m.name.clone(),
         dt: sim.dt,
-        agents: traces(m, agents, end),
+        agents: traces(m, agents, end, stopped),
         end,
     })
 }
 
 /// The agents' traces at the end of a run that stopped at `end`, with
 /// what they really cost and why the unfinished ones did not finish.
-fn traces(m: &CheckedMission, agents: Vec<Agent<'_>>, end: f64) -> Vec<AgentTrace> {
+fn traces(
+    m: &CheckedMission,
+    agents: Vec<Agent<'_>>,
+    end: f64,
+    stopped: Option<f64>,
+) -> Vec<AgentTrace> {
     let mut out = Vec::new();
     for a in agents {
         // An agent still under way at the end is charged up to the end.
@@ -651,6 +702,12 @@ fn traces(m: &CheckedMission, agents: Vec<Agent<'_>>, end: f64) -> Vec<AgentTrac
                     _ => "patrolling: no period of its cycle fed every eventuality".to_string(),
                 });
             }
+        }
+        if let (Some(at), false) = (stopped, tr.done) {
+            let before = tr.why.take().map_or(String::new(), |w| format!(" ({w})"));
+            tr.why = Some(format!(
+                "the run was stopped at t = {at:.3} before it finished{before}"
+            ));
         }
         if !tr.done && tr.why.is_none() {
             tr.why = Some(match a.waiting {

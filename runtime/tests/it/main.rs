@@ -3,6 +3,7 @@
 //! module of it, run with `cargo test -p missionc-runtime --test it MODULE::`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
+mod crowd;
 mod distributed;
 mod nested;
 mod scenarios;
