@@ -226,6 +226,18 @@ pub const MAX_GROUP_AGENTS: usize = 12;
 /// 64×64 warehouse takes a few hundred.
 pub const MAX_CROWD_BYTES: usize = 256 << 20;
 
+/// Most agent moves the crowd search generates when a group's own search
+/// found nothing (each successor configuration costs one per agent):
+/// 20 million, about two seconds of CPU, after which the reason says the
+/// budget ran out (and the same deadlock does not try it again for
+/// `LIVELOCK_WAITS` × `wait_max`).
+pub const CROWD_WORK: usize = 20_000_000;
+
+/// The same for the crowd planned at the start (`CROWD_START_AGENTS`): 10
+/// million, about a second; past it the agents follow their own plans as
+/// without a crowd start.
+pub const CROWD_START_WORK: usize = 10_000_000;
+
 // --- runtime/src/sim/mod.rs
 
 /// Most agent-steps of one simulation: `agents × horizon / dt` is checked

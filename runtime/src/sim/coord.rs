@@ -75,6 +75,10 @@ pub(crate) struct Coordinator {
     /// planned jointly then).
     #[serde(default)]
     started: bool,
+    /// When a crowd search last ran out of its budget: none is tried again
+    /// for `LIVELOCK_WAITS` × `wait_max` (the crowd has moved on by then).
+    #[serde(default)]
+    crowd_spent: Option<f64>,
 }
 
 impl Coordinator {
@@ -226,6 +230,19 @@ impl Coordinator {
                 agents[s].progress.since = t;
                 continue;
             }
+            // Two agents each in the other's way (mirrored detours), both
+            // following their plans (not one stepping aside for the other),
+            // are planned jointly after one `wait_max` without progress.
+            let mutual = a.blockers.iter().any(|&j| {
+                self.slot[j].is_some_and(|o| {
+                    agents[o].mode == Mode::Plan && agents[o].blockers.contains(&a.index)
+                })
+            });
+            let limit = if mutual {
+                m.simulation.wait_max.max(m.simulation.wait_step)
+            } else {
+                window
+            };
             let p = a.progress;
             let hops = if p.goal == goal && p.region == a.state.region && p.best != u32::MAX {
                 p.hops
@@ -248,7 +265,7 @@ impl Coordinator {
             }
             a.progress.region = a.state.region;
             a.progress.hops = hops;
-            if t - p.since >= window && !a.blockers.is_empty() {
+            if t - p.since >= limit && !a.blockers.is_empty() {
                 a.progress.since = t;
                 let mut d = self.near(agents, &[agents[s].index], 1);
                 d.extend(agents[s].blockers.iter().copied());
@@ -461,15 +478,32 @@ impl Coordinator {
         // The crowd search over every agent that can meet the group, then
         // (where it is small enough) the one-at-a-time search over them
         // with its whole budget.
-        let Crowd {
-            order,
-            bads,
-            around,
-        } = self.crowd_of(m, agents, &members, t);
-        let everyone: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
-        let crowd = match self.plan_crowd(m, agents, occupied, &members, &order, bads, t) {
-            Ok(()) => return,
-            Err(e) => e,
+        // (While a crowd search that ran out of budget cools down, none is
+        // tried, nor the regions each agent may enter worked out for it,
+        // nor the one-at-a-time search with its whole budget; the memory of
+        // the failure keys on every agent.)
+        let cooling = LIVELOCK_WAITS * m.simulation.wait_max.max(m.simulation.wait_step);
+        let spent = self.crowd_spent.is_some_and(|t0| t - t0 < cooling);
+        let (everyone, around, crowd) = if spent {
+            let around = agents.iter().map(|a| (a.index, a.state.region)).collect();
+            (Vec::new(), around, NoCrowd::Search(lacam::NoCrowd::Budget))
+        } else {
+            let Crowd {
+                order,
+                bads,
+                around,
+            } = self.crowd_of(m, agents, &members, t);
+            let everyone: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
+            let work = lacam::CROWD_WORK;
+            match self.plan_crowd(m, agents, occupied, &members, &order, bads, t, work) {
+                Ok(()) => return,
+                Err(e) => {
+                    if matches!(e, NoCrowd::Search(lacam::NoCrowd::Budget)) {
+                        self.crowd_spent = Some(t);
+                    }
+                    (everyone, around, e)
+                }
+            }
         };
         let mut last = None;
         if everyone.len() <= MAX_GROUP_AGENTS {
@@ -722,7 +756,16 @@ impl Coordinator {
         }
         let everyone: Vec<usize> = agents.iter().map(|a| a.index).collect();
         let Crowd { order, bads, .. } = self.crowd_of(m, agents, &everyone, t);
-        let _ = self.plan_crowd(m, agents, occupied, &everyone, &order, bads, t);
+        let _ = self.plan_crowd(
+            m,
+            agents,
+            occupied,
+            &everyone,
+            &order,
+            bads,
+            t,
+            lacam::CROWD_START_WORK,
+        );
     }
 
     /// The agents that can meet `members`: every agent not in a schedule
@@ -799,6 +842,7 @@ impl Coordinator {
         order: &[usize],
         bads: Vec<Vec<bool>>,
         t: f64,
+        work: usize,
     ) -> Result<(), NoCrowd> {
         let wts = agents[0].product.wts;
         let n = m.regions.len();
@@ -837,7 +881,7 @@ impl Coordinator {
                 }
             }
         }
-        let configs = lacam::solve(&next, &fixed, &walkers).map_err(NoCrowd::Search)?;
+        let configs = lacam::solve(&next, &fixed, &walkers, work).map_err(NoCrowd::Search)?;
         let moves = lacam::moves(&configs);
         if moves.is_empty() {
             if let Some(j) = alone {

@@ -24,7 +24,7 @@
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
 
-pub use missionc_diagnostics::limits::MAX_CROWD_BYTES;
+pub use missionc_diagnostics::limits::{CROWD_START_WORK, CROWD_WORK, MAX_CROWD_BYTES};
 
 /// One agent of the crowd, highest priority first.
 pub(crate) struct Walker {
@@ -308,12 +308,18 @@ fn priorities(w: &World<'_>, parent: &[f32], config: &[u32]) -> (Vec<f32>, Vec<u
 /// The configurations from the walkers' starts to the goal configuration
 /// (module docs), each a step of the rules, among the regions `fixed`
 /// (taken by agents outside the crowd), or why there are none.
+///
+/// `work` bounds the time: at most that many agent moves are generated
+/// (each successor costs one per agent); memory is bounded by
+/// [`MAX_CROWD_BYTES`].
 pub(crate) fn solve(
     next: &[Vec<u32>],
     fixed: &[bool],
     walkers: &[Walker],
+    work: usize,
 ) -> Result<Vec<Vec<u32>>, NoCrowd> {
     let n = walkers.len();
+    let mut spent = 0usize;
     let dist = walkers
         .iter()
         .map(|wk| {
@@ -393,8 +399,12 @@ pub(crate) fn solve(
                 nodes[top as usize].tree.push_back(c2);
             }
         }
-        if nodes.len().saturating_mul(node_bytes) + constraint_words * 4 > MAX_CROWD_BYTES
+        // The open stack grows by a revisit too: count it.
+        spent = spent.saturating_add(n.max(1));
+        if nodes.len().saturating_mul(node_bytes) + (constraint_words + open.len()) * 4
+            > MAX_CROWD_BYTES
             || nodes.len() >= budget
+            || spent > work
         {
             return Err(NoCrowd::Budget);
         }
@@ -531,7 +541,7 @@ mod tests {
         // cells without ever moving in a cycle.
         let (next, fixed) = grid(3, 2, &[]);
         let ws = walkers(6, &[(0, 1), (1, 2), (2, 5), (5, 4)]);
-        let configs = solve(&next, &fixed, &ws).unwrap();
+        let configs = solve(&next, &fixed, &ws, usize::MAX).unwrap();
         for p in configs.windows(2) {
             assert!(valid(&p[0], &p[1]));
         }
@@ -543,7 +553,7 @@ mod tests {
         // A 1×3 corridor where two agents must pass each other.
         let (next, fixed) = grid(3, 1, &[]);
         let ws = walkers(3, &[(0, 2), (2, 0)]);
-        assert_eq!(solve(&next, &fixed, &ws), Err(NoCrowd::None));
+        assert_eq!(solve(&next, &fixed, &ws, usize::MAX), Err(NoCrowd::None));
     }
 
     #[test]
@@ -566,7 +576,7 @@ mod tests {
         let goals = cells[..56].to_vec();
         let pairs: Vec<(u32, u32)> = starts.into_iter().zip(goals).collect();
         let ws = walkers(64, &pairs);
-        let configs = solve(&next, &fixed, &ws).unwrap();
+        let configs = solve(&next, &fixed, &ws, usize::MAX).unwrap();
         replay(&next, &ws, &moves(&configs));
     }
 
@@ -629,7 +639,7 @@ mod tests {
             let pairs: Vec<(u32, u32)> = starts.into_iter().zip(goals).collect();
             let ws = walkers(cells as usize, &pairs);
             let expect = reachable(&next, &ws);
-            match solve(&next, &fixed, &ws) {
+            match solve(&next, &fixed, &ws, usize::MAX) {
                 Ok(configs) => {
                     assert!(expect, "case {case}: {pairs:?} solved but unreachable");
                     for p in configs.windows(2) {
