@@ -68,6 +68,12 @@ impl PartialOrd for Open {
 
 /// Distances to `goal` over `next` (breadth first on the reversed graph).
 fn distances(next: &[Vec<u32>], goal: u32) -> Vec<u32> {
+    distances_over(next, goal, &|_| true)
+}
+
+/// Distances to `goal` over the regions `open` admits (breadth first on
+/// the reversed graph; `u32::MAX` where it cannot be reached).
+pub(crate) fn distances_over(next: &[Vec<u32>], goal: u32, open: &dyn Fn(u32) -> bool) -> Vec<u32> {
     let n = next.len();
     let mut rev: Vec<Vec<u32>> = vec![Vec::new(); n];
     for (r, out) in next.iter().enumerate() {
@@ -80,7 +86,7 @@ fn distances(next: &[Vec<u32>], goal: u32) -> Vec<u32> {
     let mut queue = VecDeque::from([goal]);
     while let Some(r) = queue.pop_front() {
         for &p in &rev[r as usize] {
-            if d[p as usize] == u32::MAX {
+            if d[p as usize] == u32::MAX && open(p) {
                 d[p as usize] = d[r as usize] + 1;
                 queue.push_back(p);
             }

@@ -21,6 +21,7 @@
 //! [`MAX_CROWD_BYTES`]: configurations and their PIBT priorities, checked
 //! before each is stored.
 
+use super::group::distances_over as distances;
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
 
@@ -79,30 +80,6 @@ impl World<'_> {
     fn at_goal(&self, i: usize, r: u32) -> bool {
         self.walkers[i].goal.is_none_or(|g| g == r)
     }
-}
-
-/// Distances to `goal` over the regions `open` admits (breadth first on
-/// the reversed graph).
-fn distances(next: &[Vec<u32>], goal: u32, open: &dyn Fn(u32) -> bool) -> Vec<u32> {
-    let n = next.len();
-    let mut rev: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (r, out) in next.iter().enumerate() {
-        for &q in out {
-            rev[q as usize].push(r as u32);
-        }
-    }
-    let mut d = vec![u32::MAX; n];
-    d[goal as usize] = 0;
-    let mut queue = VecDeque::from([goal]);
-    while let Some(r) = queue.pop_front() {
-        for &p in &rev[r as usize] {
-            if d[p as usize] == u32::MAX && open(p) {
-                d[p as usize] = d[r as usize] + 1;
-                queue.push_back(p);
-            }
-        }
-    }
-    d
 }
 
 /// Whether `goal` is reachable from `start` over regions neither `fixed`
