@@ -16,7 +16,6 @@ pub mod plot;
 pub mod render;
 mod replay;
 mod shared;
-#[cfg(feature = "net")]
 mod signals;
 
 pub use args::{

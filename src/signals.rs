@@ -1,6 +1,7 @@
 //! SIGINT and SIGTERM noted instead of ending the process, for a command
-//! that must clean up first (`launch`: stop its agents, remove its scratch
-//! directory, then exit 130 or 143).
+//! that must clean up or report first (`launch`: stop its agents, remove
+//! its scratch directory; `simulate`: stop the run and write its summary,
+//! trace and reasons; then exit 130 or 143).
 
 use std::sync::atomic::{AtomicI32, Ordering};
 
@@ -36,6 +37,7 @@ pub(crate) fn caught() -> Option<i32> {
 }
 
 /// Asks process `pid` to terminate (SIGTERM).
+#[cfg(feature = "net")]
 pub(crate) fn terminate(pid: u32) {
     #[cfg(unix)]
     if let Ok(pid) = libc::pid_t::try_from(pid) {
