@@ -190,38 +190,6 @@ pub(crate) fn load_mission(
     checked.mission.map(|m| (src, m)).ok_or(Stop(EXIT_INPUT))
 }
 
-/// M0401 on each nested conjunct of `m` (SEMANTICS.md §12) when `command`
-/// does not run them yet; `what` names what it would need of them.
-pub(crate) fn refuse_nested(
-    cx: &Ctx,
-    src: &Source,
-    m: &missionc_compiler::CheckedMission,
-    command: &str,
-    agent: Option<&str>,
-) -> Result<(), Stop> {
-    use missionc_diagnostics::{Code, Diagnostic};
-    let diags: Vec<Diagnostic> = m
-        .agents
-        .iter()
-        .filter(|a| agent.is_none_or(|n| n == a.name))
-        .flat_map(|a| a.hard.nested.iter().chain(&a.soft.nested))
-        .map(|n| {
-            Diagnostic::new(
-                Code::NestedTemporal,
-                n.span,
-                format!("`{command}` does not run nested formulas yet: `{}`", n.text),
-            )
-            .label("a temporal operator under another, or under `||`")
-            .help("`check`, `plan`, `simulate`, `agent`, `launch`, `learn` and `verify` take nested formulas, and `compile --emit tahd` lists their obligations in text, JSON and DOT (SEMANTICS.md §12); the UPPAAL automaton and the product read the flat fragment of §2 only")
-        })
-        .collect();
-    if diags.is_empty() {
-        return Ok(());
-    }
-    print_diagnostics(cx, src, &diags);
-    Err(Stop(EXIT_INPUT))
-}
-
 /// Writes an artefact to `output` (atomically), or to standard output.
 pub(crate) fn write_output(cx: &Ctx, output: &Option<PathBuf>, text: &str) -> Exit {
     match output {

@@ -687,18 +687,31 @@ pub fn wts_json(m: &CheckedMission, w: &Wts) -> Json {
 /// `--emit product` in text, DOT or JSON: states (region, location,
 /// earliest arrival, accepting, in `Q_T`) and edges with duration and `dh`
 /// increment, with the counts.
-pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &str) -> String {
-    let q_t: std::collections::HashSet<State> = g.q_t(t).into_iter().collect();
+pub fn product_output(
+    m: &CheckedMission,
+    t: &Tahd,
+    nested: Option<&crate::obligations::Formula>,
+    g: &ProductGraph,
+    format: &str,
+) -> String {
+    let q_t: std::collections::HashSet<State> = g.q_t().into_iter().collect();
     let gr = &g.graph;
     let name = |s: &State| m.regions.name(s.region.0 as usize);
+    let flat = |s: &State| g.pairs.flat(s.location).0;
+    // A node's obligations state, with nested conjuncts.
+    let obligations = |s: &State| nested.zip(g.pairs.obligations(s.location));
     match format {
         "json" => {
             let states: Vec<Json> = gr
                 .node_indices()
                 .map(|n| {
                     let (s, tau) = &gr[n];
-                    json!({"id": n.index(), "region": name(s), "location": s.location.0, "earliest": tau,
-                           "accepting": t.accepting(s.location), "q_t": q_t.contains(s)})
+                    let mut j = json!({"id": n.index(), "region": name(s), "location": flat(s), "earliest": tau,
+                           "accepting": g.accepting[n.index()], "q_t": q_t.contains(s)});
+                    if let Some((f, o)) = obligations(s) {
+                        j["obligations"] = obligations_state_json(f, o);
+                    }
+                    j
                 })
                 .collect();
             let edges: Vec<Json> = gr
@@ -709,10 +722,11 @@ pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &s
                     Some(json!({"from": a.index(), "to": b.index(), "duration": d, "dh": dh}))
                 })
                 .collect();
+            let starts: Vec<usize> = g.starts.iter().map(|n| n.index()).collect();
             format!(
                 "{:#}\n",
                 json!({"agent": t.agent, "state_count": gr.node_count(), "edge_count": gr.edge_count(),
-                       "start": g.start.index(), "states": states, "edges": edges})
+                       "start": g.start.index(), "starts": starts, "states": states, "edges": edges})
             )
         }
         "dot" => {
@@ -722,7 +736,7 @@ pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &s
             );
             for n in gr.node_indices() {
                 let (s, tau) = &gr[n];
-                let shape = if t.accepting(s.location) {
+                let shape = if g.accepting[n.index()] {
                     "doublecircle"
                 } else {
                     "ellipse"
@@ -732,14 +746,15 @@ pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &s
                 } else {
                     ""
                 };
+                let mut lines = vec![format!("{} L{}", name(s), flat(s)), format!("t={tau:.4}")];
+                if let Some((f, o)) = obligations(s) {
+                    lines.push(obligations_state_text(f, o));
+                }
                 let _ = writeln!(
                     out,
                     "  p{} [label=\"{}\", shape={shape}{style}];",
                     n.index(),
-                    dot_label(&[
-                        format!("{} L{}", name(s), s.location.0),
-                        format!("t={tau:.4}")
-                    ])
+                    dot_label(&lines)
                 );
             }
             for e in gr.edge_indices() {
@@ -758,33 +773,41 @@ pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &s
         }
         _ => {
             let mut out = format!(
-                "product {}: {} states, {} edges, {} in Q_T\nstates\n",
+                "product {}: {} states, {} edges, {} in Q_T{}\nstates\n",
                 t.agent,
                 gr.node_count(),
                 gr.edge_count(),
-                q_t.len()
+                q_t.len(),
+                if nested.is_some() {
+                    " (each with the obligations of the nested conjuncts, SEMANTICS.md §12.3)"
+                } else {
+                    ""
+                }
             );
             for n in gr.node_indices() {
                 let (s, tau) = &gr[n];
                 let mut flags = Vec::new();
-                if n == g.start {
+                if g.starts.contains(&n) {
                     flags.push("start");
                 }
-                if t.accepting(s.location) {
+                if g.accepting[n.index()] {
                     flags.push("accepting");
                 }
                 if q_t.contains(s) {
                     flags.push("Q_T");
                 }
-                let _ = writeln!(
-                    out,
+                let mut line = format!(
                     "  P{} ({}, L{}) earliest {:.4} {}",
                     n.index(),
                     name(s),
-                    s.location.0,
+                    flat(s),
                     tau,
                     flags.join(" ")
                 );
+                if let Some((f, o)) = obligations(s) {
+                    line = format!("{} [{}]", line.trim_end(), obligations_state_text(f, o));
+                }
+                let _ = writeln!(out, "{line}");
             }
             out.push_str("edges\n");
             for e in gr.edge_indices() {
@@ -801,4 +824,61 @@ pub fn product_output(m: &CheckedMission, t: &Tahd, g: &ProductGraph, format: &s
             out
         }
     }
+}
+
+/// An obligations state in words (`--emit product` text and DOT): each
+/// pending instance (`o3 since 1.2000` activated once, `o5 clock 0.4000`
+/// activated again and again; a forgotten time is `…`), each soft window
+/// violated at the entry and for how long it charges, and a violated soft
+/// invariant; `nothing pending` for none.
+pub fn obligations_state_text(
+    f: &crate::obligations::Formula,
+    o: &crate::obligations::State,
+) -> String {
+    use crate::obligations::PendingView;
+    let (pending, windows, invariant) = f.view(o);
+    let time = |t: Option<f64>| t.map_or("…".to_string(), |t| format!("{t:.4}"));
+    let mut parts: Vec<String> = pending
+        .iter()
+        .map(|p| match *p {
+            PendingView::Activated(n, t) => format!("o{n} since {}", time(t)),
+            PendingView::Clock(n, t) => format!("o{n} clock {}", time(t)),
+        })
+        .collect();
+    parts.extend(
+        windows
+            .iter()
+            .map(|(n, d)| format!("o{n} violated for {d:.4}")),
+    );
+    if invariant {
+        parts.push("invariant violated".to_string());
+    }
+    if parts.is_empty() {
+        "nothing pending".to_string()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// An obligations state in `--emit product` JSON: `pending` (`node`, and
+/// `activated` or `clock`, `null` when forgotten), `windows` (`node`,
+/// `for`) and `invariant_violated`.
+pub fn obligations_state_json(
+    f: &crate::obligations::Formula,
+    o: &crate::obligations::State,
+) -> Json {
+    use crate::obligations::PendingView;
+    let (pending, windows, invariant) = f.view(o);
+    let pending: Vec<Json> = pending
+        .iter()
+        .map(|p| match *p {
+            PendingView::Activated(n, t) => json!({"node": format!("o{n}"), "activated": t}),
+            PendingView::Clock(n, t) => json!({"node": format!("o{n}"), "clock": t}),
+        })
+        .collect();
+    let windows: Vec<Json> = windows
+        .iter()
+        .map(|(n, d)| json!({"node": format!("o{n}"), "for": d}))
+        .collect();
+    json!({"pending": pending, "windows": windows, "invariant_violated": invariant})
 }

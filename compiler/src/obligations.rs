@@ -762,6 +762,38 @@ pub fn refuted_at_start(c: &crate::mitl::Nested, holds: &dyn Fn(Prop) -> bool) -
     }
 }
 
+/// One pending instance as `compile --emit product` shows it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PendingView {
+    /// Activated once, at this time (`None`: a time no later step can tell
+    /// apart, forgotten).
+    Activated(NodeId, Option<f64>),
+    /// Activated again and again: its clock at the state's entry (`None`:
+    /// forgotten).
+    Clock(NodeId, Option<f64>),
+}
+
+impl Formula {
+    /// What state `s` holds, for the exports: its pending instances, the
+    /// soft windows violated at its entry (with how long their charge
+    /// lasts) and whether a soft invariant is violated there.
+    pub fn view(&self, s: &State) -> (Vec<PendingView>, Vec<(NodeId, f64)>, bool) {
+        let pending = s
+            .pending
+            .iter()
+            .map(|p| {
+                let t = p.t.is_finite().then_some(p.t);
+                if self.info[p.node as usize].repeated {
+                    PendingView::Clock(p.node, t)
+                } else {
+                    PendingView::Activated(p.node, t)
+                }
+            })
+            .collect();
+        (pending, s.windows.clone(), s.invariant)
+    }
+}
+
 /// How the automaton reads one node (for `compile --emit tahd`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeReading {

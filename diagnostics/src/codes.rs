@@ -261,19 +261,16 @@ a mission, even one merely opened in an editor, cannot make missionc read
 other files of yours. `--root DIR` widens the root for one command:
 `missionc --root .. check site/mission.mission`.";
 
-    NestedTemporal = "M0401", Error, "nested formula not run by this command", None,
-"A formula with a temporal operator under another (`F[0,10] (lab && F[0,3]
-dock)`, `G (hall -> F[0,5] charger)`) or under `||` is a nested conjunct
-(docs/SEMANTICS.md §12). `check`, `plan`, the runtime (`simulate`, `agent`,
-`launch`), `learn` and `verify` take it: its meaning on finite runs and
-lassos, its hybrid distance when soft, and the obligations automaton the
-planner and the runtime's monitor read are §12's, and `compile --emit tahd`
-lists its obligations in text, JSON and DOT (`verify` never proves a nested
-hard conjunct, and says what it does not cover). The UPPAAL automaton and
-`compile --emit product` read the flat fragment of §2 only and refuse a
-mission with a nested conjunct, naming it.
-Write it flat where it can be (`F[0,3] dock && F[0,10] lab` when the order
-does not matter) to run it.";
+    NestedTemporal = "M0401", Error, "nested formula not run by this command (retired)", None,
+"Retired: no command gives this code any more. It was given by the
+commands that did not yet take a nested conjunct, a formula with a temporal
+operator under another (`F[0,10] (lab && F[0,3] dock)`, `G (hall -> F[0,5]
+charger)`) or under `||` (docs/SEMANTICS.md §12). Every command takes them
+now: `check`, `plan`, the runtime (`simulate`, `agent`, `launch`), `learn`
+and `verify` read their meaning and hybrid distance as §12 defines them,
+`compile --emit tahd` lists their obligations in text, JSON and DOT and
+writes them as a network of UPPAAL processes (§12.7), and `compile --emit
+product` gives every product state its obligations state.";
 
     TemporalUnderConnective = "M0402", Error, "`!` over `U`", example!("M0402"),
 "Negations are pushed inwards to the propositions (docs/SEMANTICS.md §12.1):

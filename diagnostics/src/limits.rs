@@ -50,6 +50,12 @@ pub const MAX_SUGGESTION_SEARCHES: usize = 64;
 /// planner never enumerates them (it steps the monitors), only exports do.
 pub const MAX_TAHD_EXPORT_EDGES: usize = 200_000;
 
+/// Most ways one activation of a nested subformula expands to in the
+/// UPPAAL export (`compile --emit tahd --format uppaal`): each is an edge of
+/// its slot's process, and the product of the choices of its `&&`s and
+/// `||`s grows exponentially with them.
+pub const MAX_ACTIVATION_CHOICES: usize = 256;
+
 /// Largest coordinate of a box, in metres (a million kilometres): the
 /// workspace's extent, the distances κ measures and the plot's span stay
 /// finite and keep about 1e-4 m of precision.

@@ -98,21 +98,6 @@ pub(crate) fn compile(
             return Err(no_agent(cx, &mission, a));
         }
     }
-    // The TAhd's text, JSON and DOT list nested conjuncts as obligations;
-    // UPPAAL and the product have no form for them yet.
-    match (emit_kind, format) {
-        (Emit::Tahd, Format::Uppaal) => crate::shared::refuse_nested(
-            cx,
-            &src,
-            &mission,
-            "compile --emit tahd --format uppaal",
-            agent,
-        )?,
-        (Emit::Product, _) => {
-            crate::shared::refuse_nested(cx, &src, &mission, "compile --emit product", agent)?
-        }
-        _ => {}
-    }
     let text = match (emit_kind, format) {
         (Emit::Mitl, Format::Text) => emit::mitl_text(&mission, agent),
         (Emit::Mitl, Format::Json) => format!("{:#}\n", emit::mitl_json(&mission, agent)),
@@ -206,7 +191,20 @@ pub(crate) fn product_output(
     {
         let model = AgentModel::build(mission, a);
         let p = model.product(mission, a);
-        let graph = p.initial().and_then(|s| p.materialise(s, a.preference.h));
+        // With nested conjuncts each state carries its obligations (the
+        // product the searches explore, SEMANTICS.md §12.3).
+        let graph = match p
+            .initial()
+            .map(|s| p.materialise_nested(&s, a.preference.h))
+        {
+            None => None,
+            Some(Ok(g)) => g,
+            Some(Err(o)) => {
+                let d = missionc_compiler::plan::too_many_obligations(a, o);
+                print_diagnostics(cx, src, &[d]);
+                return Err(Stop(EXIT_INPUT));
+            }
+        };
         let Some(graph) = graph else {
             let d = Diagnostic::new(
                 Code::ProductTooLargeToExport,
@@ -224,7 +222,13 @@ pub(crate) fn product_output(
             Format::Dot => "dot",
             Format::Json => "json",
         };
-        out.push(emit::product_output(mission, &model.tahd, &graph, f));
+        out.push(emit::product_output(
+            mission,
+            &model.tahd,
+            p.nested.as_ref(),
+            &graph,
+            f,
+        ));
     }
     // Several agents in JSON: one document, `{"agents": [...]}`, as for
     // `--emit tahd`.
@@ -252,6 +256,7 @@ pub(crate) fn tahd_output(
     let mut texts = Vec::new();
     let mut jsons = Vec::new();
     let mut automata = Vec::new();
+    let mut networks = Vec::new();
     for a in mission
         .agents
         .iter()
@@ -294,13 +299,34 @@ pub(crate) fn tahd_output(
                 }
                 jsons.push(j)
             }
-            Format::Uppaal => automata.push((t, edges)),
+            Format::Uppaal => {
+                // The nested conjuncts as a network of their own
+                // (`uppaal/network.rs`).
+                if let Some(f) = missionc_compiler::obligations::Formula::of_agent(a) {
+                    let prop = |p| mission.prop_name(p).into_owned();
+                    match missionc_compiler::uppaal::Network::build(&a.name, &f, &prop) {
+                        Ok(n) => networks.push(n),
+                        Err(why) => {
+                            let c = a.hard.nested.iter().chain(&a.soft.nested).next();
+                            let d = Diagnostic::new(
+                                Code::TooManyExportEdges,
+                                c.map_or(a.span, |c| c.span),
+                                format!("the UPPAAL network of agent `{}`'s nested conjuncts cannot be written: {why}", a.name),
+                            )
+                            .help("state the task with fewer `||` of temporal sides, or use `--format text`");
+                            print_diagnostics(cx, src, &[d]);
+                            return Err(Stop(EXIT_INPUT));
+                        }
+                    }
+                }
+                automata.push((t, edges))
+            }
         }
     }
     if format == Format::Uppaal {
         let refs: Vec<(&Tahd, Vec<missionc_compiler::tahd::Edge>)> =
             automata.iter().map(|(t, e)| (t, e.clone())).collect();
-        return missionc_compiler::uppaal::tahd_uppaal(&refs).map_err(|e| {
+        return missionc_compiler::uppaal::tahd_uppaal(&refs, &networks).map_err(|e| {
             report_error(cx, &e);
             Stop(EXIT_INPUT)
         });

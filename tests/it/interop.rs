@@ -302,3 +302,200 @@ fn uppaal_gets_a_system_line_for_any_mission_and_no_constant_past_32_bits() {
     assert!(xml.contains("25"), "{xml}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The identifiers of a declaration (`bool a, b;`, `int[0,6] t = 6;`,
+/// `clock x;`): every name a type introduces.
+fn declared(decl: &str, out: &mut std::collections::HashSet<String>) {
+    let re = regex::Regex::new(r"(?m)^\s*(bool|clock|int(\[[^\]]*\])?)\s+([^;]+);").unwrap();
+    for c in re.captures_iter(decl) {
+        for item in c[3].split(',') {
+            let name = item.split('=').next().unwrap().trim();
+            out.insert(name.to_string());
+        }
+    }
+}
+
+/// Checks an UPPAAL system as UPPAAL would read its structure: one global
+/// declaration, every edge between locations of its own template, every
+/// name in a guard, invariant or assignment declared (globally or in the
+/// template), every clock bound an integer, the system line naming each
+/// template once and every query naming a process's location. Returns the
+/// processes and the queries' formulas.
+fn check_uppaal(xml: &str) -> (Vec<String>, Vec<String>) {
+    let opts = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..roxmltree::ParsingOptions::default()
+    };
+    let doc = roxmltree::Document::parse_with_options(xml, opts).unwrap();
+    let nta = doc.root_element();
+    let globals: Vec<_> = nta
+        .children()
+        .filter(|n| n.has_tag_name("declaration"))
+        .collect();
+    assert_eq!(globals.len(), 1, "one global declaration");
+    let mut global = std::collections::HashSet::new();
+    declared(globals[0].text().unwrap_or(""), &mut global);
+    let word = regex::Regex::new(r"[A-Za-z_][A-Za-z0-9_]*").unwrap();
+    let mut locations: HashMap<String, Vec<String>> = HashMap::new();
+    for t in nta.children().filter(|n| n.has_tag_name("template")) {
+        let name = t
+            .children()
+            .find(|c| c.has_tag_name("name"))
+            .and_then(|c| c.text())
+            .unwrap()
+            .to_string();
+        let mut names = global.clone();
+        if let Some(d) = t.children().find(|c| c.has_tag_name("declaration")) {
+            declared(d.text().unwrap_or(""), &mut names);
+        }
+        let locs: Vec<_> = t
+            .children()
+            .filter(|c| c.has_tag_name("location"))
+            .collect();
+        let ids: Vec<&str> = locs.iter().map(|l| l.attribute("id").unwrap()).collect();
+        let init = t.children().find(|c| c.has_tag_name("init")).unwrap();
+        assert!(ids.contains(&init.attribute("ref").unwrap()), "{name}");
+        let mut exprs: Vec<String> = Vec::new();
+        for l in &locs {
+            for lab in l
+                .children()
+                .filter(|c| c.attribute("kind") == Some("invariant"))
+            {
+                exprs.push(lab.text().unwrap_or("").to_string());
+            }
+        }
+        for tr in t.children().filter(|c| c.has_tag_name("transition")) {
+            for end in ["source", "target"] {
+                let r = tr.children().find(|c| c.has_tag_name(end)).unwrap();
+                assert!(ids.contains(&r.attribute("ref").unwrap()), "{name}");
+            }
+            for lab in tr.children().filter(|c| c.has_tag_name("label")) {
+                let text = lab.text().unwrap_or("");
+                if lab.attribute("kind") == Some("guard") {
+                    // Clock bounds are integers.
+                    for w in text.split_whitespace() {
+                        if let Ok(x) = w.trim_matches(|c| c == '(' || c == ')').parse::<f64>() {
+                            assert_eq!(x.fract(), 0.0, "{name}: {text}");
+                        }
+                    }
+                }
+                exprs.push(text.to_string());
+            }
+        }
+        for e in &exprs {
+            for w in word.find_iter(e) {
+                let w = w.as_str();
+                assert!(
+                    names.contains(w) || w == "true" || w == "false",
+                    "{name}: `{w}` undeclared in `{e}`"
+                );
+            }
+        }
+        let names: Vec<String> = locs
+            .iter()
+            .map(|l| {
+                l.children()
+                    .find(|c| c.has_tag_name("name"))
+                    .and_then(|c| c.text())
+                    .unwrap()
+                    .to_string()
+            })
+            .collect();
+        assert!(
+            locations.insert(name, names).is_none(),
+            "a template named twice"
+        );
+    }
+    let system = nta
+        .children()
+        .find(|n| n.has_tag_name("system"))
+        .and_then(|n| n.text())
+        .unwrap();
+    let processes: Vec<String> = system
+        .trim()
+        .strip_prefix("system ")
+        .unwrap()
+        .trim_end_matches(';')
+        .split(", ")
+        .map(str::to_string)
+        .collect();
+    let mut sorted = processes.clone();
+    sorted.sort();
+    let mut templates: Vec<String> = locations.keys().cloned().collect();
+    templates.sort();
+    assert_eq!(
+        sorted, templates,
+        "the system instantiates each template once"
+    );
+    let queries: Vec<String> = nta
+        .descendants()
+        .filter(|n| n.has_tag_name("formula"))
+        .map(|n| n.text().unwrap().to_string())
+        .collect();
+    let dotted = regex::Regex::new(r"([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)").unwrap();
+    for q in &queries {
+        assert!(q.starts_with("E<> ("), "{q}");
+        for c in dotted.captures_iter(q) {
+            assert!(
+                locations
+                    .get(&c[1])
+                    .is_some_and(|l| l.iter().any(|n| n == &c[2])),
+                "{q}: no location {}.{}",
+                &c[1],
+                &c[2]
+            );
+        }
+        let rest = dotted.replace_all(q, "");
+        for w in word.find_iter(&rest) {
+            assert!(
+                global.contains(w.as_str()) || w.as_str() == "E",
+                "{q}: `{}`",
+                w.as_str()
+            );
+        }
+    }
+    (processes, queries)
+}
+
+#[test]
+fn every_example_exports_a_well_formed_uppaal_system_with_its_nested_conjuncts() {
+    let mut nested = 0;
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/examples")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("mission") {
+            continue;
+        }
+        let file = path.to_str().unwrap();
+        let xml = run(&["compile", file, "--emit", "tahd", "--format", "uppaal"]);
+        let (processes, queries) = check_uppaal(&xml);
+        let mitl: Value = serde_json::from_str(&run(&[
+            "compile", file, "--emit", "tahd", "--format", "json",
+        ]))
+        .unwrap();
+        let agents: Vec<Value> = match mitl.get("agents") {
+            Some(a) => a.as_array().unwrap().clone(),
+            None => vec![mitl.clone()],
+        };
+        for a in &agents {
+            let name = a["agent"].as_str().unwrap();
+            let has_nested = a.get("obligations").is_some();
+            let driver = format!("entries_{name}");
+            assert_eq!(processes.contains(&driver), has_nested, "{file}: {name}");
+            if has_nested {
+                nested += 1;
+                // A process per conjunct's root, and the query of them.
+                let roots = a["obligations"]["roots"].as_array().unwrap().len();
+                let prefix = format!("obl_{name}_root");
+                assert_eq!(
+                    processes.iter().filter(|p| p.starts_with(&prefix)).count(),
+                    roots
+                );
+                assert!(queries.iter().any(|q| q.contains(&format!("{driver}.W"))));
+            }
+        }
+    }
+    assert!(
+        nested >= 3,
+        "the ordered delivery, the response and the patrol"
+    );
+}

@@ -26,6 +26,7 @@ mod lasso;
 mod length;
 pub use length::TooLong;
 mod nested;
+pub use nested::Locations;
 mod run;
 pub use run::{Branch, Broken};
 mod safe;
@@ -526,8 +527,9 @@ pub fn plan_from_start(product: &Product<'_>, h: f64, search: Search) -> Result<
     }
 }
 
-/// M0524 for obligations past one of their limits.
-pub(crate) fn too_many_obligations(agent: &Agent, o: crate::obligations::Overflow) -> Diagnostic {
+/// M0524 for obligations past one of their limits (in a plan search, or
+/// the product `compile --emit product` materialises).
+pub fn too_many_obligations(agent: &Agent, o: crate::obligations::Overflow) -> Diagnostic {
     use crate::obligations::{Overflow, MAX_NESTED_CHOICES, MAX_NESTED_INSTANCES};
     let c = agent.hard.nested.iter().chain(&agent.soft.nested).next();
     let (what, help) = match o {
@@ -543,10 +545,7 @@ pub(crate) fn too_many_obligations(agent: &Agent, o: crate::obligations::Overflo
     Diagnostic::new(
         Code::SearchBudget,
         c.map_or(agent.span, |c| c.span),
-        format!(
-            "the plan search of agent `{}` would keep {what}",
-            agent.name
-        ),
+        format!("the product of agent `{}` would keep {what}", agent.name),
     )
     .help(help)
 }

@@ -3,13 +3,15 @@
 //! of its obligations, interned by one search under one `LocationId`.
 //! Without nested conjuncts a location is the TAhd's own, unchanged.
 
-use crate::obligations::State;
+use super::Product;
+use crate::obligations::{Formula, Overflow, State};
 use crate::tahd::LocationId;
 use rustc_hash::FxHashMap as HashMap;
 
-/// The (TAhd location, obligations state) pairs one search has met.
-#[derive(Default)]
-pub(super) struct Locations {
+/// The (TAhd location, obligations state) pairs one search (or one
+/// materialised product) has met.
+#[derive(Clone, Debug, Default)]
+pub struct Locations {
     pairs: Vec<(LocationId, u32)>,
     by_pair: HashMap<(u32, u32), u32>,
     states: Vec<State>,
@@ -18,7 +20,7 @@ pub(super) struct Locations {
 
 impl Locations {
     /// The id of the pair.
-    pub(super) fn intern(&mut self, flat: LocationId, s: State) -> LocationId {
+    pub(crate) fn intern(&mut self, flat: LocationId, s: State) -> LocationId {
         let n = match self.by_state.get(&s) {
             Some(&n) => n,
             None => {
@@ -38,7 +40,7 @@ impl Locations {
 
     /// The TAhd location of a pair; without nested conjuncts nothing is
     /// interned and a location is the TAhd's own.
-    pub(super) fn flat(&self, l: LocationId) -> LocationId {
+    pub fn flat(&self, l: LocationId) -> LocationId {
         if self.pairs.is_empty() {
             return l;
         }
@@ -46,7 +48,67 @@ impl Locations {
     }
 
     /// The obligations state of a pair.
-    pub(super) fn state(&self, l: LocationId) -> &State {
+    pub fn state(&self, l: LocationId) -> &State {
         &self.states[self.pairs[l.0 as usize].1 as usize]
     }
+
+    /// The obligations state of a pair, `None` without nested conjuncts.
+    pub fn obligations(&self, l: LocationId) -> Option<&State> {
+        (!self.pairs.is_empty()).then(|| self.state(l))
+    }
+}
+
+impl Product<'_> {
+    /// The successors of the product state `cur` (its location a pair of
+    /// `pairs`) at `tau`: each flat successor (`Product::successors`)
+    /// read by the obligations of `f`, one per choice (§12.3), interned.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn pair_successors(
+        &self,
+        f: &Formula,
+        pairs: &mut Locations,
+        cur: super::State,
+        tau: f64,
+        first: bool,
+        scratch: &mut Scratch,
+        succ: &mut Vec<(super::State, f64)>,
+    ) -> Result<(), Overflow> {
+        let here = super::State {
+            region: cur.region,
+            location: pairs.flat(cur.location),
+        };
+        self.successors(here, tau, first, &mut scratch.flat, &mut scratch.cache);
+        succ.clear();
+        let from = pairs.state(cur.location).clone();
+        for &(next, arrive) in &scratch.flat {
+            let r = next.region;
+            f.enter(
+                &from,
+                tau,
+                false,
+                &|p| self.mission.holds(p, r),
+                arrive,
+                &mut scratch.obligations,
+            )?;
+            for o in scratch.obligations.drain(..) {
+                let location = pairs.intern(next.location, o);
+                succ.push((
+                    super::State {
+                        region: r,
+                        location,
+                    },
+                    arrive,
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The buffers [`Product::pair_successors`] reuses between calls.
+#[derive(Default)]
+pub(super) struct Scratch {
+    pub(super) flat: Vec<(super::State, f64)>,
+    obligations: Vec<State>,
+    pub(super) cache: super::StepCache,
 }

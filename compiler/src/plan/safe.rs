@@ -1,7 +1,8 @@
 //! The materialised product, `Q_T` and the regions a step may not enter for
 //! the human's sake (§7 of `docs/SEMANTICS.md`).
 
-use super::{step_cost, Product, Start, State};
+use super::nested::Locations;
+use super::{Product, Start, State};
 use crate::model::{CheckedMission, RegionId};
 use crate::tahd::{LocationId, Step, Tahd};
 use std::cmp::Ordering;
@@ -12,21 +13,59 @@ use std::collections::{BinaryHeap, HashMap};
 /// transitions enabled at that time. Edge weights are `(duration, dh
 /// increment)` at that time. `compile --emit product`, `Q_T` and the
 /// benchmark floor use it; the searches never build it.
+///
+/// Materialised with its obligations ([`Product::materialise_nested`]), a
+/// node's `State::location` is a pair of [`ProductGraph::pairs`]: the TAhd
+/// location of the flat conjuncts and an obligations state (SEMANTICS.md
+/// §12.3), and the start region may be read several ways (one start node
+/// each).
 pub struct ProductGraph {
     /// Nodes: `(state, earliest arrival time)`.
     pub graph: petgraph::graph::DiGraph<(State, f64), (f64, f64)>,
-    /// The start node.
+    /// The start node (the first of [`ProductGraph::starts`]).
     pub start: petgraph::graph::NodeIndex,
+    /// Every start node: one per reading of the start region.
+    pub starts: Vec<petgraph::graph::NodeIndex>,
     /// Node of each state.
     pub index: HashMap<State, petgraph::graph::NodeIndex>,
+    /// Whether a run may end at each node (by node index): the TAhd
+    /// location accepts and so, with nested conjuncts, do the obligations.
+    pub accepting: Vec<bool>,
+    /// The (TAhd location, obligations state) of each location of a product
+    /// materialised with its obligations; empty otherwise.
+    pub pairs: Locations,
 }
 
 pub use missionc_diagnostics::limits::MAX_PRODUCT_STATES;
 
 impl Product<'_> {
-    /// Materialises the reachable product (Definition 10) by a Dijkstra on
-    /// arrival time; `None` beyond [`MAX_PRODUCT_STATES`].
+    /// Materialises the reachable product (Definition 10) of the flat
+    /// conjuncts by a Dijkstra on earliest arrival times from `start`, or
+    /// `None` if it has more than [`MAX_PRODUCT_STATES`] states. Nested
+    /// conjuncts are left out: `Q_T` (§7) reads the flat part.
     pub fn materialise(&self, start: Start, h: f64) -> Option<ProductGraph> {
+        self.materialise_with(&start, h, false).ok().flatten()
+    }
+
+    /// [`Product::materialise`] with the obligations of the nested
+    /// conjuncts as part of each state (§12.3; the product the searches
+    /// explore): `Ok(None)` past [`MAX_PRODUCT_STATES`], `Err` past one of
+    /// the obligations' limits. Without nested conjuncts it is
+    /// [`Product::materialise`].
+    pub fn materialise_nested(
+        &self,
+        start: &Start,
+        h: f64,
+    ) -> Result<Option<ProductGraph>, crate::obligations::Overflow> {
+        self.materialise_with(start, h, true)
+    }
+
+    fn materialise_with(
+        &self,
+        start: &Start,
+        h: f64,
+        with_obligations: bool,
+    ) -> Result<Option<ProductGraph>, crate::obligations::Overflow> {
         use petgraph::graph::{DiGraph, NodeIndex};
         #[derive(PartialEq)]
         struct T(f64, State);
@@ -41,38 +80,65 @@ impl Product<'_> {
                 Some(self.cmp(o))
             }
         }
+        let nested = self.nested.as_ref().filter(|_| with_obligations);
+        let mut pairs = Locations::default();
+        // The start states: the start's own, or one per reading of the
+        // start region (those `start` carries, else those of entering it).
+        let firsts: Vec<State> = match nested {
+            None => vec![start.state],
+            Some(_) => {
+                let readings = match &start.obligations {
+                    Some(bs) => bs.iter().map(|b| b.obligations.clone()).collect(),
+                    None => self
+                        .nested_starts(start.state.region, start.tau)
+                        .ok_or(crate::obligations::Overflow::Choices)?,
+                };
+                readings
+                    .into_iter()
+                    .map(|o| State {
+                        region: start.state.region,
+                        location: pairs.intern(start.state.location, o),
+                    })
+                    .collect()
+            }
+        };
         let mut graph: DiGraph<(State, f64), (f64, f64)> = DiGraph::new();
         let mut index: HashMap<State, NodeIndex> = HashMap::new();
         let mut best: HashMap<State, f64> = HashMap::new();
         let mut done: HashMap<State, bool> = HashMap::new();
         let mut heap = BinaryHeap::new();
-        heap.push(T(start.tau, start.state));
-        best.insert(start.state, start.tau);
-        let mut succ = Vec::new();
-        let mut cache = super::StepCache::default();
         let mut node = |g: &mut DiGraph<(State, f64), (f64, f64)>, s: State, t: f64| -> NodeIndex {
             *index.entry(s).or_insert_with(|| g.add_node((s, t)))
         };
-        let start_node = node(&mut graph, start.state, start.tau);
+        let mut starts = Vec::new();
+        for &s in &firsts {
+            heap.push(T(start.tau, s));
+            best.insert(s, start.tau);
+            starts.push(node(&mut graph, s, start.tau));
+        }
+        let mut succ = Vec::new();
+        let mut scratch = super::nested::Scratch::default();
         while let Some(T(tau, s)) = heap.pop() {
             if done.insert(s, true).is_some() {
                 continue;
             }
             let from = node(&mut graph, s, tau);
             graph[from].1 = tau;
-            self.successors(
-                s,
-                tau,
-                s == start.state && tau == start.tau,
-                &mut succ,
-                &mut cache,
-            );
+            let first = firsts.contains(&s) && tau == start.tau;
+            match nested {
+                None => self.successors(s, tau, first, &mut succ, &mut scratch.cache),
+                Some(f) => {
+                    self.pair_successors(f, &mut pairs, s, tau, first, &mut scratch, &mut succ)?
+                }
+            }
+            let pending = nested.map(|_| pairs.state(s.location).clone());
             for &(next, arrive) in &succ {
                 if graph.node_count() >= MAX_PRODUCT_STATES {
-                    return None;
+                    return Ok(None);
                 }
                 let to = node(&mut graph, next, arrive);
-                let (dc, dd) = step_cost(self.tahd, s.location, tau, arrive);
+                let (dc, dd) =
+                    self.pair_step_cost(pairs.flat(s.location), pending.as_ref(), tau, arrive);
                 graph.add_edge(from, to, (arrive - tau, h * dc + (1.0 - h) * dd));
                 if best.get(&next).is_none_or(|&b| arrive < b) {
                     best.insert(next, arrive);
@@ -80,31 +146,42 @@ impl Product<'_> {
                 }
             }
         }
-        Some(ProductGraph {
+        let accepting = graph
+            .node_indices()
+            .map(|n| {
+                let l = graph[n].0.location;
+                self.tahd.accepting(pairs.flat(l))
+                    && nested.is_none_or(|f| f.accepting(pairs.state(l)))
+            })
+            .collect();
+        Ok(Some(ProductGraph {
             graph,
-            start: start_node,
+            start: starts[0],
+            starts,
             index,
-        })
+            accepting,
+            pairs,
+        }))
     }
 
     /// `Q_T` (§7) of the product materialised from `start`, as a set (empty
     /// if the product is over [`MAX_PRODUCT_STATES`]).
     pub fn dead_ends(&self, start: Start, h: f64) -> std::collections::HashSet<State> {
         self.materialise(start, h)
-            .map(|g| g.q_t(self.tahd).into_iter().collect())
+            .map(|g| g.q_t().into_iter().collect())
             .unwrap_or_default()
     }
 }
 
 impl ProductGraph {
     /// `Q_T` (§7): the states from which no accepting state is reachable.
-    pub fn q_t(&self, tahd: &Tahd) -> Vec<State> {
+    pub fn q_t(&self) -> Vec<State> {
         // One backward search from every accepting state at once.
         let g = &self.graph;
         let mut can_accept = vec![false; g.node_count()];
         let mut queue: Vec<petgraph::graph::NodeIndex> = g
             .node_indices()
-            .filter(|&n| tahd.accepting(g[n].0.location))
+            .filter(|&n| self.accepting[n.index()])
             .collect();
         for n in &queue {
             can_accept[n.index()] = true;
@@ -124,8 +201,8 @@ impl ProductGraph {
     }
 
     /// `Q_T^t` (§7): each state of `Q_T` with the earliest time it can be entered.
-    pub fn q_t_timed(&self, tahd: &Tahd) -> Vec<(State, f64)> {
-        self.q_t(tahd)
+    pub fn q_t_timed(&self) -> Vec<(State, f64)> {
+        self.q_t()
             .into_iter()
             .map(|s| (s, self.graph[self.index[&s]].1))
             .collect()

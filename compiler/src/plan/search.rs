@@ -199,9 +199,7 @@ impl Product<'_> {
             Search::Paper => None,
         };
         let mut succ = Vec::new();
-        let mut flat_succ = Vec::new();
-        let mut obligations = Vec::new();
-        let mut cache = super::StepCache::default();
+        let mut scratch = super::nested::Scratch::default();
         let mut killed = Vec::new();
         while let Some(e) = heap.pop() {
             let cur = labels[e.label as usize];
@@ -246,40 +244,21 @@ impl Product<'_> {
                 stats.product_states = states(&paper, &fronts);
                 return Ok(self.reconstruct(&labels, e.label, h, stats, &pairs));
             }
-            let here = State {
-                region: cur.state.region,
-                location: flat,
-            };
             let first = cur.parent == NO_PARENT;
             match nested {
-                None => self.successors(here, cur.tau, first, &mut succ, &mut cache),
+                None => self.successors(cur.state, cur.tau, first, &mut succ, &mut scratch.cache),
                 Some(f) => {
-                    self.successors(here, cur.tau, first, &mut flat_succ, &mut cache);
-                    succ.clear();
-                    let from = pairs.state(cur.state.location).clone();
-                    for &(next, arrive) in &flat_succ {
-                        let r = next.region;
-                        if let Err(too_many) = f.enter(
-                            &from,
-                            cur.tau,
-                            false,
-                            &|p| self.mission.holds(p, r),
-                            arrive,
-                            &mut obligations,
-                        ) {
-                            stats.product_states = states(&paper, &fronts);
-                            return Err((NoPlan::Obligations(too_many), stats));
-                        }
-                        for o in obligations.drain(..) {
-                            let location = pairs.intern(next.location, o);
-                            succ.push((
-                                State {
-                                    region: r,
-                                    location,
-                                },
-                                arrive,
-                            ));
-                        }
+                    if let Err(too_many) = self.pair_successors(
+                        f,
+                        &mut pairs,
+                        cur.state,
+                        cur.tau,
+                        first,
+                        &mut scratch,
+                        &mut succ,
+                    ) {
+                        stats.product_states = states(&paper, &fronts);
+                        return Err((NoPlan::Obligations(too_many), stats));
                     }
                 }
             }

@@ -484,7 +484,7 @@ fn q_t_holds_the_states_that_cannot_reach_acceptance() {
     let g = product
         .materialise(product.initial().unwrap(), 0.5)
         .unwrap();
-    let q_t = g.q_t_timed(&tahd);
+    let q_t = g.q_t_timed();
     let regions: Vec<_> = q_t
         .iter()
         .map(|(s, _)| m.regions.name(s.region.0 as usize))

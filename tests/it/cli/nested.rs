@@ -1,8 +1,8 @@
 //! Nested formulas at the command line (SEMANTICS.md §12): `check` and
 //! `plan` take them, `simulate` runs them, `learn` learns on them and
-//! `verify` checks what it can, `--emit tahd` lists their obligations, the
-//! commands that export a mission's automaton refuse them with M0401
-//! naming the conjunct, and limits answer with M0524.
+//! `verify` checks what it can, `--emit tahd` lists their obligations,
+//! `--emit product` gives each state its obligations (the UPPAAL export,
+//! `interop.rs`, writes them as a network), and limits answer with M0524.
 
 use super::{missionc, stderr, stdout};
 
@@ -104,33 +104,7 @@ fn a_nested_mission_runs_and_learns() {
 }
 
 #[test]
-fn commands_that_export_an_automaton_refuse_a_nested_conjunct_by_name() {
-    for args in [
-        vec![
-            "compile",
-            "examples/response.mission",
-            "--emit",
-            "tahd",
-            "--format",
-            "uppaal",
-        ],
-        vec!["compile", "examples/response.mission", "--emit", "product"],
-    ] {
-        let mut full = vec!["--message-format", "json"];
-        full.extend(&args);
-        let a = missionc().args(&full).assert().code(1);
-        let diags = json_lines(&stderr(&a));
-        let refused: Vec<&serde_json::Value> =
-            diags.iter().filter(|d| d["code"] == "M0401").collect();
-        assert_eq!(refused.len(), 2, "{args:?}: {}", stderr(&a));
-        assert!(
-            refused[0]["message"]
-                .as_str()
-                .unwrap()
-                .contains("G (!hall || F[0, 2] charger)"),
-            "{args:?}"
-        );
-    }
+fn the_tahd_lists_the_obligations_of_nested_conjuncts() {
     // The TAhd's text lists the nested conjuncts' obligations after it:
     // each node with its clock and how a proposition counts.
     let a = missionc()
@@ -370,4 +344,63 @@ fn the_regions_decide_a_nested_part_only_where_they_do() {
     assert!(codes("soft: F (a && G[0, 1] (s || a || b || c));")
         .iter()
         .all(|c| c != "M0407"));
+}
+
+#[test]
+fn the_product_of_a_nested_mission_gives_each_state_its_obligations() {
+    let a = missionc()
+        .args([
+            "compile",
+            "examples/delivery.mission",
+            "--emit",
+            "product",
+            "--format",
+            "json",
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&a)).unwrap();
+    let states = v["states"].as_array().unwrap();
+    let pending = |s: &serde_json::Value| s["obligations"]["pending"].as_array().unwrap().len();
+    // At the start both eventualities (hard and soft) are pending; a run
+    // may end only where none is, first in the office.
+    let start = &states[v["start"].as_u64().unwrap() as usize];
+    assert_eq!(start["region"], "home");
+    assert_eq!(pending(start), 2, "{start}");
+    let accepting: Vec<&serde_json::Value> =
+        states.iter().filter(|s| s["accepting"] == true).collect();
+    assert!(!accepting.is_empty());
+    let first = accepting
+        .iter()
+        .min_by(|a, b| {
+            a["earliest"]
+                .as_f64()
+                .unwrap()
+                .total_cmp(&b["earliest"].as_f64().unwrap())
+        })
+        .unwrap();
+    assert_eq!(first["region"], "office", "{first}");
+    for s in &accepting {
+        assert_eq!(pending(s), 0, "{s}");
+        assert_eq!(s["q_t"], false);
+    }
+    // The pit is never entered (the hard `G !pit`), and a state whose hard
+    // delivery can no longer be made in time is in Q_T.
+    assert!(states.iter().all(|s| s["region"] != "pit"));
+    assert!(states.iter().any(|s| s["q_t"] == true));
+    // Text: each state's obligations after its flags.
+    let a = missionc()
+        .args(["compile", "examples/delivery.mission", "--emit", "product"])
+        .assert()
+        .success();
+    let text = stdout(&a);
+    assert!(
+        text.contains("(each with the obligations of the nested conjuncts"),
+        "{text}"
+    );
+    assert!(
+        text.lines()
+            .any(|l| l.contains("accepting [nothing pending]")),
+        "{text}"
+    );
 }

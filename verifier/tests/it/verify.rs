@@ -61,10 +61,7 @@ impl<'a> Runtime<'a> {
             let product = model.product(m, a);
             let start = product.initial().unwrap();
             let plan = product.plan(&start, a.preference.h, Search::Exact).unwrap();
-            let q_t = product
-                .materialise(start, a.preference.h)
-                .unwrap()
-                .q_t(&model.tahd);
+            let q_t = product.materialise(start, a.preference.h).unwrap().q_t();
             (
                 plan.steps
                     .iter()

@@ -21,8 +21,10 @@ use proptest::prelude::*;
 mod distance;
 mod lasso;
 mod obligations;
+mod product;
 mod run;
 mod search;
+mod uppaal;
 
 /// A formula, written independently of the compiler's.
 #[derive(Clone, Debug)]

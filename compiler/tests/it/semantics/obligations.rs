@@ -11,9 +11,9 @@ use missionc_compiler::mitl::{Beta, Part};
 use missionc_compiler::obligations::{Formula, Node, NodeId, State};
 use proptest::prelude::*;
 
-const ATOMS: [&str; 2] = ["p", "q"];
+pub const ATOMS: [&str; 2] = ["p", "q"];
 
-fn atom(name: &str) -> Prop {
+pub fn atom(name: &str) -> Prop {
     Prop::Label(LabelId(
         ATOMS.iter().position(|a| *a == name).unwrap_or(0) as u32
     ))
@@ -40,7 +40,7 @@ fn build(f: &Phi, out: &mut Formula) -> NodeId {
     out.add(node)
 }
 
-fn formula(fs: &[Phi], part: Part) -> Formula {
+pub fn formula(fs: &[Phi], part: Part) -> Formula {
     let mut out = Formula::new();
     let roots: Vec<NodeId> = fs.iter().map(|f| build(&f.nnf(false), &mut out)).collect();
     for r in roots {
