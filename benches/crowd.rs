@@ -1,7 +1,7 @@
 //! Crowds on MovingAI-format maps (docs/coordination.md "Crowds"): the
 //! whole `missionc import movingai` + `missionc simulate` pipeline on a
 //! random 32×32 map at 10 % obstacles, an empty 8×8 and 32×32, and a 64×64
-//! warehouse (100 and 200 agents; 200 takes minutes), printing per instance how many agents finished, the sum of
+//! warehouse (100, 200 and 400 agents), printing per instance how many agents finished, the sum of
 //! region moves against the sum of individual shortest paths (the bound no
 //! schedule beats), the finish time against the longest task's length
 //! alone (0.15 s a cell), wall time and peak memory. The instances are
@@ -133,7 +133,7 @@ fn main() {
         (
             "warehouse-64-64",
             gen::Map::warehouse(64, 64, 8, 3),
-            &[100, 200],
+            &[100, 200, 400],
         ),
     ];
     for (name, map, ns) in made {

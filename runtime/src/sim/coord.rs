@@ -14,6 +14,7 @@
 use super::agent::{Agent, Mode, Progress};
 use super::group::{schedule, Member, NoSchedule, MAX_GROUP_AGENTS};
 use super::lacam;
+use super::schedule::GroupRun;
 use super::{Event, EventKind};
 use missionc_compiler::model::{CheckedMission, RegionId};
 use std::collections::{HashMap, VecDeque};
@@ -26,40 +27,6 @@ pub const LIVELOCK_WAITS: f64 = 10.0;
 /// How many agents, every one with only a region to reach, make a crowd
 /// that is planned jointly from the start (`Coordinator::crowd_start`).
 pub const CROWD_START_AGENTS: usize = 8;
-
-/// A joint schedule being executed.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub(crate) struct GroupRun {
-    /// Mission indices of its agents.
-    agents: Vec<usize>,
-    /// `(agent, from, to)` in schedule order.
-    moves: Vec<(usize, RegionId, RegionId)>,
-    complete: Vec<bool>,
-    active: bool,
-    /// When it was planned.
-    since: f64,
-    /// Since when no member could move, if none can.
-    stalled_since: Option<f64>,
-}
-
-impl GroupRun {
-    fn next_move(&self, agent: usize) -> Option<usize> {
-        (0..self.moves.len()).find(|&k| self.moves[k].0 == agent && !self.complete[k])
-    }
-
-    /// The region `agent` may head for now, if its next move may start.
-    fn permit(&self, agent: usize) -> Option<RegionId> {
-        let k = self.next_move(agent)?;
-        let to = self.moves[k].2;
-        (0..k)
-            .all(|j| {
-                self.complete[j]
-                    || self.moves[j].0 == agent
-                    || (self.moves[j].1 != to && self.moves[j].2 != to)
-            })
-            .then_some(to)
-    }
-}
 
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Coordinator {
@@ -147,14 +114,14 @@ impl Coordinator {
         let g = &mut self.groups[id];
         if let Some(k) = g.next_move(idx) {
             if here == g.moves[k].2 {
-                g.complete[k] = true;
+                g.complete_move(k);
             } else if here != g.moves[k].1 {
                 // Off the schedule: it no longer holds; plan each agent anew.
                 self.end_group(m, agents, id, t);
                 return;
             }
         }
-        if self.groups[id].complete.iter().all(|&c| c) {
+        if self.groups[id].finished() {
             self.end_group(m, agents, id, t);
         }
     }
@@ -720,14 +687,7 @@ impl Coordinator {
                 },
             });
         }
-        self.groups.push(GroupRun {
-            agents: order,
-            complete: vec![false; moves.len()],
-            moves,
-            active: true,
-            since: t,
-            stalled_since: None,
-        });
+        self.groups.push(GroupRun::new(order, moves, t));
         if self.groups[id].moves.is_empty() {
             self.end_group(m, agents, id, t);
         }

@@ -61,19 +61,21 @@ struct High {
 
 /// The shared region graph, the regions no walker may enter, and each
 /// walker's distances to its goal.
-struct World<'a> {
-    next: &'a [Vec<u32>],
-    fixed: &'a [bool],
-    walkers: &'a [Walker],
+pub(super) struct World<'a> {
+    pub(super) next: &'a [Vec<u32>],
+    pub(super) fixed: &'a [bool],
+    pub(super) walkers: &'a [Walker],
     dist: Vec<Option<Vec<u32>>>,
+    /// The regions no walker may stand in (fixed, or forbidden to all).
+    pub(super) closed: Vec<bool>,
 }
 
 impl World<'_> {
-    fn open(&self, i: usize, r: u32) -> bool {
+    pub(super) fn open(&self, i: usize, r: u32) -> bool {
         !self.fixed[r as usize] && !self.walkers[i].bad[r as usize]
     }
 
-    fn d(&self, i: usize, r: u32) -> u32 {
+    pub(super) fn d(&self, i: usize, r: u32) -> u32 {
         self.dist[i].as_ref().map_or(0, |d| d[r as usize])
     }
 
@@ -119,21 +121,21 @@ impl Rng {
     }
 }
 
-const NONE: u32 = u32::MAX;
+pub(super) const NONE: u32 = u32::MAX;
 
 /// PIBT's working state for one step.
-struct Step {
-    now: Vec<u32>,
-    next: Vec<u32>,
+pub(super) struct Step {
+    pub(super) now: Vec<u32>,
+    pub(super) next: Vec<u32>,
     /// The agent in each region now, and the one reserving it next.
-    occupied_now: FxHashMap<u32, u32>,
-    occupied_next: FxHashMap<u32, u32>,
+    pub(super) occupied_now: FxHashMap<u32, u32>,
+    pub(super) occupied_next: FxHashMap<u32, u32>,
 }
 
 impl Step {
     /// Whether the agents moving into occupied regions from `k` lead back
     /// to `i` (so `i` entering `k`'s region would close a cycle).
-    fn leads_to(&self, mut k: u32, i: u32) -> bool {
+    pub(super) fn leads_to(&self, mut k: u32, i: u32) -> bool {
         let mut hops = 0;
         loop {
             let nx = self.next[k as usize];
@@ -164,7 +166,13 @@ fn pibt(w: &World<'_>, s: &mut Step, i: u32, rng: &mut Rng) -> bool {
         })
         .collect();
     cands.sort_unstable();
-    for &(_, _, _, u) in &cands {
+    // A head-on meeting in a corridor that pushing cannot resolve: move
+    // away instead, pulling the other agent along behind (`swap.rs`).
+    let puller = super::swap::partner(w, s, i, cands[0].3);
+    if puller.is_some() {
+        cands.reverse();
+    }
+    for (rank, &(_, _, _, u)) in cands.iter().enumerate() {
         if s.occupied_next.contains_key(&u) {
             continue;
         }
@@ -178,17 +186,19 @@ fn pibt(w: &World<'_>, s: &mut Step, i: u32, rng: &mut Rng) -> bool {
         }
         s.occupied_next.insert(u, i);
         s.next[iu] = u;
-        match k {
-            None => return true,
-            Some(_) if u == here => return true,
-            Some(k) if s.next[k as usize] == NONE => {
-                if pibt(w, s, k, rng) {
-                    return true;
-                }
-                // `k` stays, reserving `u` for itself; try another.
+        let moved = match k {
+            None => true,
+            Some(_) if u == here => true,
+            Some(k) if s.next[k as usize] == NONE => pibt(w, s, k, rng),
+            Some(_) => true,
+        };
+        if moved {
+            if let (0, Some(j)) = (rank, puller) {
+                super::swap::pull(w, s, i, j);
             }
-            Some(_) => return true,
+            return true;
         }
+        // `k` stays, reserving `u` for itself; try another.
     }
     s.occupied_next.insert(here, i);
     s.next[iu] = here;
@@ -308,11 +318,15 @@ pub(crate) fn solve(
             })
         })
         .collect();
+    let closed = (0..next.len())
+        .map(|r| fixed[r] || walkers.iter().all(|wk| wk.bad[r]))
+        .collect();
     let w = World {
         next,
         fixed,
         walkers,
         dist,
+        closed,
     };
     let start: Vec<u32> = walkers.iter().map(|wk| wk.start).collect();
     // Priorities start at the normalised distance: the farthest first.
@@ -501,6 +515,78 @@ mod tests {
         }
     }
 
+    /// A MovingAI map and scenario (`MISSIONC_MAP`, `MISSIONC_SCEN`, the
+    /// first `MISSIONC_AGENTS`) solved by the crowd search alone, with its
+    /// time and the sum of moves: `cargo test --release -p missionc-runtime
+    /// --lib crowd_search_on_a_benchmark_map -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "a benchmark: needs MISSIONC_MAP and MISSIONC_SCEN"]
+    fn crowd_search_on_a_benchmark_map() {
+        let (Ok(map), Ok(scen)) = (
+            std::env::var("MISSIONC_MAP"),
+            std::env::var("MISSIONC_SCEN"),
+        ) else {
+            return;
+        };
+        let n: usize = std::env::var("MISSIONC_AGENTS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(100);
+        let text = std::fs::read_to_string(map).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        let h: u32 = lines[1].split_whitespace().nth(1).unwrap().parse().unwrap();
+        let w: u32 = lines[2].split_whitespace().nth(1).unwrap().parse().unwrap();
+        let mut walls = Vec::new();
+        for (y, row) in lines[4..4 + h as usize].iter().enumerate() {
+            for (x, c) in row.chars().enumerate() {
+                if c != '.' {
+                    walls.push(y as u32 * w + x as u32);
+                }
+            }
+        }
+        // As an imported mission has them: walls are regions every agent's
+        // hard part forbids.
+        let (next, fixed) = grid(w, h, &[]);
+        let mut wall = vec![false; next.len()];
+        for &r in &walls {
+            wall[r as usize] = true;
+        }
+        let pairs: Vec<(u32, u32)> = std::fs::read_to_string(scen)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .take(n)
+            .map(|l| {
+                let f: Vec<u32> = l
+                    .split('\t')
+                    .skip(4)
+                    .take(4)
+                    .map(|v| v.parse().unwrap())
+                    .collect();
+                (f[1] * w + f[0], f[3] * w + f[2])
+            })
+            .collect();
+        let mut ws = walkers(next.len(), &pairs);
+        for wk in &mut ws {
+            wk.bad = wall.clone();
+        }
+        let t0 = std::time::Instant::now();
+        let got = solve(&next, &fixed, &ws, CROWD_START_WORK);
+        let took = t0.elapsed().as_secs_f64();
+        match got {
+            Ok(c) => {
+                let m = moves(&c);
+                replay(&next, &ws, &m);
+                println!(
+                    "{n} agents: solved in {took:.2} s, {} steps, {} moves",
+                    c.len() - 1,
+                    m.len()
+                );
+            }
+            Err(e) => println!("{n} agents: {e:?} after {took:.2} s"),
+        }
+    }
+
     #[test]
     fn a_rotation_is_not_a_step_but_a_chain_is() {
         assert!(!valid(&[0, 1, 2, 3], &[1, 2, 3, 0]));
@@ -531,6 +617,25 @@ mod tests {
         let (next, fixed) = grid(3, 1, &[]);
         let ws = walkers(3, &[(0, 2), (2, 0)]);
         assert_eq!(solve(&next, &fixed, &ws, usize::MAX), Err(NoCrowd::None));
+    }
+
+    #[test]
+    fn agents_meeting_head_on_in_a_corridor_pass_at_the_pocket_behind() {
+        // A 1-wide corridor of 40 cells along the bottom of a 40×2 grid
+        // whose top row is wall but for one pocket above cell 2: two agents
+        // head-on at cells 4 and 5, each bound for the other's end. Pushing
+        // would drive the second to the far end, where nothing can pass;
+        // the first backs up to the pocket instead, pulling the other
+        // along (the swap emulation), and they pass there.
+        let walls: Vec<u32> = (40..80).filter(|&r| r != 42).collect();
+        let (next, fixed) = grid(40, 2, &walls);
+        let ws = walkers(80, &[(4, 39), (5, 0)]);
+        let configs = solve(&next, &fixed, &ws, 200).expect("solved by pulls");
+        replay(&next, &ws, &moves(&configs));
+        // The first step is a pull: back one cell, the other following.
+        assert_eq!(configs[1], vec![3, 4], "{:?}", &configs[..3]);
+        // Two cells back to the pocket, then each the corridor's length.
+        assert!(configs.len() <= 45, "{} steps", configs.len());
     }
 
     #[test]

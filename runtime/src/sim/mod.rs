@@ -35,9 +35,11 @@ mod lacam;
 mod live;
 mod motion;
 mod patrol;
+mod schedule;
 mod shield;
 mod slack;
 mod snapshot;
+mod swap;
 mod trace;
 mod watch;
 
