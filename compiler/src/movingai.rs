@@ -24,6 +24,9 @@ pub struct Grid {
     pub passable: Vec<bool>,
 }
 
+/// The simulation step of an imported mission (s).
+pub const DT: f64 = 0.005;
+
 /// One task of a scenario: from `start` to `goal`, each `(x, y)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Task {
@@ -33,6 +36,18 @@ pub struct Task {
     pub goal: (usize, usize),
     /// The scenario's optimal length (8-connected, `√2` a diagonal).
     pub optimal: f64,
+}
+
+impl Task {
+    /// A length no path of the task is shorter than: the scenario's
+    /// optimal length, or the octile distance from start to goal where the
+    /// file gives less (a scenario written with 0 there).
+    pub fn length_at_least(&self) -> f64 {
+        let dx = self.start.0.abs_diff(self.goal.0) as f64;
+        let dy = self.start.1.abs_diff(self.goal.1) as f64;
+        let octile = dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy);
+        self.optimal.max(octile)
+    }
 }
 
 impl Grid {
@@ -365,7 +380,7 @@ pub fn mission(grid: &Grid, tasks: &[Task], o: &Options) -> String {
     }
     let _ = writeln!(
         s,
-        "\nsimulation {{ dt = 0.005; horizon = {}; wait_step = 0.05; wait_max = 0.2; }}",
+        "\nsimulation {{ dt = {DT}; horizon = {}; wait_step = 0.05; wait_max = 0.2; }}",
         o.horizon
     );
     s

@@ -7,7 +7,7 @@ use crate::input::read_bounded;
 use crate::shared::*;
 use crate::EXIT_INPUT;
 use missionc_compiler::movingai::{self, FormatError};
-use missionc_diagnostics::limits::MAX_FILE_BYTES;
+use missionc_diagnostics::limits::{MAX_FILE_BYTES, MAX_SIM_STEPS};
 use std::path::{Path, PathBuf};
 
 /// The flags of `missionc import` (its `--help`; the subcommand's own line
@@ -99,10 +99,16 @@ fn movingai_command(cx: &Ctx, a: MovingaiArgs) -> Exit {
             return Err(Stop(EXIT_INPUT));
         }
     }
-    let longest = tasks.iter().map(|t| t.optimal).fold(0.0, f64::max);
+    let longest = tasks
+        .iter()
+        .map(movingai::Task::length_at_least)
+        .fold(0.0, f64::max);
+    // 16 times the longest task, at least 20 s, and no more than a run of
+    // this many agents may simulate (`MAX_SIM_STEPS` agent-steps of `DT`).
+    let most = (MAX_SIM_STEPS as f64 * movingai::DT / tasks.len().max(1) as f64).floor();
     let horizon = a
         .horizon
-        .unwrap_or_else(|| (16.0 * longest * MOVE_SECONDS).ceil().max(20.0));
+        .unwrap_or_else(|| (16.0 * longest * MOVE_SECONDS).ceil().max(20.0).min(most));
     let stem = |p: &Path| {
         p.file_stem()
             .map(|s| s.to_string_lossy().into_owned())

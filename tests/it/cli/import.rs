@@ -253,3 +253,86 @@ fn a_signal_stops_a_run_and_its_summary_and_reasons_are_still_written() {
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert!(trace["end"].as_f64().unwrap() < 40000.0);
 }
+
+#[test]
+fn a_scenario_without_lengths_still_gets_a_horizon_its_tasks_fit_in() {
+    // One 50-cell row, one task end to end, its optimal length given as 0:
+    // the horizon is 16 times the octile distance, 49 cells, at 0.15 s.
+    let d = tempfile::tempdir().unwrap();
+    let map = d.path().join("row.map");
+    let scen = d.path().join("row.scen");
+    std::fs::write(
+        &map,
+        format!("type octile\nheight 1\nwidth 50\nmap\n{}\n", ".".repeat(50)),
+    )
+    .unwrap();
+    std::fs::write(&scen, "version 1\n0\trow.map\t50\t1\t0\t0\t49\t0\t0\n").unwrap();
+    let a = missionc()
+        .args(["import", "movingai"])
+        .arg(&map)
+        .arg(&scen)
+        .assert()
+        .success();
+    let text = stdout(&a);
+    let horizon: f64 = text
+        .split("horizon = ")
+        .nth(1)
+        .and_then(|s| s.split(';').next())
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert_eq!(horizon, (16.0 * 49.0 * 0.15f64).ceil());
+}
+
+#[test]
+fn a_large_crowd_gets_the_longest_horizon_a_run_may_simulate() {
+    // 900 tasks on an empty 50×50 map: 16 times the longest task (118 s)
+    // would be more agent-steps of 0.005 s than a run may take
+    // (`MAX_SIM_STEPS`), so the horizon is the most that fits, and the
+    // mission checks.
+    let d = tempfile::tempdir().unwrap();
+    let map = d.path().join("open.map");
+    let scen = d.path().join("open.scen");
+    let row = ".".repeat(50);
+    std::fs::write(
+        &map,
+        format!(
+            "type octile\nheight 50\nwidth 50\nmap\n{}",
+            format!("{row}\n").repeat(50)
+        ),
+    )
+    .unwrap();
+    let mut text = String::from("version 1\n");
+    for k in 0..900 {
+        let (x, y) = (k % 50, k / 50);
+        text.push_str(&format!(
+            "0\topen.map\t50\t50\t{x}\t{y}\t{}\t{}\t0\n",
+            49 - x,
+            49 - y
+        ));
+    }
+    std::fs::write(&scen, text).unwrap();
+    let out = d.path().join("open.mission");
+    missionc()
+        .args(["import", "movingai"])
+        .arg(&map)
+        .arg(&scen)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success();
+    let mission = std::fs::read_to_string(&out).unwrap();
+    let horizon: f64 = mission
+        .split("horizon = ")
+        .nth(1)
+        .and_then(|s| s.split(';').next())
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    let most = (missionc_diagnostics::limits::MAX_SIM_STEPS as f64 * 0.005 / 900.0).floor();
+    assert_eq!(horizon, most);
+    assert!(horizon < (16.0 * 49.0 * std::f64::consts::SQRT_2 * 0.15f64).ceil());
+    missionc().arg("check").arg(&out).assert().success();
+}
