@@ -244,6 +244,14 @@ pub const CROWD_WORK: usize = 20_000_000;
 /// without a crowd start.
 pub const CROWD_START_WORK: usize = 10_000_000;
 
+/// How many times the crowd search runs in all once it has a schedule,
+/// each run with other tie-breaks, for the schedule of fewest steps (then
+/// fewest moves): a first schedule on a dense map can take twice the steps
+/// of another. The runs after the first share what the first left of its
+/// work budget, each at most twice the first's work, so a schedule that
+/// took long to find costs at most that again several times over.
+pub const CROWD_TRIES: usize = 8;
+
 // --- runtime/src/sim/mod.rs
 
 /// Most agent-steps of one simulation: `agents × horizon / dt` is checked

@@ -25,7 +25,9 @@ use super::group::distances_over as distances;
 use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
 
-pub use missionc_diagnostics::limits::{CROWD_START_WORK, CROWD_WORK, MAX_CROWD_BYTES};
+pub use missionc_diagnostics::limits::{
+    CROWD_START_WORK, CROWD_TRIES, CROWD_WORK, MAX_CROWD_BYTES,
+};
 
 /// One agent of the crowd, highest priority first.
 pub(crate) struct Walker {
@@ -305,6 +307,50 @@ pub(crate) fn solve(
     walkers: &[Walker],
     work: usize,
 ) -> Result<Vec<Vec<u32>>, NoCrowd> {
+    let seed = FIRST_SEED;
+    let (first, spent) = search(next, fixed, walkers, work, seed);
+    let mut best = first?;
+    // Other tie-breaks, for fewer steps (then fewer moves): what the first
+    // run left of the budget, each run at most twice the first's work.
+    let mut left = work.saturating_sub(spent);
+    let cost = |c: &[Vec<u32>]| (c.len(), moves(c).len());
+    let mut best_cost = cost(&best);
+    for k in 1..CROWD_TRIES as u64 {
+        let budget = left.min(spent.saturating_mul(2));
+        if budget == 0 {
+            break;
+        }
+        let (got, used) = search(
+            next,
+            fixed,
+            walkers,
+            budget,
+            seed ^ k.wrapping_mul(0x9e37_79b9_7f4a_7c15),
+        );
+        left = left.saturating_sub(used);
+        if let Ok(c) = got {
+            let c_cost = cost(&c);
+            if c_cost < best_cost {
+                best = c;
+                best_cost = c_cost;
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// The tie-breaks of the first run.
+const FIRST_SEED: u64 = 0x2545_f491_4f6c_dd1d;
+
+/// One run of the search with the tie-breaks of `seed`, and the work it
+/// spent.
+fn search(
+    next: &[Vec<u32>],
+    fixed: &[bool],
+    walkers: &[Walker],
+    work: usize,
+    seed: u64,
+) -> (Result<Vec<Vec<u32>>, NoCrowd>, usize) {
     let n = walkers.len();
     let mut spent = 0usize;
     let dist = walkers
@@ -354,7 +400,7 @@ pub(crate) fn solve(
     let mut explored: FxHashMap<Vec<u32>, u32> = FxHashMap::default();
     explored.insert(start, 0);
     let mut open: Vec<u32> = vec![0];
-    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut rng = Rng(seed | 1);
     // Constraints are kept per node; count their agents against the budget
     // as well.
     let mut constraint_words = 0usize;
@@ -368,7 +414,7 @@ pub(crate) fn solve(
                 cur = nodes[cur as usize].parent;
             }
             out.reverse();
-            return Ok(out);
+            return (Ok(out), spent);
         }
         let Some(c) = nodes[top as usize].tree.pop_front() else {
             open.pop();
@@ -397,7 +443,7 @@ pub(crate) fn solve(
             || nodes.len() >= budget
             || spent > work
         {
-            return Err(NoCrowd::Budget);
+            return (Err(NoCrowd::Budget), spent);
         }
         let h = &nodes[top as usize];
         let Some(q) = successor(&w, h, &c, &mut rng) else {
@@ -419,7 +465,7 @@ pub(crate) fn solve(
         });
         open.push(id);
     }
-    Err(NoCrowd::None)
+    (Err(NoCrowd::None), spent)
 }
 
 /// The configurations' steps as single moves `(walker, from, to)`, in an
@@ -660,6 +706,11 @@ mod tests {
         let ws = walkers(64, &pairs);
         let configs = solve(&next, &fixed, &ws, usize::MAX).unwrap();
         replay(&next, &ws, &moves(&configs));
+        // The runs with other tie-breaks keep the schedule of fewest steps:
+        // never more than the first run's, here far fewer.
+        let (first, _) = search(&next, &fixed, &ws, usize::MAX, FIRST_SEED);
+        let first = first.unwrap();
+        assert!(configs.len() < first.len());
     }
 
     /// Whether the goal configuration is reachable by single moves (a
