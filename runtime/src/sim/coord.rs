@@ -2,8 +2,8 @@
 //! the coordinator builds the wait-for graph (who waits to enter whose
 //! region), finds deadlocks (a cycle, or a chain ending at an agent that
 //! will not move by itself: finished, without a plan, or yielding) and
-//! resolves each one now: first by a temporary task (the lowest-priority
-//! agent of the deadlock goes, by a breadth-first route over free regions
+//! resolves each one now: first by a temporary task (the agent of the
+//! deadlock with the shortest way out goes, by a breadth-first route over free regions
 //! its hard part allows, to the nearest region off the remaining paths and
 //! goals of the others, and holds there until they have passed), then by
 //! planning the group jointly (`group`). Joint schedules run as an action
@@ -194,6 +194,19 @@ impl Coordinator {
                 // No one in its way since it last got nearer: nothing to
                 // watch (and nothing to compute); the clock starts at the
                 // next obstruction.
+                agents[s].progress.since = t;
+                continue;
+            }
+            // An agent in its way stepping aside for it is help under way,
+            // not a livelock: the clock starts again once it has stepped
+            // aside.
+            let helped = a.blockers.iter().any(|&j| {
+                self.slot[j].is_some_and(|o| {
+                    matches!(&agents[o].mode, Mode::Yield { yields_to, route, step, .. }
+                        if yields_to.contains(&a.index) && *step < route.len())
+                })
+            });
+            if helped {
                 agents[s].progress.since = t;
                 continue;
             }
@@ -567,8 +580,10 @@ impl Coordinator {
         order
     }
 
-    /// Temporary task: the lowest-priority agent of `d` that can goes to the
-    /// nearest free region off the others' ways.
+    /// Temporary task: the agent of `d` with the shortest way out (the
+    /// lower priority on a tie; one with a pending hard deadline only when
+    /// no other has one) goes to the nearest free region off the others'
+    /// ways.
     fn evacuate(
         &mut self,
         m: &CheckedMission,
@@ -578,44 +593,61 @@ impl Coordinator {
         t: f64,
     ) -> bool {
         let order = self.by_priority(agents, d, t);
-        // The lowest priority first: an agent yields only when no agent
-        // below it can.
-        for c in (0..order.len()).rev() {
-            let higher: Vec<usize> = order.iter().copied().filter(|&o| o != order[c]).collect();
-            let mut avoid: Vec<RegionId> = Vec::new();
-            for &h in &higher {
-                let b = &agents[h];
-                avoid.push(b.state.region);
-                avoid.extend_from_slice(b.path_ahead());
-                avoid.extend(b.goal());
-            }
-            let s = order[c];
-            let a = &agents[s];
-            let bad = a.forbidden(m, t);
-            let Some(route) = route_to(a, occupied, &bad, &|r| !avoid.contains(&r)) else {
-                continue;
-            };
-            let yields_to: Vec<usize> = higher.iter().map(|&h| agents[h].index).collect();
-            let mut area = vec![a.state.region];
-            area.extend_from_slice(&route[..route.len() - 1]);
-            let a = &mut agents[s];
-            a.waiting = None;
-            a.trace.events.push(Event {
-                t,
-                kind: EventKind::TemporaryTask {
-                    route: route.clone(),
-                    yields_to: yields_to.clone(),
-                },
-            });
-            a.mode = Mode::Yield {
-                route,
-                step: 0,
-                yields_to,
-                area,
-            };
-            return true;
-        }
-        false
+        // Each agent's way out of the others' ways, if it has one.
+        let routes: Vec<Option<(Vec<RegionId>, Vec<usize>)>> = (0..order.len())
+            .map(|c| {
+                let others: Vec<usize> = order.iter().copied().filter(|&o| o != order[c]).collect();
+                let mut avoid: Vec<RegionId> = Vec::new();
+                for &h in &others {
+                    let b = &agents[h];
+                    avoid.push(b.state.region);
+                    avoid.extend_from_slice(b.path_ahead());
+                    avoid.extend(b.goal());
+                }
+                let a = &agents[order[c]];
+                let bad = a.forbidden(m, t);
+                route_to(a, occupied, &bad, &|r| !avoid.contains(&r)).map(|r| (r, others))
+            })
+            .collect();
+        // The cheaper yield wins: the shortest way out, the lower priority
+        // on a tie; an agent with a pending hard deadline yields only when
+        // no other can (docs/coordination.md).
+        let urgent = |c: usize| agents[order[c]].priority(t).0 == 0;
+        let Some(c) = (0..order.len())
+            .rev()
+            .filter(|&c| routes[c].is_some())
+            .min_by_key(|&c| {
+                (
+                    urgent(c),
+                    routes[c].as_ref().map_or(usize::MAX, |r| r.0.len()),
+                )
+            })
+        else {
+            return false;
+        };
+        let Some((route, others)) = routes[c].clone() else {
+            return false;
+        };
+        let s = order[c];
+        let yields_to: Vec<usize> = others.iter().map(|&h| agents[h].index).collect();
+        let mut area = vec![agents[s].state.region];
+        area.extend_from_slice(&route[..route.len() - 1]);
+        let a = &mut agents[s];
+        a.waiting = None;
+        a.trace.events.push(Event {
+            t,
+            kind: EventKind::TemporaryTask {
+                route: route.clone(),
+                yields_to: yields_to.clone(),
+            },
+        });
+        a.mode = Mode::Yield {
+            route,
+            step: 0,
+            yields_to,
+            area,
+        };
+        true
     }
 
     fn plan_group(

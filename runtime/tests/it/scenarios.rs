@@ -542,3 +542,23 @@ fn random_maps_agree_with_the_reference() {
     }
     eprintln!("{solvable_runs} solvable, {unsolvable_runs} unsolvable");
 }
+
+#[test]
+fn the_cheaper_yield_wins() {
+    // A and B (no deadlines) meet head-on in a corridor with a pocket two
+    // cells behind A's side of the meeting and one past B's start: B would
+    // have to go back four cells, A only three. A steps aside, and B goes
+    // straight to its goal.
+    let sc = swap(&["##.######.", "A.......B."], &[1, 0], 60.0);
+    let t = run("cheaper yield", &sc);
+    let yields = |k: usize| {
+        t.agents[k].events.iter().find_map(|e| match &e.kind {
+            EventKind::TemporaryTask { route, .. } => Some(route.len()),
+            _ => None,
+        })
+    };
+    assert_eq!(yields(0), Some(3), "{}", describe(&t));
+    assert_eq!(yields(1), None, "{}", describe(&t));
+    // B's eight cells to its goal, and not one more.
+    assert_eq!(t.agents[1].visited.len(), 9, "{}", describe(&t));
+}
