@@ -313,7 +313,7 @@ pub(crate) fn tahd_output(
                                 c.map_or(a.span, |c| c.span),
                                 format!("the UPPAAL network of agent `{}`'s nested conjuncts cannot be written: {why}", a.name),
                             )
-                            .help("state the task with fewer `||` of temporal sides, or use `--format text`");
+                            .help("state the task with fewer subformulas or `||` of temporal sides, or with lower bounds of 0 under `G` (each `a > 0` there keeps MAX_NESTED_INSTANCES processes), or use `--format text`");
                             print_diagnostics(cx, src, &[d]);
                             return Err(Stop(EXIT_INPUT));
                         }

@@ -30,6 +30,7 @@
 
 use crate::mitl::Part;
 use crate::obligations::{Formula, Node, NodeId, MAX_NESTED_INSTANCES};
+use missionc_diagnostics::limits::MAX_TAHD_EXPORT_EDGES;
 
 pub use missionc_diagnostics::limits::MAX_ACTIVATION_CHOICES;
 
@@ -305,6 +306,26 @@ impl Network {
         f: &Formula,
         prop: &dyn Fn(crate::ids::Prop) -> String,
     ) -> Result<Network, String> {
+        Network::build_within(agent, f, prop, MAX_TAHD_EXPORT_EDGES)
+    }
+
+    /// [`Network::build`] with at most `max_edges` edges in all, counted
+    /// before each process's edges are made.
+    pub fn build_within(
+        agent: &str,
+        f: &Formula,
+        prop: &dyn Fn(crate::ids::Prop) -> String,
+        max_edges: usize,
+    ) -> Result<Network, String> {
+        let mut edges_made = 0usize;
+        let mut count_edges = |k: usize| -> Result<(), String> {
+            edges_made = edges_made.saturating_add(k);
+            if edges_made > max_edges {
+                Err(format!("its obligations would make more than {max_edges} UPPAAL edges (`MAX_TAHD_EXPORT_EDGES`)"))
+            } else {
+                Ok(())
+            }
+        };
         let texts: Vec<String> = (0..f.nodes().len() as NodeId)
             .map(|n| f.node_text(n, prop))
             .collect();
@@ -312,10 +333,12 @@ impl Network {
         let mut turn = 0u32;
         let mut roots = Vec::new();
         for &r in f.roots() {
+            let activations = activations(f, r)?;
+            count_edges(activations.len() + 1)?;
             roots.push(Root {
                 node: r,
                 turn,
-                activations: activations(f, r)?,
+                activations,
                 part: f.reading(r).part,
                 text: name(r),
             });
@@ -349,6 +372,10 @@ impl Network {
             };
             let choices = process(f, n)?;
             let fresh = at_zero(&choices);
+            // Each slot: the idle pass, a fresh instance per choice at 0,
+            // the pending reading and (merged) the request's.
+            let per_slot = 1 + fresh.len() + 2 * choices.len().max(fresh.len());
+            count_edges(per_slot.saturating_mul(count))?;
             for index in 0..count {
                 let last = index + 1 == count;
                 let mut edges = vec![SlotEdge {

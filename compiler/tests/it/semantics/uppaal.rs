@@ -191,3 +191,34 @@ proptest! {
         prop_assert_eq!(accepted, want.is_some(), "{:?} on {:?}", fs.iter().map(Phi::text).collect::<Vec<_>>(), run);
     }
 }
+
+#[test]
+fn the_network_is_refused_past_its_edge_limit_before_it_is_built() {
+    // `G F[1, 2] p`: an `F` with a lower bound under a `G` keeps its
+    // instances apart, one slot each up to `MAX_NESTED_INSTANCES`.
+    let fs = [Phi::G(
+        0.0,
+        f64::INFINITY,
+        Box::new(Phi::F(1.0, 2.0, Box::new(Phi::P("p")))),
+    )];
+    let f = formula(&fs, Part::Hard);
+    let name = |p: Prop| {
+        ATOMS
+            .iter()
+            .find(|a| atom(a) == p)
+            .unwrap_or(&"p")
+            .to_string()
+    };
+    let net = Network::build_within("x", &f, &name, 10_000).unwrap();
+    let edges: usize = net.slots.iter().map(|s| s.edges.len()).sum::<usize>()
+        + net
+            .roots
+            .iter()
+            .map(|r| r.activations.len() + 1)
+            .sum::<usize>();
+    assert!(net.slots.len() > missionc_compiler::obligations::MAX_NESTED_INSTANCES);
+    // Fewer edges than that are refused, with the limit named.
+    let err = Network::build_within("x", &f, &name, edges - 1).unwrap_err();
+    assert!(err.contains("MAX_TAHD_EXPORT_EDGES"), "{err}");
+    assert!(Network::build_within("x", &f, &name, 4 * edges).is_ok());
+}
