@@ -59,6 +59,43 @@ impl Locations {
 }
 
 impl Product<'_> {
+    /// The first locations of a search or a materialised product from
+    /// `start`, each with its accrued `(dc, dd)`: the start's own location
+    /// without `f`, else one pair per reading of the start region (those
+    /// `start` carries, else those of entering it), interned in `pairs`.
+    pub(super) fn start_pairs(
+        &self,
+        f: Option<&Formula>,
+        start: &super::Start,
+        pairs: &mut Locations,
+    ) -> Result<Vec<(LocationId, f64, f64)>, Overflow> {
+        let here = start.state.location;
+        Ok(match (f, &start.obligations) {
+            (None, _) => vec![(here, start.dc, start.dd)],
+            (Some(_), Some(branches)) => branches
+                .iter()
+                .map(|b| (pairs.intern(here, b.obligations.clone()), b.dc, b.dd))
+                .collect(),
+            (Some(_), None) => self
+                .nested_starts(start.state.region, start.tau)
+                .ok_or(Overflow::Choices)?
+                .into_iter()
+                .map(|o| (pairs.intern(here, o), start.dc, start.dd))
+                .collect(),
+        })
+    }
+
+    /// Whether a run may end at location `l` (a pair of `pairs` with `f`):
+    /// its TAhd location accepts and so do its obligations.
+    pub(super) fn pair_accepting(
+        &self,
+        f: Option<&Formula>,
+        pairs: &Locations,
+        l: LocationId,
+    ) -> bool {
+        self.tahd.accepting(pairs.flat(l)) && f.is_none_or(|f| f.accepting(pairs.state(l)))
+    }
+
     /// The successors of the product state `cur` (its location a pair of
     /// `pairs`) at `tau`: each flat successor (`Product::successors`)
     /// read by the obligations of `f`, one per choice (§12.3), interned.

@@ -83,25 +83,15 @@ impl Product<'_> {
         let nested = self.nested.as_ref().filter(|_| with_obligations);
         let mut pairs = Locations::default();
         // The start states: the start's own, or one per reading of the
-        // start region (those `start` carries, else those of entering it).
-        let firsts: Vec<State> = match nested {
-            None => vec![start.state],
-            Some(_) => {
-                let readings = match &start.obligations {
-                    Some(bs) => bs.iter().map(|b| b.obligations.clone()).collect(),
-                    None => self
-                        .nested_starts(start.state.region, start.tau)
-                        .ok_or(crate::obligations::Overflow::Choices)?,
-                };
-                readings
-                    .into_iter()
-                    .map(|o| State {
-                        region: start.state.region,
-                        location: pairs.intern(start.state.location, o),
-                    })
-                    .collect()
-            }
-        };
+        // start region.
+        let firsts: Vec<State> = self
+            .start_pairs(nested, start, &mut pairs)?
+            .into_iter()
+            .map(|(location, _, _)| State {
+                region: start.state.region,
+                location,
+            })
+            .collect();
         let mut graph: DiGraph<(State, f64), (f64, f64)> = DiGraph::new();
         let mut index: HashMap<State, NodeIndex> = HashMap::new();
         let mut best: HashMap<State, f64> = HashMap::new();
@@ -148,11 +138,7 @@ impl Product<'_> {
         }
         let accepting = graph
             .node_indices()
-            .map(|n| {
-                let l = graph[n].0.location;
-                self.tahd.accepting(pairs.flat(l))
-                    && nested.is_none_or(|f| f.accepting(pairs.state(l)))
-            })
+            .map(|n| self.pair_accepting(nested, &pairs, graph[n].0.location))
             .collect();
         Ok(Some(ProductGraph {
             graph,

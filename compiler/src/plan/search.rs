@@ -100,27 +100,9 @@ impl Product<'_> {
         let nested = self.nested.as_ref();
         let mut pairs = Locations::default();
         // Each first label: a location and its accrued costs.
-        let starts: Vec<(LocationId, f64, f64)> = match (nested, &start.obligations) {
-            (None, _) => vec![(start.state.location, start.dc, start.dd)],
-            (Some(_), Some(branches)) => branches
-                .iter()
-                .map(|b| {
-                    let l = pairs.intern(start.state.location, b.obligations.clone());
-                    (l, b.dc, b.dd)
-                })
-                .collect(),
-            (Some(_), None) => match self.nested_starts(start.state.region, start.tau) {
-                Some(v) => v
-                    .into_iter()
-                    .map(|o| (pairs.intern(start.state.location, o), start.dc, start.dd))
-                    .collect(),
-                None => {
-                    return Err((
-                        NoPlan::Obligations(crate::obligations::Overflow::Choices),
-                        Stats::default(),
-                    ))
-                }
-            },
+        let starts = match self.start_pairs(nested, start, &mut pairs) {
+            Ok(v) => v,
+            Err(o) => return Err((NoPlan::Obligations(o), Stats::default())),
         };
         // Paper: the one label of each state; exact: its front.
         // A dense index costs 4 bytes a state, against the budget's
@@ -238,9 +220,7 @@ impl Product<'_> {
                     }
                 }
             }
-            let accepting = self.tahd.accepting(flat)
-                && nested.is_none_or(|f| f.accepting(pairs.state(cur.state.location)));
-            if accepting {
+            if self.pair_accepting(nested, &pairs, cur.state.location) {
                 stats.product_states = states(&paper, &fronts);
                 return Ok(self.reconstruct(&labels, e.label, h, stats, &pairs));
             }

@@ -61,6 +61,35 @@ fn action(a: &str, aps: &mut BTreeSet<String>) -> String {
     out
 }
 
+/// A clock bound in the time unit (scaled by `factor` to an integer,
+/// [`scale`]).
+fn constant(b: f64, factor: f64) -> i64 {
+    (b * factor).round() as i64
+}
+
+/// One edge of a template: its guard's parts (`true` without any) and its
+/// assignments (no label without any).
+fn transition(out: &mut String, from: &str, to: &str, guard: &[String], updates: &[String]) {
+    let guard = if guard.is_empty() {
+        "true".to_string()
+    } else {
+        guard.join(" && ")
+    };
+    let assignment = if updates.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "<label kind=\"assignment\">{}</label>",
+            xml(&updates.join(", "))
+        )
+    };
+    let _ = writeln!(
+        out,
+        "    <transition><source ref=\"{from}\"/><target ref=\"{to}\"/><label kind=\"guard\">{}</label>{assignment}</transition>",
+        xml(&guard)
+    );
+}
+
 /// The largest constant UPPAAL takes in a clock constraint (its integers
 /// are 32-bit).
 pub const UPPAAL_MAX_CONSTANT: f64 = 2_147_483_647.0;
@@ -143,23 +172,18 @@ pub fn tahd_uppaal(
             let mut parts: Vec<String> = e
                 .guard
                 .iter()
-                .map(|c| format!("{} {} {}", c.clock, c.op, (c.bound * factor).round() as i64))
+                .map(|c| format!("{} {} {}", c.clock, c.op, constant(c.bound, factor)))
                 .collect();
             let act = action(&e.action, &mut aps);
             if act != "true" {
                 parts.push(format!("({act})"));
             }
-            let guard = if parts.is_empty() {
-                "true".to_string()
-            } else {
-                parts.join(" && ")
-            };
-            let _ = writeln!(
-                templates,
-                "    <transition><source ref=\"{name}_L{}\"/><target ref=\"{name}_L{}\"/><label kind=\"guard\">{}</label></transition>",
-                e.from.0,
-                e.to.0,
-                xml(&guard)
+            transition(
+                &mut templates,
+                &format!("{name}_L{}", e.from.0),
+                &format!("{name}_L{}", e.to.0),
+                &parts,
+                &[],
             );
         }
         templates.push_str("  </template>\n");

@@ -4,7 +4,7 @@
 //! nested conjuncts can be met".
 
 use super::network::{Activation, Clock, Loc, Network, SlotEdge};
-use super::{ident, xml};
+use super::{constant, ident, transition, xml};
 use std::fmt::Write;
 
 /// What [`write`] gives: templates, global declarations, the processes to
@@ -48,7 +48,7 @@ fn clock(c: Clock, factor: f64) -> String {
         Clock::Below(b) => ("<", b),
         Clock::Above(b) => (">", b),
     };
-    format!("x {op} {}", (b * factor).round() as i64)
+    format!("x {op} {}", constant(b, factor))
 }
 
 /// The guard parts and updates of an activation.
@@ -69,20 +69,6 @@ fn activation(
     for &r in &a.requests {
         updates.push(format!("{} = true", request(n, r)));
     }
-}
-
-fn transition(out: &mut String, from: &str, to: &str, guard: &[String], updates: &[String]) {
-    let guard = if guard.is_empty() {
-        "true".to_string()
-    } else {
-        guard.join(" && ")
-    };
-    let _ = writeln!(
-        out,
-        "    <transition><source ref=\"{from}\"/><target ref=\"{to}\"/><label kind=\"guard\">{}</label><label kind=\"assignment\">{}</label></transition>",
-        xml(&guard),
-        xml(&updates.join(", "))
-    );
 }
 
 /// The templates of `n`; `expr` renames a propositional formula's

@@ -593,12 +593,13 @@ impl Coordinator {
         t: f64,
     ) -> bool {
         let order = self.by_priority(agents, d, t);
+        let order = &order;
+        let others = |c: usize| order.iter().copied().filter(move |&o| o != order[c]);
         // Each agent's way out of the others' ways, if it has one.
-        let routes: Vec<Option<(Vec<RegionId>, Vec<usize>)>> = (0..order.len())
-            .map(|c| {
-                let others: Vec<usize> = order.iter().copied().filter(|&o| o != order[c]).collect();
+        let ways: Vec<(usize, Vec<RegionId>)> = (0..order.len())
+            .filter_map(|c| {
                 let mut avoid: Vec<RegionId> = Vec::new();
-                for &h in &others {
+                for h in others(c) {
                     let b = &agents[h];
                     avoid.push(b.state.region);
                     avoid.extend_from_slice(b.path_ahead());
@@ -606,30 +607,23 @@ impl Coordinator {
                 }
                 let a = &agents[order[c]];
                 let bad = a.forbidden(m, t);
-                route_to(a, occupied, &bad, &|r| !avoid.contains(&r)).map(|r| (r, others))
+                route_to(a, occupied, &bad, &|r| !avoid.contains(&r)).map(|r| (c, r))
             })
             .collect();
         // The cheaper yield wins: the shortest way out, the lower priority
-        // on a tie; an agent with a pending hard deadline yields only when
-        // no other can (docs/coordination.md).
+        // on a tie (the first minimum from the lowest); an agent with a
+        // pending hard deadline yields only when no other can
+        // (docs/coordination.md).
         let urgent = |c: usize| agents[order[c]].priority(t).0 == 0;
-        let Some(c) = (0..order.len())
+        let Some((c, route)) = ways
+            .into_iter()
             .rev()
-            .filter(|&c| routes[c].is_some())
-            .min_by_key(|&c| {
-                (
-                    urgent(c),
-                    routes[c].as_ref().map_or(usize::MAX, |r| r.0.len()),
-                )
-            })
+            .min_by_key(|(c, r)| (urgent(*c), r.len()))
         else {
             return false;
         };
-        let Some((route, others)) = routes[c].clone() else {
-            return false;
-        };
         let s = order[c];
-        let yields_to: Vec<usize> = others.iter().map(|&h| agents[h].index).collect();
+        let yields_to: Vec<usize> = others(c).map(|h| agents[h].index).collect();
         let mut area = vec![agents[s].state.region];
         area.extend_from_slice(&route[..route.len() - 1]);
         let a = &mut agents[s];

@@ -9,6 +9,18 @@ use super::{missionc, stderr, stdout};
 #[path = "../../../benches/movingai/gen.rs"]
 mod gen;
 
+/// The `horizon` an imported mission's `simulation` item gives.
+fn horizon_of(mission: &str) -> f64 {
+    mission
+        .split("horizon = ")
+        .nth(1)
+        .and_then(|s| s.split(';').next())
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap()
+}
+
 fn dir() -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!(
         "missionc-import-{}-{:?}",
@@ -274,14 +286,7 @@ fn a_scenario_without_lengths_still_gets_a_horizon_its_tasks_fit_in() {
         .assert()
         .success();
     let text = stdout(&a);
-    let horizon: f64 = text
-        .split("horizon = ")
-        .nth(1)
-        .and_then(|s| s.split(';').next())
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
+    let horizon = horizon_of(&text);
     assert_eq!(horizon, (16.0 * 49.0 * 0.15f64).ceil());
 }
 
@@ -323,14 +328,7 @@ fn a_large_crowd_gets_the_longest_horizon_a_run_may_simulate() {
         .assert()
         .success();
     let mission = std::fs::read_to_string(&out).unwrap();
-    let horizon: f64 = mission
-        .split("horizon = ")
-        .nth(1)
-        .and_then(|s| s.split(';').next())
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
+    let horizon = horizon_of(&mission);
     let most = (missionc_diagnostics::limits::MAX_SIM_STEPS as f64 * 0.005 / 900.0).floor();
     assert_eq!(horizon, most);
     assert!(horizon < (16.0 * 49.0 * std::f64::consts::SQRT_2 * 0.15f64).ceil());

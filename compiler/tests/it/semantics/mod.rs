@@ -293,6 +293,26 @@ fn runs_from(wts: &Wts, r: usize, t: f64, max_len: usize) -> Vec<Vec<(usize, f64
     out
 }
 
+/// A part's conjuncts as the checker reads them (§2): each formula in
+/// negation normal form, `&&` split at its top, duplicates removed.
+fn conjuncts(fs: &[Phi]) -> Vec<Phi> {
+    fn split(f: Phi, out: &mut Vec<Phi>) {
+        match f {
+            And(fs) => fs.into_iter().for_each(|g| split(g, out)),
+            f => {
+                if !out.iter().any(|k| k.text() == f.text()) {
+                    out.push(f);
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for f in fs {
+        split(f.nnf(false), &mut out);
+    }
+    out
+}
+
 fn labelled<'a>(run: &[(usize, f64)], labels: &'a [Vec<&'static str>]) -> Vec<(Vec<&'a str>, f64)> {
     run.iter().map(|&(r, t)| (labels[r].clone(), t)).collect()
 }

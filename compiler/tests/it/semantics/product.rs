@@ -9,7 +9,7 @@
 use super::distance::distance_within;
 use super::obligations::nested;
 use super::Phi::{self, *};
-use super::{checked, labelled, mission_text, system};
+use super::{checked, conjuncts, labelled, mission_text, system};
 use missionc_compiler::plan::Product;
 use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::Wts;
@@ -62,22 +62,8 @@ proptest! {
             prop_assert!((arrive - t).abs() < 1e-9, "node {} earliest {} but reached at {}", n.index(), t, arrive);
             tight[n.index()] = Some(from);
         }
-        // The soft part's conjuncts, split and without duplicates, as the
-        // checker reads them (§2).
-        fn conjuncts(f: Phi, out: &mut Vec<Phi>) {
-            match f {
-                And(fs) => fs.into_iter().for_each(|g| conjuncts(g, out)),
-                f => {
-                    if !out.iter().any(|k| k.text() == f.text()) {
-                        out.push(f);
-                    }
-                }
-            }
-        }
-        let mut kept = Vec::new();
-        for s in &soft {
-            conjuncts(s.nnf(false), &mut kept);
-        }
+        // The soft part's conjuncts, as the checker reads them (§2).
+        let kept = conjuncts(&soft);
         // A soft propositional conjunct false at the start is dropped with a
         // warning: not a question here.
         prop_assume!(kept.iter().all(super::distance::temporal));

@@ -8,7 +8,7 @@
 use super::distance::{distance_within, temporal};
 use super::obligations::nested;
 use super::Phi::{self, *};
-use super::{checked, labelled, mission_text, runs, system};
+use super::{checked, conjuncts, labelled, mission_text, runs, system};
 use missionc_compiler::plan::{Product, Search};
 use missionc_compiler::tahd::Tahd;
 use missionc_compiler::wts::Wts;
@@ -52,23 +52,8 @@ proptest! {
             }
         }
         prop_assume!(!soft.iter().any(|s| propositional_conjunct(&s.nnf(false))));
-        // The part's conjuncts, `&&` split at the top of each formula and
-        // duplicates removed, as the checker splits them (§2).
-        fn conjuncts(f: Phi, out: &mut Vec<Phi>) {
-            match f {
-                And(fs) => fs.into_iter().for_each(|g| conjuncts(g, out)),
-                f => {
-                    if !out.iter().any(|k| k.text() == f.text()) {
-                        out.push(f);
-                    }
-                }
-            }
-        }
-        let mut kept: Vec<Phi> = Vec::new();
-        for s in &soft {
-            conjuncts(s.nnf(false), &mut kept);
-        }
-        let soft = kept;
+        // The part's conjuncts, as the checker splits them (§2).
+        let soft = conjuncts(&soft);
         let max_len = 6;
         let mut best: Option<f64> = None;
         for run in runs(&m, &wts, max_len) {
