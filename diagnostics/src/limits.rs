@@ -252,6 +252,11 @@ pub const CROWD_START_WORK: usize = 10_000_000;
 /// took long to find costs at most that again several times over.
 pub const CROWD_TRIES: usize = 8;
 
+/// How many runs in all while the best schedule is still estimated to make
+/// an agent miss a hard deadline (docs/coordination.md "Hard deadlines"),
+/// within the same work budget as [`CROWD_TRIES`].
+pub const CROWD_LATE_TRIES: usize = 32;
+
 // --- runtime/src/sim/mod.rs
 
 /// Most agent-steps of one simulation: `agents × horizon / dt` is checked

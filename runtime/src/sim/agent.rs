@@ -292,26 +292,33 @@ impl Agent<'_> {
     }
 
     /// Where the agent's task ends: the last region of its plan.
-    /// Whether the agent's task is only to reach one region (a single `F β`
-    /// without a deadline, `G β` invariants, start conditions; no human to
-    /// steer it, no nested conjunct): then any route over the regions its
-    /// hard part allows that ends in its plan's last region does it, at no
-    /// cost, and the crowd may plan it jointly from the start.
+    /// Whether the agent's task is only to reach one region: `F β` (hard
+    /// or soft, with or without a deadline, several only if of one and the
+    /// same `β`, each from 0), `G β` invariants,
+    /// start conditions; no human to steer it, no nested conjunct. Then
+    /// any route over the regions its hard part allows that ends in its
+    /// plan's last region does it (in time, if it has a deadline), and the
+    /// crowd may plan it jointly from the start.
     pub fn reach_only(&self) -> bool {
         use missionc_compiler::mitl::{Class, Form};
         let monitors = &self.product.tahd.monitors;
-        let reach = monitors
-            .iter()
-            .filter(|mo| matches!(mo.sub.form, Form::Eventually(_)))
-            .count();
+        let mut targets = monitors.iter().filter_map(|mo| match &mo.sub.form {
+            Form::Eventually(beta) => Some(beta),
+            _ => None,
+        });
+        let Some(target) = targets.next() else {
+            return false;
+        };
         !self.human
             && self.obligations.is_none()
             && self.patrol.is_none()
-            && reach == 1
+            && targets.all(|beta| beta == target)
             && monitors
                 .iter()
                 .all(|mo| match (&mo.sub.form, mo.sub.class) {
-                    (Form::Eventually(_), Class::TypeI) => mo.sub.a == 0.0,
+                    (Form::Eventually(_), Class::TypeI | Class::TemporallyBounded) => {
+                        mo.sub.a == 0.0
+                    }
                     (Form::Always(_), Class::TypeII) => {
                         mo.sub.part == Part::Hard && mo.sub.a == 0.0
                     }
@@ -324,13 +331,9 @@ impl Agent<'_> {
         (!self.trace.done).then(|| *self.plan.last().unwrap_or(&self.state.region))
     }
 
-    /// The priority key (smaller goes first): an agent with a pending hard
-    /// deadline first, then by slack (the earliest pending deadline minus
-    /// the planned finish), finished agents last, declaration order last.
-    pub fn priority(&self, t: f64) -> (u8, f64, usize) {
-        if self.trace.done {
-            return (3, f64::INFINITY, self.index);
-        }
+    /// The earliest pending hard and soft deadlines (absolute times;
+    /// infinite when none is pending).
+    pub fn deadlines(&self, t: f64) -> (f64, f64) {
         let tahd = self.product.tahd;
         let (mut hard, mut soft) = (f64::INFINITY, f64::INFINITY);
         for (mo, e) in tahd.monitors.iter().zip(tahd.eval(self.state.location)) {
@@ -343,6 +346,17 @@ impl Agent<'_> {
                 *slot = slot.min(mo.sub.b);
             }
         }
+        (hard, soft)
+    }
+
+    /// The priority key (smaller goes first): an agent with a pending hard
+    /// deadline first, then by slack (the earliest pending deadline minus
+    /// the planned finish), finished agents last, declaration order last.
+    pub fn priority(&self, t: f64) -> (u8, f64, usize) {
+        if self.trace.done {
+            return (3, f64::INFINITY, self.index);
+        }
+        let (hard, soft) = self.deadlines(t);
         let finish = self.plan_end.max(t);
         if hard.is_finite() {
             (0, hard - finish, self.index)

@@ -133,8 +133,24 @@ impl Coordinator {
             let Some(s) = self.slot[j] else { continue };
             let a = &mut agents[s];
             a.mode = Mode::Plan;
-            if !a.trace.done {
+            if !a.trace.done && a.trace.broken.is_none() {
                 a.replan(m, t, "resume", Vec::new());
+            }
+        }
+    }
+
+    /// A schedule with an agent whose run broke no longer holds (a broken
+    /// run stops where it broke, SEMANTICS.md §10 "The runtime's watch"):
+    /// the others are planned anew, with the broken one where it stopped.
+    fn end_broken_groups(&mut self, m: &CheckedMission, agents: &mut [Agent<'_>], t: f64) {
+        for id in 0..self.groups.len() {
+            let broken = self.groups[id].active
+                && self.groups[id]
+                    .agents
+                    .iter()
+                    .any(|&j| self.slot[j].is_some_and(|s| agents[s].trace.broken.is_some()));
+            if broken {
+                self.end_group(m, agents, id, t);
             }
         }
     }
@@ -151,6 +167,7 @@ impl Coordinator {
             self.started = true;
             self.crowd_start(m, agents, occupied, t);
         }
+        self.end_broken_groups(m, agents, t);
         self.release_yields(m, agents, occupied, t);
         let mut deadlocks = self.stalled_groups(m, agents, t);
         deadlocks.extend(self.deadlocks(agents));
@@ -373,11 +390,12 @@ impl Coordinator {
                     .map(|s| &agents[s])
                 else {
                     // The chain ends at `cur`: a deadlock if it will not move.
-                    let holds = match &cur.mode {
-                        Mode::Plan => cur.trace.done || cur.no_plan,
-                        Mode::Yield { route, step, .. } => *step >= route.len(),
-                        _ => false,
-                    };
+                    let holds = cur.trace.broken.is_some()
+                        || match &cur.mode {
+                            Mode::Plan => cur.trace.done || cur.no_plan,
+                            Mode::Yield { route, step, .. } => *step >= route.len(),
+                            _ => false,
+                        };
                     if holds && chain.len() > 1 {
                         out.push(chain);
                     }
@@ -406,6 +424,15 @@ impl Coordinator {
         t: f64,
         livelock: bool,
     ) {
+        // An agent whose run broke stays where it stopped: the others plan
+        // around it.
+        let d: Vec<usize> = d
+            .into_iter()
+            .filter(|&j| self.slot[j].is_some_and(|s| agents[s].trace.broken.is_none()))
+            .collect();
+        if d.is_empty() {
+            return;
+        }
         let unchanged = |c: &[(usize, RegionId)]| {
             c.iter()
                 .all(|&(j, r)| self.slot[j].is_some_and(|s| agents[s].state.region == r))
@@ -434,6 +461,7 @@ impl Coordinator {
         }
         members.sort_unstable();
         members.dedup();
+        members.retain(|&j| self.slot[j].is_some_and(|s| agents[s].trace.broken.is_none()));
         for &j in &members {
             if let Some(s) = self.slot[j] {
                 if matches!(agents[s].mode, Mode::Group(_)) {
@@ -444,7 +472,9 @@ impl Coordinator {
         // Agents of other schedules under way stay where they are.
         let busy = |a: &Agent<'_>| matches!(a.mode, Mode::Group(id) if self.groups[id].active);
         let mut near = self.near(agents, &members, 2);
-        near.retain(|&j| self.slot[j].is_some_and(|s| !busy(&agents[s])));
+        near.retain(|&j| {
+            self.slot[j].is_some_and(|s| !busy(&agents[s]) && agents[s].trace.broken.is_none())
+        });
         let mut tried: Vec<Vec<usize>> = Vec::new();
         for set in [members.clone(), near] {
             if set.len() > MAX_GROUP_AGENTS || tried.contains(&set) {
@@ -772,7 +802,7 @@ impl Coordinator {
         let candidates: Vec<usize> = self
             .by_priority(agents, &(0..m.agents.len()).collect::<Vec<_>>(), t)
             .into_iter()
-            .filter(|&s| !busy(&agents[s]))
+            .filter(|&s| !busy(&agents[s]) && agents[s].trace.broken.is_none())
             .collect();
         let bads: Vec<Vec<bool>> = candidates
             .iter()
@@ -849,11 +879,20 @@ impl Coordinator {
                 .or(Some(a.state.region))
                 .map(|g| g.0)
                 .filter(|&g| !std::mem::replace(&mut goals_taken[g as usize], true));
+            let hard = a.deadlines(t).0;
+            let pace = a
+                .product
+                .wts
+                .outgoing(a.state.region)
+                .map(|tr| tr.duration)
+                .fold(0.0, f64::max);
             walkers.push(lacam::Walker {
                 start: a.state.region.0,
                 goal,
                 bad,
-                urgent: a.priority(t).0 == 0,
+                urgent: hard.is_finite(),
+                deadline: hard - t,
+                pace,
             });
         }
         // An agent whose goal is out of its reach even alone keeps no goal

@@ -26,7 +26,7 @@ use rustc_hash::FxHashMap;
 use std::collections::VecDeque;
 
 pub use missionc_diagnostics::limits::{
-    CROWD_START_WORK, CROWD_TRIES, CROWD_WORK, MAX_CROWD_BYTES,
+    CROWD_LATE_TRIES, CROWD_START_WORK, CROWD_TRIES, CROWD_WORK, MAX_CROWD_BYTES,
 };
 
 /// One agent of the crowd, highest priority first.
@@ -38,6 +38,11 @@ pub(crate) struct Walker {
     pub bad: Vec<bool>,
     /// A pending hard deadline: it outranks every agent without one.
     pub urgent: bool,
+    /// The time left until that deadline, in seconds (infinite without
+    /// one), and how long one of its moves takes: a schedule is estimated
+    /// to keep the deadline when its arrival ([`arrivals`]) comes first.
+    pub deadline: f64,
+    pub pace: f64,
 }
 
 /// Why there is no schedule.
@@ -154,27 +159,39 @@ impl Step {
     }
 }
 
-fn pibt(w: &World<'_>, s: &mut Step, i: u32, rng: &mut Rng) -> bool {
+/// PIBT for agent `i`, pushed out of its region by `by` (if it is): `i`
+/// takes the best region it can, pushing its occupant in turn.
+fn pibt(w: &World<'_>, s: &mut Step, i: u32, by: Option<u32>, rng: &mut Rng) -> bool {
     let iu = i as usize;
     let here = s.now[iu];
-    let mut cands: Vec<(u32, u32, u64, u32)> = w.next[here as usize]
+    // Pushed by an agent with a hard deadline: step off its way rather
+    // than run ahead of it (a convoy it could only follow at the pace of
+    // its leader's exits).
+    let ahead = |q: u32| match by {
+        Some(p) if w.walkers[p as usize].urgent => {
+            let to = s.next[p as usize];
+            u32::from(w.d(p as usize, q) < w.d(p as usize, to))
+        }
+        _ => 0,
+    };
+    let mut cands: Vec<(u32, u32, u32, u64, u32)> = w.next[here as usize]
         .iter()
         .copied()
         .filter(|&q| w.open(iu, q))
         .chain(std::iter::once(here))
         .map(|q| {
             let busy = u32::from(s.occupied_now.get(&q).is_some_and(|&j| j != i));
-            (w.d(iu, q), busy, rng.next() % 1024, q)
+            (ahead(q), w.d(iu, q), busy, rng.next() % 1024, q)
         })
         .collect();
     cands.sort_unstable();
     // A head-on meeting in a corridor that pushing cannot resolve: move
     // away instead, pulling the other agent along behind (`swap.rs`).
-    let puller = super::swap::partner(w, s, i, cands[0].3);
+    let puller = super::swap::partner(w, s, i, cands[0].4);
     if puller.is_some() {
         cands.reverse();
     }
-    for (rank, &(_, _, _, u)) in cands.iter().enumerate() {
+    for (rank, &(_, _, _, _, u)) in cands.iter().enumerate() {
         if s.occupied_next.contains_key(&u) {
             continue;
         }
@@ -191,7 +208,7 @@ fn pibt(w: &World<'_>, s: &mut Step, i: u32, rng: &mut Rng) -> bool {
         let moved = match k {
             None => true,
             Some(_) if u == here => true,
-            Some(k) if s.next[k as usize] == NONE => pibt(w, s, k, rng),
+            Some(k) if s.next[k as usize] == NONE => pibt(w, s, k, Some(i), rng),
             Some(_) => true,
         };
         if moved {
@@ -231,7 +248,7 @@ fn successor(w: &World<'_>, h: &High, c: &[u32], rng: &mut Rng) -> Option<Vec<u3
     }
     for &i in &h.order {
         if s.next[i as usize] == NONE {
-            pibt(w, &mut s, i, rng);
+            pibt(w, &mut s, i, None, rng);
         }
     }
     valid(&s.now, &s.next).then_some(s.next)
@@ -308,14 +325,45 @@ pub(crate) fn solve(
     work: usize,
 ) -> Result<Vec<Vec<u32>>, NoCrowd> {
     let seed = FIRST_SEED;
-    let (first, spent) = search(next, fixed, walkers, work, seed);
+    // With a hard deadline pending, first the schedules in which each such
+    // agent gets nearer its goal at every step until it is there (at most
+    // half the work); without one, or none such, any schedule.
+    let mut strict = walkers.iter().any(|w| w.urgent && w.goal.is_some());
+    let (mut first, mut spent) = (Err(NoCrowd::None), 0);
+    if strict {
+        (first, spent) = search(next, fixed, walkers, work / 2, seed, true);
+        strict = first.is_ok();
+    }
+    if first.is_err() {
+        let (got, used) = search(
+            next,
+            fixed,
+            walkers,
+            work.saturating_sub(spent),
+            seed,
+            false,
+        );
+        first = got;
+        spent = spent.saturating_add(used);
+    }
     let mut best = first?;
     // Other tie-breaks, for fewer steps (then fewer moves): what the first
     // run left of the budget, each run at most twice the first's work.
     let mut left = work.saturating_sub(spent);
-    let cost = |c: &[Vec<u32>]| (c.len(), moves(c).len());
+    // Hard deadlines first: fewest estimated late, then least lateness
+    // (in whole moves, so that a rounding difference does not outweigh a
+    // step), then fewest steps and moves.
+    let cost = |c: &[Vec<u32>]| {
+        let (late, by) = lateness(walkers, c);
+        (late, by, c.len(), moves(c).len())
+    };
     let mut best_cost = cost(&best);
-    for k in 1..CROWD_TRIES as u64 {
+    // While the best still misses a hard deadline, up to
+    // `CROWD_LATE_TRIES` runs.
+    for k in 1..CROWD_LATE_TRIES as u64 {
+        if k >= CROWD_TRIES as u64 && best_cost.0 == 0 {
+            break;
+        }
         let budget = left.min(spent.saturating_mul(2));
         if budget == 0 {
             break;
@@ -326,6 +374,7 @@ pub(crate) fn solve(
             walkers,
             budget,
             seed ^ k.wrapping_mul(0x9e37_79b9_7f4a_7c15),
+            strict,
         );
         left = left.saturating_sub(used);
         if let Ok(c) = got {
@@ -339,17 +388,72 @@ pub(crate) fn solve(
     Ok(best)
 }
 
+/// When each walker is estimated to first enter its goal (infinite if it
+/// never does) if `configs` runs as the runtime runs a schedule
+/// (`schedule.rs`): a move may start once the walker's previous move and
+/// every earlier move into or out of its target region are complete
+/// (entered); a walker moving on enters the next region `pace` after the
+/// last, one starting from rest (at a region's middle) half a `pace` after
+/// it starts.
+pub(crate) fn arrivals(walkers: &[Walker], configs: &[Vec<u32>]) -> Vec<f64> {
+    let mut entered: Vec<f64> = walkers.iter().map(|w| -w.pace / 2.0).collect();
+    let mut arrived: Vec<f64> = walkers
+        .iter()
+        .map(|w| match w.goal {
+            Some(g) if g != w.start => f64::INFINITY,
+            _ => 0.0,
+        })
+        .collect();
+    let mut region: FxHashMap<u32, f64> = FxHashMap::default();
+    for (i, from, to) in moves(configs) {
+        let w = &walkers[i];
+        let start = entered[i].max(region.get(&to).copied().unwrap_or(0.0));
+        let end = (start + w.pace / 2.0).max(entered[i] + w.pace);
+        entered[i] = end;
+        region.insert(from, end);
+        region.insert(to, end);
+        if w.goal == Some(to) {
+            arrived[i] = arrived[i].min(end);
+        }
+    }
+    arrived
+}
+
+/// How many walkers are estimated to miss their hard deadline under
+/// `configs`, and by how many of their moves in all (rounded up).
+fn lateness(walkers: &[Walker], configs: &[Vec<u32>]) -> (usize, u64) {
+    if walkers.iter().all(|w| w.deadline.is_infinite()) {
+        return (0, 0);
+    }
+    let at = arrivals(walkers, configs);
+    let mut out = (0, 0);
+    for (w, &t) in walkers.iter().zip(&at) {
+        if t > w.deadline {
+            out.0 += 1;
+            let by = (t - w.deadline) / w.pace.max(1e-9);
+            out.1 += if by.is_finite() {
+                by.ceil() as u64
+            } else {
+                u64::MAX / 4
+            };
+        }
+    }
+    out
+}
+
 /// The tie-breaks of the first run.
 const FIRST_SEED: u64 = 0x2545_f491_4f6c_dd1d;
 
 /// One run of the search with the tie-breaks of `seed`, and the work it
-/// spent.
+/// spent. `strict`: only steps in which every walker with a hard deadline
+/// that is off its goal gets nearer it.
 fn search(
     next: &[Vec<u32>],
     fixed: &[bool],
     walkers: &[Walker],
     work: usize,
     seed: u64,
+    strict: bool,
 ) -> (Result<Vec<Vec<u32>>, NoCrowd>, usize) {
     let n = walkers.len();
     let mut spent = 0usize;
@@ -378,9 +482,19 @@ fn search(
     // Priorities start at the normalised distance: the farthest first.
     let far = (0..n).map(|i| w.d(i, start[i])).max().unwrap_or(0).max(1) as f32;
     // Agents with a hard deadline first: a head start of 1,000 steps of
-    // PIBT's +1 a step.
+    // PIBT's +1 a step, and among them the least slack (the moves to spare
+    // before the deadline, the agent alone) first.
     let init: Vec<f32> = (0..n)
-        .map(|i| w.d(i, start[i]) as f32 / (far + 1.0) + if walkers[i].urgent { 1e3 } else { 0.0 })
+        .map(|i| {
+            let wk = &walkers[i];
+            let d = w.d(i, start[i]);
+            if wk.urgent {
+                let spare = wk.deadline / wk.pace.max(1e-9) - f64::from(d);
+                2e3 - spare.clamp(0.0, 999.0) as f32
+            } else {
+                d as f32 / (far + 1.0)
+            }
+        })
         .collect();
     let mut order: Vec<u32> = (0..n as u32).collect();
     order.sort_by(|&a, &b| {
@@ -449,6 +563,13 @@ fn search(
         let Some(q) = successor(&w, h, &c, &mut rng) else {
             continue;
         };
+        let on_time = |i: usize| {
+            let (d0, d1) = (w.d(i, h.config[i]), w.d(i, q[i]));
+            !walkers[i].urgent || d0 == 0 || d1 < d0
+        };
+        if strict && !(0..n).all(on_time) {
+            continue;
+        }
         if let Some(&old) = explored.get(&q) {
             open.push(old);
             continue;
@@ -542,6 +663,8 @@ mod tests {
                 goal: Some(g),
                 bad: vec![false; n],
                 urgent: false,
+                deadline: f64::INFINITY,
+                pace: 1.0,
             })
             .collect()
     }
@@ -645,6 +768,74 @@ mod tests {
     }
 
     #[test]
+    fn a_schedule_is_timed_as_the_runtime_runs_it() {
+        // A chain of three in a row moving right by one (pace 1): the head
+        // enters its next region half a pace after it starts from rest, and
+        // each follower half a pace after the region it enters is left.
+        // A free walker moving on takes a whole pace a region after its
+        // first half.
+        let ws: Vec<Walker> = [(0, 1), (1, 2), (2, 3), (10, 13)]
+            .iter()
+            .map(|&(s, g)| Walker {
+                start: s,
+                goal: Some(g),
+                bad: vec![false; 14],
+                urgent: false,
+                deadline: f64::INFINITY,
+                pace: 1.0,
+            })
+            .collect();
+        let configs = [
+            vec![0, 1, 2, 10],
+            vec![1, 2, 3, 11],
+            vec![1, 2, 3, 12],
+            vec![1, 2, 3, 13],
+        ];
+        assert_eq!(arrivals(&ws, &configs), vec![1.5, 1.0, 0.5, 2.5]);
+        // Lateness counts the walkers past their deadline, by whole paces.
+        let mut late = ws;
+        late[0].deadline = 1.0;
+        late[3].deadline = 0.25;
+        assert_eq!(lateness(&late, &configs), (2, 1 + 3));
+    }
+
+    #[test]
+    fn an_agent_with_a_deadline_gets_nearer_its_goal_at_every_step() {
+        // Random crowds on a 6×6 grid with one urgent walker: the schedule
+        // found first (strict) brings it one region nearer at every step
+        // until it is there.
+        let (next, fixed) = grid(6, 6, &[]);
+        let mut state = 11u64;
+        for _ in 0..30 {
+            let mut cells: Vec<u32> = (0..36).collect();
+            let mut shuffle = |v: &mut Vec<u32>| {
+                for k in (1..v.len()).rev() {
+                    state = state
+                        .wrapping_mul(6_364_136_223_846_793_005)
+                        .wrapping_add(1);
+                    v.swap(k, (state >> 33) as usize % (k + 1));
+                }
+            };
+            shuffle(&mut cells);
+            let starts = cells[..20].to_vec();
+            shuffle(&mut cells);
+            let pairs: Vec<(u32, u32)> = starts.into_iter().zip(cells[..20].to_vec()).collect();
+            let mut ws = walkers(36, &pairs);
+            ws[7].urgent = true;
+            ws[7].deadline = 100.0;
+            let configs = solve(&next, &fixed, &ws, 1_000_000).unwrap();
+            replay(&next, &ws, &moves(&configs));
+            let manhattan = |a: u32, b: u32| (a % 6).abs_diff(b % 6) + (a / 6).abs_diff(b / 6);
+            let goal = ws[7].goal.unwrap();
+            let d: Vec<u32> = configs.iter().map(|c| manhattan(c[7], goal)).collect();
+            let first = d.iter().position(|&x| x == 0).unwrap();
+            for k in 0..first {
+                assert_eq!(d[k + 1] + 1, d[k], "{d:?}");
+            }
+        }
+    }
+
+    #[test]
     fn four_agents_round_a_block_need_the_free_cell() {
         // A 2×3 grid: four agents rotate by one place using the two free
         // cells without ever moving in a cycle.
@@ -708,7 +899,7 @@ mod tests {
         replay(&next, &ws, &moves(&configs));
         // The runs with other tie-breaks keep the schedule of fewest steps:
         // never more than the first run's, here far fewer.
-        let (first, _) = search(&next, &fixed, &ws, usize::MAX, FIRST_SEED);
+        let (first, _) = search(&next, &fixed, &ws, usize::MAX, FIRST_SEED, false);
         let first = first.unwrap();
         assert!(configs.len() < first.len());
     }

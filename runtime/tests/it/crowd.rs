@@ -252,3 +252,199 @@ fn small_maps_complete_exactly_when_a_joint_state_search_says_they_can() {
     }
     assert!(solvable >= 15 && not >= 3, "{solvable} solvable, {not} not");
 }
+
+/// Three by two rooms of 4×4 cells, a one-cell door in each wall between
+/// neighbours (a 14×9 map), as rows from the top.
+fn rooms() -> Grid {
+    let (w, h) = (14, 9);
+    let mut passable = vec![true; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let wall_x = x == 4 || x == 9;
+            let wall_y = y == 4;
+            let door = (wall_x && (y == 2 || y == 7)) || (wall_y && (x == 2 || x == 7 || x == 12));
+            if (wall_x || wall_y) && !door {
+                passable[y * w + x] = false;
+            }
+        }
+    }
+    Grid {
+        width: w,
+        height: h,
+        passable,
+    }
+}
+
+/// The mission of `ts` with agent `a1` also under a hard `F[0, deadline]`
+/// to its goal.
+fn with_deadline(
+    grid: &Grid,
+    ts: &[Task],
+    horizon: f64,
+    deadline: f64,
+) -> missionc_compiler::CheckedMission {
+    let text = mission(
+        grid,
+        ts,
+        &Options {
+            name: "crowd".into(),
+            horizon,
+            sources: "a test".into(),
+        },
+    );
+    let a1 = text
+        .lines()
+        .find(|l| l.starts_with("agent a1 "))
+        .expect("agent a1");
+    let timed = a1.replace(
+        "hard: G !wall;",
+        &format!("hard: G !wall && F[0, {deadline}] goal_1;"),
+    );
+    assert_ne!(a1, timed, "{a1}");
+    let c = missionc_compiler::check(&text.replace(a1, &timed));
+    c.mission.unwrap_or_else(|| panic!("{:?}", c.diagnostics))
+}
+
+/// The least deadline (to 0.01 s) the checker accepts for `a1`: what its
+/// plan takes over the transition system's durations.
+fn least_deadline(grid: &Grid, ts: &[Task]) -> f64 {
+    let text = mission(
+        grid,
+        &ts[..1],
+        &Options {
+            name: "alone".into(),
+            horizon: 20.0,
+            sources: "a test".into(),
+        },
+    );
+    let ok = |d: f64| {
+        let timed = text.replace(
+            "hard: G !wall;",
+            &format!("hard: G !wall && F[0, {d}] goal_1;"),
+        );
+        missionc_compiler::check(&timed).mission.is_some()
+    };
+    let (mut lo, mut hi) = (0u32, 2000u32);
+    assert!(ok(f64::from(hi) / 100.0));
+    while lo + 1 < hi {
+        let mid = (lo + hi) / 2;
+        if ok(f64::from(mid) / 100.0) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    f64::from(hi) / 100.0
+}
+
+/// 40 agents in the rooms, the first from the top-left room to the
+/// bottom-right one.
+fn rooms_tasks(grid: &Grid, seed: u64) -> Vec<Task> {
+    let mut r = Lcg(seed);
+    let room = |x: usize, y: usize, cx: usize, cy: usize| {
+        x / 5 == cx && y / 5 == cy && grid.passable(x, y)
+    };
+    let pick = |r: &mut Lcg, cx: usize, cy: usize| loop {
+        let (x, y) = (5 * cx + r.below(4), 5 * cy + r.below(4));
+        if room(x, y, cx, cy) {
+            break (x, y);
+        }
+    };
+    let (s0, g0) = (pick(&mut r, 0, 0), pick(&mut r, 2, 1));
+    let mut free: Vec<(usize, usize)> = (0..grid.height)
+        .flat_map(|y| (0..grid.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| grid.passable(x, y) && (x, y) != s0 && (x, y) != g0)
+        .collect();
+    let mut starts = vec![s0];
+    let mut goals = vec![g0];
+    let mut others = free.clone();
+    for _ in 1..40 {
+        starts.push(free.swap_remove(r.below(free.len())));
+        goals.push(others.swap_remove(r.below(others.len())));
+    }
+    tasks(&starts, &goals)
+}
+
+#[test]
+fn a_hard_deadline_in_a_crowd_is_kept() {
+    // The first agent crosses the rooms (13 to 19 cells) with a hard
+    // deadline of what it takes alone plus `SPARE`, through 39 others (40 %
+    // of the free cells taken). Each run is collision-free and complete
+    // either way; the deadline is kept in all but at most one of the eight
+    // (docs/coordination.md "Hard deadlines": the crowd search keeps the
+    // agent's every step towards its goal and ranks schedules by their
+    // estimated lateness, but does not plan the time a chain of agents
+    // takes to clear its way). In a like suite of 20 runs (a deadline of
+    // 0.15 s a cell plus 0.3 s), 11 broke it before deadlines weighed in
+    // the crowd search and a deadline kept an agent out of the crowd; none
+    // after.
+    let grid = rooms();
+    let mut late = Vec::new();
+    for seed in 1..=8u64 {
+        let ts = rooms_tasks(&grid, seed);
+        let (_, alone) = run(&grid, &ts[..1], 20.0);
+        let alone = alone.agents[0]
+            .done_at
+            .expect("alone, the first agent arrives");
+        let deadline = ((alone + SPARE) * 100.0).round() / 100.0;
+        let m = with_deadline(&grid, &ts, 40.0, deadline);
+        let trace = simulate(&m, &Models::new(&m)).unwrap();
+        audit_collisions(&m, &trace);
+        let a1 = &trace.agents[0];
+        if a1.broken.is_some() {
+            late.push(seed);
+        } else {
+            assert!(
+                a1.done_at.is_some_and(|t| t <= deadline + 1e-9),
+                "seed {seed}: {:?} > {deadline}",
+                a1.done_at
+            );
+        }
+        for a in &trace.agents[1..] {
+            assert!(a.done, "seed {seed}: {}: {:?}", a.agent, a.why);
+        }
+    }
+    assert!(late.len() <= 1, "late in the runs of seeds {late:?}");
+}
+
+/// The time to spare that `a_hard_deadline_in_a_crowd_is_kept` gives.
+const SPARE: f64 = 0.5;
+
+#[test]
+fn an_agent_whose_run_broke_holds_up_no_schedule() {
+    // The first agent's deadline is the least the checker accepts, with no
+    // time to spare: in the crowd its run breaks inside the joint schedule (in at
+    // least one of these runs) and it stops there. The schedule is given
+    // up and the others are planned around it: each of them finishes
+    // unless the broken agent seals its goal off, and none is left waiting
+    // for it. (Before, the others of the schedule waited for its moves
+    // until the horizon: 10 of 40 unfinished.)
+    let grid = rooms();
+    let (mut broken, mut finished, mut others) = (0, 0, 0);
+    for seed in 1..=6u64 {
+        let ts = rooms_tasks(&grid, seed);
+        let deadline = least_deadline(&grid, &ts);
+        let m = with_deadline(&grid, &ts, 40.0, deadline);
+        let trace = simulate(&m, &Models::new(&m)).unwrap();
+        audit_collisions(&m, &trace);
+        if trace.agents[0].broken.is_none() {
+            continue;
+        }
+        broken += 1;
+        for a in &trace.agents[1..] {
+            let why = a.why.as_deref().unwrap_or("");
+            assert!(
+                a.done || why.contains("alone"),
+                "seed {seed}: {}: {why}",
+                a.agent
+            );
+            finished += usize::from(a.done);
+            others += 1;
+        }
+    }
+    assert!(broken > 0, "no run broke: the test tests nothing");
+    assert!(
+        finished + 2 * broken >= others,
+        "{finished} of {others} finished"
+    );
+}
