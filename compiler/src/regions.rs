@@ -210,6 +210,17 @@ impl Regions {
         }
     }
 
+    /// Whether `x` lies in region `i`'s box (its boundary included): what
+    /// [`crate::timing::inside`] says of [`Regions::get`]`(i)`, without
+    /// building its name.
+    pub fn contains(&self, i: usize, x: &[f64]) -> bool {
+        let (min, max) = self.bounds(i);
+        x.len() == min.len()
+            && x.iter()
+                .zip(min.iter().zip(&max))
+                .all(|(v, (a, b))| v >= a && v <= b)
+    }
+
     /// The labels of region `i`, sorted.
     pub fn labels(&self, i: usize) -> &[LabelId] {
         // Before [`Regions::set_labels`] there are no sets: no labels.

@@ -505,7 +505,7 @@ impl Coordinator {
             } = self.crowd_of(m, agents, &members, t);
             let everyone: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
             let work = lacam::CROWD_WORK;
-            match self.plan_crowd(m, agents, occupied, &members, &order, bads, t, work) {
+            match self.plan_crowd(m, agents, occupied, &members, &order, bads, t, work, false) {
                 Ok(()) => return,
                 Err(e) => {
                     if matches!(e, NoCrowd::Search(lacam::NoCrowd::Budget)) {
@@ -781,6 +781,7 @@ impl Coordinator {
             bads,
             t,
             lacam::CROWD_START_WORK,
+            true,
         );
     }
 
@@ -847,7 +848,10 @@ impl Coordinator {
     /// first; `bads` the regions each may not enter): each agent that still
     /// has a task to its goal, the finished ones back to where they are.
     /// An agent that cannot reach its goal even alone is not searched for
-    /// (it is the reason, if nothing else needs to move).
+    /// (it is the reason, if nothing else needs to move). `partial`: the
+    /// parts of the crowd no way connects that have a schedule run it even
+    /// when another part has none (the crowd from the start); otherwise a
+    /// part without one is the answer.
     #[allow(clippy::too_many_arguments)]
     fn plan_crowd(
         &mut self,
@@ -859,6 +863,7 @@ impl Coordinator {
         bads: Vec<Vec<bool>>,
         t: f64,
         work: usize,
+        partial: bool,
     ) -> Result<(), NoCrowd> {
         let wts = agents[0].product.wts;
         let n = m.regions.len();
@@ -906,17 +911,90 @@ impl Coordinator {
                 }
             }
         }
-        let configs = lacam::solve(&next, &fixed, &walkers, work).map_err(NoCrowd::Search)?;
-        let moves = lacam::moves(&configs);
+        // Walkers that no way connects (a wall, or an agent that stays
+        // between them) are searched apart: a sealed component is searched
+        // through alone, and quickly, and does not make the search of the
+        // others run out of work. Smallest first; each gets a share of the
+        // work by its walkers, at least an eighth, within the whole.
+        let mut parts = components(&next, &fixed, &walkers);
+        parts.sort_by_key(Vec::len);
+        let total = walkers.len().max(1);
+        let mut left = work;
+        let mut moves = Vec::new();
+        let mut planned = Vec::new();
+        let mut failure = None;
+        for (k, part) in parts.iter().enumerate() {
+            let share = if k + 1 == parts.len() {
+                left
+            } else {
+                left.min((work / total).saturating_mul(part.len()).max(work / 8))
+            };
+            left = left.saturating_sub(share);
+            let sub: Vec<lacam::Walker> = part.iter().map(|&i| walkers[i].clone()).collect();
+            match lacam::solve(&next, &fixed, &sub, share) {
+                Ok(configs) => {
+                    let base = planned.len();
+                    moves.extend(
+                        lacam::moves(&configs)
+                            .into_iter()
+                            .map(|(i, f, to)| (base + i, f, to)),
+                    );
+                    planned.extend(part.iter().copied());
+                }
+                Err(e) => {
+                    // The worse failure is the one to tell: a budget that
+                    // ran out says less than a search that was complete.
+                    failure = Some(match (failure, e) {
+                        (Some(lacam::NoCrowd::Budget), _) | (_, lacam::NoCrowd::Budget) => {
+                            lacam::NoCrowd::Budget
+                        }
+                        _ => lacam::NoCrowd::None,
+                    });
+                }
+            }
+        }
+        if let Some(e) = failure.filter(|_| !partial || planned.is_empty()) {
+            return Err(NoCrowd::Search(e));
+        }
         if moves.is_empty() {
             if let Some(j) = alone {
                 return Err(NoCrowd::Alone(j));
             }
         }
-        let order: Vec<usize> = order.iter().map(|&s| agents[s].index).collect();
+        let order: Vec<usize> = planned.iter().map(|&k| agents[order[k]].index).collect();
         self.start_group(m, agents, order, moves, t);
         Ok(())
     }
+}
+
+/// The walkers (indices) in each part of the region graph that regions
+/// neither `fixed` nor forbidden to every walker connect.
+fn components(next: &[Vec<u32>], fixed: &[bool], walkers: &[lacam::Walker]) -> Vec<Vec<usize>> {
+    let n = next.len();
+    let open: Vec<bool> = (0..n)
+        .map(|r| !fixed[r] && walkers.iter().any(|w| !w.bad[r]))
+        .collect();
+    let mut part = vec![usize::MAX; n];
+    let mut parts: Vec<Vec<usize>> = Vec::new();
+    for (i, w) in walkers.iter().enumerate() {
+        let s = w.start as usize;
+        if part[s] == usize::MAX {
+            let id = parts.len();
+            parts.push(Vec::new());
+            part[s] = id;
+            let mut queue = VecDeque::from([w.start]);
+            while let Some(r) = queue.pop_front() {
+                for &q in &next[r as usize] {
+                    if open[q as usize] && part[q as usize] == usize::MAX {
+                        part[q as usize] = id;
+                        queue.push_back(q);
+                    }
+                }
+            }
+        }
+        parts[part[s]].push(i);
+    }
+    parts
 }
 
 /// The agents that can meet a group (`Coordinator::crowd_of`).

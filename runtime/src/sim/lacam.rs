@@ -30,6 +30,7 @@ pub use missionc_diagnostics::limits::{
 };
 
 /// One agent of the crowd, highest priority first.
+#[derive(Clone)]
 pub(crate) struct Walker {
     pub start: u32,
     /// The region it must reach, if it still has one.

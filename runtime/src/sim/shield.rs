@@ -6,7 +6,7 @@
 
 use super::agent::Agent;
 use super::{Event, EventKind};
-use crate::dynamics::{inside, locate};
+use crate::dynamics::locate;
 use crate::mixed::{box_distance, box_gap, kappa};
 use missionc_compiler::model::{CheckedMission, RegionId};
 use nalgebra::DVector;
@@ -153,10 +153,10 @@ fn region_of(
     here: RegionId,
     goal: RegionId,
 ) -> Option<RegionId> {
-    if inside(&m.regions.get(here.0 as usize), x) {
+    if m.regions.contains(here.0 as usize, x.as_slice()) {
         return Some(here);
     }
-    if inside(&m.regions.get(goal.0 as usize), x) {
+    if m.regions.contains(goal.0 as usize, x.as_slice()) {
         return Some(goal);
     }
     locate(m, x)

@@ -197,7 +197,7 @@ pub(crate) fn watch(
     }
     // Staying where it is past a hard bound.
     let t1 = t + dt;
-    let stays = missionc_compiler::timing::inside(&m.regions.get(here.0 as usize), x1);
+    let stays = m.regions.contains(here.0 as usize, x1.as_slice());
     if stays && a.stay_breaks(m, t1) {
         return Some(Broken {
             t: t1,

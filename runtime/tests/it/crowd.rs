@@ -159,6 +159,18 @@ fn a_sealed_pair_is_reported_once_and_the_others_finish() {
             "{why}"
         );
     }
+    // The room's agents are planned jointly from the start: the closet,
+    // which no way connects to the room, is searched apart and does not
+    // sink the room's schedule.
+    for a in &trace.agents[..10] {
+        assert!(
+            a.events.iter().any(|e| e.t == 0.0
+                && matches!(e.kind, missionc_runtime::sim::EventKind::GroupPlan { .. })),
+            "{}: {:?}",
+            a.agent,
+            a.events
+        );
+    }
     // Searched once while the closet stays as it is: one group plan or
     // none for its agents, however the room's agents move.
     let plans = trace.agents[10]
