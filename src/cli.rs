@@ -45,6 +45,10 @@ pub enum Command {
     Verify(crate::commands::verify::VerifyArgs),
     /// Run the embedded multi-agent simulation; print the Table-II summary.
     Simulate(crate::commands::simulate::SimulateArgs),
+    /// Run the mission on the wall clock and serve a local page from which a
+    /// person steers agents, watching κ, the shield and the learned h.
+    #[cfg(feature = "console")]
+    Console(crate::commands::console::ConsoleArgs),
     /// Run one agent of the mission as its own process, talking to the other
     /// agents' processes over zenoh (`launch` starts them all).
     Agent(crate::commands::agent::AgentArgs),

@@ -8,6 +8,8 @@ mod args;
 mod capture;
 mod cli;
 mod commands;
+#[cfg(feature = "console")]
+mod console;
 mod ctx;
 mod input;
 mod output;
@@ -98,6 +100,8 @@ fn dispatch(cx: &ctx::Ctx, command: Command) -> ctx::Exit {
         Command::Verify(a) => commands::verify::command(cx, a),
         Command::Learn(a) => commands::learn::command(cx, a),
         Command::Simulate(a) => commands::simulate::command(cx, a),
+        #[cfg(feature = "console")]
+        Command::Console(a) => commands::console::command(cx, a),
         Command::Agent(a) => commands::agent::command(cx, a),
         Command::Launch(a) => commands::launch::command(cx, a),
         Command::Explain(a) => commands::explain::command(cx, a),

@@ -4,6 +4,8 @@ pub(crate) mod agent;
 pub(crate) mod check;
 pub(crate) mod compile;
 pub(crate) mod completions;
+#[cfg(feature = "console")]
+pub(crate) mod console;
 pub(crate) mod explain;
 pub(crate) mod import;
 pub(crate) mod launch;

@@ -97,7 +97,7 @@ fn trace_csv(m: &CheckedMission, t: &Trace) -> Result<String, String> {
     crate::shared::csv_text(std::iter::once(header).chain(rows))
 }
 
-fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
+pub(crate) fn trace_json(m: &CheckedMission, t: &Trace) -> serde_json::Value {
     let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
     let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>();
     let agent = |j: usize| m.agents[j].name.clone();
@@ -172,13 +172,6 @@ pub(crate) fn broken_json(
 
 pub(crate) fn summary(m: &CheckedMission, t: &Trace) -> String {
     let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
-    let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>().join(" ");
-    let agents_of = |js: &[usize]| {
-        js.iter()
-            .map(|&j| m.agents[j].name.clone())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let mut s = String::new();
     // By name: a trace of some agents only (`missionc agent`) prints theirs.
     for a in &t.agents {
@@ -207,40 +200,51 @@ pub(crate) fn summary(m: &CheckedMission, t: &Trace) -> String {
         let route: Vec<String> = a.visited.iter().map(|(r, _)| name(*r)).collect();
         s.push_str(&format!("  visited: {}\n", route.join(" ")));
         for e in &a.events {
-            let what = match &e.kind {
-                EventKind::HumanInput => "human input".to_string(),
-                EventKind::Rejoined => "rejoined (process restarted)".to_string(),
-                EventKind::HUpdate(h) => format!("learned h = {h}"),
-                EventKind::Replan(why) => format!("re-planned ({why})"),
-                EventKind::NoPlan(why) => format!("{why}; trying again"),
-                EventKind::Wait { on, until } => {
-                    format!("waiting for {} until {until:.3}", m.agents[*on].name)
-                }
-                EventKind::TemporaryTask { route, yields_to } => format!(
-                    "temporary task: out of the way of {} via {}",
-                    agents_of(yields_to),
-                    names(route)
-                ),
-                EventKind::Return(route) => {
-                    format!("back to where it finished via {}", names(route))
-                }
-                EventKind::GroupPlan { agents, moves } => {
-                    format!("joint schedule of {} ({moves} moves)", agents_of(agents))
-                }
-                EventKind::Shield => {
-                    "human input dropped to keep the hard specification".to_string()
-                }
-                EventKind::Done => "task done".to_string(),
-                EventKind::Period { k, kept: true } => format!("patrol period {k} kept"),
-                EventKind::Period { k, kept: false } => {
-                    format!("patrol period {k} ended with an eventuality still waiting")
-                }
-                EventKind::Broken(what) => format!("HARD PART BROKEN ({what})"),
-            };
+            let what = event_text(m, e);
             s.push_str(&format!("  {:>8.3}  {what}\n", e.t));
         }
     }
     s
+}
+
+/// How the summary (and `console`'s page) says what happened.
+pub(crate) fn event_text(m: &CheckedMission, e: &missionc_runtime::sim::Event) -> String {
+    let name = |r: RegionId| m.regions.get(r.0 as usize).name.to_string();
+    let names = |rs: &[RegionId]| rs.iter().map(|&r| name(r)).collect::<Vec<_>>().join(" ");
+    let agents_of = |js: &[usize]| {
+        js.iter()
+            .map(|&j| m.agents[j].name.clone())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match &e.kind {
+        EventKind::HumanInput => "human input".to_string(),
+        EventKind::Rejoined => "rejoined (process restarted)".to_string(),
+        EventKind::HUpdate(h) => format!("learned h = {h}"),
+        EventKind::Replan(why) => format!("re-planned ({why})"),
+        EventKind::NoPlan(why) => format!("{why}; trying again"),
+        EventKind::Wait { on, until } => {
+            format!("waiting for {} until {until:.3}", m.agents[*on].name)
+        }
+        EventKind::TemporaryTask { route, yields_to } => format!(
+            "temporary task: out of the way of {} via {}",
+            agents_of(yields_to),
+            names(route)
+        ),
+        EventKind::Return(route) => {
+            format!("back to where it finished via {}", names(route))
+        }
+        EventKind::GroupPlan { agents, moves } => {
+            format!("joint schedule of {} ({moves} moves)", agents_of(agents))
+        }
+        EventKind::Shield => "human input dropped to keep the hard specification".to_string(),
+        EventKind::Done => "task done".to_string(),
+        EventKind::Period { k, kept: true } => format!("patrol period {k} kept"),
+        EventKind::Period { k, kept: false } => {
+            format!("patrol period {k} ended with an eventuality still waiting")
+        }
+        EventKind::Broken(what) => format!("HARD PART BROKEN ({what})"),
+    }
 }
 
 /// The files `simulate` writes besides stdout.
@@ -355,6 +359,7 @@ pub(crate) fn run(
     let control = missionc_runtime::sim::Control {
         samples,
         stop: &stop,
+        live: None,
     };
     let result =
         missionc_runtime::sim::simulate_keeping(&m, &models, &scripts, &mut progress, control);

@@ -5,6 +5,8 @@
 
 mod capture;
 mod cli;
+#[cfg(feature = "console")]
+mod console;
 mod conventions;
 mod diagnostics;
 mod dot;

@@ -176,6 +176,8 @@ pub struct Control<'a> {
     /// Asked before every step: `true` stops the run there (a signal); the
     /// trace is whole up to then, and each agent not done says so.
     pub stop: &'a dyn Fn() -> bool,
+    /// A person steering agents as the run goes (`missionc console`).
+    pub live: Option<&'a dyn LiveInput>,
 }
 
 impl Control<'static> {
@@ -183,7 +185,49 @@ impl Control<'static> {
     pub const ALL: Control<'static> = Control {
         samples: true,
         stop: &|| false,
+        live: None,
     };
+}
+
+/// People steering agents while the run goes (`missionc console`): their
+/// inputs join the agents' operator scripts at the step they arrive in, so
+/// the scripts recorded replay the run exactly (`simulate --script`).
+pub trait LiveInput {
+    /// Before step `k` (at time `t`): waits until the step is due on the
+    /// wall clock and gives the inputs that came since the last call, as
+    /// `(agent index, u_h)`; each holds until that agent's next. An input
+    /// for an agent without a script (no `script`/operator, not steered)
+    /// starts one.
+    fn inputs(&self, k: usize, t: f64) -> Vec<(usize, Vec<f64>)>;
+    /// Whether it wants to see the agents after this step (every agent
+    /// done or broken: it is always shown the last).
+    fn due(&self) -> bool;
+    /// After a step (at time `t`) it was due: every agent as it is now.
+    fn after(&self, t: f64, agents: &[LiveAgent<'_>]);
+}
+
+/// An agent as a [`LiveInput`] sees it after a step.
+pub struct LiveAgent<'a> {
+    /// Its mission index.
+    pub index: usize,
+    /// Its state.
+    pub x: &'a [f64],
+    /// The region it is in.
+    pub region: RegionId,
+    /// The human input it holds.
+    pub u_h: &'a [f64],
+    /// κ at its last sample (the human's authority).
+    pub kappa: f64,
+    /// Its learned preference.
+    pub h: f64,
+    /// The regions its plan still goes through (its next first).
+    pub plan: &'a [RegionId],
+    /// Its earliest pending hard deadline (absolute; infinite if none).
+    pub hard_deadline: f64,
+    /// What it has cost so far (§4, a pending deadline charged up to now).
+    pub costs: Costs,
+    /// Its trace so far: events, region entries, done, broken.
+    pub trace: &'a AgentTrace,
 }
 
 /// [`simulate_with`] under `control`.
@@ -274,6 +318,7 @@ fn initial_real(alone: &CheckedMission, models: &Models, i: usize) -> Result<Cos
     let control = Control {
         samples: false,
         stop: &|| false,
+        live: None,
     };
     let plain = run(alone, models, &[], &mut |_| {}, Some(i), None, control)?;
     Ok(plain
@@ -570,6 +615,11 @@ fn run_against(
     let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
     let wait_every = ((sim.wait_step / sim.dt).round() as usize).max(1);
     let report_every = (steps / 200).max(1);
+    // With people steering, the scripts grow as their inputs come.
+    let mut grown: Vec<Option<Script>> = match control.live {
+        Some(_) => scripts.to_vec(),
+        None => Vec::new(),
+    };
     // The time the run stops at (the horizon, or when every agent is done).
     let mut end = 0.0;
     let mut stopped = None;
@@ -587,6 +637,17 @@ fn run_against(
         if k % report_every == 0 {
             progress(k as f64 / steps.max(1) as f64);
         }
+        if let Some(live) = control.live {
+            for (j, u) in live.inputs(k, t) {
+                if let Some(sc) = grown.get_mut(j) {
+                    sc.get_or_insert_with(Vec::new).push((t, u));
+                }
+            }
+        }
+        let scripts: &[Option<Script>] = match control.live {
+            Some(_) => &grown,
+            None => scripts,
+        };
         if agents.len() > 1 && k.is_multiple_of(wait_every) {
             coord.tick(m, &mut agents, &occupied, t);
         }
@@ -646,6 +707,33 @@ fn run_against(
                 occupied[after.0 as usize] = Some(agents[s].index);
             }
             coord.after_step(m, &mut agents, s, t);
+        }
+        let over = agents
+            .iter()
+            .all(|a| a.trace.done || a.trace.broken.is_some());
+        if let Some(live) = control.live.filter(|l| over || l.due()) {
+            let views: Vec<LiveAgent<'_>> = agents
+                .iter()
+                .map(|a| LiveAgent {
+                    index: a.index,
+                    x: a.x.as_slice(),
+                    region: a.state.region,
+                    u_h: a.u_h.as_slice(),
+                    kappa: a.trace.samples.last().map_or(0.0, |s| s.kappa),
+                    h: a.h,
+                    plan: a.path_ahead(),
+                    hard_deadline: a.deadlines(t).0,
+                    costs: real_costs_until(
+                        &a.product,
+                        &a.trace.visited,
+                        a.h,
+                        (!a.trace.done).then_some(t),
+                    )
+                    .unwrap_or_default(),
+                    trace: &a.trace,
+                })
+                .collect();
+            live.after(t, &views);
         }
         if agents
             .iter()
