@@ -339,3 +339,9 @@ pub const MAX_CORRIDOR_STEPS: usize = 20_000;
 /// that are translates of one another share one proof (`verifier::shapes`), but a
 /// map with no repeated shapes costs two solver calls per context.
 pub const MAX_ALL_TRANSITIONS: usize = 400_000;
+
+/// The most bytes a message from a `missionc console` page may have
+/// (docs/INTERFACES.md "Console"): an input or a request is a few dozen
+/// bytes; a longer message is refused with its reason, and one of more than
+/// 16 times this closes that page's connection (the run goes on).
+pub const MAX_CONSOLE_MESSAGE_BYTES: usize = 4096;

@@ -22,7 +22,7 @@ pub(crate) const PROTOCOL: u32 = 1;
 pub(crate) const FRAME_EVERY: Duration = Duration::from_millis(50);
 
 /// The most bytes a message from a page may have; a longer one is refused.
-pub(crate) const MAX_MESSAGE_BYTES: usize = 4096;
+pub(crate) use missionc_diagnostics::limits::MAX_CONSOLE_MESSAGE_BYTES as MAX_MESSAGE_BYTES;
 
 /// The most events of each agent a snapshot carries (its latest).
 const FRAME_EVENTS: usize = 12;

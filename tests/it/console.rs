@@ -208,6 +208,12 @@ fn a_person_steers_through_the_console_and_the_recording_replays() {
     );
     let end = next_of(&mut ws, "end");
     let status = child.wait().unwrap();
+    assert!(
+        snaps
+            .iter()
+            .any(|s| s["agents"][0]["h"].as_f64() != Some(0.5)),
+        "the page never showed a learned h"
+    );
     assert!(end["t"].as_f64().unwrap() > 0.0);
     assert!(!snaps.is_empty(), "no snapshots");
     // The page saw the push and κ fall to 0 under it.
@@ -218,6 +224,14 @@ fn a_person_steers_through_the_console_and_the_recording_replays() {
         .map(|a| a["kappa"].as_f64().unwrap())
         .collect();
     assert!(!pushed.is_empty(), "no snapshot shows the push");
+    check_session(&file, &rec, status.code());
+}
+
+/// What a session must show in its recording: the push reached the agent
+/// and κ fell to 0 under it near the red cells, the agent stayed out of
+/// them, it was steered into the yellow r5 and learned h, and the recorded
+/// scripts replay the session exactly.
+fn check_session(file: &Path, rec: &Path, code: Option<i32>) {
     let trace: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(rec.join("trace.json")).unwrap()).unwrap();
     let ag1 = &trace["agents"][0];
@@ -247,24 +261,18 @@ fn a_person_steers_through_the_console_and_the_recording_replays() {
         .collect();
     assert!(visited.contains(&"r5"), "{visited:?}");
     assert_ne!(ag1["h"].as_f64().unwrap(), 0.5, "h was not learned");
-    assert!(
-        snaps
-            .iter()
-            .any(|s| s["agents"][0]["h"].as_f64() != Some(0.5)),
-        "the page never showed a learned h"
-    );
     // The replay of the recorded scripts is the session, exactly.
     let script = rec.join("ag1.csv");
     assert!(std::fs::read_to_string(&script).unwrap().lines().count() >= 3);
     let replay = Command::cargo_bin("missionc")
         .unwrap()
         .args(["simulate", "--format", "json"])
-        .arg(&file)
+        .arg(file)
         .arg("--script")
         .arg(format!("ag1={}", script.display()))
         .output()
         .unwrap();
-    assert_eq!(replay.status.code(), status.code());
+    assert_eq!(replay.status.code(), code);
     let again: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap();
     for (a, b) in trace["agents"]
         .as_array()
@@ -277,4 +285,211 @@ fn a_person_steers_through_the_console_and_the_recording_replays() {
         assert_eq!(a["real"], b["real"], "{}", a["agent"]);
         assert_eq!(a["h"], b["h"], "{}", a["agent"]);
     }
+}
+
+/// A DevTools-protocol session with one page of a headless Chromium.
+struct Devtools {
+    ws: tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<std::net::TcpStream>>,
+    id: u64,
+}
+
+impl Devtools {
+    fn call(&mut self, method: &str, params: serde_json::Value) -> serde_json::Value {
+        self.id += 1;
+        let id = self.id;
+        self.ws
+            .send(Message::Text(
+                serde_json::json!({"id": id, "method": method, "params": params})
+                    .to_string()
+                    .into(),
+            ))
+            .unwrap();
+        loop {
+            if let Message::Text(t) = self.ws.read().unwrap() {
+                let v: serde_json::Value = serde_json::from_str(&t).unwrap();
+                if v["id"] == id {
+                    return v["result"].clone();
+                }
+            }
+        }
+    }
+
+    fn eval(&mut self, js: &str) -> serde_json::Value {
+        self.call(
+            "Runtime.evaluate",
+            serde_json::json!({"expression": js, "returnByValue": true}),
+        )["result"]["value"]
+            .clone()
+    }
+
+    fn key(&mut self, kind: &str, key: &str, code: u32) {
+        self.call(
+            "Input.dispatchKeyEvent",
+            serde_json::json!({"type": kind, "key": key, "code": key, "windowsVirtualKeyCode": code}),
+        );
+    }
+
+    fn click(&mut self, id: &str) {
+        let r = self.eval(&format!(
+            "(() => {{ const b = document.getElementById('{id}').getBoundingClientRect(); return [b.x + b.width / 2, b.y + b.height / 2]; }})()"
+        ));
+        let (x, y) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
+        for kind in ["mousePressed", "mouseReleased"] {
+            self.call(
+                "Input.dispatchMouseEvent",
+                serde_json::json!({"type": kind, "x": x, "y": y, "button": "left", "clickCount": 1}),
+            );
+        }
+    }
+
+    fn screenshot(&mut self, path: &Path) {
+        use base64::Engine;
+        let shot = self.call(
+            "Page.captureScreenshot",
+            serde_json::json!({"format": "png"}),
+        );
+        let png = base64::engine::general_purpose::STANDARD
+            .decode(shot["data"].as_str().unwrap())
+            .unwrap();
+        assert!(png.starts_with(b"\x89PNG"));
+        std::fs::write(path, png).unwrap();
+        eprintln!("screenshot: {}", path.display());
+    }
+}
+
+/// Opens `url` in a headless Chromium with its DevTools on a free port.
+fn browser(url: &str, dir: &Path) -> Option<(Child, Devtools)> {
+    let chromium = super::replay::chromium()?;
+    let mut child = super::replay::headless(&chromium, &dir.join("profile"))
+        .args(["--remote-debugging-port=0", "--window-size=1200,1000"])
+        .arg(url)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    let port = loop {
+        line.clear();
+        assert!(
+            err.read_line(&mut line).unwrap() > 0,
+            "Chromium printed no DevTools address"
+        );
+        if let Some(i) = line.find("ws://127.0.0.1:") {
+            let rest = &line[i + "ws://127.0.0.1:".len()..];
+            break rest.split('/').next().unwrap().to_string();
+        }
+    };
+    std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = err.read_to_string(&mut rest);
+    });
+    // The page's own DevTools socket, from the list of targets.
+    let until = Instant::now() + Duration::from_secs(20);
+    let target = loop {
+        let mut s = std::net::TcpStream::connect(format!("127.0.0.1:{port}")).unwrap();
+        write!(
+            s,
+            "GET /json/list HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        // Chromium may keep the connection open: read what comes within a
+        // moment.
+        s.set_read_timeout(Some(Duration::from_millis(500)))
+            .unwrap();
+        let mut bytes = Vec::new();
+        let mut buf = [0u8; 4096];
+        while let Ok(n) = s.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            bytes.extend_from_slice(&buf[..n]);
+        }
+        let out = String::from_utf8_lossy(&bytes).into_owned();
+        let body = out.split("\r\n\r\n").nth(1).unwrap_or("[]");
+        let list: serde_json::Value = serde_json::from_str(body).unwrap_or_default();
+        let found = list.as_array().into_iter().flatten().find(|t| {
+            t["type"] == "page" && t["url"].as_str().is_some_and(|u| u.contains("token="))
+        });
+        if let Some(t) = found {
+            break t["webSocketDebuggerUrl"].as_str().unwrap().to_string();
+        }
+        assert!(Instant::now() < until, "no page target: {body}");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let (ws, _) = tungstenite::connect(target).unwrap();
+    Some((child, Devtools { ws, id: 0 }))
+}
+
+#[test]
+fn a_person_steers_from_the_page_in_a_real_browser() {
+    let dir = scratch("browser");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/case_study.mission");
+    let rec = dir.join("rec");
+    let (mut child, url) = console(
+        &file,
+        &[
+            "--agent",
+            "ag1",
+            "--speed",
+            "0.05",
+            "--record",
+            rec.to_str().unwrap(),
+        ],
+    );
+    eprintln!("console at {url}");
+    let Some((mut chrome, mut dt)) = browser(&url, &dir) else {
+        eprintln!("skipped: Chromium is not installed");
+        let _ = child.kill();
+        return;
+    };
+    // The page connects and offers ag1.
+    let until = Instant::now() + Duration::from_secs(20);
+    while !dt
+        .eval("document.getElementById('status').textContent")
+        .as_str()
+        .is_some_and(|s| s.contains("take the controls"))
+    {
+        assert!(Instant::now() < until, "the page did not connect");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // A person clicks "take the controls" and holds the up arrow.
+    dt.click("take");
+    let until = Instant::now() + Duration::from_secs(10);
+    while !dt
+        .eval("document.getElementById('status').textContent")
+        .as_str()
+        .is_some_and(|s| s.contains("you steer ag1"))
+    {
+        assert!(Instant::now() < until, "the controls were not granted");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    dt.key("keyDown", "ArrowUp", 38);
+    let until = Instant::now() + Duration::from_secs(8);
+    let mut shot = false;
+    loop {
+        let region = dt.eval("document.getElementById('region-ag1').textContent");
+        if !shot && region == "r2" {
+            dt.screenshot(&dir.join("console-steering.png"));
+            shot = true;
+        }
+        if region == "r5" || Instant::now() > until {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The page shows the learned h while the key is held.
+    let until = Instant::now() + Duration::from_secs(5);
+    while dt.eval("Number(document.getElementById('h-ag1').getAttribute('data-h'))") == 0.5
+        && Instant::now() < until
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let h_shown = dt.eval("Number(document.getElementById('h-ag1').getAttribute('data-h'))");
+    dt.key("keyUp", "ArrowUp", 38);
+    dt.screenshot(&dir.join("console-learned.png"));
+    let status = child.wait().unwrap();
+    let _ = chrome.kill();
+    assert_ne!(h_shown, 0.5, "the page never showed a learned h");
+    check_session(&file, &rec, status.code());
 }
