@@ -19,6 +19,32 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// The first line of `child`'s stderr that holds `needle`; the rest is read
+/// on (and echoed, with `echo`) so that the child never blocks on a full
+/// pipe.
+fn stderr_line(child: &mut Child, needle: &str, echo: bool) -> String {
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(
+            err.read_line(&mut line).unwrap() > 0,
+            "no `{needle}` on stderr"
+        );
+        if line.contains(needle) {
+            break;
+        }
+    }
+    std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = err.read_to_string(&mut rest);
+        if echo {
+            eprint!("{rest}");
+        }
+    });
+    line
+}
+
 /// Starts the console; returns the child and the URL it printed.
 fn console(file: &Path, extra: &[&str]) -> (Child, String) {
     let mut child = Command::cargo_bin("missionc")
@@ -31,24 +57,8 @@ fn console(file: &Path, extra: &[&str]) -> (Child, String) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    let url = loop {
-        line.clear();
-        assert!(
-            err.read_line(&mut line).unwrap() > 0,
-            "the console printed no URL"
-        );
-        if let Some(i) = line.find("http://") {
-            break line[i..].trim().to_string();
-        }
-    };
-    // Keep reading its stderr so that it never blocks on a full pipe.
-    std::thread::spawn(move || {
-        let mut rest = String::new();
-        let _ = err.read_to_string(&mut rest);
-        eprint!("{rest}");
-    });
+    let line = stderr_line(&mut child, "http://", true);
+    let url = line[line.find("http://").unwrap()..].trim().to_string();
     (child, url)
 }
 
@@ -367,23 +377,9 @@ fn browser(url: &str, dir: &Path) -> Option<(Child, Devtools)> {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    let port = loop {
-        line.clear();
-        assert!(
-            err.read_line(&mut line).unwrap() > 0,
-            "Chromium printed no DevTools address"
-        );
-        if let Some(i) = line.find("ws://127.0.0.1:") {
-            let rest = &line[i + "ws://127.0.0.1:".len()..];
-            break rest.split('/').next().unwrap().to_string();
-        }
-    };
-    std::thread::spawn(move || {
-        let mut rest = String::new();
-        let _ = err.read_to_string(&mut rest);
-    });
+    let line = stderr_line(&mut child, "ws://127.0.0.1:", false);
+    let rest = &line[line.find("ws://127.0.0.1:").unwrap() + "ws://127.0.0.1:".len()..];
+    let port = rest.split('/').next().unwrap().to_string();
     // The page's own DevTools socket, from the list of targets.
     let until = Instant::now() + Duration::from_secs(20);
     let target = loop {

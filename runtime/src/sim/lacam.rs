@@ -670,6 +670,24 @@ mod tests {
             .collect()
     }
 
+    /// `n` distinct random starts among `cells` cells, each paired with a
+    /// distinct random goal (an LCG from `state`).
+    fn random_pairs(cells: u32, n: usize, state: &mut u64) -> Vec<(u32, u32)> {
+        let mut all: Vec<u32> = (0..cells).collect();
+        let mut shuffle = |v: &mut Vec<u32>| {
+            for k in (1..v.len()).rev() {
+                *state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
+                v.swap(k, (*state >> 33) as usize % (k + 1));
+            }
+        };
+        shuffle(&mut all);
+        let starts = all[..n].to_vec();
+        shuffle(&mut all);
+        starts.into_iter().zip(all[..n].to_vec()).collect()
+    }
+
     /// Replays `moves` one at a time: each from where its agent is, into a
     /// neighbour no one holds; every goal reached at the end.
     fn replay(next: &[Vec<u32>], ws: &[Walker], moves: &[(usize, u32, u32)]) {
@@ -808,19 +826,7 @@ mod tests {
         let (next, fixed) = grid(6, 6, &[]);
         let mut state = 11u64;
         for _ in 0..30 {
-            let mut cells: Vec<u32> = (0..36).collect();
-            let mut shuffle = |v: &mut Vec<u32>| {
-                for k in (1..v.len()).rev() {
-                    state = state
-                        .wrapping_mul(6_364_136_223_846_793_005)
-                        .wrapping_add(1);
-                    v.swap(k, (state >> 33) as usize % (k + 1));
-                }
-            };
-            shuffle(&mut cells);
-            let starts = cells[..20].to_vec();
-            shuffle(&mut cells);
-            let pairs: Vec<(u32, u32)> = starts.into_iter().zip(cells[..20].to_vec()).collect();
+            let pairs = random_pairs(36, 20, &mut state);
             let mut ws = walkers(36, &pairs);
             ws[7].urgent = true;
             ws[7].deadline = 100.0;
@@ -880,21 +886,7 @@ mod tests {
     fn a_dense_eight_by_eight_is_solved() {
         // 56 agents on an empty 8×8, goals a fixed permutation of starts.
         let (next, fixed) = grid(8, 8, &[]);
-        let mut state = 7u64;
-        let mut cells: Vec<u32> = (0..64).collect();
-        let mut shuffle = |v: &mut Vec<u32>| {
-            for k in (1..v.len()).rev() {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1);
-                v.swap(k, (state >> 33) as usize % (k + 1));
-            }
-        };
-        shuffle(&mut cells);
-        let starts = cells[..56].to_vec();
-        shuffle(&mut cells);
-        let goals = cells[..56].to_vec();
-        let pairs: Vec<(u32, u32)> = starts.into_iter().zip(goals).collect();
+        let pairs = random_pairs(64, 56, &mut 7u64);
         let ws = walkers(64, &pairs);
         let configs = solve(&next, &fixed, &ws, usize::MAX).unwrap();
         replay(&next, &ws, &moves(&configs));
