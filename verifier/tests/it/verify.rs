@@ -1106,8 +1106,16 @@ fn a_larger_bmc_bound_never_gives_a_weaker_answer() {
             .filter(|c| matches!(&c.status, Status::Step(w) if w.reachable == Some(true)))
             .count()
     };
+    // Each z3 problem has a time limit: on a loaded machine one of the
+    // default run's may answer `unknown` (seen once in CI: 1 against the
+    // larger bound's 2). A larger bound must find at least as many.
     assert!(broken(&default) > 0);
-    assert_eq!(broken(&larger), broken(&default));
+    assert!(
+        broken(&larger) >= broken(&default),
+        "{} with the larger bound, {} with the default",
+        broken(&larger),
+        broken(&default)
+    );
 }
 
 /// An `n`×`n` grid of unit cells (A = 0) with a red wall and one red cell
