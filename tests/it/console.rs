@@ -128,12 +128,13 @@ fn pump(ws: &mut Ws, d: Duration, snaps: &mut Vec<serde_json::Value>) {
     }
 }
 
-#[test]
-fn a_person_steers_through_the_console_and_the_recording_replays() {
-    let dir = scratch("steer");
+/// The console on the case study, `ag1` steerable, 20 times slower than
+/// real time, recording into `dir/rec`: the mission, the recording's
+/// folder, the console and its URL.
+fn steer_case_study(dir: &Path) -> (PathBuf, PathBuf, Child, String) {
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/case_study.mission");
     let rec = dir.join("rec");
-    let (mut child, url) = console(
+    let (child, url) = console(
         &file,
         &[
             "--agent",
@@ -144,6 +145,13 @@ fn a_person_steers_through_the_console_and_the_recording_replays() {
             rec.to_str().unwrap(),
         ],
     );
+    (file, rec, child, url)
+}
+
+#[test]
+fn a_person_steers_through_the_console_and_the_recording_replays() {
+    let dir = scratch("steer");
+    let (file, rec, mut child, url) = steer_case_study(&dir);
     // The token is required, and must be the one printed.
     let token = url.split("token=").nth(1).unwrap();
     assert!(http_status(&url, "/").contains("403"));
@@ -420,19 +428,7 @@ fn browser(url: &str, dir: &Path) -> Option<(Child, Devtools)> {
 #[test]
 fn a_person_steers_from_the_page_in_a_real_browser() {
     let dir = scratch("browser");
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/case_study.mission");
-    let rec = dir.join("rec");
-    let (mut child, url) = console(
-        &file,
-        &[
-            "--agent",
-            "ag1",
-            "--speed",
-            "0.05",
-            "--record",
-            rec.to_str().unwrap(),
-        ],
-    );
+    let (file, rec, mut child, url) = steer_case_study(&dir);
     eprintln!("console at {url}");
     let Some((mut chrome, mut dt)) = browser(&url, &dir) else {
         eprintln!("skipped: Chromium is not installed");

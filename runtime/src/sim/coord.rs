@@ -139,6 +139,13 @@ impl Coordinator {
         }
     }
 
+    /// Whether mission agent `j` is in the run and has not broken (a broken
+    /// run stops where it broke: no search moves it, the others plan
+    /// around it).
+    fn movable(&self, agents: &[Agent<'_>], j: usize) -> bool {
+        self.slot[j].is_some_and(|s| agents[s].trace.broken.is_none())
+    }
+
     /// A schedule with an agent whose run broke no longer holds (a broken
     /// run stops where it broke, SEMANTICS.md §10 "The runtime's watch"):
     /// the others are planned anew, with the broken one where it stopped.
@@ -148,7 +155,7 @@ impl Coordinator {
                 && self.groups[id]
                     .agents
                     .iter()
-                    .any(|&j| self.slot[j].is_some_and(|s| agents[s].trace.broken.is_some()));
+                    .any(|&j| self.slot[j].is_some() && !self.movable(agents, j));
             if broken {
                 self.end_group(m, agents, id, t);
             }
@@ -426,10 +433,7 @@ impl Coordinator {
     ) {
         // An agent whose run broke stays where it stopped: the others plan
         // around it.
-        let d: Vec<usize> = d
-            .into_iter()
-            .filter(|&j| self.slot[j].is_some_and(|s| agents[s].trace.broken.is_none()))
-            .collect();
+        let d: Vec<usize> = d.into_iter().filter(|&j| self.movable(agents, j)).collect();
         if d.is_empty() {
             return;
         }
@@ -461,7 +465,7 @@ impl Coordinator {
         }
         members.sort_unstable();
         members.dedup();
-        members.retain(|&j| self.slot[j].is_some_and(|s| agents[s].trace.broken.is_none()));
+        members.retain(|&j| self.movable(agents, j));
         for &j in &members {
             if let Some(s) = self.slot[j] {
                 if matches!(agents[s].mode, Mode::Group(_)) {
@@ -473,7 +477,7 @@ impl Coordinator {
         let busy = |a: &Agent<'_>| matches!(a.mode, Mode::Group(id) if self.groups[id].active);
         let mut near = self.near(agents, &members, 2);
         near.retain(|&j| {
-            self.slot[j].is_some_and(|s| !busy(&agents[s]) && agents[s].trace.broken.is_none())
+            self.movable(agents, j) && self.slot[j].is_some_and(|s| !busy(&agents[s]))
         });
         let mut tried: Vec<Vec<usize>> = Vec::new();
         for set in [members.clone(), near] {

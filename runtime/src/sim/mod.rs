@@ -735,10 +735,7 @@ fn run_against(
                 .collect();
             live.after(t, &views);
         }
-        if agents
-            .iter()
-            .all(|a| a.trace.done || a.trace.broken.is_some())
-        {
+        if over {
             break;
         }
         // A run against an adversary ends when its agent is done or broken.
