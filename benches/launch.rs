@@ -4,7 +4,8 @@
 //! system, all processes), peak memory per agent process, messages per
 //! second per agent, and whether the summaries agree. Run with
 //! `cargo bench --bench launch` (`MISSIONC_LOAD_AGENTS` and
-//! `MISSIONC_LOAD_SIDE` change the size).
+//! `MISSIONC_LOAD_SIDE` change the size; `MISSIONC_LOAD_BASELINE`, the path
+//! of another `missionc` binary, runs its launch too, in the same run).
 
 use std::collections::HashMap;
 use std::process::{Command, Stdio};
@@ -72,6 +73,7 @@ fn main() {
         env("MISSIONC_LOAD_SIDE", 50),
     );
     let exe = env!("CARGO_BIN_EXE_missionc");
+    let baseline = std::env::var("MISSIONC_LOAD_BASELINE").ok();
     let dir = std::env::temp_dir().join(format!("missionc-load-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
     let file = dir.join("load.mission");
@@ -88,17 +90,39 @@ fn main() {
         eprintln!("cannot run {exe}");
         return;
     };
+    let same = |out: &[u8]| if out == sim.stdout { "yes" } else { "NO" };
+    let sim_secs = sim_secs.max(1e-9);
+    for (name, exe) in
+        std::iter::once(("this build", exe.to_string())).chain(baseline.map(|b| ("baseline", b)))
+    {
+        println!("  {name}: {exe}");
+        if let Some(out) = launch(&exe, &file, agents, sim_secs, sim_cpu) {
+            println!("  summary equal to simulate's: {}", same(&out));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs `exe launch --stats file` and prints its figures against
+/// `simulate`'s; its standard output.
+fn launch(
+    exe: &str,
+    file: &std::path::Path,
+    agents: usize,
+    sim_secs: f64,
+    sim_cpu: f64,
+) -> Option<Vec<u8>> {
     let cpu1 = children_cpu();
     let t1 = Instant::now();
     let Ok(mut child) = Command::new(exe)
         .args(["launch", "--stats"])
-        .arg(&file)
+        .arg(file)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
     else {
         eprintln!("cannot run {exe} launch");
-        return;
+        return None;
     };
     let pid = child.id();
     let mut seen = HashMap::new();
@@ -109,7 +133,7 @@ fn main() {
     let out = child.wait_with_output();
     let (secs, cpu) = (t1.elapsed().as_secs_f64(), children_cpu() - cpu1);
     let Ok(out) = out else {
-        return;
+        return None;
     };
     let stats = String::from_utf8_lossy(&out.stderr);
     let rates: Vec<f64> = stats
@@ -138,13 +162,5 @@ fn main() {
         max_mib,
         mib.len()
     );
-    println!(
-        "  summary equal to simulate's: {}",
-        if out.stdout == sim.stdout {
-            "yes"
-        } else {
-            "NO"
-        }
-    );
-    let _ = std::fs::remove_dir_all(&dir);
+    Some(out.stdout)
 }

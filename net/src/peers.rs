@@ -59,6 +59,9 @@ pub struct Counts {
     pub refused: u64,
     /// `Want`s sent (waits longer than the resend time).
     pub wants: u64,
+    /// States of agents this process steps itself that their owners sent
+    /// otherwise (their owner's won).
+    pub diverged: u64,
 }
 
 /// The thread that says `Alive` every heartbeat; it stops when the peers
@@ -515,7 +518,7 @@ impl Peers for ZenohPeers {
             snapshot: Box::new(snapshot.clone()),
             readmit,
         });
-        self.answers.last_state = Some((k as u64, bytes));
+        self.answers.sent(k as u64, bytes);
         if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
             // No bye, no flush: what the others see of a killed process.
             (crash.exit)();
@@ -532,6 +535,10 @@ impl Peers for ZenohPeers {
 
     fn resume(&mut self, to: &[usize], state: &Resume) {
         self.hand(to, state, 0);
+    }
+
+    fn diverged(&mut self, _s: usize, _k: usize) {
+        self.counts.diverged += 1;
     }
 
     fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot> {

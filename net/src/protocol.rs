@@ -130,13 +130,17 @@ pub(crate) fn others(n: usize, me: usize, pending: impl Fn(usize) -> bool) -> Ve
     (0..n).filter(|&j| j != me && pending(j)).collect()
 }
 
-/// What an agent sends again when a peer wants a message: its last state,
-/// or its bye once the run ended before the step wanted; at most once per
-/// half resend time for the same step (one answer reaches every peer).
+/// What an agent sends again when a peer wants a message: one of its last
+/// two states (an agent after it may still want the one before its last:
+/// it computes this agent's step from it), or its bye once the run ended
+/// before the step wanted; at most once per half resend time for the same
+/// step (one answer reaches every peer).
 #[derive(Default)]
 pub(crate) struct Answers {
     /// The last state sent: its step and bytes.
-    pub(crate) last_state: Option<(u64, Vec<u8>)>,
+    last_state: Option<(u64, Vec<u8>)>,
+    /// The one before it.
+    before: Option<(u64, Vec<u8>)>,
     /// The bye, once said: the last step and its bytes.
     pub(crate) bye: Option<(u64, Vec<u8>)>,
     /// The step last answered, and when.
@@ -153,13 +157,22 @@ impl Answers {
         if recent {
             return None;
         }
-        let bytes = match (&self.last_state, &self.bye) {
-            (Some((s, b)), _) if *s == k => b.clone(),
+        let state = [&self.last_state, &self.before]
+            .into_iter()
+            .flatten()
+            .find(|(s, _)| *s == k);
+        let bytes = match (state, &self.bye) {
+            (Some((_, b)), _) => b.clone(),
             (_, Some((e, b))) if *e < k => b.clone(),
             _ => return None,
         };
         self.answered = Some((k, now));
         Some(bytes)
+    }
+
+    /// The state after step `k` was sent as `bytes`.
+    pub(crate) fn sent(&mut self, k: u64, bytes: Vec<u8>) {
+        self.before = self.last_state.replace((k, bytes));
     }
 }
 
@@ -351,13 +364,19 @@ mod tests {
     }
 
     #[test]
-    fn an_answer_is_the_last_state_or_the_bye_and_not_twice_at_once() {
+    fn an_answer_is_one_of_the_last_two_states_or_the_bye_and_not_twice_at_once() {
         let t0 = Instant::now();
         let ms = Duration::from_millis;
         let mut a = Answers::default();
         assert_eq!(a.answer(3, t0, ms(20)), None, "nothing sent yet");
-        a.last_state = Some((3, b"s3".to_vec()));
-        assert_eq!(a.answer(2, t0, ms(20)), None, "an older state is gone");
+        a.sent(2, b"s2".to_vec());
+        a.sent(3, b"s3".to_vec());
+        assert_eq!(a.answer(1, t0, ms(20)), None, "an older state is gone");
+        assert_eq!(
+            a.answer(2, t0, ms(20)),
+            Some(b"s2".to_vec()),
+            "the one before the last is kept"
+        );
         assert_eq!(a.answer(3, t0, ms(20)), Some(b"s3".to_vec()));
         assert_eq!(a.answer(3, t0 + ms(9), ms(20)), None, "answered just now");
         assert_eq!(a.answer(3, t0 + ms(10), ms(20)), Some(b"s3".to_vec()));

@@ -6,7 +6,7 @@ use missionc_runtime::sim::{Resume, Snapshot};
 use serde::{Deserialize, Serialize};
 
 /// The message format's version; a message of another version is refused.
-pub const VERSION: u16 = 5;
+pub const VERSION: u16 = 6;
 
 pub use missionc_diagnostics::limits::MAX_NET_MESSAGE_BYTES;
 
@@ -155,7 +155,7 @@ pub struct Report {
     pub lost: Vec<u32>,
     /// Messages: sent, dropped by fault injection, received, duplicates,
     /// refused, and of those sent the wants.
-    pub counts: [u64; 6],
+    pub counts: [u64; 7],
     /// Wall-clock seconds of the run (after the join).
     pub seconds: f64,
 }

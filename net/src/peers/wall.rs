@@ -122,7 +122,7 @@ impl Live for ZenohPeers {
             claim: self.claims.mine(),
             grants: self.claims.grants(snapshot.region().0),
         });
-        self.answers.last_state = Some((k as u64, bytes));
+        self.answers.sent(k as u64, bytes);
         if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
             (crash.exit)();
         }

@@ -35,6 +35,7 @@ mod lacam;
 mod live;
 mod motion;
 mod patrol;
+mod rounds;
 mod schedule;
 mod shield;
 mod slack;
@@ -355,6 +356,10 @@ pub trait Peers {
     fn human(&mut self) -> Option<Vec<f64>> {
         None
     }
+    /// Agent `s`'s state after its step `k`, as its owner sent it, is not
+    /// what this process computed for it (the owner's wins). With every
+    /// message delivered and no restart, never.
+    fn diverged(&mut self, _s: usize, _k: usize) {}
 }
 
 /// One agent's part of a distributed run: the same rounds as
@@ -396,17 +401,17 @@ pub fn simulate_as(
 
 /// Takes back the agents returning in round `k` (their processes
 /// restarted); the leader (the lowest-numbered agent not lost) hands them
-/// the state at the start of the round.
+/// the state at the start of the round. Returns the agents back.
 fn readmit(
     p: &mut dyn Peers,
     lost: &mut Vec<usize>,
     k: usize,
     agents: &[Agent<'_>],
     coord: &Coordinator,
-) {
+) -> Vec<usize> {
     let back = p.returning(k, lost);
     if back.is_empty() {
-        return;
+        return back;
     }
     let leader = agents.iter().map(|a| a.index).find(|i| !lost.contains(i));
     lost.retain(|x| !back.contains(x));
@@ -421,6 +426,7 @@ fn readmit(
             },
         );
     }
+    back
 }
 
 /// Makes the run what the rejoining agent `me` was handed, with a
@@ -608,18 +614,20 @@ fn run_against(
     for a in &agents {
         occupied[a.state.region.0 as usize] = Some(a.index);
     }
-    // The own agent's script, which inputs from the network extend.
-    let mut own: Option<Script> = peers
-        .as_ref()
-        .and_then(|(p, _)| scripts.get(p.me()).cloned().flatten());
     let human_every = ((sim.human_period / sim.dt).round() as usize).max(1);
     let wait_every = ((sim.wait_step / sim.dt).round() as usize).max(1);
     let report_every = (steps / 200).max(1);
-    // With people steering, the scripts grow as their inputs come.
-    let mut grown: Vec<Option<Script>> = match control.live {
-        Some(_) => scripts.to_vec(),
-        None => Vec::new(),
+    // With people steering, or human inputs from the network, the scripts
+    // grow as the inputs come.
+    let growing = control.live.is_some() || peers.is_some();
+    let mut grown: Vec<Option<Script>> = if growing {
+        let mut g = scripts.to_vec();
+        g.resize(m.agents.len(), None);
+        g
+    } else {
+        Vec::new()
     };
+    let mut replicas = rounds::Replicas::new(m.agents.len());
     // The time the run stops at (the horizon, or when every agent is done).
     let mut end = 0.0;
     let mut stopped = None;
@@ -632,7 +640,17 @@ fn run_against(
         }
         end = t + sim.dt;
         if let Some((p, lost)) = &mut peers {
-            readmit(&mut **p, lost, k, &agents, &coord);
+            replicas.returned(readmit(&mut **p, lost, k, &agents, &coord));
+            // The states after the last round of the agents this process
+            // steps itself, before the coordinator reads them.
+            replicas.start_round(
+                m,
+                &mut **p,
+                lost,
+                (&mut agents, &coord),
+                (&mut grown, &mut occupied),
+                (k, first),
+            );
         }
         if k % report_every == 0 {
             progress(k as f64 / steps.max(1) as f64);
@@ -644,61 +662,59 @@ fn run_against(
                 }
             }
         }
-        let scripts: &[Option<Script>] = match control.live {
-            Some(_) => &grown,
-            None => scripts,
-        };
         if agents.len() > 1 && k.is_multiple_of(wait_every) {
             coord.tick(m, &mut agents, &occupied, t);
         }
         for s in 0..agents.len() {
             let want = coord.want(&agents[s]);
             let before = agents[s].state.region;
-            let mine = match &mut peers {
-                Some((p, _)) if p.me() == agents[s].index => {
-                    if let Some(u) = p.human() {
-                        own.get_or_insert_with(Vec::new).push((t, u));
-                    }
+            let who = agents[s].index;
+            // In a distributed run: whether this process steps the agent
+            // (its own, or one before it) or takes its state.
+            let stepped = match &mut peers {
+                Some((p, _)) if p.me() == who => {
+                    replicas.own_input(&mut grown[who], t);
                     true
                 }
-                _ => false,
-            };
-            let script = if mine {
-                own.as_ref()
-            } else {
-                scripts.get(agents[s].index).and_then(|x| x.as_ref())
-            };
-            let cx = motion::Ctx {
-                t,
-                k,
-                human_every,
-                record: control.samples && k.is_multiple_of(thin),
-                script,
-                occupied: &occupied,
-                allowed: &|_| true,
-            };
-            match &mut peers {
-                Some((p, lost)) if p.me() != agents[s].index => {
-                    let who = agents[s].index;
-                    if !lost.contains(&who) {
-                        let fits = p
-                            .receive(who, k)
-                            .is_some_and(|snap| snap.apply(m, &mut agents[s], coord.groups()));
-                        if !fits {
-                            lost.push(who);
-                        }
+                Some((p, lost)) if replicas.computes(p.me(), who) => !lost.contains(&who),
+                Some((p, lost)) if !lost.contains(&who) => {
+                    let ok = replicas.take(m, &mut **p, &mut agents[s], &coord, &mut grown[who], k);
+                    if !ok {
+                        lost.push(who);
+                        replicas.lose(m, &mut agents[s], &coord);
                     }
+                    false
                 }
-                Some((p, _)) => {
-                    motion::step(m, &mut agents[s], &cx, want, None);
-                    p.publish(k, &Snapshot::of(&agents[s]));
-                }
-                None => {
-                    let adv = match &mut adversary {
-                        Some((j, adv)) if *j == agents[s].index => Some(&mut **adv),
-                        _ => None,
-                    };
-                    motion::step(m, &mut agents[s], &cx, want, adv)
+                Some(_) => false,
+                None => true,
+            };
+            if stepped {
+                let script = if growing {
+                    grown.get(who).and_then(|x| x.as_ref())
+                } else {
+                    scripts.get(who).and_then(|x| x.as_ref())
+                };
+                let cx = motion::Ctx {
+                    t,
+                    k,
+                    human_every,
+                    // A process keeps the samples of its own agent only.
+                    record: control.samples
+                        && k.is_multiple_of(thin)
+                        && peers.as_ref().is_none_or(|(p, _)| p.me() == who),
+                    script,
+                    occupied: &occupied,
+                    allowed: &|_| true,
+                };
+                let adv = match &mut adversary {
+                    Some((j, adv)) if *j == who => Some(&mut **adv),
+                    _ => None,
+                };
+                motion::step(m, &mut agents[s], &cx, want, adv);
+                if let Some((p, _)) = &mut peers {
+                    if p.me() == who {
+                        replicas.publish(&mut **p, k, &agents[s]);
+                    }
                 }
             }
             let after = agents[s].state.region;

@@ -54,6 +54,12 @@ pub struct Snapshot {
     done: bool,
     done_at: Option<f64>,
     why: Option<String>,
+    /// On the shared clock: the input from the agent's human topic that it
+    /// applies at its next step, announced with this state so that the
+    /// processes that compute that step themselves (those of the agents
+    /// after it) compute it with the same input. Not part of the state.
+    #[serde(default)]
+    next_input: Option<Vec<f64>>,
 }
 
 impl Snapshot {
@@ -90,7 +96,20 @@ impl Snapshot {
             done: a.trace.done,
             done_at: a.trace.done_at,
             why: a.trace.why.clone(),
+            next_input: None,
         }
+    }
+
+    /// The snapshot announcing `input` for the agent's next step.
+    pub(crate) fn announcing(mut self, input: Option<Vec<f64>>) -> Snapshot {
+        self.next_input = input;
+        self
+    }
+
+    /// Takes the input announced for the agent's next step out of the
+    /// snapshot, leaving its state.
+    pub(crate) fn take_announced(&mut self) -> Option<Vec<f64>> {
+        self.next_input.take()
     }
 
     /// The region the agent is in.
@@ -137,6 +156,10 @@ impl Snapshot {
             _ => false,
         };
         self.x.len() == a.x.len()
+            && self
+                .next_input
+                .as_ref()
+                .is_none_or(|u| u.len() == a.u_h.len() && u.iter().all(|v| v.is_finite()))
             && obligations
             && self.u_h.len() == a.u_h.len()
             && mode

@@ -29,6 +29,13 @@ struct Channels {
     early: std::collections::HashMap<(usize, usize), Vec<u8>>,
     /// This agent goes quiet after this step (a crash).
     quiet_after: Option<usize>,
+    /// Human inputs from a "topic": (the step after which it arrives, u).
+    human: Vec<(usize, Vec<f64>)>,
+    /// The step last published.
+    at: Option<usize>,
+    /// The states of others this process computed and their owner sent
+    /// otherwise: (agent, step).
+    diverged: Vec<(usize, usize)>,
 }
 
 impl Peers for Channels {
@@ -37,6 +44,7 @@ impl Peers for Channels {
     }
 
     fn publish(&mut self, k: usize, snapshot: &Snapshot) {
+        self.at = Some(k);
         if self.quiet_after.is_some_and(|q| k > q) {
             return;
         }
@@ -63,6 +71,17 @@ impl Peers for Channels {
             }
         }
     }
+
+    fn human(&mut self) -> Option<Vec<f64>> {
+        // Asked after each step, before its state is published.
+        let step = self.at.map_or(0, |a| a + 1);
+        let i = self.human.iter().position(|(k, _)| *k == step)?;
+        Some(self.human.remove(i).1)
+    }
+
+    fn diverged(&mut self, s: usize, k: usize) {
+        self.diverged.push((s, k));
+    }
 }
 
 /// Runs every agent of `m` in its own thread; `quiet` goes quiet after
@@ -72,6 +91,25 @@ fn distributed(
     scripts: &[Option<Script>],
     quiet: Option<(usize, usize)>,
 ) -> Vec<(AgentTrace, Vec<usize>)> {
+    distributed_with(m, scripts, quiet, &[])
+        .into_iter()
+        .map(|(t, lost, diverged)| {
+            assert!(diverged.is_empty(), "computed states differ: {diverged:?}");
+            (t, lost)
+        })
+        .collect()
+}
+
+/// [`distributed`] with human inputs from each agent's "topic": `(agent,
+/// step after which it arrives, u)`; also what each process computed that
+/// its owner sent otherwise.
+#[allow(clippy::type_complexity)]
+fn distributed_with(
+    m: &CheckedMission,
+    scripts: &[Option<Script>],
+    quiet: Option<(usize, usize)>,
+    human: &[(usize, usize, Vec<f64>)],
+) -> Vec<(AgentTrace, Vec<usize>, Vec<(usize, usize)>)> {
     let n = m.agents.len();
     let (txs, rxs): (Vec<_>, Vec<_>) = (0..n).map(|_| channel()).unzip();
     let mut peers: Vec<Channels> = rxs
@@ -83,6 +121,13 @@ fn distributed(
             from,
             early: Default::default(),
             quiet_after: quiet.filter(|q| q.0 == me).map(|q| q.1),
+            human: human
+                .iter()
+                .filter(|h| h.0 == me)
+                .map(|h| (h.1, h.2.clone()))
+                .collect(),
+            at: None,
+            diverged: Vec::new(),
         })
         .collect();
     drop(txs);
@@ -95,7 +140,11 @@ fn distributed(
                     let models = Models::new(m);
                     let me = p.me;
                     let (trace, lost) = simulate_as(m, &models, scripts, p, None).unwrap();
-                    (trace.agents[me].clone(), lost)
+                    (
+                        trace.agents[me].clone(),
+                        lost,
+                        std::mem::take(&mut p.diverged),
+                    )
                 })
             })
             .collect();
@@ -189,4 +238,65 @@ fn a_quiet_agent_is_a_static_obstacle() {
         a.visited
     );
     assert!(!a.done, "A's goal is where B stands");
+}
+
+#[test]
+fn a_quiet_agent_before_the_others_is_a_static_obstacle_where_its_last_state_put_it() {
+    // The reverse of the test above: A (the first agent, whose steps B
+    // computes itself) stops talking after its first step. B must declare
+    // it lost, keep it where its last state put it (the start), and never
+    // enter that region.
+    let sc = swap(&["#.###.#", "A.....B"], &[1, 0], 10.0);
+    let m = check(&sc.text()).mission.unwrap();
+    let got = distributed(&m, &[], Some((0, 0)));
+    let (b, lost) = &got[1];
+    assert_eq!(lost, &[0], "B reports A lost");
+    let a_start = m.agents[0].start;
+    assert!(
+        b.visited.iter().all(|&(r, _)| r != a_start),
+        "B entered the region of the lost A: {:?}",
+        b.visited
+    );
+}
+
+#[test]
+fn human_inputs_from_a_topic_apply_at_the_next_step_in_every_process() {
+    // The case study with its first agent steered from the network: the
+    // inputs arrive after steps 40 and 90 and, announced with the agent's
+    // state, apply at steps 41 and 91 in every process. Every trace is the
+    // embedded run whose script has them at those steps.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/case_study.mission"
+    ))
+    .unwrap();
+    let m = check(&text).mission.unwrap();
+    let dt = m.simulation.dt;
+    let inputs = vec![(0, 40, vec![0.4, -0.3]), (0, 90, vec![0.0, 0.0])];
+    let script: Script = inputs
+        .iter()
+        .map(|(_, k, u)| ((k + 1) as f64 * dt, u.clone()))
+        .collect();
+    let models = Models::new(&m);
+    let reference = simulate_with(&m, &models, &[Some(script)], &mut |_| {}).unwrap();
+    let got = distributed_with(&m, &[Some(Vec::new())], None, &inputs);
+    for (i, (own, lost, diverged)) in got.iter().enumerate() {
+        assert!(lost.is_empty(), "agent {i} lost {lost:?}");
+        assert!(
+            diverged.is_empty(),
+            "agent {i} computed otherwise: {diverged:?}"
+        );
+        let r = &reference.agents[i];
+        if let Some(j) = (0..own.samples.len()).find(|&j| own.samples.get(j) != r.samples.get(j)) {
+            panic!(
+                "agent {i}: sample {j}: {:?} against {:?}",
+                own.samples[j],
+                r.samples.get(j)
+            );
+        }
+        assert_eq!(own, &reference.agents[i], "agent {i}");
+    }
+    // The inputs moved the agent: the run is not the unsteered one.
+    let plain = simulate_with(&m, &models, &[], &mut |_| {}).unwrap();
+    assert_ne!(plain.agents[0].visited, got[0].0.visited);
 }

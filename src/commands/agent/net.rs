@@ -194,6 +194,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
                 c.duplicates,
                 c.refused,
                 c.wants,
+                c.diverged,
             ],
             seconds,
         };

@@ -240,13 +240,14 @@ fn launch(
     if args.stats {
         for (name, c, secs) in &stats {
             cx.err(&format!(
-                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {:.0} messages/s\n",
+                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {} diverged, {:.0} messages/s\n",
                 c[0],
                 c[1],
                 c[5],
                 c[2],
                 c[3],
                 c[4],
+                c[6],
                 (c[0] + c[2]) as f64 / secs.max(1e-9)
             ));
         }

@@ -1,0 +1,175 @@
+//! A round of the shared clock in one agent's process (`simulate_as`,
+//! docs/DISTRIBUTED.md "Rounds"): the agents before the own one are
+//! stepped here, as every process steps them, from their states after the
+//! previous round and the human inputs they announced with them; the own
+//! agent is stepped and published; the agents after it are taken from
+//! their states of this round. So a round waits for one message of each
+//! peer, never for a chain of them.
+
+use super::agent::Agent;
+use super::coord::Coordinator;
+use super::snapshot::Snapshot;
+use super::{Peers, Script};
+use missionc_compiler::model::CheckedMission;
+
+/// What a process keeps of the other agents beside its copies of them.
+pub(crate) struct Replicas {
+    /// The state each agent last sent (where it stays if it is lost).
+    last_seen: Vec<Option<Snapshot>>,
+    /// The latest step whose state was taken from each agent.
+    taken: Vec<Option<usize>>,
+    /// The own agent's input from its human topic for its next step.
+    pending: Option<Vec<f64>>,
+    /// The agents that came back this round: their state is taken from
+    /// their message of this round, not computed.
+    back: Vec<usize>,
+}
+
+impl Replicas {
+    pub(crate) fn new(agents: usize) -> Replicas {
+        Replicas {
+            last_seen: vec![None; agents],
+            taken: vec![None; agents],
+            pending: None,
+            back: Vec::new(),
+        }
+    }
+
+    /// The agents readmitted at the start of this round.
+    pub(crate) fn returned(&mut self, back: Vec<usize>) {
+        self.back = back;
+    }
+
+    /// Whether this process computes agent `who`'s step: it acts before
+    /// the own agent and did not just come back.
+    pub(crate) fn computes(&self, me: usize, who: usize) -> bool {
+        who < me && !self.back.contains(&who)
+    }
+
+    /// At the start of round `k` (the run's first is `first`): the states
+    /// after the last round of the agents this process steps itself
+    /// ([`Replicas::before_step`]); a lost one stays where its last state
+    /// put it, in `occupied`.
+    pub(crate) fn start_round(
+        &mut self,
+        m: &CheckedMission,
+        p: &mut dyn Peers,
+        lost: &mut Vec<usize>,
+        (agents, coord): (&mut [Agent<'_>], &Coordinator),
+        (scripts, occupied): (&mut [Option<Script>], &mut [Option<usize>]),
+        (k, first): (usize, usize),
+    ) {
+        for a in agents.iter_mut() {
+            let who = a.index;
+            if lost.contains(&who) || !self.computes(p.me(), who) {
+                continue;
+            }
+            let before = a.state.region;
+            if self.before_step(m, p, a, coord, &mut scripts[who], k, first) {
+                continue;
+            }
+            lost.push(who);
+            self.lose(m, a, coord);
+            let after = a.state.region;
+            if after != before {
+                occupied[before.0 as usize] = None;
+                occupied[after.0 as usize] = Some(who);
+            }
+        }
+    }
+
+    /// Before the own agent's step `k` at time `t`: the input announced
+    /// with its previous state joins its script.
+    pub(crate) fn own_input(&mut self, script: &mut Option<Script>, t: f64) {
+        if let Some(u) = self.pending.take() {
+            script.get_or_insert_with(Vec::new).push((t, u));
+        }
+    }
+
+    /// After the own agent's step `k`: its state, announcing the input
+    /// from its human topic (if one came) for its next step.
+    pub(crate) fn publish(&mut self, p: &mut dyn Peers, k: usize, a: &Agent<'_>) {
+        self.pending = p.human();
+        p.publish(k, &Snapshot::of(a).announcing(self.pending.clone()));
+    }
+
+    /// Before agent `who`'s step `k` in this process: its state after step
+    /// `k - 1` (unless already taken), which should be this process's
+    /// copy (the owner's state wins where it is not), and the input it
+    /// announced for step `k`, which joins its script. `false` when it is
+    /// lost.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn before_step(
+        &mut self,
+        m: &CheckedMission,
+        p: &mut dyn Peers,
+        a: &mut Agent<'_>,
+        coord: &Coordinator,
+        script: &mut Option<Script>,
+        k: usize,
+        first: usize,
+    ) -> bool {
+        let who = a.index;
+        if k == first || self.taken[who] == Some(k - 1) {
+            return true;
+        }
+        self.receive(m, p, a, coord, script, k - 1, true)
+    }
+
+    /// Agent `who`'s state after its step `k`, applied to this process's
+    /// copy; `false` when it is lost.
+    pub(crate) fn take(
+        &mut self,
+        m: &CheckedMission,
+        p: &mut dyn Peers,
+        a: &mut Agent<'_>,
+        coord: &Coordinator,
+        script: &mut Option<Script>,
+        k: usize,
+    ) -> bool {
+        self.receive(m, p, a, coord, script, k, false)
+    }
+
+    /// The state after step `k` of agent `a`, whose copy this process
+    /// `computed` (a difference is reported) or not.
+    #[allow(clippy::too_many_arguments)]
+    fn receive(
+        &mut self,
+        m: &CheckedMission,
+        p: &mut dyn Peers,
+        a: &mut Agent<'_>,
+        coord: &Coordinator,
+        script: &mut Option<Script>,
+        k: usize,
+        computed: bool,
+    ) -> bool {
+        let who = a.index;
+        let Some(mut snap) = p.receive(who, k) else {
+            return false;
+        };
+        let next = snap.take_announced();
+        if Snapshot::of(a) != snap {
+            if !snap.clone().apply(m, a, coord.groups()) {
+                return false;
+            }
+            if computed {
+                p.diverged(who, k);
+            }
+        }
+        if let Some(u) = next.filter(|u| u.len() == a.u_h.len()) {
+            let t = (k + 1) as f64 * m.simulation.dt;
+            script.get_or_insert_with(Vec::new).push((t, u));
+        }
+        self.last_seen[who] = Some(snap);
+        self.taken[who] = Some(k);
+        true
+    }
+
+    /// Agent `a` is lost: it stays where its last message put it, as every
+    /// process that heard that message keeps it.
+    pub(crate) fn lose(&self, m: &CheckedMission, a: &mut Agent<'_>, coord: &Coordinator) {
+        if let Some(snap) = &self.last_seen[a.index] {
+            snap.clone().apply(m, a, coord.groups());
+        }
+    }
+}
