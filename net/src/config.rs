@@ -44,6 +44,14 @@ pub struct Crash {
     pub exit: fn() -> !,
 }
 
+/// How long a process waits for every agent at the start unless told
+/// (`--join-ms`): 20 s, and 250 ms more per agent (each process builds
+/// every agent's models before it says hello, and on a shared machine the
+/// processes of a large run start one after another).
+pub fn default_join(agents: usize) -> Duration {
+    Duration::from_secs(20) + Duration::from_millis(250).saturating_mul(agents as u32)
+}
+
 impl Default for Options {
     fn default() -> Options {
         Options {

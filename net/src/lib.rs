@@ -12,5 +12,5 @@ pub mod peers;
 mod protocol;
 pub mod wire;
 
-pub use config::{check_endpoints, Crash};
+pub use config::{check_endpoints, default_join, Crash};
 pub use peers::{Counts, Options, ZenohPeers};

@@ -32,6 +32,10 @@ pub struct AgentArgs {
     /// (a static obstacle where it was last seen).
     #[arg(long, default_value_t = 3000)]
     pub timeout_ms: u64,
+    /// Milliseconds to wait at the start for every other agent (default:
+    /// 20 s and 250 ms per agent).
+    #[arg(long, value_name = "MS")]
+    pub join_ms: Option<u64>,
     /// Messages dropped or held back, for fault tests.
     #[command(flatten)]
     pub faults: FaultArgs,

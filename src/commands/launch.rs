@@ -22,6 +22,10 @@ pub struct LaunchArgs {
     /// Milliseconds without a message after which an agent is lost.
     #[arg(long, default_value_t = 3000)]
     pub timeout_ms: u64,
+    /// Milliseconds each agent waits at the start for every other
+    /// (default: 20 s and 250 ms per agent).
+    #[arg(long, value_name = "MS")]
+    pub join_ms: Option<u64>,
     /// Messages each agent drops or holds back, for fault tests.
     #[command(flatten)]
     pub faults: FaultArgs,

@@ -74,10 +74,15 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         ));
     };
     let names: Vec<String> = m.agents.iter().map(|a| a.name.clone()).collect();
+    let join = args.join_ms.map_or_else(
+        || missionc_net::default_join(m.agents.len()),
+        Duration::from_millis,
+    );
     let options = Options {
         listen: args.listen.to_vec(),
         connect: args.connect.to_vec(),
         timeout: Duration::from_millis(args.timeout_ms.max(1)),
+        join,
         drop: args.faults.drop,
         late: args.faults.late,
         delay: Duration::from_millis(args.faults.delay_ms),
@@ -134,9 +139,10 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
     if !missing.is_empty() {
         let who: Vec<&str> = missing.iter().map(|&j| names[j].as_str()).collect();
         report_error(cx, &format!(
-            "agent `{}` heard nothing from {} within the join time; are their processes running and connected?",
+            "agent `{}` heard nothing from {} within the join time ({:.1} s; `--join-ms` sets it); are their processes running and connected?",
             args.agent,
-            who.join(", ")
+            who.join(", "),
+            join.as_secs_f64()
         ));
         return Err(Stop(EXIT_INPUT));
     }

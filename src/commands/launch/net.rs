@@ -105,6 +105,11 @@ fn launch(
             .args(["--agent", &a.name])
             .args(["--listen", &endpoint(ports[i])])
             .args(["--timeout-ms", &args.timeout_ms.to_string()])
+            .args(
+                args.join_ms
+                    .iter()
+                    .flat_map(|ms| ["--join-ms".to_string(), ms.to_string()]),
+            )
             .args(["--drop", &args.faults.drop.to_string()])
             .args(["--late", &args.faults.late.to_string()])
             .args(["--delay-ms", &args.faults.delay_ms.to_string()])
