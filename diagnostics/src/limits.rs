@@ -197,6 +197,12 @@ pub const MAX_LSP_MESSAGE_BYTES: usize = 64 * 1024 * 1024;
 /// Largest header line.
 pub const MAX_HEADER_BYTES: u64 = 8 * 1024;
 
+// --- net/src/peers.rs
+
+/// The longest run id (`--run`): one chunk of a zenoh key, short enough to
+/// print in every message about the run.
+pub const MAX_RUN_ID_CHARS: usize = 64;
+
 // --- net/src/human.rs
 
 /// The longest human-input message accepted (a few numbers).

@@ -1,5 +1,5 @@
 //! Human input over the network: an operator's device (a joystick node, a
-//! script, a tablet) publishes on `missionc/<mission>/human/<agent>`, and
+//! script, a tablet) publishes on `missionc/<run>/human/<agent>`, and
 //! the agent's process (`missionc agent … --human-topic`) takes each input
 //! as `u_h` from then on, as a script's line would be. A message is text:
 //! the input's components separated by commas or spaces, optionally in
@@ -9,9 +9,9 @@ use zenoh::Wait;
 
 pub use missionc_diagnostics::limits::MAX_HUMAN_BYTES;
 
-/// The key expression of agent `agent`'s human input in mission `mission`.
-pub fn human_key(mission: &str, agent: &str) -> String {
-    format!("missionc/{mission}/human/{agent}")
+/// The key expression of agent `agent`'s human input in run `run`.
+pub fn human_key(run: &str, agent: &str) -> String {
+    format!("missionc/{run}/human/{agent}")
 }
 
 /// The input in a message, if it is one of `inputs` finite numbers.

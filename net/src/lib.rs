@@ -13,4 +13,4 @@ mod protocol;
 pub mod wire;
 
 pub use config::{check_endpoints, default_join, Crash};
-pub use peers::{Counts, Options, ZenohPeers};
+pub use peers::{check_run, Counts, Options, ZenohPeers, MAX_RUN_ID_CHARS};

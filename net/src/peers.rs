@@ -1,8 +1,8 @@
 //! [`Peers`] over zenoh: one session per agent process, in peer mode, on
 //! the endpoints it is given (multicast scouting off: peers find each other
 //! only through `connect`, so tests stay on loopback). Every agent
-//! publishes on `missionc/<mission>/agent/<name>` and subscribes to
-//! `missionc/<mission>/agent/*`.
+//! publishes on `missionc/<run>/agent/<name>` and subscribes to
+//! `missionc/<run>/agent/*`.
 //!
 //! Delivery is driven by the receiver: an agent that has waited for a
 //! peer's state longer than states usually take (at least
@@ -22,7 +22,7 @@ pub use crate::config::Options;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
 use crate::protocol::{others, Answers, Backoff, Next, Rejoin, Restart, Retry, WaitTime};
-use crate::wire::{decode, encode, Body, Envelope, VERSION};
+use crate::wire::{decode, encode, run_tag, Body, Envelope, VERSION};
 use missionc_runtime::sim::{Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
@@ -75,6 +75,7 @@ struct Heartbeat {
 impl Heartbeat {
     fn start(
         publisher: Publisher<'static>,
+        run: u64,
         me: u32,
         seq: Arc<AtomicU64>,
         every: Duration,
@@ -87,6 +88,7 @@ impl Heartbeat {
             while let Err(mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(every) {
                 let bytes = encode(&Envelope {
                     version: VERSION,
+                    run,
                     from: me,
                     seq: seq.fetch_add(1, Ordering::Relaxed) + 1,
                     body: Body::Alive,
@@ -124,6 +126,12 @@ pub struct ZenohPeers {
     // Declared after the publishers, so it closes after them.
     session: zenoh::Session,
     prefix: String,
+    /// The run's tag ([`run_tag`] of its id).
+    run: u64,
+    /// While joining: every agent key of any run of this network, to name
+    /// the other runs of this mission heard (whose messages are ignored).
+    scout: Option<Subscriber<()>>,
+    other_runs: Arc<std::sync::Mutex<std::collections::BTreeSet<String>>>,
     inbox: Inbox<Snapshot>,
     seq: Arc<AtomicU64>,
     /// The last state and the bye, sent again when wanted.
@@ -152,6 +160,50 @@ pub struct ZenohPeers {
     human_refused: Option<String>,
 }
 
+pub use missionc_diagnostics::limits::MAX_RUN_ID_CHARS;
+
+/// Whether `run` may be a run id: 1 to [`MAX_RUN_ID_CHARS`] ASCII letters,
+/// digits, `_` and `-` (one chunk of a zenoh key).
+pub fn check_run(run: &str) -> Result<(), String> {
+    let fine = !run.is_empty()
+        && run.len() <= MAX_RUN_ID_CHARS
+        && run
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if fine {
+        Ok(())
+    } else {
+        Err(format!(
+            "`--run` takes 1 to {MAX_RUN_ID_CHARS} ASCII letters, digits, `_` and `-`, not `{}`",
+            run.chars().take(80).collect::<String>()
+        ))
+    }
+}
+
+/// Notes the run of `key` (`missionc/<run>/agent/<name>`) in `seen` if it
+/// is not `run` and names one of `agents` (at most 8 runs are kept).
+fn note_run(
+    seen: &std::sync::Mutex<std::collections::BTreeSet<String>>,
+    run: &str,
+    agents: &[String],
+    key: &str,
+) {
+    let mut chunks = key.split('/');
+    let (Some(_), Some(other), Some(_), Some(name)) =
+        (chunks.next(), chunks.next(), chunks.next(), chunks.next())
+    else {
+        return;
+    };
+    if other == run || !agents.iter().any(|a| a == name) {
+        return;
+    }
+    if let Ok(mut seen) = seen.lock() {
+        if seen.len() < 8 {
+            seen.insert(other.chars().take(MAX_RUN_ID_CHARS).collect());
+        }
+    }
+}
+
 fn unix_ms() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -159,16 +211,17 @@ fn unix_ms() -> u64 {
 }
 
 impl ZenohPeers {
-    /// Opens agent `me`'s session of mission `mission` with agents `agents`
-    /// (mission order).
+    /// Opens agent `me`'s session of run `run` with agents `agents`
+    /// (mission order): its keys are `missionc/<run>/agent/<name>`.
     pub fn open(
-        mission: &str,
+        run: &str,
         agents: Vec<String>,
         me: usize,
         options: Options,
     ) -> Result<ZenohPeers, String> {
+        check_run(run)?;
         let session = session(&options.listen, &options.connect)?;
-        let prefix = format!("missionc/{mission}/agent/");
+        let prefix = format!("missionc/{run}/agent/");
         let name = agents.get(me).cloned().unwrap_or_default();
         let publish = || {
             session
@@ -186,9 +239,19 @@ impl ZenohPeers {
             .declare_subscriber(format!("{prefix}*"))
             .wait()
             .map_err(|e| format!("cannot subscribe: {e}"))?;
+        let other_runs = Arc::new(std::sync::Mutex::new(std::collections::BTreeSet::new()));
+        let scout = {
+            let (seen, run, agents) = (Arc::clone(&other_runs), run.to_string(), agents.clone());
+            session
+                .declare_subscriber("missionc/*/agent/*")
+                .callback(move |s| note_run(&seen, &run, &agents, s.key_expr().as_str()))
+                .wait()
+                .map_err(|e| format!("cannot subscribe: {e}"))?
+        };
         let seq = Arc::new(AtomicU64::new(0));
         let heartbeat = Heartbeat::start(
             publish()?,
+            run_tag(run),
             me as u32,
             Arc::clone(&seq),
             options.heartbeat(),
@@ -203,6 +266,9 @@ impl ZenohPeers {
             heartbeat,
             session,
             prefix,
+            run: run_tag(run),
+            scout: Some(scout),
+            other_runs,
             inbox: Inbox::new(n),
             seq,
             answers: Answers::default(),
@@ -261,6 +327,7 @@ impl ZenohPeers {
     fn say(&mut self, body: Body) -> Vec<u8> {
         let bytes = encode(&Envelope {
             version: VERSION,
+            run: self.run,
             from: self.me as u32,
             seq: self.seq.fetch_add(1, Ordering::Relaxed) + 1,
             body,
@@ -300,6 +367,10 @@ impl ZenohPeers {
             self.counts.refused += 1;
             return;
         };
+        if e.run != self.run {
+            self.counts.refused += 1;
+            return;
+        }
         if e.from as usize != from || from == self.me {
             if from != self.me {
                 self.counts.refused += 1;
@@ -405,6 +476,21 @@ impl ZenohPeers {
     /// Says hello until every other agent has been heard from, within
     /// [`Options::join`]; the agents not heard from by then.
     pub fn join(&mut self) -> Vec<usize> {
+        let missing = self.join_inner();
+        self.scout = None;
+        missing
+    }
+
+    /// The ids of the other runs of this mission whose agents were heard
+    /// on this network while joining (their messages are ignored).
+    pub fn other_runs(&self) -> Vec<String> {
+        self.other_runs
+            .lock()
+            .map(|s| s.iter().cloned().collect())
+            .unwrap_or_default()
+    }
+
+    fn join_inner(&mut self) -> Vec<usize> {
         let start = Instant::now();
         let hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
         let mut wait = Retry::new(Some(start + self.options.join), hellos);
@@ -475,6 +561,12 @@ impl ZenohPeers {
     /// until the leader hands it the state of the run (within
     /// [`Options::join`]); `None` if none came.
     pub fn rejoin(&mut self) -> Option<Resume> {
+        let r = self.rejoin_inner();
+        self.scout = None;
+        r
+    }
+
+    fn rejoin_inner(&mut self) -> Option<Resume> {
         let start = Instant::now();
         // A start of its own: the time is as good as any number.
         let incarnation = std::time::SystemTime::now()

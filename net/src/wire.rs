@@ -10,11 +10,22 @@ pub const VERSION: u16 = 6;
 
 pub use missionc_diagnostics::limits::MAX_NET_MESSAGE_BYTES;
 
+/// The tag of run id `run` that every message carries (FNV-1a, 64 bits:
+/// the same in every process and build).
+pub fn run_tag(run: &str) -> u64 {
+    run.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 /// One message.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Envelope {
     /// [`VERSION`] of the sender.
     pub version: u16,
+    /// The sender's run ([`run_tag`] of its run id): a message of another
+    /// run is refused.
+    pub run: u64,
     /// The sender's mission index.
     pub from: u32,
     /// The sender's count of messages (a resent message keeps its number).
@@ -183,6 +194,7 @@ mod tests {
     fn messages_round_trip_and_other_versions_are_refused() {
         let e = Envelope {
             version: VERSION,
+            run: run_tag("r"),
             from: 3,
             seq: 17,
             body: Body::Bye { k: 99 },

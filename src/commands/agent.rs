@@ -11,6 +11,8 @@ use std::path::PathBuf;
 
 #[cfg(feature = "net")]
 mod net;
+#[cfg(feature = "net")]
+pub(crate) use net::mission_key;
 
 /// `missionc agent`'s flags.
 #[derive(Args, Debug)]
@@ -32,6 +34,11 @@ pub struct AgentArgs {
     /// (a static obstacle where it was last seen).
     #[arg(long, default_value_t = 3000)]
     pub timeout_ms: u64,
+    /// The run's id, in every key and message: agents of another run are
+    /// ignored (default: the mission's name, or the file's stem; two runs
+    /// of one mission on one network need two ids).
+    #[arg(long = "run", value_name = "ID")]
+    pub run_id: Option<String>,
     /// Milliseconds to wait at the start for every other agent (default:
     /// 20 s and 250 ms per agent).
     #[arg(long, value_name = "MS")]
@@ -50,7 +57,7 @@ pub struct AgentArgs {
     #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
     pub clock: ClockArg,
     /// Take the human's input from the topic
-    /// `missionc/<mission>/human/<agent>` (text such as `0.5, 0`, held
+    /// `missionc/<run>/human/<agent>` (text such as `0.5, 0`, held
     /// until the next), as well as from the mission's script.
     #[arg(long)]
     pub human_topic: bool,

@@ -22,6 +22,10 @@ pub struct LaunchArgs {
     /// Milliseconds without a message after which an agent is lost.
     #[arg(long, default_value_t = 3000)]
     pub timeout_ms: u64,
+    /// The run's id, in every key and message (default: the mission's
+    /// name and a random suffix, new for every launch).
+    #[arg(long = "run", value_name = "ID")]
+    pub run_id: Option<String>,
     /// Milliseconds each agent waits at the start for every other
     /// (default: 20 s and 250 ms per agent).
     #[arg(long, value_name = "MS")]

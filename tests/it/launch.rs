@@ -682,3 +682,50 @@ fn a_malformed_endpoint_is_a_usage_error_before_any_session_opens() {
         assert!(!err.contains(".rs:"), "no source paths of zenoh: {err}");
     }
 }
+
+#[test]
+fn two_runs_of_one_mission_on_one_network_never_mix() {
+    // Run `A` of the corridor, and an agent of run `B` of the same mission
+    // that connects to A's first agent (as a mistyped endpoint would):
+    // A's agents run as `simulate` does, B's agent hears no one of its own
+    // run and says which other run it heard, and A's agents name B.
+    let dir = scratch("two-runs");
+    let file = corridor(&dir, 20.0);
+    let (reference, _) = json_of(&["simulate", "--format", "json"], &file);
+    let ports: Vec<u16> = two_ports().into_iter().chain(two_ports()).collect();
+    let a0 = spawn_agent(&file, &ports[..2], 0, &["--run", "A"]);
+    let intruder = bin()
+        .arg("agent")
+        .arg(&file)
+        .args(["--agent", "ag1", "--run", "B", "--join-ms", "4000"])
+        .args(["--listen", &format!("tcp/127.0.0.1:{}", ports[2])])
+        .args(["--connect", &format!("tcp/127.0.0.1:{}", ports[0])])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let a1 = spawn_agent(&file, &ports[..2], 1, &["--run", "A"]);
+    let intruder = intruder.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&intruder.stderr);
+    assert_eq!(intruder.status.code(), Some(1), "{said}");
+    assert!(said.contains("run `B`") && said.contains("`A`"), "{said}");
+    for (i, a) in [a0, a1].into_iter().enumerate() {
+        let out = a.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|e| panic!("agent {i}: {e}\n{stderr}"));
+        assert_eq!(
+            json["agents"][0], reference["agents"][i],
+            "agent {i}: {stderr}"
+        );
+    }
+    // A run id that is not one key chunk is a usage error.
+    let out = bin()
+        .args(["agent", "--agent", "ag0", "--run", "a/b"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`--run` takes"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

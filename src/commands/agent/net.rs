@@ -92,7 +92,13 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         }),
         ..Options::default()
     };
-    let key = mission_key(m.name.as_deref(), file);
+    let key = match &args.run_id {
+        Some(run) => run.clone(),
+        None => mission_key(m.name.as_deref(), file),
+    };
+    if let Err(e) = missionc_net::check_run(&key) {
+        return Err(usage_error(cx, &e));
+    }
     let mut peers = match ZenohPeers::open(&key, names.clone(), me, options) {
         Ok(p) => p,
         Err(e) => {
@@ -136,15 +142,30 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
     } else {
         peers.join()
     };
+    let others = peers.other_runs();
+    let other_runs = (!others.is_empty()).then(|| {
+        format!(
+            "agents of another run of this mission are on this network and were ignored: {} (this process's run is `{key}`; `--run` sets it)",
+            others
+                .iter()
+                .map(|r| format!("`{r}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    });
     if !missing.is_empty() {
         let who: Vec<&str> = missing.iter().map(|&j| names[j].as_str()).collect();
         report_error(cx, &format!(
-            "agent `{}` heard nothing from {} within the join time ({:.1} s; `--join-ms` sets it); are their processes running and connected?",
+            "agent `{}` heard nothing from {} of run `{key}` within the join time ({:.1} s; `--join-ms` sets it); are their processes running and connected?{}",
             args.agent,
             who.join(", "),
-            join.as_secs_f64()
+            join.as_secs_f64(),
+            other_runs.as_deref().map(|o| format!(" {o}")).unwrap_or_default()
         ));
         return Err(Stop(EXIT_INPUT));
+    }
+    if let Some(o) = &other_runs {
+        report_error(cx, &format!("agent `{}`: {o}", args.agent));
     }
     let started = Instant::now();
     let result = match args.clock {

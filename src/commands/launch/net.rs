@@ -24,6 +24,22 @@ fn free_ports(n: usize) -> std::io::Result<Vec<u16>> {
         .collect()
 }
 
+/// A run id of its own for mission key `mission`: the key (cut to 47
+/// characters) and 16 hexadecimal digits that differ from launch to
+/// launch (std's randomly keyed hasher over the time and the process id).
+fn fresh_run(mission: &str) -> String {
+    use std::hash::{BuildHasher, Hasher};
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u32(std::process::id());
+    h.write_u128(
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos()),
+    );
+    let head: String = mission.chars().take(47).collect();
+    format!("{head}-{:016x}", h.finish())
+}
+
 /// A directory of its own under the system's temporary directory, named
 /// after this process, removed when dropped (tempfile).
 fn scratch() -> std::io::Result<tempfile::TempDir> {
@@ -79,6 +95,16 @@ fn launch(
         }
     };
     let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
+    let run = match &args.run_id {
+        Some(r) => r.clone(),
+        None => fresh_run(&crate::commands::agent::mission_key(
+            m.name.as_deref(),
+            file,
+        )),
+    };
+    if let Err(e) = missionc_net::check_run(&run) {
+        return Err(usage_error(cx, &e));
+    }
     // A termination signal before the first agent starts: none is started.
     if let Some(sig) = crate::signals::caught() {
         return Err(stopped(cx, sig));
@@ -104,6 +130,7 @@ fn launch(
             .arg(file)
             .args(["--agent", &a.name])
             .args(["--listen", &endpoint(ports[i])])
+            .args(["--run", &run])
             .args(["--timeout-ms", &args.timeout_ms.to_string()])
             .args(
                 args.join_ms
