@@ -164,6 +164,10 @@ pub struct Report {
     pub end: f64,
     /// The agents it lost (by mission index).
     pub lost: Vec<u32>,
+    /// Its copies of the agents it lost, in `lost`'s order, as it last
+    /// saw them (their regions, costs and end; no samples), for `launch`
+    /// to report an agent whose process left no trace.
+    pub seen: Vec<missionc_runtime::sim::AgentTrace>,
     /// Messages: sent, dropped by fault injection, received, duplicates,
     /// refused, and of those sent the wants.
     pub counts: [u64; 7],

@@ -33,6 +33,10 @@ pub struct LaunchArgs {
     /// Messages each agent drops or holds back, for fault tests.
     #[command(flatten)]
     pub faults: FaultArgs,
+    /// For fault tests: agent AGENT's process exits at once, as if
+    /// killed, after its step K.
+    #[arg(long, value_name = "AGENT:K")]
+    pub crash_after: Option<String>,
     /// The clock of the run: `shared` repeats `simulate` exactly.
     #[arg(long, value_enum, default_value_t = ClockArg::Shared)]
     pub clock: ClockArg,

@@ -729,3 +729,53 @@ fn two_runs_of_one_mission_on_one_network_never_mix() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("`--run` takes"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_lost_agent_leaves_the_survivors_summary_and_trace_written() {
+    // B's process dies after its step 5 (still in c6, A's goal). launch
+    // still prints the run's summary and writes `--out` with both agents:
+    // A's own trace, and B as A last saw it, the loss named; exit 1.
+    let dir = scratch("survivors");
+    let file = corridor(&dir, 8.0);
+    let out_file = dir.join("run.json");
+    let out = bin()
+        .args(["launch", "--crash-after", "ag1:5", "--timeout-ms", "1000"])
+        .arg("--out")
+        .arg(&out_file)
+        .arg(&file)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("agent `ag1`'s process ended without its trace")
+            && stderr.contains("as agent `ag0` last saw it"),
+        "{stderr}"
+    );
+    assert!(stdout.contains("ag0") && stdout.contains("ag1"), "{stdout}");
+    let trace: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&out_file).unwrap()).unwrap();
+    let agents = trace["agents"].as_array().unwrap();
+    assert_eq!(agents.len(), 2);
+    // A moved on and never entered B's region; B stayed where it died.
+    let a: Vec<String> = visits(&agents[0]).into_iter().map(|v| v.0).collect();
+    assert!(a.len() > 2 && !a.iter().any(|r| r == "c6"), "{a:?}");
+    let b: Vec<String> = visits(&agents[1]).into_iter().map(|v| v.0).collect();
+    assert_eq!(b, ["c6"], "B as A last saw it");
+    assert!(
+        agents[1]["why"]
+            .as_str()
+            .is_some_and(|w| w.contains("ended without its trace")),
+        "{}",
+        agents[1]
+    );
+    // A malformed crash is a usage error.
+    let bad = bin()
+        .args(["launch", "--crash-after", "ag9:5"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

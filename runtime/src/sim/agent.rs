@@ -110,6 +110,18 @@ pub(crate) struct Agent<'a> {
     pub latest: Option<(usize, LocationId, f64)>,
     /// The any-entry bound of each transition used so far.
     pub ways: std::collections::HashMap<(RegionId, RegionId), f64>,
+    /// In a distributed run, a peer this process lost: it stays where it
+    /// was last seen, as a broken run stays where it broke (no search
+    /// moves it, no one waits for it to move).
+    pub lost: bool,
+}
+
+impl Agent<'_> {
+    /// Whether the agent stays where it is for good: its run broke, or
+    /// its process was lost.
+    pub fn stopped(&self) -> bool {
+        self.lost || self.trace.broken.is_some()
+    }
 }
 
 impl Agent<'_> {

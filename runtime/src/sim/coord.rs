@@ -133,7 +133,7 @@ impl Coordinator {
             let Some(s) = self.slot[j] else { continue };
             let a = &mut agents[s];
             a.mode = Mode::Plan;
-            if !a.trace.done && a.trace.broken.is_none() {
+            if !a.trace.done && !a.stopped() {
                 a.replan(m, t, "resume", Vec::new());
             }
         }
@@ -143,7 +143,7 @@ impl Coordinator {
     /// run stops where it broke: no search moves it, the others plan
     /// around it).
     fn movable(&self, agents: &[Agent<'_>], j: usize) -> bool {
-        self.slot[j].is_some_and(|s| agents[s].trace.broken.is_none())
+        self.slot[j].is_some_and(|s| !agents[s].stopped())
     }
 
     /// A schedule with an agent whose run broke no longer holds (a broken
@@ -397,7 +397,7 @@ impl Coordinator {
                     .map(|s| &agents[s])
                 else {
                     // The chain ends at `cur`: a deadlock if it will not move.
-                    let holds = cur.trace.broken.is_some()
+                    let holds = cur.stopped()
                         || match &cur.mode {
                             Mode::Plan => cur.trace.done || cur.no_plan,
                             Mode::Yield { route, step, .. } => *step >= route.len(),
@@ -433,8 +433,10 @@ impl Coordinator {
     ) {
         // An agent whose run broke stays where it stopped: the others plan
         // around it.
+        // An agent alone behind one that stopped has no one to be planned
+        // with: it re-plans around it, or waits (Algorithm 3).
         let d: Vec<usize> = d.into_iter().filter(|&j| self.movable(agents, j)).collect();
-        if d.is_empty() {
+        if d.len() < 2 {
             return;
         }
         let unchanged = |c: &[(usize, RegionId)]| {
@@ -807,7 +809,7 @@ impl Coordinator {
         let candidates: Vec<usize> = self
             .by_priority(agents, &(0..m.agents.len()).collect::<Vec<_>>(), t)
             .into_iter()
-            .filter(|&s| !busy(&agents[s]) && agents[s].trace.broken.is_none())
+            .filter(|&s| !busy(&agents[s]) && !agents[s].stopped())
             .collect();
         let bads: Vec<Vec<bool>> = candidates
             .iter()

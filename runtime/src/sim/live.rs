@@ -123,6 +123,8 @@ pub fn simulate_live(
             }
         }
         for s in (0..agents.len()).filter(|&s| s != me) {
+            // A peer gone stays where it was last seen: no search moves it.
+            agents[s].lost = live.gone(s);
             if let Some(mut snap) = live.latest(s) {
                 snap.localise_group(&|id| coord.member(id, s));
                 if !snap.apply(m, &mut agents[s], coord.groups()) && !misfits.contains(&s) {

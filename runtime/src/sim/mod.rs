@@ -560,6 +560,7 @@ fn new_agent<'a>(
         gate: 1.0,
         latest: None,
         ways: std::collections::HashMap::new(),
+        lost: false,
         product,
     })
 }
@@ -640,7 +641,11 @@ fn run_against(
         }
         end = t + sim.dt;
         if let Some((p, lost)) = &mut peers {
-            replicas.returned(readmit(&mut **p, lost, k, &agents, &coord));
+            let back = readmit(&mut **p, lost, k, &agents, &coord);
+            for a in agents.iter_mut().filter(|a| back.contains(&a.index)) {
+                a.lost = false;
+            }
+            replicas.returned(back);
             // The states after the last round of the agents this process
             // steps itself, before the coordinator reads them.
             replicas.start_round(
@@ -724,9 +729,7 @@ fn run_against(
             }
             coord.after_step(m, &mut agents, s, t);
         }
-        let over = agents
-            .iter()
-            .all(|a| a.trace.done || a.trace.broken.is_some());
+        let over = agents.iter().all(|a| a.trace.done || a.stopped());
         if let Some(live) = control.live.filter(|l| over || l.due()) {
             let views: Vec<LiveAgent<'_>> = agents
                 .iter()

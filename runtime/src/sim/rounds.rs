@@ -171,5 +171,6 @@ impl Replicas {
         if let Some(snap) = &self.last_seen[a.index] {
             snap.clone().apply(m, a, coord.groups());
         }
+        a.lost = true;
     }
 }

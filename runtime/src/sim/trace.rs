@@ -177,6 +177,31 @@ pub struct AgentTrace {
     pub broken: Option<Broken>,
 }
 
+impl AgentTrace {
+    /// The entry of agent `name` of which nothing is known (its process
+    /// ended before anyone saw it): no samples, no regions, not done, its
+    /// estimate of h the one it started with.
+    pub fn unknown(name: &str, h: f64) -> AgentTrace {
+        AgentTrace {
+            agent: name.to_string(),
+            samples: Vec::new(),
+            events: Vec::new(),
+            visited: Vec::new(),
+            initial_plan: Costs::default(),
+            final_plan: Costs::default(),
+            real: Costs::default(),
+            initial_real: Costs::default(),
+            initial_regions: Vec::new(),
+            initial_times: Vec::new(),
+            h,
+            done: false,
+            done_at: None,
+            why: None,
+            broken: None,
+        }
+    }
+}
+
 /// The whole simulation.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Trace {

@@ -214,6 +214,10 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             trace: own.clone(),
             end: trace.end,
             lost: lost.iter().map(|&j| j as u32).collect(),
+            seen: lost
+                .iter()
+                .filter_map(|&j| trace.agents.get(j).cloned())
+                .collect(),
             counts: [
                 c.sent,
                 c.dropped,

@@ -24,6 +24,22 @@ fn free_ports(n: usize) -> std::io::Result<Vec<u16>> {
         .collect()
 }
 
+/// `--crash-after AGENT:K`: the agent's index and K.
+fn crash_of(m: &missionc_compiler::CheckedMission, text: &str) -> Result<(usize, u64), String> {
+    let (name, k) = text
+        .rsplit_once(':')
+        .ok_or_else(|| format!("`--crash-after` takes AGENT:K, not `{text}`"))?;
+    let k = k
+        .parse::<u64>()
+        .map_err(|_| format!("`--crash-after`: `{k}` is not a step number"))?;
+    let i = m
+        .agents
+        .iter()
+        .position(|a| a.name == name)
+        .ok_or_else(|| format!("`--crash-after`: no agent `{name}` in the mission"))?;
+    Ok((i, k))
+}
+
 /// A run id of its own for mission key `mission`: the key (cut to 47
 /// characters) and 16 hexadecimal digits that differ from launch to
 /// launch (std's randomly keyed hasher over the time and the process id).
@@ -105,6 +121,11 @@ fn launch(
     if let Err(e) = missionc_net::check_run(&run) {
         return Err(usage_error(cx, &e));
     }
+    let crash = match args.crash_after.as_deref().map(|c| crash_of(m, c)) {
+        Some(Err(e)) => return Err(usage_error(cx, &e)),
+        Some(Ok(c)) => Some(c),
+        None => None,
+    };
     // A termination signal before the first agent starts: none is started.
     if let Some(sig) = crate::signals::caught() {
         return Err(stopped(cx, sig));
@@ -141,6 +162,12 @@ fn launch(
             .args(["--late", &args.faults.late.to_string()])
             .args(["--delay-ms", &args.faults.delay_ms.to_string()])
             .args(["--clock", args.clock.name()])
+            .args(
+                crash
+                    .filter(|c| c.0 == i)
+                    .iter()
+                    .flat_map(|c| ["--crash-after".to_string(), c.1.to_string()]),
+            )
             .arg("--report")
             .arg(dir.join(format!("{i}.report")))
             .stdin(if stdin_text.is_some() {
@@ -178,7 +205,6 @@ fn launch(
             }
         }
     }
-    let mut failed = false;
     let mut agents = Vec::with_capacity(m.agents.len());
     let mut end = 0.0f64;
     // Every agent's pipe drained at once: an agent that says much would
@@ -220,6 +246,7 @@ fn launch(
         return Err(stopped(cx, sig));
     }
     let mut stats = Vec::new();
+    let (mut reports, mut missing) = (Vec::new(), Vec::new());
     for (i, out) in outputs.into_iter().enumerate() {
         let name = &m.agents[i].name;
         let stderr = out
@@ -254,21 +281,48 @@ fn launch(
             Ok(r) if r.agent as usize == i => {
                 end = end.max(r.end);
                 stats.push((name.clone(), r.counts, r.seconds));
-                agents.push(r.trace);
+                agents.push(Some(r.trace));
+                reports.push(Some((r.lost, r.seen)));
             }
             Ok(_) | Err(_) => {
                 let status = out.map(|o| o.status.to_string()).unwrap_or_default();
-                report_error(
-                    cx,
-                    &format!("agent `{name}`'s process ended without its trace ({status})"),
-                );
-                failed = true;
+                missing.push((i, status));
+                agents.push(None);
+                reports.push(None);
             }
         }
     }
-    if failed {
-        return Err(Stop(EXIT_INPUT));
+    // An agent whose process left no trace: its entry as the first
+    // survivor that lost it last saw it, the loss named; the survivors'
+    // traces, summary and outputs are written all the same, and the run
+    // exits 1.
+    let failed = !missing.is_empty();
+    for (i, status) in missing {
+        let name = &m.agents[i].name;
+        let seen = reports.iter().enumerate().find_map(|(j, r)| {
+            let (lost, seen) = r.as_ref()?;
+            let at = lost.iter().position(|&l| l as usize == i)?;
+            Some((j, seen.get(at)?.clone()))
+        });
+        let (entry, how) = match seen {
+            Some((j, t)) => (
+                t,
+                format!("its entry is as agent `{}` last saw it", m.agents[j].name),
+            ),
+            None => (
+                missionc_runtime::sim::AgentTrace::unknown(name, m.agents[i].preference.h),
+                "no other agent saw it lost; its entry is empty".to_string(),
+            ),
+        };
+        report_error(
+            cx,
+            &format!("agent `{name}`'s process ended without its trace ({status}); {how}"),
+        );
+        let mut entry = entry;
+        entry.why = Some(format!("its process ended without its trace ({status})"));
+        agents[i] = Some(entry);
     }
+    let agents: Vec<_> = agents.into_iter().flatten().collect();
     if args.stats {
         for (name, c, secs) in &stats {
             cx.err(&format!(
@@ -290,7 +344,12 @@ fn launch(
         agents,
         end,
     };
-    finish(cx, m, &trace, to, args.run.format)
+    let code = finish(cx, m, &trace, to, args.run.format)?;
+    Ok(if failed {
+        code.max(crate::EXIT_INPUT)
+    } else {
+        code
+    })
 }
 
 /// The exit of a run stopped by signal `sig` (its agents stopped; the
