@@ -15,7 +15,7 @@ pub struct Options {
     /// A peer silent this long is lost.
     pub timeout: Duration,
     /// How long a state is waited for before it is asked for again (the
-    /// first wait; each next one half as long again, up to the heartbeat).
+    /// first wait; each next one half as long again, up to [`Options::longest_wait`]).
     pub resend: Duration,
     /// How long to wait for every agent at the start.
     pub join: Duration,
@@ -74,8 +74,22 @@ impl Default for Options {
 /// with its name before any session opens; the values then reach zenoh's
 /// configuration through its stable API (`insert_json5` of zenoh's types
 /// serialised by serde: zenoh 1.x keeps typed setters behind `unstable`).
-pub(crate) fn session(listen: &[String], connect: &[String]) -> Result<zenoh::Session, String> {
-    zenoh::open(config(listen, connect)?)
+pub(crate) fn session(
+    listen: &[String],
+    connect: &[String],
+    lease: Option<Duration>,
+) -> Result<zenoh::Session, String> {
+    let mut c = config(listen, connect)?;
+    if let Some(lease) = lease {
+        // zenoh's lease: a session silent this long is closed, and its
+        // liveliness tokens go (presence.rs).
+        c.insert_json5(
+            "transport/link/tx/lease",
+            &(lease.as_millis().max(1) as u64).to_string(),
+        )
+        .map_err(|e| format!("zenoh configuration `transport/link/tx/lease`: {e}"))?;
+    }
+    zenoh::open(c)
         .wait()
         .map_err(|e| format!("cannot open a zenoh session: {e}"))
 }

@@ -9,7 +9,7 @@ use std::time::Instant;
 /// What a received message brings.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Item<T> {
-    /// The sender is up (a hello, a heartbeat, a request).
+    /// The sender is up (a hello, a request).
     Alive,
     /// Its state after step `k`.
     State(u64, T),

@@ -9,6 +9,7 @@ mod faults;
 pub mod human;
 pub mod inbox;
 pub mod peers;
+mod presence;
 mod protocol;
 pub mod wire;
 

@@ -8,25 +8,26 @@
 //! peer's state longer than states usually take (at least
 //! [`Options::resend`]) says so (`Want`), and only that peer answers, by
 //! sending the state again; the wait before the next `Want` grows by half up to
-//! the heartbeat. A dropped message is made up for
+//! a third of the timeout. A dropped message is made up for
 //! by the answer, a late one is a duplicate the [`Inbox`] drops, and an
 //! agent that waits sends nothing else, so a long chain of waiting agents
-//! is quiet. A thread of each process says `Alive` every heartbeat (a
-//! third of [`Options::timeout`]), so a long step (a re-planning on a big
-//! map) is not taken for a crash; a peer silent for the timeout is lost:
-//! the run treats it as a static obstacle where it was last seen.
+//! is quiet. Presence is zenoh's ([`crate::presence`]): a peer whose
+//! liveliness token went (its process ended, or hung past zenoh's lease,
+//! [`Options::timeout`]) is lost: the run treats it as a static obstacle
+//! where it was last seen. A long step (a re-planning on a big map) is not
+//! taken for a crash, since zenoh's own threads keep the session alive.
 
 use crate::claims::Claims;
 use crate::config::session;
 pub use crate::config::Options;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
+use crate::presence::{Presence, Seen};
 use crate::protocol::{others, Answers, Backoff, Next, Rejoin, Restart, Retry, WaitTime};
 use crate::wire::{decode, encode, run_tag, Body, Envelope, VERSION};
 use missionc_runtime::sim::{Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{mpsc, Arc};
-use std::thread::JoinHandle;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
@@ -37,9 +38,9 @@ use zenoh::Wait;
 mod wall;
 
 impl Options {
-    /// How often a process says it is alive: a third of the timeout, so
-    /// two heartbeats may be lost before a peer is.
-    pub fn heartbeat(&self) -> Duration {
+    /// The longest wait between two sends of a repeated message (a
+    /// hello, a `Want`): a third of the timeout.
+    pub fn longest_wait(&self) -> Duration {
         (self.timeout / 3).max(Duration::from_millis(1))
     }
 }
@@ -47,7 +48,7 @@ impl Options {
 /// What the agent counted on the network.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counts {
-    /// Messages published (answers to `Want` and heartbeats included).
+    /// Messages published (answers to `Want` included).
     pub sent: u64,
     /// Of those, dropped by the fault injection.
     pub dropped: u64,
@@ -64,65 +65,13 @@ pub struct Counts {
     pub diverged: u64,
 }
 
-/// The thread that says `Alive` every heartbeat; it stops when the peers
-/// are dropped.
-struct Heartbeat {
-    stop: Option<mpsc::Sender<()>>,
-    thread: Option<JoinHandle<()>>,
-    sent: Arc<AtomicU64>,
-}
-
-impl Heartbeat {
-    fn start(
-        publisher: Publisher<'static>,
-        run: u64,
-        me: u32,
-        seq: Arc<AtomicU64>,
-        every: Duration,
-        mut faults: Faults,
-    ) -> Heartbeat {
-        let (stop, stopped) = mpsc::channel::<()>();
-        let sent = Arc::new(AtomicU64::new(0));
-        let count = Arc::clone(&sent);
-        let thread = std::thread::spawn(move || {
-            while let Err(mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(every) {
-                let bytes = encode(&Envelope {
-                    version: VERSION,
-                    run,
-                    from: me,
-                    seq: seq.fetch_add(1, Ordering::Relaxed) + 1,
-                    body: Body::Alive,
-                });
-                count.fetch_add(1, Ordering::Relaxed);
-                if !faults.lose() {
-                    let _ = publisher.put(bytes).wait();
-                }
-            }
-        });
-        Heartbeat {
-            stop: Some(stop),
-            thread: Some(thread),
-            sent,
-        }
-    }
-}
-
-impl Drop for Heartbeat {
-    fn drop(&mut self) {
-        self.stop.take();
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
 /// One agent's connection to the others.
 pub struct ZenohPeers {
     me: usize,
     agents: Vec<String>,
     publisher: Publisher<'static>,
     subscriber: Subscriber<FifoChannelHandler<Sample>>,
-    heartbeat: Heartbeat,
+    presence: Presence,
     // Declared after the publishers, so it closes after them.
     session: zenoh::Session,
     prefix: String,
@@ -220,15 +169,19 @@ impl ZenohPeers {
         options: Options,
     ) -> Result<ZenohPeers, String> {
         check_run(run)?;
-        let session = session(&options.listen, &options.connect)?;
+        let session = session(&options.listen, &options.connect, Some(options.timeout))?;
         let prefix = format!("missionc/{run}/agent/");
         let name = agents.get(me).cloned().unwrap_or_default();
         let publish = || {
             session
                 .declare_publisher(format!("{prefix}{name}"))
-                // Never block on a peer that is gone: a message dropped
-                // under congestion is asked for again.
-                .congestion_control(CongestionControl::Drop)
+                // Reliable and blocking: a state is never dropped under
+                // congestion (a peer that is gone has its links closed,
+                // which unblocks; fault injection's drops are made up for
+                // by `Want`).
+                .congestion_control(CongestionControl::Block)
+                // Sent at once, not batched: a round waits on it.
+                .express(true)
                 // Its own messages do not come back to it.
                 .allowed_destination(Locality::Remote)
                 .wait()
@@ -249,21 +202,14 @@ impl ZenohPeers {
                 .map_err(|e| format!("cannot subscribe: {e}"))?
         };
         let seq = Arc::new(AtomicU64::new(0));
-        let heartbeat = Heartbeat::start(
-            publish()?,
-            run_tag(run),
-            me as u32,
-            Arc::clone(&seq),
-            options.heartbeat(),
-            Faults::new(&options, me as u64 ^ 0x5bd1_e995),
-        );
+        let presence = Presence::declare(&session, run, &agents, me)?;
         let n = agents.len();
         Ok(ZenohPeers {
             me,
             agents,
             publisher,
             subscriber,
-            heartbeat,
+            presence,
             session,
             prefix,
             run: run_tag(run),
@@ -297,11 +243,7 @@ impl ZenohPeers {
 
     /// What was counted so far.
     pub fn counts(&self) -> Counts {
-        let beats = self.heartbeat.sent.load(Ordering::Relaxed);
-        Counts {
-            sent: self.counts.sent + beats,
-            ..self.counts
-        }
+        self.counts
     }
 
     fn send(&mut self, bytes: &[u8]) {
@@ -406,7 +348,6 @@ impl ZenohPeers {
                 }
                 Item::Alive
             }
-            Body::Alive => Item::Alive,
             Body::Live {
                 k: _,
                 snapshot,
@@ -492,7 +433,7 @@ impl ZenohPeers {
 
     fn join_inner(&mut self) -> Vec<usize> {
         let start = Instant::now();
-        let hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
+        let hellos = Backoff::new(start, self.options.resend, self.options.longest_wait());
         let mut wait = Retry::new(Some(start + self.options.join), hellos);
         loop {
             let missing = others(self.agents.len(), self.me, |j| self.ready[j].is_none());
@@ -515,17 +456,13 @@ impl ZenohPeers {
         let asks = Backoff::new(
             Instant::now() + self.options.resend,
             self.options.resend,
-            self.options.heartbeat(),
+            self.options.longest_wait(),
         );
         // No deadline: an agent that falls silent stops being waited for.
         let mut wait = Retry::new(None, asks);
         loop {
             let waiting = others(self.agents.len(), self.me, |j| {
-                self.inbox.bye(j).is_none()
-                    && self
-                        .inbox
-                        .heard(j)
-                        .is_some_and(|t| t.elapsed() < self.options.timeout)
+                self.inbox.bye(j).is_none() && !self.gone(j)
             });
             match wait.next(Instant::now(), waiting.is_empty()) {
                 Next::Done | Next::Expired => break,
@@ -573,7 +510,7 @@ impl ZenohPeers {
             .duration_since(std::time::UNIX_EPOCH)
             .map_or(1, |d| d.as_nanos() as u64)
             | 1;
-        let hellos = Backoff::new(start, self.options.resend, self.options.heartbeat());
+        let hellos = Backoff::new(start, self.options.resend, self.options.longest_wait());
         let mut wait = Retry::new(Some(start + self.options.join), hellos);
         loop {
             match wait.next(Instant::now(), self.rejoin.resumed.is_some()) {
@@ -585,6 +522,20 @@ impl ZenohPeers {
                 }
                 Next::Wait(until) => self.wait_until(until),
             }
+        }
+    }
+
+    /// Whether agent `s`'s process is gone: its liveliness token went;
+    /// or, if it never appeared, nothing was heard from it for the
+    /// timeout.
+    pub(crate) fn gone(&self, s: usize) -> bool {
+        match self.presence.of(s) {
+            Seen::Down(_) => true,
+            Seen::Up => false,
+            Seen::Never => self
+                .inbox
+                .heard(s)
+                .is_none_or(|t| t.elapsed() > self.options.timeout),
         }
     }
 
@@ -638,8 +589,8 @@ impl Peers for ZenohPeers {
         let start = Instant::now();
         let patience = self
             .wait
-            .patience(self.options.resend, self.options.heartbeat());
-        let asks = Backoff::new(start + patience, patience, self.options.heartbeat());
+            .patience(self.options.resend, self.options.longest_wait());
+        let asks = Backoff::new(start + patience, patience, self.options.longest_wait());
         // No deadline of its own: the wait ends when the state comes or
         // the peer is gone (silent for the timeout, ended, restarted).
         let mut wait = Retry::new(None, asks);
@@ -651,10 +602,7 @@ impl Peers for ZenohPeers {
                 }
                 return Some(snap);
             }
-            let silent = self
-                .inbox
-                .heard(s)
-                .is_none_or(|t| t.elapsed() > self.options.timeout);
+            let silent = self.gone(s);
             let ended = self.inbox.bye(s).is_some_and(|b| b < k);
             let gone = silent || ended || self.rejoin.restarted(s);
             match wait.next(Instant::now(), gone) {

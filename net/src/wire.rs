@@ -96,9 +96,6 @@ pub enum Body {
         /// The step.
         k: u64,
     },
-    /// The sender is up (sent every heartbeat, by a thread of its own, so
-    /// a long step is not taken for a crash).
-    Alive,
 }
 
 /// Why bytes are not a message.

@@ -18,14 +18,10 @@ impl ZenohPeers {
         self.dt = dt;
     }
 
-    /// Whether agent `s` has left the run: said bye, or silent for the
-    /// timeout.
+    /// Whether agent `s` has left the run: said bye, or its process is
+    /// gone.
     fn left(&self, s: usize) -> bool {
-        self.inbox.bye(s).is_some()
-            || self
-                .inbox
-                .heard(s)
-                .is_none_or(|t| t.elapsed() > self.options.timeout)
+        self.inbox.bye(s).is_some() || self.gone(s)
     }
 
     /// Tick 0 of a wall-clock run: [`START_MARGIN`] after the last agent

@@ -719,6 +719,8 @@ fn run_against(
                 if let Some((p, _)) = &mut peers {
                     if p.me() == who {
                         replicas.publish(&mut **p, k, &agents[s]);
+                    } else {
+                        replicas.stepped(&agents[s]);
                     }
                 }
             }

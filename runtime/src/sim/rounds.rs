@@ -23,6 +23,10 @@ pub(crate) struct Replicas {
     /// The agents that came back this round: their state is taken from
     /// their message of this round, not computed.
     back: Vec<usize>,
+    /// The state this process computed for each agent it steps, right
+    /// after the step (before the coordinator's turn after it), which is
+    /// what the owner sends.
+    computed: Vec<Option<Snapshot>>,
 }
 
 impl Replicas {
@@ -32,6 +36,7 @@ impl Replicas {
             taken: vec![None; agents],
             pending: None,
             back: Vec::new(),
+            computed: vec![None; agents],
         }
     }
 
@@ -76,6 +81,11 @@ impl Replicas {
                 occupied[after.0 as usize] = Some(who);
             }
         }
+    }
+
+    /// This process stepped agent `a` (one before its own).
+    pub(crate) fn stepped(&mut self, a: &Agent<'_>) {
+        self.computed[a.index] = Some(Snapshot::of(a));
     }
 
     /// Before the own agent's step `k` at time `t`: the input announced
@@ -148,7 +158,8 @@ impl Replicas {
             return false;
         };
         let next = snap.take_announced();
-        if Snapshot::of(a) != snap {
+        let agrees = computed && self.computed[who].take().is_some_and(|c| c == snap);
+        if !agrees {
             if !snap.clone().apply(m, a, coord.groups()) {
                 return false;
             }
