@@ -22,10 +22,10 @@ use crate::config::session;
 pub use crate::config::Options;
 use crate::faults::Faults;
 use crate::inbox::{Fate, Inbox, Item};
-use crate::presence::{Presence, Seen};
+use crate::presence::{Presence, Seen, Watchdog};
 use crate::protocol::{others, Answers, Backoff, Next, Rejoin, Restart, Retry, WaitTime};
 use crate::wire::{decode, encode, run_tag, Body, Envelope, VERSION};
-use missionc_runtime::sim::{Peers, Resume, Snapshot};
+use missionc_runtime::sim::{Fence, Peers, Resume, Snapshot};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -72,6 +72,12 @@ pub struct ZenohPeers {
     publisher: Publisher<'static>,
     subscriber: Subscriber<FifoChannelHandler<Sample>>,
     presence: Presence,
+    /// Notices this process's own pauses past the lease, and how many were
+    /// answered by a rejoin.
+    watchdog: Watchdog,
+    pauses_handled: u64,
+    /// Times it rejoined after a pause.
+    fenced: u32,
     // Declared after the publishers, so it closes after them.
     session: zenoh::Session,
     prefix: String,
@@ -105,6 +111,8 @@ pub struct ZenohPeers {
     tick_now: u64,
     /// The own agent's human input topic, with the plant's input count.
     human: Option<(Subscriber<FifoChannelHandler<Sample>>, usize)>,
+    /// Its key, to subscribe again on a new session.
+    human_key: Option<(String, usize)>,
     /// What was wrong with the last refused human input.
     human_refused: Option<String>,
 }
@@ -128,6 +136,46 @@ pub fn check_run(run: &str) -> Result<(), String> {
         ))
     }
 }
+
+/// A session for agent `me` of run `run`: its state publisher (reliable,
+/// blocking, express), its subscriber to the run's agents and its
+/// presence.
+fn connect(
+    run: &str,
+    agents: &[String],
+    me: usize,
+    options: &Options,
+) -> Result<Connection, String> {
+    let session = session(&options.listen, &options.connect, Some(options.timeout))?;
+    let prefix = format!("missionc/{run}/agent/");
+    let name = agents.get(me).cloned().unwrap_or_default();
+    let publisher = session
+        .declare_publisher(format!("{prefix}{name}"))
+        // Reliable and blocking: a state is never dropped under congestion
+        // (a peer that is gone has its links closed, which unblocks; fault
+        // injection's drops are made up for by `Want`).
+        .congestion_control(CongestionControl::Block)
+        // Sent at once, not batched: a round waits on it.
+        .express(true)
+        // Its own messages do not come back to it.
+        .allowed_destination(Locality::Remote)
+        .wait()
+        .map_err(|e| format!("cannot publish: {e}"))?;
+    let subscriber = session
+        .declare_subscriber(format!("{prefix}*"))
+        .wait()
+        .map_err(|e| format!("cannot subscribe: {e}"))?;
+    let presence = Presence::declare(&session, run, agents, me)?;
+    Ok((session, publisher, subscriber, presence))
+}
+
+/// What [`connect`] opens.
+type Connection = (
+    zenoh::Session,
+    Publisher<'static>,
+    Subscriber<FifoChannelHandler<Sample>>,
+    Presence,
+);
 
 /// Notes the run of `key` (`missionc/<run>/agent/<name>`) in `seen` if it
 /// is not `run` and names one of `agents` (at most 8 runs are kept).
@@ -169,29 +217,8 @@ impl ZenohPeers {
         options: Options,
     ) -> Result<ZenohPeers, String> {
         check_run(run)?;
-        let session = session(&options.listen, &options.connect, Some(options.timeout))?;
         let prefix = format!("missionc/{run}/agent/");
-        let name = agents.get(me).cloned().unwrap_or_default();
-        let publish = || {
-            session
-                .declare_publisher(format!("{prefix}{name}"))
-                // Reliable and blocking: a state is never dropped under
-                // congestion (a peer that is gone has its links closed,
-                // which unblocks; fault injection's drops are made up for
-                // by `Want`).
-                .congestion_control(CongestionControl::Block)
-                // Sent at once, not batched: a round waits on it.
-                .express(true)
-                // Its own messages do not come back to it.
-                .allowed_destination(Locality::Remote)
-                .wait()
-                .map_err(|e| format!("cannot publish: {e}"))
-        };
-        let publisher = publish()?;
-        let subscriber = session
-            .declare_subscriber(format!("{prefix}*"))
-            .wait()
-            .map_err(|e| format!("cannot subscribe: {e}"))?;
+        let (session, publisher, subscriber, presence) = connect(run, &agents, me, &options)?;
         let other_runs = Arc::new(std::sync::Mutex::new(std::collections::BTreeSet::new()));
         let scout = {
             let (seen, run, agents) = (Arc::clone(&other_runs), run.to_string(), agents.clone());
@@ -202,7 +229,6 @@ impl ZenohPeers {
                 .map_err(|e| format!("cannot subscribe: {e}"))?
         };
         let seq = Arc::new(AtomicU64::new(0));
-        let presence = Presence::declare(&session, run, &agents, me)?;
         let n = agents.len();
         Ok(ZenohPeers {
             me,
@@ -210,6 +236,9 @@ impl ZenohPeers {
             publisher,
             subscriber,
             presence,
+            watchdog: Watchdog::start(options.timeout),
+            pauses_handled: 0,
+            fenced: 0,
             session,
             prefix,
             run: run_tag(run),
@@ -229,10 +258,17 @@ impl ZenohPeers {
             epoch_ms: None,
             tick_now: 0,
             human: None,
+            human_key: None,
             human_refused: None,
             options,
             counts: Counts::default(),
         })
+    }
+
+    /// How many times this process was paused past its lease and asked
+    /// to be taken back.
+    pub fn fenced(&self) -> u32 {
+        self.fenced
     }
 
     /// The agents taken back after a restart, with the round each returned
@@ -580,6 +616,10 @@ impl Peers for ZenohPeers {
         self.hand(to, state, 0);
     }
 
+    fn fence(&mut self) -> Fence {
+        self.fence_now()
+    }
+
     fn diverged(&mut self, _s: usize, _k: usize) {
         self.counts.diverged += 1;
     }
@@ -619,16 +659,70 @@ impl Peers for ZenohPeers {
 }
 
 impl ZenohPeers {
+    /// Opens the session again (after a pause past the lease), with the
+    /// same run, endpoints and human topic.
+    fn reopen(&mut self) -> Result<(), String> {
+        let run = self
+            .prefix
+            .strip_prefix("missionc/")
+            .and_then(|r| r.strip_suffix("/agent/"))
+            .unwrap_or_default()
+            .to_string();
+        // The old one closed first: the new one listens on its endpoints.
+        let _ = self.session.close().wait();
+        let (session, publisher, subscriber, presence) =
+            connect(&run, &self.agents, self.me, &self.options)?;
+        self.publisher = publisher;
+        self.subscriber = subscriber;
+        self.presence = presence;
+        self.session = session;
+        if let Some((key, inputs)) = self.human_key.clone() {
+            let sub = self
+                .session
+                .declare_subscriber(key)
+                .wait()
+                .map_err(|e| format!("cannot subscribe to the human input: {e}"))?;
+            self.human = Some((sub, inputs));
+        }
+        Ok(())
+    }
+
+    /// Whether this process was paused past its lease since it last
+    /// asked; if so, it asks to be taken back ([`Fence`]).
+    fn fence_now(&mut self) -> Fence {
+        let pauses = self.watchdog.pauses();
+        if pauses <= self.pauses_handled {
+            return Fence::Clear;
+        }
+        self.pauses_handled = pauses;
+        // Paused past the lease: the others may have taken this agent for
+        // lost. It asks to be taken back, as a restarted process does.
+        self.fenced += 1;
+        // Its links were closed while it was paused, and zenoh does not
+        // always open them again: a new session (a new token) does.
+        if self.reopen().is_err() {
+            return Fence::Failed;
+        }
+        match self.rejoin_inner() {
+            Some(r) => Fence::Rejoined(Box::new(r)),
+            None => Fence::Failed,
+        }
+    }
+}
+
+impl ZenohPeers {
     /// Takes the own agent's human input from its topic
     /// ([`crate::human`]), `inputs` numbers each.
     pub fn listen_human(&mut self, mission: &str, inputs: usize) -> Result<(), String> {
         let name = self.agents.get(self.me).cloned().unwrap_or_default();
+        let key = crate::human::human_key(mission, &name);
         let sub = self
             .session
-            .declare_subscriber(crate::human::human_key(mission, &name))
+            .declare_subscriber(key.clone())
             .wait()
             .map_err(|e| format!("cannot subscribe to the human input: {e}"))?;
         self.human = Some((sub, inputs));
+        self.human_key = Some((key, inputs));
         Ok(())
     }
 

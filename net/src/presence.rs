@@ -5,8 +5,9 @@
 //! links close), after zenoh's lease (`--timeout-ms`) when it hangs or is
 //! paused. No thread of ours says "alive", and no timer of ours decides.
 
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::SampleKind;
@@ -91,5 +92,77 @@ impl Presence {
             .ok()
             .and_then(|v| v.get(s).copied())
             .unwrap_or_default()
+    }
+}
+
+/// A thread that notices when this process was paused (SIGSTOP, a
+/// suspended machine, a starved scheduler) for longer than the lease: it
+/// wakes every [`Watchdog::TICK`] and counts a pause when more than the
+/// lease passed between two wakes. A long computation of the run does not
+/// count: this thread goes on meanwhile.
+pub(crate) struct Watchdog {
+    base: Instant,
+    /// Nanoseconds after `base` of the last wake.
+    last: Arc<AtomicU64>,
+    pauses: Arc<AtomicU64>,
+    stop: Arc<AtomicBool>,
+    lease: Duration,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Watchdog {
+    /// How often it wakes.
+    pub(crate) const TICK: Duration = Duration::from_millis(50);
+
+    pub(crate) fn start(lease: Duration) -> Watchdog {
+        let base = Instant::now();
+        let (last, pauses, stop) = (
+            Arc::new(AtomicU64::new(0)),
+            Arc::new(AtomicU64::new(0)),
+            Arc::new(AtomicBool::new(false)),
+        );
+        let (l, p, s) = (Arc::clone(&last), Arc::clone(&pauses), Arc::clone(&stop));
+        let thread = std::thread::spawn(move || {
+            let mut before = Instant::now();
+            while !s.load(Ordering::Relaxed) {
+                std::thread::sleep(Watchdog::TICK);
+                let now = Instant::now();
+                if now.duration_since(before) > lease {
+                    p.fetch_add(1, Ordering::SeqCst);
+                }
+                before = now;
+                l.store(now.duration_since(base).as_nanos() as u64, Ordering::SeqCst);
+            }
+        });
+        Watchdog {
+            base,
+            last,
+            pauses,
+            stop,
+            lease,
+            thread: Some(thread),
+        }
+    }
+
+    /// Pauses counted so far, and one more if the thread has not woken
+    /// for longer than the lease (it is about to count it).
+    pub(crate) fn pauses(&self) -> u64 {
+        let last = self.base + Duration::from_nanos(self.last.load(Ordering::SeqCst));
+        let counted = self.pauses.load(Ordering::SeqCst);
+        let silent = Instant::now().duration_since(last.max(self.base));
+        if silent > self.lease + Watchdog::TICK {
+            counted + 1
+        } else {
+            counted
+        }
+    }
+}
+
+impl Drop for Watchdog {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
     }
 }

@@ -455,6 +455,7 @@ pub(crate) fn sim_error(cx: &Ctx, e: missionc_runtime::sim::SimError) -> Stop {
         ),
         SimError::NoPlan(a) => format!("agent `{a}` has no plan"),
         SimError::Resume => "the state handed to the rejoining agent is not of this mission".to_string(),
+        SimError::Fenced => "this agent's process was paused past its lease (`--timeout-ms`), asked to rejoin the run and was not taken back within the join time".to_string(),
         SimError::NoController(a) => format!(
             "the dynamics of agent `{a}` have no nominal controller (B is not of full row rank)"
         ),

@@ -779,3 +779,87 @@ fn a_lost_agent_leaves_the_survivors_summary_and_trace_written() {
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The corridor with slower agents (`u_max`), `dt = 0.002`, so that a run
+/// lasts seconds of wall time on either clock.
+fn slow_corridor(dir: &Path, u_max: f64, horizon: f64) -> PathBuf {
+    let file = corridor(dir, horizon);
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace(
+            "u_max = 10; gain = 5;",
+            &format!("u_max = {u_max}; gain = 1;"),
+        )
+        .replace("dt = 0.01;", "dt = 0.002;");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn a_paused_agent_rejoins_instead_of_taking_the_others_for_lost() {
+    // B's process is stopped (SIGSTOP) for longer than its lease, then
+    // continued: it notices it was paused, asks to be taken back and
+    // resumes from the state the others had of it, on either clock. Both
+    // complete their tasks and are never in one region at once.
+    // On the shared clock A goes on alone while B is lost, as fast as it
+    // can: a long horizon keeps it in the run until B is back.
+    for (clock, u_max, stop_at, horizon) in
+        [("shared", 0.3, 4.0, 3000.0), ("wall", 1.0, 3.0, 300.0)]
+    {
+        let dir = scratch(&format!("pause-{clock}"));
+        let file = slow_corridor(&dir, u_max, horizon);
+        let ports = two_ports();
+        let a = spawn_agent(&file, &ports, 0, &["--clock", clock]);
+        let b = spawn_agent(&file, &ports, 1, &["--clock", clock]);
+        std::thread::sleep(std::time::Duration::from_secs_f64(stop_at));
+        let pid = b.id().to_string();
+        let signal = |s: &str| {
+            Command::new("kill").args([s, &pid]).status().unwrap();
+        };
+        signal("-STOP");
+        std::thread::sleep(std::time::Duration::from_millis(2500));
+        signal("-CONT");
+        // Never a hung test: both are killed after two minutes.
+        let pids = [a.id(), b.id()];
+        let guard = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_secs(120));
+            for p in pids {
+                let _ = Command::new("kill")
+                    .args(["-KILL", &p.to_string()])
+                    .status();
+            }
+        });
+        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+        drop(guard);
+        let a_err = String::from_utf8_lossy(&a.stderr);
+        let b_err = String::from_utf8_lossy(&b.stderr);
+        assert!(
+            b_err.contains("was paused past its lease") && a_err.contains("took agent `ag1` back"),
+            "{clock}: A said\n{a_err}\nB said\n{b_err}"
+        );
+        assert_eq!(
+            (a.status.code(), b.status.code()),
+            (Some(0), Some(0)),
+            "{clock}: A said\n{a_err}\nB said\n{b_err}"
+        );
+        let mut run = serde_json::json!({"agents": []});
+        for o in [&a, &b] {
+            let t: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            run["agents"]
+                .as_array_mut()
+                .unwrap()
+                .push(t["agents"][0].clone());
+        }
+        let tb = &run["agents"][1];
+        assert!(
+            tb["events"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|e| e["kind"] == "rejoined"),
+            "{clock}: {tb}"
+        );
+        assert_eq!(shared_stays(&run), Vec::<String>::new(), "{clock}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

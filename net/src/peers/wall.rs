@@ -5,6 +5,7 @@
 use super::{unix_ms, ZenohPeers};
 use crate::wire::Body;
 use missionc_compiler::model::RegionId;
+use missionc_runtime::sim::Fence;
 use missionc_runtime::sim::{Grant, Live, Resume, Snapshot};
 use std::time::{Duration, Instant};
 
@@ -83,6 +84,10 @@ impl Live for ZenohPeers {
 
     fn returning(&mut self) -> Vec<usize> {
         self.rejoin.take_all_back(self.tick_now)
+    }
+
+    fn fence(&mut self) -> Fence {
+        self.fence_now()
     }
 
     fn resume(&mut self, to: &[usize], state: &Resume) {

@@ -15,7 +15,7 @@
 
 use super::agent::Agent;
 use super::coord::Coordinator;
-use super::{initial_real, resume, step_count, Models, Resume, Script};
+use super::{initial_real, resume, step_count, Fence, Models, Resume, Script};
 use super::{motion, new_agent, traces, without_humans, SimError, Snapshot, Trace};
 use missionc_compiler::model::{CheckedMission, RegionId};
 
@@ -65,6 +65,12 @@ pub trait Live {
     /// In the leader's process (the lowest-numbered agent still in the
     /// run): hands the returning agents `to` the run's state now.
     fn resume(&mut self, _to: &[usize], _state: &Resume) {}
+    /// After each tick is due: whether this process was paused past its
+    /// lease ([`Peers::fence`](super::Peers::fence)); if so it rejoins
+    /// before it moves again.
+    fn fence(&mut self) -> Fence {
+        Fence::Clear
+    }
 }
 
 /// Runs agent `live.me()` on the wall clock (see the module
@@ -102,10 +108,26 @@ pub fn simulate_live(
     // The agent in each region; `marked` are the entries set this tick.
     let mut occupied: Vec<Option<usize>> = vec![None; m.regions.len()];
     let mut marked: Vec<usize> = Vec::new();
-    for k in first..=steps {
+    let mut k = first;
+    while k <= steps {
         let t = k as f64 * sim.dt;
         end = t + sim.dt;
         live.tick(k);
+        // Paused past the lease: the others may have taken this agent for
+        // lost and gone on; it moves again only once taken back, from the
+        // state they had of it.
+        match live.fence() {
+            Fence::Clear => {}
+            Fence::Rejoined(r) => {
+                let (f, _) = resume(m, &mut agents, &mut coord, me, *r)?;
+                let t = f as f64 * sim.dt;
+                let a = &mut agents[me];
+                a.trace.samples.retain(|x| x.t < t);
+                k = f;
+                continue;
+            }
+            Fence::Failed => return Err(SimError::Fenced),
+        }
         let back = live.returning();
         if !back.is_empty() {
             let leader =
@@ -177,6 +199,7 @@ pub fn simulate_live(
         {
             break;
         }
+        k += 1;
     }
     let left: Vec<usize> = (0..agents.len())
         .filter(|&s| s != me && (misfits.contains(&s) || live.gone(s) && !agents[s].trace.done))

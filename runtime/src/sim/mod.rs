@@ -77,6 +77,22 @@ pub enum SimError {
     NoController(String),
     /// The state a rejoining agent was handed is not of this mission.
     Resume,
+    /// The agent's process was paused past its lease (so the others may
+    /// have taken it for lost) and was not taken back within the join
+    /// time.
+    Fenced,
+}
+
+/// What a process that may have been paused past its lease does
+/// ([`Peers::fence`]).
+pub enum Fence {
+    /// It was not paused: a peer that fell silent is lost.
+    Clear,
+    /// It was paused, asked to be taken back, and was handed the state
+    /// of the run: it resumes from there, as a restarted process does.
+    Rejoined(Box<Resume>),
+    /// It was paused and no one took it back.
+    Failed,
 }
 
 /// The TAhd and WTS of each agent, built once; the simulation borrows them.
@@ -356,6 +372,13 @@ pub trait Peers {
     fn human(&mut self) -> Option<Vec<f64>> {
         None
     }
+    /// Asked when a peer seems gone (and at the start of each round):
+    /// whether this process itself was paused past its lease, in which
+    /// case the others may have taken it for lost, and it rejoins instead
+    /// of taking them for lost ("fencing").
+    fn fence(&mut self) -> Fence {
+        Fence::Clear
+    }
     /// Agent `s`'s state after its step `k`, as its owner sent it, is not
     /// what this process computed for it (the owner's wins). With every
     /// message delivered and no restart, never.
@@ -427,6 +450,30 @@ fn readmit(
         );
     }
     back
+}
+
+/// After a paused process was taken back at time `t`: its own samples and
+/// events from `t` on (computed before the pause, in rounds the others
+/// never saw) are dropped, and who is lost and where everyone is are what
+/// it was handed.
+fn rejoined(
+    agents: &mut [Agent<'_>],
+    occupied: &mut [Option<usize>],
+    lost: &[usize],
+    me: usize,
+    t: f64,
+) {
+    occupied.iter_mut().for_each(|o| *o = None);
+    for a in agents.iter_mut() {
+        a.lost = lost.contains(&a.index);
+        occupied[a.state.region.0 as usize] = Some(a.index);
+        if a.index == me {
+            a.trace.samples.retain(|x| x.t < t);
+            let ev = a.trace.events.pop();
+            a.trace.events.retain(|e| e.t < t);
+            a.trace.events.extend(ev);
+        }
+    }
 }
 
 /// Makes the run what the rejoining agent `me` was handed, with a
@@ -602,7 +649,7 @@ fn run_against(
         }
     }
     let mut coord = Coordinator::new(&agents, m.agents.len());
-    let (mut peers, first) = match peers {
+    let (mut peers, mut first) = match peers {
         Some((p, lost, Some(r))) => {
             let first = resume(m, &mut agents, &mut coord, p.me(), r)?;
             *lost = first.1;
@@ -632,7 +679,8 @@ fn run_against(
     // The time the run stops at (the horizon, or when every agent is done).
     let mut end = 0.0;
     let mut stopped = None;
-    for k in first..=steps {
+    let mut k = first;
+    'rounds: while k <= steps {
         let t = k as f64 * sim.dt;
         if (control.stop)() {
             stopped = Some(t);
@@ -641,6 +689,15 @@ fn run_against(
         }
         end = t + sim.dt;
         if let Some((p, lost)) = &mut peers {
+            replicas.check_fence(&mut **p);
+            if let Some(r) = replicas.rejoined()? {
+                let (f, l) = resume(m, &mut agents, &mut coord, p.me(), *r)?;
+                (first, k) = (f, f);
+                **lost = l;
+                rejoined(&mut agents, &mut occupied, lost, p.me(), f as f64 * sim.dt);
+                replicas = rounds::Replicas::new(m.agents.len());
+                continue 'rounds;
+            }
             let back = readmit(&mut **p, lost, k, &agents, &coord);
             for a in agents.iter_mut().filter(|a| back.contains(&a.index)) {
                 a.lost = false;
@@ -656,6 +713,9 @@ fn run_against(
                 (&mut grown, &mut occupied),
                 (k, first),
             );
+            if replicas.fenced() {
+                continue 'rounds;
+            }
         }
         if k % report_every == 0 {
             progress(k as f64 / steps.max(1) as f64);
@@ -769,6 +829,7 @@ fn run_against(
                 break;
             }
         }
+        k += 1;
     }
     Ok(Trace {
         mission: m.name.clone(),

@@ -9,7 +9,7 @@
 use super::agent::Agent;
 use super::coord::Coordinator;
 use super::snapshot::Snapshot;
-use super::{Peers, Script};
+use super::{Fence, Peers, Resume, Script};
 use missionc_compiler::model::CheckedMission;
 
 /// What a process keeps of the other agents beside its copies of them.
@@ -27,6 +27,9 @@ pub(crate) struct Replicas {
     /// after the step (before the coordinator's turn after it), which is
     /// what the owner sends.
     computed: Vec<Option<Snapshot>>,
+    /// This process was paused past its lease: the state it was handed
+    /// when it was taken back (`Some(None)`: no one took it back).
+    fence: Option<Option<Box<Resume>>>,
 }
 
 impl Replicas {
@@ -37,6 +40,7 @@ impl Replicas {
             pending: None,
             back: Vec::new(),
             computed: vec![None; agents],
+            fence: None,
         }
     }
 
@@ -73,6 +77,9 @@ impl Replicas {
             if self.before_step(m, p, a, coord, &mut scripts[who], k, first) {
                 continue;
             }
+            if self.fenced() {
+                return;
+            }
             lost.push(who);
             self.lose(m, a, coord);
             let after = a.state.region;
@@ -80,6 +87,32 @@ impl Replicas {
                 occupied[before.0 as usize] = None;
                 occupied[after.0 as usize] = Some(who);
             }
+        }
+    }
+
+    /// Asks `p` whether this process was paused past its lease
+    /// ([`Peers::fence`]).
+    pub(crate) fn check_fence(&mut self, p: &mut dyn Peers) {
+        match p.fence() {
+            Fence::Clear => {}
+            Fence::Rejoined(r) => self.fence = Some(Some(r)),
+            Fence::Failed => self.fence = Some(None),
+        }
+    }
+
+    /// Whether this process was paused past its lease (the round is given
+    /// up: it resumes from what it is handed, [`Replicas::rejoined`]).
+    pub(crate) fn fenced(&self) -> bool {
+        self.fence.is_some()
+    }
+
+    /// The state this paused process was handed, taken once; `Err` when
+    /// no one took it back.
+    pub(crate) fn rejoined(&mut self) -> Result<Option<Box<Resume>>, super::SimError> {
+        match self.fence.take() {
+            None => Ok(None),
+            Some(Some(r)) => Ok(Some(r)),
+            Some(None) => Err(super::SimError::Fenced),
         }
     }
 
@@ -155,6 +188,8 @@ impl Replicas {
     ) -> bool {
         let who = a.index;
         let Some(mut snap) = p.receive(who, k) else {
+            // A peer seems gone; unless this process was the one paused.
+            self.check_fence(p);
             return false;
         };
         let next = snap.take_announced();

@@ -191,9 +191,17 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             ),
         );
     }
+    if peers.fenced() > 0 {
+        report_error(cx, &format!(
+            "agent `{}` was paused past its lease ({} ms) {} time(s) and rejoined the run from the state the others had of it",
+            args.agent,
+            args.timeout_ms,
+            peers.fenced()
+        ));
+    }
     for &(j, k) in peers.returned() {
         report_error(cx, &format!(
-            "agent `{}` took agent `{}` back at t = {:.3}: its process restarted and resumed from its last state",
+            "agent `{}` took agent `{}` back at t = {:.3}: its process restarted or was paused, and resumed from its last state",
             args.agent,
             names[j],
             k as f64 * m.simulation.dt
