@@ -199,6 +199,10 @@ pub const MAX_HEADER_BYTES: u64 = 8 * 1024;
 
 // --- net/src/peers.rs
 
+/// The largest zenoh configuration file (`--zenoh-config`): zenoh's own
+/// JSON5, a few kilobytes in practice.
+pub const MAX_ZENOH_CONFIG_BYTES: u64 = 1 << 20;
+
 /// The longest run id (`--run`): one chunk of a zenoh key, short enough to
 /// print in every message about the run.
 pub const MAX_RUN_ID_CHARS: usize = 64;

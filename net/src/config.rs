@@ -31,6 +31,11 @@ pub struct Options {
     /// Fault injection for tests: the process ends, as if killed, right
     /// after publishing a step (`missionc agent --crash-after`).
     pub crash: Option<Crash>,
+    /// A zenoh configuration (zenoh's own JSON5, `--zenoh-config`): the
+    /// session starts from it instead of the defaults (peer mode,
+    /// multicast scouting off); the endpoints given still win, and the
+    /// lease is `timeout`.
+    pub zenoh: Option<String>,
 }
 
 /// A crash injected for tests: after publishing step `after`, `exit` is
@@ -64,6 +69,7 @@ impl Default for Options {
             late: 0.0,
             delay: Duration::from_millis(50),
             crash: None,
+            zenoh: None,
         }
     }
 }
@@ -78,8 +84,12 @@ pub(crate) fn session(
     listen: &[String],
     connect: &[String],
     lease: Option<Duration>,
+    base: Option<&str>,
 ) -> Result<zenoh::Session, String> {
-    let mut c = config(listen, connect)?;
+    let mut c = match base {
+        Some(text) => configured(text, listen, connect)?,
+        None => config(listen, connect)?,
+    };
     if let Some(lease) = lease {
         // zenoh's lease: a session silent this long is closed, and its
         // liveliness tokens go (presence.rs).
@@ -112,6 +122,31 @@ pub(crate) fn config(listen: &[String], connect: &[String]) -> Result<zenoh::Con
     Ok(config)
 }
 
+/// A configuration read from zenoh's JSON5 `text` (`--zenoh-config`),
+/// with the endpoints given, if any, in place of its own.
+pub(crate) fn configured(
+    text: &str,
+    listen: &[String],
+    connect: &[String],
+) -> Result<zenoh::Config, String> {
+    let mut config = zenoh::Config::from_json5(text)
+        .map_err(|e| format!("the zenoh configuration is not one zenoh reads: {e}"))?;
+    for (key, list) in [("listen/endpoints", listen), ("connect/endpoints", connect)] {
+        if !list.is_empty() {
+            config
+                .insert_json5(key, &endpoints(list)?.to_string())
+                .map_err(|e| format!("zenoh configuration `{key}`: {e}"))?;
+        }
+    }
+    Ok(config)
+}
+
+/// Whether a zenoh configuration's text is one zenoh reads (for the
+/// command line's usage errors, before any session opens).
+pub fn check_zenoh_config(text: &str) -> Result<(), String> {
+    configured(text, &[], &[]).map(|_| ())
+}
+
 /// Whether every endpoint of `list` is one zenoh reads, or the message
 /// about the first that is not (for the command line's usage errors).
 pub fn check_endpoints(list: &[String]) -> Result<(), String> {
@@ -136,6 +171,24 @@ fn endpoints(list: &[String]) -> Result<serde_json::Value, String> {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_zenoh_configuration_file_is_the_base_and_the_endpoints_given_win() {
+        let text = r#"{ mode: "peer", scouting: { multicast: { enabled: false } },
+                       listen: { endpoints: ["tcp/127.0.0.1:9000"] },
+                       transport: { link: { tx: { keep_alive: 8 } } } }"#;
+        let c = configured(text, &["tcp/127.0.0.1:7447".to_string()], &[]).unwrap();
+        let get = |k: &str| -> serde_json::Value {
+            serde_json::from_str(&c.get_json(k).unwrap()).unwrap()
+        };
+        assert_eq!(
+            get("listen/endpoints"),
+            serde_json::json!(["tcp/127.0.0.1:7447"])
+        );
+        assert_eq!(get("transport/link/tx/keep_alive"), serde_json::json!(8));
+        assert!(check_zenoh_config("{ mode: ").is_err());
+        assert!(check_zenoh_config("{ no_such_key: 1 }").is_err());
+    }
 
     #[test]
     fn the_configuration_holds_the_endpoints_given_and_refuses_a_malformed_one() {

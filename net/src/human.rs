@@ -59,7 +59,7 @@ impl HumanInput {
     /// Connects to the agent processes at `connect` (multicast scouting
     /// off).
     pub fn open(connect: &[String], mission: &str, agent: &str) -> Result<HumanInput, String> {
-        let session = crate::config::session(&[], connect, None)?;
+        let session = crate::config::session(&[], connect, None, None)?;
         Ok(HumanInput {
             session,
             key: human_key(mission, agent),

@@ -13,5 +13,5 @@ mod presence;
 mod protocol;
 pub mod wire;
 
-pub use config::{check_endpoints, default_join, Crash};
+pub use config::{check_endpoints, check_zenoh_config, default_join, Crash};
 pub use peers::{check_run, Counts, Options, ZenohPeers, MAX_RUN_ID_CHARS};

@@ -146,7 +146,12 @@ fn connect(
     me: usize,
     options: &Options,
 ) -> Result<Connection, String> {
-    let session = session(&options.listen, &options.connect, Some(options.timeout))?;
+    let session = session(
+        &options.listen,
+        &options.connect,
+        Some(options.timeout),
+        options.zenoh.as_deref(),
+    )?;
     let prefix = format!("missionc/{run}/agent/");
     let name = agents.get(me).cloned().unwrap_or_default();
     let publisher = session

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 #[cfg(feature = "net")]
 mod net;
 #[cfg(feature = "net")]
-pub(crate) use net::mission_key;
+pub(crate) use net::{mission_key, zenoh_config};
 
 /// `missionc agent`'s flags.
 #[derive(Args, Debug)]
@@ -34,6 +34,11 @@ pub struct AgentArgs {
     /// (a static obstacle where it was last seen).
     #[arg(long, default_value_t = 3000)]
     pub timeout_ms: u64,
+    /// A zenoh configuration file (zenoh's own JSON5: mode, routers,
+    /// TLS, access control, …) to start the session from; `--listen` and
+    /// `--connect` still win, and the lease is `--timeout-ms`.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_config: Option<PathBuf>,
     /// The run's id, in every key and message: agents of another run are
     /// ignored (default: the mission's name, or the file's stem; two runs
     /// of one mission on one network need two ids).

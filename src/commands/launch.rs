@@ -22,6 +22,10 @@ pub struct LaunchArgs {
     /// Milliseconds without a message after which an agent is lost.
     #[arg(long, default_value_t = 3000)]
     pub timeout_ms: u64,
+    /// A zenoh configuration file (zenoh's own JSON5) each agent starts
+    /// its session from; the loopback endpoints launch picks still win.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_config: Option<PathBuf>,
     /// The run's id, in every key and message (default: the mission's
     /// name and a random suffix, new for every launch).
     #[arg(long = "run", value_name = "ID")]

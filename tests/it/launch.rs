@@ -194,12 +194,29 @@ fn two_ports() -> Vec<u16> {
 fn spawn_agent(file: &Path, ports: &[u16], i: usize, extra: &[&str]) -> std::process::Child {
     let me = format!("tcp/127.0.0.1:{}", ports[i]);
     let other = format!("tcp/127.0.0.1:{}", ports[1 - i]);
+    // A run id of the test's own (its scratch directory's name), unless
+    // it gives one: tests run side by side on loopback, and a port one
+    // test let go may be another's next.
+    let own_run = file
+        .parent()
+        .and_then(|d| d.file_name())
+        .map(|n| {
+            n.to_string_lossy()
+                .replace(|c: char| !c.is_ascii_alphanumeric(), "-")
+        })
+        .unwrap_or_default();
+    let run: Vec<String> = if extra.contains(&"--run") {
+        Vec::new()
+    } else {
+        vec!["--run".to_string(), own_run.chars().take(64).collect()]
+    };
     bin()
         .arg("agent")
         .arg(file)
         .args(["--agent", &format!("ag{i}")])
         .args(["--listen", &me, "--connect", &other])
         .args(["--timeout-ms", "1000", "--format", "json"])
+        .args(run)
         .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -690,21 +707,27 @@ fn two_runs_of_one_mission_on_one_network_never_mix() {
     // A's agents run as `simulate` does, B's agent hears no one of its own
     // run and says which other run it heard, and A's agents name B.
     let dir = scratch("two-runs");
-    let file = corridor(&dir, 20.0);
+    // Slow enough that run A is still going when the intruder comes.
+    let file = slow_corridor(&dir, 1.0, 60.0);
     let (reference, _) = json_of(&["simulate", "--format", "json"], &file);
     let ports: Vec<u16> = two_ports().into_iter().chain(two_ports()).collect();
     let a0 = spawn_agent(&file, &ports[..2], 0, &["--run", "A"]);
+    let a1 = spawn_agent(&file, &ports[..2], 1, &["--run", "A"]);
+    // The intruder comes once A's agents are linked (their sessions up).
+    let start = std::time::Instant::now();
+    while !linked(ports[0]) && start.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
     let intruder = bin()
         .arg("agent")
         .arg(&file)
-        .args(["--agent", "ag1", "--run", "B", "--join-ms", "4000"])
+        .args(["--agent", "ag1", "--run", "B", "--join-ms", "8000"])
         .args(["--listen", &format!("tcp/127.0.0.1:{}", ports[2])])
         .args(["--connect", &format!("tcp/127.0.0.1:{}", ports[0])])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let a1 = spawn_agent(&file, &ports[..2], 1, &["--run", "A"]);
     let intruder = intruder.wait_with_output().unwrap();
     let said = String::from_utf8_lossy(&intruder.stderr);
     assert_eq!(intruder.status.code(), Some(1), "{said}");
@@ -803,15 +826,20 @@ fn a_paused_agent_rejoins_instead_of_taking_the_others_for_lost() {
     // complete their tasks and are never in one region at once.
     // On the shared clock A goes on alone while B is lost, as fast as it
     // can: a long horizon keeps it in the run until B is back.
-    for (clock, u_max, stop_at, horizon) in
-        [("shared", 0.3, 4.0, 3000.0), ("wall", 1.0, 3.0, 300.0)]
-    {
+    for (clock, u_max, horizon) in [("shared", 0.3, 3000.0), ("wall", 1.0, 300.0)] {
         let dir = scratch(&format!("pause-{clock}"));
         let file = slow_corridor(&dir, u_max, horizon);
         let ports = two_ports();
         let a = spawn_agent(&file, &ports, 0, &["--clock", clock]);
         let b = spawn_agent(&file, &ports, 1, &["--clock", clock]);
-        std::thread::sleep(std::time::Duration::from_secs_f64(stop_at));
+        // Stopped once its session is up (a TCP link between the two, as
+        // the kernel lists it; however long the models take to build),
+        // and a moment into the run.
+        let start = std::time::Instant::now();
+        while !linked(ports[1]) && start.elapsed() < std::time::Duration::from_secs(60) {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(800));
         let pid = b.id().to_string();
         let signal = |s: &str| {
             Command::new("kill").args([s, &pid]).status().unwrap();
@@ -821,16 +849,27 @@ fn a_paused_agent_rejoins_instead_of_taking_the_others_for_lost() {
         signal("-CONT");
         // Never a hung test: both are killed after two minutes.
         let pids = [a.id(), b.id()];
-        let guard = std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_secs(120));
-            for p in pids {
-                let _ = Command::new("kill")
-                    .args(["-KILL", &p.to_string()])
-                    .status();
-            }
-        });
+        let over = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let guard = {
+            let over = std::sync::Arc::clone(&over);
+            std::thread::spawn(move || {
+                let start = std::time::Instant::now();
+                while !over.load(std::sync::atomic::Ordering::SeqCst) {
+                    if start.elapsed() > std::time::Duration::from_secs(120) {
+                        for p in pids {
+                            let _ = Command::new("kill")
+                                .args(["-KILL", &p.to_string()])
+                                .status();
+                        }
+                        return;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(100));
+                }
+            })
+        };
         let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
-        drop(guard);
+        over.store(true, std::sync::atomic::Ordering::SeqCst);
+        guard.join().unwrap();
         let a_err = String::from_utf8_lossy(&a.stderr);
         let b_err = String::from_utf8_lossy(&b.stderr);
         assert!(
@@ -862,4 +901,54 @@ fn a_paused_agent_rejoins_instead_of_taking_the_others_for_lost() {
         assert_eq!(shared_stays(&run), Vec::<String>::new(), "{clock}");
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+/// Whether the kernel lists an established TCP connection to or from
+/// loopback port `port` (`/proc/net/tcp`: state `01`).
+fn linked(port: u16) -> bool {
+    let table = std::fs::read_to_string("/proc/net/tcp").unwrap_or_default();
+    let hex = format!(":{port:04X}");
+    table.lines().skip(1).any(|l| {
+        let f: Vec<&str> = l.split_whitespace().collect();
+        f.len() > 3 && f[3] == "01" && (f[1].ends_with(&hex) || f[2].ends_with(&hex))
+    })
+}
+
+#[test]
+fn a_zenoh_configuration_file_is_the_sessions_base() {
+    // A configuration in zenoh's own JSON5: launch and its agents start
+    // their sessions from it (the loopback endpoints launch picks win), and
+    // the run is `simulate`'s. One zenoh does not read, or a file too
+    // large, is a usage error naming the file, before any agent starts.
+    let dir = scratch("zenoh-config");
+    let file = corridor(&dir, 20.0);
+    let good = dir.join("zenoh.json5");
+    std::fs::write(
+        &good,
+        "{ mode: \"peer\", scouting: { multicast: { enabled: false } },\n  transport: { link: { tx: { keep_alive: 8 } } } }\n",
+    )
+    .unwrap();
+    let (reference, _) = json_of(&["simulate", "--format", "json"], &file);
+    let cfg = good.to_string_lossy().into_owned();
+    let (got, code) = json_of(
+        &["launch", "--zenoh-config", &cfg, "--format", "json"],
+        &file,
+    );
+    assert_eq!(got, reference);
+    assert_eq!(code, 0);
+    let bad = dir.join("bad.json5");
+    std::fs::write(&bad, "{ mode: \"peer\", no_such_section: 1 }").unwrap();
+    for cmd in [&["launch"][..], &["agent", "--agent", "ag0"][..]] {
+        let out = bin()
+            .args(cmd)
+            .arg("--zenoh-config")
+            .arg(&bad)
+            .arg(&file)
+            .output()
+            .unwrap();
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{cmd:?}: {said}");
+        assert!(said.contains("bad.json5"), "{cmd:?}: {said}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

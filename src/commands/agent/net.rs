@@ -61,6 +61,10 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             "`--report` is the mission file; choose another output",
         ));
     }
+    let zenoh = match &args.zenoh_config {
+        Some(path) => Some(zenoh_config(cx, path)?),
+        None => None,
+    };
     let (m, mut scripts) = load(cx, file)?;
     let Some(me) = m.agents.iter().position(|a| a.name == args.agent) else {
         let names: Vec<&str> = m.agents.iter().map(|a| a.name.as_str()).collect();
@@ -83,6 +87,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         connect: args.connect.to_vec(),
         timeout: Duration::from_millis(args.timeout_ms.max(1)),
         join,
+        zenoh,
         drop: args.faults.drop,
         late: args.faults.late,
         delay: Duration::from_millis(args.faults.delay_ms),
@@ -255,6 +260,27 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         html: None,
     };
     finish(cx, &m, &mine, &outputs, args.format)
+}
+
+/// The text of a `--zenoh-config` file: a regular file of at most
+/// `MAX_ZENOH_CONFIG_BYTES`, that zenoh reads; else a usage error.
+pub(crate) fn zenoh_config(cx: &Ctx, path: &Path) -> Result<String, Stop> {
+    use missionc_diagnostics::limits::MAX_ZENOH_CONFIG_BYTES;
+    let text = missionc_compiler::read_regular(path, MAX_ZENOH_CONFIG_BYTES)
+        .map_err(|e| e.reason(MAX_ZENOH_CONFIG_BYTES))
+        .and_then(|b| String::from_utf8(b).map_err(|_| "it is not UTF-8".to_string()))
+        .map_err(|e| {
+            usage_error(
+                cx,
+                &format!(
+                    "cannot read the zenoh configuration `{}`: {e}",
+                    path.display()
+                ),
+            )
+        })?;
+    missionc_net::check_zenoh_config(&text)
+        .map_err(|e| usage_error(cx, &format!("`{}`: {e}", path.display())))?;
+    Ok(text)
 }
 
 /// How `--crash-after` ends the process: at once, as a kill does (137, no

@@ -121,6 +121,9 @@ fn launch(
     if let Err(e) = missionc_net::check_run(&run) {
         return Err(usage_error(cx, &e));
     }
+    if let Some(path) = &args.zenoh_config {
+        crate::commands::agent::zenoh_config(cx, path)?;
+    }
     let crash = match args.crash_after.as_deref().map(|c| crash_of(m, c)) {
         Some(Err(e)) => return Err(usage_error(cx, &e)),
         Some(Ok(c)) => Some(c),
@@ -152,6 +155,11 @@ fn launch(
             .args(["--agent", &a.name])
             .args(["--listen", &endpoint(ports[i])])
             .args(["--run", &run])
+            .args(
+                args.zenoh_config
+                    .iter()
+                    .flat_map(|p| [std::ffi::OsStr::new("--zenoh-config"), p.as_os_str()]),
+            )
             .args(["--timeout-ms", &args.timeout_ms.to_string()])
             .args(
                 args.join_ms
@@ -243,6 +251,22 @@ fn launch(
             .collect()
     });
     if let Some(sig) = crate::signals::caught() {
+        // What the agents said before they were stopped goes on.
+        for (i, out) in outputs.iter().enumerate() {
+            if let Ok(o) = out {
+                for line in String::from_utf8_lossy(&o.stderr).lines() {
+                    if line.trim().is_empty() {
+                        continue;
+                    }
+                    let name = &m.agents[i].name;
+                    if json {
+                        report_error(cx, &format!("agent `{name}`: {line}"));
+                    } else {
+                        cx.err(&format!("agent `{name}`: {line}\n"));
+                    }
+                }
+            }
+        }
         return Err(stopped(cx, sig));
     }
     let mut stats = Vec::new();
