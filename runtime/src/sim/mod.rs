@@ -19,9 +19,9 @@
 //! - `coord`: the wait-for graph, deadlocks, priorities and temporary tasks;
 //! - `group`: joint schedules of deadlocked groups;
 //! - `costs` and `trace`: what the run cost and what it records;
-//! - `snapshot` and `live`: one agent per process (`missionc agent`), in
-//!   rounds on the shared clock (`simulate_as`) or on the wall clock with
-//!   claims on regions (`simulate_live`).
+//! - `snapshot`, `rounds` and `live`: one agent per process (`missionc
+//!   agent`), in rounds on the shared clock (`simulate_as`, `rounds`) or
+//!   on the wall clock with claims on regions (`simulate_live`).
 //!
 //! Agents act in declaration order and the coordinator acts every
 //! `wait_step`, so runs are deterministic.
