@@ -53,6 +53,30 @@ pub struct RunOutputs {
     pub format: SimFormat,
 }
 
+/// How a distributed run's processes find and wait for each other
+/// (`agent`, `launch`).
+#[derive(Args, Debug, Clone)]
+pub struct SessionArgs {
+    /// Milliseconds without a message after which another agent is lost
+    /// (a static obstacle where it was last seen): zenoh's lease.
+    #[arg(long, default_value_t = 3000)]
+    pub timeout_ms: u64,
+    /// Milliseconds to wait at the start for every other agent (default:
+    /// 20 s and 250 ms per agent).
+    #[arg(long, value_name = "MS")]
+    pub join_ms: Option<u64>,
+    /// A zenoh configuration file (zenoh's own JSON5: mode, routers,
+    /// transports, …) to start each session from; the endpoints given or
+    /// picked still win, and the lease is `--timeout-ms`.
+    #[arg(long, value_name = "FILE")]
+    pub zenoh_config: Option<std::path::PathBuf>,
+    /// The run's id, in every key and message: agents of another run are
+    /// ignored (default for `agent`: the mission's name, or the file's
+    /// stem; for `launch`: that and a random suffix, new every launch).
+    #[arg(long = "run", value_name = "ID")]
+    pub run_id: Option<String>,
+}
+
 /// Faults a distributed run's processes inject into what they send
 /// (`agent`, `launch`), for tests.
 #[derive(Args, Debug, Clone, Copy)]

@@ -3,7 +3,7 @@
 //! Its flags are here in every build; the run itself (`net.rs`) only with
 //! the `net` feature, and a build without it says it has none.
 
-use crate::args::{ClockArg, FaultArgs};
+use crate::args::{ClockArg, FaultArgs, SessionArgs};
 use crate::ctx::{Ctx, Exit};
 use crate::SimFormat;
 use clap::Args;
@@ -30,24 +30,9 @@ pub struct AgentArgs {
     /// scouting is off).
     #[arg(long)]
     pub connect: Vec<String>,
-    /// Milliseconds without a message after which another agent is lost
-    /// (a static obstacle where it was last seen).
-    #[arg(long, default_value_t = 3000)]
-    pub timeout_ms: u64,
-    /// A zenoh configuration file (zenoh's own JSON5: mode, routers,
-    /// TLS, access control, …) to start the session from; `--listen` and
-    /// `--connect` still win, and the lease is `--timeout-ms`.
-    #[arg(long, value_name = "FILE")]
-    pub zenoh_config: Option<PathBuf>,
-    /// The run's id, in every key and message: agents of another run are
-    /// ignored (default: the mission's name, or the file's stem; two runs
-    /// of one mission on one network need two ids).
-    #[arg(long = "run", value_name = "ID")]
-    pub run_id: Option<String>,
-    /// Milliseconds to wait at the start for every other agent (default:
-    /// 20 s and 250 ms per agent).
-    #[arg(long, value_name = "MS")]
-    pub join_ms: Option<u64>,
+    /// How the processes find and wait for each other.
+    #[command(flatten)]
+    pub session: SessionArgs,
     /// Messages dropped or held back, for fault tests.
     #[command(flatten)]
     pub faults: FaultArgs,

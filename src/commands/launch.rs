@@ -3,7 +3,7 @@
 //! flags are here in every build; the run itself (`net.rs`) only with the
 //! `net` feature, and a build without it says it has none.
 
-use crate::args::{ClockArg, FaultArgs, RunOutputs};
+use crate::args::{ClockArg, FaultArgs, RunOutputs, SessionArgs};
 use crate::ctx::{Ctx, Exit};
 use clap::Args;
 use std::path::PathBuf;
@@ -19,21 +19,9 @@ pub struct LaunchArgs {
     /// Where the run goes, as for `simulate`.
     #[command(flatten)]
     pub run: RunOutputs,
-    /// Milliseconds without a message after which an agent is lost.
-    #[arg(long, default_value_t = 3000)]
-    pub timeout_ms: u64,
-    /// A zenoh configuration file (zenoh's own JSON5) each agent starts
-    /// its session from; the loopback endpoints launch picks still win.
-    #[arg(long, value_name = "FILE")]
-    pub zenoh_config: Option<PathBuf>,
-    /// The run's id, in every key and message (default: the mission's
-    /// name and a random suffix, new for every launch).
-    #[arg(long = "run", value_name = "ID")]
-    pub run_id: Option<String>,
-    /// Milliseconds each agent waits at the start for every other
-    /// (default: 20 s and 250 ms per agent).
-    #[arg(long, value_name = "MS")]
-    pub join_ms: Option<u64>,
+    /// How the processes find and wait for each other.
+    #[command(flatten)]
+    pub session: SessionArgs,
     /// Messages each agent drops or holds back, for fault tests.
     #[command(flatten)]
     pub faults: FaultArgs,

@@ -57,8 +57,8 @@ impl Replicas {
 
     /// At the start of round `k` (the run's first is `first`): the states
     /// after the last round of the agents this process steps itself
-    /// ([`Replicas::before_step`]); a lost one stays where its last state
-    /// put it, in `occupied`.
+    /// and the inputs they announced; a lost one stays where its last
+    /// state put it, in `occupied`.
     pub(crate) fn start_round(
         &mut self,
         m: &CheckedMission,
@@ -74,7 +74,13 @@ impl Replicas {
                 continue;
             }
             let before = a.state.region;
-            if self.before_step(m, p, a, coord, &mut scripts[who], k, first) {
+            // Its state after step `k - 1` (unless already taken), which
+            // should be this process's copy (the owner's wins where it is
+            // not), and the input it announced for step `k`.
+            if k == first
+                || self.taken[who] == Some(k - 1)
+                || self.receive(m, p, a, coord, &mut scripts[who], k - 1, true)
+            {
                 continue;
             }
             if self.fenced() {
@@ -134,29 +140,6 @@ impl Replicas {
     pub(crate) fn publish(&mut self, p: &mut dyn Peers, k: usize, a: &Agent<'_>) {
         self.pending = p.human();
         p.publish(k, &Snapshot::of(a).announcing(self.pending.clone()));
-    }
-
-    /// Before agent `who`'s step `k` in this process: its state after step
-    /// `k - 1` (unless already taken), which should be this process's
-    /// copy (the owner's state wins where it is not), and the input it
-    /// announced for step `k`, which joins its script. `false` when it is
-    /// lost.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn before_step(
-        &mut self,
-        m: &CheckedMission,
-        p: &mut dyn Peers,
-        a: &mut Agent<'_>,
-        coord: &Coordinator,
-        script: &mut Option<Script>,
-        k: usize,
-        first: usize,
-    ) -> bool {
-        let who = a.index;
-        if k == first || self.taken[who] == Some(k - 1) {
-            return true;
-        }
-        self.receive(m, p, a, coord, script, k - 1, true)
     }
 
     /// Agent `who`'s state after its step `k`, applied to this process's

@@ -61,7 +61,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             "`--report` is the mission file; choose another output",
         ));
     }
-    let zenoh = match &args.zenoh_config {
+    let zenoh = match &args.session.zenoh_config {
         Some(path) => Some(zenoh_config(cx, path)?),
         None => None,
     };
@@ -78,14 +78,14 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         ));
     };
     let names: Vec<String> = m.agents.iter().map(|a| a.name.clone()).collect();
-    let join = args.join_ms.map_or_else(
+    let join = args.session.join_ms.map_or_else(
         || missionc_net::default_join(m.agents.len()),
         Duration::from_millis,
     );
     let options = Options {
         listen: args.listen.to_vec(),
         connect: args.connect.to_vec(),
-        timeout: Duration::from_millis(args.timeout_ms.max(1)),
+        timeout: Duration::from_millis(args.session.timeout_ms.max(1)),
         join,
         zenoh,
         drop: args.faults.drop,
@@ -97,7 +97,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         }),
         ..Options::default()
     };
-    let key = match &args.run_id {
+    let key = match &args.session.run_id {
         Some(run) => run.clone(),
         None => mission_key(m.name.as_deref(), file),
     };
@@ -200,7 +200,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         report_error(cx, &format!(
             "agent `{}` was paused past its lease ({} ms) {} time(s) and rejoined the run from the state the others had of it",
             args.agent,
-            args.timeout_ms,
+            args.session.timeout_ms,
             peers.fenced()
         ));
     }

@@ -111,7 +111,7 @@ fn launch(
         }
     };
     let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
-    let run = match &args.run_id {
+    let run = match &args.session.run_id {
         Some(r) => r.clone(),
         None => fresh_run(&crate::commands::agent::mission_key(
             m.name.as_deref(),
@@ -121,7 +121,7 @@ fn launch(
     if let Err(e) = missionc_net::check_run(&run) {
         return Err(usage_error(cx, &e));
     }
-    if let Some(path) = &args.zenoh_config {
+    if let Some(path) = &args.session.zenoh_config {
         crate::commands::agent::zenoh_config(cx, path)?;
     }
     let crash = match args.crash_after.as_deref().map(|c| crash_of(m, c)) {
@@ -156,13 +156,15 @@ fn launch(
             .args(["--listen", &endpoint(ports[i])])
             .args(["--run", &run])
             .args(
-                args.zenoh_config
+                args.session
+                    .zenoh_config
                     .iter()
                     .flat_map(|p| [std::ffi::OsStr::new("--zenoh-config"), p.as_os_str()]),
             )
-            .args(["--timeout-ms", &args.timeout_ms.to_string()])
+            .args(["--timeout-ms", &args.session.timeout_ms.to_string()])
             .args(
-                args.join_ms
+                args.session
+                    .join_ms
                     .iter()
                     .flat_map(|ms| ["--join-ms".to_string(), ms.to_string()]),
             )
