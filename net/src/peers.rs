@@ -648,7 +648,13 @@ impl Peers for ZenohPeers {
                 return Some(snap);
             }
             let silent = self.gone(s);
-            let ended = self.inbox.bye(s).is_some_and(|b| b < k);
+            // Its run ended before `k`; or after it, and the state is no
+            // longer among the two it keeps to answer with: wanting it
+            // for the timeout is enough.
+            let ended = self
+                .inbox
+                .bye(s)
+                .is_some_and(|b| b < k || start.elapsed() > self.options.timeout);
             let gone = silent || ended || self.rejoin.restarted(s);
             match wait.next(Instant::now(), gone) {
                 Next::Done | Next::Expired => return None,

@@ -1,5 +1,8 @@
-//! Who is in the run, by zenoh's liveliness tokens: every process declares
-//! `missionc/<run>/alive/<name>` and watches `missionc/<run>/alive/*`. A
+//! Who is in the run, by zenoh's liveliness tokens: every session declares
+//! `missionc/<run>/alive/<name>/<session>` and watches
+//! `missionc/<run>/alive/*/*`; an agent is up while one of its sessions'
+//! tokens is (a process that opened a new session after a pause has a
+//! new token, and its old one's going does not take it down). A
 //! token appears when its process's session reaches this one and goes when
 //! the session ends: at once when the process exits or is killed (its
 //! links close), after zenoh's lease (`--timeout-ms`) when it hangs or is
@@ -28,14 +31,33 @@ pub enum Seen {
 
 /// The own token and the watch over the others'.
 pub(crate) struct Presence {
-    seen: Arc<Mutex<Vec<Seen>>>,
+    seen: Arc<Mutex<Vec<Tokens>>>,
     _token: LivelinessToken,
     _watch: Subscriber<()>,
 }
 
-/// The key of agent `name`'s token in run `run`.
-pub(crate) fn token_key(run: &str, name: &str) -> String {
-    format!("missionc/{run}/alive/{name}")
+/// The live tokens of one agent, by session, and when the last went.
+#[derive(Clone, Debug, Default)]
+struct Tokens {
+    live: std::collections::BTreeSet<String>,
+    ever: bool,
+    went: Option<Instant>,
+}
+
+impl Tokens {
+    fn seen(&self) -> Seen {
+        match (self.live.is_empty(), self.ever, self.went) {
+            (false, _, _) => Seen::Up,
+            (true, true, Some(t)) => Seen::Down(t),
+            _ => Seen::Never,
+        }
+    }
+}
+
+/// The key of agent `name`'s token in run `run`, for its session
+/// `session` (`*` for every session).
+pub(crate) fn token_key(run: &str, name: &str, session: &str) -> String {
+    format!("missionc/{run}/alive/{name}/{session}")
 }
 
 impl Presence {
@@ -50,30 +72,42 @@ impl Presence {
         let name = agents.get(me).cloned().unwrap_or_default();
         let token = session
             .liveliness()
-            .declare_token(token_key(run, &name))
+            .declare_token(token_key(run, &name, &session.zid().to_string()))
             .wait()
             .map_err(|e| format!("cannot declare the agent's liveliness token: {e}"))?;
-        let seen = Arc::new(Mutex::new(vec![Seen::Never; agents.len()]));
-        let prefix = token_key(run, "");
+        let seen = Arc::new(Mutex::new(vec![Tokens::default(); agents.len()]));
+        let prefix = format!("missionc/{run}/alive/");
         let (s, names) = (Arc::clone(&seen), agents.to_vec());
         let watch = session
             .liveliness()
-            .declare_subscriber(token_key(run, "*"))
+            .declare_subscriber(token_key(run, "*", "*"))
             .history(true)
             .callback(move |sample| {
                 let key = sample.key_expr().as_str();
-                let Some(j) = key
-                    .strip_prefix(&prefix)
-                    .and_then(|n| names.iter().position(|a| a == n))
+                let Some((name, session)) =
+                    key.strip_prefix(&prefix).and_then(|r| r.split_once('/'))
                 else {
                     return;
                 };
-                let now = match sample.kind() {
-                    SampleKind::Put => Seen::Up,
-                    SampleKind::Delete => Seen::Down(Instant::now()),
+                let Some(j) = names.iter().position(|a| a == name) else {
+                    return;
                 };
                 if let Ok(mut s) = s.lock() {
-                    s[j] = now;
+                    let t = &mut s[j];
+                    match sample.kind() {
+                        SampleKind::Put => {
+                            t.ever = true;
+                            // A few sessions at once at most (a restart, a
+                            // pause): more is not an agent of ours.
+                            if t.live.len() < 8 {
+                                t.live.insert(session.chars().take(64).collect());
+                            }
+                        }
+                        SampleKind::Delete => {
+                            t.live.remove(session);
+                            t.went = Some(Instant::now());
+                        }
+                    }
                 }
             })
             .wait()
@@ -90,7 +124,7 @@ impl Presence {
         self.seen
             .lock()
             .ok()
-            .and_then(|v| v.get(s).copied())
+            .and_then(|v| v.get(s).map(Tokens::seen))
             .unwrap_or_default()
     }
 }

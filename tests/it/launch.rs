@@ -13,6 +13,15 @@ use std::process::{Command, Stdio};
 #[path = "../../runtime/tests/it/support/mod.rs"]
 mod support;
 
+/// The tests that run on the wall clock, or pause a process, hold this:
+/// they depend on timing, and side by side on a small machine they starve
+/// each other.
+static TIMED: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn timed() -> std::sync::MutexGuard<'static, ()> {
+    TIMED.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn bin() -> Command {
     Command::cargo_bin("missionc").unwrap()
 }
@@ -267,6 +276,7 @@ fn a_killed_agent_is_reported_and_its_region_avoided() {
 
 #[test]
 fn a_restarted_agent_rejoins_from_its_last_state() {
+    let _timed = timed();
     for clock in ["shared", "wall"] {
         restart_and_rejoin(clock);
     }
@@ -361,6 +371,7 @@ fn shared_stays(trace: &serde_json::Value) -> Vec<String> {
 
 #[test]
 fn on_the_wall_clock_no_two_agents_are_ever_in_one_region() {
+    let _timed = timed();
     let dir = scratch("wall");
     let corridor = corridor(&dir, 20.0);
     let door = dir.join("door.mission");
@@ -820,6 +831,7 @@ fn slow_corridor(dir: &Path, u_max: f64, horizon: f64) -> PathBuf {
 
 #[test]
 fn a_paused_agent_rejoins_instead_of_taking_the_others_for_lost() {
+    let _timed = timed();
     // B's process is stopped (SIGSTOP) for longer than its lease, then
     // continued: it notices it was paused, asks to be taken back and
     // resumes from the state the others had of it, on either clock. Both
