@@ -743,7 +743,8 @@ fn run_against(
                 }
                 Some((p, lost)) if replicas.computes(p.me(), who) => !lost.contains(&who),
                 Some((p, lost)) if !lost.contains(&who) => {
-                    let ok = replicas.take(m, &mut **p, &mut agents[s], &coord, &mut grown[who], k);
+                    let ok =
+                        replicas.receive(m, &mut **p, &mut agents[s], &coord, &mut grown[who], k);
                     if !ok {
                         lost.push(who);
                         replicas.lose(m, &mut agents[s], &coord);

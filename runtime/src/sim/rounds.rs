@@ -79,7 +79,7 @@ impl Replicas {
             // not), and the input it announced for step `k`.
             if k == first
                 || self.taken[who] == Some(k - 1)
-                || self.receive(m, p, a, coord, &mut scripts[who], k - 1, true)
+                || self.receive(m, p, a, coord, &mut scripts[who], k - 1)
             {
                 continue;
             }
@@ -142,9 +142,10 @@ impl Replicas {
         p.publish(k, &Snapshot::of(a).announcing(self.pending.clone()));
     }
 
-    /// Agent `who`'s state after its step `k`, applied to this process's
-    /// copy; `false` when it is lost.
-    pub(crate) fn take(
+    /// Agent `a`'s state after its step `k`, applied to this process's
+    /// copy (if this process computed that step, a difference is
+    /// reported); `false` when it is lost.
+    pub(crate) fn receive(
         &mut self,
         m: &CheckedMission,
         p: &mut dyn Peers,
@@ -152,22 +153,6 @@ impl Replicas {
         coord: &Coordinator,
         script: &mut Option<Script>,
         k: usize,
-    ) -> bool {
-        self.receive(m, p, a, coord, script, k, false)
-    }
-
-    /// The state after step `k` of agent `a`, whose copy this process
-    /// `computed` (a difference is reported) or not.
-    #[allow(clippy::too_many_arguments)]
-    fn receive(
-        &mut self,
-        m: &CheckedMission,
-        p: &mut dyn Peers,
-        a: &mut Agent<'_>,
-        coord: &Coordinator,
-        script: &mut Option<Script>,
-        k: usize,
-        computed: bool,
     ) -> bool {
         let who = a.index;
         let Some(mut snap) = p.receive(who, k) else {
@@ -176,12 +161,12 @@ impl Replicas {
             return false;
         };
         let next = snap.take_announced();
-        let agrees = computed && self.computed[who].take().is_some_and(|c| c == snap);
-        if !agrees {
+        let computed = self.computed[who].take();
+        if computed.as_ref() != Some(&snap) {
             if !snap.clone().apply(m, a, coord.groups()) {
                 return false;
             }
-            if computed {
+            if computed.is_some() {
                 p.diverged(who, k);
             }
         }
@@ -196,7 +181,9 @@ impl Replicas {
 
     /// Agent `a` is lost: it stays where its last message put it, as every
     /// process that heard that message keeps it.
-    pub(crate) fn lose(&self, m: &CheckedMission, a: &mut Agent<'_>, coord: &Coordinator) {
+    pub(crate) fn lose(&mut self, m: &CheckedMission, a: &mut Agent<'_>, coord: &Coordinator) {
+        // What it computed for it is of no more use.
+        self.computed[a.index] = None;
         if let Some(snap) = &self.last_seen[a.index] {
             snap.clone().apply(m, a, coord.groups());
         }
