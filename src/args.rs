@@ -75,6 +75,11 @@ pub struct SessionArgs {
     /// stem; for `launch`: that and a random suffix, new every launch).
     #[arg(long = "run", value_name = "ID")]
     pub run_id: Option<String>,
+    /// The wall clock is refused when a peer's system clock is certainly
+    /// further than this many milliseconds from this process's (measured
+    /// by round trip at join; synchronise the machines' clocks).
+    #[arg(long, default_value_t = 100, value_name = "MS")]
+    pub max_skew_ms: u64,
 }
 
 /// Faults a distributed run's processes inject into what they send

@@ -4,6 +4,7 @@
 //! (`missionc_runtime::sim::simulate_as`).
 
 mod claims;
+pub mod clocks;
 mod config;
 mod faults;
 pub mod human;

@@ -35,6 +35,7 @@ use zenoh::qos::CongestionControl;
 use zenoh::sample::{Locality, Sample};
 use zenoh::Wait;
 
+mod clock;
 mod wall;
 
 impl Options {
@@ -72,6 +73,8 @@ pub struct ZenohPeers {
     publisher: Publisher<'static>,
     subscriber: Subscriber<FifoChannelHandler<Sample>>,
     presence: Presence,
+    /// Answers for this process's clock.
+    clock: zenoh::query::Queryable<()>,
     /// Notices this process's own pauses past the lease, and how many were
     /// answered by a rejoin.
     watchdog: Watchdog,
@@ -115,6 +118,12 @@ pub struct ZenohPeers {
     human_key: Option<(String, usize)>,
     /// What was wrong with the last refused human input.
     human_refused: Option<String>,
+    /// The peers' clocks, and when this process last asked for them; its
+    /// own clock's queryable.
+    clocks: clock::SharedClocks,
+    last_ping: Option<Instant>,
+    /// The run's id.
+    run_id: String,
 }
 
 pub use missionc_diagnostics::limits::MAX_RUN_ID_CHARS;
@@ -171,7 +180,8 @@ fn connect(
         .wait()
         .map_err(|e| format!("cannot subscribe: {e}"))?;
     let presence = Presence::declare(&session, run, agents, me)?;
-    Ok((session, publisher, subscriber, presence))
+    let clock = clock::declare_clock(&session, run, &name)?;
+    Ok((session, publisher, subscriber, presence, clock))
 }
 
 /// What [`connect`] opens.
@@ -180,6 +190,7 @@ type Connection = (
     Publisher<'static>,
     Subscriber<FifoChannelHandler<Sample>>,
     Presence,
+    zenoh::query::Queryable<()>,
 );
 
 /// Notes the run of `key` (`missionc/<run>/agent/<name>`) in `seen` if it
@@ -223,7 +234,8 @@ impl ZenohPeers {
     ) -> Result<ZenohPeers, String> {
         check_run(run)?;
         let prefix = format!("missionc/{run}/agent/");
-        let (session, publisher, subscriber, presence) = connect(run, &agents, me, &options)?;
+        let (session, publisher, subscriber, presence, clock) =
+            connect(run, &agents, me, &options)?;
         let other_runs = Arc::new(std::sync::Mutex::new(std::collections::BTreeSet::new()));
         let scout = {
             let (seen, run, agents) = (Arc::clone(&other_runs), run.to_string(), agents.clone());
@@ -265,6 +277,10 @@ impl ZenohPeers {
             human: None,
             human_key: None,
             human_refused: None,
+            clocks: Arc::new(std::sync::Mutex::new(crate::clocks::Clocks::new(n))),
+            last_ping: None,
+            clock,
+            run_id: run.to_string(),
             options,
             counts: Counts::default(),
         })
@@ -460,6 +476,7 @@ impl ZenohPeers {
     pub fn join(&mut self) -> Vec<usize> {
         let missing = self.join_inner();
         self.scout = None;
+        self.clocks_start();
         missing
     }
 
@@ -476,12 +493,27 @@ impl ZenohPeers {
         let start = Instant::now();
         let hellos = Backoff::new(start, self.options.resend, self.options.longest_wait());
         let mut wait = Retry::new(Some(start + self.options.join), hellos);
+        let mut asked = vec![false; self.agents.len()];
         loop {
             let missing = others(self.agents.len(), self.me, |j| self.ready[j].is_none());
-            match wait.next(Instant::now(), missing.is_empty()) {
+            // Every peer heard, and its clock measured (a peer whose
+            // clock is not measured by the join time is not missing).
+            let unmeasured = others(self.agents.len(), self.me, |j| !self.clock_measured(j));
+            // A peer heard is asked for its clock at once (then again at
+            // every hello until it answers).
+            for &j in unmeasured.iter().filter(|&&j| self.ready[j].is_some()) {
+                if !asked[j] {
+                    asked[j] = true;
+                    self.ask_clock(j);
+                }
+            }
+            match wait.next(Instant::now(), missing.is_empty() && unmeasured.is_empty()) {
                 Next::Done | Next::Expired => return missing,
                 Next::Send(until) => {
                     self.hello(false, 0, false);
+                    for &j in unmeasured.iter().filter(|&&j| self.ready[j].is_some()) {
+                        self.ask_clock(j);
+                    }
                     self.wait_until(until);
                 }
                 Next::Wait(until) => self.wait_until(until),
@@ -596,6 +628,7 @@ impl Peers for ZenohPeers {
         // while no state is awaited (every other agent lost).
         self.drain();
         self.release();
+        self.ask_clocks_if_due();
         let readmit = self.rejoin.take_readmit();
         let bytes = self.say(Body::State {
             k: k as u64,
@@ -655,7 +688,11 @@ impl Peers for ZenohPeers {
                 .inbox
                 .bye(s)
                 .is_some_and(|b| b < k || start.elapsed() > self.options.timeout);
-            let gone = silent || ended || self.rejoin.restarted(s);
+            // This process was paused past its lease: the peer may have
+            // taken it for lost and gone on (its state of `k` no longer
+            // kept), so the wait ends and the caller fences.
+            let paused = self.watchdog.pauses() > self.pauses_handled;
+            let gone = silent || ended || paused || self.rejoin.restarted(s);
             match wait.next(Instant::now(), gone) {
                 Next::Done | Next::Expired => return None,
                 Next::Send(until) => {
@@ -681,8 +718,9 @@ impl ZenohPeers {
             .to_string();
         // The old one closed first: the new one listens on its endpoints.
         let _ = self.session.close().wait();
-        let (session, publisher, subscriber, presence) =
+        let (session, publisher, subscriber, presence, clock) =
             connect(&run, &self.agents, self.me, &self.options)?;
+        self.clock = clock;
         self.publisher = publisher;
         self.subscriber = subscriber;
         self.presence = presence;

@@ -6,7 +6,7 @@ use missionc_runtime::sim::{Resume, Snapshot};
 use serde::{Deserialize, Serialize};
 
 /// The message format's version; a message of another version is refused.
-pub const VERSION: u16 = 6;
+pub const VERSION: u16 = 7;
 
 pub use missionc_diagnostics::limits::MAX_NET_MESSAGE_BYTES;
 
@@ -170,6 +170,9 @@ pub struct Report {
     pub counts: [u64; 7],
     /// Wall-clock seconds of the run (after the join).
     pub seconds: f64,
+    /// The peer whose clock was certainly furthest off, with its offset
+    /// and the measurement's uncertainty (µs; [`crate::clocks`]).
+    pub clock: Option<(u32, i64, u64)>,
 }
 
 /// The bytes of a report.

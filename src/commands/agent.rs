@@ -12,7 +12,7 @@ use std::path::PathBuf;
 #[cfg(feature = "net")]
 mod net;
 #[cfg(feature = "net")]
-pub(crate) use net::{mission_key, zenoh_config};
+pub(crate) use net::{mission_key, offset_text, zenoh_config};
 
 /// `missionc agent`'s flags.
 #[derive(Args, Debug)]

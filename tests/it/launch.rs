@@ -18,7 +18,7 @@ mod support;
 /// each other.
 static TIMED: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-fn timed() -> std::sync::MutexGuard<'static, ()> {
+pub(crate) fn timed() -> std::sync::MutexGuard<'static, ()> {
     TIMED.lock().unwrap_or_else(|e| e.into_inner())
 }
 
@@ -43,7 +43,7 @@ fn case_study() -> PathBuf {
 }
 
 /// Two agents swap ends of a corridor with a pocket; a row of cells.
-fn corridor(dir: &Path, horizon: f64) -> PathBuf {
+pub(crate) fn corridor(dir: &Path, horizon: f64) -> PathBuf {
     let mut text = String::from("mission corridor;\n");
     // Row 0: c0..c6, the pocket c7 above c3.
     for i in 0..7 {
@@ -65,7 +65,7 @@ fn corridor(dir: &Path, horizon: f64) -> PathBuf {
     path
 }
 
-fn scratch(name: &str) -> PathBuf {
+pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!(
         "missionc-launch-test-{name}-{}",
         std::process::id()
@@ -190,7 +190,7 @@ fn dropped_late_and_reordered_messages_are_made_up_for() {
 }
 
 /// Two free ports on loopback.
-fn two_ports() -> Vec<u16> {
+pub(crate) fn two_ports() -> Vec<u16> {
     (0..2)
         .map(|_| std::net::TcpListener::bind("127.0.0.1:0").unwrap())
         .collect::<Vec<_>>()
@@ -834,11 +834,7 @@ fn a_paused_agent_rejoins_on_the_wall_clock() {
     paused_agent_rejoins("wall", 1.0, 300.0);
 }
 
-/// On the shared clock this hangs now and then under load (a rejoined
-/// agent waiting for a state no one sends; see issue 36's note): run it
-/// with `--ignored` until that is found.
 #[test]
-#[ignore = "shared-clock fencing hangs intermittently under load (issue 36)"]
 fn a_paused_agent_rejoins_on_the_shared_clock() {
     // On the shared clock A goes on alone while B is lost, as fast as it
     // can: a long horizon keeps it in the run until B is back.

@@ -5,6 +5,7 @@
 
 mod capture;
 mod cli;
+mod clocks;
 #[cfg(feature = "console")]
 mod console;
 mod conventions;

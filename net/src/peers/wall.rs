@@ -67,6 +67,7 @@ impl Live for ZenohPeers {
 
     fn tick(&mut self, k: usize) {
         self.tick_now = k as u64;
+        self.ask_clocks_if_due();
         let due = self.epoch() + self.dt.saturating_mul(k.min(u32::MAX as usize) as u32);
         loop {
             self.drain();

@@ -745,6 +745,11 @@ fn run_against(
                 Some((p, lost)) if !lost.contains(&who) => {
                     let ok =
                         replicas.receive(m, &mut **p, &mut agents[s], &coord, &mut grown[who], k);
+                    if !ok && replicas.fenced() {
+                        // This process was the one paused: it rejoins at
+                        // the top of the loop, from what it is handed.
+                        continue 'rounds;
+                    }
                     if !ok {
                         lost.push(who);
                         replicas.lose(m, &mut agents[s], &coord);

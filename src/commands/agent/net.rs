@@ -172,6 +172,9 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
     if let Some(o) = &other_runs {
         report_error(cx, &format!("agent `{}`: {o}", args.agent));
     }
+    if matches!(args.clock, ClockArg::Wall) {
+        check_clocks(cx, args, &peers, &names)?;
+    }
     let started = Instant::now();
     let result = match args.clock {
         ClockArg::Shared => simulate_as(&m, &models, &scripts, &mut peers, resume),
@@ -218,6 +221,15 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             args.agent, names[j]
         ));
     }
+    let furthest = peers.clocks().furthest(true);
+    if let Some((j, o)) =
+        furthest.filter(|(_, o)| o.at_least_us() > args.session.max_skew_ms * 1000)
+    {
+        report_error(cx, &format!(
+            "agent `{}`: during the run agent `{}`'s clock was {} from this one's, more than `--max-skew-ms` {}",
+            args.agent, names[j], offset_text(o), args.session.max_skew_ms
+        ));
+    }
     let own = trace.agents[me].clone();
     if let Some(path) = &args.report {
         let c = peers.counts();
@@ -241,6 +253,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
                 c.diverged,
             ],
             seconds,
+            clock: furthest.map(|(j, o)| (j as u32, o.offset_us, o.within_us)),
         };
         if let Err(e) = crate::output::write_atomic(cx, path, &encode_report(&report)) {
             return Err(usage_error(
@@ -260,6 +273,45 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         html: None,
     };
     finish(cx, &m, &mine, &outputs, args.format)
+}
+
+/// A wall-clock run is refused when a peer's clock was certainly further
+/// off at join than `--max-skew-ms`: the agents' ticks would not be the
+/// same instants (docs/DISTRIBUTED.md "Clocks").
+fn check_clocks(
+    cx: &Ctx,
+    args: &AgentArgs,
+    peers: &ZenohPeers,
+    names: &[String],
+) -> Result<(), Stop> {
+    let bound = Duration::from_millis(args.session.max_skew_ms);
+    let over = peers.clocks().over(bound);
+    if over.is_empty() {
+        return Ok(());
+    }
+    let who: Vec<String> = over
+        .iter()
+        .map(|&(j, o)| format!("`{}` {}", names[j], offset_text(o)))
+        .collect();
+    report_error(cx, &format!(
+        "agent `{}` refuses the wall clock: clocks differ by more than `--max-skew-ms` {} ({}, measured by round trip); synchronise the machines' clocks (NTP, chrony) or run on the shared clock",
+        args.agent,
+        args.session.max_skew_ms,
+        who.join(", ")
+    ));
+    // The session stays open a moment, so that the peers still measuring
+    // this clock get their answer (and refuse too).
+    std::thread::sleep(Duration::from_secs(1));
+    Err(Stop(EXIT_INPUT))
+}
+
+/// A clock offset as text: `+2000.1 ms (± 0.2 ms)`.
+pub(crate) fn offset_text(o: missionc_net::clocks::Offset) -> String {
+    format!(
+        "{:+.1} ms (± {:.1} ms)",
+        o.offset_us as f64 / 1000.0,
+        o.within_us as f64 / 1000.0
+    )
 }
 
 /// The text of a `--zenoh-config` file: a regular file of at most

@@ -162,6 +162,7 @@ fn launch(
                     .flat_map(|p| [std::ffi::OsStr::new("--zenoh-config"), p.as_os_str()]),
             )
             .args(["--timeout-ms", &args.session.timeout_ms.to_string()])
+            .args(["--max-skew-ms", &args.session.max_skew_ms.to_string()])
             .args(
                 args.session
                     .join_ms
@@ -306,7 +307,7 @@ fn launch(
         match report {
             Ok(r) if r.agent as usize == i => {
                 end = end.max(r.end);
-                stats.push((name.clone(), r.counts, r.seconds));
+                stats.push((name.clone(), r.counts, r.seconds, r.clock));
                 agents.push(Some(r.trace));
                 reports.push(Some((r.lost, r.seen)));
             }
@@ -350,9 +351,21 @@ fn launch(
     }
     let agents: Vec<_> = agents.into_iter().flatten().collect();
     if args.stats {
-        for (name, c, secs) in &stats {
+        for (name, c, secs, clock) in &stats {
+            let clock = clock
+                .map(|(j, offset_us, within_us)| {
+                    format!(
+                        ", clock of {} {}",
+                        m.agents.get(j as usize).map_or("?", |a| a.name.as_str()),
+                        crate::commands::agent::offset_text(missionc_net::clocks::Offset {
+                            offset_us,
+                            within_us
+                        })
+                    )
+                })
+                .unwrap_or_default();
             cx.err(&format!(
-                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {} diverged, {:.0} messages/s\n",
+                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {} diverged, {:.0} messages/s{clock}\n",
                 c[0],
                 c[1],
                 c[5],
