@@ -413,6 +413,40 @@ fn on_the_wall_clock_no_two_agents_are_ever_in_one_region() {
 }
 
 #[test]
+fn on_the_wall_clock_the_case_study_learns_what_simulate_learns() {
+    let _timed = timed();
+    // The human pushes agent 1 into r5, off its plan (§VIII): on the wall
+    // clock that region must first be claimed and granted, and the push is
+    // taken once it is, as `simulate` takes it: the same regions, and the
+    // same h learned.
+    let (sim, _) = json_of(&["simulate", "--format", "json"], &case_study());
+    let out = bin()
+        .args(["launch", "--format", "json", "--clock", "wall"])
+        .arg(case_study())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let wall: serde_json::Value =
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}\n{stderr}"));
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(shared_stays(&wall).is_empty());
+    for (s, w) in sim["agents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(wall["agents"].as_array().unwrap())
+    {
+        let regions =
+            |a: &serde_json::Value| -> Vec<String> { visits(a).into_iter().map(|v| v.0).collect() };
+        assert_eq!(regions(w), regions(s), "{}\n{stderr}", s["agent"]);
+        assert_eq!(w["h"], s["h"], "{}", s["agent"]);
+        assert_eq!(w["done"], true, "{}", s["agent"]);
+    }
+    // The push is the paper's key event: h becomes 1.
+    assert_eq!(sim["agents"][0]["h"].as_f64(), Some(1.0));
+}
+
+#[test]
 fn human_input_comes_from_its_topic() {
     let dir = scratch("human");
     let file = dir.join("alone.mission");

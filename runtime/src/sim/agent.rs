@@ -114,6 +114,10 @@ pub(crate) struct Agent<'a> {
     /// was last seen, as a broken run stays where it broke (no search
     /// moves it, no one waits for it to move).
     pub lost: bool,
+    /// The region the human's input pushed it into at its last step, held
+    /// back only by another agent or a claim not granted (the wall clock
+    /// claims it next, so that the push is taken as `simulate` takes it).
+    pub pushed_into: Option<RegionId>,
 }
 
 impl Agent<'_> {

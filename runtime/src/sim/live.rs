@@ -168,7 +168,10 @@ pub fn simulate_live(
         }
         let want = coord.want(&agents[me]);
         let here = agents[me].state.region;
-        let claim = want.filter(|&r| r != here);
+        // Where the human pushed it last tick, if only a claim held it
+        // back (a push off the plan is taken as `simulate` takes it, once
+        // granted); else the plan's next region.
+        let claim = agents[me].pushed_into.or(want).filter(|&r| r != here);
         let grant = live.claim(claim);
         if let (Some(r), Grant::Held(j)) = (claim, grant) {
             // Another agent is in it or enters it first: as if occupied.

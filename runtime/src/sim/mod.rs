@@ -608,6 +608,7 @@ fn new_agent<'a>(
         latest: None,
         ways: std::collections::HashMap::new(),
         lost: false,
+        pushed_into: None,
         product,
     })
 }

@@ -36,6 +36,7 @@ pub(crate) fn step<'b>(
     let t = cx.t;
     let here = a.state.region;
     let me = a.index;
+    a.pushed_into = None;
     if a.trace.broken.is_some() {
         // A broken run stops where it broke.
         return;
@@ -171,6 +172,7 @@ pub(crate) fn step<'b>(
     let s = shield::step(m, a, t, &u_r, goal_region, &|r| {
         other_in(r).is_some() || !(cx.allowed)(r)
     });
+    a.pushed_into = s.pushed_into;
     if cx.record {
         a.trace.samples.push(Sample {
             t,

@@ -19,6 +19,10 @@ pub(crate) struct Stepped {
     /// The step taken is one the watch has already followed and found
     /// clean (the shield's check of a step under the human's input).
     pub watched: bool,
+    /// The region the human's input would have taken the agent into,
+    /// safely, but for another agent in it or a claim not granted (on the
+    /// wall clock the agent claims it next).
+    pub pushed_into: Option<RegionId>,
 }
 
 /// The regions near the agent whose entry at `t` is forbidden or a dead
@@ -95,6 +99,7 @@ pub(crate) fn step(
             r1: r1.unwrap_or(here),
             kappa: kap,
             watched: false,
+            pushed_into: None,
         };
     }
     // The path between the samples, as the watch follows it: a step that
@@ -104,16 +109,18 @@ pub(crate) fn step(
         super::watch::watch(m, a, t, (&a.x, x1, u), goal_region).is_some()
     };
     let mut watched = false;
+    let mut pushed_into = None;
     if kap > 0.0 {
         let dead_end = pushed
             && r1
                 .is_some_and(|r| r != here && (a.bad.4.contains(&r) || !a.can_finish_after(r, t1)));
         let u = u_r + &a.u_h * kap;
-        watched = !(violates(a, r1)
-            || dead_end
-            || collides(r1)
-            || r1.is_none()
-            || path_breaks(a, &x1, &u));
+        let blocked = collides(r1);
+        let unsafe_step = violates(a, r1) || dead_end || r1.is_none() || path_breaks(a, &x1, &u);
+        watched = !(blocked || unsafe_step);
+        if blocked && !unsafe_step && pushed {
+            pushed_into = r1;
+        }
         if !watched {
             kap = 0.0;
             x1 = a.nominal.disc.step(&a.x, u_r);
@@ -141,6 +148,7 @@ pub(crate) fn step(
         r1: r1.unwrap_or(here),
         kappa: kap,
         watched,
+        pushed_into,
     }
 }
 
