@@ -169,10 +169,20 @@ pub(crate) fn step<'b>(
     } else {
         human::update(m, a, t, cx.k, cx.human_every, cx.script);
     }
-    let s = shield::step(m, a, t, &u_r, goal_region, &|r| {
+    let mut s = shield::step(m, a, t, &u_r, goal_region, &|r| {
         other_in(r).is_some() || !(cx.allowed)(r)
     });
     a.pushed_into = s.pushed_into;
+    if s.pushed_into
+        .is_some_and(|r| other_in(r).is_none() && !(cx.allowed)(r))
+    {
+        // On the wall clock: the human pushes it into a free region not
+        // yet granted. It waits where it is for the grant (claimed next
+        // tick) rather than go on along the plan meanwhile.
+        s.x1 = a.x.clone();
+        s.r1 = here;
+        s.watched = false;
+    }
     if cx.record {
         a.trace.samples.push(Sample {
             t,
