@@ -96,8 +96,14 @@ fn main() {
         std::iter::once(("this build", exe.to_string())).chain(baseline.map(|b| ("baseline", b)))
     {
         println!("  {name}: {exe}");
-        if let Some(out) = launch(&exe, &file, agents, sim_secs, sim_cpu) {
+        if let Some((out, err)) = launch(&exe, &file, agents, sim_secs, sim_cpu) {
             println!("  summary equal to simulate's: {}", same(&out));
+            if out != sim.stdout {
+                // What the agents said, but the figures.
+                for l in err.lines().filter(|l| !l.starts_with("agent a")).take(12) {
+                    println!("    {l}");
+                }
+            }
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -111,7 +117,7 @@ fn launch(
     agents: usize,
     sim_secs: f64,
     sim_cpu: f64,
-) -> Option<Vec<u8>> {
+) -> Option<(Vec<u8>, String)> {
     let cpu1 = children_cpu();
     let t1 = Instant::now();
     let Ok(mut child) = Command::new(exe)
@@ -162,5 +168,5 @@ fn launch(
         max_mib,
         mib.len()
     );
-    Some(out.stdout)
+    Some((out.stdout, stats.into_owned()))
 }

@@ -70,7 +70,11 @@ impl Clocks {
         if !self.running && joined.is_none_or(|j| sample.within_us < j.within_us) {
             *joined = Some(sample);
         }
-        if worst.is_none_or(|w| sample.at_least_us() > w.at_least_us()) {
+        let further = |w: &Offset| {
+            (sample.at_least_us(), std::cmp::Reverse(sample.within_us))
+                > (w.at_least_us(), std::cmp::Reverse(w.within_us))
+        };
+        if worst.is_none_or(|w| further(&w)) {
             *worst = Some(sample);
         }
     }
@@ -97,7 +101,8 @@ impl Clocks {
         of.iter()
             .enumerate()
             .filter_map(|(s, o)| o.map(|o| (s, o)))
-            .max_by_key(|(_, o)| (o.at_least_us(), o.offset_us.unsigned_abs()))
+            // Of those that tell nothing for certain, the tightest.
+            .max_by_key(|(_, o)| (o.at_least_us(), std::cmp::Reverse(o.within_us)))
     }
 
     /// The agents at join whose clocks are certainly further off than

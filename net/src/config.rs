@@ -117,6 +117,10 @@ pub(crate) fn config(listen: &[String], connect: &[String]) -> Result<zenoh::Con
     let peer = serde_json::to_value(zenoh::config::WhatAmI::Peer).map_err(|e| e.to_string())?;
     set("mode", peer)?;
     set("scouting/multicast/enabled", serde_json::Value::Bool(false))?;
+    // No links but the ones given: gossip would have every peer connect
+    // to every peer it hears of, so that two links race between a pair,
+    // and with dozens of agents the data of one pair stopped flowing.
+    set("scouting/gossip/enabled", serde_json::Value::Bool(false))?;
     set("listen/endpoints", listen)?;
     set("connect/endpoints", connect)?;
     Ok(config)

@@ -177,11 +177,23 @@ fn connect(
         .map_err(|e| format!("cannot publish: {e}"))?;
     let subscriber = session
         .declare_subscriber(format!("{prefix}*"))
+        // Room for what the peers may send while this process is busy (in
+        // a step, or blocked sending): a full queue stalls zenoh's receive
+        // thread, which stalls the senders (blocking congestion control),
+        // and with many agents such stalls close links. Its default (256)
+        // held 6 rounds of 40 agents.
+        .with(zenoh::handlers::FifoChannel::new(queue_for(agents.len())))
         .wait()
         .map_err(|e| format!("cannot subscribe: {e}"))?;
     let presence = Presence::declare(&session, run, agents, me)?;
     let clock = clock::declare_clock(&session, run, &name)?;
     Ok((session, publisher, subscriber, presence, clock))
+}
+
+/// The subscriber's queue for a run of `n` agents: 64 messages per agent,
+/// and 256 more.
+fn queue_for(n: usize) -> usize {
+    n.saturating_mul(64).saturating_add(256)
 }
 
 /// What [`connect`] opens.
@@ -665,16 +677,24 @@ impl Peers for ZenohPeers {
     fn receive(&mut self, s: usize, k: usize) -> Option<Snapshot> {
         let k = k as u64;
         let start = Instant::now();
-        let patience = self
-            .wait
-            .patience(self.options.resend, self.options.longest_wait());
+        // At least the resend time, and 2 ms per agent: with many
+        // processes on few cores a round takes that long to be scheduled,
+        // and a `Want` sent sooner (to every peer, answered to every
+        // peer) only adds to the load.
+        let least = self
+            .options
+            .resend
+            .max(Duration::from_millis(2).saturating_mul(self.agents.len() as u32));
+        let patience = self.wait.patience(least, self.options.longest_wait());
+        let mut asked = false;
         let asks = Backoff::new(start + patience, patience, self.options.longest_wait());
         // No deadline of its own: the wait ends when the state comes or
         // the peer is gone (silent for the timeout, ended, restarted).
         let mut wait = Retry::new(None, asks);
-        let mut asked = false;
         loop {
             if let Some(snap) = self.inbox.take(s, k) {
+                // Only a wait that needed no `Want` tells how long states
+                // take (as Karn's rule for TCP's round trip).
                 if !asked {
                     self.wait.note(start.elapsed());
                 }

@@ -189,7 +189,7 @@ fn launch(
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
         for (j, &p) in ports.iter().enumerate() {
-            if j != i {
+            if j < i {
                 cmd.args(["--connect", &endpoint(p)]);
             }
         }
@@ -365,7 +365,7 @@ fn launch(
                 })
                 .unwrap_or_default();
             cx.err(&format!(
-                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {} diverged, {:.0} messages/s{clock}\n",
+                "agent {name}: {secs:.2} s, sent {} ({} dropped, {} wants), received {} ({} duplicates, {} refused), {} diverged{clock}, {:.0} messages/s\n",
                 c[0],
                 c[1],
                 c[5],
