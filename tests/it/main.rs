@@ -12,6 +12,7 @@ mod conventions;
 mod diagnostics;
 mod dot;
 mod editors;
+mod fencing;
 mod files;
 mod fuzz_regressions;
 mod interfaces_doc;
