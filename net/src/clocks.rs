@@ -38,6 +38,12 @@ impl Offset {
     pub fn at_least_us(&self) -> u64 {
         self.offset_us.unsigned_abs().saturating_sub(self.within_us)
     }
+
+    /// How samples are ranked: the further off for certain the greater;
+    /// of those as far, the tighter.
+    fn rank(&self) -> (u64, std::cmp::Reverse<u64>) {
+        (self.at_least_us(), std::cmp::Reverse(self.within_us))
+    }
 }
 
 /// What a process has measured of its peers' clocks.
@@ -70,11 +76,7 @@ impl Clocks {
         if !self.running && joined.is_none_or(|j| sample.within_us < j.within_us) {
             *joined = Some(sample);
         }
-        let further = |w: &Offset| {
-            (sample.at_least_us(), std::cmp::Reverse(sample.within_us))
-                > (w.at_least_us(), std::cmp::Reverse(w.within_us))
-        };
-        if worst.is_none_or(|w| further(&w)) {
+        if worst.is_none_or(|w| sample.rank() > w.rank()) {
             *worst = Some(sample);
         }
     }
@@ -101,8 +103,7 @@ impl Clocks {
         of.iter()
             .enumerate()
             .filter_map(|(s, o)| o.map(|o| (s, o)))
-            // Of those that tell nothing for certain, the tightest.
-            .max_by_key(|(_, o)| (o.at_least_us(), std::cmp::Reverse(o.within_us)))
+            .max_by_key(|(_, o)| o.rank())
     }
 
     /// The agents at join whose clocks are certainly further off than

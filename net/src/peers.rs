@@ -730,16 +730,10 @@ impl ZenohPeers {
     /// Opens the session again (after a pause past the lease), with the
     /// same run, endpoints and human topic.
     fn reopen(&mut self) -> Result<(), String> {
-        let run = self
-            .prefix
-            .strip_prefix("missionc/")
-            .and_then(|r| r.strip_suffix("/agent/"))
-            .unwrap_or_default()
-            .to_string();
         // The old one closed first: the new one listens on its endpoints.
         let _ = self.session.close().wait();
         let (session, publisher, subscriber, presence, clock) =
-            connect(&run, &self.agents, self.me, &self.options)?;
+            connect(&self.run_id, &self.agents, self.me, &self.options)?;
         self.clock = clock;
         self.publisher = publisher;
         self.subscriber = subscriber;
