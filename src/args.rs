@@ -70,6 +70,13 @@ pub struct SessionArgs {
     /// picked still win, and the lease is `--timeout-ms`.
     #[arg(long, value_name = "FILE")]
     pub zenoh_config: Option<std::path::PathBuf>,
+    /// Mutual TLS and access control (QUIC endpoints only): DIR holds
+    /// `ca.pem`, the authority that signed every member's certificate,
+    /// and `<agent>.pem` and `<agent>.key`, each agent's certificate
+    /// (whose common name is the agent's name) and key; a peer may then
+    /// publish only on its own agent's keys.
+    #[arg(long, value_name = "DIR")]
+    pub tls: Option<std::path::PathBuf>,
     /// The run's id, in every key and message: agents of another run are
     /// ignored (default for `agent`: the mission's name, or the file's
     /// stem; for `launch`: that and a random suffix, new every launch).

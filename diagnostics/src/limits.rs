@@ -203,6 +203,10 @@ pub const MAX_HEADER_BYTES: u64 = 8 * 1024;
 /// JSON5, a few kilobytes in practice.
 pub const MAX_ZENOH_CONFIG_BYTES: u64 = 1 << 20;
 
+/// The largest certificate or key file of `--tls DIR` (PEM): a chain
+/// of a few certificates is a few kilobytes.
+pub const MAX_CERTIFICATE_BYTES: u64 = 1 << 20;
+
 /// The longest run id (`--run`): one chunk of a zenoh key, short enough to
 /// print in every message about the run.
 pub const MAX_RUN_ID_CHARS: usize = 64;

@@ -36,6 +36,10 @@ pub struct Options {
     /// multicast scouting off); the endpoints given still win, and the
     /// lease is `timeout`.
     pub zenoh: Option<String>,
+    /// Mutual TLS and access control (`--tls`): the session listens and
+    /// connects on QUIC only, and admits from each peer what its
+    /// certificate's name allows ([`crate::secure`]).
+    pub tls: Option<crate::secure::Tls>,
 }
 
 /// A crash injected for tests: after publishing step `after`, `exit` is
@@ -70,6 +74,7 @@ impl Default for Options {
             delay: Duration::from_millis(50),
             crash: None,
             zenoh: None,
+            tls: None,
         }
     }
 }
@@ -85,11 +90,15 @@ pub(crate) fn session(
     connect: &[String],
     lease: Option<Duration>,
     base: Option<&str>,
+    tls: Option<&crate::secure::Tls>,
 ) -> Result<zenoh::Session, String> {
     let mut c = match base {
         Some(text) => configured(text, listen, connect)?,
         None => config(listen, connect)?,
     };
+    if let Some(tls) = tls {
+        crate::secure::apply(&mut c, tls)?;
+    }
     if let Some(lease) = lease {
         // zenoh's lease: a session silent this long is closed, and its
         // liveliness tokens go (presence.rs).
@@ -163,6 +172,9 @@ fn endpoints(list: &[String]) -> Result<serde_json::Value, String> {
     let typed: Vec<zenoh::config::EndPoint> = list
         .iter()
         .map(|e| {
+            if e.starts_with("tls/") {
+                return Err(format!("`{e}`: the `tls/` transport is not built (zenoh 1.10's TLS-over-TCP link drops under load, eclipse-zenoh/zenoh issue 2557); use `quic/`, the same TLS 1.3 with mutual authentication, with `--tls DIR`"));
+            }
             e.parse().map_err(|_| {
                 format!("`{e}` is not a zenoh endpoint: write one as PROTOCOL/ADDRESS, such as `tcp/127.0.0.1:7447`")
             })

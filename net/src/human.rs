@@ -59,7 +59,19 @@ impl HumanInput {
     /// Connects to the agent processes at `connect` (multicast scouting
     /// off).
     pub fn open(connect: &[String], mission: &str, agent: &str) -> Result<HumanInput, String> {
-        let session = crate::config::session(&[], connect, None, None)?;
+        HumanInput::open_secure(connect, mission, agent, None)
+    }
+
+    /// As [`HumanInput::open`], in a run under `--tls`: `tls` holds the
+    /// operator's certificate (named `human-<agent>`,
+    /// [`crate::secure::human_name`]).
+    pub fn open_secure(
+        connect: &[String],
+        mission: &str,
+        agent: &str,
+        tls: Option<&crate::secure::Tls>,
+    ) -> Result<HumanInput, String> {
+        let session = crate::config::session(&[], connect, None, None, tls)?;
         Ok(HumanInput {
             session,
             key: human_key(mission, agent),

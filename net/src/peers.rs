@@ -160,11 +160,12 @@ fn connect(
         &options.connect,
         Some(options.timeout),
         options.zenoh.as_deref(),
+        options.tls.as_ref(),
     )?;
     let prefix = format!("missionc/{run}/agent/");
     let name = agents.get(me).cloned().unwrap_or_default();
     let publisher = session
-        .declare_publisher(format!("{prefix}{name}"))
+        .declare_publisher(agent_key(run, &name))
         // Reliable and blocking: a state is never dropped under congestion
         // (a peer that is gone has its links closed, which unblocks; fault
         // injection's drops are made up for by `Want`).
@@ -188,6 +189,13 @@ fn connect(
     let presence = Presence::declare(&session, run, agents, me)?;
     let clock = clock::declare_clock(&session, run, &name)?;
     Ok((session, publisher, subscriber, presence, clock))
+}
+
+pub(crate) use clock::clock_key;
+
+/// The key agent `name` of run `run` publishes its messages on.
+pub(crate) fn agent_key(run: &str, name: &str) -> String {
+    format!("missionc/{run}/agent/{name}")
 }
 
 /// The subscriber's queue for a run of `n` agents: 64 messages per agent,
@@ -531,6 +539,24 @@ impl ZenohPeers {
                 Next::Wait(until) => self.wait_until(until),
             }
         }
+    }
+
+    /// Ends this process's part in the run, for a process about to exit
+    /// (its peers have its bye): its session is closed (what is queued
+    /// goes out, the peers' links close), but waited for at most a second.
+    /// A close can wait for a reconnection zenoh began to a peer that
+    /// already ended, up to zenoh's open timeout (10 s on QUIC, where a
+    /// closed port does not answer); the process's end then closes the
+    /// links.
+    pub fn leave(self) {
+        let (done, closed) = std::sync::mpsc::channel();
+        let session = self.session.clone();
+        std::thread::spawn(move || {
+            let _ = session.close().wait();
+            let _ = done.send(());
+        });
+        let _ = closed.recv_timeout(Duration::from_secs(1));
+        std::mem::forget(self);
     }
 
     /// Says bye after step `k`, and stays to answer until every other

@@ -12,7 +12,11 @@ use std::path::PathBuf;
 #[cfg(feature = "net")]
 mod net;
 #[cfg(feature = "net")]
+mod tls;
+#[cfg(feature = "net")]
 pub(crate) use net::{mission_key, offset_text, zenoh_config};
+#[cfg(feature = "net")]
+pub(crate) use tls::{check_secure_endpoints, read_tls};
 
 /// `missionc agent`'s flags.
 #[derive(Args, Debug)]

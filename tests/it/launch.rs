@@ -460,7 +460,14 @@ fn on_the_wall_clock_the_case_study_learns_what_simulate_learns() {
 
 #[test]
 fn human_input_comes_from_its_topic() {
-    let dir = scratch("human");
+    human_input_run(None);
+}
+
+/// An agent on the wall clock steered from its human-input topic by an
+/// operator's device (under `--tls`, with the certificates of `tls`:
+/// `human-ag0`'s for the device).
+pub(crate) fn human_input_run(tls: Option<&Path>) {
+    let dir = scratch(if tls.is_some() { "human-tls" } else { "human" });
     let file = dir.join("alone.mission");
     std::fs::write(
         &file,
@@ -472,8 +479,22 @@ fn human_input_comes_from_its_topic() {
          simulation { dt = 0.01; horizon = 2; }\n",
     )
     .unwrap();
-    let port = two_ports()[0];
-    let me = format!("tcp/127.0.0.1:{port}");
+    let me = match tls {
+        Some(_) => {
+            let udp = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+            format!("quic/127.0.0.1:{}", udp.local_addr().unwrap().port())
+        }
+        None => format!("tcp/127.0.0.1:{}", two_ports()[0]),
+    };
+    let secure = tls.map(|d| {
+        let read = |n: &str| std::fs::read(d.join(n)).unwrap();
+        missionc_net::secure::Tls {
+            ca: read("ca.pem"),
+            certificate: read("human-ag0.pem"),
+            key: read("human-ag0.key"),
+            agents: vec!["ag0".to_string()],
+        }
+    });
     let agent = bin()
         .args([
             "agent",
@@ -484,6 +505,10 @@ fn human_input_comes_from_its_topic() {
             "--human-topic",
         ])
         .args(["--listen", &me, "--format", "json"])
+        .args(
+            tls.iter()
+                .flat_map(|d| [std::ffi::OsStr::new("--tls"), d.as_os_str()]),
+        )
         .arg(&file)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -495,7 +520,13 @@ fn human_input_comes_from_its_topic() {
     let device = {
         let stop = std::sync::Arc::clone(&stop);
         std::thread::spawn(move || {
-            let device = missionc_net::human::HumanInput::open(&[me], "alone", "ag0").unwrap();
+            let device = missionc_net::human::HumanInput::open_secure(
+                &[me],
+                "alone",
+                "ag0",
+                secure.as_ref(),
+            )
+            .unwrap();
             let mut i = 0u32;
             while !stop.load(std::sync::atomic::Ordering::Relaxed) {
                 let u: &[f64] = if i % 7 == 6 { &[1.0] } else { &[0.0, 0.05] };

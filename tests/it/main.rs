@@ -29,4 +29,5 @@ mod plot;
 mod readme;
 mod replay;
 mod robustness;
+mod security;
 mod valid;

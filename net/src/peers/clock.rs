@@ -13,7 +13,7 @@ use zenoh::query::Queryable;
 use zenoh::Wait;
 
 /// The key of agent `name`'s clock in run `run`.
-fn clock_key(run: &str, name: &str) -> String {
+pub(crate) fn clock_key(run: &str, name: &str) -> String {
     format!("missionc/{run}/clock/{name}")
 }
 

@@ -61,6 +61,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             "`--report` is the mission file; choose another output",
         ));
     }
+    missionc_net::zenoh_log_from_env();
     let zenoh = match &args.session.zenoh_config {
         Some(path) => Some(zenoh_config(cx, path)?),
         None => None,
@@ -78,6 +79,13 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         ));
     };
     let names: Vec<String> = m.agents.iter().map(|a| a.name.clone()).collect();
+    let tls = match &args.session.tls {
+        Some(dir) => {
+            super::check_secure_endpoints(cx, &[&args.listen, &args.connect])?;
+            Some(super::read_tls(cx, dir, &args.agent, &names)?)
+        }
+        None => None,
+    };
     let join = args.session.join_ms.map_or_else(
         || missionc_net::default_join(m.agents.len()),
         Duration::from_millis,
@@ -88,6 +96,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         timeout: Duration::from_millis(args.session.timeout_ms.max(1)),
         join,
         zenoh,
+        tls,
         drop: args.faults.drop,
         late: args.faults.late,
         delay: Duration::from_millis(args.faults.delay_ms),
@@ -215,6 +224,13 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             k as f64 * m.simulation.dt
         ));
     }
+    let refused = peers.counts().refused;
+    if refused > 0 {
+        report_error(cx, &format!(
+            "agent `{}` refused {refused} message(s) on the run's keys: another version's, malformed, or not from the agent whose key they came on (another peer publishing on it: `--tls` keeps every peer to its own agent's keys)",
+            args.agent
+        ));
+    }
     for &j in &lost {
         report_error(cx, &format!(
             "agent `{}` lost agent `{}`: its messages stopped; it was a static obstacle where last seen",
@@ -230,9 +246,10 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
             args.agent, names[j], offset_text(o), args.session.max_skew_ms
         ));
     }
+    let c = peers.counts();
+    peers.leave();
     let own = trace.agents[me].clone();
     if let Some(path) = &args.report {
-        let c = peers.counts();
         let report = Report {
             version: VERSION,
             agent: me as u32,

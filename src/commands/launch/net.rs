@@ -13,9 +13,18 @@ use missionc_runtime::sim::Trace;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-/// Free TCP ports on loopback, one per agent (bound, then released for
-/// the agent to listen on).
-fn free_ports(n: usize) -> std::io::Result<Vec<u16>> {
+/// Free ports on loopback, one per agent (bound, then released for the
+/// agent to listen on): TCP's, or UDP's for QUIC (`--tls`).
+fn free_ports(n: usize, udp: bool) -> std::io::Result<Vec<u16>> {
+    if udp {
+        let held: Vec<std::net::UdpSocket> = (0..n)
+            .map(|_| std::net::UdpSocket::bind("127.0.0.1:0"))
+            .collect::<Result<_, _>>()?;
+        return held
+            .iter()
+            .map(|s| s.local_addr().map(|a| a.port()))
+            .collect();
+    }
     let held: Vec<std::net::TcpListener> = (0..n)
         .map(|_| std::net::TcpListener::bind("127.0.0.1:0"))
         .collect::<Result<_, _>>()?;
@@ -81,7 +90,14 @@ pub(crate) fn run(cx: &Ctx, args: &LaunchArgs) -> Exit {
         return Err(usage_error(cx, "the mission has no agents to launch"));
     }
     let n = m.agents.len();
-    let (ports, dir) = match (free_ports(n), scratch()) {
+    if let Some(tls) = &args.session.tls {
+        // Every agent's files, before any process starts.
+        let names: Vec<String> = m.agents.iter().map(|a| a.name.clone()).collect();
+        for name in &names {
+            crate::commands::agent::read_tls(cx, tls, name, &names)?;
+        }
+    }
+    let (ports, dir) = match (free_ports(n, args.session.tls.is_some()), scratch()) {
         (Ok(p), Ok(d)) => (p, d),
         (Err(e), _) | (_, Err(e)) => {
             report_error(cx, &format!("cannot prepare the agents' processes: {e}"));
@@ -110,7 +126,12 @@ fn launch(
             return Err(Stop(EXIT_INPUT));
         }
     };
-    let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
+    let protocol = if args.session.tls.is_some() {
+        "quic"
+    } else {
+        "tcp"
+    };
+    let endpoint = |p: u16| format!("{protocol}/127.0.0.1:{p}");
     let run = match &args.session.run_id {
         Some(r) => r.clone(),
         None => fresh_run(&crate::commands::agent::mission_key(
@@ -160,6 +181,12 @@ fn launch(
                     .zenoh_config
                     .iter()
                     .flat_map(|p| [std::ffi::OsStr::new("--zenoh-config"), p.as_os_str()]),
+            )
+            .args(
+                args.session
+                    .tls
+                    .iter()
+                    .flat_map(|d| [std::ffi::OsStr::new("--tls"), d.as_os_str()]),
             )
             .args(["--timeout-ms", &args.session.timeout_ms.to_string()])
             .args(["--max-skew-ms", &args.session.max_skew_ms.to_string()])
