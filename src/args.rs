@@ -77,6 +77,16 @@ pub struct SessionArgs {
     /// publish only on its own agent's keys.
     #[arg(long, value_name = "DIR")]
     pub tls: Option<std::path::PathBuf>,
+    /// Be seen by ROS 2 (rmw_zenoh): each agent is the node
+    /// `missionc_<agent>` publishing `/<agent>/pose` (PoseStamped),
+    /// `/<agent>/plan` (Path) and `/<agent>/events` (String), and with
+    /// `--human-topic` taking `/<agent>/cmd_vel` (Twist) and `/<agent>/joy`
+    /// (Joy) as human input.
+    #[arg(long)]
+    pub ros2: bool,
+    /// The ROS 2 domain of `--ros2` (default: `ROS_DOMAIN_ID`, else 0).
+    #[arg(long, value_name = "ID")]
+    pub ros_domain: Option<u32>,
     /// The run's id, in every key and message: agents of another run are
     /// ignored (default for `agent`: the mission's name, or the file's
     /// stem; for `launch`: that and a random suffix, new every launch).

@@ -40,6 +40,9 @@ pub struct Options {
     /// connects on QUIC only, and admits from each peer what its
     /// certificate's name allows ([`crate::secure`]).
     pub tls: Option<crate::secure::Tls>,
+    /// The agent as a ROS 2 node on rmw_zenoh's keys (`--ros2`,
+    /// [`crate::ros`]).
+    pub ros2: Option<crate::ros::RosOptions>,
 }
 
 /// A crash injected for tests: after publishing step `after`, `exit` is
@@ -75,6 +78,7 @@ impl Default for Options {
             crash: None,
             zenoh: None,
             tls: None,
+            ros2: None,
         }
     }
 }

@@ -12,6 +12,7 @@ pub mod inbox;
 pub mod peers;
 mod presence;
 mod protocol;
+pub mod ros;
 pub mod secure;
 pub mod wire;
 

@@ -95,6 +95,8 @@ pub struct ZenohPeers {
     /// The last state and the bye, sent again when wanted.
     answers: Answers,
     options: Options,
+    /// The agent as a ROS 2 node (`--ros2`).
+    ros: Option<crate::ros::Ros2>,
     faults: Faults,
     counts: Counts,
     wait: WaitTime,
@@ -267,6 +269,13 @@ impl ZenohPeers {
         };
         let seq = Arc::new(AtomicU64::new(0));
         let n = agents.len();
+        let ros = match &options.ros2 {
+            Some(o) => {
+                let name = agents.get(me).map_or("", String::as_str);
+                Some(crate::ros::Ros2::declare(&session, name, o.clone())?)
+            }
+            None => None,
+        };
         Ok(ZenohPeers {
             me,
             agents,
@@ -301,6 +310,7 @@ impl ZenohPeers {
             last_ping: None,
             clock,
             run_id: run.to_string(),
+            ros,
             options,
             counts: Counts::default(),
         })
@@ -674,6 +684,9 @@ impl Peers for ZenohPeers {
             readmit,
         });
         self.answers.sent(k as u64, bytes);
+        if let Some(ros) = &mut self.ros {
+            ros.step(k, snapshot);
+        }
         if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
             // No bye, no flush: what the others see of a killed process.
             (crash.exit)();
@@ -765,7 +778,14 @@ impl ZenohPeers {
         self.subscriber = subscriber;
         self.presence = presence;
         self.session = session;
+        if let Some(o) = self.options.ros2.clone() {
+            let name = self.agents.get(self.me).cloned().unwrap_or_default();
+            self.ros = Some(crate::ros::Ros2::declare(&self.session, &name, o)?);
+        }
         if let Some((key, inputs)) = self.human_key.clone() {
+            if let Some(ros) = &mut self.ros {
+                ros.listen(&self.session)?;
+            }
             let sub = self
                 .session
                 .declare_subscriber(key)
@@ -812,6 +832,9 @@ impl ZenohPeers {
             .map_err(|e| format!("cannot subscribe to the human input: {e}"))?;
         self.human = Some((sub, inputs));
         self.human_key = Some((key, inputs));
+        if let Some(ros) = &mut self.ros {
+            ros.listen(&self.session)?;
+        }
         Ok(())
     }
 
@@ -823,11 +846,19 @@ impl ZenohPeers {
     /// The latest valid human input that came since the last call.
     fn human_input(&mut self) -> Option<Vec<f64>> {
         let (sub, inputs) = self.human.as_ref()?;
+        let inputs = *inputs;
         let mut last = None;
         while let Ok(Some(s)) = sub.try_recv() {
-            match crate::human::parse_human(&s.payload().to_bytes(), *inputs) {
+            match crate::human::parse_human(&s.payload().to_bytes(), inputs) {
                 Ok(u) => last = Some(u),
                 Err(e) => self.human_refused = Some(e),
+            }
+        }
+        if let Some(ros) = &mut self.ros {
+            let (from_ros, refused) = ros.input(inputs);
+            last = from_ros.or(last);
+            if refused.is_some() {
+                self.human_refused = refused;
             }
         }
         last

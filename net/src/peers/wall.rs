@@ -125,6 +125,9 @@ impl Live for ZenohPeers {
             grants: self.claims.grants(snapshot.region().0),
         });
         self.answers.sent(k as u64, bytes);
+        if let Some(ros) = &mut self.ros {
+            ros.step(k, snapshot);
+        }
         if let Some(crash) = self.options.crash.filter(|c| k as u64 >= c.after) {
             (crash.exit)();
         }

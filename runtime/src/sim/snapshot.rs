@@ -117,6 +117,23 @@ impl Snapshot {
         self.state.region
     }
 
+    /// The agent's position: the first two components of its state (0
+    /// for a component it does not have).
+    pub fn position(&self) -> (f64, f64) {
+        let at = |i: usize| self.x.get(i).copied().unwrap_or(0.0);
+        (at(0), at(1))
+    }
+
+    /// The regions of the agent's current plan, in order.
+    pub fn plan(&self) -> &[RegionId] {
+        &self.plan
+    }
+
+    /// Whether the agent's task is done.
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
     /// On the wall clock, each process numbers the joint schedules it
     /// plans itself: an agent following a schedule this process does not
     /// have (under that number, with that agent) is, to this process,

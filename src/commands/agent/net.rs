@@ -86,6 +86,14 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         }
         None => None,
     };
+    let ros2 = if args.session.ros2 {
+        match ros_domain(args.session.ros_domain) {
+            Ok(domain) => Some(ros_options(&m, domain)),
+            Err(e) => return Err(usage_error(cx, &e)),
+        }
+    } else {
+        None
+    };
     let join = args.session.join_ms.map_or_else(
         || missionc_net::default_join(m.agents.len()),
         Duration::from_millis,
@@ -97,6 +105,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         join,
         zenoh,
         tls,
+        ros2,
         drop: args.faults.drop,
         late: args.faults.late,
         delay: Duration::from_millis(args.faults.delay_ms),
@@ -329,6 +338,45 @@ pub(crate) fn offset_text(o: missionc_net::clocks::Offset) -> String {
         o.offset_us as f64 / 1000.0,
         o.within_us as f64 / 1000.0
     )
+}
+
+/// The ROS 2 domain: `--ros-domain`, else `ROS_DOMAIN_ID`, else 0 (ROS 2
+/// takes 0 to 232).
+pub(crate) fn ros_domain(given: Option<u32>) -> Result<u32, String> {
+    let domain = match given {
+        Some(d) => d,
+        None => match std::env::var("ROS_DOMAIN_ID") {
+            Ok(text) if !text.trim().is_empty() => text
+                .trim()
+                .parse()
+                .map_err(|_| format!("`ROS_DOMAIN_ID` is `{text}`, not a domain number"))?,
+            _ => 0,
+        },
+    };
+    if domain > 232 {
+        return Err(format!("ROS 2 domain {domain}: ROS 2 takes 0 to 232"));
+    }
+    Ok(domain)
+}
+
+/// What the ROS 2 side needs of the mission: each region's name and centre.
+fn ros_options(
+    m: &missionc_compiler::CheckedMission,
+    domain: u32,
+) -> missionc_net::ros::RosOptions {
+    let regions = (0..m.regions.len())
+        .map(|i| {
+            let c =
+                missionc_compiler::control::center(m, missionc_compiler::model::RegionId(i as u32));
+            let at = |j: usize| c.get(j).copied().unwrap_or(0.0);
+            (m.regions.name(i).to_string(), (at(0), at(1)))
+        })
+        .collect();
+    missionc_net::ros::RosOptions {
+        domain,
+        regions,
+        dt: m.simulation.dt,
+    }
 }
 
 /// The text of a `--zenoh-config` file: a regular file of at most

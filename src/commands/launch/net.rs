@@ -188,6 +188,13 @@ fn launch(
                     .iter()
                     .flat_map(|d| [std::ffi::OsStr::new("--tls"), d.as_os_str()]),
             )
+            .args(args.session.ros2.then_some("--ros2"))
+            .args(
+                args.session
+                    .ros_domain
+                    .iter()
+                    .flat_map(|d| ["--ros-domain".to_string(), d.to_string()]),
+            )
             .args(["--timeout-ms", &args.session.timeout_ms.to_string()])
             .args(["--max-skew-ms", &args.session.max_skew_ms.to_string()])
             .args(
