@@ -46,6 +46,11 @@ pub struct RunOutputs {
     /// Write a self-contained page that replays the run in a browser.
     #[arg(long)]
     pub html: Option<PathBuf>,
+    /// Write the run as a rosbag2 directory (MCAP): each agent's
+    /// `/<agent>/pose`, `/<agent>/plan` and `/<agent>/events`, as
+    /// `--ros2` publishes them.
+    #[arg(long, value_name = "DIR")]
+    pub rosbag: Option<PathBuf>,
     /// What stdout gets: the summary (`text`), or the trace as JSON or
     /// CSV (one row per agent and sample: t, agent, x…, region, u_r…,
     /// u_h…, kappa).

@@ -17,6 +17,8 @@ mod paths;
 pub mod plot;
 pub mod render;
 mod replay;
+#[cfg(feature = "net")]
+mod rosbag;
 mod shared;
 mod signals;
 

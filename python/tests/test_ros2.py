@@ -145,3 +145,38 @@ def test_a_twist_or_a_joy_steers_the_agent(tmp_path, topic):
     pushed = [s for s in trace["agents"][0]["samples"] if s["u_h"][1] > 0.29]
     assert len(pushed) > 10, err
     assert all(abs(s["u_h"][1] - 0.3) < 1e-6 for s in pushed)
+
+
+def test_simulate_writes_a_rosbag_that_rosbags_reads(tmp_path):
+    if not BIN:
+        pytest.skip("MISSIONC_BIN is not set")
+    from rosbags.rosbag2 import Reader
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    case = os.path.join(root, "examples", "case_study.mission")
+    bag, out = tmp_path / "run", tmp_path / "trace.json"
+    p = subprocess.run([BIN, "simulate", case, "--rosbag", str(bag), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    trace = json.loads(out.read_text())
+    with Reader(bag) as reader:
+        by_topic = {}
+        for conn, t, raw in reader.messages():
+            assert conn.digest == TS.hash_rihs01(conn.msgtype), conn
+            by_topic.setdefault(conn.topic, []).append((t, TS.deserialize_cdr(raw, conn.msgtype)))
+        # Each definition in the bag is one rosbags can read.
+        for conn in reader.connections:
+            assert conn.msgtype in typesys.get_types_from_msg(conn.msgdef.data, conn.msgtype)
+    for agent in trace["agents"]:
+        name = agent["agent"]
+        poses = by_topic[f"/{name}/pose"]
+        assert [(round(t / 1e9, 9), m.pose.position.x, m.pose.position.y) for t, m in poses] == \
+            [(round(s["t"], 9), s["x"][0], s["x"][1]) for s in agent["samples"]]
+        texts = [m.data for _, m in by_topic[f"/{name}/events"]]
+        assert len(texts) == len(agent["events"]), texts
+        assert texts[-1].startswith(f"{name} task done"), texts
+        # The initial plan at t = 0: the centres of two regions or more,
+        # each one different from the one before.
+        (t0, plan), = by_topic[f"/{name}/plan"]
+        points = [(q.pose.position.x, q.pose.position.y) for q in plan.poses]
+        assert t0 == 0 and len(points) >= 2, points
+        assert all(a != b for a, b in zip(points, points[1:])), points

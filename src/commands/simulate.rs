@@ -255,6 +255,8 @@ pub(crate) struct Outputs<'a> {
     pub(crate) plot: Option<&'a Path>,
     /// `--html`: the replay page.
     pub(crate) html: Option<&'a Path>,
+    /// `--rosbag`: the rosbag2 directory.
+    pub(crate) rosbag: Option<&'a Path>,
 }
 
 impl Outputs<'_> {
@@ -264,6 +266,7 @@ impl Outputs<'_> {
             trace: run.out.as_deref(),
             plot: run.plot.as_deref(),
             html: run.html.as_deref(),
+            rosbag: run.rosbag.as_deref(),
         }
     }
 }
@@ -347,6 +350,7 @@ pub(crate) fn run(
     let samples = outputs.trace.is_some()
         || outputs.plot.is_some()
         || outputs.html.is_some()
+        || outputs.rosbag.is_some()
         || format != SimFormat::Text;
     // A signal stops the run where it is: the summary, the trace and each
     // unfinished agent's reason are written all the same.
@@ -378,11 +382,29 @@ pub(crate) fn check_outputs(cx: &Ctx, file: &Path, outputs: &Outputs<'_>) -> Res
         ("--out", outputs.trace),
         ("--plot", outputs.plot),
         ("--html", outputs.html),
+        ("--rosbag", outputs.rosbag),
     ];
     let named: Vec<(&str, &Path)> = named
         .iter()
         .filter_map(|(f, p)| p.map(|p| (*f, p)))
         .collect();
+    if let Some(dir) = outputs.rosbag {
+        if cfg!(not(feature = "net")) {
+            return Err(usage_error(
+                cx,
+                "`--rosbag`: this build has no ROS 2 support (the `net` feature)",
+            ));
+        }
+        if dir.exists() {
+            return Err(usage_error(
+                cx,
+                &format!(
+                    "`--rosbag {}` exists; a rosbag is a new directory",
+                    dir.display()
+                ),
+            ));
+        }
+    }
     // Never write over the mission, nor one output over another.
     for (i, (flag, p)) in named.iter().enumerate() {
         if same_file(p, file) {
@@ -492,6 +514,12 @@ pub(crate) fn finish(
                 cx,
                 &format!("cannot write `{}`: {e}", p.display()),
             ));
+        }
+    }
+    #[cfg(feature = "net")]
+    if let Some(dir) = outputs.rosbag {
+        if let Err(e) = crate::rosbag::write(m, trace, dir) {
+            return Err(usage_error(cx, &e));
         }
     }
     if let Some(p) = plot_to {

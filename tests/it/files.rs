@@ -177,3 +177,41 @@ fn no_output_lands_on_any_file_the_mission_names_nor_on_another_output() {
     );
     assert!(d.join(&long).exists());
 }
+
+#[test]
+fn a_rosbag_is_a_new_directory_written_whole() {
+    let dir = scratch("rosbag");
+    std::fs::write(dir.join("tour.mission"), TOUR).unwrap();
+    let out = missionc(&dir)
+        .args(["simulate", "tour.mission", "--rosbag", "bag"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut files: Vec<String> = std::fs::read_dir(dir.join("bag"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["bag_0.mcap", "metadata.yaml"]);
+    let mcap = std::fs::read(dir.join("bag/bag_0.mcap")).unwrap();
+    assert!(mcap.starts_with(b"\x89MCAP0\r\n") && mcap.ends_with(b"\x89MCAP0\r\n"));
+    // An existing directory is refused before the run, and left as it is;
+    // nothing half-written stays beside it.
+    let again = missionc(&dir)
+        .args(["simulate", "tour.mission", "--rosbag", "bag"])
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("exists"));
+    assert_eq!(std::fs::read(dir.join("bag/bag_0.mcap")).unwrap(), mcap);
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(left.iter().all(|n| !n.starts_with(".bag")), "{left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -134,6 +134,9 @@ fn finish(child: Child) -> (i32, String, String) {
 
 #[test]
 fn a_secured_launch_gives_simulates_trace() {
+    // Held by every test here: they run processes side by side, which
+    // starves the wall-clock tests running beside them.
+    let _timed = timed();
     let dir = scratch("tls-launch");
     let file = corridor(&dir, 8.0);
     let tls = dir.join("tls");
@@ -240,6 +243,7 @@ fn visited(summary: &str, name: &str) -> String {
 
 #[test]
 fn a_member_publishing_on_another_agents_key_is_rejected() {
+    let _timed = timed();
     let dir = scratch("tls-forger");
     let file = corridor(&dir, 8.0);
     let tls = dir.join("tls");
@@ -310,6 +314,7 @@ fn a_member_publishing_on_another_agents_key_is_rejected() {
 
 #[test]
 fn an_operators_certificate_may_steer_its_agent() {
+    let _timed = timed();
     let dir = scratch("tls-operator");
     certificates(&dir, &["ag0", "human-ag0"]);
     super::launch::human_input_run(Some(&dir));

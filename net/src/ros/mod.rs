@@ -8,6 +8,7 @@
 //! on, subscribing to `/X/cmd_vel` (`geometry_msgs/msg/Twist`, its linear
 //! velocity) and `/X/joy` (`sensor_msgs/msg/Joy`, its axes) as human input.
 
+pub mod bag;
 pub mod cdr;
 pub mod graph;
 

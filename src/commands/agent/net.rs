@@ -297,6 +297,7 @@ pub(crate) fn run(cx: &Ctx, args: &AgentArgs) -> Exit {
         trace: None,
         plot: None,
         html: None,
+        rosbag: None,
     };
     finish(cx, &m, &mine, &outputs, args.format)
 }
