@@ -149,7 +149,7 @@ pub fn check_run(run: &str) -> Result<(), String> {
 }
 
 /// A session for agent `me` of run `run`: its state publisher (reliable,
-/// blocking, express), its subscriber to the run's agents and its
+/// blocking, batched), its subscriber to the run's agents and its
 /// presence.
 fn connect(
     run: &str,
@@ -172,8 +172,12 @@ fn connect(
         // (a peer that is gone has its links closed, which unblocks; fault
         // injection's drops are made up for by `Want`).
         .congestion_control(CongestionControl::Block)
-        // Sent at once, not batched: a round waits on it.
-        .express(true)
+        // Not express: zenoh's transmit task then sends what queued up
+        // meanwhile in one batch (a state, a want, an answer) instead of a
+        // write each. With 20 agents on the 50×50 bench, express took
+        // 16.0 s of launch against 9.4 s without (both `simulate`'s
+        // summary; docs/DISTRIBUTED.md "Load").
+        .express(false)
         // Its own messages do not come back to it.
         .allowed_destination(Locality::Remote)
         .wait()
