@@ -7,7 +7,7 @@
 
 use missionc_compiler::model::{CheckedMission, RegionId};
 use missionc_net::ros::bag::{mcap, metadata, Message, Topic};
-use missionc_net::ros::{cdr, graph};
+use missionc_net::ros::{cdr, graph, xy};
 use missionc_runtime::sim::Trace;
 use std::path::Path;
 
@@ -15,15 +15,21 @@ fn ns(t: f64) -> u64 {
     (t.max(0.0) * 1e9).round().min(u64::MAX as f64) as u64
 }
 
+/// Each region's name and centre as ROS 2 sees them, by region id (for
+/// `--rosbag` and `--ros2`).
+pub(crate) fn regions(m: &CheckedMission) -> Vec<(String, (f64, f64))> {
+    (0..m.regions.len())
+        .map(|i| {
+            let c = missionc_compiler::control::center(m, RegionId(i as u32));
+            (m.regions.name(i).to_string(), xy(c.as_slice()))
+        })
+        .collect()
+}
+
 /// The bag's topics and messages, in time order.
 fn contents(m: &CheckedMission, trace: &Trace) -> (Vec<Topic>, Vec<Message>) {
-    let centre = |r: RegionId| {
-        let c = missionc_compiler::control::center(m, r);
-        (
-            c.get(0).copied().unwrap_or(0.0),
-            c.get(1).copied().unwrap_or(0.0),
-        )
-    };
+    let regions = regions(m);
+    let centre = |r: RegionId| regions.get(r.0 as usize).map_or((0.0, 0.0), |(_, c)| *c);
     let (mut topics, mut messages) = (Vec::new(), Vec::new());
     for a in &trace.agents {
         let base = topics.len();
@@ -38,10 +44,7 @@ fn contents(m: &CheckedMission, trace: &Trace) -> (Vec<Topic>, Vec<Message>) {
             });
         }
         for s in &a.samples {
-            let at = (
-                s.x.first().copied().unwrap_or(0.0),
-                s.x.get(1).copied().unwrap_or(0.0),
-            );
+            let at = xy(&s.x);
             messages.push(Message {
                 topic: base,
                 t_ns: ns(s.t),

@@ -149,8 +149,8 @@ pub fn check_run(run: &str) -> Result<(), String> {
 }
 
 /// A session for agent `me` of run `run`: its state publisher (reliable,
-/// blocking, batched), its subscriber to the run's agents and its
-/// presence.
+/// blocking, batched), its subscriber to the run's agents, its presence,
+/// its clock and, with `--ros2`, its ROS 2 node.
 fn connect(
     run: &str,
     agents: &[String],
@@ -164,7 +164,6 @@ fn connect(
         options.zenoh.as_deref(),
         options.tls.as_ref(),
     )?;
-    let prefix = format!("missionc/{run}/agent/");
     let name = agents.get(me).cloned().unwrap_or_default();
     let publisher = session
         .declare_publisher(agent_key(run, &name))
@@ -183,7 +182,7 @@ fn connect(
         .wait()
         .map_err(|e| format!("cannot publish: {e}"))?;
     let subscriber = session
-        .declare_subscriber(format!("{prefix}*"))
+        .declare_subscriber(agent_key(run, "*"))
         // Room for what the peers may send while this process is busy (in
         // a step, or blocked sending): a full queue stalls zenoh's receive
         // thread, which stalls the senders (blocking congestion control),
@@ -194,7 +193,11 @@ fn connect(
         .map_err(|e| format!("cannot subscribe: {e}"))?;
     let presence = Presence::declare(&session, run, agents, me)?;
     let clock = clock::declare_clock(&session, run, &name)?;
-    Ok((session, publisher, subscriber, presence, clock))
+    let ros = match &options.ros2 {
+        Some(o) => Some(crate::ros::Ros2::declare(&session, &name, o.clone())?),
+        None => None,
+    };
+    Ok((session, publisher, subscriber, presence, clock, ros))
 }
 
 pub(crate) use clock::clock_key;
@@ -217,6 +220,7 @@ type Connection = (
     Subscriber<FifoChannelHandler<Sample>>,
     Presence,
     zenoh::query::Queryable<()>,
+    Option<crate::ros::Ros2>,
 );
 
 /// Notes the run of `key` (`missionc/<run>/agent/<name>`) in `seen` if it
@@ -259,8 +263,8 @@ impl ZenohPeers {
         options: Options,
     ) -> Result<ZenohPeers, String> {
         check_run(run)?;
-        let prefix = format!("missionc/{run}/agent/");
-        let (session, publisher, subscriber, presence, clock) =
+        let prefix = agent_key(run, "");
+        let (session, publisher, subscriber, presence, clock, ros) =
             connect(run, &agents, me, &options)?;
         let other_runs = Arc::new(std::sync::Mutex::new(std::collections::BTreeSet::new()));
         let scout = {
@@ -273,13 +277,6 @@ impl ZenohPeers {
         };
         let seq = Arc::new(AtomicU64::new(0));
         let n = agents.len();
-        let ros = match &options.ros2 {
-            Some(o) => {
-                let name = agents.get(me).map_or("", String::as_str);
-                Some(crate::ros::Ros2::declare(&session, name, o.clone())?)
-            }
-            None => None,
-        };
         Ok(ZenohPeers {
             me,
             agents,
@@ -775,27 +772,16 @@ impl ZenohPeers {
     fn reopen(&mut self) -> Result<(), String> {
         // The old one closed first: the new one listens on its endpoints.
         let _ = self.session.close().wait();
-        let (session, publisher, subscriber, presence, clock) =
+        let (session, publisher, subscriber, presence, clock, ros) =
             connect(&self.run_id, &self.agents, self.me, &self.options)?;
         self.clock = clock;
         self.publisher = publisher;
         self.subscriber = subscriber;
         self.presence = presence;
         self.session = session;
-        if let Some(o) = self.options.ros2.clone() {
-            let name = self.agents.get(self.me).cloned().unwrap_or_default();
-            self.ros = Some(crate::ros::Ros2::declare(&self.session, &name, o)?);
-        }
+        self.ros = ros;
         if let Some((key, inputs)) = self.human_key.clone() {
-            if let Some(ros) = &mut self.ros {
-                ros.listen(&self.session)?;
-            }
-            let sub = self
-                .session
-                .declare_subscriber(key)
-                .wait()
-                .map_err(|e| format!("cannot subscribe to the human input: {e}"))?;
-            self.human = Some((sub, inputs));
+            self.subscribe_human(key, inputs)?;
         }
         Ok(())
     }
@@ -828,7 +814,13 @@ impl ZenohPeers {
     /// ([`crate::human`]), `inputs` numbers each.
     pub fn listen_human(&mut self, mission: &str, inputs: usize) -> Result<(), String> {
         let name = self.agents.get(self.me).cloned().unwrap_or_default();
-        let key = crate::human::human_key(mission, &name);
+        self.subscribe_human(crate::human::human_key(mission, &name), inputs)
+    }
+
+    /// Subscribes this session to the human input on `key` (and, with
+    /// `--ros2`, to its ROS 2 topics): at the start, and again after a
+    /// reopen.
+    fn subscribe_human(&mut self, key: String, inputs: usize) -> Result<(), String> {
         let sub = self
             .session
             .declare_subscriber(key.clone())

@@ -27,7 +27,7 @@ fn bin() -> Command {
     Command::cargo_bin("missionc").unwrap()
 }
 
-fn json_of(args: &[&str], file: &Path) -> (serde_json::Value, i32) {
+pub(crate) fn json_of(args: &[&str], file: &Path) -> (serde_json::Value, i32) {
     let out = bin().args(args).arg(file).output().unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     let json = serde_json::from_str(&text).unwrap_or_else(|e| {
@@ -480,10 +480,7 @@ pub(crate) fn human_input_run(tls: Option<&Path>) {
     )
     .unwrap();
     let me = match tls {
-        Some(_) => {
-            let udp = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-            format!("quic/127.0.0.1:{}", udp.local_addr().unwrap().port())
-        }
+        Some(_) => format!("quic/127.0.0.1:{}", super::security::udp_ports(1)[0]),
         None => format!("tcp/127.0.0.1:{}", two_ports()[0]),
     };
     let secure = tls.map(|d| {

@@ -6,7 +6,7 @@
 //! rejected by zenoh's access control, where without `--tls` the same
 //! messages reach the agents (and are refused by them, and reported).
 
-use super::launch::{corridor, scratch, timed};
+use super::launch::{corridor, json_of, scratch, timed};
 use assert_cmd::cargo::CommandCargoExt;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -93,7 +93,8 @@ pub(crate) fn certificates(dir: &Path, names: &[&str]) {
     }
 }
 
-fn udp_ports(n: usize) -> Vec<u16> {
+/// Free UDP ports on loopback (for QUIC endpoints).
+pub(crate) fn udp_ports(n: usize) -> Vec<u16> {
     let held: Vec<std::net::UdpSocket> = (0..n)
         .map(|_| std::net::UdpSocket::bind("127.0.0.1:0").unwrap())
         .collect();
@@ -141,18 +142,11 @@ fn a_secured_launch_gives_simulates_trace() {
     let file = corridor(&dir, 8.0);
     let tls = dir.join("tls");
     certificates(&tls, &["ag0", "ag1"]);
-    let run = |args: &[&str]| {
-        let out = bin().args(args).arg(&file).output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-        let trace: serde_json::Value = serde_json::from_slice(&out.stdout)
-            .unwrap_or_else(|e| panic!("{args:?}: {e}\n{stderr}"));
-        (trace, out.status.code(), stderr)
-    };
-    let (reference, code, _) = run(&["simulate", "--format", "json"]);
+    let (reference, code) = json_of(&["simulate", "--format", "json"], &file);
     let tls_dir = tls.to_str().unwrap();
-    let (got, launched, stderr) = run(&["launch", "--format", "json", "--tls", tls_dir]);
-    assert_eq!(got, reference, "{stderr}");
-    assert_eq!(launched, code, "{stderr}");
+    let (got, launched) = json_of(&["launch", "--format", "json", "--tls", tls_dir], &file);
+    assert_eq!(got, reference);
+    assert_eq!(launched, code);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -141,8 +141,14 @@ pub fn metadata(file: &str, topics: &[Topic], messages: &[Message]) -> String {
     ));
     s.push_str(&format!("  message_count: {}\n", messages.len()));
     s.push_str("  topics_with_message_count:\n");
-    for (i, t) in topics.iter().enumerate() {
-        let count = messages.iter().filter(|m| m.topic == i).count();
+    // Each topic's count, in one pass over the messages.
+    let mut counts = vec![0usize; topics.len()];
+    for m in messages {
+        if let Some(c) = counts.get_mut(m.topic) {
+            *c += 1;
+        }
+    }
+    for (t, count) in topics.iter().zip(counts) {
         s.push_str(&format!(
             "    - topic_metadata:\n        name: {}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: \"{}\"\n        type_description_hash: {}\n      message_count: {count}\n",
             t.name,

@@ -13,6 +13,7 @@ pub mod cdr;
 pub mod graph;
 
 use graph::{Kind, RosType};
+use missionc_compiler::model::RegionId;
 use missionc_runtime::sim::Snapshot;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::liveliness::LivelinessToken;
@@ -29,6 +30,20 @@ pub struct RosOptions {
     pub regions: Vec<(String, (f64, f64))>,
     /// The run's time step, seconds.
     pub dt: f64,
+}
+
+/// A point of the workspace as ROS 2 sees it: the first two components
+/// of `v` (0 for a component it does not have).
+pub fn xy(v: &[f64]) -> (f64, f64) {
+    let at = |i: usize| v.get(i).copied().unwrap_or(0.0);
+    (at(0), at(1))
+}
+
+/// What [`Ros2::step`] last published of the agent.
+struct Last {
+    region: RegionId,
+    plan: Vec<RegionId>,
+    done: bool,
 }
 
 /// One published topic: its publisher, its id and its next sequence
@@ -58,7 +73,7 @@ pub(crate) struct Ros2 {
     events: Out,
     inputs: Vec<(Subscriber<FifoChannelHandler<Sample>>, bool)>,
     tokens: Vec<LivelinessToken>,
-    last: Option<(u32, Vec<u32>, bool)>,
+    last: Option<Last>,
 }
 
 fn now_ns() -> i64 {
@@ -181,32 +196,27 @@ impl Ros2 {
     pub(crate) fn step(&mut self, k: usize, s: &Snapshot) {
         let stamp = now_ns() as f64 / 1e9;
         let t = k as f64 * self.options.dt;
-        self.pose.put(cdr::pose_stamped(stamp, "map", s.position()));
-        let region = s.region().0;
-        let plan: Vec<u32> = s.plan().iter().map(|r| r.0).collect();
-        let done = s.is_done();
-        let name = |r: u32| {
-            self.options
-                .regions
-                .get(r as usize)
-                .map_or_else(|| format!("#{r}"), |(n, _)| n.clone())
+        self.pose.put(cdr::pose_stamped(stamp, "map", xy(s.x())));
+        let (region, plan, done) = (s.region(), s.plan(), s.is_done());
+        let regions = &self.options.regions;
+        let name = |r: RegionId| {
+            regions
+                .get(r.0 as usize)
+                .map_or_else(|| format!("#{}", r.0), |(n, _)| n.clone())
         };
-        let (was_region, was_plan, was_done) = match &self.last {
-            Some((r, p, d)) => (Some(*r), Some(p.clone()), *d),
-            None => (None, None, false),
-        };
+        let last = self.last.take();
         let mut events = Vec::new();
-        if was_region != Some(region) {
+        if last.as_ref().map(|l| l.region) != Some(region) {
             events.push(format!(
                 "{} entered {} at t = {t:.3}",
                 self.agent,
                 name(region)
             ));
         }
-        if was_plan.as_ref() != Some(&plan) {
+        if last.as_ref().map(|l| l.plan.as_slice()) != Some(plan) {
             let points: Vec<(f64, f64)> = plan
                 .iter()
-                .filter_map(|&r| self.options.regions.get(r as usize).map(|(_, c)| *c))
+                .filter_map(|r| regions.get(r.0 as usize).map(|(_, c)| *c))
                 .collect();
             self.plan.put(cdr::path(stamp, "map", &points));
             let names: Vec<String> = plan.iter().map(|&r| name(r)).collect();
@@ -216,12 +226,17 @@ impl Ros2 {
                 names.join(" ")
             ));
         }
-        if done && !was_done {
+        if done && !last.as_ref().is_some_and(|l| l.done) {
             events.push(format!("{} task done at t = {t:.3}", self.agent));
         }
         for e in events {
             self.events.put(cdr::string(&e));
         }
-        self.last = Some((region, plan, done));
+        // The plan is copied only when it changed.
+        let plan = match last {
+            Some(l) if l.plan == plan => l.plan,
+            _ => plan.to_vec(),
+        };
+        self.last = Some(Last { region, plan, done });
     }
 }

@@ -117,11 +117,9 @@ impl Snapshot {
         self.state.region
     }
 
-    /// The agent's position: the first two components of its state (0
-    /// for a component it does not have).
-    pub fn position(&self) -> (f64, f64) {
-        let at = |i: usize| self.x.get(i).copied().unwrap_or(0.0);
-        (at(0), at(1))
+    /// The agent's state.
+    pub fn x(&self) -> &[f64] {
+        &self.x
     }
 
     /// The regions of the agent's current plan, in order.

@@ -365,17 +365,9 @@ fn ros_options(
     m: &missionc_compiler::CheckedMission,
     domain: u32,
 ) -> missionc_net::ros::RosOptions {
-    let regions = (0..m.regions.len())
-        .map(|i| {
-            let c =
-                missionc_compiler::control::center(m, missionc_compiler::model::RegionId(i as u32));
-            let at = |j: usize| c.get(j).copied().unwrap_or(0.0);
-            (m.regions.name(i).to_string(), (at(0), at(1)))
-        })
-        .collect();
     missionc_net::ros::RosOptions {
         domain,
-        regions,
+        regions: crate::rosbag::regions(m),
         dt: m.simulation.dt,
     }
 }
