@@ -17,7 +17,7 @@
 //! where it was last seen. A long step (a re-planning on a big map) is not
 //! taken for a crash, since zenoh's own threads keep the session alive.
 
-use crate::claims::Claims;
+use crate::claims::{Claims, Said};
 use crate::config::session;
 pub use crate::config::Options;
 use crate::faults::Faults;
@@ -442,11 +442,13 @@ impl ZenohPeers {
                 claim,
                 grants,
             } => {
-                let region = snapshot.region().0;
-                if !self
-                    .claims
-                    .file(from, e.seq, region, claim, grants, *snapshot)
-                {
+                let said = Said {
+                    seq: e.seq,
+                    region: snapshot.region().0,
+                    claim,
+                    grants,
+                };
+                if !self.claims.file(from, said, *snapshot) {
                     self.counts.duplicates += 1;
                 }
                 Item::Alive

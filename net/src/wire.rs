@@ -6,7 +6,7 @@ use missionc_runtime::sim::{Resume, Snapshot};
 use serde::{Deserialize, Serialize};
 
 /// The message format's version; a message of another version is refused.
-pub const VERSION: u16 = 7;
+pub const VERSION: u16 = 8;
 
 pub use missionc_diagnostics::limits::MAX_NET_MESSAGE_BYTES;
 
@@ -59,8 +59,9 @@ pub enum Body {
         snapshot: Box<Snapshot>,
         /// The region it claims, with the claim's stamp (a Lamport clock).
         claim: Option<(u32, u64)>,
-        /// The claims it grants: (agent, stamp).
-        grants: Vec<(u32, u64)>,
+        /// The claims it grants: (agent, stamp, the tick since which the
+        /// sender has been out of the claimed region, 0 if never in it).
+        grants: Vec<(u32, u64, u64)>,
     },
     /// The sender's state after its step `k`.
     State {

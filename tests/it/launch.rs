@@ -435,7 +435,8 @@ fn on_the_wall_clock_the_case_study_learns_what_simulate_learns() {
     let wall: serde_json::Value =
         serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}\n{stderr}"));
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    assert!(shared_stays(&wall).is_empty());
+    let both = shared_stays(&wall);
+    assert!(both.is_empty(), "{both:?}\n{stderr}");
     for (s, w) in sim["agents"]
         .as_array()
         .unwrap()

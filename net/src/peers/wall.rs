@@ -111,18 +111,20 @@ impl Live for ZenohPeers {
 
     fn claim(&mut self, r: Option<RegionId>) -> Grant {
         let gone: Vec<bool> = (0..self.agents.len()).map(|j| self.left(j)).collect();
-        self.claims
-            .claim(r.map(|r| r.0), &|j| gone.get(j).copied().unwrap_or(true))
+        self.claims.claim(r.map(|r| r.0), self.tick_now, &|j| {
+            gone.get(j).copied().unwrap_or(true)
+        })
     }
 
     fn publish(&mut self, k: usize, snapshot: &Snapshot) {
         self.drain();
         self.release();
+        let grants = self.claims.grants(snapshot.region().0, k as u64);
         let bytes = self.say(Body::Live {
             k: k as u64,
             snapshot: Box::new(snapshot.clone()),
             claim: self.claims.mine(),
-            grants: self.claims.grants(snapshot.region().0),
+            grants,
         });
         self.answers.sent(k as u64, bytes);
         if let Some(ros) = &mut self.ros {
