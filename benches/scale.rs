@@ -4,7 +4,8 @@
 //! time and peak memory (through `/usr/bin/time` when it is there), and at
 //! 200×200 the networkx peer of `benches/peer/peer.py` in the same run when
 //! Python and networkx are installed; then many tight deadlines, and the
-//! check of 1000×1000 and 2000×2000 occupancy maps. With
+//! check of 1000×1000 and 2000×2000 occupancy maps; then 5,000 agents of
+//! one dynamics simulated and checked, and 30,000 checked. With
 //! `MISSIONC_BASELINE=/path/to/missionc` every row is also run with that
 //! binary (an older build) for a ratio in the same run. Run with
 //! `cargo bench --bench scale`.
@@ -41,6 +42,28 @@ simulation {{ dt = 0.001; horizon = 100; }}
         4.0 * t,
         6.0 * t
     )
+}
+
+/// `n` agents of one dynamics on a grid of about `2n` cells, each with
+/// `G !red` and `F` its own start (so done at once): what the run and the
+/// check cost per agent when the agents share one transition system.
+fn many(n: usize) -> String {
+    let side = ((2.0 * n as f64).sqrt() as usize) + 1;
+    let mut s = format!(
+        "grid g = box [0, 0] .. [{side}, {side}] divide [{side}, {side}];
+dynamics p {{ A = [[0, 0], [0, 0]]; B = [[1, 0], [0, 1]]; u_max = 10; gain = 30; }}
+label red = g_2_{side};
+simulation {{ dt = 0.01; horizon = 1; }}
+"
+    );
+    for i in 0..n {
+        let r = 2 * i + (2 * i / side) % 2;
+        let c = format!("g_{}_{}", r % side + 1, r / side + 1);
+        s.push_str(&format!(
+            "agent a{i} {{ dynamics p; start {c}; hard: G !red; soft: F {c}; }}\n"
+        ));
+    }
+    s
 }
 
 /// A grid of `n`×`n` unit cells with the red wall of [`mission`] and `k`
@@ -309,6 +332,35 @@ fn main() {
         );
         if let Some(b) = baseline() {
             let o = run(&b, &["check", &f]);
+            println!(
+                "{:>10} baseline: {} s ({:.2}× this), {} MiB",
+                "",
+                secs(&o),
+                o.seconds / r.seconds,
+                mib(&o)
+            );
+        }
+    }
+    println!();
+    println!(
+        "{:>10} {:>10} {:>10} {:>10}",
+        "agents", "command", "s", "MiB"
+    );
+    for (n, command) in [
+        (5_000usize, "simulate"),
+        (5_000, "check"),
+        (30_000, "check"),
+    ] {
+        let file = dir.join(format!("many{n}.mission"));
+        if let Err(e) = std::fs::write(&file, many(n)) {
+            println!("cannot write {}: {e}", file.display());
+            return;
+        }
+        let f = file.to_string_lossy().to_string();
+        let r = run(bin, &[command, &f]);
+        println!("{:>10} {:>10} {:>10} {:>10}", n, command, secs(&r), mib(&r));
+        if let Some(b) = baseline() {
+            let o = run(&b, &[command, &f]);
             println!(
                 "{:>10} baseline: {} s ({:.2}× this), {} MiB",
                 "",

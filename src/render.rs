@@ -17,6 +17,10 @@ pub enum MessageFormat {
 /// columns. Tests use `color = false` and a fixed width so snapshots are
 /// stable.
 pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: usize) -> String {
+    // Nothing to show: no copy or index of the source (a large file).
+    if diags.is_empty() {
+        return String::new();
+    }
     let theme = if color {
         GraphicalTheme::unicode()
     } else {
@@ -72,6 +76,9 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
 
 /// Renders diagnostics as JSON lines.
 pub fn json(diags: &[Diagnostic], file: &str, text: &str) -> String {
+    if diags.is_empty() {
+        return String::new();
+    }
     let index = LineIndex::new(text);
     let mut out = String::new();
     for d in diags {

@@ -22,12 +22,13 @@ const COST_POINTS: usize = 400;
 /// region entry, for every agent (by the agent's automaton and final `h`).
 fn accrued(m: &CheckedMission, trace: &Trace) -> serde_json::Value {
     let mut out = serde_json::Map::new();
+    let models = missionc_compiler::plan::AgentModel::all(m);
     for a in &trace.agents {
-        let Some(agent) = m.agents.iter().find(|x| x.name == a.agent) else {
+        let Some(i) = m.agents.iter().position(|x| x.name == a.agent) else {
             continue;
         };
-        let model = missionc_compiler::plan::AgentModel::build(m, agent);
-        let product = model.product(m, agent);
+        let agent = &m.agents[i];
+        let product = models[i].product(m, agent);
         let mut times: Vec<f64> = (0..=COST_POINTS)
             .map(|i| trace.end * i as f64 / COST_POINTS as f64)
             .chain(a.visited.iter().map(|v| v.1))

@@ -396,6 +396,17 @@ impl CheckedMission {
         }
     }
 
+    /// The regions where proposition `p` holds (`L⁻¹(p)`), sorted.
+    pub fn regions_where<'a>(&'a self, p: &'a Prop) -> &'a [RegionId] {
+        match p {
+            Prop::Region(q) => std::slice::from_ref(q),
+            Prop::Label(l) => self
+                .labels
+                .get(l.0 as usize)
+                .map_or(&[], |l| l.regions.as_slice()),
+        }
+    }
+
     /// Whether proposition `p` holds in region `r` (`r ∈ L⁻¹(p)`).
     pub fn holds(&self, p: Prop, r: RegionId) -> bool {
         match p {

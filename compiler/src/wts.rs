@@ -32,6 +32,8 @@ pub struct Wts {
     slots: Vec<Slot>,
     /// The distinct durations and sources.
     kinds: Vec<(f64, Source)>,
+    /// The longest finite duration of a transition (0 without one).
+    longest: f64,
 }
 
 /// A stored transition: its target and its kind.
@@ -94,6 +96,11 @@ impl Wts {
     /// Every transition, by (from, to).
     pub fn transitions(&self) -> impl Iterator<Item = Transition> + '_ {
         (0..self.first.len().saturating_sub(1)).flat_map(|r| self.outgoing(RegionId(r as u32)))
+    }
+
+    /// The longest finite duration of a transition, 0 without one.
+    pub fn longest(&self) -> f64 {
+        self.longest
     }
 
     /// How many transitions.
@@ -251,11 +258,17 @@ impl Wts {
         kept_first.push(kept);
         slots.truncate(kept);
         slots.shrink_to_fit();
+        let longest = slots
+            .iter()
+            .map(|s| kinds[s.kind as usize].0)
+            .filter(|d| d.is_finite())
+            .fold(0.0, f64::max);
         (
             Wts {
                 first: kept_first,
                 slots,
                 kinds,
+                longest,
             },
             diags,
         )

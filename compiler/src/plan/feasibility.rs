@@ -1,6 +1,7 @@
 //! What `check` decides about a plan's existence, and the diagnosis of an
 //! infeasible agent.
 
+use super::reach::Reach;
 use super::{NoPlan, Product, Search};
 use crate::cancel::Cancel;
 use crate::mitl::{Form, Part, TIME_EPS};
@@ -45,6 +46,7 @@ pub fn check_feasibility(
     let mut out = Vec::new();
     let mut budget = CHECK_SEARCH_LABELS;
     let mut built: HashMap<usize, Wts> = HashMap::new();
+    let mut reaches = Reaches::default();
     for agent in &m.agents {
         if cancel.is_cancelled() {
             return out;
@@ -61,7 +63,7 @@ pub fn check_feasibility(
                 .entry(agent.dynamics)
                 .or_insert_with(|| Wts::build(m, &m.dynamics[agent.dynamics]).0),
         };
-        if let Some(d) = graph_cause(m, agent, wts) {
+        if let Some(d) = graph_cause(m, agent, wts, &mut reaches) {
             out.push(d);
             continue;
         }
@@ -73,7 +75,7 @@ pub fn check_feasibility(
             let Some(start) = product.initial() else {
                 continue;
             };
-            match product.plan(&start, agent.preference.h, Search::Exact) {
+            match product.plan(&start, 0.0, Search::Exact) {
                 Ok(p) => {
                     budget = budget.saturating_sub(p.stats.labels_created);
                     continue;
@@ -135,6 +137,57 @@ pub fn check_feasibility(
     out
 }
 
+/// What [`graph_cause`] learnt for the agents checked so far: the
+/// components of each dynamics' transition system without the regions a
+/// set of unbounded hard `G`s forbids (`reach.rs`).
+#[derive(Default)]
+struct Reaches {
+    by: HashMap<(usize, String), Reach>,
+}
+
+impl Reaches {
+    /// Whether every `F`/`U` target of `agent` is reachable from its start
+    /// without entering a region an unbounded hard `G` forbids (`wts`: the
+    /// agent's dynamics' transition system).
+    fn all_reached(&mut self, m: &CheckedMission, agent: &Agent, wts: &Wts) -> bool {
+        let targets: Vec<&crate::mitl::Beta> = agent
+            .hard
+            .subformulas
+            .iter()
+            .chain(&agent.soft.subformulas)
+            .filter_map(|s| match &s.form {
+                Form::Eventually(b) | Form::Until(_, b) => Some(b),
+                _ => None,
+            })
+            .collect();
+        if targets.is_empty() {
+            return true;
+        }
+        let walls: Vec<&crate::mitl::Beta> = agent
+            .hard
+            .subformulas
+            .iter()
+            .filter(|s| s.a <= TIME_EPS && s.b.is_infinite())
+            .filter_map(|s| match &s.form {
+                Form::Always(b) => Some(b),
+                _ => None,
+            })
+            .collect();
+        let key = (agent.dynamics, format!("{walls:?}"));
+        let reach = self.by.entry(key).or_insert_with(|| {
+            let forbidden: Vec<bool> = (0..m.regions.len())
+                .map(|r| {
+                    walls
+                        .iter()
+                        .any(|b| !b.eval(&|p| m.holds(p, RegionId(r as u32))))
+                })
+                .collect();
+            Reach::new(wts, &forbidden)
+        });
+        targets.iter().all(|b| reach.reaches(m, agent.start, b))
+    }
+}
+
 fn reachable(m: &CheckedMission, wts: &Wts, start: RegionId, forbidden: &[bool]) -> Vec<bool> {
     let mut seen = vec![false; m.regions.len()];
     let mut stack = vec![start];
@@ -159,7 +212,8 @@ pub(super) fn diagnose_within(
     wts: &Wts,
     budget: usize,
 ) -> Diagnostic {
-    graph_cause(m, agent, wts).unwrap_or_else(|| timed_cause(m, agent, wts, budget))
+    graph_cause(m, agent, wts, &mut Reaches::default())
+        .unwrap_or_else(|| timed_cause(m, agent, wts, budget))
 }
 
 /// [`diagnose_within`] once the targets are known to be reachable: the hard
@@ -217,7 +271,17 @@ fn nested_cause(m: &CheckedMission, agent: &Agent, wts: &Wts, budget: usize) -> 
 
 /// A target of an `F` or `U` that no run of the transition system can reach,
 /// ignoring time (or only through regions an unbounded hard `G` forbids).
-fn graph_cause(m: &CheckedMission, agent: &Agent, wts: &Wts) -> Option<Diagnostic> {
+fn graph_cause(
+    m: &CheckedMission,
+    agent: &Agent,
+    wts: &Wts,
+    seen: &mut Reaches,
+) -> Option<Diagnostic> {
+    // Every target reachable, as the shared components say: nothing to
+    // report (the diagnosis below is for the agent that fails).
+    if seen.all_reached(m, agent, wts) {
+        return None;
+    }
     let n = m.regions.len();
     let holds_in = |b: &crate::mitl::Beta, r: usize| b.eval(&|p| m.holds(p, RegionId(r as u32)));
     // Regions an unbounded hard G forbids from time 0 on.

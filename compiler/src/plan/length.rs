@@ -30,16 +30,11 @@ impl Product<'_> {
     /// system's longest transition, or a first step from where the agent is.
     pub fn longest_step(&self) -> f64 {
         *self.longest.get_or_init(|| {
-            let first = self
-                .from_here
+            self.from_here
                 .iter()
-                .flat_map(|(_, steps)| steps.iter().map(|&(_, d)| d));
-            self.wts
-                .transitions()
-                .map(|t| t.duration)
-                .chain(first)
+                .flat_map(|(_, steps)| steps.iter().map(|&(_, d)| d))
                 .filter(|d| d.is_finite())
-                .fold(0.0, f64::max)
+                .fold(self.wts.longest(), f64::max)
         })
     }
 

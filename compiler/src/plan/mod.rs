@@ -17,8 +17,10 @@ use crate::tahd::{Eval, LocationId, Step, Tahd};
 use crate::timing;
 use crate::wts::Wts;
 use missionc_diagnostics::{Code, Diagnostic};
+use std::sync::Arc;
 
 mod bound;
+mod chunks;
 mod feasibility;
 mod front;
 mod heap;
@@ -26,6 +28,7 @@ mod lasso;
 mod length;
 pub use length::TooLong;
 mod nested;
+mod reach;
 pub use nested::Locations;
 mod run;
 pub use run::{Branch, Broken};
@@ -431,10 +434,11 @@ pub(crate) struct StepCache {
 }
 
 /// An agent's transition system and automaton, built once; its products
-/// borrow them.
+/// borrow them. The WTS depends only on the agent's dynamics (and the
+/// mission's regions), so agents of one dynamics share one.
 pub struct AgentModel {
     /// The WTS of the agent's plant.
-    pub wts: Wts,
+    pub wts: Arc<Wts>,
     /// The agent's TAhd.
     pub tahd: Tahd,
 }
@@ -442,10 +446,34 @@ pub struct AgentModel {
 impl AgentModel {
     /// Builds the WTS and the TAhd of an agent.
     pub fn build(m: &CheckedMission, agent: &Agent) -> AgentModel {
+        AgentModel::with_wts(
+            m,
+            agent,
+            Arc::new(Wts::build(m, &m.dynamics[agent.dynamics]).0),
+        )
+    }
+
+    /// Builds the TAhd of an agent, with `wts` (its dynamics' WTS) shared.
+    pub fn with_wts(m: &CheckedMission, agent: &Agent, wts: Arc<Wts>) -> AgentModel {
         AgentModel {
-            wts: Wts::build(m, &m.dynamics[agent.dynamics]).0,
+            wts,
             tahd: Tahd::build(m, agent),
         }
+    }
+
+    /// The models of every agent of `m`, one WTS built per dynamics the
+    /// agents use.
+    pub fn all(m: &CheckedMission) -> Vec<AgentModel> {
+        let mut plants: Vec<Option<Arc<Wts>>> = vec![None; m.dynamics.len()];
+        m.agents
+            .iter()
+            .map(|a| {
+                let wts = plants[a.dynamics]
+                    .get_or_insert_with(|| Arc::new(Wts::build(m, &m.dynamics[a.dynamics]).0))
+                    .clone();
+                AgentModel::with_wts(m, a, wts)
+            })
+            .collect()
     }
 
     /// The product of the two, for `agent` of `m` (the ones it was built for).

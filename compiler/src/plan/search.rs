@@ -13,6 +13,7 @@
 //! Each state keeps its labels in a `Front` (`front.rs`); states are found
 //! through a `StateMap` (`states.rs`).
 
+use super::chunks::Chunks;
 use super::front::{Front, Kept};
 use super::heap::{Entry, LabelHeap};
 use super::nested::Locations;
@@ -94,7 +95,7 @@ impl Product<'_> {
             return Err((NoPlan::Budget, Stats::default()));
         }
         let dh = |dc: f64, dd: f64| h * dc + (1.0 - h) * dd;
-        let mut labels: Vec<Label> = Vec::new();
+        let mut labels: Chunks<Label> = Chunks::default();
         // With nested conjuncts a location is a pair (`nested.rs`), the
         // first labels every way of reading the start region.
         let nested = self.nested.as_ref();
@@ -113,8 +114,10 @@ impl Product<'_> {
         };
         let regions = self.mission.regions.len();
         let max_entries = budget.saturating_mul(4);
-        let mut paper: StateMap<u32> = StateMap::new(regions, locations, max_entries);
-        let mut fronts: StateMap<Front> = StateMap::new(regions, locations, max_entries);
+        // Only the chosen search's index is dense (the other stays empty).
+        let only = |s: Search| if s == search { max_entries } else { 0 };
+        let mut paper: StateMap<u32> = StateMap::new(regions, locations, only(Search::Paper));
+        let mut fronts: StateMap<Front> = StateMap::new(regions, locations, only(Search::Exact));
         // `T*` of each location met, computed once.
         let mut t_stars: HashMap<u32, f64> = HashMap::default();
         // `T*` of a pair: the TAhd location's and its obligations' (the
@@ -322,7 +325,7 @@ impl Product<'_> {
     /// (the obligations states of nested conjuncts are the search's own).
     fn reconstruct(
         &self,
-        labels: &[Label],
+        labels: &Chunks<Label>,
         last: u32,
         h: f64,
         stats: Stats,

@@ -1,25 +1,29 @@
 //! Values by product state for the searches: a dense region × location
 //! index where it fits the budget, else a hash map.
+//!
+//! The dense index holds a value's slot plus one, 0 for none, so it is
+//! allocated zeroed: the system hands out zero pages that cost nothing
+//! until written, and a search that settles a corner of a large product
+//! touches only that corner's pages.
 
 use super::State;
 use rustc_hash::FxHashMap as HashMap;
 
 /// Values by product state: a dense index (region × location, 4 bytes a
-/// state) when that is at most `max_entries`, else a hash map.
+/// state, see the module docs) when that is at most `max_entries`, else a
+/// hash map.
 pub(super) struct StateMap<V> {
     dense: Option<(Vec<u32>, u64)>,
     sparse: HashMap<u64, u32>,
     values: Vec<V>,
 }
 
-const NO_SLOT: u32 = u32::MAX;
-
 impl<V> StateMap<V> {
     pub(super) fn new(regions: usize, locations: usize, max_entries: usize) -> StateMap<V> {
         let dense = regions
             .checked_mul(locations)
             .filter(|&n| n <= max_entries)
-            .map(|n| (vec![NO_SLOT; n], locations as u64));
+            .map(|n| (vec![0u32; n], locations as u64));
         StateMap {
             dense,
             sparse: HashMap::default(),
@@ -34,7 +38,7 @@ impl<V> StateMap<V> {
             }
             None => *self.sparse.get(&s.key())?,
         };
-        (i != NO_SLOT).then_some(i as usize)
+        (i != 0).then(|| i as usize - 1)
     }
 
     pub(super) fn get(&self, s: State) -> Option<&V> {
@@ -51,10 +55,10 @@ impl<V> StateMap<V> {
                 match &mut self.dense {
                     Some((slots, locations)) => {
                         slots[(u64::from(s.region.0) * *locations + u64::from(s.location.0))
-                            as usize] = i as u32;
+                            as usize] = i as u32 + 1;
                     }
                     None => {
-                        self.sparse.insert(s.key(), i as u32);
+                        self.sparse.insert(s.key(), i as u32 + 1);
                     }
                 }
                 i

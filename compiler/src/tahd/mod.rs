@@ -363,6 +363,12 @@ impl Tahd {
         }
     }
 
+    /// The propositions the monitors' inputs mention: in a region where
+    /// none of them holds the automaton steps as where nothing holds.
+    pub fn atoms(&self) -> impl Iterator<Item = Prop> + '_ {
+        self.names.keys().copied()
+    }
+
     /// Whether [`Tahd::input_bits`] and [`Tahd::time_bits`] describe this
     /// automaton (at most [`MAX_BIT_MONITORS`] monitors).
     pub fn has_bits(&self) -> bool {

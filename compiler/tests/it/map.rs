@@ -94,6 +94,15 @@ fn a_map_loads_into_the_cells_and_labels_of_its_pixels() {
             .filter(|&r| holds(&m, "grey", r))
             .count();
         assert!(merge > 1 || grey == 4, "{grey} grey cells");
+        // Each label's list of regions is where it holds.
+        for (l, label) in m.labels.iter().enumerate() {
+            let p = Prop::Label(missionc_compiler::model::LabelId(l as u32));
+            let listed: Vec<u32> = m.regions_where(&p).iter().map(|r| r.0).collect();
+            let holding: Vec<u32> = (0..m.regions.len() as u32)
+                .filter(|&r| holds(&m, &label.name, r as usize))
+                .collect();
+            assert_eq!(listed, holding, "{}, merge {merge}", label.name);
+        }
         for (idx, r) in m.regions.iter().enumerate() {
             let parts: Vec<usize> = r
                 .name

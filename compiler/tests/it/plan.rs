@@ -515,3 +515,100 @@ fn a_search_beyond_its_label_budget_stops() {
     product.label_budget = 1000;
     assert!(product.plan(&start, 0.5, Search::Exact).is_ok());
 }
+
+/// `check`'s "target unreachable" (M0521), decided for many agents from
+/// components shared between them, against a breadth-first search of
+/// each agent alone: random one-way transitions, walls (a hard `G !red`),
+/// targets with and without negation.
+#[test]
+fn unreachable_targets_match_a_search_of_each_agent() {
+    let mut seed: u64 = 17;
+    let mut next = |n: u64| {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (seed >> 33) % n
+    };
+    let targets = ["goal", "goal || blue", "goal && !blue", "!blue && !red"];
+    let mut outcomes = [0usize; 2];
+    for round in 0..40 {
+        let n = 6 + next(10) as usize;
+        let mut text =
+            String::from("adjacency explicit;\ndynamics d { A = [[0]]; B = [[1]]; u_max = 1; }\n");
+        let mut labels: Vec<Vec<&str>> = vec![Vec::new(); n];
+        for l in labels.iter_mut() {
+            for (name, p) in [("red", 5), ("goal", 6), ("blue", 4)] {
+                if next(p) == 0 {
+                    l.push(name);
+                }
+            }
+        }
+        for (i, l) in labels.iter().enumerate() {
+            let l = if l.is_empty() {
+                String::new()
+            } else {
+                format!(" label {}", l.join(", "))
+            };
+            text.push_str(&format!("region r{i} = box [{i}] .. [{}]{l};\n", i + 1));
+        }
+        let mut edges = Vec::new();
+        for _ in 0..(n + next(2 * n as u64) as usize) {
+            let (a, b) = (next(n as u64) as usize, next(n as u64) as usize);
+            if a != b && !edges.contains(&(a, b)) {
+                edges.push((a, b));
+                text.push_str(&format!("transition r{a} -> r{b} : 1;\n"));
+            }
+        }
+        // Agents start outside red (a red start is another diagnostic).
+        let red = |i: usize| labels[i].contains(&"red") || i == 0;
+        let starts: Vec<usize> = (0..n).filter(|&i| !red(i)).collect();
+        let target = targets[round % targets.len()];
+        for (k, s) in starts.iter().enumerate() {
+            text.push_str(&format!(
+                "agent x{k} {{ dynamics d; start r{s}; hard: G !red; soft: F ({target}); }}\n"
+            ));
+        }
+        // Never every label absent (the check would refuse the label).
+        text.push_str("label red = r0;\nlabel goal = r1;\nlabel blue = r2;\n");
+        let c = check_with(&text, Options::default());
+        let holds = |i: usize| {
+            let has = |l: &str| {
+                labels[i].contains(&l)
+                    || (l, i) == ("red", 0)
+                    || (l, i) == ("goal", 1)
+                    || (l, i) == ("blue", 2)
+            };
+            match target {
+                "goal" => has("goal"),
+                "goal || blue" => has("goal") || has("blue"),
+                "goal && !blue" => has("goal") && !has("blue"),
+                _ => !has("blue") && !has("red"),
+            }
+        };
+        for (k, &s) in starts.iter().enumerate() {
+            let mut seen = vec![false; n];
+            let mut stack = vec![s];
+            seen[s] = true;
+            while let Some(r) = stack.pop() {
+                for &(a, b) in &edges {
+                    if a == r && !seen[b] && !red(b) {
+                        seen[b] = true;
+                        stack.push(b);
+                    }
+                }
+            }
+            let reachable = (0..n).any(|i| seen[i] && holds(i));
+            let name = format!("`x{k}`");
+            let reported = c.diagnostics.iter().any(|d| {
+                d.code == Code::SoftTargetUnreachable && d.message.contains(&format!("from `r{s}`"))
+            });
+            assert_eq!(
+                !reachable, reported,
+                "{name} from r{s}, `{target}`:\n{text}\n{:#?}",
+                c.diagnostics
+            );
+            outcomes[usize::from(reported)] += 1;
+        }
+    }
+    assert!(outcomes[0] > 20 && outcomes[1] > 20, "{outcomes:?}");
+}

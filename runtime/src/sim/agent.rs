@@ -188,12 +188,28 @@ impl Agent<'_> {
         ) || self.product.nested_deadline_passed(&self.at_entry(), t)
     }
 
-    /// Regions whose entry at `t` would break the hard part.
+    /// Regions whose entry at `t` would break the hard part. Without
+    /// nested obligations only the automaton's step decides, and it is the
+    /// same in every region where none of its propositions holds: that
+    /// step is taken once, and the regions its propositions name each.
     pub fn forbidden(&self, m: &CheckedMission, t: f64) -> Vec<bool> {
         let now = self.obligations.as_ref().map(|_| self.at_entry());
-        (0..m.regions.len() as u32)
-            .map(|r| self.breaks_from(m, now.as_ref(), RegionId(r), t))
-            .collect()
+        if now.is_some() {
+            return (0..m.regions.len() as u32)
+                .map(|r| self.breaks_from(m, now.as_ref(), RegionId(r), t))
+                .collect();
+        }
+        let tahd = self.product.tahd;
+        let elsewhere = matches!(tahd.step(self.state.location, &|_| false, t), Step::Hard(_));
+        let mut out = vec![elsewhere; m.regions.len()];
+        for p in tahd.atoms() {
+            for &r in m.regions_where(&p) {
+                if let Some(f) = out.get_mut(r.0 as usize) {
+                    *f = self.breaks_from(m, None, r, t);
+                }
+            }
+        }
+        out
     }
 
     /// Times the search's first step from where the agent is.

@@ -101,7 +101,7 @@ pub struct Models(Vec<AgentModel>);
 impl Models {
     /// Builds the models of every agent.
     pub fn new(m: &CheckedMission) -> Models {
-        Models(m.agents.iter().map(|a| AgentModel::build(m, a)).collect())
+        Models(AgentModel::all(m))
     }
 }
 
@@ -676,7 +676,9 @@ fn run_against(
     } else {
         Vec::new()
     };
-    let mut replicas = rounds::Replicas::new(m.agents.len());
+    // Only a distributed run keeps replicas (a run of one agent of many,
+    // as `initial_real`'s, must not cost the many).
+    let mut replicas = rounds::Replicas::new(if peers.is_some() { m.agents.len() } else { 0 });
     // The time the run stops at (the horizon, or when every agent is done).
     let mut end = 0.0;
     let mut stopped = None;
