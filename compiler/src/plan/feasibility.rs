@@ -142,13 +142,18 @@ pub fn check_feasibility(
 /// set of unbounded hard `G`s forbids (`reach.rs`).
 #[derive(Default)]
 struct Reaches {
-    by: HashMap<(usize, String), Reach>,
+    /// By (dynamics, walls): `None` after the first agent, whose own
+    /// search is cheaper than the components; the components from the
+    /// second on.
+    by: HashMap<(usize, String), Option<Reach>>,
 }
 
 impl Reaches {
-    /// Whether every `F`/`U` target of `agent` is reachable from its start
-    /// without entering a region an unbounded hard `G` forbids (`wts`: the
-    /// agent's dynamics' transition system).
+    /// Whether every `F`/`U` target of `agent` is known to be reachable
+    /// from its start without entering a region an unbounded hard `G`
+    /// forbids (`wts`: the agent's dynamics' transition system); `false`
+    /// when not known (the first agent of its dynamics and walls: the
+    /// caller searches from its start alone).
     fn all_reached(&mut self, m: &CheckedMission, agent: &Agent, wts: &Wts) -> bool {
         let targets: Vec<&crate::mitl::Beta> = agent
             .hard
@@ -174,7 +179,11 @@ impl Reaches {
             })
             .collect();
         let key = (agent.dynamics, format!("{walls:?}"));
-        let reach = self.by.entry(key).or_insert_with(|| {
+        let Some(seen) = self.by.get_mut(&key) else {
+            self.by.insert(key, None);
+            return false;
+        };
+        let reach = seen.get_or_insert_with(|| {
             let forbidden: Vec<bool> = (0..m.regions.len())
                 .map(|r| {
                     walls
@@ -296,7 +305,7 @@ fn graph_cause(
         }
     }
     let open = reachable(m, wts, agent.start, &forbidden);
-    let any = reachable(m, wts, agent.start, &vec![false; n]);
+    let mut any: Option<Vec<bool>> = None;
     let start = &m.regions.get(agent.start.0 as usize).name;
     for s in agent.hard.subformulas.iter().chain(&agent.soft.subformulas) {
         let target = match &s.form {
@@ -306,6 +315,7 @@ fn graph_cause(
         if (0..n).any(|r| open[r] && holds_in(target, r)) {
             continue;
         }
+        let any = any.get_or_insert_with(|| reachable(m, wts, agent.start, &vec![false; n]));
         let help = if (0..n).any(|r| any[r] && holds_in(target, r)) {
             // A forbidden region on the border of what can be reached blocks the way.
             let blocker = (0..n)
