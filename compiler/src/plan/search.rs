@@ -29,7 +29,6 @@ struct Label {
     tau: f64,
     dc: f64,
     dd: f64,
-    dh: f64,
     parent: u32,
 }
 
@@ -141,7 +140,6 @@ impl Product<'_> {
                 tau: start.tau,
                 dc,
                 dd,
-                dh: dh(dc, dd),
                 parent: NO_PARENT,
             };
             labels.push(first);
@@ -155,7 +153,7 @@ impl Product<'_> {
                         .or_insert_with(|| t_star_of(&pairs, location));
                     let k = Kept {
                         tau: first.tau,
-                        dh: first.dh,
+                        dh: dh(first.dc, first.dd),
                         id,
                     };
                     fronts.get_or_insert(state, Front::default).insert(
@@ -166,7 +164,7 @@ impl Product<'_> {
                 }
             }
             heap.push(Entry {
-                prio: first.dh,
+                prio: dh(first.dc, first.dd),
                 tau: first.tau,
                 key: state.key(),
                 label: id,
@@ -207,7 +205,7 @@ impl Product<'_> {
                         Ok(Some(c)) => {
                             let id = labels.len() as u32;
                             heap.push(Entry {
-                                prio: cur.dh + c.dh,
+                                prio: dh(cur.dc, cur.dd) + c.dh,
                                 tau: cur.tau,
                                 key: cur.state.key(),
                                 label: id,
@@ -253,17 +251,18 @@ impl Product<'_> {
                     tau: arrive,
                     dc: cur.dc + ddc,
                     dd: cur.dd + ddd,
-                    dh: dh(cur.dc + ddc, cur.dd + ddd),
                     parent: e.label,
                 };
+                let cand_dh = dh(cand.dc, cand.dd);
                 let key = next.key();
                 let id = labels.len() as u32;
                 match search {
                     Search::Paper => {
                         if let Some(&old) = paper.get(next) {
                             let o = &labels[old as usize];
-                            let better = (cand.dh, cand.tau) < (o.dh, o.tau)
-                                && (o.dh - cand.dh > TIME_EPS || o.tau - cand.tau > TIME_EPS);
+                            let o_dh = dh(o.dc, o.dd);
+                            let better = (cand_dh, cand.tau) < (o_dh, o.tau)
+                                && (o_dh - cand_dh > TIME_EPS || o.tau - cand.tau > TIME_EPS);
                             if !better {
                                 continue;
                             }
@@ -280,7 +279,7 @@ impl Product<'_> {
                     }
                     Search::Exact => {
                         let front = fronts.get_or_insert(next, Front::default);
-                        if front.dominated(cand.tau, cand.dh) {
+                        if front.dominated(cand.tau, cand_dh) {
                             continue;
                         }
                         if labels.len() >= budget {
@@ -293,7 +292,7 @@ impl Product<'_> {
                         let late = cand.tau >= t - TIME_EPS;
                         let k = Kept {
                             tau: cand.tau,
-                            dh: cand.dh,
+                            dh: cand_dh,
                             id,
                         };
                         killed.clear();
@@ -309,7 +308,7 @@ impl Product<'_> {
                     .as_mut()
                     .map_or(0.0, |b| b.at(self, next.region, next_flat, arrive));
                 heap.push(Entry {
-                    prio: cand.dh + rest,
+                    prio: cand_dh + rest,
                     tau: cand.tau,
                     key,
                     label: id,
