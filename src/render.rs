@@ -21,19 +21,43 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
     if diags.is_empty() {
         return String::new();
     }
-    let theme = if color {
-        GraphicalTheme::unicode()
-    } else {
-        GraphicalTheme::unicode_nocolor()
-    };
-    let handler = GraphicalReportHandler::new_themed(theme)
-        .with_width(width)
-        .with_links(false)
-        .with_show_related_as_nested(true);
-    let source = Source::new(file, text.to_string());
-    let index = LineIndex::new(text);
+    let r = Renderer::new(file, text, color, width);
     let mut out = String::new();
     for d in diags {
+        r.render(d, &mut out);
+    }
+    out
+}
+
+/// A file's source and line index, made once for all its diagnostics.
+struct Renderer<'a> {
+    file: &'a str,
+    handler: GraphicalReportHandler,
+    source: Source,
+    index: LineIndex,
+}
+
+impl<'a> Renderer<'a> {
+    fn new(file: &'a str, text: &str, color: bool, width: usize) -> Renderer<'a> {
+        let theme = if color {
+            GraphicalTheme::unicode()
+        } else {
+            GraphicalTheme::unicode_nocolor()
+        };
+        Renderer {
+            file,
+            handler: GraphicalReportHandler::new_themed(theme)
+                .with_width(width)
+                .with_links(false)
+                .with_show_related_as_nested(true),
+            source: Source::new(file, text.to_string()),
+            index: LineIndex::new(text),
+        }
+    }
+
+    /// Appends `d`'s report to `out`.
+    fn render(&self, d: &Diagnostic, out: &mut String) {
+        let (file, index) = (self.file, &self.index);
         let spans = std::iter::once(d.primary.span).chain(d.secondary.iter().map(|l| l.span));
         // miette quotes a line of context before and after.
         let longest = spans
@@ -61,8 +85,8 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
             located = copy;
             &located
         };
-        let report = WithSource::new(shown, quoted.then_some(&source));
-        if handler.render_report(&mut out, &report).is_err() {
+        let report = WithSource::new(shown, quoted.then_some(&self.source));
+        if self.handler.render_report(out, &report).is_err() {
             out.push_str(&format!(
                 "{}[{}]: {}\n",
                 d.severity.as_str(),
@@ -71,7 +95,6 @@ pub fn human(diags: &[Diagnostic], file: &str, text: &str, color: bool, width: u
             ));
         }
     }
-    out
 }
 
 /// Renders diagnostics as JSON lines.
@@ -79,13 +102,15 @@ pub fn json(diags: &[Diagnostic], file: &str, text: &str) -> String {
     if diags.is_empty() {
         return String::new();
     }
-    let index = LineIndex::new(text);
+    // As `--message-format human` shows each, without colours, for tools
+    // that pass the text on; the source copied and indexed once.
+    let r = Renderer::new(file, text, false, 80);
     let mut out = String::new();
     for d in diags {
-        let mut v = d.to_json(file, &index);
-        // As `--message-format human` shows it, without colours, for tools
-        // that pass the text on.
-        v["rendered"] = human(std::slice::from_ref(d), file, text, false, 80).into();
+        let mut v = d.to_json(file, &r.index);
+        let mut rendered = String::new();
+        r.render(d, &mut rendered);
+        v["rendered"] = rendered.into();
         out.push_str(&v.to_string());
         out.push('\n');
     }
