@@ -219,6 +219,21 @@ fn baseline_line(file: &std::path::Path, (paper, exact): (&Run, &Run)) {
     }
 }
 
+/// The line under a row for `args` run by the baseline binary, if one is
+/// given: its time as a ratio to this binary's run `r`, and its memory.
+fn baseline_run(args: &[&str], r: &Run) {
+    if let Some(b) = baseline() {
+        let o = run(&b, args);
+        println!(
+            "{:>10} baseline: {} s ({:.2}× this), {} MiB",
+            "",
+            secs(&o),
+            o.seconds / r.seconds,
+            mib(&o)
+        );
+    }
+}
+
 /// A run's peak memory in MiB, `-` when unknown.
 fn mib(r: &Run) -> String {
     r.peak_mib.map_or("-".to_string(), |m| format!("{m:.0}"))
@@ -330,16 +345,7 @@ fn main() {
             secs(&r),
             mib(&r)
         );
-        if let Some(b) = baseline() {
-            let o = run(&b, &["check", &f]);
-            println!(
-                "{:>10} baseline: {} s ({:.2}× this), {} MiB",
-                "",
-                secs(&o),
-                o.seconds / r.seconds,
-                mib(&o)
-            );
-        }
+        baseline_run(&["check", &f], &r);
     }
     println!();
     println!(
@@ -359,16 +365,7 @@ fn main() {
         let f = file.to_string_lossy().to_string();
         let r = run(bin, &[command, &f]);
         println!("{:>10} {:>10} {:>10} {:>10}", n, command, secs(&r), mib(&r));
-        if let Some(b) = baseline() {
-            let o = run(&b, &[command, &f]);
-            println!(
-                "{:>10} baseline: {} s ({:.2}× this), {} MiB",
-                "",
-                secs(&o),
-                o.seconds / r.seconds,
-                mib(&o)
-            );
-        }
+        baseline_run(&[command, &f], &r);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

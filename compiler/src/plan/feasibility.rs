@@ -168,33 +168,41 @@ impl Reaches {
         if targets.is_empty() {
             return true;
         }
-        let walls: Vec<&crate::mitl::Beta> = agent
-            .hard
-            .subformulas
-            .iter()
-            .filter(|s| s.a <= TIME_EPS && s.b.is_infinite())
-            .filter_map(|s| match &s.form {
-                Form::Always(b) => Some(b),
-                _ => None,
-            })
-            .collect();
+        let walls = walls(agent);
         let key = (agent.dynamics, format!("{walls:?}"));
         let Some(seen) = self.by.get_mut(&key) else {
             self.by.insert(key, None);
             return false;
         };
-        let reach = seen.get_or_insert_with(|| {
-            let forbidden: Vec<bool> = (0..m.regions.len())
-                .map(|r| {
-                    walls
-                        .iter()
-                        .any(|b| !b.eval(&|p| m.holds(p, RegionId(r as u32))))
-                })
-                .collect();
-            Reach::new(wts, &forbidden)
-        });
+        let reach = seen.get_or_insert_with(|| Reach::new(wts, &forbidden(m, &walls)));
         targets.iter().all(|b| reach.reaches(m, agent.start, b))
     }
+}
+
+/// The formulas of an agent's unbounded hard `G`s (`G β`, from time 0):
+/// the regions where one is false are walls.
+fn walls(agent: &Agent) -> Vec<&crate::mitl::Beta> {
+    agent
+        .hard
+        .subformulas
+        .iter()
+        .filter(|s| s.a <= TIME_EPS && s.b.is_infinite())
+        .filter_map(|s| match &s.form {
+            Form::Always(b) => Some(b),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The regions where one of `walls` is false: no run may enter them.
+fn forbidden(m: &CheckedMission, walls: &[&crate::mitl::Beta]) -> Vec<bool> {
+    (0..m.regions.len())
+        .map(|r| {
+            walls
+                .iter()
+                .any(|b| !b.eval(&|p| m.holds(p, RegionId(r as u32))))
+        })
+        .collect()
 }
 
 fn reachable(m: &CheckedMission, wts: &Wts, start: RegionId, forbidden: &[bool]) -> Vec<bool> {
@@ -293,17 +301,7 @@ fn graph_cause(
     }
     let n = m.regions.len();
     let holds_in = |b: &crate::mitl::Beta, r: usize| b.eval(&|p| m.holds(p, RegionId(r as u32)));
-    // Regions an unbounded hard G forbids from time 0 on.
-    let mut forbidden = vec![false; n];
-    for s in &agent.hard.subformulas {
-        if let Form::Always(b) = &s.form {
-            if s.a <= TIME_EPS && s.b.is_infinite() {
-                for (r, f) in forbidden.iter_mut().enumerate() {
-                    *f |= !holds_in(b, r);
-                }
-            }
-        }
-    }
+    let forbidden = forbidden(m, &walls(agent));
     let open = reachable(m, wts, agent.start, &forbidden);
     let mut any: Option<Vec<bool>> = None;
     let start = &m.regions.get(agent.start.0 as usize).name;
